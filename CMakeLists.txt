@@ -1,0 +1,68 @@
+cmake_minimum_required(VERSION 3.25)
+project(handeye VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+include(GNUInstallDirs)
+
+option(HANDEYE_BUILD_TESTS "Build the test suite" ON)
+option(HANDEYE_WERROR "Treat warnings as errors" ON)
+set(HANDEYE_SANITIZE "" CACHE STRING "Sanitizer build: address, undefined, thread or empty")
+# FHS places, whatever the prefix: the service reads /etc/handeye and keeps
+# its models and samples in /var/lib/handeye.
+set(HANDEYE_CONFIG_DIR "/etc/handeye" CACHE PATH "Where the daemon's configuration is installed")
+set(HANDEYE_STATE_DIR "/var/lib/handeye" CACHE PATH "The daemon's state directory")
+
+# The build tree mirrors the install layout, so the daemon finds its plugins
+# relative to its own executable in both.
+set(HANDEYE_PLUGIN_SUBDIR "${CMAKE_INSTALL_LIBDIR}/handeye/plugins")
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib")
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib")
+set(HANDEYE_PLUGIN_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/${HANDEYE_PLUGIN_SUBDIR}")
+
+set(HANDEYE_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+if(HANDEYE_WERROR)
+  list(APPEND HANDEYE_WARNINGS -Werror)
+endif()
+
+if(HANDEYE_SANITIZE)
+  add_compile_options(-fsanitize=${HANDEYE_SANITIZE} -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=${HANDEYE_SANITIZE})
+endif()
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+  set(CMAKE_C_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+find_package(Threads REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(Boost 1.74 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+
+include(cmake/HandeyePlugin.cmake)
+
+add_subdirectory(core)
+add_subdirectory(plugins)
+add_subdirectory(tools)
+
+if(HANDEYE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+# Configuration and service files.
+install(FILES etc/handeyed.yaml DESTINATION ${HANDEYE_CONFIG_DIR} COMPONENT config)
+install(FILES systemd/handeyed.service DESTINATION lib/systemd/system COMPONENT config)
+install(FILES systemd/handeye.sysusers DESTINATION lib/sysusers.d RENAME handeye.conf COMPONENT config)
+install(DIRECTORY DESTINATION ${HANDEYE_STATE_DIR} COMPONENT config)

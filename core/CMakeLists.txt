@@ -1,0 +1,68 @@
+# --- The SDK: header-only, what plugin authors compile against -------------
+file(GLOB HANDEYE_SDK_HEADERS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/include/handeye/*.hpp")
+list(SORT HANDEYE_SDK_HEADERS)
+# The SDK hash is over the headers' contents: a plugin compiled against other
+# headers is refused by the loader, whatever the version numbers say.
+set(_sdk_text "")
+foreach(h IN LISTS HANDEYE_SDK_HEADERS)
+  file(READ "${h}" _c)
+  string(APPEND _sdk_text "${_c}")
+endforeach()
+string(SHA256 HANDEYE_SDK_HASH "${_sdk_text}")
+string(SUBSTRING "${HANDEYE_SDK_HASH}" 0 16 HANDEYE_SDK_HASH)
+set(HANDEYE_GENERATED_INCLUDE "${CMAKE_BINARY_DIR}/generated/include")
+configure_file(sdk_fingerprint.hpp.in "${HANDEYE_GENERATED_INCLUDE}/handeye/sdk_fingerprint.hpp" @ONLY)
+
+add_library(handeye_sdk INTERFACE)
+add_library(handeye::sdk ALIAS handeye_sdk)
+target_compile_features(handeye_sdk INTERFACE cxx_std_20)
+target_include_directories(handeye_sdk INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${HANDEYE_GENERATED_INCLUDE}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(handeye_sdk INTERFACE Boost::headers)
+set_target_properties(handeye_sdk PROPERTIES EXPORT_NAME sdk)
+
+# --- The host ---------------------------------------------------------------
+add_library(handeye_core STATIC
+  src/config.cpp
+  src/control_loop.cpp
+  src/daemon.cpp
+  src/executive.cpp
+  src/histogram.cpp
+  src/lifecycle.cpp
+  src/log.cpp
+  src/plugin_loader.cpp
+  src/rt_setup.cpp)
+target_include_directories(handeye_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(handeye_core PUBLIC handeye::sdk yaml-cpp Threads::Threads ${CMAKE_DL_LIBS}
+  PkgConfig::SYSTEMD)
+target_compile_options(handeye_core PRIVATE ${HANDEYE_WARNINGS})
+target_compile_definitions(handeye_core PUBLIC
+  HANDEYE_VERSION="${PROJECT_VERSION}"
+  HANDEYE_PLUGIN_SUBDIR="${HANDEYE_PLUGIN_SUBDIR}"
+  HANDEYE_SYSCONF_CONFIG="${HANDEYE_CONFIG_DIR}/handeyed.yaml")
+
+add_executable(handeyed src/main.cpp)
+target_link_libraries(handeyed PRIVATE handeye_core)
+target_compile_options(handeyed PRIVATE ${HANDEYE_WARNINGS})
+install(TARGETS handeyed RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
+
+# --- Install the SDK with a package config ----------------------------------
+include(CMakePackageConfigHelpers)
+install(FILES ${HANDEYE_SDK_HEADERS} "${HANDEYE_GENERATED_INCLUDE}/handeye/sdk_fingerprint.hpp"
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/handeye COMPONENT sdk)
+install(TARGETS handeye_sdk EXPORT handeyeTargets COMPONENT sdk)
+set(_cmake_dir "${CMAKE_INSTALL_LIBDIR}/cmake/handeye")
+install(EXPORT handeyeTargets NAMESPACE handeye:: DESTINATION ${_cmake_dir} COMPONENT sdk)
+configure_package_config_file("${PROJECT_SOURCE_DIR}/cmake/handeyeConfig.cmake.in"
+  "${CMAKE_BINARY_DIR}/cmake/handeyeConfig.cmake"
+  INSTALL_DESTINATION ${_cmake_dir}
+  PATH_VARS HANDEYE_PLUGIN_SUBDIR)
+write_basic_package_version_file("${CMAKE_BINARY_DIR}/cmake/handeyeConfigVersion.cmake"
+  COMPATIBILITY SameMajorVersion)
+install(FILES "${CMAKE_BINARY_DIR}/cmake/handeyeConfig.cmake"
+  "${CMAKE_BINARY_DIR}/cmake/handeyeConfigVersion.cmake"
+  "${PROJECT_SOURCE_DIR}/cmake/HandeyePlugin.cmake"
+  "${PROJECT_SOURCE_DIR}/cmake/handeye_plugin.map"
+  DESTINATION ${_cmake_dir} COMPONENT sdk)

@@ -1,0 +1,151 @@
+// The interfaces a plugin implements.
+//
+// Lifecycle (every kind): unconfigured -> on_configure -> inactive ->
+// on_activate -> active -> on_deactivate -> inactive -> on_cleanup ->
+// unconfigured; finalized at shutdown; error after a failed RT call or a
+// callback that timed out. Lifecycle callbacks run on a host worker thread,
+// never on the RT thread, one at a time per component, under a timeout; they
+// may allocate and block. They must not throw (the host catches anything that
+// escapes and treats it as an error, but a plugin should return a Result).
+//
+// RT-path calls (Hardware::read/write, Behaviour::reseed/update) run on the RT
+// thread only while the component is active: they must not allocate, lock,
+// make system calls or throw. Everything they touch is prepared in
+// on_configure/on_activate.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "handeye/params.hpp"
+#include "handeye/result.hpp"
+
+namespace handeye {
+
+/// What one RT cycle tells the components it calls.
+struct CycleContext {
+  std::int64_t now_ns = 0;     ///< CLOCK_MONOTONIC at the start of this cycle
+  std::int64_t period_ns = 0;  ///< period of the calling task (base period x every)
+  std::uint64_t cycle = 0;     ///< executive cycle counter, from 0
+};
+
+/// A joint a hardware component provides. SI: radians (or metres for a
+/// prismatic joint) and per second.
+struct JointInfo {
+  std::string name;
+  double min_position = 0.0;
+  double max_position = 0.0;
+  double max_velocity = 0.0;  ///< > 0; the safety limiter holds targets to it
+};
+
+/// Measured state of one joint, SI.
+struct JointState {
+  double position = 0.0;
+  double velocity = 0.0;
+};
+
+/// The host's joint table: every hardware component's joints, in
+/// configuration order. Built before activation; fixed while active.
+class JointLayout {
+ public:
+  explicit JointLayout(std::vector<JointInfo> joints) : joints_(std::move(joints)) {}
+  std::span<const JointInfo> joints() const noexcept { return joints_; }
+  std::size_t size() const noexcept { return joints_.size(); }
+  std::optional<std::size_t> index_of(std::string_view name) const noexcept {
+    for (std::size_t i = 0; i < joints_.size(); ++i) {
+      if (joints_[i].name == name) return i;
+    }
+    return std::nullopt;
+  }
+
+ private:
+  std::vector<JointInfo> joints_;
+};
+
+class Hardware;
+class Behaviour;
+class Vision;
+class Learner;
+
+/// Base of every plugin component. Typed access goes through the as_*()
+/// accessors rather than dynamic_cast, which is unreliable across shared
+/// objects loaded with RTLD_LOCAL.
+class Component {
+ public:
+  virtual ~Component() = default;
+  Component() = default;
+  Component(const Component&) = delete;
+  Component& operator=(const Component&) = delete;
+
+  /// Reads parameters and prepares every buffer the RT path will use.
+  /// Call params.finish() last so that unknown keys are reported.
+  virtual Result on_configure(Params& params) = 0;
+  virtual Result on_activate() { return Result::success(); }
+  virtual Result on_deactivate() { return Result::success(); }
+  virtual Result on_cleanup() { return Result::success(); }
+
+  virtual Hardware* as_hardware() noexcept { return nullptr; }
+  virtual Behaviour* as_behaviour() noexcept { return nullptr; }
+  virtual Vision* as_vision() noexcept { return nullptr; }
+  virtual Learner* as_learner() noexcept { return nullptr; }
+};
+
+/// A device (or the simulator) that provides joints. Device units stay inside
+/// the component: read() and write() speak SI.
+class Hardware : public Component {
+ public:
+  Hardware* as_hardware() noexcept final { return this; }
+
+  /// The joints it provides; valid from on_configure until on_cleanup.
+  /// Lifecycle thread.
+  virtual std::span<const JointInfo> joints() const noexcept = 0;
+
+  /// RT thread: fills `state` (one entry per joint, in joints() order).
+  virtual ReturnType read(const CycleContext& ctx, std::span<JointState> state) noexcept = 0;
+
+  /// RT thread: sends position targets (one per joint), already held to the
+  /// joint limits and velocity limits by the host's safety limiter.
+  virtual ReturnType write(const CycleContext& ctx, std::span<const double> target) noexcept = 0;
+};
+
+/// Decides joint targets from the measured state each cycle it runs.
+class Behaviour : public Component {
+ public:
+  Behaviour* as_behaviour() noexcept final { return this; }
+
+  /// Lifecycle thread, after on_configure: resolve the joints it uses.
+  virtual Result bind(const JointLayout& layout) = 0;
+
+  /// RT thread, first cycle after every activation, before update(): the
+  /// measured state, so that internal commands start where the joints are
+  /// (no jump on re-activation).
+  virtual void reseed(std::span<const JointState> measured) noexcept = 0;
+
+  /// RT thread: write targets for the joints it owns; others are left alone
+  /// (they hold their previous target).
+  virtual ReturnType update(const CycleContext& ctx, std::span<const JointState> state,
+                            std::span<double> target) noexcept = 0;
+};
+
+/// A perception component, with its own thread at the camera rate. Through
+/// this SDK version the host manages its lifecycle only; percept channels to
+/// the RT thread are not yet part of the ABI.
+class Vision : public Component {
+ public:
+  Vision* as_vision() noexcept final { return this; }
+};
+
+/// A learning component (forward or reverse network), with its own trainer
+/// thread. Through this SDK version the host manages its lifecycle only; the
+/// learner interface (update, predict, snapshots) is not yet part of the ABI.
+class Learner : public Component {
+ public:
+  Learner* as_learner() noexcept final { return this; }
+};
+
+}  // namespace handeye

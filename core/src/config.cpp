@@ -1,0 +1,308 @@
+#include "config.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace handeye {
+namespace {
+
+class Checker {
+ public:
+  explicit Checker(std::string file) : file_(std::move(file)) {}
+
+  std::string where(const YAML::Node& n) const {
+    const YAML::Mark m = n.Mark();
+    return file_ + ":" + std::to_string(m.line >= 0 ? m.line + 1 : 0);
+  }
+  void error(const YAML::Node& n, const std::string& key, const std::string& what) {
+    errors_.push_back(where(n) + ": " + key + ": " + what);
+  }
+  void error_at(const std::string& where, const std::string& key, const std::string& what) {
+    errors_.push_back(where + ": " + key + ": " + what);
+  }
+  const std::vector<std::string>& errors() const { return errors_; }
+
+  /// Reports keys of map `n` (at path `key`) that are not in `allowed`.
+  bool map(const YAML::Node& n, const std::string& key, std::initializer_list<const char*> allowed) {
+    if (!n.IsMap()) {
+      error(n, key, "expected a map");
+      return false;
+    }
+    for (const auto& kv : n) {
+      const std::string k = kv.first.as<std::string>();
+      bool known = false;
+      for (const char* a : allowed) known = known || k == a;
+      if (!known) error(kv.first, join(key, k), "unknown key");
+    }
+    return true;
+  }
+
+  static std::string join(const std::string& a, const std::string& b) {
+    return a.empty() ? b : a + "." + b;
+  }
+
+  bool number(const YAML::Node& parent, const std::string& path, const char* key, double min,
+              double max, double& out) {
+    const YAML::Node n = parent[key];
+    if (!n) return false;
+    const std::string k = join(path, key);
+    if (!n.IsScalar()) return error(n, k, "expected a number"), false;
+    double v = 0;
+    if (!YAML::convert<double>::decode(n, v) || !std::isfinite(v)) {
+      return error(n, k, "expected a number, got '" + n.Scalar() + "'"), false;
+    }
+    if (v < min || v > max) {
+      std::ostringstream s;
+      s << "must be in [" << min << ", " << max << "], got " << n.Scalar();
+      return error(n, k, s.str()), false;
+    }
+    out = v;
+    return true;
+  }
+
+  bool integer(const YAML::Node& parent, const std::string& path, const char* key,
+               long long min, long long max, long long& out) {
+    const YAML::Node n = parent[key];
+    if (!n) return false;
+    const std::string k = join(path, key);
+    long long v = 0;
+    if (!n.IsScalar() || !YAML::convert<long long>::decode(n, v)) {
+      return error(n, k, "expected a whole number, got '" + (n.IsScalar() ? n.Scalar() : "a " + kind(n)) + "'"),
+             false;
+    }
+    if (v < min || v > max) {
+      return error(n, k, "must be in [" + std::to_string(min) + ", " + std::to_string(max) +
+                             "], got " + n.Scalar()),
+             false;
+    }
+    out = v;
+    return true;
+  }
+
+  bool boolean(const YAML::Node& parent, const std::string& path, const char* key, bool& out) {
+    const YAML::Node n = parent[key];
+    if (!n) return false;
+    const std::string k = join(path, key);
+    if (!n.IsScalar() || (n.Scalar() != "true" && n.Scalar() != "false")) {
+      return error(n, k, "expected true or false"), false;
+    }
+    out = n.Scalar() == "true";
+    return true;
+  }
+
+  bool string(const YAML::Node& parent, const std::string& path, const char* key,
+              std::string& out) {
+    const YAML::Node n = parent[key];
+    if (!n) return false;
+    if (!n.IsScalar()) return error(n, join(path, key), "expected a string"), false;
+    out = n.Scalar();
+    return true;
+  }
+
+  bool strings(const YAML::Node& parent, const std::string& path, const char* key,
+               std::vector<std::string>& out) {
+    const YAML::Node n = parent[key];
+    if (!n) return false;
+    if (!n.IsSequence()) return error(n, join(path, key), "expected a sequence of strings"), false;
+    out.clear();
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      if (!n[i].IsScalar()) {
+        error(n[i], join(path, key) + "[" + std::to_string(i) + "]", "expected a string");
+        return false;
+      }
+      out.push_back(n[i].Scalar());
+    }
+    return true;
+  }
+
+  static std::string kind(const YAML::Node& n) {
+    if (n.IsMap()) return "map";
+    if (n.IsSequence()) return "sequence";
+    if (n.IsNull()) return "null";
+    return "scalar";
+  }
+
+  /// Flattens a component's params map into dotted keys.
+  void flatten(const YAML::Node& n, const std::string& prefix, const std::string& path,
+               Params& out) {
+    for (const auto& kv : n) {
+      const std::string k = kv.first.as<std::string>();
+      const std::string key = prefix.empty() ? k : prefix + "." + k;
+      const YAML::Node& v = kv.second;
+      if (v.IsScalar()) {
+        out.add_scalar(key, v.Scalar(), where(v));
+      } else if (v.IsSequence()) {
+        std::vector<std::string> items;
+        bool flat = true;
+        for (const auto& item : v) {
+          if (!item.IsScalar()) flat = false;
+          else items.push_back(item.Scalar());
+        }
+        if (!flat) {
+          error(v, path + "." + key, "a parameter sequence holds scalars only");
+        } else {
+          out.add_sequence(key, std::move(items), where(v));
+        }
+      } else if (v.IsMap()) {
+        flatten(v, key, path, out);
+      } else {
+        error(v, path + "." + key, "has no value");
+      }
+    }
+  }
+
+ private:
+  std::string file_;
+  std::vector<std::string> errors_;
+};
+
+bool valid_identifier(const std::string& s) {
+  if (s.empty() || s.size() > 64) return false;
+  for (char c : s) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_';
+    if (!ok) return false;
+  }
+  return s[0] < '0' || s[0] > '9';
+}
+
+void check_components(Checker& c, const YAML::Node& list, DaemonConfig& cfg) {
+  if (!list.IsSequence()) {
+    c.error(list, "components", "expected a sequence of components");
+    return;
+  }
+  std::set<std::string> names;
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const YAML::Node n = list[i];
+    const std::string path = "components[" + std::to_string(i) + "]";
+    if (!c.map(n, path, {"name", "plugin", "kind", "required", "every", "depends_on", "params"})) {
+      continue;
+    }
+    ComponentSpec spec;
+    spec.where = c.where(n);
+    if (!c.string(n, path, "name", spec.name)) {
+      c.error(n, path + ".name", "missing");
+    } else if (!valid_identifier(spec.name)) {
+      c.error(n["name"], path + ".name",
+              "'" + spec.name + "' is not a name (lower case letters, digits and _)");
+    } else if (!names.insert(spec.name).second) {
+      c.error(n["name"], path + ".name", "'" + spec.name + "' is used twice");
+    }
+    const std::string cpath = spec.name.empty() ? path : "components." + spec.name;
+    if (!c.string(n, cpath, "plugin", spec.plugin)) {
+      c.error(n, cpath + ".plugin", "missing");
+    } else if (!valid_identifier(spec.plugin)) {
+      c.error(n["plugin"], cpath + ".plugin",
+              "'" + spec.plugin + "' is not a plugin name (lower case letters, digits and _)");
+    }
+    std::string kind;
+    if (!c.string(n, cpath, "kind", kind)) {
+      c.error(n, cpath + ".kind", "missing (hardware, vision, learner or behaviour)");
+    } else if (kind == "hardware") {
+      spec.kind = PluginKind::hardware;
+    } else if (kind == "vision") {
+      spec.kind = PluginKind::vision;
+    } else if (kind == "learner") {
+      spec.kind = PluginKind::learner;
+    } else if (kind == "behaviour") {
+      spec.kind = PluginKind::behaviour;
+    } else {
+      c.error(n["kind"], cpath + ".kind",
+              "'" + kind + "' is not one of hardware, vision, learner, behaviour");
+    }
+    c.boolean(n, cpath, "required", spec.required);
+    long long every = 1;
+    if (c.integer(n, cpath, "every", 1, 1000, every)) spec.every = static_cast<std::uint32_t>(every);
+    spec.depends_on_given = c.strings(n, cpath, "depends_on", spec.depends_on);
+    spec.params = Params(cpath + ".params", c.where(n));
+    if (const YAML::Node p = n["params"]) {
+      if (p.IsMap()) {
+        c.flatten(p, "", cpath + ".params", spec.params);
+      } else if (!p.IsNull()) {
+        c.error(p, cpath + ".params", "expected a map");
+      }
+    }
+    cfg.components.push_back(std::move(spec));
+  }
+  // Dependencies name configured components, and no component needs itself.
+  for (std::size_t i = 0; i < cfg.components.size(); ++i) {
+    const ComponentSpec& s = cfg.components[i];
+    for (const std::string& d : s.depends_on) {
+      if (d == s.name) {
+        c.error_at(s.where, "components." + s.name + ".depends_on", "a component cannot depend on itself");
+      } else if (names.count(d) == 0) {
+        c.error_at(s.where, "components." + s.name + ".depends_on",
+                   "'" + d + "' is not a configured component");
+      }
+    }
+  }
+}
+
+Expected<DaemonConfig> check(const YAML::Node& root, const std::string& name) {
+  Checker c(name);
+  DaemonConfig cfg;
+  cfg.path = name;
+  if (!root || root.IsNull()) {
+    return Error{name + ":1: the configuration is empty"};
+  }
+  if (c.map(root, "", {"daemon", "executive", "components"})) {
+    if (const YAML::Node d = root["daemon"]) {
+      if (c.map(d, "daemon", {"plugin_path", "state_dir", "transition_timeout_s", "stats_period_s"})) {
+        c.strings(d, "daemon", "plugin_path", cfg.plugin_path);
+        c.string(d, "daemon", "state_dir", cfg.state_dir);
+        c.number(d, "daemon", "transition_timeout_s", 0.001, 600.0, cfg.transition_timeout_s);
+        c.number(d, "daemon", "stats_period_s", 0.0, 86400.0, cfg.stats_period_s);
+      }
+    }
+    if (const YAML::Node e = root["executive"]) {
+      if (c.map(e, "executive", {"period_s", "priority", "cpu", "lock_memory"})) {
+        double period = 0.001;
+        if (c.number(e, "executive", "period_s", 1e-5, 1.0, period)) {
+          cfg.period_ns = static_cast<std::int64_t>(std::llround(period * 1e9));
+        }
+        long long v = 0;
+        if (c.integer(e, "executive", "priority", 0, 99, v)) cfg.priority = static_cast<int>(v);
+        if (c.integer(e, "executive", "cpu", -1, 1023, v)) cfg.cpu = static_cast<int>(v);
+        c.boolean(e, "executive", "lock_memory", cfg.lock_memory);
+      }
+    }
+    if (const YAML::Node comps = root["components"]) check_components(c, comps, cfg);
+  }
+  if (!c.errors().empty()) {
+    std::string all;
+    for (const std::string& e : c.errors()) all += (all.empty() ? "" : "\n") + e;
+    return Error{all};
+  }
+  // Relative plugin directories are relative to the configuration file.
+  const std::filesystem::path base = std::filesystem::path(name).parent_path();
+  for (std::string& dir : cfg.plugin_path) {
+    if (!dir.empty() && dir[0] != '/') dir = (base / dir).lexically_normal().string();
+  }
+  return cfg;
+}
+
+}  // namespace
+
+Expected<DaemonConfig> parse_config(const std::string& text, const std::string& name) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    return Error{name + ":" + std::to_string(e.mark.line + 1) + ": syntax: " + e.msg};
+  }
+  return check(root, name);
+}
+
+Expected<DaemonConfig> load_config(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Error{path + ": cannot be read"};
+  std::ostringstream s;
+  s << in.rdbuf();
+  return parse_config(s.str(), path);
+}
+
+}  // namespace handeye

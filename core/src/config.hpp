@@ -1,0 +1,38 @@
+// The daemon's configuration (etc/handeyed.yaml), validated before anything
+// starts. Every problem is reported as "file:line: key: what is wrong".
+//
+// Thread contract: setup thread only.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "expected.hpp"
+#include "lifecycle.hpp"
+
+namespace handeye {
+
+struct DaemonConfig {
+  std::string path;                      ///< the file it was read from
+  std::vector<std::string> plugin_path;  ///< empty: the default next to the binary
+  std::string state_dir = "/var/lib/handeye";
+  double transition_timeout_s = 5.0;
+  double stats_period_s = 10.0;  ///< 0: no periodic statistics in the log
+
+  std::int64_t period_ns = 1'000'000;
+  int priority = 0;  ///< SCHED_FIFO priority; 0: SCHED_OTHER
+  int cpu = -1;
+  bool lock_memory = false;
+
+  std::vector<ComponentSpec> components;
+};
+
+/// Reads and validates `path`. The error lists every problem found, one per
+/// line.
+Expected<DaemonConfig> load_config(const std::string& path);
+
+/// Same, from text (tests); `name` stands for the file in messages.
+Expected<DaemonConfig> parse_config(const std::string& text, const std::string& name);
+
+}  // namespace handeye

@@ -1,0 +1,328 @@
+#include "daemon.hpp"
+
+#include <algorithm>
+#include <sstream>
+
+#include "log.hpp"
+#include "rt_setup.hpp"
+
+namespace handeye {
+
+Daemon::Daemon(DaemonConfig config, std::vector<std::string> plugin_path)
+    : config_(std::move(config)), plugin_path_(std::move(plugin_path)) {
+  executive_ = std::make_unique<Executive>(config_.period_ns, clock_);
+}
+
+Daemon::~Daemon() { stop(); }
+
+std::chrono::milliseconds Daemon::timeout() const {
+  return std::chrono::milliseconds(
+      static_cast<std::int64_t>(config_.transition_timeout_s * 1000.0 + 0.5));
+}
+
+ManagedComponent* Daemon::component(const std::string& name) noexcept {
+  for (auto& c : components_) {
+    if (c->name() == name) return c.get();
+  }
+  return nullptr;
+}
+
+Result Daemon::load(const ComponentSpec& spec) {
+  const std::string who = spec.where + ": component '" + spec.name + "': ";
+  auto file = find_plugin_file(spec.plugin, plugin_path_);
+  if (!file) return Result::failure(who + file.error());
+  auto lib = PluginLibrary::open(file.value());
+  if (!lib) return Result::failure(who + lib.error());
+  const PluginInfo& info = lib.value()->info();
+  if (info.name != spec.plugin) {
+    return Result::failure(who + "plugin " + info.path + " declares name '" + info.name +
+                           "', expected '" + spec.plugin + "'");
+  }
+  if (info.kind != spec.kind) {
+    return Result::failure(who + "plugin " + info.path + " is a " + to_string(info.kind) +
+                           " plugin, configured as " + to_string(spec.kind));
+  }
+  auto component = lib.value()->create();
+  if (!component) return Result::failure(who + component.error());
+  components_.push_back(
+      std::make_unique<ManagedComponent>(spec, std::move(component.value()), timeout()));
+  log::info("loaded ", spec.name, ": ", to_string(info.kind), " plugin ", info.name, " ",
+            info.version, " from ", info.path);
+  return Result::success();
+}
+
+bool Daemon::dependencies_active(const ManagedComponent& mc, std::string& why) const {
+  std::vector<std::string> needs = mc.spec().depends_on;
+  if (!mc.spec().depends_on_given && mc.spec().kind == PluginKind::behaviour) {
+    for (const auto& c : components_) {
+      if (c->spec().kind == PluginKind::hardware) needs.push_back(c->name());
+    }
+  }
+  for (const std::string& n : needs) {
+    const ManagedComponent* d = nullptr;
+    for (const auto& c : components_) {
+      if (c->name() == n) d = c.get();
+    }
+    if (d == nullptr) {
+      why = "depends on '" + n + "', which is not loaded";
+      return false;
+    }
+    if (d->state() != LifecycleState::active) {
+      why = "depends on '" + n + "', which is " + to_string(d->state());
+      return false;
+    }
+  }
+  return true;
+}
+
+Result Daemon::bring_up(ManagedComponent& mc) {
+  std::string why;
+  if (!dependencies_active(mc, why)) {
+    return Result::failure("component '" + mc.name() + "' not activated: " + why);
+  }
+  Result r = mc.activate();
+  if (!r) return r;
+  if (auto slot = loop_->slot_of(mc.name())) loop_->enable(*slot);
+  log::info(mc.name(), ": active");
+  return r;
+}
+
+Result Daemon::take_down(ManagedComponent& mc) {
+  if (auto slot = loop_->slot_of(mc.name())) {
+    loop_->disable(*slot);
+    if (!loop_->quiesce(*executive_, timeout())) {
+      return Result::failure("component '" + mc.name() +
+                             "': the RT thread did not complete a cycle in time");
+    }
+  }
+  return mc.deactivate();
+}
+
+Result Daemon::start() {
+  if (started_) return Result::failure("already started");
+  std::vector<std::string> required_failures;
+  for (const ComponentSpec& spec : config_.components) {
+    Result r = load(spec);
+    if (!r) {
+      log::error(r.message());
+      if (spec.required) required_failures.push_back(r.message());
+    }
+  }
+  auto configure_kind = [&](PluginKind kind) {
+    for (auto& c : components_) {
+      if (c->spec().kind != kind) continue;
+      Result r = c->configure();
+      if (!r) {
+        log::error(c->spec().where, ": ", r.message());
+        if (c->spec().required) required_failures.push_back(r.message());
+      }
+    }
+  };
+  configure_kind(PluginKind::hardware);
+
+  std::vector<ManagedComponent*> hardware, behaviours;
+  for (auto& c : components_) {
+    if (c->spec().kind == PluginKind::hardware) hardware.push_back(c.get());
+    if (c->spec().kind == PluginKind::behaviour) behaviours.push_back(c.get());
+  }
+  auto loop = ControlLoop::build(hardware, behaviours);
+  if (!loop) {
+    stop();
+    return Result::failure(loop.error());
+  }
+  loop_ = std::move(loop.value());
+  for (ManagedComponent* b : behaviours) b->set_layout(&loop_->layout());
+  configure_kind(PluginKind::vision);
+  configure_kind(PluginKind::learner);
+  configure_kind(PluginKind::behaviour);
+  if (!required_failures.empty()) {
+    stop();
+    return Result::failure(std::to_string(required_failures.size()) +
+                           " required component(s) failed");
+  }
+
+  loop_->attach(*executive_);
+  std::vector<std::string> warnings;
+  if (config_.lock_memory) lock_memory(warnings);
+  for (const std::string& w : executive_->start({config_.priority, config_.cpu})) {
+    warnings.push_back(w);
+  }
+  for (const std::string& w : warnings) log::warning(w);
+  started_ = true;
+
+  for (PluginKind kind :
+       {PluginKind::hardware, PluginKind::vision, PluginKind::learner, PluginKind::behaviour}) {
+    for (auto& c : components_) {
+      if (c->spec().kind != kind || c->state() != LifecycleState::inactive) continue;
+      Result r = bring_up(*c);
+      if (!r) {
+        log::error(r.message());
+        if (c->spec().required) required_failures.push_back(r.message());
+      }
+    }
+  }
+  if (!required_failures.empty()) {
+    stop();
+    return Result::failure(std::to_string(required_failures.size()) +
+                           " required component(s) failed to activate");
+  }
+  log::info("running: ", components_.size(), " component(s), period ",
+            static_cast<double>(config_.period_ns) / 1e6, " ms");
+  return Result::success();
+}
+
+void Daemon::poll() {
+  if (!loop_) return;
+  for (const Fault& f : loop_->take_faults()) {
+    ManagedComponent& mc = loop_->slot_component(f.slot);
+    switch (f.reason) {
+      case FaultReason::failed:
+        log::error(mc.name(), ": RT call failed; deactivated with its dependents");
+        mc.fail("an RT call returned error");
+        break;
+      case FaultReason::requested_deactivate: {
+        log::warning(mc.name(), ": asked to be deactivated");
+        Result r = mc.deactivate();
+        if (!r) log::error(r.message());
+        break;
+      }
+      case FaultReason::dependency: {
+        const std::string cause = loop_->slot_component(f.cause).name();
+        log::warning(mc.name(), ": deactivated because '", cause, "' stopped");
+        Result r = mc.deactivate();
+        if (!r) log::error(r.message());
+        if (std::find(deactivated_by_dependency_.begin(), deactivated_by_dependency_.end(),
+                      mc.name()) == deactivated_by_dependency_.end()) {
+          deactivated_by_dependency_.push_back(mc.name());
+        }
+        break;
+      }
+      case FaultReason::none: break;
+    }
+  }
+}
+
+Result Daemon::recover(const std::string& name) {
+  ManagedComponent* mc = component(name);
+  if (mc == nullptr) return Result::failure("no component named '" + name + "'");
+  poll();
+  if (mc->state() == LifecycleState::error) {
+    Result r = mc->recover();
+    if (!r) return r;
+  }
+  if (mc->state() == LifecycleState::unconfigured) {
+    Result r = mc->configure();
+    if (!r) return r;
+  }
+  if (auto slot = loop_->slot_of(name)) {
+    Result r = loop_->rebind(*slot);
+    if (!r) {
+      (void)mc->cleanup();
+      return Result::failure("component '" + name + "': " + r.message());
+    }
+  }
+  if (mc->state() == LifecycleState::inactive) {
+    Result r = bring_up(*mc);
+    if (!r) return r;
+  }
+  // Bring back what stopped because this one did.
+  std::vector<std::string> pending;
+  pending.swap(deactivated_by_dependency_);
+  for (const std::string& n : pending) {
+    ManagedComponent* d = component(n);
+    if (d == nullptr || d->state() != LifecycleState::inactive) continue;
+    std::string why;
+    if (!dependencies_active(*d, why)) {
+      deactivated_by_dependency_.push_back(n);
+      continue;
+    }
+    Result r = bring_up(*d);
+    if (!r) log::error(r.message());
+  }
+  log::info(name, ": recovered");
+  return Result::success();
+}
+
+void Daemon::recover_all() {
+  poll();
+  for (auto& c : components_) {
+    if (c->state() != LifecycleState::error) continue;
+    Result r = recover(c->name());
+    if (!r) log::error(r.message());
+  }
+}
+
+Result Daemon::reload(const std::string& name) {
+  ManagedComponent* mc = component(name);
+  if (mc == nullptr) return Result::failure("no component named '" + name + "'");
+  poll();
+  if (mc->state() == LifecycleState::active) {
+    // Dependents first: they must not run against a component being replaced.
+    if (auto slot = loop_->slot_of(name)) {
+      for (std::size_t d : loop_->dependents_of(*slot)) {
+        ManagedComponent& dep = loop_->slot_component(d);
+        if (dep.state() != LifecycleState::active) continue;
+        Result r = take_down(dep);
+        if (!r) return r;
+        deactivated_by_dependency_.push_back(dep.name());
+      }
+    }
+    Result r = take_down(*mc);
+    if (!r) return r;
+  }
+  if (mc->state() == LifecycleState::inactive) {
+    Result r = mc->cleanup();
+    if (!r) return r;
+  }
+  if (mc->state() == LifecycleState::error) {
+    Result r = mc->recover();
+    if (!r) log::warning(r.message());
+  }
+  // Drop the old instance before opening the file again, so that the new
+  // code is really loaded and not the still-mapped old object.
+  Result dropped = mc->replace(nullptr);
+  if (!dropped) return dropped;
+  auto file = find_plugin_file(mc->spec().plugin, plugin_path_);
+  if (!file) return Result::failure("component '" + name + "': " + file.error());
+  auto lib = PluginLibrary::open(file.value());
+  if (!lib) return Result::failure("component '" + name + "': " + lib.error());
+  if (lib.value()->info().kind != mc->spec().kind || lib.value()->info().name != mc->spec().plugin) {
+    return Result::failure("component '" + name + "': reloaded plugin is a different plugin");
+  }
+  auto created = lib.value()->create();
+  if (!created) return Result::failure("component '" + name + "': " + created.error());
+  Result r = mc->replace(std::move(created.value()));
+  if (!r) return r;
+  log::info(name, ": reloaded from ", file.value());
+  return recover(name);
+}
+
+void Daemon::stop() {
+  if (loop_) {
+    // Behaviours first, then hardware: nothing commands a device being shut.
+    for (std::size_t i = loop_->slot_count(); i-- > 0;) loop_->disable(i);
+    if (!loop_->quiesce(*executive_, timeout())) {
+      log::error("the RT thread did not complete a cycle in time during shutdown");
+    }
+  }
+  executive_->stop();
+  for (auto it = components_.rbegin(); it != components_.rend(); ++it) {
+    if ((*it)->state() != LifecycleState::finalized) {
+      (*it)->shutdown();
+      log::info((*it)->name(), ": finalized");
+    }
+  }
+  started_ = false;
+}
+
+std::string Daemon::stats_line() const {
+  const LatencySummary w = executive_->wake_latency().summary();
+  const LatencySummary x = executive_->cycle_time().summary();
+  std::ostringstream s;
+  s << "cycles " << executive_->cycles() << ", overruns " << executive_->overruns()
+    << ", wake latency us p50/p99/max " << w.p50_us << "/" << w.p99_us << "/" << w.max_us
+    << ", cycle us p50/p99/max " << x.p50_us << "/" << x.p99_us << "/" << x.max_us;
+  return s.str();
+}
+
+}  // namespace handeye

@@ -1,0 +1,69 @@
+// The host: loads the configured plugins, drives their lifecycles, builds the
+// control loop on the executive and recovers components at run time.
+//
+// Thread contract: one manager thread (the daemon's main thread) calls every
+// method; the executive's RT thread runs the control loop.
+#pragma once
+
+#include <chrono>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "config.hpp"
+#include "control_loop.hpp"
+#include "executive.hpp"
+#include "lifecycle.hpp"
+#include "plugin_loader.hpp"
+
+namespace handeye {
+
+class Daemon {
+ public:
+  Daemon(DaemonConfig config, std::vector<std::string> plugin_path);
+  ~Daemon();
+  Daemon(const Daemon&) = delete;
+  Daemon& operator=(const Daemon&) = delete;
+
+  /// Loads, configures and activates every component and starts the RT
+  /// thread. A failure of a required component fails start (after undoing
+  /// what was done); any other failure is logged and the daemon carries on.
+  Result start();
+  /// Manager duties: turns faults the RT side reported into lifecycle
+  /// transitions. Call regularly (the main loop does, every few ms).
+  void poll();
+  /// error -> cleanup -> configure -> activate, then reactivates components
+  /// that were deactivated because this one failed.
+  Result recover(const std::string& name);
+  /// Recovers every component in the error state (SIGHUP).
+  void recover_all();
+  /// Unloads and reloads the component's plugin from disk, and brings the
+  /// new instance up in the old one's place. Its joints must not change.
+  Result reload(const std::string& name);
+  /// Deactivates, stops the RT thread, cleans up, finalizes. Idempotent.
+  void stop();
+
+  const Executive& executive() const noexcept { return *executive_; }
+  ControlLoop* loop() noexcept { return loop_.get(); }
+  ManagedComponent* component(const std::string& name) noexcept;
+  /// One line of executive statistics for the log.
+  std::string stats_line() const;
+
+ private:
+  Result load(const ComponentSpec& spec);
+  Result bring_up(ManagedComponent& mc);
+  Result take_down(ManagedComponent& mc);
+  bool dependencies_active(const ManagedComponent& mc, std::string& why) const;
+  std::chrono::milliseconds timeout() const;
+
+  DaemonConfig config_;
+  std::vector<std::string> plugin_path_;
+  MonotonicClock clock_;
+  std::unique_ptr<Executive> executive_;
+  std::vector<std::unique_ptr<ManagedComponent>> components_;  // configuration order
+  std::unique_ptr<ControlLoop> loop_;
+  std::vector<std::string> deactivated_by_dependency_;
+  bool started_ = false;
+};
+
+}  // namespace handeye

@@ -1,0 +1,94 @@
+// The lifecycle of one component: unconfigured -> inactive -> active ->
+// finalized, plus error.
+//
+//   configure:  unconfigured -> inactive   (failure: stays unconfigured)
+//   activate:   inactive -> active         (failure: stays inactive)
+//   deactivate: active -> inactive
+//   cleanup:    inactive -> unconfigured
+//   recover:    error -> unconfigured      (runs on_cleanup)
+//   shutdown:   any -> finalized           (deactivates and cleans up first)
+//   fail:       active or inactive -> error (after an RT failure, or a
+//               callback that timed out or threw)
+//
+// Each callback runs on a worker thread under a timeout, never on the RT
+// thread. A callback that does not return in time leaves the component in
+// error; the component and its plugin are then kept alive for as long as that
+// callback runs (they are never destroyed under it).
+//
+// Thread contract: one manager thread drives a ManagedComponent; state() may
+// be read from any thread.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "handeye/component.hpp"
+#include "handeye/plugin.hpp"
+#include "plugin_loader.hpp"
+
+namespace handeye {
+
+enum class LifecycleState : int { unconfigured, inactive, active, finalized, error };
+const char* to_string(LifecycleState s) noexcept;
+
+/// A component's entry in the configuration.
+struct ComponentSpec {
+  std::string name;    ///< instance name, unique in the daemon
+  std::string plugin;  ///< plugin name: <plugin>.so on the search path
+  PluginKind kind = PluginKind::hardware;
+  bool required = true;
+  std::uint32_t every = 1;              ///< behaviours: run every N base periods
+  std::vector<std::string> depends_on;  ///< names of components it needs active
+  bool depends_on_given = false;        ///< false: the kind's default applies
+  Params params;
+  std::string where;  ///< "file:line" of the entry
+};
+
+class ManagedComponent {
+ public:
+  ManagedComponent(ComponentSpec spec, ComponentPtr component,
+                   std::chrono::milliseconds timeout);
+  ~ManagedComponent();
+  ManagedComponent(const ManagedComponent&) = delete;
+  ManagedComponent& operator=(const ManagedComponent&) = delete;
+
+  const std::string& name() const noexcept { return spec_.name; }
+  const ComponentSpec& spec() const noexcept { return spec_; }
+  LifecycleState state() const noexcept { return state_.load(std::memory_order_acquire); }
+  const std::string& last_error() const noexcept { return last_error_; }
+  Component* component() const noexcept { return component_.get(); }
+
+  /// Behaviours bind to this layout as part of configure.
+  void set_layout(const JointLayout* layout) noexcept { layout_ = layout; }
+
+  Result configure();
+  Result activate();
+  Result deactivate();
+  Result cleanup();
+  Result recover();
+  void shutdown();
+  /// Enters error after the component was stopped by the RT side (its
+  /// on_deactivate is run first, as for any deactivation).
+  void fail(const std::string& why);
+  /// Swaps in a new instance (plugin reload). @pre state is unconfigured.
+  Result replace(ComponentPtr component);
+
+ private:
+  Result run_bounded(const char* callback, std::function<Result(Component&)> fn);
+  Result wrong_state(const char* transition) const;
+
+  ComponentSpec spec_;
+  ComponentPtr component_;
+  std::chrono::milliseconds timeout_;
+  const JointLayout* layout_ = nullptr;
+  std::atomic<LifecycleState> state_{LifecycleState::unconfigured};
+  std::string last_error_;
+  bool hung_ = false;
+};
+
+}  // namespace handeye

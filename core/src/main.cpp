@@ -1,0 +1,232 @@
+// handeyed: the handeye real-time daemon.
+#include <signal.h>
+#include <systemd/sd-daemon.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "config.hpp"
+#include "daemon.hpp"
+#include "log.hpp"
+#include "plugin_loader.hpp"
+
+namespace {
+
+constexpr int kExitOk = 0;
+constexpr int kExitFailure = 1;
+constexpr int kExitUsage = 2;
+
+const char* const kUsage =
+    "usage: handeyed [--config FILE] [--plugin-path DIR[:DIR...]] [--log-level LEVEL]\n"
+    "       handeyed --check-config FILE\n"
+    "       handeyed --list-plugins [--plugin-path DIR[:DIR...]] [--config FILE]\n"
+    "       handeyed --version | --help\n"
+    "\n"
+    "Runs the handeye daemon in the foreground; logs to stderr. SIGINT or SIGTERM stop it\n"
+    "gracefully; SIGHUP recovers components that are in the error state.\n"
+    "LEVEL is error, warning, info or debug. The default configuration is " HANDEYE_SYSCONF_CONFIG
+    ".\n";
+
+std::string default_plugin_dir() {
+  std::error_code ec;
+  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) return HANDEYE_PLUGIN_SUBDIR;
+  return (exe.parent_path().parent_path() / HANDEYE_PLUGIN_SUBDIR).lexically_normal().string();
+}
+
+struct Options {
+  std::string config = HANDEYE_SYSCONF_CONFIG;
+  bool config_given = false;
+  std::string plugin_path;
+  std::string check_config;
+  bool list_plugins = false;
+  std::string log_level = "info";
+};
+
+int parse(int argc, char** argv, Options& o) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&](std::string& out) {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "handeyed: %s needs a value\n%s", a.c_str(), kUsage);
+        return false;
+      }
+      out = argv[++i];
+      return true;
+    };
+    if (a == "--config") {
+      if (!value(o.config)) return kExitUsage;
+      o.config_given = true;
+    } else if (a == "--plugin-path") {
+      if (!value(o.plugin_path)) return kExitUsage;
+    } else if (a == "--check-config") {
+      if (!value(o.check_config)) return kExitUsage;
+    } else if (a == "--list-plugins") {
+      o.list_plugins = true;
+    } else if (a == "--log-level") {
+      if (!value(o.log_level)) return kExitUsage;
+    } else if (a == "--version") {
+      std::printf("handeyed %s (plugin ABI %u.%u, SDK %s, %s, %s)\n", HANDEYE_VERSION,
+                  handeye::kAbiMajor, handeye::kAbiMinor, HANDEYE_SDK_HASH, HANDEYE_COMPILER_ID,
+                  HANDEYE_STDLIB_ID);
+      std::exit(kExitOk);
+    } else if (a == "--help" || a == "-h") {
+      std::fputs(kUsage, stdout);
+      std::exit(kExitOk);
+    } else {
+      std::fprintf(stderr, "handeyed: unknown argument '%s'\n%s", a.c_str(), kUsage);
+      return kExitUsage;
+    }
+  }
+  return -1;
+}
+
+std::vector<std::string> search_path(const Options& o, const handeye::DaemonConfig* cfg) {
+  if (!o.plugin_path.empty()) return handeye::split_search_path(o.plugin_path);
+  if (cfg != nullptr && !cfg->plugin_path.empty()) return cfg->plugin_path;
+  return {default_plugin_dir()};
+}
+
+int list_plugins(const Options& o) {
+  handeye::DaemonConfig cfg;
+  bool have_cfg = false;
+  if (o.config_given) {
+    auto c = handeye::load_config(o.config);
+    if (!c) {
+      std::fprintf(stderr, "%s\n", c.error().c_str());
+      return kExitUsage;
+    }
+    cfg = c.value();
+    have_cfg = true;
+  }
+  const auto path = search_path(o, have_cfg ? &cfg : nullptr);
+  std::printf("plugin search path:");
+  for (const auto& d : path) std::printf(" %s", d.c_str());
+  std::printf("\n");
+  int refused = 0;
+  for (const auto& e : handeye::scan_plugins(path)) {
+    if (e.accepted) {
+      std::printf("accepted  %-10s %-20s %-10s ABI %u.%u  %s\n", handeye::to_string(e.info.kind),
+                  e.info.name.c_str(), e.info.version.c_str(), e.info.abi_major,
+                  e.info.abi_minor, e.path.c_str());
+    } else {
+      ++refused;
+      std::printf("refused   %s\n", e.error.c_str());
+    }
+  }
+  return kExitOk;
+}
+
+// The watchdog is fed only while the RT cycle counter advances: a stalled RT
+// thread makes systemd restart the service.
+class Watchdog {
+ public:
+  Watchdog() {
+    std::uint64_t usec = 0;
+    if (sd_watchdog_enabled(0, &usec) > 0 && usec > 0) {
+      interval_ = std::chrono::microseconds(usec / 2);
+    }
+  }
+  void tick(std::uint64_t cycles) {
+    if (interval_.count() == 0) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_ < interval_) return;
+    last_ = now;
+    if (cycles != last_cycles_) {
+      sd_notify(0, "WATCHDOG=1");
+      last_cycles_ = cycles;
+    } else {
+      handeye::log::error("RT cycle counter stalled at ", cycles, ": watchdog not fed");
+    }
+  }
+
+ private:
+  std::chrono::microseconds interval_{0};
+  std::chrono::steady_clock::time_point last_{};
+  std::uint64_t last_cycles_ = ~0ull;
+};
+
+int run(const Options& o) {
+  auto cfg = handeye::load_config(o.config);
+  if (!cfg) {
+    std::fprintf(stderr, "%s\n", cfg.error().c_str());
+    return kExitUsage;
+  }
+  // Signals are taken synchronously by the main thread; every thread the
+  // daemon starts inherits the mask, so none is interrupted by them.
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGTERM);
+  sigaddset(&set, SIGHUP);
+  pthread_sigmask(SIG_BLOCK, &set, nullptr);
+
+  handeye::Daemon daemon(cfg.value(), search_path(o, &cfg.value()));
+  handeye::Result started = daemon.start();
+  if (!started) {
+    handeye::log::error("not started: ", started.message());
+    return kExitFailure;
+  }
+  sd_notify(0, "READY=1\nSTATUS=running");
+
+  Watchdog watchdog;
+  const double stats_period = cfg.value().stats_period_s;
+  auto next_stats = std::chrono::steady_clock::now() +
+                    std::chrono::milliseconds(static_cast<long>(stats_period * 1000));
+  for (;;) {
+    timespec wait{0, 20'000'000};
+    siginfo_t info{};
+    const int sig = sigtimedwait(&set, &info, &wait);
+    if (sig == SIGINT || sig == SIGTERM) {
+      handeye::log::info("signal ", strsignal(sig), ": stopping");
+      break;
+    }
+    if (sig == SIGHUP) {
+      handeye::log::info("SIGHUP: recovering components in error");
+      daemon.recover_all();
+    }
+    daemon.poll();
+    watchdog.tick(daemon.executive().cycles());
+    if (stats_period > 0 && std::chrono::steady_clock::now() >= next_stats) {
+      handeye::log::info(daemon.stats_line());
+      next_stats += std::chrono::milliseconds(static_cast<long>(stats_period * 1000));
+    }
+  }
+  sd_notify(0, "STOPPING=1");
+  daemon.stop();
+  handeye::log::info("stopped: ", daemon.stats_line());
+  return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  if (int rc = parse(argc, argv, o); rc >= 0) return rc;
+  if (o.log_level == "error") handeye::log::set_threshold(handeye::log::Level::error);
+  else if (o.log_level == "warning") handeye::log::set_threshold(handeye::log::Level::warning);
+  else if (o.log_level == "info") handeye::log::set_threshold(handeye::log::Level::info);
+  else if (o.log_level == "debug") handeye::log::set_threshold(handeye::log::Level::debug);
+  else {
+    std::fprintf(stderr, "handeyed: --log-level: '%s' is not error, warning, info or debug\n",
+                 o.log_level.c_str());
+    return kExitUsage;
+  }
+  if (!o.check_config.empty()) {
+    auto cfg = handeye::load_config(o.check_config);
+    if (!cfg) {
+      std::fprintf(stderr, "%s\n", cfg.error().c_str());
+      return kExitUsage;
+    }
+    std::printf("%s: ok (%zu components)\n", o.check_config.c_str(), cfg.value().components.size());
+    return kExitOk;
+  }
+  if (o.list_plugins) return list_plugins(o);
+  return run(o);
+}

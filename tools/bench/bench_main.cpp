@@ -1,0 +1,26 @@
+// handeye-bench: measurements of the parts of handeye, printed as JSON for
+// comparison with reference tools run in the same script.
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "bench.hpp"
+
+int main(int argc, char** argv) {
+  const char* usage =
+      "usage: handeye-bench SUBCOMMAND [options]\n"
+      "  executive [--seconds N] [--period-us P] [--priority P] [--cpu C] [--json]\n";
+  if (argc < 2) {
+    std::fputs(usage, stderr);
+    return 2;
+  }
+  const std::string sub = argv[1];
+  std::vector<std::string> args(argv + 2, argv + argc);
+  if (sub == "executive") return handeye::bench::executive(args);
+  if (sub == "--help" || sub == "-h") {
+    std::fputs(usage, stdout);
+    return 0;
+  }
+  std::fprintf(stderr, "handeye-bench: unknown subcommand '%s'\n%s", sub.c_str(), usage);
+  return 2;
+}
