@@ -1,1 +1,52 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
 
+set(HANDEYE_TEST_PLUGIN_DIR "${CMAKE_BINARY_DIR}/tests/plugins")
+add_subdirectory(test_plugins)
+
+add_library(handeye_test_support STATIC support/test_paths.cpp support/child_process.cpp)
+target_include_directories(handeye_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(handeye_test_support PUBLIC handeye_core GTest::gtest)
+target_compile_definitions(handeye_test_support PUBLIC
+  HANDEYE_TEST_PLUGIN_DIR="${HANDEYE_TEST_PLUGIN_DIR}"
+  HANDEYE_PLUGIN_DIR="${HANDEYE_PLUGIN_OUTPUT_DIRECTORY}"
+  HANDEYE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+  HANDEYE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# handeye_add_test(<name> <sources>... [LIBS <libs>...])
+function(handeye_add_test name)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
+  target_link_libraries(${name} PRIVATE handeye_test_support GTest::gtest_main ${ARG_LIBS})
+  target_compile_options(${name} PRIVATE ${HANDEYE_WARNINGS})
+  add_dependencies(${name} handeye_test_plugins mock_hardware hold handeyed)
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 30
+    PROPERTIES TIMEOUT 120)
+endfunction()
+
+handeye_add_test(channel_test core/channel_test.cpp)
+handeye_add_test(histogram_test core/histogram_test.cpp)
+handeye_add_test(params_test core/params_test.cpp)
+handeye_add_test(config_test core/config_test.cpp)
+handeye_add_test(plugin_loader_test core/plugin_loader_test.cpp)
+handeye_add_test(lifecycle_test core/lifecycle_test.cpp)
+handeye_add_test(executive_test core/executive_test.cpp)
+handeye_add_test(control_loop_test core/control_loop_test.cpp)
+handeye_add_test(daemon_test core/daemon_test.cpp)
+handeye_add_test(handeyed_test core/handeyed_test.cpp)
+handeye_add_test(mock_hardware_test plugins/hardware/mock/mock_hardware_test.cpp)
+handeye_add_test(hold_test plugins/behaviour/hold/hold_test.cpp)
+# The allocation guard interposes malloc for the whole test binary, which a
+# sanitizer build does itself.
+if(NOT HANDEYE_SANITIZE)
+  handeye_add_test(rt_path_test core/rt_path_test.cpp support/alloc_counter.cpp)
+endif()
+
+# Out-of-tree plugin against the installed SDK.
+add_test(NAME sdk_out_of_tree
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sdk/out_of_tree_test.sh
+          ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/sdk/example_plugin ${CMAKE_COMMAND})
+set_tests_properties(sdk_out_of_tree PROPERTIES TIMEOUT 300)
+# Only handeye_plugin_entry is exported by the shipped plugins.
+add_test(NAME plugin_exports
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/support/check_exports.sh ${HANDEYE_PLUGIN_OUTPUT_DIRECTORY})

@@ -176,6 +176,7 @@ void check_components(Checker& c, const YAML::Node& list, DaemonConfig& cfg) {
     return;
   }
   std::set<std::string> names;
+  std::vector<std::string> paths;  // each component's key path, for later messages
   for (std::size_t i = 0; i < list.size(); ++i) {
     const YAML::Node n = list[i];
     const std::string path = "components[" + std::to_string(i) + "]";
@@ -227,15 +228,16 @@ void check_components(Checker& c, const YAML::Node& list, DaemonConfig& cfg) {
       }
     }
     cfg.components.push_back(std::move(spec));
+    paths.push_back(cpath);
   }
   // Dependencies name configured components, and no component needs itself.
   for (std::size_t i = 0; i < cfg.components.size(); ++i) {
     const ComponentSpec& s = cfg.components[i];
     for (const std::string& d : s.depends_on) {
       if (d == s.name) {
-        c.error_at(s.where, "components." + s.name + ".depends_on", "a component cannot depend on itself");
+        c.error_at(s.where, paths[i] + ".depends_on", "a component cannot depend on itself");
       } else if (names.count(d) == 0) {
-        c.error_at(s.where, "components." + s.name + ".depends_on",
+        c.error_at(s.where, paths[i] + ".depends_on",
                    "'" + d + "' is not a configured component");
       }
     }

@@ -274,11 +274,12 @@ void ControlLoop::update(std::size_t si, const CycleContext& ctx) noexcept {
 
 void ControlLoop::write(const CycleContext& ctx) noexcept {
   const bool estop = estop_.load(std::memory_order_acquire);
-  if (estop && !estop_applied_) {
-    // Cancel whatever was asked for: hold the last command.
+  if (estop) {
+    // Whatever was asked for before or during the e-stop is cancelled: every
+    // joint holds its last command, and stays there after the release until
+    // a behaviour asks anew.
     for (std::size_t j = 0; j < target_.size(); ++j) target_[j] = command_[j];
   }
-  estop_applied_ = estop;
   const double dt = static_cast<double>(ctx.period_ns) * 1e-9;
   std::uint64_t pos_clamps = 0, vel_clamps = 0;
   for (std::size_t si : hardware_slots_) {

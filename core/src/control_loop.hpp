@@ -118,7 +118,6 @@ class ControlLoop {
   std::vector<double> min_, max_, max_velocity_;
 
   std::atomic<bool> estop_{false};
-  bool estop_applied_ = false;  // RT-private
   std::atomic<std::uint64_t> position_clamps_{0}, velocity_clamps_{0};
 };
 

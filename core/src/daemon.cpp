@@ -46,6 +46,7 @@ Result Daemon::load(const ComponentSpec& spec) {
   if (!component) return Result::failure(who + component.error());
   components_.push_back(
       std::make_unique<ManagedComponent>(spec, std::move(component.value()), timeout()));
+  components_.back()->set_plugin(info);
   log::info("loaded ", spec.name, ": ", to_string(info.kind), " plugin ", info.name, " ",
             info.version, " from ", info.path);
   return Result::success();
@@ -293,7 +294,9 @@ Result Daemon::reload(const std::string& name) {
   if (!created) return Result::failure("component '" + name + "': " + created.error());
   Result r = mc->replace(std::move(created.value()));
   if (!r) return r;
-  log::info(name, ": reloaded from ", file.value());
+  mc->set_plugin(lib.value()->info());
+  log::info(name, ": reloaded ", mc->plugin().name, " ", mc->plugin().version, " from ",
+            file.value());
   return recover(name);
 }
 

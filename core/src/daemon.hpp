@@ -6,6 +6,7 @@
 #pragma once
 
 #include <chrono>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -42,6 +43,11 @@ class Daemon {
   Result reload(const std::string& name);
   /// Deactivates, stops the RT thread, cleans up, finalizes. Idempotent.
   void stop();
+  /// Called on the RT thread before its first cycle and after its last
+  /// (instrumentation and tests). @pre before start().
+  void set_rt_thread_hooks(std::function<void()> on_start, std::function<void()> on_stop) {
+    executive_->set_thread_hooks(std::move(on_start), std::move(on_stop));
+  }
 
   const Executive& executive() const noexcept { return *executive_; }
   ControlLoop* loop() noexcept { return loop_.get(); }

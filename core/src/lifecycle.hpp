@@ -62,6 +62,9 @@ class ManagedComponent {
   LifecycleState state() const noexcept { return state_.load(std::memory_order_acquire); }
   const std::string& last_error() const noexcept { return last_error_; }
   Component* component() const noexcept { return component_.get(); }
+  /// The plugin the component was created from.
+  const PluginInfo& plugin() const noexcept { return plugin_; }
+  void set_plugin(PluginInfo info) { plugin_ = std::move(info); }
 
   /// Behaviours bind to this layout as part of configure.
   void set_layout(const JointLayout* layout) noexcept { layout_ = layout; }
@@ -84,6 +87,7 @@ class ManagedComponent {
 
   ComponentSpec spec_;
   ComponentPtr component_;
+  PluginInfo plugin_;
   std::chrono::milliseconds timeout_;
   const JointLayout* layout_ = nullptr;
   std::atomic<LifecycleState> state_{LifecycleState::unconfigured};

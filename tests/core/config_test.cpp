@@ -1,0 +1,123 @@
+#include "config.hpp"
+
+#include <gtest/gtest.h>
+
+#include "support/test_paths.hpp"
+
+namespace handeye {
+namespace {
+
+std::string errors_of(const std::string& text) {
+  auto c = parse_config(text, "h.yaml");
+  EXPECT_FALSE(c.ok()) << "expected a configuration error";
+  return c.ok() ? std::string() : c.error();
+}
+
+TEST(Config, ShippedConfigurationIsValid) {
+  auto c = load_config(test::source_dir() + "/etc/handeyed.yaml");
+  ASSERT_TRUE(c.ok()) << c.error();
+  EXPECT_EQ(c.value().period_ns, 1'000'000);
+  ASSERT_EQ(c.value().components.size(), 3u);
+  EXPECT_EQ(c.value().components[0].name, "arm");
+  EXPECT_EQ(c.value().components[0].kind, PluginKind::hardware);
+  EXPECT_EQ(c.value().components[2].kind, PluginKind::behaviour);
+}
+
+TEST(Config, ReadsEveryField) {
+  auto c = parse_config(R"(daemon:
+  plugin_path: [/opt/a, rel]
+  transition_timeout_s: 2.5
+executive:
+  period_s: 0.002
+  priority: 70
+  cpu: 1
+  lock_memory: true
+components:
+  - name: arm
+    plugin: mock_hardware
+    kind: hardware
+    required: false
+    params:
+      joints: [a, b]
+      gains: {p: 2.0, d: 0.1}
+  - name: reach
+    plugin: hold
+    kind: behaviour
+    every: 4
+    depends_on: [arm]
+)",
+                        "/etc/handeye/h.yaml");
+  ASSERT_TRUE(c.ok()) << c.error();
+  const DaemonConfig& d = c.value();
+  EXPECT_EQ(d.plugin_path, (std::vector<std::string>{"/opt/a", "/etc/handeye/rel"}));
+  EXPECT_DOUBLE_EQ(d.transition_timeout_s, 2.5);
+  EXPECT_EQ(d.period_ns, 2'000'000);
+  EXPECT_EQ(d.priority, 70);
+  EXPECT_EQ(d.cpu, 1);
+  EXPECT_TRUE(d.lock_memory);
+  EXPECT_FALSE(d.components[0].required);
+  EXPECT_EQ(d.components[1].every, 4u);
+  EXPECT_TRUE(d.components[1].depends_on_given);
+  EXPECT_EQ(d.components[1].depends_on, (std::vector<std::string>{"arm"}));
+  Params p = d.components[0].params;
+  EXPECT_DOUBLE_EQ(p.number("gains.p", 0), 2.0);
+  EXPECT_DOUBLE_EQ(p.number("gains.d", 0), 0.1);
+  EXPECT_EQ(p.strings("joints", {}).size(), 2u);
+  EXPECT_EQ(p.entries()[0].where, "/etc/handeye/h.yaml:15");
+}
+
+TEST(Config, UnknownKeyWithLine) {
+  EXPECT_EQ(errors_of("executive:\n  period_s: 0.001\n  prioritee: 80\n"),
+            "h.yaml:3: executive.prioritee: unknown key");
+}
+
+TEST(Config, WrongTypeWithLine) {
+  EXPECT_EQ(errors_of("executive:\n  priority: high\n"),
+            "h.yaml:2: executive.priority: expected a whole number, got 'high'");
+  EXPECT_EQ(errors_of("executive:\n  lock_memory: 1\n"),
+            "h.yaml:2: executive.lock_memory: expected true or false");
+}
+
+TEST(Config, OutOfRangeWithLine) {
+  EXPECT_EQ(errors_of("\n\nexecutive:\n  period_s: 5\n"),
+            "h.yaml:4: executive.period_s: must be in [1e-05, 1], got 5");
+  EXPECT_EQ(errors_of("executive:\n  priority: 120\n"),
+            "h.yaml:2: executive.priority: must be in [0, 99], got 120");
+}
+
+TEST(Config, ComponentErrors) {
+  const std::string e = errors_of(R"(components:
+  - name: arm
+    plugin: mock_hardware
+    kind: actuator
+  - name: arm
+    plugin: ../../evil
+    kind: hardware
+  - plugin: hold
+    kind: behaviour
+    every: 0
+    depends_on: [nothing]
+)");
+  EXPECT_NE(e.find("h.yaml:4: components.arm.kind: 'actuator' is not one of"), std::string::npos) << e;
+  EXPECT_NE(e.find("h.yaml:5: components[1].name: 'arm' is used twice"), std::string::npos) << e;
+  EXPECT_NE(e.find("h.yaml:6: components.arm.plugin: '../../evil' is not a plugin name"), std::string::npos) << e;
+  EXPECT_NE(e.find("h.yaml:8: components[2].name: missing"), std::string::npos) << e;
+  EXPECT_NE(e.find("h.yaml:10: components[2].every: must be in [1, 1000], got 0"), std::string::npos) << e;
+  EXPECT_NE(e.find("h.yaml:8: components[2].depends_on: 'nothing' is not a configured component"), std::string::npos) << e;
+}
+
+TEST(Config, SyntaxErrorWithLine) {
+  const std::string e = errors_of("executive:\n  period_s: [0.001\n  priority: 2\n");
+  EXPECT_EQ(e.rfind("h.yaml:", 0), 0u) << e;
+  EXPECT_NE(e.find(": syntax: "), std::string::npos) << e;
+}
+
+TEST(Config, EmptyAndUnreadable) {
+  EXPECT_EQ(errors_of(""), "h.yaml:1: the configuration is empty");
+  auto c = load_config("/nonexistent/h.yaml");
+  ASSERT_FALSE(c.ok());
+  EXPECT_EQ(c.error(), "/nonexistent/h.yaml: cannot be read");
+}
+
+}  // namespace
+}  // namespace handeye

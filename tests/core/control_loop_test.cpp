@@ -1,0 +1,327 @@
+#include "control_loop.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+namespace handeye {
+namespace {
+
+class FakeClock final : public Clock {
+ public:
+  std::int64_t now_ns() noexcept override { return t; }
+  void sleep_until(std::int64_t d) noexcept override { t = std::max(t, d); }
+  std::int64_t t = 0;
+};
+
+// Two joints, limits [-1, 1], 10 rad/s; records every write.
+class FakeArm final : public Hardware {
+ public:
+  explicit FakeArm(std::string prefix) {
+    joints_ = {{prefix + "0", -1.0, 1.0, 10.0}, {prefix + "1", -1.0, 1.0, 10.0}};
+  }
+  Result on_configure(Params&) override { return Result::success(); }
+  std::span<const JointInfo> joints() const noexcept override { return joints_; }
+  ReturnType read(const CycleContext&, std::span<JointState> s) noexcept override {
+    ++reads;
+    if (fail_read_at == reads) return ReturnType::error;
+    for (std::size_t i = 0; i < s.size(); ++i) s[i].position = position[i];
+    return ReturnType::ok;
+  }
+  ReturnType write(const CycleContext& ctx, std::span<const double> t) noexcept override {
+    for (std::size_t i = 0; i < t.size(); ++i) position[i] = t[i];
+    writes.push_back({ctx.cycle, t[0], t[1]});
+    return ReturnType::ok;
+  }
+  struct Write {
+    std::uint64_t cycle;
+    double j0, j1;
+  };
+  std::vector<Write> writes;
+  double position[2] = {0.3, -0.2};
+  int reads = 0;
+  int fail_read_at = -1;
+
+ private:
+  std::vector<JointInfo> joints_;
+};
+
+// Asks every joint for `goal` (NaN: leave the targets alone).
+class Goal final : public Behaviour {
+ public:
+  Result on_configure(Params&) override { return Result::success(); }
+  Result bind(const JointLayout& l) override {
+    n = l.size();
+    return Result::success();
+  }
+  void reseed(std::span<const JointState> m) noexcept override {
+    ++reseeds;
+    seeded_from = m[0].position;
+  }
+  ReturnType update(const CycleContext& ctx, std::span<const JointState>,
+                    std::span<double> target) noexcept override {
+    ++updates;
+    last_cycle = ctx.cycle;
+    if (!std::isnan(goal)) {
+      for (double& t : target) t = goal;
+    }
+    if (fail_at == updates) return ReturnType::error;
+    return ReturnType::ok;
+  }
+  std::size_t n = 0;
+  double goal = std::numeric_limits<double>::quiet_NaN();
+  int reseeds = 0, updates = 0, fail_at = -1;
+  std::uint64_t last_cycle = 0;
+  double seeded_from = 0;
+};
+
+struct Rig {
+  FakeClock clock;
+  Executive exec{1'000'000, clock};
+  std::shared_ptr<FakeArm> arm = std::make_shared<FakeArm>("a");
+  std::shared_ptr<FakeArm> head = std::make_shared<FakeArm>("h");
+  std::shared_ptr<Goal> goal = std::make_shared<Goal>();
+  std::shared_ptr<Goal> head_goal = std::make_shared<Goal>();
+  std::vector<std::unique_ptr<ManagedComponent>> mcs;
+  std::unique_ptr<ControlLoop> loop;
+
+  ManagedComponent* add(const std::string& name, ComponentPtr c, PluginKind kind,
+                        std::vector<std::string> deps = {}, bool deps_given = false,
+                        std::uint32_t every = 1) {
+    ComponentSpec s;
+    s.name = name;
+    s.kind = kind;
+    s.every = every;
+    s.depends_on = std::move(deps);
+    s.depends_on_given = deps_given;
+    mcs.push_back(std::make_unique<ManagedComponent>(s, std::move(c), std::chrono::seconds(5)));
+    return mcs.back().get();
+  }
+
+  explicit Rig(std::uint32_t goal_every = 1) {
+    auto* a = add("arm", arm, PluginKind::hardware);
+    auto* h = add("head", head, PluginKind::hardware);
+    auto* g = add("goal", goal, PluginKind::behaviour, {}, false, goal_every);
+    auto* hg = add("head_goal", head_goal, PluginKind::behaviour, {"head"}, true);
+    EXPECT_TRUE(a->configure().ok());
+    EXPECT_TRUE(h->configure().ok());
+    auto built = ControlLoop::build({a, h}, {g, hg});
+    EXPECT_TRUE(built.ok());
+    loop = std::move(built.value());
+    g->set_layout(&loop->layout());
+    hg->set_layout(&loop->layout());
+    EXPECT_TRUE(g->configure().ok());
+    EXPECT_TRUE(hg->configure().ok());
+    loop->attach(exec);
+  }
+  void activate(const std::string& name) {
+    auto slot = loop->slot_of(name);
+    ASSERT_TRUE(slot.has_value());
+    ASSERT_TRUE(loop->slot_component(*slot).activate().ok());
+    loop->enable(*slot);
+  }
+  void activate_all() {
+    for (const char* n : {"arm", "head", "goal", "head_goal"}) activate(n);
+  }
+};
+
+TEST(ControlLoop, LayoutConcatenatesHardwareJoints) {
+  Rig r;
+  ASSERT_EQ(r.loop->layout().size(), 4u);
+  EXPECT_EQ(r.loop->layout().joints()[2].name, "h0");
+  EXPECT_EQ(r.loop->layout().index_of("a1"), 1u);
+  EXPECT_FALSE(r.loop->layout().index_of("x").has_value());
+}
+
+TEST(ControlLoop, NothingReachesHardwareUnlessActive) {
+  Rig r;
+  r.exec.run_cycles(5);
+  EXPECT_EQ(r.arm->reads, 0);
+  EXPECT_TRUE(r.arm->writes.empty());
+  r.activate("arm");
+  r.exec.run_cycles(1);
+  EXPECT_EQ(r.arm->writes.size(), 1u);
+  EXPECT_TRUE(r.head->writes.empty());
+}
+
+TEST(ControlLoop, FirstCommandIsTheMeasuredPosition) {
+  Rig r;
+  r.activate("arm");
+  r.exec.run_cycles(1);
+  ASSERT_EQ(r.arm->writes.size(), 1u);
+  EXPECT_DOUBLE_EQ(r.arm->writes[0].j0, 0.3);
+  EXPECT_DOUBLE_EQ(r.arm->writes[0].j1, -0.2);
+}
+
+TEST(ControlLoop, ReactivationReseedsFromMeasuredStateWithoutAJump) {
+  Rig r;
+  r.activate_all();
+  r.goal->goal = 0.5;
+  r.exec.run_cycles(100);
+  EXPECT_DOUBLE_EQ(r.arm->position[0], 0.5);
+  // Deactivate the arm; while it is off, the joint is moved by hand.
+  auto slot = *r.loop->slot_of("arm");
+  r.loop->disable(slot);
+  ASSERT_TRUE(r.loop->slot_component(slot).deactivate().ok());
+  r.exec.run_cycles(3);
+  r.arm->position[0] = -0.4;
+  r.arm->position[1] = 0.1;
+  r.goal->goal = std::numeric_limits<double>::quiet_NaN();  // the behaviour asks nothing
+  const std::size_t before = r.arm->writes.size();
+  r.activate("arm");
+  r.exec.run_cycles(1);
+  ASSERT_EQ(r.arm->writes.size(), before + 1);
+  EXPECT_DOUBLE_EQ(r.arm->writes.back().j0, -0.4) << "the old target (0.5) must not come back";
+  EXPECT_DOUBLE_EQ(r.arm->writes.back().j1, 0.1);
+}
+
+TEST(ControlLoop, BehaviourIsReseededOnEveryActivation) {
+  Rig r;
+  r.activate_all();
+  r.exec.run_cycles(2);
+  EXPECT_EQ(r.goal->reseeds, 1);
+  EXPECT_DOUBLE_EQ(r.goal->seeded_from, 0.3);
+  auto slot = *r.loop->slot_of("goal");
+  r.loop->disable(slot);
+  r.exec.run_cycles(2);
+  r.loop->enable(slot);
+  r.exec.run_cycles(2);
+  EXPECT_EQ(r.goal->reseeds, 2);
+}
+
+TEST(ControlLoop, FailureDisablesComponentAndDependentsInTheSameCycle) {
+  Rig r;
+  r.activate_all();
+  r.exec.run_cycles(10);
+  const int goal_updates = r.goal->updates;
+  const std::size_t arm_writes = r.arm->writes.size();
+  r.arm->fail_read_at = r.arm->reads + 1;
+  r.exec.run_cycles(1);  // the failing cycle
+  EXPECT_EQ(r.goal->updates, goal_updates) << "a dependent must not run in the failing cycle";
+  EXPECT_EQ(r.arm->writes.size(), arm_writes) << "no write to a failed device";
+  EXPECT_FALSE(r.loop->enabled(*r.loop->slot_of("arm")));
+  EXPECT_FALSE(r.loop->enabled(*r.loop->slot_of("goal")));
+  EXPECT_TRUE(r.loop->enabled(*r.loop->slot_of("head"))) << "the head does not depend on the arm";
+  EXPECT_TRUE(r.loop->enabled(*r.loop->slot_of("head_goal")))
+      << "head_goal depends only on the head";
+  const auto faults = r.loop->take_faults();
+  ASSERT_EQ(faults.size(), 2u);
+  EXPECT_EQ(faults[0].slot, *r.loop->slot_of("arm"));
+  EXPECT_EQ(faults[0].reason, FaultReason::failed);
+  EXPECT_EQ(faults[1].slot, *r.loop->slot_of("goal"));
+  EXPECT_EQ(faults[1].reason, FaultReason::dependency);
+  EXPECT_EQ(faults[1].cause, *r.loop->slot_of("arm"));
+  EXPECT_TRUE(r.loop->take_faults().empty());
+  const std::size_t head_writes = r.head->writes.size();
+  r.exec.run_cycles(5);
+  EXPECT_EQ(r.arm->writes.size(), arm_writes);
+  EXPECT_EQ(r.head->writes.size(), head_writes + 5);
+}
+
+TEST(ControlLoop, BehaviourFailureStopsOnlyIt) {
+  Rig r;
+  r.activate_all();
+  r.goal->fail_at = 3;
+  r.exec.run_cycles(5);
+  EXPECT_FALSE(r.loop->enabled(*r.loop->slot_of("goal")));
+  EXPECT_TRUE(r.loop->enabled(*r.loop->slot_of("arm")));
+  EXPECT_EQ(r.goal->updates, 3);
+  const auto faults = r.loop->take_faults();
+  ASSERT_EQ(faults.size(), 1u);
+  EXPECT_EQ(faults[0].reason, FaultReason::failed);
+}
+
+TEST(ControlLoop, LimiterHoldsPositionAndVelocityLimits) {
+  Rig r;
+  r.activate_all();
+  r.goal->goal = 5.0;  // beyond the +1 limit
+  r.exec.run_cycles(1);
+  // 10 rad/s at 1 ms: at most 0.01 rad per cycle from 0.3.
+  EXPECT_NEAR(r.arm->writes.back().j0, 0.31, 1e-12);
+  r.exec.run_cycles(200);
+  EXPECT_DOUBLE_EQ(r.arm->writes.back().j0, 1.0);
+  EXPECT_GT(r.loop->position_clamps(), 0u);
+  EXPECT_GT(r.loop->velocity_clamps(), 0u);
+  for (const auto& w : r.arm->writes) {
+    EXPECT_LE(w.j0, 1.0);
+    EXPECT_GE(w.j1, -1.0);
+  }
+}
+
+TEST(ControlLoop, NanTargetHoldsTheLastCommand) {
+  // A behaviour that writes NaN into the targets.
+  class NanWriter final : public Behaviour {
+   public:
+    Result on_configure(Params&) override { return Result::success(); }
+    Result bind(const JointLayout&) override { return Result::success(); }
+    void reseed(std::span<const JointState>) noexcept override {}
+    ReturnType update(const CycleContext&, std::span<const JointState>,
+                      std::span<double> t) noexcept override {
+      t[0] = std::nan("");
+      return ReturnType::ok;
+    }
+  };
+  FakeClock clock;
+  Executive exec(1'000'000, clock);
+  auto arm = std::make_shared<FakeArm>("a");
+  ComponentSpec hs, bs;
+  hs.name = "arm";
+  bs.name = "nan";
+  bs.kind = PluginKind::behaviour;
+  ManagedComponent ha(hs, arm, std::chrono::seconds(1));
+  ManagedComponent nb(bs, std::make_shared<NanWriter>(), std::chrono::seconds(1));
+  ASSERT_TRUE(ha.configure().ok());
+  auto built = ControlLoop::build({&ha}, {&nb});
+  ASSERT_TRUE(built.ok());
+  auto& loop = *built.value();
+  nb.set_layout(&loop.layout());
+  ASSERT_TRUE(nb.configure().ok());
+  loop.attach(exec);
+  loop.enable(0);
+  loop.enable(1);
+  exec.run_cycles(3);
+  ASSERT_EQ(arm->writes.size(), 3u);
+  EXPECT_DOUBLE_EQ(arm->writes.back().j0, 0.3) << "a NaN target holds the last command";
+}
+
+TEST(ControlLoop, EstopHoldsAndCancelsTargets) {
+  Rig r;
+  r.activate_all();
+  r.goal->goal = 0.9;
+  r.exec.run_cycles(10);
+  const double held = r.arm->writes.back().j0;
+  r.loop->estop(true);
+  r.exec.run_cycles(20);
+  EXPECT_DOUBLE_EQ(r.arm->writes.back().j0, held) << "nothing moves while e-stopped";
+  r.goal->goal = std::nan("");
+  r.loop->estop(false);
+  r.exec.run_cycles(5);
+  EXPECT_DOUBLE_EQ(r.arm->writes.back().j0, held)
+      << "the target from before the e-stop is cancelled, not resumed";
+}
+
+TEST(ControlLoop, BehaviourRunsAtItsRate) {
+  Rig r(4);
+  r.activate_all();
+  r.exec.run_cycles(20);
+  EXPECT_EQ(r.goal->updates, 5);
+  EXPECT_EQ(r.head_goal->updates, 20);
+}
+
+TEST(ControlLoop, DuplicateJointNamesAreRefused) {
+  auto a = std::make_shared<FakeArm>("x");
+  auto b = std::make_shared<FakeArm>("x");
+  ComponentSpec s1, s2;
+  s1.name = "a";
+  s2.name = "b";
+  ManagedComponent ma(s1, a, std::chrono::seconds(1)), mb(s2, b, std::chrono::seconds(1));
+  ASSERT_TRUE(ma.configure().ok());
+  ASSERT_TRUE(mb.configure().ok());
+  auto built = ControlLoop::build({&ma, &mb}, {});
+  ASSERT_FALSE(built.ok());
+  EXPECT_EQ(built.error(), "joint 'x0' of component 'b' is provided twice");
+}
+
+}  // namespace
+}  // namespace handeye

@@ -1,0 +1,167 @@
+// The real daemon binary: configuration errors, plugin listing, systemd
+// notification, signal-driven shutdown, recovery on SIGHUP and the watchdog.
+#include <signal.h>
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <thread>
+
+#include "support/child_process.hpp"
+#include "support/test_paths.hpp"
+
+namespace handeye {
+namespace {
+
+using namespace std::chrono_literals;
+
+std::string daemon_path() { return test::bin_dir() + "/handeyed"; }
+
+std::string write_config(const std::string& dir, const std::string& arm_extra,
+                         const std::string& extra_components = "") {
+  return test::write_file(dir, "handeyed.yaml",
+                          "daemon:\n  plugin_path: [" + test::plugin_dir() + ", " +
+                              test::test_plugin_dir() +
+                              "]\n  stats_period_s: 0.5\n"
+                              "executive:\n  period_s: 0.001\n  priority: 0\n"
+                              "components:\n"
+                              "  - name: arm\n    plugin: mock_hardware\n    kind: hardware\n"
+                              "    params:\n      joints: [J1]\n      min_position: [-1]\n"
+                              "      max_position: [1]\n      max_velocity: [1]\n" +
+                              arm_extra +
+                              "  - name: hold\n    plugin: hold\n    kind: behaviour\n" +
+                              extra_components);
+}
+
+bool wait_for_text(const std::string& path, const std::string& needle,
+                   std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (test::read_file(path).find(needle) != std::string::npos) return true;
+    std::this_thread::sleep_for(10ms);
+  }
+  return false;
+}
+
+TEST(Handeyed, CheckConfigReportsFileLineKeyAndExits2) {
+  const std::string dir = test::temp_dir("check");
+  const std::string bad =
+      test::write_file(dir, "bad.yaml", "executive:\n  period_s: 0.001\n  priorty: 80\n");
+  std::string out;
+  EXPECT_EQ(test::run_command({daemon_path(), "--check-config", bad}, out), 2);
+  EXPECT_NE(out.find(bad + ":3: executive.priorty: unknown key"), std::string::npos) << out;
+
+  EXPECT_EQ(test::run_command({daemon_path(), "--check-config",
+                               test::source_dir() + "/etc/handeyed.yaml"},
+                              out),
+            0)
+      << out;
+  EXPECT_EQ(test::run_command({daemon_path(), "--config", bad}, out), 2) << out;
+  EXPECT_EQ(test::run_command({daemon_path(), "--no-such-flag"}, out), 2);
+}
+
+TEST(Handeyed, ListPluginsShowsAcceptedAndRefused) {
+  std::string out;
+  ASSERT_EQ(test::run_command({daemon_path(), "--list-plugins", "--plugin-path",
+                               test::plugin_dir() + ":" + test::test_plugin_dir()},
+                              out),
+            0);
+  EXPECT_NE(out.find("accepted  hardware   mock_hardware"), std::string::npos) << out;
+  EXPECT_NE(out.find("accepted  behaviour  hold"), std::string::npos) << out;
+  EXPECT_NE(out.find("refused   plugin " + test::test_plugin_dir() +
+                     "/abi_major_mismatch.so refused: ABI major: expected 1, found 99"),
+            std::string::npos)
+      << out;
+  // The default search path is next to the binary.
+  ASSERT_EQ(test::run_command({daemon_path(), "--list-plugins"}, out), 0);
+  EXPECT_NE(out.find(test::plugin_dir()), std::string::npos) << out;
+  EXPECT_EQ(out.find("abi_"), std::string::npos) << "test plugins are not shipped: " << out;
+}
+
+TEST(Handeyed, NotifiesReadyAndStopsGracefullyOnSigterm) {
+  for (int sig : {SIGTERM, SIGINT}) {
+    const std::string dir = test::temp_dir("signal" + std::to_string(sig));
+    const std::string cfg = write_config(dir, "");
+    test::NotifySocket notify(dir + "/notify");
+    test::ChildProcess child({daemon_path(), "--config", cfg}, {"NOTIFY_SOCKET=" + notify.path()},
+                             dir + "/log");
+    std::vector<std::string> seen;
+    ASSERT_TRUE(notify.wait_for("READY=1", 10s, &seen)) << test::read_file(dir + "/log");
+    ASSERT_TRUE(wait_for_text(dir + "/log", "cycles", 5s));
+    child.signal(sig);
+    ASSERT_TRUE(notify.wait_for("STOPPING=1", 10s, &seen));
+    auto rc = child.wait(10s);
+    ASSERT_TRUE(rc.has_value()) << "the daemon did not stop";
+    EXPECT_EQ(*rc, 0) << test::read_file(dir + "/log");
+    const std::string log = test::read_file(dir + "/log");
+    EXPECT_NE(log.find("hold: finalized"), std::string::npos) << log;
+    EXPECT_NE(log.find("arm: finalized"), std::string::npos) << log;
+    EXPECT_LT(log.find("hold: finalized"), log.find("arm: finalized"))
+        << "behaviours stop before the hardware they command";
+  }
+}
+
+TEST(Handeyed, RequiredPluginFailureExits1WithTheReason) {
+  const std::string dir = test::temp_dir("required");
+  const std::string cfg = write_config(
+      dir, "", "  - name: x\n    plugin: abi_bad_magic\n    kind: hardware\n");
+  std::string out;
+  EXPECT_EQ(test::run_command({daemon_path(), "--config", cfg}, out), 1);
+  EXPECT_NE(out.find("abi_bad_magic.so refused: magic: expected 0x45594548, found 0xdeadbeef"),
+            std::string::npos)
+      << out;
+}
+
+TEST(Handeyed, SighupRecoversAFailedComponent) {
+  const std::string dir = test::temp_dir("sighup");
+  const std::string cfg = write_config(dir, "      fault_after_reads: 200\n");
+  test::NotifySocket notify(dir + "/notify");
+  test::ChildProcess child({daemon_path(), "--config", cfg}, {"NOTIFY_SOCKET=" + notify.path()},
+                           dir + "/log");
+  ASSERT_TRUE(notify.wait_for("READY=1", 10s));
+  ASSERT_TRUE(wait_for_text(dir + "/log", "arm: RT call failed", 10s))
+      << test::read_file(dir + "/log");
+  ASSERT_TRUE(wait_for_text(dir + "/log", "hold: deactivated because 'arm' stopped", 5s));
+  child.signal(SIGHUP);
+  ASSERT_TRUE(wait_for_text(dir + "/log", "arm: recovered", 10s)) << test::read_file(dir + "/log");
+  child.signal(SIGTERM);
+  auto rc = child.wait(10s);
+  ASSERT_TRUE(rc.has_value());
+  EXPECT_EQ(*rc, 0);
+}
+
+TEST(Handeyed, WatchdogIsFedOnlyWhileTheRtLoopAdvances) {
+  const std::string dir = test::temp_dir("watchdog");
+  // The behaviour stalls the RT thread for 2 s after 500 updates.
+  const std::string cfg = write_config(
+      dir, "",
+      "  - name: stall\n    plugin: test_behaviour\n    kind: behaviour\n"
+      "    params:\n      stall_after_updates: 500\n      stall_s: 2.0\n");
+  test::NotifySocket notify(dir + "/notify");
+  test::ChildProcess child({daemon_path(), "--config", cfg},
+                           {"NOTIFY_SOCKET=" + notify.path(), "WATCHDOG_USEC=200000"},
+                           dir + "/log");
+  ASSERT_TRUE(notify.wait_for("READY=1", 10s));
+  ASSERT_TRUE(notify.wait_for("WATCHDOG=1", 5s)) << "fed while the loop runs";
+  ASSERT_TRUE(wait_for_text(dir + "/log", "RT cycle counter stalled", 5s))
+      << test::read_file(dir + "/log");
+  // During the stall: no WATCHDOG=1 at all (drop what was queued before it).
+  while (notify.receive(0ms)) {
+  }
+  int during = 0;
+  const auto stall_seen = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - stall_seen < 700ms) {
+    auto m = notify.receive(50ms);
+    if (m && m->find("WATCHDOG=1") != std::string::npos) ++during;
+  }
+  EXPECT_EQ(during, 0) << "the watchdog must not be fed while the RT loop is stalled";
+  // After the stall the loop advances again and the watchdog is fed again.
+  EXPECT_TRUE(notify.wait_for("WATCHDOG=1", 10s));
+  child.signal(SIGTERM);
+  auto rc = child.wait(10s);
+  ASSERT_TRUE(rc.has_value());
+  EXPECT_EQ(*rc, 0);
+}
+
+}  // namespace
+}  // namespace handeye

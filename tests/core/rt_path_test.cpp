@@ -1,0 +1,141 @@
+// The RT path allocates nothing and makes no system call but its sleep,
+// after activation, through faults and recoveries: with the real plugins on
+// the real RT thread.
+#include <dirent.h>
+#include <signal.h>
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "daemon.hpp"
+#include "support/alloc_counter.hpp"
+#include "support/child_process.hpp"
+#include "support/test_paths.hpp"
+
+namespace handeye {
+namespace {
+
+using namespace std::chrono_literals;
+
+std::string config_text(const std::string& arm_extra, const std::string& extra) {
+  return "daemon:\n  plugin_path: [" + test::plugin_dir() + ", " + test::test_plugin_dir() +
+         "]\n  stats_period_s: 0\nexecutive:\n  period_s: 0.001\ncomponents:\n"
+         "  - name: arm\n    plugin: mock_hardware\n    kind: hardware\n    params:\n"
+         "      joints: [J1, J2, J3]\n      min_position: [-1, -1, -1]\n"
+         "      max_position: [1, 1, 1]\n      max_velocity: [1, 1, 1]\n" +
+         arm_extra +
+         "  - name: head\n    plugin: mock_hardware\n    kind: hardware\n    params:\n"
+         "      joints: [pan, tilt]\n      min_position: [-1, -1]\n"
+         "      max_position: [1, 1]\n      max_velocity: [1, 1]\n"
+         "  - name: hold\n    plugin: hold\n    kind: behaviour\n" +
+         extra;
+}
+
+long allocations_while_running(const std::string& arm_extra, const std::string& extra,
+                               bool exercise_recovery) {
+  auto cfg = parse_config(config_text(arm_extra, extra), "rt.yaml");
+  EXPECT_TRUE(cfg.ok()) << cfg.error();
+  Daemon d(cfg.value(), cfg.value().plugin_path);
+  d.set_rt_thread_hooks([] { test::track_this_thread(true); },
+                        [] { test::track_this_thread(false); });
+  EXPECT_TRUE(d.start().ok());
+  // Armed only now: activation is done.
+  test::reset_alloc_count();
+  test::arm_alloc_counter(true);
+  const auto start_cycles = d.executive().cycles();
+  const auto deadline = std::chrono::steady_clock::now() + 1500ms;
+  int recoveries = 0;
+  while (std::chrono::steady_clock::now() < deadline) {
+    d.poll();
+    if (exercise_recovery && d.component("arm")->state() == LifecycleState::error) {
+      EXPECT_TRUE(d.recover("arm").ok());
+      ++recoveries;
+    }
+    std::this_thread::sleep_for(2ms);
+  }
+  test::arm_alloc_counter(false);
+  EXPECT_GT(d.executive().cycles(), start_cycles + 300) << "the RT loop must have run";
+  if (exercise_recovery) {
+    EXPECT_GE(recoveries, 2) << "the fault path must have been exercised";
+  }
+  d.stop();
+  return test::alloc_count();
+}
+
+TEST(RtPath, NoAllocationAfterActivation) {
+  EXPECT_EQ(allocations_while_running("", "", false), 0);
+}
+
+TEST(RtPath, NoAllocationThroughFaultAndRecovery) {
+  EXPECT_EQ(allocations_while_running("      fault_after_reads: 200\n", "", true), 0);
+}
+
+TEST(RtPath, GuardCatchesAnAllocatingBehaviour) {
+  const long n = allocations_while_running(
+      "", "  - name: greedy\n    plugin: test_behaviour\n    kind: behaviour\n"
+          "    params:\n      allocate: true\n",
+      false);
+  EXPECT_GT(n, 300) << "the guard must see allocations on the RT thread";
+}
+
+// Finds the thread of `pid` named `name`.
+int find_thread(pid_t pid, const std::string& name) {
+  const std::string dir = "/proc/" + std::to_string(pid) + "/task";
+  DIR* d = opendir(dir.c_str());
+  if (d == nullptr) return -1;
+  int found = -1;
+  while (dirent* e = readdir(d)) {
+    if (e->d_name[0] == '.') continue;
+    std::ifstream comm(dir + "/" + e->d_name + "/comm");
+    std::string c;
+    std::getline(comm, c);
+    if (c == name) found = std::atoi(e->d_name);
+  }
+  closedir(d);
+  return found;
+}
+
+TEST(RtPath, OnlySystemCallIsTheSleep) {
+  const std::string strace = "/usr/bin/strace";
+  ASSERT_EQ(access(strace.c_str(), X_OK), 0) << "strace is installed by tools/setup";
+  const std::string dir = test::temp_dir("syscalls");
+  const std::string cfg = test::write_file(dir, "rt.yaml", config_text("", ""));
+  test::NotifySocket notify(dir + "/notify");
+  test::ChildProcess daemon({test::bin_dir() + "/handeyed", "--config", cfg},
+                            {"NOTIFY_SOCKET=" + notify.path()}, dir + "/log");
+  ASSERT_TRUE(notify.wait_for("READY=1", 10s)) << test::read_file(dir + "/log");
+  const int tid = find_thread(daemon.pid(), "handeye-rt");
+  ASSERT_GT(tid, 0);
+  std::string out;
+  // Trace the RT thread alone for a second.
+  test::run_command({"/usr/bin/timeout", "-s", "INT", "1", strace, "-qq", "-p",
+                     std::to_string(tid), "-o", dir + "/trace"},
+                    out, 20s);
+  std::istringstream trace(test::read_file(dir + "/trace"));
+  std::string line;
+  int sleeps = 0;
+  std::vector<std::string> others;
+  while (std::getline(trace, line)) {
+    if (line.rfind("clock_nanosleep(", 0) == 0) {
+      ++sleeps;
+    } else if (line.rfind("restart_syscall(", 0) == 0 || line.rfind("+++", 0) == 0 ||
+               line.rfind("---", 0) == 0 || line.empty()) {
+      // the attach interrupting a sleep; detach markers
+    } else {
+      others.push_back(line);
+    }
+  }
+  EXPECT_GT(sleeps, 300) << "the trace must have seen the loop: " << out;
+  EXPECT_TRUE(others.empty()) << "RT thread made other system calls, first: " << others.front();
+  daemon.signal(SIGTERM);
+  auto rc = daemon.wait(10s);
+  ASSERT_TRUE(rc.has_value());
+  EXPECT_EQ(*rc, 0);
+}
+
+}  // namespace
+}  // namespace handeye

@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# Installs the SDK from the build tree into a scratch prefix, builds an
+# example plugin against it with find_package(handeye), and has the daemon
+# list it, then run it.
+set -euo pipefail
+build=$1 example=$2 cmake=${3:-cmake}
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+"$cmake" --install "$build" --prefix "$work/prefix" --component sdk >/dev/null
+"$cmake" -S "$example" -B "$work/build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
+  -DCMAKE_PREFIX_PATH="$work/prefix" >"$work/configure.log" || { cat "$work/configure.log"; exit 1; }
+"$cmake" --build "$work/build" >"$work/build.log" || { cat "$work/build.log"; exit 1; }
+
+listing=$("$build/bin/handeyed" --list-plugins --plugin-path "$work/build/plugins")
+echo "$listing"
+grep -q "accepted  behaviour  example_counter      1.0.0" <<<"$listing" || {
+  echo "FAIL: the out-of-tree plugin was not accepted"; exit 1; }
+
+# Run it in the daemon for a moment beside the shipped mock hardware.
+cat >"$work/handeyed.yaml" <<YAML
+daemon:
+  plugin_path: [$build/lib/handeye/plugins, $work/build/plugins]
+  stats_period_s: 0
+executive:
+  period_s: 0.001
+components:
+  - name: arm
+    plugin: mock_hardware
+    kind: hardware
+    params: {joints: [J1], min_position: [-1], max_position: [1], max_velocity: [1]}
+  - name: counter
+    plugin: example_counter
+    kind: behaviour
+YAML
+"$build/bin/handeyed" --config "$work/handeyed.yaml" >"$work/run.log" 2>&1 &
+pid=$!
+for _ in $(seq 100); do grep -q "running:" "$work/run.log" && break; sleep 0.05; done
+kill -TERM $pid
+wait $pid
+cat "$work/run.log"
+grep -q "counter: active" "$work/run.log" || { echo "FAIL: counter not activated"; exit 1; }
+grep -q "counter: finalized" "$work/run.log" || { echo "FAIL: counter not finalized"; exit 1; }
+echo "out-of-tree plugin: ok"
