@@ -50,3 +50,10 @@ set_tests_properties(sdk_out_of_tree PROPERTIES TIMEOUT 300)
 # Only handeye_plugin_entry is exported by the shipped plugins.
 add_test(NAME plugin_exports
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/support/check_exports.sh ${HANDEYE_PLUGIN_OUTPUT_DIRECTORY})
+# Static analysis with the repository's .clang-tidy (not in sanitizer builds,
+# whose flags clang does not share).
+if(NOT HANDEYE_SANITIZE)
+  add_test(NAME clang_tidy
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/support/clang_tidy.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+  set_tests_properties(clang_tidy PROPERTIES TIMEOUT 600)
+endif()

@@ -1,6 +1,7 @@
 #include "daemon.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <sstream>
 
 #include "log.hpp"
@@ -16,8 +17,7 @@ Daemon::Daemon(DaemonConfig config, std::vector<std::string> plugin_path)
 Daemon::~Daemon() { stop(); }
 
 std::chrono::milliseconds Daemon::timeout() const {
-  return std::chrono::milliseconds(
-      static_cast<std::int64_t>(config_.transition_timeout_s * 1000.0 + 0.5));
+  return std::chrono::milliseconds(std::llround(config_.transition_timeout_s * 1000.0));
 }
 
 ManagedComponent* Daemon::component(const std::string& name) noexcept {

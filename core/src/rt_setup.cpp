@@ -44,7 +44,7 @@ void lock_memory(std::vector<std::string>& warnings) {
 }
 
 void prefault_stack() noexcept {
-  constexpr std::size_t kBytes = 128 * 1024;
+  constexpr std::size_t kBytes = std::size_t{128} * 1024;
   volatile unsigned char buffer[kBytes];
   for (std::size_t i = 0; i < kBytes; i += 4096) buffer[i] = 0;
   asm volatile("" : : "r"(buffer) : "memory");  // keep the touched pages
