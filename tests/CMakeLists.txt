@@ -57,3 +57,7 @@ if(NOT HANDEYE_SANITIZE)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/support/clang_tidy.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})
   set_tests_properties(clang_tidy PROPERTIES TIMEOUT 600)
 endif()
+add_test(NAME systemd_unit
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/support/verify_unit.sh
+          ${CMAKE_BINARY_DIR}/systemd/handeyed.service ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+          ${CMAKE_INSTALL_FULL_BINDIR})

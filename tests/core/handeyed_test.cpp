@@ -1,6 +1,8 @@
 // The real daemon binary: configuration errors, plugin listing, systemd
 // notification, signal-driven shutdown, recovery on SIGHUP and the watchdog.
 #include <signal.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <gtest/gtest.h>
 
@@ -99,6 +101,36 @@ TEST(Handeyed, NotifiesReadyAndStopsGracefullyOnSigterm) {
     EXPECT_LT(log.find("hold: finalized"), log.find("arm: finalized"))
         << "behaviours stop before the hardware they command";
   }
+}
+
+TEST(Handeyed, RunsWithoutRtPrivilegesWithAClearWarning) {
+  const std::string dir = test::temp_dir("unprivileged");
+  std::string cfg_text = test::read_file(write_config(dir, ""));
+  const std::string from = "  priority: 0\n";
+  cfg_text.replace(cfg_text.find(from), from.size(),
+                   "  priority: 80\n  cpu: 0\n  lock_memory: true\n");
+  const std::string cfg = test::write_file(dir, "handeyed.yaml", cfg_text);
+  test::NotifySocket notify(dir + "/notify");
+  ASSERT_EQ(chmod(notify.path().c_str(), 0777), 0);
+  // An ordinary user: no RT priority and 64 KiB of lockable memory; as root,
+  // the test drops to nobody (which also drops every capability).
+  std::vector<std::string> argv = {"/usr/bin/prlimit", "--rtprio=0", "--memlock=65536"};
+  if (getuid() == 0) {
+    for (const char* a : {"/usr/bin/setpriv", "--reuid=65534", "--regid=65534", "--clear-groups"}) {
+      argv.push_back(a);
+    }
+  }
+  for (const std::string& a : {daemon_path(), std::string("--config"), cfg}) argv.push_back(a);
+  test::ChildProcess child(argv, {"NOTIFY_SOCKET=" + notify.path()}, dir + "/log");
+  ASSERT_TRUE(notify.wait_for("READY=1", 10s)) << test::read_file(dir + "/log");
+  ASSERT_TRUE(wait_for_text(dir + "/log", "cycles", 5s)) << test::read_file(dir + "/log");
+  child.signal(SIGTERM);
+  auto rc = child.wait(10s);
+  ASSERT_TRUE(rc.has_value());
+  EXPECT_EQ(*rc, 0);
+  const std::string log = test::read_file(dir + "/log");
+  EXPECT_NE(log.find("warning: SCHED_FIFO priority 80 not granted"), std::string::npos) << log;
+  EXPECT_NE(log.find("warning: mlockall not granted"), std::string::npos) << log;
 }
 
 TEST(Handeyed, RequiredPluginFailureExits1WithTheReason) {
