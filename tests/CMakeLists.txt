@@ -61,3 +61,6 @@ add_test(NAME systemd_unit
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/support/verify_unit.sh
           ${CMAKE_BINARY_DIR}/systemd/handeyed.service ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
           ${CMAKE_INSTALL_FULL_BINDIR})
+add_test(NAME bench_executive_json
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/bench_executive_test.py
+          ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/handeye-bench)

@@ -32,6 +32,17 @@ void Histogram::reset() noexcept {
   sum_ns_.store(0);
 }
 
+std::vector<std::pair<std::uint32_t, std::uint64_t>> Histogram::buckets(
+    std::uint64_t* overflow) const {
+  std::vector<std::pair<std::uint32_t, std::uint64_t>> out;
+  for (std::uint32_t i = 0; i < range_us_; ++i) {
+    const std::uint32_t n = buckets_[i].load(std::memory_order_relaxed);
+    if (n != 0) out.emplace_back(i, n);
+  }
+  if (overflow != nullptr) *overflow = overflow_.load(std::memory_order_relaxed);
+  return out;
+}
+
 LatencySummary Histogram::summary() const {
   LatencySummary s;
   std::uint64_t total = overflow_.load(std::memory_order_relaxed);

@@ -9,6 +9,8 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <utility>
+#include <vector>
 
 namespace handeye {
 
@@ -25,6 +27,9 @@ class Histogram {
   void record(std::int64_t ns) noexcept;
   void reset() noexcept;  ///< not concurrent with record()
   LatencySummary summary() const;
+  /// Non-empty 1 us buckets as (us, count), ascending; the overflow count is
+  /// returned separately (values >= the range).
+  std::vector<std::pair<std::uint32_t, std::uint64_t>> buckets(std::uint64_t* overflow) const;
   std::uint64_t count() const noexcept { return count_.load(std::memory_order_relaxed); }
 
  private:

@@ -7,7 +7,7 @@
 namespace handeye::bench {
 
 /// `handeye-bench executive [--seconds N] [--period-us P] [--priority P]
-/// [--cpu C] [--json]`: the executive with a trivial task; its wake-up
+/// [--cpu C] [--json] [--histogram]`: the executive with a trivial task; its wake-up
 /// latency and execution time percentiles.
 int executive(const std::vector<std::string>& args);
 

@@ -40,7 +40,7 @@ void print_summary(const char* key, const LatencySummary& s, bool last) {
 
 int executive(const std::vector<std::string>& args) {
   double seconds = 10, period_us = 1000, priority = 0, cpu = -1;
-  bool json = false;
+  bool json = false, histogram = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     bool ok = true;
@@ -49,6 +49,7 @@ int executive(const std::vector<std::string>& args) {
     else if (a == "--priority") ok = number_arg(args, i, priority) && priority >= 0 && priority <= 99;
     else if (a == "--cpu") ok = number_arg(args, i, cpu) && cpu >= -1;
     else if (a == "--json") json = true;
+    else if (a == "--histogram") histogram = true;
     else ok = false;
     if (!ok) {
       std::fprintf(stderr, "handeye-bench executive: bad argument '%s'\n", a.c_str());
@@ -79,7 +80,18 @@ int executive(const std::vector<std::string>& args) {
                 static_cast<unsigned long long>(exec.cycles()),
                 static_cast<unsigned long long>(exec.overruns()));
     print_summary("wake_latency_us", wake, false);
-    print_summary("exec_time_us", run, true);
+    print_summary("exec_time_us", run, !histogram);
+    if (histogram) {
+      // The raw wake-up histogram, for pooling runs with a reference tool's.
+      std::uint64_t overflow = 0;
+      const auto b = exec.wake_latency().buckets(&overflow);
+      std::printf("\"wake_latency_histogram_us\": [");
+      for (std::size_t i = 0; i < b.size(); ++i) {
+        std::printf("%s[%u, %llu]", i == 0 ? "" : ", ", b[i].first,
+                    static_cast<unsigned long long>(b[i].second));
+      }
+      std::printf("], \"wake_latency_overflow\": %llu", static_cast<unsigned long long>(overflow));
+    }
     std::printf("}\n");
   } else {
     std::printf("period %.0f us, %llu cycles, %llu overruns\n", period_us,

@@ -9,7 +9,7 @@
 int main(int argc, char** argv) {
   const char* usage =
       "usage: handeye-bench SUBCOMMAND [options]\n"
-      "  executive [--seconds N] [--period-us P] [--priority P] [--cpu C] [--json]\n";
+      "  executive [--seconds N] [--period-us P] [--priority P] [--cpu C] [--json] [--histogram]\n";
   if (argc < 2) {
     std::fputs(usage, stderr);
     return 2;
