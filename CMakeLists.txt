@@ -63,6 +63,7 @@ endif()
 
 # Configuration and service files.
 install(FILES etc/handeyed.yaml DESTINATION ${HANDEYE_CONFIG_DIR} COMPONENT config)
+install(DIRECTORY etc/worlds DESTINATION ${HANDEYE_CONFIG_DIR} COMPONENT config)
 configure_file(systemd/handeyed.service.in "${CMAKE_BINARY_DIR}/systemd/handeyed.service" @ONLY)
 install(FILES "${CMAKE_BINARY_DIR}/systemd/handeyed.service" DESTINATION lib/systemd/system COMPONENT config)
 install(FILES systemd/handeye.sysusers DESTINATION lib/sysusers.d RENAME handeye.conf COMPONENT config)

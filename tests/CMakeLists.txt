@@ -19,7 +19,7 @@ function(handeye_add_test name)
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE handeye_test_support GTest::gtest_main ${ARG_LIBS})
   target_compile_options(${name} PRIVATE ${HANDEYE_WARNINGS})
-  add_dependencies(${name} handeye_test_plugins mock_hardware hold handeyed)
+  add_dependencies(${name} handeye_test_plugins mock_hardware hold sim handeyed)
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 30
     PROPERTIES TIMEOUT 120)
 endfunction()
@@ -36,6 +36,8 @@ handeye_add_test(daemon_test core/daemon_test.cpp)
 handeye_add_test(handeyed_test core/handeyed_test.cpp)
 handeye_add_test(mock_hardware_test plugins/hardware/mock/mock_hardware_test.cpp)
 handeye_add_test(hold_test plugins/behaviour/hold/hold_test.cpp)
+handeye_add_test(sim_test plugins/hardware/sim/sim_test.cpp LIBS handeye_sim)
+add_dependencies(sim_test sim)
 # The allocation guard interposes malloc for the whole test binary, which a
 # sanitizer build does itself.
 if(NOT HANDEYE_SANITIZE)

@@ -170,7 +170,8 @@ bool valid_identifier(const std::string& s) {
   return s[0] < '0' || s[0] > '9';
 }
 
-void check_components(Checker& c, const YAML::Node& list, DaemonConfig& cfg) {
+void check_components(Checker& c, const YAML::Node& list, const std::string& base_dir,
+                      DaemonConfig& cfg) {
   if (!list.IsSequence()) {
     c.error(list, "components", "expected a sequence of components");
     return;
@@ -220,6 +221,7 @@ void check_components(Checker& c, const YAML::Node& list, DaemonConfig& cfg) {
     if (c.integer(n, cpath, "every", 1, 1000, every)) spec.every = static_cast<std::uint32_t>(every);
     spec.depends_on_given = c.strings(n, cpath, "depends_on", spec.depends_on);
     spec.params = Params(cpath + ".params", c.where(n));
+    spec.params.set_base_dir(base_dir);
     if (const YAML::Node p = n["params"]) {
       if (p.IsMap()) {
         c.flatten(p, "", cpath + ".params", spec.params);
@@ -261,7 +263,7 @@ Expected<DaemonConfig> check(const YAML::Node& root, const std::string& name) {
       }
     }
     if (const YAML::Node e = root["executive"]) {
-      if (c.map(e, "executive", {"period_s", "priority", "cpu", "lock_memory"})) {
+      if (c.map(e, "executive", {"period_s", "priority", "cpu", "lock_memory", "time_scale"})) {
         double period = 0.001;
         if (c.number(e, "executive", "period_s", 1e-5, 1.0, period)) {
           cfg.period_ns = static_cast<std::int64_t>(std::llround(period * 1e9));
@@ -270,9 +272,16 @@ Expected<DaemonConfig> check(const YAML::Node& root, const std::string& name) {
         if (c.integer(e, "executive", "priority", 0, 99, v)) cfg.priority = static_cast<int>(v);
         if (c.integer(e, "executive", "cpu", -1, 1023, v)) cfg.cpu = static_cast<int>(v);
         c.boolean(e, "executive", "lock_memory", cfg.lock_memory);
+        c.number(e, "executive", "time_scale", 0.0, 1000.0, cfg.time_scale);
+        if (cfg.time_scale == 0.0 && cfg.priority > 0) {
+          c.error(e["time_scale"], "executive.time_scale",
+                  "0 (free-running) never sleeps and must not run at SCHED_FIFO: set priority: 0");
+        }
       }
     }
-    if (const YAML::Node comps = root["components"]) check_components(c, comps, cfg);
+    std::string base_dir = std::filesystem::path(name).parent_path().string();
+    if (base_dir.empty()) base_dir = ".";
+    if (const YAML::Node comps = root["components"]) check_components(c, comps, base_dir, cfg);
   }
   if (!c.errors().empty()) {
     std::string all;

@@ -24,6 +24,9 @@ struct DaemonConfig {
   int priority = 0;  ///< SCHED_FIFO priority; 0: SCHED_OTHER
   int cpu = -1;
   bool lock_memory = false;
+  /// Executive time against wall time: 1 real time, 10 ten times faster,
+  /// 0 free-running (as fast as the cycles run; simulation only).
+  double time_scale = 1.0;
 
   std::vector<ComponentSpec> components;
 };

@@ -11,7 +11,12 @@ namespace handeye {
 
 Daemon::Daemon(DaemonConfig config, std::vector<std::string> plugin_path)
     : config_(std::move(config)), plugin_path_(std::move(plugin_path)) {
-  executive_ = std::make_unique<Executive>(config_.period_ns, clock_);
+  if (config_.time_scale == 1.0) {
+    clock_ = std::make_unique<MonotonicClock>();
+  } else {
+    clock_ = std::make_unique<ScaledClock>(config_.time_scale);
+  }
+  executive_ = std::make_unique<Executive>(config_.period_ns, *clock_);
 }
 
 Daemon::~Daemon() { stop(); }

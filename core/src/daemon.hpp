@@ -64,7 +64,7 @@ class Daemon {
 
   DaemonConfig config_;
   std::vector<std::string> plugin_path_;
-  MonotonicClock clock_;
+  std::unique_ptr<Clock> clock_;
   std::unique_ptr<Executive> executive_;
   std::vector<std::unique_ptr<ManagedComponent>> components_;  // configuration order
   std::unique_ptr<ControlLoop> loop_;

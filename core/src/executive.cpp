@@ -22,6 +22,27 @@ void MonotonicClock::sleep_until(std::int64_t deadline_ns) noexcept {
   }
 }
 
+ScaledClock::ScaledClock(double scale)
+    : scale_(scale), origin_(wall_.now_ns()), virtual_(origin_) {}
+
+std::int64_t ScaledClock::now_ns() noexcept {
+  if (scale_ == 0.0) return virtual_.load(std::memory_order_relaxed);
+  const auto elapsed = static_cast<double>(wall_.now_ns() - origin_);
+  return origin_ + static_cast<std::int64_t>(elapsed * scale_);
+}
+
+void ScaledClock::sleep_until(std::int64_t deadline_ns) noexcept {
+  if (scale_ == 0.0) {
+    if (deadline_ns > virtual_.load(std::memory_order_relaxed)) {
+      virtual_.store(deadline_ns, std::memory_order_relaxed);
+    }
+    return;
+  }
+  const auto wall_deadline =
+      origin_ + static_cast<std::int64_t>(static_cast<double>(deadline_ns - origin_) / scale_);
+  wall_.sleep_until(wall_deadline);
+}
+
 Executive::Executive(std::int64_t period_ns, Clock& clock) : period_ns_(period_ns), clock_(clock) {}
 
 Executive::~Executive() { stop(); }

@@ -42,6 +42,23 @@ class MonotonicClock final : public Clock {
   void sleep_until(std::int64_t deadline_ns) noexcept override;
 };
 
+/// Executive time running `scale` times faster than CLOCK_MONOTONIC, from
+/// the moment it is made; scale 0 is free-running virtual time, where a sleep
+/// returns at once and time jumps to its deadline. For simulation: the
+/// components see the same periods and so behave the same at any scale.
+class ScaledClock final : public Clock {
+ public:
+  explicit ScaledClock(double scale);
+  std::int64_t now_ns() noexcept override;
+  void sleep_until(std::int64_t deadline_ns) noexcept override;
+
+ private:
+  MonotonicClock wall_;
+  double scale_;
+  std::int64_t origin_;
+  std::atomic<std::int64_t> virtual_;
+};
+
 /// Work the executive runs on the RT thread. run() must not allocate, lock,
 /// make system calls or throw.
 class RtTask {

@@ -1,1 +1,2 @@
 add_subdirectory(mock)
+add_subdirectory(sim)

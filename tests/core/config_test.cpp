@@ -17,10 +17,13 @@ TEST(Config, ShippedConfigurationIsValid) {
   auto c = load_config(test::source_dir() + "/etc/handeyed.yaml");
   ASSERT_TRUE(c.ok()) << c.error();
   EXPECT_EQ(c.value().period_ns, 1'000'000);
-  ASSERT_EQ(c.value().components.size(), 3u);
-  EXPECT_EQ(c.value().components[0].name, "arm");
+  ASSERT_EQ(c.value().components.size(), 2u);
+  EXPECT_EQ(c.value().components[0].name, "robot");
+  EXPECT_EQ(c.value().components[0].plugin, "sim");
   EXPECT_EQ(c.value().components[0].kind, PluginKind::hardware);
-  EXPECT_EQ(c.value().components[2].kind, PluginKind::behaviour);
+  EXPECT_EQ(c.value().components[0].params.base_dir(), test::source_dir() + "/etc");
+  EXPECT_EQ(c.value().components[1].kind, PluginKind::behaviour);
+  EXPECT_DOUBLE_EQ(c.value().time_scale, 1.0);
 }
 
 TEST(Config, ReadsEveryField) {
@@ -104,6 +107,15 @@ TEST(Config, ComponentErrors) {
   EXPECT_NE(e.find("h.yaml:8: components[2].name: missing"), std::string::npos) << e;
   EXPECT_NE(e.find("h.yaml:10: components[2].every: must be in [1, 1000], got 0"), std::string::npos) << e;
   EXPECT_NE(e.find("h.yaml:8: components[2].depends_on: 'nothing' is not a configured component"), std::string::npos) << e;
+}
+
+TEST(Config, FreeRunningTimeMustNotRunAtRtPriority) {
+  EXPECT_EQ(errors_of("executive:\n  priority: 80\n  time_scale: 0\n"),
+            "h.yaml:3: executive.time_scale: 0 (free-running) never sleeps and must not run at "
+            "SCHED_FIFO: set priority: 0");
+  auto ok = parse_config("executive:\n  time_scale: 20\n", "h.yaml");
+  ASSERT_TRUE(ok.ok());
+  EXPECT_DOUBLE_EQ(ok.value().time_scale, 20);
 }
 
 TEST(Config, SyntaxErrorWithLine) {

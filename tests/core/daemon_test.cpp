@@ -1,4 +1,5 @@
 #include "daemon.hpp"
+#include "handeye/devices.hpp"
 
 #include <gtest/gtest.h>
 
@@ -213,6 +214,29 @@ TEST(Daemon, OptionalComponentFailuresAreReportedAndTheDaemonCarriesOn) {
   EXPECT_EQ(state(d, "arm"), LifecycleState::active);
   EXPECT_EQ(state(d, "hold"), LifecycleState::active);
   EXPECT_TRUE(eventually(d, [&] { return d.executive().cycles() > 10; }));
+}
+
+TEST(Daemon, SimulatedRobotRunsFasterThanRealTime) {
+  auto parsed = parse_config(
+      "daemon:\n  plugin_path: [" + test::plugin_dir() + "]\n  stats_period_s: 0\n"
+      "executive:\n  period_s: 0.001\n  time_scale: 0\n"
+      "components:\n  - name: robot\n    plugin: sim\n    kind: hardware\n"
+      "    params:\n      camera.width: 64\n      camera.height: 48\n"
+      "  - name: hold\n    plugin: hold\n    kind: behaviour\n",
+      test::source_dir() + "/etc/handeyed-test.yaml");
+  ASSERT_TRUE(parsed.ok()) << parsed.error();
+  Daemon d(parsed.value(), parsed.value().plugin_path);
+  ASSERT_TRUE(d.start().ok());
+  const auto wall = std::chrono::steady_clock::now();
+  EXPECT_TRUE(eventually(d, [&] { return d.executive().cycles() > 5000; }, std::chrono::seconds(4)))
+      << "five seconds of executive time";
+  EXPECT_LT(std::chrono::steady_clock::now() - wall, std::chrono::seconds(4));
+  EXPECT_EQ(state(d, "robot"), LifecycleState::active);
+  EXPECT_EQ(state(d, "hold"), LifecycleState::active);
+  // The hold behaviour keeps the simulated arm where it started.
+  Hardware* hw = d.component("robot")->component()->as_hardware();
+  ASSERT_NE(hw, nullptr);
+  EXPECT_FALSE(hw->touch_sensor()->touch().contact);
 }
 
 TEST(Daemon, RequiredComponentFailureRefusesToStart) {

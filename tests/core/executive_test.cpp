@@ -126,6 +126,27 @@ TEST(Executive, WakeLatencyIsMeasuredAgainstTheDeadline) {
   EXPECT_DOUBLE_EQ(w.max_us, 37);
 }
 
+TEST(Executive, ScaledClockRunsFasterAndFreeRunningNeverSleeps) {
+  ScaledClock fast(50.0);
+  const std::int64_t t0 = fast.now_ns();
+  fast.sleep_until(t0 + 500'000'000);  // half a second of executive time
+  const std::int64_t t1 = fast.now_ns();
+  EXPECT_GE(t1 - t0, 500'000'000);
+  ScaledClock free(0.0);
+  const std::int64_t f0 = free.now_ns();
+  free.sleep_until(f0 + 3'600'000'000'000);  // an hour, at once
+  EXPECT_EQ(free.now_ns(), f0 + 3'600'000'000'000);
+  Executive e(kP, free);
+  class Nop final : public RtTask {
+   public:
+    void run(const CycleContext&) noexcept override {}
+  } nop;
+  e.add_task("nop", nop, 1);
+  e.run_cycles(1000);
+  EXPECT_EQ(free.now_ns(), f0 + 3'600'000'000'000 + 1000 * kP) << "time moves a period per cycle";
+  EXPECT_EQ(e.overruns(), 0u);
+}
+
 TEST(Executive, RealThreadRunsAndStops) {
   MonotonicClock clock;
   Executive e(kP, clock);

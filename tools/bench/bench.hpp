@@ -11,4 +11,8 @@ namespace handeye::bench {
 /// latency and execution time percentiles.
 int executive(const std::vector<std::string>& args);
 
+/// `handeye-bench sim [--json] [--frames N] [--world FILE] [--png DIR]`:
+/// stereo render time and contact query cost of the simulator.
+int sim(const std::vector<std::string>& args);
+
 }  // namespace handeye::bench

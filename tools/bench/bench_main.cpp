@@ -9,7 +9,8 @@
 int main(int argc, char** argv) {
   const char* usage =
       "usage: handeye-bench SUBCOMMAND [options]\n"
-      "  executive [--seconds N] [--period-us P] [--priority P] [--cpu C] [--json] [--histogram]\n";
+      "  executive [--seconds N] [--period-us P] [--priority P] [--cpu C] [--json] [--histogram]\n"
+      "  sim [--json] [--frames N] [--world FILE] [--png DIR]\n";
   if (argc < 2) {
     std::fputs(usage, stderr);
     return 2;
@@ -17,6 +18,7 @@ int main(int argc, char** argv) {
   const std::string sub = argv[1];
   std::vector<std::string> args(argv + 2, argv + argc);
   if (sub == "executive") return handeye::bench::executive(args);
+  if (sub == "sim") return handeye::bench::sim(args);
   if (sub == "--help" || sub == "-h") {
     std::fputs(usage, stdout);
     return 0;

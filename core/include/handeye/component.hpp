@@ -34,6 +34,10 @@ struct CycleContext {
   std::uint64_t cycle = 0;     ///< executive cycle counter, from 0
 };
 
+/// What a joint moves, so behaviours find the arm and the head whatever the
+/// device calls its joints.
+enum class JointRole : int { arm = 0, head_pan = 1, head_tilt = 2, other = 3 };
+
 /// A joint a hardware component provides. SI: radians (or metres for a
 /// prismatic joint) and per second.
 struct JointInfo {
@@ -41,6 +45,7 @@ struct JointInfo {
   double min_position = 0.0;
   double max_position = 0.0;
   double max_velocity = 0.0;  ///< > 0; the safety limiter holds targets to it
+  JointRole role = JointRole::other;
 };
 
 /// Measured state of one joint, SI.
@@ -69,6 +74,9 @@ class JointLayout {
 
 class Hardware;
 class Behaviour;
+class TouchSensor;
+class Gripper;
+class StereoCamera;
 class Vision;
 class Learner;
 
@@ -111,6 +119,12 @@ class Hardware : public Component {
   /// RT thread: sends position targets (one per joint), already held to the
   /// joint limits and velocity limits by the host's safety limiter.
   virtual ReturnType write(const CycleContext& ctx, std::span<const double> target) noexcept = 0;
+
+  /// The other devices this component provides, or nullptr (see devices.hpp).
+  /// Valid from on_configure until on_cleanup.
+  virtual TouchSensor* touch_sensor() noexcept { return nullptr; }
+  virtual Gripper* gripper() noexcept { return nullptr; }
+  virtual StereoCamera* stereo_camera() noexcept { return nullptr; }
 };
 
 /// Decides joint targets from the measured state each cycle it runs.

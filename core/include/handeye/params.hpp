@@ -47,6 +47,18 @@ class Params {
 
   bool has(std::string_view key) const { return find(key) != nullptr; }
 
+  /// Host side: the directory relative file parameters are resolved against
+  /// (the configuration file's).
+  void set_base_dir(std::string dir) { base_dir_ = std::move(dir); }
+  const std::string& base_dir() const noexcept { return base_dir_; }
+
+  /// A file path: relative paths are taken relative to base_dir().
+  std::string path(std::string_view key, std::string fallback) {
+    std::string p = string(key, std::move(fallback));
+    if (!p.empty() && p[0] != '/' && !base_dir_.empty()) p = base_dir_ + "/" + p;
+    return p;
+  }
+
   /// A real number in [min, max]; `fallback` when the key is absent.
   double number(std::string_view key, double fallback,
                 double min = -std::numeric_limits<double>::infinity(),
@@ -219,6 +231,7 @@ class Params {
 
   std::string prefix_;
   std::string where_;
+  std::string base_dir_;
   std::vector<Entry> entries_;
   std::vector<std::string> errors_;
 };

@@ -1,0 +1,29 @@
+// Contact between the hand's touch sensor (a sphere) and the world's solid
+// objects: libccd's MPR for spheres, boxes and cylinders; planes (half
+// spaces) in closed form.
+//
+// Thread contract: pure functions of their arguments; RT-safe (no
+// allocation, no system call).
+#pragma once
+
+#include <Eigen/Core>
+
+#include "world.hpp"
+
+namespace handeye::sim {
+
+struct Penetration {
+  bool penetrating = false;
+  double depth = 0;
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();  ///< on the touched surface, root frame
+};
+
+/// Whether a sphere (centre, radius) overlaps object `o`, with depth and the
+/// contact point when it does.
+Penetration sphere_against(const Eigen::Vector3d& centre, double radius, const Object& o) noexcept;
+
+/// The first solid object the sphere overlaps, if any; `which` gets its index.
+Penetration sphere_against_world(const Eigen::Vector3d& centre, double radius, const World& w,
+                                 int* which = nullptr) noexcept;
+
+}  // namespace handeye::sim

@@ -1,0 +1,164 @@
+// handeye-bench sim: render time of one stereo pair of the default world and
+// the cost of one contact query against a ten-object world.
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "bench.hpp"
+#include "contact.hpp"
+#include "renderer.hpp"
+#include "sim_robot.hpp"
+#include "world.hpp"
+
+namespace handeye::bench {
+namespace {
+
+struct Percentiles {
+  double p50, p99;
+};
+
+Percentiles percentiles(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  auto at = [&](double p) {
+    const auto i = static_cast<std::size_t>(std::ceil(p * static_cast<double>(v.size()))) - 1;
+    return v[std::min(i, v.size() - 1)];
+  };
+  return {at(0.50), at(0.99)};
+}
+
+double now_ms() {
+  return std::chrono::duration<double, std::milli>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+}  // namespace
+
+void write_frame_png(const StereoFrame& frame, const std::string& dir) {
+  const cv::Mat left(frame.left.height, frame.left.width, CV_8UC3,
+                     const_cast<std::uint8_t*>(frame.left.data.data()));
+  const cv::Mat right(frame.right.height, frame.right.width, CV_8UC3,
+                      const_cast<std::uint8_t*>(frame.right.data.data()));
+  cv::imwrite(dir + "/sim_left.png", left);
+  cv::imwrite(dir + "/sim_right.png", right);
+  // Depth as grey: near bright, far dark, no depth black.
+  const cv::Mat points(frame.points.height, frame.points.width, CV_32FC3,
+                       const_cast<std::uint8_t*>(frame.points.data.data()));
+  cv::Mat depth(points.rows, points.cols, CV_8UC1);
+  for (int v = 0; v < points.rows; ++v) {
+    for (int u = 0; u < points.cols; ++u) {
+      const float z = points.at<cv::Vec3f>(v, u)[2];
+      depth.at<std::uint8_t>(v, u) =
+          z == z ? static_cast<std::uint8_t>(std::clamp(255.0f * (1.5f - z), 0.0f, 255.0f)) : 0;
+    }
+  }
+  cv::imwrite(dir + "/sim_depth.png", depth);
+}
+
+int sim(const std::vector<std::string>& args) {
+  std::string world_file = std::string(HANDEYE_SOURCE_DIR) + "/etc/worlds/default.yaml";
+  std::string png_dir;
+  int frames = 200;
+  bool json = false;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    if (args[i] == "--json") json = true;
+    else if (args[i] == "--world" && i + 1 < args.size()) world_file = args[++i];
+    else if (args[i] == "--png" && i + 1 < args.size()) png_dir = args[++i];
+    else if (args[i] == "--frames" && i + 1 < args.size()) frames = std::max(10, std::atoi(args[++i].c_str()));
+    else {
+      std::fprintf(stderr, "handeye-bench sim: bad argument '%s'\n", args[i].c_str());
+      return 2;
+    }
+  }
+  sim::World world;
+  std::string error;
+  if (!sim::load_world(world_file, world, error)) {
+    std::fprintf(stderr, "%s\n", error.c_str());
+    return 2;
+  }
+  const sim::SimConfig config = sim::default_config();
+  sim::Renderer renderer(config.stereo, config.arm, world, config.render);
+  StereoFrame frame;
+  renderer.allocate(frame);
+
+  // The arm moves every frame; the head holds still (the common case, which
+  // reuses the world layer) or moves every frame (everything drawn anew).
+  sim::SceneState s;
+  const auto& cal = config.calibration;
+  auto pose = [&](int i, bool move_head) {
+    s.sequence = static_cast<std::uint64_t>(i);
+    s.arm[0] = cal[sim::kJ1].to_rad(450 + (i * 7) % 60);
+    s.arm[1] = cal[sim::kJ2].to_rad(500 + (i * 13) % 120);
+    s.arm[2] = cal[sim::kJ3].to_rad(550 + (i * 17) % 150);
+    s.pan = cal[sim::kPan].to_rad(move_head ? 500 + (i * 11) % 80 : 534.5);
+    s.tilt = cal[sim::kTilt].to_rad(move_head ? 655 + (i * 3) % 40 : 674);
+  };
+  pose(0, false);
+  renderer.render(s, frame);  // first frame: sizes everything
+  std::vector<double> steady, moving;
+  for (int i = 1; i <= frames; ++i) {
+    pose(i, false);
+    const double t0 = now_ms();
+    renderer.render(s, frame);
+    steady.push_back(now_ms() - t0);
+  }
+  for (int i = 1; i <= frames / 4; ++i) {
+    pose(i, true);
+    const double t0 = now_ms();
+    renderer.render(s, frame);
+    moving.push_back(now_ms() - t0);
+  }
+  if (!png_dir.empty()) {
+    pose(0, false);
+    s.arm[1] = cal[sim::kJ2].to_rad(560);
+    s.arm[2] = cal[sim::kJ3].to_rad(600);
+    renderer.render(s, frame);
+    write_frame_png(frame, png_dir);
+  }
+
+  // Ten objects: the default world's and more of each shape around it.
+  sim::World ten = world;
+  for (int i = 0; static_cast<int>(ten.objects.size()) < 10; ++i) {
+    sim::Object o;
+    o.name = "extra" + std::to_string(i);
+    o.shape = i % 3 == 0 ? sim::Shape::sphere : i % 3 == 1 ? sim::Shape::box : sim::Shape::cylinder;
+    o.radius = 0.03;
+    o.height = 0.1;
+    o.size = Eigen::Vector3d(0.05, 0.06, 0.07);
+    o.position = Eigen::Vector3d(0.2 + 0.05 * i, -0.2 + 0.04 * i, 0.05 + 0.01 * i);
+    ten.objects.push_back(o);
+  }
+  std::vector<double> query;
+  int hits = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const Eigen::Vector3d hand(0.15 + 0.0002 * (i % 1000), -0.2 + 0.0004 * (i % 1000),
+                               0.01 + 0.0001 * (i % 997));
+    const auto t0 = std::chrono::steady_clock::now();
+    const bool hit = sim::sphere_against_world(hand, config.arm.touch_radius, ten).penetrating;
+    query.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+    hits += hit ? 1 : 0;
+  }
+  const Percentiles r = percentiles(steady), m = percentiles(moving), q = percentiles(query);
+  if (json) {
+    std::printf("{\"render_ms\": {\"p50\": %.3f, \"p99\": %.3f}, \"render_head_moving_ms\": "
+                "{\"p50\": %.3f, \"p99\": %.3f}, \"contact_query_us\": {\"p50\": %.3f, \"p99\": %.3f}, "
+                "\"width\": %d, \"height\": %d, \"objects_in_query\": %zu, \"query_hits\": %d}\n",
+                r.p50, r.p99, m.p50, m.p99, q.p50, q.p99, config.stereo.intrinsics.width,
+                config.stereo.intrinsics.height, ten.objects.size(), hits);
+  } else {
+    std::printf("stereo pair %dx%d, head still: p50 %.2f ms  p99 %.2f ms\n",
+                config.stereo.intrinsics.width, config.stereo.intrinsics.height, r.p50, r.p99);
+    std::printf("stereo pair, head moving:       p50 %.2f ms  p99 %.2f ms\n", m.p50, m.p99);
+    std::printf("contact query, %zu objects:      p50 %.2f us  p99 %.2f us\n", ten.objects.size(),
+                q.p50, q.p99);
+  }
+  return 0;
+}
+
+}  // namespace handeye::bench
