@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "daemon.hpp"
+#include "handeye/devices.hpp"
 #include "support/alloc_counter.hpp"
 #include "support/child_process.hpp"
 #include "support/test_paths.hpp"
@@ -74,6 +75,40 @@ TEST(RtPath, NoAllocationThroughFaultAndRecovery) {
   EXPECT_EQ(allocations_while_running("      fault_after_reads: 200\n", "", true), 0);
 }
 
+std::string sim_config_text() {
+  return "daemon:\n  plugin_path: [" + test::plugin_dir() +
+         "]\n  stats_period_s: 0\nexecutive:\n  period_s: 0.001\ncomponents:\n"
+         "  - name: robot\n    plugin: sim\n    kind: hardware\n    params:\n"
+         "      world: " + test::source_dir() + "/etc/worlds/bottle.yaml\n"
+         "  - name: hold\n    plugin: hold\n    kind: behaviour\n";
+}
+
+TEST(RtPath, SimulatedRobotStepsWithoutAllocating) {
+  auto cfg = parse_config(sim_config_text(), "rt.yaml");
+  ASSERT_TRUE(cfg.ok()) << cfg.error();
+  Daemon d(cfg.value(), cfg.value().plugin_path);
+  d.set_rt_thread_hooks([] { test::track_this_thread(true); },
+                        [] { test::track_this_thread(false); });
+  ASSERT_TRUE(d.start().ok());
+  test::reset_alloc_count();
+  test::arm_alloc_counter(true);
+  const auto start = d.executive().cycles();
+  // Frames are triggered on the RT thread (20 per second) and rendered here.
+  Hardware* hw = d.component("robot")->component()->as_hardware();
+  StereoFrame frame;
+  hw->stereo_camera()->prepare(frame);
+  int frames = 0;
+  const auto deadline = std::chrono::steady_clock::now() + 1200ms;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (hw->stereo_camera()->grab(frame, 100'000'000)) ++frames;
+  }
+  test::arm_alloc_counter(false);
+  EXPECT_GT(d.executive().cycles(), start + 300);
+  EXPECT_GE(frames, 10) << "the camera delivered frames meanwhile";
+  d.stop();
+  EXPECT_EQ(test::alloc_count(), 0);
+}
+
 TEST(RtPath, GuardCatchesAnAllocatingBehaviour) {
   const long n = allocations_while_running(
       "", "  - name: greedy\n    plugin: test_behaviour\n    kind: behaviour\n"
@@ -99,11 +134,11 @@ int find_thread(pid_t pid, const std::string& name) {
   return found;
 }
 
-TEST(RtPath, OnlySystemCallIsTheSleep) {
+void only_sleeps(const std::string& config, const std::string& name) {
   const std::string strace = "/usr/bin/strace";
   ASSERT_EQ(access(strace.c_str(), X_OK), 0) << "strace is installed by tools/setup";
-  const std::string dir = test::temp_dir("syscalls");
-  const std::string cfg = test::write_file(dir, "rt.yaml", config_text("", ""));
+  const std::string dir = test::temp_dir("syscalls-" + name);
+  const std::string cfg = test::write_file(dir, "rt.yaml", config);
   test::NotifySocket notify(dir + "/notify");
   test::ChildProcess daemon({test::bin_dir() + "/handeyed", "--config", cfg},
                             {"NOTIFY_SOCKET=" + notify.path()}, dir + "/log");
@@ -136,6 +171,10 @@ TEST(RtPath, OnlySystemCallIsTheSleep) {
   ASSERT_TRUE(rc.has_value());
   EXPECT_EQ(*rc, 0);
 }
+
+TEST(RtPath, OnlySystemCallIsTheSleep) { only_sleeps(config_text("", ""), "mock"); }
+
+TEST(RtPath, OnlySystemCallIsTheSleepWithTheSimulator) { only_sleeps(sim_config_text(), "sim"); }
 
 }  // namespace
 }  // namespace handeye
