@@ -150,6 +150,7 @@ void Renderer::add_world(const Eigen::Isometry3d& cam_from_root, std::vector<Pri
     p.normal = p.rotation.col(2);
     p.bounding = static_cast<float>(o.bounding_radius());
     p.colour = o.colour;
+    if (p.shape == Shape::cylinder) project_axis(p);
     out.push_back(p);
   }
 }
@@ -169,6 +170,7 @@ void Renderer::add_arm(const SceneState& s, const Eigen::Isometry3d& cam_from_ro
     p.half_height = static_cast<float>(0.5 * (cb - ca).norm());
     p.bounding = std::sqrt(p.radius * p.radius + p.half_height * p.half_height);
     p.colour = options_.arm_colour;
+    project_axis(p);
     out.push_back(p);
   };
   auto ball = [&](const Eigen::Vector3d& c, double r, const std::array<float, 3>& colour) {
@@ -243,12 +245,78 @@ Renderer::Rect Renderer::bounds(const Primitive& p) const noexcept {
   return sphere_bounds(p.centre, p.bounding);
 }
 
+void Renderer::project_axis(Primitive& p) const noexcept {
+  const Eigen::Vector3f half = p.rotation.col(2) * p.half_height;
+  const Eigen::Vector3f a = p.centre - half, b = p.centre + half;
+  const float zmin = std::min(a.z(), b.z()) - p.radius;
+  if (zmin <= kNear) return;
+  const CameraIntrinsics& k = model_.intrinsics;
+  const float fx = static_cast<float>(k.fx), fy = static_cast<float>(k.fy);
+  const float cx = static_cast<float>(k.cx), cy = static_cast<float>(k.cy);
+  p.a0u = fx * a.x() / a.z() + cx;
+  p.a0v = fy * a.y() / a.z() + cy;
+  p.a1u = fx * b.x() / b.z() + cx;
+  p.a1v = fy * b.y() / b.z() + cy;
+  // A point within r of the axis projects within f r (1 + |(x, y) / z|) / z
+  // of the axis' image; x/z and y/z along a segment are largest at its ends.
+  const float ea = std::hypot(a.x() / a.z(), a.y() / a.z());
+  const float eb = std::hypot(b.x() / b.z(), b.y() / b.z());
+  p.spread = std::max(fx, fy) * p.radius * (1.0f + std::max(ea, eb)) / zmin + 2.0f;
+  p.has_axis = true;
+}
+
+void Renderer::row_span(const Primitive& p, int v, int& u0, int& u1) const noexcept {
+  if (!p.has_axis) return;
+  // The stadium around the projected axis: two discs and the band between.
+  const float y = static_cast<float>(v) + 0.5f;
+  const float rho = p.spread;
+  float lo = kInf, hi = -kInf;
+  const float ends[2][2] = {{p.a0u, p.a0v}, {p.a1u, p.a1v}};
+  for (const auto& e : ends) {
+    const float eu = e[0], ev = e[1];
+    const float dv = y - ev;
+    if (std::fabs(dv) <= rho) {
+      const float h = std::sqrt(rho * rho - dv * dv);
+      lo = std::min(lo, eu - h);
+      hi = std::max(hi, eu + h);
+    }
+  }
+  const float du = p.a1u - p.a0u, dvv = p.a1v - p.a0v;
+  const float len = std::hypot(du, dvv);
+  if (len > 1e-6f) {
+    const float nu = -dvv / len * rho, nv = du / len * rho;
+    const float corners[4][2] = {{p.a0u + nu, p.a0v + nv}, {p.a1u + nu, p.a1v + nv},
+                                 {p.a1u - nu, p.a1v - nv}, {p.a0u - nu, p.a0v - nv}};
+    for (int i = 0; i < 4; ++i) {
+      const float* c0 = corners[i];
+      const float* c1 = corners[(i + 1) % 4];
+      if ((y < c0[1] && y < c1[1]) || (y > c0[1] && y > c1[1])) continue;
+      if (std::fabs(c1[1] - c0[1]) < 1e-6f) {
+        lo = std::min({lo, c0[0], c1[0]});
+        hi = std::max({hi, c0[0], c1[0]});
+      } else {
+        const float x = c0[0] + (y - c0[1]) * (c1[0] - c0[0]) / (c1[1] - c0[1]);
+        lo = std::min(lo, x);
+        hi = std::max(hi, x);
+      }
+    }
+  }
+  if (!(lo <= hi)) {
+    u1 = u0;  // the row misses it
+    return;
+  }
+  u0 = std::max(u0, static_cast<int>(std::floor(lo)) - 1);
+  u1 = std::min(u1, static_cast<int>(std::ceil(hi)) + 2);
+}
+
 void Renderer::draw(const Primitive& p, const Eigen::Vector3f& light, const Target& t) const noexcept {
   const Rect r = bounds(p);
-  const int u0 = r.u0, u1 = r.u1, v0 = r.v0, v1 = r.v1;
+  const int v0 = r.v0, v1 = r.v1;
   const float ambient = world_.ambient;
   for (int v = v0; v < v1; ++v) {
     const std::size_t row = static_cast<std::size_t>(v) * static_cast<std::size_t>(width_);
+    int u0 = r.u0, u1 = r.u1;
+    row_span(p, v, u0, u1);
     for (int u = u0; u < u1; ++u) {
       const Eigen::Vector3f d(ray_x_[u], ray_y_[v], 1.0f);
       Eigen::Vector3f n = Eigen::Vector3f::UnitZ();
@@ -357,8 +425,9 @@ void Renderer::render(const SceneState& s, StereoFrame& frame) noexcept {
   }
   frame.sequence = s.sequence;
   frame.stamp_ns = s.stamp_ns;
-  frame.head_pan = s.pan;
-  frame.head_tilt = s.tilt;
+  // The frame carries what the head's encoders said, never the truth.
+  frame.head_pan = s.measured_pan;
+  frame.head_tilt = s.measured_tilt;
   frame.has_points = true;
 }
 

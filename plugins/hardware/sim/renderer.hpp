@@ -27,7 +27,8 @@ struct SceneState {
   std::uint64_t sequence = 0;
   std::int64_t stamp_ns = 0;
   double arm[3] = {0, 0, 0};  ///< true joint angles, rad
-  double pan = 0, tilt = 0;   ///< true head angles, rad
+  double pan = 0, tilt = 0;   ///< true head angles, rad (what is drawn)
+  double measured_pan = 0, measured_tilt = 0;  ///< the head encoders at capture (what the frame says)
   bool ball_in_gripper = true;
 };
 
@@ -65,6 +66,10 @@ class Renderer {
     Eigen::Vector3f normal = Eigen::Vector3f::UnitZ();       // plane
     float bounding = 0;
     std::array<float, 3> colour{};
+    // Cylinders wholly in front of the camera: the image lies within `spread`
+    // pixels of the projected axis (a0, a1), which bounds each row's span.
+    bool has_axis = false;
+    float a0u = 0, a0v = 0, a1u = 0, a1v = 0, spread = 0;
   };
   struct Target {
     std::uint8_t* bgr;
@@ -83,6 +88,10 @@ class Renderer {
   /// for anything reaching behind the near plane).
   Rect bounds(const Primitive& p) const noexcept;
   Rect sphere_bounds(const Eigen::Vector3f& c, float r) const noexcept;
+  /// Fills a cylinder's projected axis and spread when it is in front.
+  void project_axis(Primitive& p) const noexcept;
+  /// The columns of row v a primitive may cover, within [u0, u1).
+  void row_span(const Primitive& p, int v, int& u0, int& u1) const noexcept;
   void draw(const Primitive& p, const Eigen::Vector3f& light, const Target& t) const noexcept;
   void clear(const Target& t) const noexcept;
 

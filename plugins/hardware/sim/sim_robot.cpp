@@ -170,6 +170,8 @@ void SimRobot::step(std::int64_t now_ns, double dt) noexcept {
     for (int j = 0; j < 3; ++j) s.arm[j] = cal[j].to_rad(position_[j]);
     s.pan = cal[kPan].to_rad(position_[kPan]);
     s.tilt = cal[kTilt].to_rad(position_[kTilt]);
+    s.measured_pan = cal[kPan].to_rad(encoder_pw(kPan));
+    s.measured_tilt = cal[kTilt].to_rad(encoder_pw(kTilt));
     s.ball_in_gripper = ball_in_gripper_;
     if (!scenes_.try_push(s)) dropped_frames_.fetch_add(1, std::memory_order_relaxed);
     next_frame_ns_ += period;

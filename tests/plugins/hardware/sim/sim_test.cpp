@@ -330,6 +330,10 @@ TEST(SimPlugin, ProvidesJointsTouchGripperAndCameraThroughTheSdk) {
   }
   ASSERT_TRUE(cam->grab(frame, 1'000'000));
   EXPECT_EQ(frame.left.width, 320);
+  // The frame says what the head's encoders read (whole device units), not
+  // the simulator's exact angle.
+  const double pan_pw = default_config().calibration[kPan].to_pw(frame.head_pan);
+  EXPECT_NEAR(pan_pw, std::round(pan_pw), 1e-6);
   EXPECT_TRUE(frame.has_points);
   EXPECT_GT(state[1].position, hw->joints()[1].min_position);
   EXPECT_LE(state[4].position, hw->joints()[4].max_position + 1e-12) << "tilt target beyond its limit is held to it";
