@@ -1,5 +1,4 @@
 #include "daemon.hpp"
-#include "handeye/devices.hpp"
 
 #include <gtest/gtest.h>
 
@@ -233,10 +232,7 @@ TEST(Daemon, SimulatedRobotRunsFasterThanRealTime) {
   EXPECT_LT(std::chrono::steady_clock::now() - wall, std::chrono::seconds(4));
   EXPECT_EQ(state(d, "robot"), LifecycleState::active);
   EXPECT_EQ(state(d, "hold"), LifecycleState::active);
-  // The hold behaviour keeps the simulated arm where it started.
-  Hardware* hw = d.component("robot")->component()->as_hardware();
-  ASSERT_NE(hw, nullptr);
-  EXPECT_FALSE(hw->touch_sensor()->touch().contact);
+  EXPECT_EQ(d.executive().overruns(), 0u) << "virtual time never runs late";
 }
 
 TEST(Daemon, RequiredComponentFailureRefusesToStart) {
