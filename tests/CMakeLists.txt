@@ -66,3 +66,6 @@ add_test(NAME systemd_unit
 add_test(NAME bench_executive_json
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/bench_executive_test.py
           ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/handeye-bench)
+add_test(NAME bench_sim_json
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/bench_sim_test.py
+          ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/handeye-bench)
