@@ -4,7 +4,8 @@ include(GoogleTest)
 set(HANDEYE_TEST_PLUGIN_DIR "${CMAKE_BINARY_DIR}/tests/plugins")
 add_subdirectory(test_plugins)
 
-add_library(handeye_test_support STATIC support/test_paths.cpp support/child_process.cpp)
+add_library(handeye_test_support STATIC support/test_paths.cpp support/child_process.cpp
+  support/plugin_component.cpp)
 target_include_directories(handeye_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(handeye_test_support PUBLIC handeye_core GTest::gtest)
 target_compile_definitions(handeye_test_support PUBLIC

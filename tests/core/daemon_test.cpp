@@ -24,6 +24,12 @@ const char* const kArm = R"(
       initial_position: [0.25, -0.5]
 )";
 
+const char* const kHold = R"(
+  - name: hold
+    plugin: hold
+    kind: behaviour
+)";
+
 std::string config_text(const std::string& components, double timeout_s = 2.0) {
   return "daemon:\n  plugin_path: [" + test::plugin_dir() + ", " + test::test_plugin_dir() +
          "]\n  transition_timeout_s: " + std::to_string(timeout_s) +
@@ -53,11 +59,7 @@ LifecycleState state(Daemon& d, const std::string& name) {
 }
 
 TEST(Daemon, StartsRunsAndStops) {
-  DaemonConfig cfg = config(std::string(kArm) + R"(
-  - name: hold
-    plugin: hold
-    kind: behaviour
-)");
+  DaemonConfig cfg = config(std::string(kArm) + kHold);
   Daemon d(cfg, cfg.plugin_path);
   ASSERT_TRUE(d.start().ok());
   EXPECT_EQ(state(d, "arm"), LifecycleState::active);
@@ -72,11 +74,7 @@ TEST(Daemon, StartsRunsAndStops) {
 TEST(Daemon, HardwareFaultStopsDependentsAndRecoversWithoutRestart) {
   std::string arm = kArm;
   arm += "      fault_after_reads: 30\n";
-  DaemonConfig cfg = config(arm + R"(
-  - name: hold
-    plugin: hold
-    kind: behaviour
-)");
+  DaemonConfig cfg = config(arm + kHold);
   Daemon d(cfg, cfg.plugin_path);
   ASSERT_TRUE(d.start().ok());
   ASSERT_TRUE(eventually(d, [&] { return state(d, "arm") == LifecycleState::error; }));
@@ -116,11 +114,7 @@ TEST(Daemon, BehaviourFaultIsIsolated) {
 }
 
 TEST(Daemon, ReloadReplacesThePluginInstanceInPlace) {
-  DaemonConfig cfg = config(std::string(kArm) + R"(
-  - name: hold
-    plugin: hold
-    kind: behaviour
-)");
+  DaemonConfig cfg = config(std::string(kArm) + kHold);
   Daemon d(cfg, cfg.plugin_path);
   ASSERT_TRUE(d.start().ok());
   Result r = d.reload("arm");

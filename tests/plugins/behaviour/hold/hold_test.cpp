@@ -1,18 +1,11 @@
 #include <gtest/gtest.h>
 
-#include "plugin_loader.hpp"
-#include "support/test_paths.hpp"
+#include "support/plugin_component.hpp"
 
 namespace handeye {
 namespace {
 
-ComponentPtr make() {
-  auto lib = PluginLibrary::open(test::plugin_dir() + "/hold.so");
-  EXPECT_TRUE(lib.ok()) << lib.error();
-  auto c = lib.value()->create();
-  EXPECT_TRUE(c.ok()) << c.error();
-  return c.value();
-}
+ComponentPtr make() { return test::make_component("hold"); }
 
 JointLayout layout() {
   return JointLayout({{"J1", -1, 1, 1}, {"J2", -1, 1, 1}, {"pan", -1, 1, 1}});

@@ -1,18 +1,11 @@
 #include <gtest/gtest.h>
 
-#include "plugin_loader.hpp"
-#include "support/test_paths.hpp"
+#include "support/plugin_component.hpp"
 
 namespace handeye {
 namespace {
 
-ComponentPtr make() {
-  auto lib = PluginLibrary::open(test::plugin_dir() + "/mock_hardware.so");
-  EXPECT_TRUE(lib.ok()) << lib.error();
-  auto c = lib.value()->create();
-  EXPECT_TRUE(c.ok()) << c.error();
-  return c.value();
-}
+ComponentPtr make() { return test::make_component("mock_hardware"); }
 
 Params params(std::vector<std::string> initial = {"0.5", "-3"}) {
   Params p("components.arm.params", "f.yaml:1");
