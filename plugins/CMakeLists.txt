@@ -1,2 +1,3 @@
 add_subdirectory(hardware)
 add_subdirectory(behaviour)
+add_subdirectory(learner)

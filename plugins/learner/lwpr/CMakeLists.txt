@@ -1,0 +1,6 @@
+# The LWPR algorithm. The learner plugin around it comes with the SDK's
+# learner interface.
+add_library(handeye_lwpr STATIC lwpr_model.cpp)
+target_include_directories(handeye_lwpr PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(handeye_lwpr PRIVATE ${HANDEYE_WARNINGS})
+set_target_properties(handeye_lwpr PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)

@@ -1,0 +1,437 @@
+#include "lwpr_model.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+namespace handeye::lwpr {
+namespace {
+
+constexpr double kUpdateThreshold = 0.001;  // activation below which an RF does not learn
+
+// Upper-triangular M with MᵀM = D (column-major, n x n).
+std::vector<double> cholesky_upper(const std::vector<double>& D, int n) {
+  std::vector<double> M(static_cast<std::size_t>(n * n), 0.0);
+  auto at = [n](int r, int c) { return static_cast<std::size_t>(r + c * n); };
+  for (int i = 0; i < n; ++i) {
+    double d = D[at(i, i)];
+    for (int k = 0; k < i; ++k) d -= M[at(k, i)] * M[at(k, i)];
+    M[at(i, i)] = std::sqrt(std::max(d, 0.0));
+    for (int j = i + 1; j < n; ++j) {
+      double v = D[at(i, j)];
+      for (int k = 0; k < i; ++k) v -= M[at(k, i)] * M[at(k, j)];
+      M[at(i, j)] = M[at(i, i)] > 0 ? v / M[at(i, i)] : 0.0;
+    }
+  }
+  return M;
+}
+
+void rebuild_D(ReceptiveField& rf, int n) {
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      double v = 0;
+      for (int k = 0; k <= std::min(i, j); ++k) v += rf.M[k + i * n] * rf.M[k + j * n];
+      rf.D[i + j * n] = v;
+    }
+  }
+}
+
+}  // namespace
+
+std::string Model::validate(const Parameters& p) {
+  if (p.n_in < 1) return "n_in: must be at least 1";
+  if (p.n_out < 1) return "n_out: must be at least 1";
+  const auto nn = static_cast<std::size_t>(p.n_in * p.n_in);
+  if (!p.init_D.empty() && p.init_D.size() != nn) return "init_D: needs n_in x n_in values";
+  if (!p.init_alpha.empty() && p.init_alpha.size() != nn) return "init_alpha: needs n_in x n_in values";
+  if (!p.norm_in.empty() && p.norm_in.size() != static_cast<std::size_t>(p.n_in)) return "norm_in: needs n_in values";
+  if (!p.norm_out.empty() && p.norm_out.size() != static_cast<std::size_t>(p.n_out)) return "norm_out: needs n_out values";
+  if (!(p.w_gen > 0 && p.w_gen < 1)) return "w_gen: must be in (0, 1)";
+  if (!(p.init_lambda > 0 && p.init_lambda <= 1)) return "init_lambda: must be in (0, 1]";
+  if (!(p.final_lambda > 0 && p.final_lambda <= 1)) return "final_lambda: must be in (0, 1]";
+  if (!(p.tau_lambda >= 0 && p.tau_lambda <= 1)) return "tau_lambda: must be in [0, 1]";
+  if (!(p.init_S2 > 0)) return "init_S2: must be > 0";
+  if (p.meta) return "meta: meta-learning of the distance metric's rates is not implemented yet";
+  return {};
+}
+
+Model::Model(Parameters p) : p_(std::move(p)), n_(p_.n_in) {
+  const auto nn = static_cast<std::size_t>(n_ * n_);
+  if (p_.init_D.empty()) {
+    p_.init_D.assign(nn, 0.0);
+    for (int i = 0; i < n_; ++i) p_.init_D[static_cast<std::size_t>(i + i * n_)] = 25.0;
+  }
+  if (p_.init_alpha.empty()) p_.init_alpha.assign(nn, 50.0);
+  if (p_.norm_in.empty()) p_.norm_in.assign(static_cast<std::size_t>(n_), 1.0);
+  if (p_.norm_out.empty()) p_.norm_out.assign(static_cast<std::size_t>(p_.n_out), 1.0);
+  init_M_ = cholesky_upper(p_.init_D, n_);
+  sub_.resize(static_cast<std::size_t>(p_.n_out));
+  xn_.resize(static_cast<std::size_t>(n_));
+  xmz_.resize(static_cast<std::size_t>(n_));
+  dx_.resize(static_cast<std::size_t>(n_));
+  res_.resize(static_cast<std::size_t>(n_));
+  reserve_scratch(2);
+}
+
+void Model::reserve_scratch(int n_reg) {
+  const auto R = static_cast<std::size_t>(std::max(n_reg, 2));
+  if (e_cv_.size() >= R) return;
+  z_.resize(R * static_cast<std::size_t>(n_));
+  e_cv_.resize(R);
+  ok_.resize(R);
+}
+
+double Model::activation(const ReceptiveField& rf, const double* xn) const noexcept {
+  // q = (x - c)ᵀ D (x - c) with the full D, whatever diag_only says.
+  double q = 0;
+  for (int i = 0; i < n_; ++i) {
+    const double di = xn[i] - rf.c[i];
+    for (int j = 0; j < n_; ++j) q += di * rf.D[i + j * n_] * (xn[j] - rf.c[j]);
+  }
+  if (p_.kernel == Kernel::gaussian) return std::exp(-0.5 * q);
+  return q < 4.0 ? (1.0 - 0.25 * q) * (1.0 - 0.25 * q) : 0.0;
+}
+
+ReceptiveField Model::new_rf(const double* xn, double yn, const ReceptiveField* parent) const {
+  ReceptiveField rf;
+  const auto n = static_cast<std::size_t>(n_);
+  rf.c.assign(xn, xn + n);
+  if (parent != nullptr) {
+    rf.D = parent->D;
+    rf.M = parent->M;
+    rf.alpha = parent->alpha;
+    rf.beta0 = parent->beta0;
+    rf.n_reg = parent->n_reg;
+  } else {
+    rf.D = p_.init_D;
+    rf.M = init_M_;
+    rf.alpha = p_.init_alpha;
+    rf.beta0 = yn;
+    rf.n_reg = n_ == 1 ? 1 : 2;
+  }
+  rf.b.resize(n * n);
+  for (std::size_t i = 0; i < n * n; ++i) rf.b[i] = std::log(rf.alpha[i] + 1e-10);
+  rf.h.assign(n * n, 0.0);
+  rf.mean_x.assign(n, 0.0);  // the reference starts the means at 0, not at the centre
+  rf.var_x.assign(n, 0.0);
+  const auto R = static_cast<std::size_t>(rf.n_reg);
+  rf.U.assign(n * R, 0.0);
+  rf.P.assign(n * R, 0.0);
+  for (std::size_t r = 0; r < R; ++r) {
+    rf.U[r + r * n] = 1.0;
+    rf.P[r + r * n] = 1.0;
+  }
+  rf.SXresYres.assign(n * R, 0.0);
+  rf.SSXres.assign(n * R, 0.0);
+  rf.beta.assign(R, 0.0);
+  rf.SSs2.assign(R, p_.init_S2);
+  rf.SSYres.assign(R, 0.0);
+  rf.H.assign(R, 0.0);
+  rf.r.assign(R, 0.0);
+  rf.sum_w.assign(R, 1e-10);
+  rf.sum_e_cv2.assign(R, 0.0);
+  rf.n_data.assign(R, 1e-10);
+  rf.lambda.assign(R, p_.init_lambda);
+  rf.s.assign(R, 0.0);
+  return rf;
+}
+
+void Model::update(const double* x, const double* y, double* yp) {
+  for (int i = 0; i < n_; ++i) xn_[i] = x[i] / p_.norm_in[i];
+  for (int d = 0; d < p_.n_out; ++d) {
+    const double out = update_one(sub_[d], xn_.data(), y[d] / p_.norm_out[d]) * p_.norm_out[d];
+    if (yp != nullptr) yp[d] = out;
+  }
+  ++n_data_;
+}
+
+std::vector<double> Model::update(const std::vector<double>& x, const std::vector<double>& y) {
+  std::vector<double> out(static_cast<std::size_t>(p_.n_out));
+  update(x.data(), y.data(), out.data());
+  return out;
+}
+
+double Model::update_one(SubModel& sm, const double* xn, double yn) {
+  double w_max = 0, w_sec = 0;
+  int i_max = -1, i_sec = -1;
+  double sum_wy = 0, sum_w = 0;
+  for (std::size_t i = 0; i < sm.rfs.size(); ++i) {
+    ReceptiveField& rf = sm.rfs[i];
+    const double w = activation(rf, xn);
+    rf.w = w;
+    if (w > w_max) {
+      w_sec = w_max;
+      i_sec = i_max;
+      w_max = w;
+      i_max = static_cast<int>(i);
+    } else if (w > w_sec) {
+      w_sec = w;
+      i_sec = static_cast<int>(i);
+    }
+    if (w > kUpdateThreshold) {
+      const double yp = update_rf(rf, xn, yn, w);
+      if (rf.trustworthy) {
+        sum_wy += w * yp;
+        sum_w += w;
+      }
+    }
+  }
+  if (w_max <= p_.w_gen) {
+    const ReceptiveField* parent = nullptr;
+    if (w_max > 0.1 * p_.w_gen && sm.rfs[static_cast<std::size_t>(i_max)].trustworthy) {
+      parent = &sm.rfs[static_cast<std::size_t>(i_max)];
+    }
+    sm.rfs.push_back(new_rf(xn, yn, parent));
+  } else if (w_sec > p_.w_prune) {
+    // The broader of the two (smaller trace of D) goes; the last RF takes its place.
+    auto trace = [&](const ReceptiveField& rf) {
+      double t = 0;
+      for (int i = 0; i < n_; ++i) t += rf.D[i + i * n_];
+      return t;
+    };
+    const int gone = trace(sm.rfs[i_max]) < trace(sm.rfs[i_sec]) ? i_max : i_sec;
+    sm.rfs[static_cast<std::size_t>(gone)] = sm.rfs.back();
+    sm.rfs.pop_back();
+    ++sm.n_pruned;
+  }
+  return sum_w > 0 ? sum_wy / sum_w : 0.0;
+}
+
+double Model::update_rf(ReceptiveField& rf, const double* xn, double yn, double w) {
+  const int n = n_;
+  const int R = rf.n_reg;
+  // Means, weighted by the discounted old weight.
+  const double W = rf.lambda[0] * rf.sum_w[0];
+  const double Wp = W + w;
+  double* xmz = xmz_.data();
+  double* dx = dx_.data();
+  for (int i = 0; i < n; ++i) {
+    rf.mean_x[i] = (W * rf.mean_x[i] + w * xn[i]) / Wp;
+    xmz[i] = xn[i] - rf.mean_x[i];
+    rf.var_x[i] = (W * rf.var_x[i] + w * xmz[i] * xmz[i]) / Wp;
+    dx[i] = xn[i] - rf.c[i];
+  }
+  rf.beta0 = (W * rf.beta0 + w * yn) / Wp;
+  const double ymz = yn - rf.beta0;
+
+  // PLS with the old directions: residual chain and CV errors.
+  double* z = z_.data();
+  double* e_cv = e_cv_.data();
+  double* res = res_.data();
+  {
+    for (int i = 0; i < n; ++i) res[i] = xmz[i];
+    double yres = ymz;
+    for (int r = 0; r < R; ++r) {
+      double s = 0;
+      for (int i = 0; i < n; ++i) {
+        z[i + r * n] = res[i];
+        s += rf.U[i + r * n] * res[i];
+      }
+      rf.s[r] = s;
+      for (int i = 0; i < n; ++i) res[i] -= rf.P[i + r * n] * s;
+      yres -= rf.beta[r] * s;
+      e_cv[r] = yres;
+      rf.sum_w[r] = rf.lambda[r] * rf.sum_w[r] + w;
+    }
+  }
+  // Sufficient statistics and the new directions.
+  double ssp_add = 0;
+  for (int r = 0; r < R; ++r) {
+    const double t = r == 0 ? ymz : e_cv[r - 1];
+    const double lam = rf.lambda[r];
+    const double slow = 0.9 + 0.1 * lam;
+    double norm2 = 0;
+    for (int i = 0; i < n; ++i) {
+      double& sx = rf.SXresYres[i + r * n];
+      sx = slow * sx + w * t * z[i + r * n];
+      norm2 += sx * sx;
+    }
+    if (norm2 > 1e-24) {
+      const double inv = 1.0 / std::sqrt(norm2);
+      for (int i = 0; i < n; ++i) rf.U[i + r * n] = rf.SXresYres[i + r * n] * inv;
+    }
+    const double s = rf.s[r];
+    rf.SSs2[r] = lam * rf.SSs2[r] + w * s * s;
+    rf.SSYres[r] = lam * rf.SSYres[r] + w * s * t;
+    for (int i = 0; i < n; ++i) {
+      double& sxr = rf.SSXres[i + r * n];
+      sxr = lam * sxr + w * s * z[i + r * n];
+    }
+    rf.beta[r] = rf.SSYres[r] / rf.SSs2[r];
+    for (int i = 0; i < n; ++i) rf.P[i + r * n] = rf.SSXres[i + r * n] / rf.SSs2[r];
+    ssp_add += (w * s) * (w * s) / rf.SSs2[r];
+  }
+  rf.SSp = rf.lambda[R - 1] * rf.SSp + ssp_add;
+
+  // The fit with the new directions.
+  {
+    for (int i = 0; i < n; ++i) res[i] = xmz[i];
+    for (int r = 0; r < R; ++r) {
+      double s = 0;
+      for (int i = 0; i < n; ++i) s += rf.U[i + r * n] * res[i];
+      rf.s[r] = s;
+      for (int i = 0; i < n; ++i) res[i] -= rf.P[i + r * n] * s;
+    }
+  }
+  const int used = rf.n_data[R - 1] > 2.0 * n ? R : R - 1;
+  double fit = 0;
+  for (int r = 0; r < used; ++r) fit += rf.beta[r] * rf.s[r];
+  const double e = ymz - fit;
+  const double e_cv_used = used > 0 ? e_cv[used - 1] : ymz;
+  if (rf.n_data[0] * (1.0 - rf.lambda[0]) > 0.1) {
+    rf.sum_e2 = rf.lambda[R - 1] * rf.sum_e2 + w * e * e;
+    for (int r = 0; r < R; ++r) rf.sum_e_cv2[r] = rf.lambda[r] * rf.sum_e_cv2[r] + w * e_cv[r] * e_cv[r];
+  }
+  if (rf.n_data[0] > 2.0 * n) rf.trustworthy = true;
+  const double yp = fit + rf.beta0;
+
+  if (p_.update_D) update_distance_metric(rf, dx, w, e_cv_used, e, used);
+  add_projection_if_due(rf);
+  for (int r = 0; r < rf.n_reg; ++r) {
+    rf.n_data[r] = rf.lambda[r] * rf.n_data[r] + 1.0;
+    rf.lambda[r] = p_.tau_lambda * rf.lambda[r] + (1.0 - p_.tau_lambda) * p_.final_lambda;
+  }
+  return yp;
+}
+
+void Model::update_distance_metric(ReceptiveField& rf, const double* dx, double w, double e_cv,
+                                   double e, int used) {
+  const int n = n_;
+  const int R = rf.n_reg;
+  if (!(rf.n_data[0] * (1.0 - rf.lambda[0]) > 0.1)) return;
+  char* ok = ok_.data();
+  double h = 0;
+  for (int r = 0; r < R; ++r) {
+    ok[r] = rf.n_data[r] * (1.0 - rf.lambda[0]) > 0.1;
+    if (ok[r]) h += rf.s[r] * rf.s[r] / rf.SSs2[r];
+  }
+  h *= w;
+  const double W = rf.sum_w[0];
+  const double E = rf.sum_e_cv2[static_cast<std::size_t>(std::max(used, 1) - 1)];
+  const double ratio = rf.sum_e2 / (E + 1e-10);
+  const double trans_mul = std::min(1.0, ratio * ratio * ratio * ratio);
+  double loo = 0;
+  for (int r = 0; r < R; ++r) {
+    if (!ok[r]) continue;
+    const double sr = rf.s[r] / rf.SSs2[r];
+    loo += 2.0 * e * sr * rf.H[r] + 2.0 * sr * sr * rf.r[r];
+  }
+  const double dJ1dw = (-E / W + e_cv * e_cv - loo) / W;
+  const double dwdq = p_.kernel == Kernel::gaussian ? -0.5 * w : -0.5 * std::sqrt(w);
+  const double penalty = p_.penalty / n;
+  double max_M = 0;
+  for (double m : rf.M) max_M = std::max(max_M, std::fabs(m));
+  for (int a = 0; a < n; ++a) {
+    for (int c = a; c < n; ++c) {
+      if (p_.diag_only && c != a) continue;
+      double Mdx = 0;
+      for (int i = a; i < n; ++i) Mdx += rf.M[a + i * n] * dx[i];
+      const double dwdM = dwdq * 2.0 * Mdx * dx[c];
+      double MD = 0;
+      for (int i = 0; i < n; ++i) MD += rf.M[a + i * n] * rf.D[i + c * n];
+      const double dJ2dM = 4.0 * penalty * MD;
+      const double g = (w / W) * dJ2dM + dJ1dw * dwdM;
+      const std::size_t k = static_cast<std::size_t>(a + c * n);
+      const double delta = rf.alpha[k] * trans_mul * g;
+      if (delta > 0.1 * max_M) {
+        rf.alpha[k] *= 0.5;
+      } else {
+        rf.M[k] -= delta;
+      }
+    }
+  }
+  rebuild_D(rf, n);
+  const double inv = 1.0 / (1.0 - h);
+  for (int r = 0; r < R; ++r) {
+    rf.H[r] = rf.lambda[r] * rf.H[r] + w * inv * rf.s[r] * e_cv * trans_mul;
+    rf.r[r] = rf.lambda[r] * rf.r[r] + w * w * e_cv * e_cv * inv * rf.s[r] * rf.s[r] * trans_mul;
+  }
+}
+
+void Model::add_projection_if_due(ReceptiveField& rf) {
+  const int R = rf.n_reg;
+  if (R >= n_ || R < 2) return;
+  auto mse = [&](int r) { return rf.sum_e_cv2[r] / rf.sum_w[r] + 1e-10; };
+  if (!(mse(R - 1) < p_.add_threshold * mse(R - 2))) return;
+  if (!(rf.n_data[R - 1] > 0.99 * rf.n_data[0])) return;
+  if (!(rf.n_data[R - 1] * (1.0 - rf.lambda[R - 1]) > 0.5)) return;
+  const auto n = static_cast<std::size_t>(n_);
+  auto grow = [&](std::vector<double>& v, double fill, std::size_t per) { v.resize(v.size() + per, fill); };
+  grow(rf.U, 0.0, n);
+  grow(rf.P, 0.0, n);
+  rf.U[static_cast<std::size_t>(R) + static_cast<std::size_t>(R) * n] = 1.0;
+  rf.P[static_cast<std::size_t>(R) + static_cast<std::size_t>(R) * n] = 1.0;
+  grow(rf.SXresYres, 0.0, n);
+  grow(rf.SSXres, 0.0, n);
+  grow(rf.beta, 0.0, 1);
+  grow(rf.SSs2, p_.init_S2, 1);
+  grow(rf.SSYres, 0.0, 1);
+  grow(rf.H, 0.0, 1);
+  grow(rf.r, 0.0, 1);
+  grow(rf.sum_w, 1e-10, 1);
+  grow(rf.sum_e_cv2, 0.0, 1);
+  grow(rf.n_data, 0.0, 1);
+  grow(rf.lambda, p_.init_lambda, 1);
+  grow(rf.s, 0.0, 1);
+  rf.SSp = 0;
+  rf.n_reg = R + 1;
+  reserve_scratch(rf.n_reg);
+}
+
+double Model::predict(const double* x, double* y, double* conf, double cutoff) const {
+  std::array<double, kStackInputs> xs{}, rs{};
+  std::vector<double> xh, rh;  // only for more inputs than the stack holds
+  double* xn = xs.data();
+  double* res = rs.data();
+  if (n_ > kStackInputs) {
+    xh.resize(static_cast<std::size_t>(n_));
+    rh.resize(static_cast<std::size_t>(n_));
+    xn = xh.data();
+    res = rh.data();
+  }
+  for (int i = 0; i < n_; ++i) xn[i] = x[i] / p_.norm_in[i];
+  double max_w = 0;
+  for (int d = 0; d < p_.n_out; ++d) {
+    double sw = 0, swy = 0, swy2 = 0, sws2 = 0;
+    for (const ReceptiveField& rf : sub_[d].rfs) {
+      const double w = activation(rf, xn);
+      max_w = std::max(max_w, w);
+      if (!(w > cutoff) || !rf.trustworthy) continue;
+      const int R = rf.n_reg;
+      const int used = rf.n_data[R - 1] > 2.0 * n_ ? R : R - 1;
+      for (int i = 0; i < n_; ++i) res[i] = xn[i] - rf.mean_x[i];
+      double yp = rf.beta0, lever = 0;
+      for (int r = 0; r < used; ++r) {
+        double s = 0;
+        for (int i = 0; i < n_; ++i) s += rf.U[i + r * n_] * res[i];
+        for (int i = 0; i < n_; ++i) res[i] -= rf.P[i + r * n_] * s;
+        yp += rf.beta[r] * s;
+        lever += s * s / rf.SSs2[r];
+      }
+      sw += w;
+      swy += w * yp;
+      if (conf != nullptr) {
+        const auto k = static_cast<std::size_t>(std::max(used, 1) - 1);
+        const double sigma2 = rf.sum_e_cv2[k] / (rf.sum_w[k] - rf.SSp) * (1.0 + w * lever);
+        swy2 += w * yp * yp;
+        sws2 += w * sigma2;
+      }
+    }
+    y[d] = sw > 0 ? swy / sw * p_.norm_out[d] : 0.0;
+    if (conf != nullptr) {
+      conf[d] = sw > 0 ? std::sqrt(std::fabs(sws2 + swy2 - swy * swy / sw)) / sw * p_.norm_out[d]
+                       : 1e20;
+    }
+  }
+  return max_w;
+}
+
+Prediction Model::predict(const std::vector<double>& x, double cutoff) const {
+  Prediction out;
+  out.y.assign(static_cast<std::size_t>(p_.n_out), 0.0);
+  out.conf.assign(static_cast<std::size_t>(p_.n_out), 1e20);
+  out.max_w = predict(x.data(), out.y.data(), out.conf.data(), cutoff);
+  return out;
+}
+
+}  // namespace handeye::lwpr

@@ -1,0 +1,116 @@
+// Locally Weighted Projection Regression (Vijayakumar, D'Souza, Schaal
+// 2005), as paper A uses it for the forward and reverse networks (section
+// III.A.6, Table II): per output, a set of receptive fields, each a locally
+// weighted PLS regression with its own distance metric, learned
+// incrementally.
+//
+// Thread contract: update() from one thread; predict() is const and does not
+// write the model (scratch is the caller's), so any number of threads may
+// predict on a model no thread is updating.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace handeye::lwpr {
+
+enum class Kernel { gaussian, bisquare };
+
+/// Table II's parameters under the paper's names.
+struct Parameters {
+  int n_in = 1;
+  int n_out = 1;
+  std::vector<double> init_D;      ///< n_in x n_in, column-major; empty: 25 I
+  std::vector<double> init_alpha;  ///< n_in x n_in learning rates; empty: 50 everywhere
+  double w_gen = 0.1;
+  double w_prune = 1.0;
+  bool diag_only = true;
+  bool meta = false;
+  double meta_rate = 250;
+  double penalty = 1e-6;
+  double init_lambda = 0.999;
+  double final_lambda = 0.99999;
+  double tau_lambda = 0.9999;
+  double init_S2 = 1e-10;
+  double add_threshold = 0.5;
+  Kernel kernel = Kernel::gaussian;
+  bool update_D = true;
+  std::vector<double> norm_in;   ///< empty: 1
+  std::vector<double> norm_out;  ///< empty: 1
+};
+
+struct ReceptiveField {
+  int n_reg = 0;
+  std::vector<double> c, D, M, alpha, b, h;  // n x n column-major (c, n)
+  std::vector<double> mean_x, var_x;
+  double beta0 = 0;
+  // Per projection r: U and P columns (n each), statistics.
+  std::vector<double> U, P, SXresYres, SSXres;
+  std::vector<double> beta, SSs2, SSYres, H, r, sum_w, sum_e_cv2, n_data, lambda, s;
+  double sum_e2 = 0, SSp = 0;
+  bool trustworthy = false;
+  double w = 0;
+};
+
+struct SubModel {
+  std::vector<ReceptiveField> rfs;
+  int n_pruned = 0;
+};
+
+struct Prediction {
+  std::vector<double> y;     ///< per output
+  std::vector<double> conf;  ///< per output: confidence bound (1e20 where no RF qualifies)
+  double max_w = 0;
+};
+
+class Model {
+ public:
+  /// @throws nothing; invalid parameters are reported by validate().
+  explicit Model(Parameters p);
+  /// Empty when the parameters are usable, else what is wrong.
+  static std::string validate(const Parameters& p);
+
+  /// One training sample (x: n_in, y: n_out); writes the prediction made
+  /// while updating into yp (n_out) when not null. Allocates only when it
+  /// adds a receptive field or a projection.
+  void update(const double* x, const double* y, double* yp);
+  /// Prediction (n_out values) and confidence bound (n_out, 1e20 where no RF
+  /// qualifies; may be null), ignoring receptive fields with activation below
+  /// `cutoff`; returns the largest activation. Does not allocate for
+  /// n_in <= kStackInputs; writes nothing in the model.
+  double predict(const double* x, double* y, double* conf, double cutoff = 0.001) const;
+  static constexpr int kStackInputs = 32;
+
+  /// Conveniences for setup code and tests (they allocate).
+  std::vector<double> update(const std::vector<double>& x, const std::vector<double>& y);
+  Prediction predict(const std::vector<double>& x, double cutoff = 0.001) const;
+
+  const Parameters& parameters() const noexcept { return p_; }
+  const std::vector<SubModel>& sub_models() const noexcept { return sub_; }
+  std::size_t receptive_fields(int out) const { return sub_[static_cast<std::size_t>(out)].rfs.size(); }
+  std::uint64_t samples() const noexcept { return n_data_; }
+
+ private:
+  double update_one(SubModel& sm, const double* xn, double yn);
+  double update_rf(ReceptiveField& rf, const double* xn, double yn, double w);
+  void update_distance_metric(ReceptiveField& rf, const double* dx, double w, double e_cv,
+                              double e, int r_used);
+  void add_projection_if_due(ReceptiveField& rf);
+  ReceptiveField new_rf(const double* xn, double yn, const ReceptiveField* parent) const;
+  double activation(const ReceptiveField& rf, const double* xn) const noexcept;
+  void reserve_scratch(int n_reg);
+
+  Parameters p_;
+  int n_;
+  std::vector<double> init_M_;
+  std::vector<SubModel> sub_;
+  std::uint64_t n_data_ = 0;
+  // Update scratch (update() is single-threaded), sized for the most
+  // projections any RF has.
+  std::vector<double> xn_, xmz_, dx_, res_, z_, e_cv_;
+  std::vector<char> ok_;
+};
+
+}  // namespace handeye::lwpr

@@ -1,0 +1,116 @@
+// The LWPR algorithm against the reference library's outputs, sample for
+// sample (tests/data/lwpr).
+#include "lwpr_model.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "support/test_paths.hpp"
+
+namespace handeye::lwpr {
+namespace {
+
+using Table = std::vector<std::vector<double>>;
+
+Table read_csv(const std::string& name) {
+  std::ifstream in(test::source_dir() + "/tests/data/lwpr/" + name);
+  EXPECT_TRUE(in.good()) << name;
+  std::string line;
+  std::getline(in, line);  // header
+  Table rows;
+  while (std::getline(in, line)) {
+    std::vector<double> row;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) row.push_back(std::stod(cell));
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+Parameters a1() {
+  Parameters p;
+  p.n_in = 2;
+  p.n_out = 1;
+  p.init_D = {50, 0, 0, 50};
+  p.init_alpha = {250, 250, 250, 250};
+  p.w_gen = 0.2;
+  return p;
+}
+
+TEST(Lwpr, ReplayOfCrossA1MatchesTheReference) {
+  const Table train = read_csv("cross_train.csv");
+  const Table order = read_csv("cross_order.csv");
+  const Table trace = read_csv("cross_A1_epoch_trace.csv");
+  const Table grid = read_csv("cross_A1_grid_pred.csv");
+  ASSERT_EQ(train.size(), 500u);
+  ASSERT_EQ(order.size(), 10000u);
+  ASSERT_EQ(trace.size(), 20u);
+  ASSERT_EQ(Model::validate(a1()), "");
+  Model m(a1());
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const auto& t = train[static_cast<std::size_t>(order[k][2])];
+    const double x[2] = {t[1], t[2]}, y[1] = {t[3]};
+    m.update(x, y, nullptr);
+    if ((k + 1) % 500 == 0) {
+      const std::size_t epoch = k / 500;
+      ASSERT_EQ(m.receptive_fields(0), static_cast<std::size_t>(trace[epoch][2]))
+          << "receptive fields after epoch " << epoch + 1;
+    }
+  }
+  EXPECT_EQ(m.samples(), 10000u);
+  for (const ReceptiveField& rf : m.sub_models()[0].rfs) EXPECT_EQ(rf.n_reg, 2);
+  double worst_y = 0, worst_conf = 0;
+  for (const auto& g : grid) {
+    const double x[2] = {g[1], g[2]};
+    double y = 0, conf = 0;
+    m.predict(x, &y, &conf, 0.001);
+    worst_y = std::max(worst_y, std::fabs(y - g[4]) / std::max(std::fabs(g[4]), 1e-300));
+    worst_conf = std::max(worst_conf, std::fabs(conf - g[6]) / std::fabs(g[6]));
+  }
+  EXPECT_LT(worst_y, 1e-9) << "grid predictions, relative";
+  EXPECT_LT(worst_conf, 1e-9) << "grid confidence bounds, relative";
+  // The grid nMSE the reference reports for A1 (README: 0.0311).
+  double se = 0, mean = 0;
+  for (const auto& g : grid) mean += g[3];
+  mean /= static_cast<double>(grid.size());
+  double var = 0;
+  for (const auto& g : grid) {
+    const double x[2] = {g[1], g[2]};
+    double y = 0;
+    m.predict(x, &y, nullptr);
+    se += (y - g[3]) * (y - g[3]);
+    var += (g[3] - mean) * (g[3] - mean);
+  }
+  EXPECT_NEAR(se / var, 0.0311, 0.0001);
+}
+
+TEST(Lwpr, PredictWithoutReceptiveFieldsIsZeroWithAHugeBound) {
+  Model m(a1());
+  const double x[2] = {0.1, 0.2};
+  double y = 1, conf = 0;
+  EXPECT_EQ(m.predict(x, &y, &conf), 0.0);
+  EXPECT_EQ(y, 0.0);
+  EXPECT_EQ(conf, 1e20);
+}
+
+TEST(Lwpr, ParametersAreValidatedByName) {
+  Parameters p = a1();
+  p.init_D = {1, 2, 3};
+  EXPECT_EQ(Model::validate(p), "init_D: needs n_in x n_in values");
+  p = a1();
+  p.w_gen = 1.5;
+  EXPECT_EQ(Model::validate(p), "w_gen: must be in (0, 1)");
+  p = a1();
+  p.meta = true;
+  EXPECT_EQ(Model::validate(p),
+            "meta: meta-learning of the distance metric's rates is not implemented yet");
+}
+
+}  // namespace
+}  // namespace handeye::lwpr
