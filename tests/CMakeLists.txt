@@ -44,6 +44,8 @@ add_dependencies(sim_test sim)
 # sanitizer build does itself.
 if(NOT HANDEYE_SANITIZE)
   handeye_add_test(rt_path_test core/rt_path_test.cpp support/alloc_counter.cpp)
+  handeye_add_test(lwpr_alloc_test plugins/learner/lwpr/lwpr_alloc_test.cpp support/alloc_counter.cpp
+    LIBS handeye_lwpr)
 endif()
 
 # Out-of-tree plugin against the installed SDK.
@@ -70,4 +72,7 @@ add_test(NAME bench_executive_json
           ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/handeye-bench)
 add_test(NAME bench_sim_json
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/bench_sim_test.py
+          ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/handeye-bench)
+add_test(NAME bench_learner_json
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/bench_learner_test.py
           ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/handeye-bench)

@@ -15,4 +15,8 @@ int executive(const std::vector<std::string>& args);
 /// stereo render time and contact query cost of the simulator.
 int sim(const std::vector<std::string>& args);
 
+/// `handeye-bench learner [--json] [--rounds N] [--data DIR]`: LWPR on the
+/// reference's cross A1 replay.
+int learner(const std::vector<std::string>& args);
+
 }  // namespace handeye::bench

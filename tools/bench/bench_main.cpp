@@ -10,7 +10,8 @@ int main(int argc, char** argv) {
   const char* usage =
       "usage: handeye-bench SUBCOMMAND [options]\n"
       "  executive [--seconds N] [--period-us P] [--priority P] [--cpu C] [--json] [--histogram]\n"
-      "  sim [--json] [--frames N] [--world FILE] [--png DIR]\n";
+      "  sim [--json] [--frames N] [--world FILE] [--png DIR]\n"
+      "  learner [--json] [--rounds N] [--data DIR]\n";
   if (argc < 2) {
     std::fputs(usage, stderr);
     return 2;
@@ -19,6 +20,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> args(argv + 2, argv + argc);
   if (sub == "executive") return handeye::bench::executive(args);
   if (sub == "sim") return handeye::bench::sim(args);
+  if (sub == "learner") return handeye::bench::learner(args);
   if (sub == "--help" || sub == "-h") {
     std::fputs(usage, stdout);
     return 0;

@@ -12,7 +12,9 @@ constexpr double kUpdateThreshold = 0.001;  // activation below which an RF does
 // Upper-triangular M with MᵀM = D (column-major, n x n).
 std::vector<double> cholesky_upper(const std::vector<double>& D, int n) {
   std::vector<double> M(static_cast<std::size_t>(n * n), 0.0);
-  auto at = [n](int r, int c) { return static_cast<std::size_t>(r + c * n); };
+  auto at = [n](int r, int c) {
+    return static_cast<std::size_t>(r) + static_cast<std::size_t>(c) * static_cast<std::size_t>(n);
+  };
   for (int i = 0; i < n; ++i) {
     double d = D[at(i, i)];
     for (int k = 0; k < i; ++k) d -= M[at(k, i)] * M[at(k, i)];
@@ -41,7 +43,7 @@ void rebuild_D(ReceptiveField& rf, int n) {
 std::string Model::validate(const Parameters& p) {
   if (p.n_in < 1) return "n_in: must be at least 1";
   if (p.n_out < 1) return "n_out: must be at least 1";
-  const auto nn = static_cast<std::size_t>(p.n_in * p.n_in);
+  const auto nn = static_cast<std::size_t>(p.n_in) * static_cast<std::size_t>(p.n_in);
   if (!p.init_D.empty() && p.init_D.size() != nn) return "init_D: needs n_in x n_in values";
   if (!p.init_alpha.empty() && p.init_alpha.size() != nn) return "init_alpha: needs n_in x n_in values";
   if (!p.norm_in.empty() && p.norm_in.size() != static_cast<std::size_t>(p.n_in)) return "norm_in: needs n_in values";
@@ -56,10 +58,10 @@ std::string Model::validate(const Parameters& p) {
 }
 
 Model::Model(Parameters p) : p_(std::move(p)), n_(p_.n_in) {
-  const auto nn = static_cast<std::size_t>(n_ * n_);
+  const auto nn = static_cast<std::size_t>(n_) * static_cast<std::size_t>(n_);
   if (p_.init_D.empty()) {
     p_.init_D.assign(nn, 0.0);
-    for (int i = 0; i < n_; ++i) p_.init_D[static_cast<std::size_t>(i + i * n_)] = 25.0;
+    for (int i = 0; i < n_; ++i) p_.init_D[static_cast<std::size_t>(i) * static_cast<std::size_t>(n_ + 1)] = 25.0;
   }
   if (p_.init_alpha.empty()) p_.init_alpha.assign(nn, 50.0);
   if (p_.norm_in.empty()) p_.norm_in.assign(static_cast<std::size_t>(n_), 1.0);
@@ -302,7 +304,7 @@ void Model::update_distance_metric(ReceptiveField& rf, const double* dx, double 
   char* ok = ok_.data();
   double h = 0;
   for (int r = 0; r < R; ++r) {
-    ok[r] = rf.n_data[r] * (1.0 - rf.lambda[0]) > 0.1;
+    ok[r] = static_cast<char>(rf.n_data[r] * (1.0 - rf.lambda[0]) > 0.1 ? 1 : 0);
     if (ok[r]) h += rf.s[r] * rf.s[r] / rf.SSs2[r];
   }
   h *= w;
@@ -331,7 +333,7 @@ void Model::update_distance_metric(ReceptiveField& rf, const double* dx, double 
       for (int i = 0; i < n; ++i) MD += rf.M[a + i * n] * rf.D[i + c * n];
       const double dJ2dM = 4.0 * penalty * MD;
       const double g = (w / W) * dJ2dM + dJ1dw * dwdM;
-      const std::size_t k = static_cast<std::size_t>(a + c * n);
+      const std::size_t k = static_cast<std::size_t>(a) + static_cast<std::size_t>(c) * static_cast<std::size_t>(n);
       const double delta = rf.alpha[k] * trans_mul * g;
       if (delta > 0.1 * max_M) {
         rf.alpha[k] *= 0.5;

@@ -1,0 +1,76 @@
+// LWPR's predict never allocates; update allocates only to add a receptive
+// field or a projection.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "lwpr_model.hpp"
+#include "support/alloc_counter.hpp"
+#include "support/test_paths.hpp"
+
+namespace handeye::lwpr {
+namespace {
+
+std::vector<std::vector<double>> read_csv(const std::string& name) {
+  std::ifstream in(test::source_dir() + "/tests/data/lwpr/" + name);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::vector<double>> rows;
+  while (std::getline(in, line)) {
+    std::vector<double> row;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) row.push_back(std::stod(cell));
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+TEST(LwprAllocation, PredictNeverAndUpdateOnlyWhenTheModelGrows) {
+  const auto train = read_csv("cross_train.csv");
+  const auto order = read_csv("cross_order.csv");
+  ASSERT_EQ(order.size(), 10000u);
+  Parameters p;
+  p.n_in = 2;
+  p.init_D = {50, 0, 0, 50};
+  p.init_alpha = {250, 250, 250, 250};
+  p.w_gen = 0.2;
+  Model m(p);
+  test::track_this_thread(true);
+  long growth_updates = 0, allocations_elsewhere = 0;
+  for (const auto& o : order) {
+    const auto& t = train[static_cast<std::size_t>(o[2])];
+    const double x[2] = {t[1], t[2]}, y[1] = {t[3]};
+    const std::size_t before = m.receptive_fields(0);
+    test::reset_alloc_count();
+    test::arm_alloc_counter(true);
+    m.update(x, y, nullptr);
+    test::arm_alloc_counter(false);
+    if (m.receptive_fields(0) != before) {
+      ++growth_updates;
+    } else {
+      allocations_elsewhere += test::alloc_count();
+    }
+  }
+  EXPECT_EQ(allocations_elsewhere, 0) << "an update that added nothing allocated";
+  EXPECT_EQ(growth_updates, 46) << "one update per receptive field added";
+  test::reset_alloc_count();
+  test::arm_alloc_counter(true);
+  double sum = 0;
+  for (int i = 0; i < 1000; ++i) {
+    const double x[2] = {-1 + 0.002 * i, 0.3};
+    double y = 0, conf = 0;
+    m.predict(x, &y, &conf);
+    sum += y + conf;
+  }
+  test::arm_alloc_counter(false);
+  test::track_this_thread(false);
+  EXPECT_EQ(test::alloc_count(), 0) << "predict allocated";
+  EXPECT_GT(sum, 0);
+}
+
+}  // namespace
+}  // namespace handeye::lwpr
