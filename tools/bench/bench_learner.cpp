@@ -69,7 +69,7 @@ int learner(const std::vector<std::string>& args) {
   }
   Table train, order, grid;
   if (!read_csv(data + "/cross_train.csv", train) || !read_csv(data + "/cross_order.csv", order) ||
-      !read_csv(data + "/cross_test_grid.csv", grid)) {
+      !read_csv(data + "/cross_test_grid.csv", grid) || grid.empty()) {
     std::fprintf(stderr, "handeye-bench learner: cannot read the cross data in %s\n", data.c_str());
     return 2;
   }
@@ -82,7 +82,7 @@ int learner(const std::vector<std::string>& args) {
   // Throughput: the whole 20-epoch replay, best of `rounds` fresh models.
   double best_update_s = 1e30, best_predict_s = 1e30;
   std::size_t rfs = 0, bytes = 0;
-  double sink = 0;
+  double sink = 0, nmse = 0;
   std::vector<double> update_us, predict_us;
   for (int round = 0; round < rounds; ++round) {
     lwpr::Model m(p);
@@ -104,6 +104,18 @@ int learner(const std::vector<std::string>& args) {
     }
     best_predict_s = std::min(best_predict_s, seconds_since(t1));
     rfs = m.receptive_fields(0);
+    // nMSE on the noiseless grid: squared error over the targets' variance.
+    double mean = 0, se = 0, var = 0;
+    for (const auto& g : grid) mean += g[3];
+    mean /= static_cast<double>(grid.size());
+    for (const auto& g : grid) {
+      const double x[2] = {g[1], g[2]};
+      double y = 0;
+      m.predict(x, &y, nullptr);
+      se += (y - g[3]) * (y - g[3]);
+      var += (g[3] - mean) * (g[3] - mean);
+    }
+    nmse = se / var;
     bytes = 0;
     for (const auto& rf : m.sub_models()[0].rfs) bytes += rf_bytes(rf);
     if (round == 0) {
@@ -128,15 +140,17 @@ int learner(const std::vector<std::string>& args) {
   const double ups = static_cast<double>(order.size()) / best_update_s;
   const double pps = 10.0 * static_cast<double>(grid.size()) / best_predict_s;
   if (json) {
-    std::printf("{\"cross_a1\": {\"updates_per_s\": %.0f, \"predictions_per_s\": %.0f, "
-                "\"update_p99_us\": %.3f, \"predict_p99_us\": %.3f, \"receptive_fields\": %zu, "
-                "\"bytes_per_rf\": %.0f}, \"checksum\": %.6f}\n",
-                ups, pps, p99(update_us), p99(predict_us), rfs,
-                static_cast<double>(bytes) / static_cast<double>(std::max<std::size_t>(rfs, 1)), sink);
+    std::printf("{\"dataset\": \"cross_A1\", \"learner\": \"lwpr\", \"updates_per_s\": %.0f, "
+                "\"predictions_per_s\": %.0f, \"update_p99_us\": %.3f, \"predict_p99_us\": %.3f, "
+                "\"bytes_per_local_model\": %.0f, \"local_models\": [%zu], \"nmse\": [%.6f]}\n",
+                ups, pps, p99(update_us), p99(predict_us),
+                static_cast<double>(bytes) / static_cast<double>(std::max<std::size_t>(rfs, 1)), rfs,
+                nmse);
   } else {
-    std::printf("cross A1 (%zu RFs): %.0f updates/s, %.0f predictions/s, p99 %.2f / %.2f us, %.0f B/RF\n",
-                rfs, ups, pps, p99(update_us), p99(predict_us),
-                static_cast<double>(bytes) / static_cast<double>(std::max<std::size_t>(rfs, 1)));
+    std::printf("cross A1 (%zu RFs, nMSE %.4f): %.0f updates/s, %.0f predictions/s, p99 %.2f / %.2f us, "
+                "%.0f B/RF (checksum %g)\n",
+                rfs, nmse, ups, pps, p99(update_us), p99(predict_us),
+                static_cast<double>(bytes) / static_cast<double>(std::max<std::size_t>(rfs, 1)), sink);
   }
   return 0;
 }
