@@ -55,6 +55,10 @@ Result ManagedComponent::run_bounded(const char* callback,
     } catch (...) {
       r = Result::failure(std::string(callback) + " threw");
     }
+    // Let go of the component before reporting: once the manager hears back,
+    // it may drop its own reference and expect the plugin to be unloaded
+    // (a reload opens the file anew).
+    component.reset();
     std::lock_guard<std::mutex> lock(shared->m);
     shared->result = std::move(r);
     shared->done = true;

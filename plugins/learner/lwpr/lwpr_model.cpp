@@ -75,6 +75,15 @@ Model::Model(Parameters p) : p_(std::move(p)), n_(p_.n_in) {
   reserve_scratch(2);
 }
 
+Model::Model(Parameters p, std::vector<SubModel> sub_models, std::uint64_t samples)
+    : Model(std::move(p)) {
+  sub_ = std::move(sub_models);
+  n_data_ = samples;
+  for (const SubModel& sm : sub_) {
+    for (const ReceptiveField& rf : sm.rfs) reserve_scratch(rf.n_reg);
+  }
+}
+
 void Model::reserve_scratch(int n_reg) {
   const auto R = static_cast<std::size_t>(std::max(n_reg, 2));
   if (e_cv_.size() >= R) return;

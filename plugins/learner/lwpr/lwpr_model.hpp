@@ -69,6 +69,9 @@ class Model {
  public:
   /// @throws nothing; invalid parameters are reported by validate().
   explicit Model(Parameters p);
+  /// A model from its saved state (lwpr_file.hpp). @pre validate(p) is empty
+  /// and `sub_models` has n_out entries whose RFs have n_in-sized fields.
+  Model(Parameters p, std::vector<SubModel> sub_models, std::uint64_t samples);
   /// Empty when the parameters are usable, else what is wrong.
   static std::string validate(const Parameters& p);
 
