@@ -437,6 +437,73 @@ double Model::predict(const double* x, double* y, double* conf, double cutoff) c
   return max_w;
 }
 
+double Model::predict_jacobian(const double* x, double* y, double* J, double cutoff) const {
+  const auto n = static_cast<std::size_t>(n_);
+  std::array<double, std::size_t{5} * kStackInputs> stack{};
+  std::vector<double> heap;  // only for more inputs than the stack holds
+  double* buf = stack.data();
+  if (n_ > kStackInputs) {
+    heap.resize(5 * n);
+    buf = heap.data();
+  }
+  double* xn = buf;
+  double* dw = buf + n;         // D (xn - c) of one RF
+  double* slope = buf + 2 * n;  // d yhat_rf / d xn
+  double* acc = buf + 3 * n;    // sum over RFs of d(w yhat) / d xn
+  double* sdw = buf + 4 * n;    // sum over RFs of d w / d xn
+  for (int i = 0; i < n_; ++i) xn[i] = x[i] / p_.norm_in[i];
+  double max_w = 0;
+  for (int d = 0; d < p_.n_out; ++d) {
+    double sw = 0, swy = 0;
+    for (std::size_t j = 0; j < n; ++j) acc[j] = sdw[j] = 0;
+    for (const ReceptiveField& rf : sub_[d].rfs) {
+      double q = 0;
+      for (int i = 0; i < n_; ++i) {
+        double Ddx = 0;
+        for (int k = 0; k < n_; ++k) Ddx += rf.D[i + k * n_] * (xn[k] - rf.c[k]);
+        dw[i] = Ddx;  // D (xn - c), scaled below
+        q += (xn[i] - rf.c[i]) * Ddx;
+      }
+      double w = 0, dwdq2 = 0;  // d w / d xn = -dwdq2 * D (xn - c)
+      if (p_.kernel == Kernel::gaussian) {
+        w = std::exp(-0.5 * q);
+        dwdq2 = w;
+      } else if (q < 4.0) {
+        w = (1.0 - 0.25 * q) * (1.0 - 0.25 * q);
+        dwdq2 = 1.0 - 0.25 * q;
+      }
+      max_w = std::max(max_w, w);
+      if (!(w > cutoff) || !rf.trustworthy) continue;
+      const int R = rf.n_reg;
+      const int used = rf.n_data[R - 1] > 2.0 * n_ ? R : R - 1;
+      // yhat = beta0 + slopeᵀ (xn - mean_x): the PLS chain is linear. Its
+      // slope by backward accumulation: v_r = beta_r u_r + (I - u_r p_rᵀ) v_{r+1}.
+      for (std::size_t j = 0; j < n; ++j) slope[j] = 0;
+      for (int r = used - 1; r >= 0; --r) {
+        double pv = 0;
+        for (int j = 0; j < n_; ++j) pv += rf.P[j + r * n_] * slope[j];
+        for (int j = 0; j < n_; ++j) slope[j] = rf.beta[r] * rf.U[j + r * n_] + slope[j] - rf.U[j + r * n_] * pv;
+      }
+      double yp = rf.beta0;
+      for (int j = 0; j < n_; ++j) yp += slope[j] * (xn[j] - rf.mean_x[j]);
+      sw += w;
+      swy += w * yp;
+      for (int j = 0; j < n_; ++j) {
+        const double dwj = -dwdq2 * dw[j];
+        acc[j] += dwj * yp + w * slope[j];
+        sdw[j] += dwj;
+      }
+    }
+    y[d] = sw > 0 ? swy / sw * p_.norm_out[d] : 0.0;
+    for (int j = 0; j < n_; ++j) {
+      const double g = sw > 0 ? (acc[j] - swy / sw * sdw[j]) / sw : 0.0;
+      J[static_cast<std::size_t>(d) + static_cast<std::size_t>(j) * static_cast<std::size_t>(p_.n_out)] =
+          g * p_.norm_out[d] / p_.norm_in[j];
+    }
+  }
+  return max_w;
+}
+
 Prediction Model::predict(const std::vector<double>& x, double cutoff) const {
   Prediction out;
   out.y.assign(static_cast<std::size_t>(p_.n_out), 0.0);

@@ -85,6 +85,10 @@ class Model {
   /// n_in <= kStackInputs; writes nothing in the model.
   double predict(const double* x, double* y, double* conf, double cutoff = 0.001) const;
   static constexpr int kStackInputs = 32;
+  /// Prediction and its Jacobian dy/dx (n_out x n_in, column-major, so
+  /// J[i + j * n_out] = dy_i/dx_j), over the same receptive fields as
+  /// predict(). Same thread and allocation contract as predict().
+  double predict_jacobian(const double* x, double* y, double* J, double cutoff = 0.001) const;
 
   /// Conveniences for setup code and tests (they allocate).
   std::vector<double> update(const std::vector<double>& x, const std::vector<double>& y);

@@ -64,11 +64,13 @@ TEST(LwprAllocation, PredictNeverAndUpdateOnlyWhenTheModelGrows) {
     const double x[2] = {-1 + 0.002 * i, 0.3};
     double y = 0, conf = 0;
     m.predict(x, &y, &conf);
-    sum += y + conf;
+    double J[2];
+    m.predict_jacobian(x, &y, J);
+    sum += y + conf + J[0] * 0;
   }
   test::arm_alloc_counter(false);
   test::track_this_thread(false);
-  EXPECT_EQ(test::alloc_count(), 0) << "predict allocated";
+  EXPECT_EQ(test::alloc_count(), 0) << "predict or predict_jacobian allocated";
   EXPECT_GT(sum, 0);
 }
 

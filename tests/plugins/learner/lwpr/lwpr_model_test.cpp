@@ -114,3 +114,56 @@ TEST(Lwpr, ParametersAreValidatedByName) {
 
 }  // namespace
 }  // namespace handeye::lwpr
+
+namespace handeye::lwpr {
+namespace {
+
+TEST(Lwpr, JacobianMatchesFiniteDifferences) {
+  Parameters p;
+  p.n_in = 2;
+  p.n_out = 2;
+  p.init_D = {50, 0, 0, 50};
+  p.init_alpha = {250, 250, 250, 250};
+  p.w_gen = 0.2;
+  p.norm_in = {2.0, 0.5};
+  p.norm_out = {1.0, 3.0};
+  Model m(p);
+  std::uint32_t seed = 1;
+  auto uniform = [&] {
+    seed = seed * 1664525u + 1013904223u;
+    return static_cast<double>(seed >> 8) / static_cast<double>(1u << 24) * 2.0 - 1.0;
+  };
+  for (int i = 0; i < 4000; ++i) {
+    const double x[2] = {uniform(), uniform()};
+    const double y[2] = {std::sin(2 * x[0]) + x[1] * x[1], 3 * std::exp(-2 * x[0] * x[1])};
+    m.update(x, y, nullptr);
+  }
+  int checked = 0;
+  for (int k = 0; k < 50; ++k) {
+    const double x[2] = {0.9 * uniform(), 0.9 * uniform()};
+    double y[2], J[4];
+    m.predict_jacobian(x, y, J, 0.0);
+    double y_plain[2];
+    m.predict(x, y_plain, nullptr, 0.0);
+    EXPECT_NEAR(y[0], y_plain[0], 1e-12);
+    EXPECT_NEAR(y[1], y_plain[1], 1e-12);
+    for (int j = 0; j < 2; ++j) {
+      const double h = 1e-6;
+      double xp[2] = {x[0], x[1]}, xm[2] = {x[0], x[1]};
+      xp[j] += h;
+      xm[j] -= h;
+      double yp[2], ym[2];
+      m.predict(xp, yp, nullptr, 0.0);
+      m.predict(xm, ym, nullptr, 0.0);
+      for (int i = 0; i < 2; ++i) {
+        const double fd = (yp[i] - ym[i]) / (2 * h);
+        EXPECT_NEAR(J[i + j * 2], fd, 1e-5 * (1 + std::fabs(fd))) << "dy" << i << "/dx" << j;
+        ++checked;
+      }
+    }
+  }
+  EXPECT_EQ(checked, 200);
+}
+
+}  // namespace
+}  // namespace handeye::lwpr
