@@ -27,6 +27,7 @@ set_target_properties(handeye_sdk PROPERTIES EXPORT_NAME sdk)
 add_library(handeye_core STATIC
   src/config.cpp
   src/control_loop.cpp
+  src/csv.cpp
   src/daemon.cpp
   src/executive.cpp
   src/histogram.cpp

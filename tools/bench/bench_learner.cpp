@@ -4,12 +4,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "bench.hpp"
+#include "csv.hpp"
 #include "lwpr_model.hpp"
 
 namespace handeye::bench {
@@ -18,17 +17,12 @@ namespace {
 using Table = std::vector<std::vector<double>>;
 
 bool read_csv(const std::string& path, Table& rows) {
-  std::ifstream in(path);
-  if (!in) return false;
-  std::string line;
-  std::getline(in, line);
-  while (std::getline(in, line)) {
-    std::vector<double> row;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) row.push_back(std::stod(cell));
-    rows.push_back(std::move(row));
+  auto t = handeye::read_csv(path);
+  if (!t) {
+    std::fprintf(stderr, "handeye-bench learner: %s\n", t.error().c_str());
+    return false;
   }
+  rows = std::move(t.value().rows);
   return true;
 }
 

@@ -2,11 +2,10 @@
 // field or a projection.
 #include <gtest/gtest.h>
 
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
+#include "csv.hpp"
 #include "lwpr_model.hpp"
 #include "support/alloc_counter.hpp"
 #include "support/test_paths.hpp"
@@ -15,18 +14,9 @@ namespace handeye::lwpr {
 namespace {
 
 std::vector<std::vector<double>> read_csv(const std::string& name) {
-  std::ifstream in(test::source_dir() + "/tests/data/lwpr/" + name);
-  std::string line;
-  std::getline(in, line);
-  std::vector<std::vector<double>> rows;
-  while (std::getline(in, line)) {
-    std::vector<double> row;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) row.push_back(std::stod(cell));
-    rows.push_back(std::move(row));
-  }
-  return rows;
+  auto t = handeye::read_csv(test::source_dir() + "/tests/data/lwpr/" + name);
+  EXPECT_TRUE(t.ok()) << (t.ok() ? "" : t.error());
+  return t.ok() ? t.value().rows : std::vector<std::vector<double>>{};
 }
 
 TEST(LwprAllocation, PredictNeverAndUpdateOnlyWhenTheModelGrows) {

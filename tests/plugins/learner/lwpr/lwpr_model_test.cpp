@@ -1,12 +1,11 @@
 // The LWPR algorithm against the reference library's outputs, sample for
 // sample (tests/data/lwpr).
+#include "csv.hpp"
 #include "lwpr_model.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -17,20 +16,10 @@ namespace {
 
 using Table = std::vector<std::vector<double>>;
 
-Table read_csv(const std::string& name) {
-  std::ifstream in(test::source_dir() + "/tests/data/lwpr/" + name);
-  EXPECT_TRUE(in.good()) << name;
-  std::string line;
-  std::getline(in, line);  // header
-  Table rows;
-  while (std::getline(in, line)) {
-    std::vector<double> row;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) row.push_back(std::stod(cell));
-    rows.push_back(std::move(row));
-  }
-  return rows;
+std::vector<std::vector<double>> read_csv(const std::string& name) {
+  auto t = handeye::read_csv(test::source_dir() + "/tests/data/lwpr/" + name);
+  EXPECT_TRUE(t.ok()) << (t.ok() ? "" : t.error());
+  return t.ok() ? t.value().rows : std::vector<std::vector<double>>{};
 }
 
 Parameters a1() {
