@@ -41,6 +41,7 @@ handeye_add_test(hold_test plugins/behaviour/hold/hold_test.cpp)
 handeye_add_test(sim_test plugins/hardware/sim/sim_test.cpp LIBS handeye_sim)
 handeye_add_test(lwpr_model_test plugins/learner/lwpr/lwpr_model_test.cpp LIBS handeye_lwpr)
 handeye_add_test(lwpr_file_test plugins/learner/lwpr/lwpr_file_test.cpp LIBS handeye_lwpr)
+handeye_add_test(lwpr_xml_test plugins/learner/lwpr/lwpr_xml_test.cpp LIBS handeye_lwpr)
 add_dependencies(sim_test sim)
 # The allocation guard interposes malloc for the whole test binary, which a
 # sanitizer build does itself.

@@ -1,6 +1,6 @@
 # The LWPR algorithm. The learner plugin around it comes with the SDK's
 # learner interface.
-add_library(handeye_lwpr STATIC lwpr_model.cpp lwpr_file.cpp)
+add_library(handeye_lwpr STATIC lwpr_model.cpp lwpr_file.cpp lwpr_xml.cpp)
 target_include_directories(handeye_lwpr PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(handeye_lwpr PUBLIC handeye::sdk)
 target_compile_options(handeye_lwpr PRIVATE ${HANDEYE_WARNINGS})
