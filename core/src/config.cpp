@@ -1,10 +1,11 @@
 #include "config.hpp"
 
+#include "handeye/files.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <set>
 #include <sstream>
 
@@ -309,11 +310,9 @@ Expected<DaemonConfig> parse_config(const std::string& text, const std::string& 
 }
 
 Expected<DaemonConfig> load_config(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Error{path + ": cannot be read"};
-  std::ostringstream s;
-  s << in.rdbuf();
-  return parse_config(s.str(), path);
+  std::string text;
+  if (const Result r = read_file(path, text); !r) return Error{r.message()};
+  return parse_config(text, path);
 }
 
 }  // namespace handeye

@@ -1,9 +1,10 @@
 #include "world.hpp"
 
+#include "handeye/files.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
-#include <fstream>
 #include <set>
 #include <sstream>
 
@@ -199,14 +200,12 @@ bool parse_world(const std::string& text, const std::string& name, World& world,
 }
 
 bool load_world(const std::string& path, World& world, std::string& error) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    error = path + ": cannot be read";
+  std::string text;
+  if (const Result r = read_file(path, text); !r) {
+    error = r.message();
     return false;
   }
-  std::ostringstream s;
-  s << in.rdbuf();
-  return parse_world(s.str(), path, world, error);
+  return parse_world(text, path, world, error);
 }
 
 }  // namespace handeye::sim

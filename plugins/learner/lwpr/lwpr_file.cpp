@@ -3,10 +3,8 @@
 #include <array>
 #include <bit>
 #include <cstring>
-#include <fstream>
-#include <sstream>
 
-#include "handeye/atomic_file.hpp"
+#include "handeye/files.hpp"
 
 namespace handeye::lwpr {
 namespace {
@@ -237,14 +235,12 @@ std::string save(const Model& m, const std::string& path) {
 }
 
 std::unique_ptr<Model> load(const std::string& path, std::string& error) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    error = path + ": cannot be read";
+  std::string bytes;
+  if (const Result r = read_file(path, bytes); !r) {
+    error = r.message();
     return nullptr;
   }
-  std::ostringstream s;
-  s << in.rdbuf();
-  return deserialize(s.str(), path, error);
+  return deserialize(bytes, path, error);
 }
 
 }  // namespace handeye::lwpr

@@ -1,10 +1,10 @@
 #include "lwpr_xml.hpp"
 
+#include "handeye/files.hpp"
+
 #include <cctype>
 #include <cstdlib>
-#include <fstream>
 #include <map>
-#include <sstream>
 #include <vector>
 
 namespace handeye::lwpr {
@@ -300,14 +300,12 @@ std::unique_ptr<Model> parse_reference_xml(const std::string& text, const std::s
 }
 
 std::unique_ptr<Model> load_reference_xml(const std::string& path, std::string& error) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    error = path + ": cannot be read";
+  std::string text;
+  if (const Result r = read_file(path, text); !r) {
+    error = r.message();
     return nullptr;
   }
-  std::ostringstream s;
-  s << in.rdbuf();
-  return parse_reference_xml(s.str(), path, error);
+  return parse_reference_xml(text, path, error);
 }
 
 }  // namespace handeye::lwpr

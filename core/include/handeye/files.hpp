@@ -1,9 +1,11 @@
-// Writing a file so that a crash never leaves it torn: the bytes go to a
-// temporary file beside it, which is flushed to disk and renamed over the
-// old one (rename is atomic within a file system), and the directory entry
-// is flushed too. A reader sees the old file or the new one, never a mix.
+// Whole-file reading and writing for configuration, worlds, models and
+// samples. Writing is atomic so that a crash never leaves a file torn: the
+// bytes go to a temporary file beside it, which is flushed to disk and
+// renamed over the old one (rename is atomic within a file system), and the
+// directory entry is flushed too. A reader sees the old file or the new one,
+// never a mix.
 //
-// Thread contract: any non-RT thread (it blocks on the disk).
+// Thread contract: any non-RT thread (they block on the disk).
 #pragma once
 
 #include <fcntl.h>
@@ -11,12 +13,24 @@
 
 #include <cerrno>
 #include <cstring>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <string_view>
 
 #include "handeye/result.hpp"
 
 namespace handeye {
+
+/// Reads all of `path` into `out`; a failure says "<path>: cannot be read".
+inline Result read_file(const std::string& path, std::string& out) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Result::failure(path + ": cannot be read");
+  std::ostringstream s;
+  s << in.rdbuf();
+  out = s.str();
+  return Result::success();
+}
 
 inline Result write_file_atomically(const std::string& path, std::string_view bytes) {
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
