@@ -53,7 +53,8 @@ std::string Model::validate(const Parameters& p) {
   if (!(p.final_lambda > 0 && p.final_lambda <= 1)) return "final_lambda: must be in (0, 1]";
   if (!(p.tau_lambda >= 0 && p.tau_lambda <= 1)) return "tau_lambda: must be in [0, 1]";
   if (!(p.init_S2 > 0)) return "init_S2: must be > 0";
-  if (p.meta) return "meta: meta-learning of the distance metric's rates is not implemented yet";
+  if (!(p.meta_rate >= 0)) return "meta_rate: must be >= 0";
+  if (!(p.penalty >= 0)) return "penalty: must be >= 0";
   return {};
 }
 
@@ -72,6 +73,7 @@ Model::Model(Parameters p) : p_(std::move(p)), n_(p_.n_in) {
   xmz_.resize(static_cast<std::size_t>(n_));
   dx_.resize(static_cast<std::size_t>(n_));
   res_.resize(static_cast<std::size_t>(n_));
+  M0_.resize(static_cast<std::size_t>(n_) * static_cast<std::size_t>(n_));
   reserve_scratch(2);
 }
 
@@ -321,28 +323,71 @@ void Model::update_distance_metric(ReceptiveField& rf, const double* dx, double 
   const double E = rf.sum_e_cv2[static_cast<std::size_t>(std::max(used, 1) - 1)];
   const double ratio = rf.sum_e2 / (E + 1e-10);
   const double trans_mul = std::min(1.0, ratio * ratio * ratio * ratio);
-  double loo = 0;
+  // dJ1/dw, and for meta-learning its second derivative, from the LOO
+  // traces of the directions that have seen enough data (Ps_r = s_r/SSs2_r).
+  double loo = 0, Ps_H = 0, Ps_s = 0, Ps2_s_H = 0;
   for (int r = 0; r < R; ++r) {
     if (!ok[r]) continue;
     const double sr = rf.s[r] / rf.SSs2[r];
     loo += 2.0 * e * sr * rf.H[r] + 2.0 * sr * sr * rf.r[r];
+    Ps_H += sr * rf.H[r];
+    Ps_s += sr * rf.s[r];
   }
   const double dJ1dw = (-E / W + e_cv * e_cv - loo) / W;
-  const double dwdq = p_.kernel == Kernel::gaussian ? -0.5 * w : -0.5 * std::sqrt(w);
+  double d2J1dw2 = 0;
+  if (p_.meta) {
+    // Σ_r (−Ps_r e/W − 2 Ps_r e (sᵀPs)) H_r, with e factored out.
+    Ps2_s_H = -e * Ps_H / W - 2.0 * e * Ps_s * Ps_H;
+    const double W2 = W * W;
+    d2J1dw2 = -e_cv * e_cv / W2 - 2.0 / W * Ps2_s_H + 2.0 / W * e * e * (h / w) -
+              (e_cv * e_cv - 2.0 * e * Ps_H) / W2 + E / (W2 * W);
+  }
+  // w(q): first and second derivative in q.
+  double dwdq = 0, d2wdq2 = 0;
+  if (p_.kernel == Kernel::gaussian) {
+    dwdq = -0.5 * w;
+    d2wdq2 = 0.25 * w;
+  } else {
+    dwdq = -0.5 * std::sqrt(w);
+    d2wdq2 = 0.125;
+  }
   const double penalty = p_.penalty / n;
+  // Every derivative is taken at the M before this step: M0 keeps it while
+  // the loop below changes M element by element.
   double max_M = 0;
   for (double m : rf.M) max_M = std::max(max_M, std::fabs(m));
+  double* M0 = M0_.data();
+  std::copy(rf.M.begin(), rf.M.end(), M0);
   for (int a = 0; a < n; ++a) {
     for (int c = a; c < n; ++c) {
       if (p_.diag_only && c != a) continue;
+      // q = Σ_a (Σ_{i≥a} M_ai dx_i)², so dq/dM_ac = 2 dx_c Σ_{i≥a} M_ai dx_i.
       double Mdx = 0;
-      for (int i = a; i < n; ++i) Mdx += rf.M[a + i * n] * dx[i];
-      const double dwdM = dwdq * 2.0 * Mdx * dx[c];
+      for (int i = a; i < n; ++i) Mdx += M0[a + i * n] * dx[i];
+      const double dqdM = 2.0 * Mdx * dx[c];
+      const double dwdM = dwdq * dqdM;
       double MD = 0;
-      for (int i = 0; i < n; ++i) MD += rf.M[a + i * n] * rf.D[i + c * n];
+      for (int i = a; i < n; ++i) MD += M0[a + i * n] * rf.D[i + c * n];
       const double dJ2dM = 4.0 * penalty * MD;
       const double g = (w / W) * dJ2dM + dJ1dw * dwdM;
       const std::size_t k = static_cast<std::size_t>(a) + static_cast<std::size_t>(c) * static_cast<std::size_t>(n);
+      if (p_.meta) {
+        // Incremental delta-bar-delta on b = log α with diagonal second
+        // derivatives of w and of the penalty in M_ac.
+        double sq = 0;
+        for (int i = a; i < n; ++i) {
+          const double mi = M0[a + i * n];
+          sq += (i == c ? 4.0 : 2.0) * mi * mi;
+        }
+        const double d2J2dM2 = 2.0 * penalty * (2.0 * rf.D[c + c * n] + sq);
+        const double d2wdM2 = d2wdq2 * dqdM * dqdM + 2.0 * dwdq * dx[c] * dx[c];
+        const double d2J = d2wdM2 * dJ1dw + dwdM * dwdM * d2J1dw2 + (w / W) * d2J2dM2;
+        const double step = std::clamp(p_.meta_rate * trans_mul * g * rf.h[k], -0.1, 0.1);
+        rf.b[k] = std::clamp(rf.b[k] - step, -10.0, 10.0);
+        rf.alpha[k] = std::exp(rf.b[k]);
+        const double decay = std::max(0.0, 1.0 - rf.alpha[k] * d2J * trans_mul);
+        rf.h[k] = rf.h[k] * decay - rf.alpha[k] * g * trans_mul;
+      }
       const double delta = rf.alpha[k] * trans_mul * g;
       if (delta > 0.1 * max_M) {
         rf.alpha[k] *= 0.5;

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -32,16 +33,29 @@ Parameters a1() {
   return p;
 }
 
-TEST(Lwpr, ReplayOfCrossA1MatchesTheReference) {
+// A2: the full metric with meta-learning of its learning rates.
+Parameters a2() {
+  Parameters p = a1();
+  p.init_D = {25, 0, 0, 25};
+  p.diag_only = false;
+  p.meta = true;
+  p.meta_rate = 250;
+  return p;
+}
+
+// Replays the reference's presentation order and checks the receptive
+// fields after every epoch, then the grid predictions, confidence bounds
+// and nMSE against the reference's.
+void replay_matches_reference(const Parameters& p, const std::string& set, double nmse) {
   const Table train = read_csv("cross_train.csv");
   const Table order = read_csv("cross_order.csv");
-  const Table trace = read_csv("cross_A1_epoch_trace.csv");
-  const Table grid = read_csv("cross_A1_grid_pred.csv");
+  const Table trace = read_csv("cross_" + set + "_epoch_trace.csv");
+  const Table grid = read_csv("cross_" + set + "_grid_pred.csv");
   ASSERT_EQ(train.size(), 500u);
   ASSERT_EQ(order.size(), 10000u);
   ASSERT_EQ(trace.size(), 20u);
-  ASSERT_EQ(Model::validate(a1()), "");
-  Model m(a1());
+  ASSERT_EQ(Model::validate(p), "");
+  Model m(p);
   for (std::size_t k = 0; k < order.size(); ++k) {
     const auto& t = train[static_cast<std::size_t>(order[k][2])];
     const double x[2] = {t[1], t[2]}, y[1] = {t[3]};
@@ -49,7 +63,7 @@ TEST(Lwpr, ReplayOfCrossA1MatchesTheReference) {
     if ((k + 1) % 500 == 0) {
       const std::size_t epoch = k / 500;
       ASSERT_EQ(m.receptive_fields(0), static_cast<std::size_t>(trace[epoch][2]))
-          << "receptive fields after epoch " << epoch + 1;
+          << set << ": receptive fields after epoch " << epoch + 1;
     }
   }
   EXPECT_EQ(m.samples(), 10000u);
@@ -62,9 +76,10 @@ TEST(Lwpr, ReplayOfCrossA1MatchesTheReference) {
     worst_y = std::max(worst_y, std::fabs(y - g[4]) / std::max(std::fabs(g[4]), 1e-300));
     worst_conf = std::max(worst_conf, std::fabs(conf - g[6]) / std::fabs(g[6]));
   }
-  EXPECT_LT(worst_y, 1e-9) << "grid predictions, relative";
-  EXPECT_LT(worst_conf, 1e-9) << "grid confidence bounds, relative";
-  // The grid nMSE the reference reports for A1 (README: 0.0311).
+  std::printf("%s: worst relative error: prediction %.3g, confidence %.3g\n", set.c_str(), worst_y, worst_conf);
+  EXPECT_LT(worst_y, 1e-9) << set << ": grid predictions, relative";
+  EXPECT_LT(worst_conf, 1e-9) << set << ": grid confidence bounds, relative";
+  // The grid nMSE the reference reports (README).
   double se = 0, mean = 0;
   for (const auto& g : grid) mean += g[3];
   mean /= static_cast<double>(grid.size());
@@ -76,8 +91,12 @@ TEST(Lwpr, ReplayOfCrossA1MatchesTheReference) {
     se += (y - g[3]) * (y - g[3]);
     var += (g[3] - mean) * (g[3] - mean);
   }
-  EXPECT_NEAR(se / var, 0.0311, 0.0001);
+  EXPECT_NEAR(se / var, nmse, 0.0001) << set;
 }
+
+TEST(Lwpr, ReplayOfCrossA1MatchesTheReference) { replay_matches_reference(a1(), "A1", 0.0311); }
+
+TEST(Lwpr, ReplayOfCrossA2MatchesTheReference) { replay_matches_reference(a2(), "A2", 0.0293); }
 
 TEST(Lwpr, PredictWithoutReceptiveFieldsIsZeroWithAHugeBound) {
   Model m(a1());
@@ -96,9 +115,8 @@ TEST(Lwpr, ParametersAreValidatedByName) {
   p.w_gen = 1.5;
   EXPECT_EQ(Model::validate(p), "w_gen: must be in (0, 1)");
   p = a1();
-  p.meta = true;
-  EXPECT_EQ(Model::validate(p),
-            "meta: meta-learning of the distance metric's rates is not implemented yet");
+  p.meta_rate = -1;
+  EXPECT_EQ(Model::validate(p), "meta_rate: must be >= 0");
 }
 
 }  // namespace
