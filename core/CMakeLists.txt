@@ -31,6 +31,7 @@ add_library(handeye_core STATIC
   src/daemon.cpp
   src/executive.cpp
   src/histogram.cpp
+  src/learner_plugin.cpp
   src/lifecycle.cpp
   src/log.cpp
   src/plugin_loader.cpp

@@ -20,7 +20,7 @@ function(handeye_add_test name)
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE handeye_test_support GTest::gtest_main ${ARG_LIBS})
   target_compile_options(${name} PRIVATE ${HANDEYE_WARNINGS})
-  add_dependencies(${name} handeye_test_plugins mock_hardware hold sim handeyed)
+  add_dependencies(${name} handeye_test_plugins mock_hardware hold sim lwpr handeyed)
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 30
     PROPERTIES TIMEOUT 120)
 endfunction()
@@ -79,3 +79,7 @@ add_test(NAME bench_sim_json
 add_test(NAME bench_learner_json
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/bench_learner_test.py
           ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/handeye-bench)
+add_test(NAME handeye_learn
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/handeye_learn_test.py
+          ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/handeye-learn ${HANDEYE_PLUGIN_OUTPUT_DIRECTORY}
+          ${CMAKE_CURRENT_SOURCE_DIR}/data/lwpr)

@@ -5,3 +5,8 @@ target_link_libraries(handeye-bench PRIVATE handeye_core handeye_sim handeye_lwp
 target_compile_definitions(handeye-bench PRIVATE HANDEYE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_compile_options(handeye-bench PRIVATE ${HANDEYE_WARNINGS})
 install(TARGETS handeye-bench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
+
+add_executable(handeye-learn learn/learn_main.cpp)
+target_link_libraries(handeye-learn PRIVATE handeye_core)
+target_compile_options(handeye-learn PRIVATE ${HANDEYE_WARNINGS})
+install(TARGETS handeye-learn RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)

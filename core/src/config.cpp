@@ -316,3 +316,79 @@ Expected<DaemonConfig> load_config(const std::string& path) {
 }
 
 }  // namespace handeye
+
+namespace handeye {
+
+Expected<Params> load_params(const std::string& path, const std::vector<std::string>& overrides,
+                             const std::string& prefix) {
+  Params out(prefix, path);
+  Checker c(path);
+  if (!path.empty()) {
+    std::string text;
+    if (const Result r = read_file(path, text); !r) return Error{r.message()};
+    YAML::Node root;
+    try {
+      root = YAML::Load(text);
+    } catch (const YAML::Exception& e) {
+      return Error{path + ":" + std::to_string(e.mark.line + 1) + ": syntax: " + e.msg};
+    }
+    if (root.IsMap()) {
+      c.flatten(root, "", prefix, out);
+    } else if (!root.IsNull()) {
+      c.error(root, prefix, "expected a map of parameters");
+    }
+    out.set_base_dir(std::filesystem::absolute(path).parent_path().string());
+  }
+  // Overrides replace the file's entry of the same key.
+  Params merged(prefix, path);
+  merged.set_base_dir(out.base_dir());
+  std::vector<Params::Entry> extra;
+  for (const std::string& o : overrides) {
+    const auto eq = o.find('=');
+    const std::string where = "--set " + o;
+    if (eq == std::string::npos || eq == 0) {
+      c.error_at("--set", o, "expected key=value");
+      continue;
+    }
+    const std::string key = o.substr(0, eq);
+    YAML::Node v;
+    try {
+      v = YAML::Load(o.substr(eq + 1));
+    } catch (const YAML::Exception& e) {
+      c.error_at("--set", key, "cannot read the value: " + e.msg);
+      continue;
+    }
+    Params::Entry e{key, {}, v.IsSequence(), where, false};
+    if (v.IsScalar()) {
+      e.items.push_back(v.Scalar());
+    } else if (v.IsSequence()) {
+      for (const auto& item : v) {
+        if (item.IsScalar()) e.items.push_back(item.Scalar());
+      }
+      if (e.items.size() != v.size()) c.error_at("--set", key, "a parameter sequence holds scalars only");
+    } else {
+      c.error_at("--set", key, "expected a value or a [sequence]");
+      continue;
+    }
+    extra.push_back(std::move(e));
+  }
+  for (const Params::Entry& e : out.entries()) {
+    bool replaced = false;
+    for (const Params::Entry& x : extra) replaced = replaced || x.key == e.key;
+    if (replaced) continue;
+    if (e.is_sequence) merged.add_sequence(e.key, e.items, e.where);
+    else merged.add_scalar(e.key, e.items[0], e.where);
+  }
+  for (Params::Entry& e : extra) {
+    if (e.is_sequence) merged.add_sequence(std::move(e.key), std::move(e.items), std::move(e.where));
+    else merged.add_scalar(std::move(e.key), std::move(e.items[0]), std::move(e.where));
+  }
+  if (!c.errors().empty()) {
+    std::string all;
+    for (const std::string& m : c.errors()) all += (all.empty() ? "" : "\n") + m;
+    return Error{all};
+  }
+  return merged;
+}
+
+}  // namespace handeye

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "expected.hpp"
+#include "handeye/params.hpp"
 #include "lifecycle.hpp"
 
 namespace handeye {
@@ -37,5 +38,12 @@ Expected<DaemonConfig> load_config(const std::string& path);
 
 /// Same, from text (tests); `name` stands for the file in messages.
 Expected<DaemonConfig> parse_config(const std::string& text, const std::string& name);
+
+/// A component's parameters from a YAML map in `path` (empty: none), with
+/// command-line overrides "key=value" (the value in YAML: 5, [1, 2], range)
+/// that replace the file's entry of that key. Errors name file:line or the
+/// override; unknown keys are left to the component's Params::finish().
+Expected<Params> load_params(const std::string& path, const std::vector<std::string>& overrides,
+                             const std::string& prefix);
 
 }  // namespace handeye

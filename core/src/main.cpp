@@ -33,13 +33,6 @@ const char* const kUsage =
     "LEVEL is error, warning, info or debug. The default configuration is " HANDEYE_SYSCONF_CONFIG
     ".\n";
 
-std::string default_plugin_dir() {
-  std::error_code ec;
-  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (ec) return HANDEYE_PLUGIN_SUBDIR;
-  return (exe.parent_path().parent_path() / HANDEYE_PLUGIN_SUBDIR).lexically_normal().string();
-}
-
 struct Options {
   std::string config = HANDEYE_SYSCONF_CONFIG;
   bool config_given = false;
@@ -90,7 +83,7 @@ int parse(int argc, char** argv, Options& o) {
 std::vector<std::string> search_path(const Options& o, const handeye::DaemonConfig* cfg) {
   if (!o.plugin_path.empty()) return handeye::split_search_path(o.plugin_path);
   if (cfg != nullptr && !cfg->plugin_path.empty()) return cfg->plugin_path;
-  return {default_plugin_dir()};
+  return {handeye::default_plugin_dir()};
 }
 
 int list_plugins(const Options& o) {

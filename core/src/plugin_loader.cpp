@@ -126,6 +126,13 @@ Expected<ComponentPtr> PluginLibrary::create() {
   return ComponentPtr(c, [self, destroy](Component* p) { destroy(p); });
 }
 
+std::string default_plugin_dir() {
+  std::error_code ec;
+  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) return HANDEYE_PLUGIN_SUBDIR;
+  return (exe.parent_path().parent_path() / HANDEYE_PLUGIN_SUBDIR).lexically_normal().string();
+}
+
 std::vector<std::string> split_search_path(const std::string& path) {
   std::vector<std::string> out;
   std::size_t start = 0;

@@ -63,6 +63,11 @@ class PluginLibrary : public std::enable_shared_from_this<PluginLibrary> {
   PluginInfo info_;
 };
 
+/// <prefix>/lib/handeye/plugins for the running executable's <prefix>/bin:
+/// the build tree's plugins for a built binary, the installed ones for an
+/// installed one.
+std::string default_plugin_dir();
+
 /// Splits "a:b:c" into directories.
 std::vector<std::string> split_search_path(const std::string& path);
 

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <thread>
 
+#include "handeye/version.hpp"
 #include "support/child_process.hpp"
 #include "support/test_paths.hpp"
 
@@ -71,7 +72,7 @@ TEST(Handeyed, ListPluginsShowsAcceptedAndRefused) {
   EXPECT_NE(out.find("accepted  hardware   mock_hardware"), std::string::npos) << out;
   EXPECT_NE(out.find("accepted  behaviour  hold"), std::string::npos) << out;
   EXPECT_NE(out.find("refused   plugin " + test::test_plugin_dir() +
-                     "/abi_major_mismatch.so refused: ABI major: expected 1, found 99"),
+                     "/abi_major_mismatch.so refused: ABI major: expected " + std::to_string(kAbiMajor) + ", found 99"),
             std::string::npos)
       << out;
   // The default search path is next to the binary.

@@ -16,12 +16,14 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "handeye/learner.hpp"
 #include "handeye/params.hpp"
 #include "handeye/result.hpp"
 
@@ -154,12 +156,36 @@ class Vision : public Component {
   Vision* as_vision() noexcept final { return this; }
 };
 
-/// A learning component (forward or reverse network), with its own trainer
-/// thread. Through this SDK version the host manages its lifecycle only; the
-/// learner interface (update, predict, snapshots) is not yet part of the ABI.
+/// A learning component: one map (paper A's forward or reverse network),
+/// trained off the RT thread. Thread contract in learner.hpp: every member
+/// below runs on the one trainer thread (or the lifecycle thread while the
+/// trainer is stopped); what other threads read are snapshots.
 class Learner : public Component {
  public:
   Learner* as_learner() noexcept final { return this; }
+  /// Starts an empty model of this shape with the parameters read in
+  /// on_configure. `range` is the training data's per-column range when it
+  /// is known (offline training), else null; a parameter that needs it and
+  /// does not get it is an error that names the parameter.
+  virtual Result reset(const MapShape& shape, const DataRange* range) = 0;
+  /// The shape of the current model (empty before reset/load).
+  virtual MapShape shape() const = 0;
+  /// One training sample (shape().n_in(), shape().n_out() values). A sample with a NaN
+  /// or infinity is refused and changes nothing.
+  virtual Result update(std::span<const double> x, std::span<const double> y) = 0;
+  /// An immutable copy of the model as it is now (null before reset/load).
+  virtual std::shared_ptr<const LearnedMap> snapshot() const = 0;
+  virtual LearnerStats stats() const = 0;
+  /// The parameters in use, one `key: value` per line (for `handeye-learn
+  /// info` and status reports).
+  virtual std::string describe() const = 0;
+  /// Writes the model so that a crash never leaves a torn file (temp file,
+  /// fsync, rename). On failure the file on disk is unchanged.
+  virtual Result save(const std::string& path) const = 0;
+  /// Replaces the model by the one in `path`, parameters and dimensions
+  /// included. On failure (missing, truncated, corrupt or foreign file) the
+  /// error names the file and what is wrong, and the old model stays.
+  virtual Result load(const std::string& path) = 0;
 };
 
 }  // namespace handeye

@@ -1,7 +1,12 @@
-# The LWPR algorithm. The learner plugin around it comes with the SDK's
-# learner interface.
+# The LWPR algorithm (a static library the plugin, the tools and the tests
+# share) and the `lwpr` learner plugin around it.
 add_library(handeye_lwpr STATIC lwpr_model.cpp lwpr_file.cpp lwpr_xml.cpp)
 target_include_directories(handeye_lwpr PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(handeye_lwpr PUBLIC handeye::sdk)
 target_compile_options(handeye_lwpr PRIVATE ${HANDEYE_WARNINGS})
-set_target_properties(handeye_lwpr PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+set_target_properties(handeye_lwpr PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
+                                              POSITION_INDEPENDENT_CODE ON)
+
+handeye_add_plugin(lwpr SOURCES lwpr_plugin.cpp)
+target_link_libraries(lwpr PRIVATE handeye_lwpr)
+target_compile_options(lwpr PRIVATE ${HANDEYE_WARNINGS})

@@ -42,6 +42,10 @@ class Writer {
   void f64s(const std::vector<double>& v) {
     for (double x : v) f64(x);
   }
+  void str(const std::string& v) {
+    u32(static_cast<std::uint32_t>(v.size()));
+    out_ += v;
+  }
   std::string& bytes() { return out_; }
 
  private:
@@ -75,6 +79,16 @@ class Reader {
     return v;
   }
   std::size_t left() const { return end_ - pos_; }
+  std::string str() {
+    const std::uint32_t n = u32();
+    if (!need(n) || n > 4096) {
+      ok_ = false;
+      return {};
+    }
+    std::string v = b_.substr(pos_, n);
+    pos_ += n;
+    return v;
+  }
 
  private:
   bool need(std::size_t n) {
@@ -122,6 +136,9 @@ std::string serialize(const Model& m) {
   w.u8(p.meta ? 1 : 0);
   w.u8(p.update_D ? 1 : 0);
   w.u8(p.kernel == Kernel::gaussian ? 0 : 1);
+  for (const auto* names : {&p.input_names, &p.output_names}) {
+    for (const std::string& name : *names) w.str(name);
+  }
   w.u64(m.samples());
   for (const SubModel& sm : m.sub_models()) {
     w.u32(static_cast<std::uint32_t>(sm.n_pruned));
@@ -186,6 +203,8 @@ std::unique_ptr<Model> deserialize(const std::string& bytes, const std::string& 
   p.meta = r.u8() != 0;
   p.update_D = r.u8() != 0;
   p.kernel = r.u8() == 0 ? Kernel::gaussian : Kernel::bisquare;
+  for (std::uint32_t i = 0; i < n_in; ++i) p.input_names.push_back(r.str());
+  for (std::uint32_t i = 0; i < n_out; ++i) p.output_names.push_back(r.str());
   const std::uint64_t samples = r.u64();
   if (!r.ok()) return fail("ends inside the parameters");
   if (const std::string bad = Model::validate(p); !bad.empty()) return fail("parameters: " + bad);

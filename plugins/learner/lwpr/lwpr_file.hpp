@@ -6,6 +6,9 @@
 //
 //   "HEYELWPR" | u32 version | u64 payload size | payload | u32 CRC-32(payload)
 //
+// The payload: dimensions, parameters, names (u32 length + bytes each),
+// samples, then per output its receptive fields, all fields in full.
+//
 // Thread contract: any non-RT thread; save() reads the model, so not while
 // another thread updates it.
 #pragma once
@@ -17,7 +20,8 @@
 
 namespace handeye::lwpr {
 
-inline constexpr std::uint32_t kFileVersion = 1;
+/// Version 2 added the input and output names.
+inline constexpr std::uint32_t kFileVersion = 2;
 
 /// The model as file bytes.
 std::string serialize(const Model& m);

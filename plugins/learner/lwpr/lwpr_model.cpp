@@ -48,6 +48,8 @@ std::string Model::validate(const Parameters& p) {
   if (!p.init_alpha.empty() && p.init_alpha.size() != nn) return "init_alpha: needs n_in x n_in values";
   if (!p.norm_in.empty() && p.norm_in.size() != static_cast<std::size_t>(p.n_in)) return "norm_in: needs n_in values";
   if (!p.norm_out.empty() && p.norm_out.size() != static_cast<std::size_t>(p.n_out)) return "norm_out: needs n_out values";
+  if (!p.input_names.empty() && p.input_names.size() != static_cast<std::size_t>(p.n_in)) return "input names: needs n_in names";
+  if (!p.output_names.empty() && p.output_names.size() != static_cast<std::size_t>(p.n_out)) return "output names: needs n_out names";
   if (!(p.w_gen > 0 && p.w_gen < 1)) return "w_gen: must be in (0, 1)";
   if (!(p.init_lambda > 0 && p.init_lambda <= 1)) return "init_lambda: must be in (0, 1]";
   if (!(p.final_lambda > 0 && p.final_lambda <= 1)) return "final_lambda: must be in (0, 1]";
@@ -67,6 +69,16 @@ Model::Model(Parameters p) : p_(std::move(p)), n_(p_.n_in) {
   if (p_.init_alpha.empty()) p_.init_alpha.assign(nn, 50.0);
   if (p_.norm_in.empty()) p_.norm_in.assign(static_cast<std::size_t>(n_), 1.0);
   if (p_.norm_out.empty()) p_.norm_out.assign(static_cast<std::size_t>(p_.n_out), 1.0);
+  auto default_names = [](std::vector<std::string>& names, int n, char letter) {
+    if (!names.empty()) return;
+    for (int i = 0; i < n; ++i) {
+      std::string name(1, letter);
+      name.append(std::to_string(i));
+      names.push_back(std::move(name));
+    }
+  };
+  default_names(p_.input_names, n_, 'x');
+  default_names(p_.output_names, p_.n_out, 'y');
   init_M_ = cholesky_upper(p_.init_D, n_);
   sub_.resize(static_cast<std::size_t>(p_.n_out));
   xn_.resize(static_cast<std::size_t>(n_));

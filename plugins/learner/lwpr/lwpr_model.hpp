@@ -39,6 +39,9 @@ struct Parameters {
   bool update_D = true;
   std::vector<double> norm_in;   ///< empty: 1
   std::vector<double> norm_out;  ///< empty: 1
+  /// Names of the inputs and outputs (metadata kept in the file); empty:
+  /// x0.. and y0...
+  std::vector<std::string> input_names, output_names;
 };
 
 struct ReceptiveField {

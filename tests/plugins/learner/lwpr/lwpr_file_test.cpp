@@ -103,9 +103,9 @@ TEST(LwprFile, ForeignAndNewerFilesAreRefused) {
   std::string error;
   EXPECT_EQ(deserialize("<LWPR nIn=\"2\">", "x.xml", error), nullptr);
   EXPECT_EQ(error, "x.xml: not a handeye LWPR model (no HEYELWPR header)");
-  bytes[8] = 2;  // version 2
+  bytes[8] = 3;  // version 3
   EXPECT_EQ(deserialize(bytes, "m.lwpr", error), nullptr);
-  EXPECT_EQ(error, "m.lwpr: format version 2, this build reads version 1");
+  EXPECT_EQ(error, "m.lwpr: format version 3, this build reads version 2");
 }
 
 TEST(LwprFile, FailedSaveLeavesTheOldFileWhole) {
