@@ -35,6 +35,7 @@ handeye_add_test(lifecycle_test core/lifecycle_test.cpp)
 handeye_add_test(executive_test core/executive_test.cpp)
 handeye_add_test(control_loop_test core/control_loop_test.cpp)
 handeye_add_test(daemon_test core/daemon_test.cpp)
+handeye_add_test(trainer_test core/trainer_test.cpp)
 handeye_add_test(handeyed_test core/handeyed_test.cpp)
 handeye_add_test(mock_hardware_test plugins/hardware/mock/mock_hardware_test.cpp)
 handeye_add_test(hold_test plugins/behaviour/hold/hold_test.cpp)
@@ -83,3 +84,11 @@ add_test(NAME handeye_learn
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/handeye_learn_test.py
           ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/handeye-learn ${HANDEYE_PLUGIN_OUTPUT_DIRECTORY}
           ${CMAKE_CURRENT_SOURCE_DIR}/data/lwpr)
+
+# The 6-in/3-out hand-eye map (tests/data/handeye): its generator, and a check
+# that the committed file is what the generator writes.
+add_executable(make_handeye_map support/make_handeye_map.cpp)
+target_link_libraries(make_handeye_map PRIVATE handeye_sim)
+add_test(NAME handeye_map_data
+  COMMAND bash -c "diff -q <($<TARGET_FILE:make_handeye_map> 1200 1) ${CMAKE_CURRENT_SOURCE_DIR}/data/handeye/handeye_map.csv"
+)

@@ -15,8 +15,9 @@ int executive(const std::vector<std::string>& args);
 /// stereo render time and contact query cost of the simulator.
 int sim(const std::vector<std::string>& args);
 
-/// `handeye-bench learner [--json] [--rounds N] [--data DIR]`: LWPR on the
-/// reference's cross A1 replay.
+/// `handeye-bench learner [--json] [--rounds N] [--data DIR] [--learner NAME]
+/// [--plugin-path DIR] [--dataset cross_A1|handeye_6x3]`: a learner plugin on
+/// the reference's cross A1 replay and the 6-in/3-out hand-eye map.
 int learner(const std::vector<std::string>& args);
 
 }  // namespace handeye::bench

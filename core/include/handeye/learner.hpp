@@ -53,6 +53,7 @@ struct DataRange {
 struct LearnerStats {
   std::uint64_t samples = 0;              ///< updates since the model was created
   std::vector<std::size_t> local_models;  ///< per output (LWPR: receptive fields)
+  std::size_t bytes = 0;  ///< memory the model holds (0: unknown)
 };
 
 /// One immutable trained map.
@@ -79,7 +80,8 @@ class LearnedMap {
 /// Trainer -> one RT reader: the newest snapshot, handed over without
 /// blocking. The trainer publishes and collects; the reader acquires. The
 /// reader only swaps pointers: snapshots it is done with go back to the
-/// trainer, which frees them in publish() or collect().
+/// trainer, which frees them in publish() or collect(). The reader sees
+/// every snapshot in publication order, or skips to a newer one.
 class MapChannel {
  public:
   MapChannel() = default;
@@ -92,23 +94,21 @@ class MapChannel {
     delete current_;
   }
 
-  /// Trainer thread. False when the reader has not taken the snapshots
-  /// already queued (the map is not queued; publish again later).
+  /// Trainer thread: makes `map` the newest snapshot. True when it is queued
+  /// for the reader now; false when the reader is behind (kDepth - 1
+  /// snapshots not taken yet): it is then kept and queued by the next
+  /// publish() or collect(), unless a newer one replaces it first.
   bool publish(std::shared_ptr<const LearnedMap> map) {
-    collect();
-    if (to_reader_.size_approx() >= kDepth - 1) return false;
-    auto* slot = new Slot{std::move(map)};
-    if (!to_reader_.try_push(slot)) {
-      delete slot;
-      return false;
-    }
-    return true;
+    pending_ = std::move(map);
+    return flush();
   }
 
-  /// Trainer thread: frees the snapshots the reader has given back.
-  void collect() noexcept {
+  /// Trainer thread: frees the snapshots the reader has given back and
+  /// queues a kept one. True when nothing is left waiting.
+  bool collect() {
     Slot* s = nullptr;
     while (to_trainer_.try_pop(s)) delete s;
+    return flush();
   }
 
   /// Reader thread (RT-safe): the newest published snapshot, or the one it
@@ -117,7 +117,7 @@ class MapChannel {
   const LearnedMap* acquire() noexcept {
     Slot* s = nullptr;
     while (to_reader_.try_pop(s)) {
-      // Cannot fail: publish() collects the return queue before it queues,
+      // Cannot fail: flush() empties the return queue before it queues,
       // so at most kDepth slots are ever out, and the return queue holds
       // kDepth + 1.
       if (current_ != nullptr) (void)to_trainer_.try_push(current_);
@@ -130,10 +130,25 @@ class MapChannel {
   struct Slot {
     std::shared_ptr<const LearnedMap> map;
   };
+  bool flush() {
+    Slot* s = nullptr;
+    while (to_trainer_.try_pop(s)) delete s;
+    if (!pending_) return true;
+    if (to_reader_.size_approx() >= kDepth - 1) return false;
+    auto* slot = new Slot{std::move(pending_)};
+    pending_.reset();
+    if (!to_reader_.try_push(slot)) {  // cannot happen: one producer, room checked
+      pending_ = std::move(slot->map);
+      delete slot;
+      return false;
+    }
+    return true;
+  }
   static constexpr std::size_t kDepth = 8;
   SpscQueue<Slot*, kDepth> to_reader_;
   SpscQueue<Slot*, kDepth + 1> to_trainer_;
-  Slot* current_ = nullptr;  // reader-owned
+  Slot* current_ = nullptr;                      // reader-owned
+  std::shared_ptr<const LearnedMap> pending_;    // trainer-owned
 };
 
 }  // namespace handeye

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 
 namespace handeye::lwpr {
 namespace {
@@ -60,7 +61,8 @@ std::string Model::validate(const Parameters& p) {
   return {};
 }
 
-Model::Model(Parameters p) : p_(std::move(p)), n_(p_.n_in) {
+Model::Model(Parameters p)
+    : p_(std::move(p)), n_(p_.n_in), stride_(static_cast<std::size_t>(n_) * static_cast<std::size_t>(n_ + 1)) {
   const auto nn = static_cast<std::size_t>(n_) * static_cast<std::size_t>(n_);
   if (p_.init_D.empty()) {
     p_.init_D.assign(nn, 0.0);
@@ -80,6 +82,10 @@ Model::Model(Parameters p) : p_(std::move(p)), n_(p_.n_in) {
   default_names(p_.input_names, n_, 'x');
   default_names(p_.output_names, p_.n_out, 'y');
   init_M_ = cholesky_upper(p_.init_D, n_);
+  // In update, activations matter only above the update threshold, the
+  // parent test (0.1 w_gen) and the pruning test (w_prune): below all three
+  // the exponential is not taken.
+  q_update_ = skip_beyond(std::min({kUpdateThreshold, 0.1 * p_.w_gen, p_.w_prune}));
   sub_.resize(static_cast<std::size_t>(p_.n_out));
   xn_.resize(static_cast<std::size_t>(n_));
   xmz_.resize(static_cast<std::size_t>(n_));
@@ -93,8 +99,10 @@ Model::Model(Parameters p, std::vector<SubModel> sub_models, std::uint64_t sampl
     : Model(std::move(p)) {
   sub_ = std::move(sub_models);
   n_data_ = samples;
-  for (const SubModel& sm : sub_) {
+  for (SubModel& sm : sub_) {
     for (const ReceptiveField& rf : sm.rfs) reserve_scratch(rf.n_reg);
+    sm.packed.assign(sm.rfs.size() * stride_, 0.0);
+    for (std::size_t i = 0; i < sm.rfs.size(); ++i) pack(sm, i);
   }
 }
 
@@ -106,15 +114,65 @@ void Model::reserve_scratch(int n_reg) {
   ok_.resize(R);
 }
 
-double Model::activation(const ReceptiveField& rf, const double* xn) const noexcept {
-  // q = (x - c)ᵀ D (x - c) with the full D, whatever diag_only says.
+namespace {
+
+// q = (x - c)ᵀ D (x - c), summed in the same order for every n, so that the
+// unrolled forms give the same bits as the general one.
+template <int N>
+double quadratic(const double* c, const double* D, const double* xn) noexcept {
+  static_assert(N > 0);
+  double dx[N];
+  for (int i = 0; i < N; ++i) dx[i] = xn[i] - c[i];
   double q = 0;
-  for (int i = 0; i < n_; ++i) {
-    const double di = xn[i] - rf.c[i];
-    for (int j = 0; j < n_; ++j) q += di * rf.D[i + j * n_] * (xn[j] - rf.c[j]);
+  for (int i = 0; i < N; ++i) {
+    for (int j = 0; j < N; ++j) q += dx[i] * D[i + j * N] * dx[j];
   }
-  if (p_.kernel == Kernel::gaussian) return std::exp(-0.5 * q);
+  return q;
+}
+
+double quadratic(int n, const double* c, const double* D, const double* xn) noexcept {
+  switch (n) {
+    case 1: return quadratic<1>(c, D, xn);
+    case 2: return quadratic<2>(c, D, xn);
+    case 3: return quadratic<3>(c, D, xn);
+    case 4: return quadratic<4>(c, D, xn);
+    case 5: return quadratic<5>(c, D, xn);
+    case 6: return quadratic<6>(c, D, xn);
+    default: break;
+  }
+  double q = 0;
+  for (int i = 0; i < n; ++i) {
+    const double di = xn[i] - c[i];
+    for (int j = 0; j < n; ++j) q += di * D[i + j * n] * (xn[j] - c[j]);
+  }
+  return q;
+}
+
+}  // namespace
+
+template <int N>
+double Model::activation(const double* packed, const double* xn, double q_skip) const noexcept {
+  // The full D, whatever diag_only says.
+  double q = 0;
+  if constexpr (N > 0) {
+    q = quadratic<N>(packed, packed + N, xn);
+  } else {
+    q = quadratic(n_, packed, packed + n_, xn);
+  }
+  if (p_.kernel == Kernel::gaussian) return q > q_skip ? 0.0 : std::exp(-0.5 * q);
   return q < 4.0 ? (1.0 - 0.25 * q) * (1.0 - 0.25 * q) : 0.0;
+}
+
+void Model::pack(SubModel& sm, std::size_t i) const noexcept {
+  const ReceptiveField& rf = sm.rfs[i];
+  double* out = sm.packed.data() + i * stride_;
+  std::copy(rf.c.begin(), rf.c.end(), out);
+  std::copy(rf.D.begin(), rf.D.end(), out + n_);
+}
+
+double Model::skip_beyond(double w) noexcept {
+  // exp(-q/2) <= w for q >= -2 ln w; a margin keeps rounding on the safe side.
+  return w > 0 ? -2.0 * std::log(w) * (1.0 + 1e-9) + 1e-9 : std::numeric_limits<double>::infinity();
 }
 
 ReceptiveField Model::new_rf(const double* xn, double yn, const ReceptiveField* parent) const {
@@ -164,7 +222,18 @@ ReceptiveField Model::new_rf(const double* xn, double yn, const ReceptiveField* 
 void Model::update(const double* x, const double* y, double* yp) {
   for (int i = 0; i < n_; ++i) xn_[i] = x[i] / p_.norm_in[i];
   for (int d = 0; d < p_.n_out; ++d) {
-    const double out = update_one(sub_[d], xn_.data(), y[d] / p_.norm_out[d]) * p_.norm_out[d];
+    const double yn = y[d] / p_.norm_out[d];
+    double out = 0;
+    switch (n_) {  // small fixed dimensions unroll; the rest take the general loops
+      case 1: out = update_one<1>(sub_[d], xn_.data(), yn); break;
+      case 2: out = update_one<2>(sub_[d], xn_.data(), yn); break;
+      case 3: out = update_one<3>(sub_[d], xn_.data(), yn); break;
+      case 4: out = update_one<4>(sub_[d], xn_.data(), yn); break;
+      case 5: out = update_one<5>(sub_[d], xn_.data(), yn); break;
+      case 6: out = update_one<6>(sub_[d], xn_.data(), yn); break;
+      default: out = update_one<0>(sub_[d], xn_.data(), yn); break;
+    }
+    out *= p_.norm_out[d];
     if (yp != nullptr) yp[d] = out;
   }
   ++n_data_;
@@ -176,13 +245,15 @@ std::vector<double> Model::update(const std::vector<double>& x, const std::vecto
   return out;
 }
 
+template <int N>
 double Model::update_one(SubModel& sm, const double* xn, double yn) {
   double w_max = 0, w_sec = 0;
   int i_max = -1, i_sec = -1;
   double sum_wy = 0, sum_w = 0;
+  const double* packed = sm.packed.data();
   for (std::size_t i = 0; i < sm.rfs.size(); ++i) {
+    const double w = activation<N>(packed + i * stride_, xn, q_update_);
     ReceptiveField& rf = sm.rfs[i];
-    const double w = activation(rf, xn);
     rf.w = w;
     if (w > w_max) {
       w_sec = w_max;
@@ -194,7 +265,8 @@ double Model::update_one(SubModel& sm, const double* xn, double yn) {
       i_sec = static_cast<int>(i);
     }
     if (w > kUpdateThreshold) {
-      const double yp = update_rf(rf, xn, yn, w);
+      const double yp = update_rf<N>(rf, xn, yn, w);
+      if (p_.update_D) pack(sm, i);
       if (rf.trustworthy) {
         sum_wy += w * yp;
         sum_w += w;
@@ -207,6 +279,8 @@ double Model::update_one(SubModel& sm, const double* xn, double yn) {
       parent = &sm.rfs[static_cast<std::size_t>(i_max)];
     }
     sm.rfs.push_back(new_rf(xn, yn, parent));
+    sm.packed.resize(sm.rfs.size() * stride_);
+    pack(sm, sm.rfs.size() - 1);
   } else if (w_sec > p_.w_prune) {
     // The broader of the two (smaller trace of D) goes; the last RF takes its place.
     auto trace = [&](const ReceptiveField& rf) {
@@ -217,13 +291,16 @@ double Model::update_one(SubModel& sm, const double* xn, double yn) {
     const int gone = trace(sm.rfs[i_max]) < trace(sm.rfs[i_sec]) ? i_max : i_sec;
     sm.rfs[static_cast<std::size_t>(gone)] = sm.rfs.back();
     sm.rfs.pop_back();
+    sm.packed.resize(sm.rfs.size() * stride_);
+    if (static_cast<std::size_t>(gone) < sm.rfs.size()) pack(sm, static_cast<std::size_t>(gone));
     ++sm.n_pruned;
   }
   return sum_w > 0 ? sum_wy / sum_w : 0.0;
 }
 
+template <int N>
 double Model::update_rf(ReceptiveField& rf, const double* xn, double yn, double w) {
-  const int n = n_;
+  const int n = N > 0 ? N : n_;
   const int R = rf.n_reg;
   // Means, weighted by the discounted old weight.
   const double W = rf.lambda[0] * rf.sum_w[0];
@@ -310,7 +387,7 @@ double Model::update_rf(ReceptiveField& rf, const double* xn, double yn, double 
   if (rf.n_data[0] > 2.0 * n) rf.trustworthy = true;
   const double yp = fit + rf.beta0;
 
-  if (p_.update_D) update_distance_metric(rf, dx, w, e_cv_used, e, used);
+  if (p_.update_D) update_distance_metric<N>(rf, dx, w, e_cv_used, e, used);
   add_projection_if_due(rf);
   for (int r = 0; r < rf.n_reg; ++r) {
     rf.n_data[r] = rf.lambda[r] * rf.n_data[r] + 1.0;
@@ -319,9 +396,10 @@ double Model::update_rf(ReceptiveField& rf, const double* xn, double yn, double 
   return yp;
 }
 
+template <int N>
 void Model::update_distance_metric(ReceptiveField& rf, const double* dx, double w, double e_cv,
                                    double e, int used) {
-  const int n = n_;
+  const int n = N > 0 ? N : n_;
   const int R = rf.n_reg;
   if (!(rf.n_data[0] * (1.0 - rf.lambda[0]) > 0.1)) return;
   char* ok = ok_.data();
@@ -447,6 +525,20 @@ void Model::add_projection_if_due(ReceptiveField& rf) {
 }
 
 double Model::predict(const double* x, double* y, double* conf, double cutoff) const {
+  switch (n_) {
+    case 1: return predict_n<1>(x, y, conf, cutoff);
+    case 2: return predict_n<2>(x, y, conf, cutoff);
+    case 3: return predict_n<3>(x, y, conf, cutoff);
+    case 4: return predict_n<4>(x, y, conf, cutoff);
+    case 5: return predict_n<5>(x, y, conf, cutoff);
+    case 6: return predict_n<6>(x, y, conf, cutoff);
+    default: return predict_n<0>(x, y, conf, cutoff);
+  }
+}
+
+template <int N>
+double Model::predict_n(const double* x, double* y, double* conf, double cutoff) const {
+  const int n = N > 0 ? N : n_;
   std::array<double, kStackInputs> xs{}, rs{};
   std::vector<double> xh, rh;  // only for more inputs than the stack holds
   double* xn = xs.data();
@@ -459,20 +551,23 @@ double Model::predict(const double* x, double* y, double* conf, double cutoff) c
   }
   for (int i = 0; i < n_; ++i) xn[i] = x[i] / p_.norm_in[i];
   double max_w = 0;
+  const double q_skip = skip_beyond(cutoff);
   for (int d = 0; d < p_.n_out; ++d) {
     double sw = 0, swy = 0, swy2 = 0, sws2 = 0;
-    for (const ReceptiveField& rf : sub_[d].rfs) {
-      const double w = activation(rf, xn);
+    const double* packed = sub_[d].packed.data();
+    for (std::size_t f = 0; f < sub_[d].rfs.size(); ++f) {
+      const ReceptiveField& rf = sub_[d].rfs[f];
+      const double w = activation<N>(packed + f * stride_, xn, q_skip);
       max_w = std::max(max_w, w);
       if (!(w > cutoff) || !rf.trustworthy) continue;
       const int R = rf.n_reg;
-      const int used = rf.n_data[R - 1] > 2.0 * n_ ? R : R - 1;
-      for (int i = 0; i < n_; ++i) res[i] = xn[i] - rf.mean_x[i];
+      const int used = rf.n_data[R - 1] > 2.0 * n ? R : R - 1;
+      for (int i = 0; i < n; ++i) res[i] = xn[i] - rf.mean_x[i];
       double yp = rf.beta0, lever = 0;
       for (int r = 0; r < used; ++r) {
         double s = 0;
-        for (int i = 0; i < n_; ++i) s += rf.U[i + r * n_] * res[i];
-        for (int i = 0; i < n_; ++i) res[i] -= rf.P[i + r * n_] * s;
+        for (int i = 0; i < n; ++i) s += rf.U[i + r * n] * res[i];
+        for (int i = 0; i < n; ++i) res[i] -= rf.P[i + r * n] * s;
         yp += rf.beta[r] * s;
         lever += s * s / rf.SSs2[r];
       }
@@ -559,6 +654,22 @@ double Model::predict_jacobian(const double* x, double* y, double* J, double cut
     }
   }
   return max_w;
+}
+
+std::size_t Model::bytes() const noexcept {
+  std::size_t b = 0;
+  for (const SubModel& sm : sub_) {
+    b += sm.rfs.capacity() * sizeof(ReceptiveField);
+    for (const ReceptiveField& rf : sm.rfs) {
+      for (const std::vector<double>* v :
+           {&rf.c, &rf.D, &rf.M, &rf.alpha, &rf.b, &rf.h, &rf.mean_x, &rf.var_x, &rf.U, &rf.P, &rf.SXresYres,
+            &rf.SSXres, &rf.beta, &rf.SSs2, &rf.SSYres, &rf.H, &rf.r, &rf.sum_w, &rf.sum_e_cv2, &rf.n_data,
+            &rf.lambda, &rf.s}) {
+        b += v->capacity() * sizeof(double);
+      }
+    }
+  }
+  return b;
 }
 
 Prediction Model::predict(const std::vector<double>& x, double cutoff) const {

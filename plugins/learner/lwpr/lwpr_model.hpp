@@ -60,6 +60,9 @@ struct ReceptiveField {
 struct SubModel {
   std::vector<ReceptiveField> rfs;
   int n_pruned = 0;
+  /// Every RF's centre and D side by side (n + n x n values each), for the
+  /// activation scan; derived from rfs by the Model, not saved.
+  std::vector<double> packed;
 };
 
 struct Prediction {
@@ -84,7 +87,7 @@ class Model {
   void update(const double* x, const double* y, double* yp);
   /// Prediction (n_out values) and confidence bound (n_out, 1e20 where no RF
   /// qualifies; may be null), ignoring receptive fields with activation below
-  /// `cutoff`; returns the largest activation. Does not allocate for
+  /// `cutoff`; returns the largest activation (0 when none reaches `cutoff`). Does not allocate for
   /// n_in <= kStackInputs; writes nothing in the model.
   double predict(const double* x, double* y, double* conf, double cutoff = 0.001) const;
   static constexpr int kStackInputs = 32;
@@ -101,20 +104,34 @@ class Model {
   const std::vector<SubModel>& sub_models() const noexcept { return sub_; }
   std::size_t receptive_fields(int out) const { return sub_[static_cast<std::size_t>(out)].rfs.size(); }
   std::uint64_t samples() const noexcept { return n_data_; }
+  /// Memory held by the receptive fields of all outputs, in bytes.
+  std::size_t bytes() const noexcept;
 
  private:
+  template <int N>
   double update_one(SubModel& sm, const double* xn, double yn);
+  template <int N>
+  double predict_n(const double* x, double* y, double* conf, double cutoff) const;
+  template <int N>  // N: n_in when fixed at compile time, else 0
   double update_rf(ReceptiveField& rf, const double* xn, double yn, double w);
+  template <int N>
   void update_distance_metric(ReceptiveField& rf, const double* dx, double w, double e_cv,
                               double e, int r_used);
   void add_projection_if_due(ReceptiveField& rf);
   ReceptiveField new_rf(const double* xn, double yn, const ReceptiveField* parent) const;
-  double activation(const ReceptiveField& rf, const double* xn) const noexcept;
+  /// The activation, or 0 when the Gaussian's q exceeds q_skip (the
+  /// activation would be below a threshold the caller tests).
+  template <int N>
+  double activation(const double* packed, const double* xn, double q_skip) const noexcept;
+  void pack(SubModel& sm, std::size_t i) const noexcept;
+  static double skip_beyond(double w) noexcept;
   void reserve_scratch(int n_reg);
 
   Parameters p_;
   int n_;
+  std::size_t stride_;  // packed values per RF
   std::vector<double> init_M_;
+  double q_update_ = 0;
   std::vector<SubModel> sub_;
   std::uint64_t n_data_ = 0;
   // Update scratch (update() is single-threaded), sized for the most

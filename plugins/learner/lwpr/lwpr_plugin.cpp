@@ -33,6 +33,14 @@ namespace {
 
 using handeye::Result;
 
+handeye::LearnerStats stats_of(const handeye::lwpr::Model& m) {
+  handeye::LearnerStats s;
+  s.samples = m.samples();
+  for (int d = 0; d < m.parameters().n_out; ++d) s.local_models.push_back(m.receptive_fields(d));
+  s.bytes = m.bytes();
+  return s;
+}
+
 class LwprMap final : public handeye::LearnedMap {
  public:
   LwprMap(const handeye::lwpr::Model& m, double cutoff)
@@ -48,10 +56,7 @@ class LwprMap final : public handeye::LearnedMap {
     return std::max(w, w2) > cutoff_;
   }
   handeye::LearnerStats stats() const override {
-    handeye::LearnerStats s;
-    s.samples = model_.samples();
-    for (int d = 0; d < outputs(); ++d) s.local_models.push_back(model_.receptive_fields(d));
-    return s;
+    return stats_of(model_);
   }
 
  private:
@@ -168,12 +173,7 @@ class Lwpr final : public handeye::Learner {
   }
 
   handeye::LearnerStats stats() const override {
-    handeye::LearnerStats s;
-    if (!model_) return s;
-    s.samples = model_->samples();
-    for (int d = 0; d < model_->parameters().n_out; ++d)
-      s.local_models.push_back(model_->receptive_fields(d));
-    return s;
+    return model_ ? stats_of(*model_) : handeye::LearnerStats{};
   }
 
   std::string describe() const override {
