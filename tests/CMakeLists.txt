@@ -20,7 +20,7 @@ function(handeye_add_test name)
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE handeye_test_support GTest::gtest_main ${ARG_LIBS})
   target_compile_options(${name} PRIVATE ${HANDEYE_WARNINGS})
-  add_dependencies(${name} handeye_test_plugins mock_hardware hold sim lwpr handeyed)
+  add_dependencies(${name} handeye_test_plugins mock_hardware hold sim lwpr issgpr handeyed)
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 30
     PROPERTIES TIMEOUT 120)
 endfunction()
@@ -43,6 +43,7 @@ handeye_add_test(sim_test plugins/hardware/sim/sim_test.cpp LIBS handeye_sim)
 handeye_add_test(lwpr_model_test plugins/learner/lwpr/lwpr_model_test.cpp LIBS handeye_lwpr)
 handeye_add_test(lwpr_file_test plugins/learner/lwpr/lwpr_file_test.cpp LIBS handeye_lwpr)
 handeye_add_test(lwpr_xml_test plugins/learner/lwpr/lwpr_xml_test.cpp LIBS handeye_lwpr)
+handeye_add_test(issgpr_test plugins/learner/issgpr/issgpr_test.cpp LIBS handeye_issgpr Eigen3::Eigen)
 add_dependencies(sim_test sim)
 # The allocation guard interposes malloc for the whole test binary, which a
 # sanitizer build does itself.

@@ -6,14 +6,15 @@
 
 namespace handeye {
 
-Trainer::Trainer(Learner& learner, TrainerOptions options)
-    : learner_(learner), options_(options) {
+Trainer::Trainer(Learner& learner, TrainerOptions options) : learner_(learner), options_(options) {
   const MapShape shape = learner_.shape();
   n_in_ = shape.n_in();
   n_out_ = shape.n_out();
 }
 
-Trainer::~Trainer() { stop(); }
+Trainer::~Trainer() {
+  stop();
+}
 
 void Trainer::start() {
   if (running_.exchange(true)) return;
@@ -70,7 +71,8 @@ void Trainer::run() {
     bool any = false;
     while (queue_.try_pop(s)) {
       any = true;
-      const Result r = learner_.update(std::span<const double>(s.x.data(), nx), std::span<const double>(s.y.data(), ny));
+      const Result r = learner_.update(std::span<const double>(s.x.data(), nx),
+                                       std::span<const double>(s.y.data(), ny));
       (r ? updated_ : rejected_).fetch_add(1, std::memory_order_relaxed);
       if (r && ++since_publish >= options_.publish_every) {
         publish();
@@ -94,6 +96,8 @@ void Trainer::run() {
   if (since_publish > 0) publish();
 }
 
-bool Trainer::flush() { return channel_.collect(); }
+bool Trainer::flush() {
+  return channel_.collect();
+}
 
 }  // namespace handeye

@@ -1,5 +1,5 @@
 // Learner snapshots across threads: MapChannel (trainer -> RT reader) and the
-// Trainer thread, with the real lwpr plugin. Run under ThreadSanitizer by
+// Trainer thread, with the real lwpr and issgpr plugins. Run under ThreadSanitizer by
 // tools/test.
 #include "trainer.hpp"
 
@@ -68,25 +68,32 @@ TEST(MapChannel, ReaderSeesSnapshotsInOrderAndNothingLeaks) {
   EXPECT_EQ(alive.load(), 0) << "the channel frees every snapshot it holds";
 }
 
-LoadedLearner lwpr(int n_in, int n_out) {
-  auto params = load_params("", {"init_D=25", "init_alpha=100", "w_gen=0.2"}, "params");
+LoadedLearner learner(const std::string& name, int n_in, int n_out) {
+  const std::vector<std::string> settings =
+      name == "lwpr" ? std::vector<std::string>{"init_D=25", "init_alpha=100", "w_gen=0.2"}
+                     : std::vector<std::string>{"features=100", "lengthscales=0.5", "noise=0.05"};
+  auto params = load_params("", settings, "params");
   EXPECT_TRUE(params.ok());
-  auto l = open_learner("lwpr", {test::plugin_dir()}, std::move(params.value()));
+  auto l = open_learner(name, {test::plugin_dir()}, std::move(params.value()));
   EXPECT_TRUE(l.ok()) << (l.ok() ? "" : l.error());
   MapShape shape;
-  for (int i = 0; i < n_in; ++i) shape.inputs.push_back(std::string(1, 'x').append(std::to_string(i)));
-  for (int i = 0; i < n_out; ++i) shape.outputs.push_back(std::string(1, 'y').append(std::to_string(i)));
+  for (int i = 0; i < n_in; ++i)
+    shape.inputs.push_back(std::string(1, 'x').append(std::to_string(i)));
+  for (int i = 0; i < n_out; ++i)
+    shape.outputs.push_back(std::string(1, 'y').append(std::to_string(i)));
   EXPECT_TRUE(l.value().learner->reset(shape, nullptr).ok());
   return l.value();
 }
 
-double target(double a, double b) { return std::sin(2 * a) * std::cos(b); }
+double target(double a, double b) {
+  return std::sin(2 * a) * std::cos(b);
+}
 
 // One producer (the RT thread's role) submits samples and reads the newest
 // snapshot through the channel; two other threads predict on latest() at the
 // same time; the trainer thread updates in between.
-TEST(Trainer, TrainsOffTheRtThreadWhileOthersPredict) {
-  LoadedLearner l = lwpr(2, 1);
+void trains_off_the_rt_thread_while_others_predict(const std::string& name) {
+  LoadedLearner l = learner(name, 2, 1);
   TrainerOptions o;
   o.publish_every = 50;
   o.idle_sleep_ns = 200'000;
@@ -161,8 +168,16 @@ TEST(Trainer, TrainsOffTheRtThreadWhileOthersPredict) {
   EXPECT_EQ(trainer.latest()->stats().samples, static_cast<std::uint64_t>(kSamples));
 }
 
+TEST(Trainer, TrainsLwprOffTheRtThreadWhileOthersPredict) {
+  trains_off_the_rt_thread_while_others_predict("lwpr");
+}
+
+TEST(Trainer, TrainsIssgprOffTheRtThreadWhileOthersPredict) {
+  trains_off_the_rt_thread_while_others_predict("issgpr");
+}
+
 TEST(Trainer, RefusedSamplesAreCountedAndChangeNothing) {
-  LoadedLearner l = lwpr(2, 1);
+  LoadedLearner l = learner("lwpr", 2, 1);
   Trainer trainer(*l.learner);
   trainer.start();
   const double good[2] = {0.1, 0.2}, bad[2] = {NAN, 0.2}, y[1] = {1.0};

@@ -39,20 +39,23 @@ int main(int argc, char** argv) {
   long written = 0;
   while (written < rows) {
     double q[kJointCount];
-    for (int j = 0; j < kJointCount; ++j) q[j] = uniform(c.calibration[j].min_rad(), c.calibration[j].max_rad());
+    for (int j = 0; j < kJointCount; ++j)
+      q[j] = uniform(c.calibration[j].min_rad(), c.calibration[j].max_rad());
     const Eigen::Vector3d hand = arm_forward_kinematics(c.arm, q[kJ1], q[kJ2], q[kJ3]).hand;
     const Eigen::Isometry3d left = left_camera_in_root(m, q[kPan], q[kTilt]);
     const Eigen::Vector3d pl = left.inverse() * hand;
-    const Eigen::Vector3d pr = pl - Eigen::Vector3d(m.baseline, 0, 0);  // right camera: +x of the left
+    const Eigen::Vector3d pr =
+        pl - Eigen::Vector3d(m.baseline, 0, 0);  // right camera: +x of the left
     if (pl.z() < 0.05 || pr.z() < 0.05) continue;
-    const double xl = pl.x() / pl.z(), yl = pl.y() / pl.z(), xr = pr.x() / pr.z(), yr = pr.y() / pr.z();
+    const double xl = pl.x() / pl.z(), yl = pl.y() / pl.z(), xr = pr.x() / pr.z(),
+                 yr = pr.y() / pr.z();
     auto inside = [&](double x, double y) {
       const double u = x * k.fx + k.cx, v = y * k.fy + k.cy;
       return u >= 0 && u < k.width && v >= 0 && v < k.height;
     };
     if (!inside(xl, yl) || !inside(xr, yr)) continue;
-    std::printf("%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", xl, yl, xr, yr, q[kPan], q[kTilt],
-                q[kJ1], q[kJ2], q[kJ3]);
+    std::printf("%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", xl, yl, xr, yr, q[kPan],
+                q[kTilt], q[kJ1], q[kJ2], q[kJ3]);
     ++written;
   }
   return 0;

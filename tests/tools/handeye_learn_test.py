@@ -82,6 +82,20 @@ worst = max(abs(float(p["y0_pred"]) - float(q["yp"]))
             for p, q in zip(rows(pred), rows(f"{data}/cross_A1_grid_pred.csv"), strict=True))
 assert worst < 5e-6, worst
 
+# Another learner by name; predict and info find it by its file.
+gp = write("gp.yaml", "features: 200\nlengthscales: 0.2\nsignal: 0.5\nnoise: 0.1\n")
+out = json.loads(run("train", "--learner", "issgpr", "--params", gp, "--data", f"{data}/cross_train.csv",
+                     "--inputs", "x1,x2", "--outputs", "y_noisy", "--save", path("gp.model"), "--json").stdout)
+assert out["local_models"] == [201] and out["nmse"][0] < 0.2, out
+assert "learner: issgpr" in run("info", path("gp.model")).stdout
+pred = path("gp_pred.csv")
+run("predict", "--model", path("gp.model"), "--data", f"{data}/cross_test_grid.csv", "--out", pred)
+grid = rows(f"{data}/cross_test_grid.csv")
+mean = sum(float(g["y_true"]) for g in grid) / len(grid)
+se = sum((float(p["y_noisy_pred"]) - float(g["y_true"])) ** 2 for p, g in zip(rows(pred), grid, strict=True))
+var = sum((float(g["y_true"]) - mean) ** 2 for g in grid)
+assert se / var < 0.1, se / var
+
 # Shuffled epochs are reproducible by seed.
 for name, seed in (("s1a", "7"), ("s1b", "7"), ("s2", "8")):
     train(a1, path(f"{name}.lwpr"), "--epochs", "3", "--seed", seed)

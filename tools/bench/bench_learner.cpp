@@ -34,14 +34,15 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 double p99(std::vector<double> v) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<std::size_t>(std::ceil(0.99 * static_cast<double>(v.size()))) - 1)];
+  return v[std::min(v.size() - 1,
+                    static_cast<std::size_t>(std::ceil(0.99 * static_cast<double>(v.size()))) - 1)];
 }
 
 struct DataSet {
   std::string name;
   MapShape shape;
-  Rows train_x, train_y;               // one row per update, in update order
-  Rows test_x, test_y;                 // nMSE
+  Rows train_x, train_y;  // one row per update, in update order
+  Rows test_x, test_y;    // nMSE
 };
 
 bool columns(const CsvTable& t, const std::vector<std::string>& names, const std::string& file,
@@ -84,7 +85,8 @@ bool load_cross(const std::string& dir, DataSet& d) {
   }
   std::vector<double> x, y;
   for (const auto& o : order.value().rows) {
-    const auto& row = train.value().rows.at(static_cast<std::size_t>(o[static_cast<std::size_t>(idx)]));
+    const auto& row =
+        train.value().rows.at(static_cast<std::size_t>(o[static_cast<std::size_t>(idx)]));
     pick(row, in, x);
     pick(row, out, y);
     d.train_x.push_back(x);
@@ -109,10 +111,13 @@ bool load_handeye(const std::string& dir, DataSet& d) {
   d.name = "handeye_6x3";
   d.shape = {{"xl", "yl", "xr", "yr", "pan", "tilt"}, {"j1", "j2", "j3"}};
   std::vector<int> in, out;
-  if (!columns(t.value(), d.shape.inputs, file, in) || !columns(t.value(), d.shape.outputs, file, out)) return false;
+  if (!columns(t.value(), d.shape.inputs, file, in) ||
+      !columns(t.value(), d.shape.outputs, file, out))
+    return false;
   const Rows& rows = t.value().rows;
   if (rows.size() < 1200) {
-    std::fprintf(stderr, "handeye-bench learner: %s: expected 1200 rows, found %zu\n", file.c_str(), rows.size());
+    std::fprintf(stderr, "handeye-bench learner: %s: expected 1200 rows, found %zu\n", file.c_str(),
+                 rows.size());
     return false;
   }
   std::vector<std::size_t> order(1000);
@@ -138,13 +143,14 @@ bool load_handeye(const std::string& dir, DataSet& d) {
 }
 
 struct Figures {
-  double updates_per_s = 0, predictions_per_s = 0, update_p99_us = 0, predict_p99_us = 0, bytes_per_local_model = 0;
+  double updates_per_s = 0, predictions_per_s = 0, update_p99_us = 0, predict_p99_us = 0,
+         bytes_per_local_model = 0;
   std::vector<std::size_t> local_models;
   std::vector<double> nmse;
 };
 
-bool run(const DataSet& d, const std::string& learner, const std::string& dir, const std::vector<std::string>& path,
-         int rounds, Figures& f) {
+bool run(const DataSet& d, const std::string& learner, const std::string& dir,
+         const std::vector<std::string>& path, int rounds, Figures& f) {
   const std::string params_file = dir + "/bench/" + learner + "_" + d.name + ".yaml";
   double best_update_s = 1e30, best_predict_s = 1e30, sink = 0;
   std::vector<double> update_us, predict_us;
@@ -163,7 +169,8 @@ bool run(const DataSet& d, const std::string& learner, const std::string& dir, c
     }
     Learner& le = *l.value().learner;
     if (const Result r = le.reset(d.shape, nullptr); !r) {
-      std::fprintf(stderr, "handeye-bench learner: %s: %s\n", params_file.c_str(), r.message().c_str());
+      std::fprintf(stderr, "handeye-bench learner: %s: %s\n", params_file.c_str(),
+                   r.message().c_str());
       return false;
     }
     const auto t0 = std::chrono::steady_clock::now();
@@ -182,7 +189,8 @@ bool run(const DataSet& d, const std::string& learner, const std::string& dir, c
     // nMSE per output on the test rows.
     std::vector<double> mean(n_out, 0.0), se(n_out, 0.0), var(n_out, 0.0);
     for (const auto& t : d.test_y) {
-      for (std::size_t j = 0; j < n_out; ++j) mean[j] += t[j] / static_cast<double>(d.test_y.size());
+      for (std::size_t j = 0; j < n_out; ++j)
+        mean[j] += t[j] / static_cast<double>(d.test_y.size());
     }
     for (std::size_t i = 0; i < d.test_x.size(); ++i) {
       map->predict(d.test_x[i].data(), y.data(), nullptr, nullptr);
@@ -197,7 +205,8 @@ bool run(const DataSet& d, const std::string& learner, const std::string& dir, c
     f.local_models = s.local_models;
     std::size_t total = 0;
     for (std::size_t m : s.local_models) total += m;
-    f.bytes_per_local_model = static_cast<double>(s.bytes) / static_cast<double>(std::max<std::size_t>(total, 1));
+    f.bytes_per_local_model =
+        static_cast<double>(s.bytes) / static_cast<double>(std::max<std::size_t>(total, 1));
     if (round == 0) {
       // Per-call latency on the trained model: up to 2000 more updates and
       // the test rows, timed call by call.
@@ -241,23 +250,31 @@ int learner(const std::vector<std::string>& args) {
   std::string data = std::string(HANDEYE_SOURCE_DIR) + "/tests/data";
   std::string name = "lwpr", plugin_path, only;
   for (std::size_t i = 0; i < args.size(); ++i) {
-    if (args[i] == "--json") json = true;
-    else if (args[i] == "--rounds" && i + 1 < args.size()) rounds = std::max(1, std::atoi(args[++i].c_str()));
-    else if (args[i] == "--data" && i + 1 < args.size()) data = args[++i];
-    else if (args[i] == "--learner" && i + 1 < args.size()) name = args[++i];
-    else if (args[i] == "--plugin-path" && i + 1 < args.size()) plugin_path = args[++i];
-    else if (args[i] == "--dataset" && i + 1 < args.size()) only = args[++i];
+    if (args[i] == "--json")
+      json = true;
+    else if (args[i] == "--rounds" && i + 1 < args.size())
+      rounds = std::max(1, std::atoi(args[++i].c_str()));
+    else if (args[i] == "--data" && i + 1 < args.size())
+      data = args[++i];
+    else if (args[i] == "--learner" && i + 1 < args.size())
+      name = args[++i];
+    else if (args[i] == "--plugin-path" && i + 1 < args.size())
+      plugin_path = args[++i];
+    else if (args[i] == "--dataset" && i + 1 < args.size())
+      only = args[++i];
     else {
       std::fprintf(stderr, "handeye-bench learner: bad argument '%s'\n", args[i].c_str());
       return 2;
     }
   }
   if (!only.empty() && only != "cross_A1" && only != "handeye_6x3") {
-    std::fprintf(stderr, "handeye-bench learner: unknown data set '%s' (cross_A1, handeye_6x3)\n", only.c_str());
+    std::fprintf(stderr, "handeye-bench learner: unknown data set '%s' (cross_A1, handeye_6x3)\n",
+                 only.c_str());
     return 2;
   }
-  const std::vector<std::string> path =
-      plugin_path.empty() ? std::vector<std::string>{default_plugin_dir()} : split_search_path(plugin_path);
+  const std::vector<std::string> path = plugin_path.empty()
+                                            ? std::vector<std::string>{default_plugin_dir()}
+                                            : split_search_path(plugin_path);
   for (auto load : {load_cross, load_handeye}) {
     DataSet d;
     if (!load(data, d)) return 1;
@@ -266,16 +283,22 @@ int learner(const std::vector<std::string>& args) {
     if (!run(d, name, data, path, rounds, f)) return 1;
     std::vector<double> lm(f.local_models.begin(), f.local_models.end());
     if (json) {
-      std::printf("{\"dataset\": \"%s\", \"learner\": \"%s\", \"updates_per_s\": %.0f, \"predictions_per_s\": %.0f, "
-                  "\"update_p99_us\": %.3f, \"predict_p99_us\": %.3f, \"bytes_per_local_model\": %.0f, "
-                  "\"local_models\": [%s], \"nmse\": [%s]}\n",
-                  d.name.c_str(), name.c_str(), f.updates_per_s, f.predictions_per_s, f.update_p99_us,
-                  f.predict_p99_us, f.bytes_per_local_model, join(lm, "%.0f").c_str(), join(f.nmse, "%.6f").c_str());
+      std::printf(
+          "{\"dataset\": \"%s\", \"learner\": \"%s\", \"updates_per_s\": %.0f, "
+          "\"predictions_per_s\": %.0f, "
+          "\"update_p99_us\": %.3f, \"predict_p99_us\": %.3f, \"bytes_per_local_model\": %.0f, "
+          "\"local_models\": [%s], \"nmse\": [%s]}\n",
+          d.name.c_str(), name.c_str(), f.updates_per_s, f.predictions_per_s, f.update_p99_us,
+          f.predict_p99_us, f.bytes_per_local_model, join(lm, "%.0f").c_str(),
+          join(f.nmse, "%.6f").c_str());
     } else {
-      std::printf("%-12s %s: %.0f updates/s, %.0f predictions/s, p99 %.2f / %.2f us, %.0f B per local model, "
-                  "local models [%s], nMSE [%s]\n",
-                  d.name.c_str(), name.c_str(), f.updates_per_s, f.predictions_per_s, f.update_p99_us,
-                  f.predict_p99_us, f.bytes_per_local_model, join(lm, "%.0f").c_str(), join(f.nmse, "%.4f").c_str());
+      std::printf(
+          "%-12s %s: %.0f updates/s, %.0f predictions/s, p99 %.2f / %.2f us, %.0f B per local "
+          "model, "
+          "local models [%s], nMSE [%s]\n",
+          d.name.c_str(), name.c_str(), f.updates_per_s, f.predictions_per_s, f.update_p99_us,
+          f.predict_p99_us, f.bytes_per_local_model, join(lm, "%.0f").c_str(),
+          join(f.nmse, "%.4f").c_str());
     }
     std::fflush(stdout);
   }

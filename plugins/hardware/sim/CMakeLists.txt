@@ -1,6 +1,5 @@
 # The simulated platform: a library (tests and tools use its ground truth
 # directly) and the `sim` hardware plugin around it.
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 pkg_check_modules(CCD REQUIRED IMPORTED_TARGET ccd)
 
 add_library(handeye_sim STATIC world.cpp kinematics.cpp contact.cpp renderer.cpp sim_robot.cpp)

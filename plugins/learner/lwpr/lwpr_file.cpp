@@ -1,107 +1,14 @@
 #include "lwpr_file.hpp"
 
-#include <array>
-#include <bit>
-#include <cstring>
-
+#include "handeye/binary_file.hpp"
 #include "handeye/files.hpp"
 
 namespace handeye::lwpr {
 namespace {
 
-constexpr char kMagic[8] = {'H', 'E', 'Y', 'E', 'L', 'W', 'P', 'R'};
-constexpr std::size_t kHeader = 8 + 4 + 8;
-
-std::uint32_t crc32(const char* data, std::size_t n) {
-  static const auto table = [] {
-    std::array<std::uint32_t, 256> t{};
-    for (std::uint32_t i = 0; i < 256; ++i) {
-      std::uint32_t c = i;
-      for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-      t[i] = c;
-    }
-    return t;
-  }();
-  std::uint32_t c = 0xFFFFFFFFu;
-  for (std::size_t i = 0; i < n; ++i) {
-    c = table[(c ^ static_cast<std::uint8_t>(data[i])) & 0xFFu] ^ (c >> 8);
-  }
-  return c ^ 0xFFFFFFFFu;
-}
-
-class Writer {
- public:
-  void u8(std::uint8_t v) { out_.push_back(static_cast<char>(v)); }
-  void u32(std::uint32_t v) {
-    for (int i = 0; i < 4; ++i) out_.push_back(static_cast<char>((v >> (8 * i)) & 0xFFu));
-  }
-  void u64(std::uint64_t v) {
-    for (int i = 0; i < 8; ++i) out_.push_back(static_cast<char>((v >> (8 * i)) & 0xFFu));
-  }
-  void f64(double v) { u64(std::bit_cast<std::uint64_t>(v)); }
-  void f64s(const std::vector<double>& v) {
-    for (double x : v) f64(x);
-  }
-  void str(const std::string& v) {
-    u32(static_cast<std::uint32_t>(v.size()));
-    out_ += v;
-  }
-  std::string& bytes() { return out_; }
-
- private:
-  std::string out_;
-};
-
-class Reader {
- public:
-  Reader(const std::string& b, std::size_t begin, std::size_t end) : b_(b), pos_(begin), end_(end) {}
-  bool ok() const { return ok_; }
-  std::size_t offset() const { return pos_; }
-  std::uint8_t u8() { return need(1) ? static_cast<std::uint8_t>(b_[pos_++]) : 0; }
-  std::uint32_t u32() {
-    if (!need(4)) return 0;
-    std::uint32_t v = 0;
-    for (int i = 0; i < 4; ++i) v |= static_cast<std::uint32_t>(static_cast<std::uint8_t>(b_[pos_++])) << (8 * i);
-    return v;
-  }
-  std::uint64_t u64() {
-    if (!need(8)) return 0;
-    std::uint64_t v = 0;
-    for (int i = 0; i < 8; ++i) v |= static_cast<std::uint64_t>(static_cast<std::uint8_t>(b_[pos_++])) << (8 * i);
-    return v;
-  }
-  double f64() { return std::bit_cast<double>(u64()); }
-  std::vector<double> f64s(std::size_t n) {
-    std::vector<double> v;
-    if (!need(8 * n)) return v;
-    v.reserve(n);
-    for (std::size_t i = 0; i < n; ++i) v.push_back(f64());
-    return v;
-  }
-  std::size_t left() const { return end_ - pos_; }
-  std::string str() {
-    const std::uint32_t n = u32();
-    if (!need(n) || n > 4096) {
-      ok_ = false;
-      return {};
-    }
-    std::string v = b_.substr(pos_, n);
-    pos_ += n;
-    return v;
-  }
-
- private:
-  bool need(std::size_t n) {
-    if (!ok_ || end_ - pos_ < n) {
-      ok_ = false;
-      return false;
-    }
-    return true;
-  }
-  const std::string& b_;
-  std::size_t pos_, end_;
-  bool ok_ = true;
-};
+constexpr char kMagic[9] = "HEYELWPR";
+using Writer = ByteWriter;
+using Reader = ByteReader;
 
 void write_rf(Writer& w, const ReceptiveField& rf) {
   w.u32(static_cast<std::uint32_t>(rf.n_reg));
@@ -145,17 +52,7 @@ std::string serialize(const Model& m) {
     w.u32(static_cast<std::uint32_t>(sm.rfs.size()));
     for (const ReceptiveField& rf : sm.rfs) write_rf(w, rf);
   }
-  const std::string payload = std::move(w.bytes());
-  Writer file;
-  for (char c : kMagic) file.u8(static_cast<std::uint8_t>(c));
-  file.u32(kFileVersion);
-  file.u64(payload.size());
-  std::string out = std::move(file.bytes());
-  out += payload;
-  Writer tail;
-  tail.u32(crc32(payload.data(), payload.size()));
-  out += tail.bytes();
-  return out;
+  return frame_file(kMagic, kFileVersion, w.bytes());
 }
 
 std::unique_ptr<Model> deserialize(const std::string& bytes, const std::string& name,
@@ -164,25 +61,10 @@ std::unique_ptr<Model> deserialize(const std::string& bytes, const std::string& 
     error = name + ": " + what;
     return nullptr;
   };
-  if (bytes.size() < kHeader + 4 || std::memcmp(bytes.data(), kMagic, 8) != 0) {
-    return fail("not a handeye LWPR model (no HEYELWPR header)");
+  if (const std::string bad = check_frame(bytes, kMagic, kFileVersion, "a handeye LWPR model"); !bad.empty()) {
+    return fail(bad);
   }
-  Reader head(bytes, 8, kHeader);
-  const std::uint32_t version = head.u32();
-  const std::uint64_t size = head.u64();
-  if (version != kFileVersion) {
-    return fail("format version " + std::to_string(version) + ", this build reads version " +
-                std::to_string(kFileVersion));
-  }
-  if (size != bytes.size() - kHeader - 4) {
-    return fail("truncated or padded: the header says " + std::to_string(size) +
-                " bytes of model, the file holds " + std::to_string(bytes.size() - kHeader - 4));
-  }
-  Reader crc_reader(bytes, bytes.size() - 4, bytes.size());
-  if (crc_reader.u32() != crc32(bytes.data() + kHeader, size)) {
-    return fail("checksum mismatch: the file is corrupted");
-  }
-  Reader r(bytes, kHeader, kHeader + size);
+  Reader r(bytes, kFrameHeader, bytes.size() - 4);
   Parameters p;
   const std::uint32_t n_in = r.u32(), n_out = r.u32();
   if (!r.ok() || n_in < 1 || n_in > 4096 || n_out < 1 || n_out > 4096) {
