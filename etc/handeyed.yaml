@@ -29,3 +29,36 @@ components:
     plugin: hold
     kind: behaviour
     every: 1
+
+  # Paper A's two networks (Fig. 3), both LWPR with Table II's parameters.
+  # Swap a learner by changing `plugin` (and its params), e.g. to issgpr.
+  # Models live in daemon.state_dir as <name>.model (or `model:`).
+  - name: forward
+    plugin: lwpr
+    kind: learner
+    inputs: [x, y, z, pan, tilt]   # the target in gaze space and the head
+    outputs: [j1, j2, j3]          # the arm joints
+    params: &table_ii
+      diag_only: true
+      meta: false
+      meta_rate: 250
+      penalty: 1.0e-6
+      init_alpha: 250
+      norm_in: 1
+      norm_out: 1
+      init_D: 50
+      w_gen: 0.2
+      w_prune: 1
+      init_lambda: 0.999
+      final_lambda: 0.99999
+      tau_lambda: 0.9999
+      init_S2: 1.0e-10
+      add_threshold: 0.5
+      kernel: gaussian
+      update_D: true
+  - name: reverse
+    plugin: lwpr
+    kind: learner
+    inputs: [j1, j2, j3, pan, tilt]  # the arm and the head
+    outputs: [x, y, z]               # the hand in visual space
+    params: *table_ii

@@ -1,13 +1,13 @@
 #include "config.hpp"
 
-#include "handeye/files.hpp"
-
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
 #include <filesystem>
 #include <set>
 #include <sstream>
+
+#include "handeye/files.hpp"
 
 namespace handeye {
 namespace {
@@ -29,7 +29,8 @@ class Checker {
   const std::vector<std::string>& errors() const { return errors_; }
 
   /// Reports keys of map `n` (at path `key`) that are not in `allowed`.
-  bool map(const YAML::Node& n, const std::string& key, std::initializer_list<const char*> allowed) {
+  bool map(const YAML::Node& n, const std::string& key,
+           std::initializer_list<const char*> allowed) {
     if (!n.IsMap()) {
       error(n, key, "expected a map");
       return false;
@@ -66,19 +67,22 @@ class Checker {
     return true;
   }
 
-  bool integer(const YAML::Node& parent, const std::string& path, const char* key,
-               long long min, long long max, long long& out) {
+  bool integer(const YAML::Node& parent, const std::string& path, const char* key, long long min,
+               long long max, long long& out) {
     const YAML::Node n = parent[key];
     if (!n) return false;
     const std::string k = join(path, key);
     long long v = 0;
     if (!n.IsScalar() || !YAML::convert<long long>::decode(n, v)) {
-      return error(n, k, "expected a whole number, got '" + (n.IsScalar() ? n.Scalar() : "a " + kind(n)) + "'"),
+      return error(n, k,
+                   "expected a whole number, got '" + (n.IsScalar() ? n.Scalar() : "a " + kind(n)) +
+                       "'"),
              false;
     }
     if (v < min || v > max) {
-      return error(n, k, "must be in [" + std::to_string(min) + ", " + std::to_string(max) +
-                             "], got " + n.Scalar()),
+      return error(n, k,
+                   "must be in [" + std::to_string(min) + ", " + std::to_string(max) + "], got " +
+                       n.Scalar()),
              false;
     }
     out = v;
@@ -141,8 +145,10 @@ class Checker {
         std::vector<std::string> items;
         bool flat = true;
         for (const auto& item : v) {
-          if (!item.IsScalar()) flat = false;
-          else items.push_back(item.Scalar());
+          if (!item.IsScalar())
+            flat = false;
+          else
+            items.push_back(item.Scalar());
         }
         if (!flat) {
           error(v, path + "." + key, "a parameter sequence holds scalars only");
@@ -182,7 +188,9 @@ void check_components(Checker& c, const YAML::Node& list, const std::string& bas
   for (std::size_t i = 0; i < list.size(); ++i) {
     const YAML::Node n = list[i];
     const std::string path = "components[" + std::to_string(i) + "]";
-    if (!c.map(n, path, {"name", "plugin", "kind", "required", "every", "depends_on", "params"})) {
+    if (!c.map(n, path,
+               {"name", "plugin", "kind", "required", "every", "depends_on", "params", "inputs",
+                "outputs", "model"})) {
       continue;
     }
     ComponentSpec spec;
@@ -219,8 +227,32 @@ void check_components(Checker& c, const YAML::Node& list, const std::string& bas
     }
     c.boolean(n, cpath, "required", spec.required);
     long long every = 1;
-    if (c.integer(n, cpath, "every", 1, 1000, every)) spec.every = static_cast<std::uint32_t>(every);
+    if (c.integer(n, cpath, "every", 1, 1000, every))
+      spec.every = static_cast<std::uint32_t>(every);
     spec.depends_on_given = c.strings(n, cpath, "depends_on", spec.depends_on);
+    // A learner learns one network: its inputs and outputs by name, and the
+    // file its model lives in.
+    const bool has_in = c.strings(n, cpath, "inputs", spec.inputs);
+    const bool has_out = c.strings(n, cpath, "outputs", spec.outputs);
+    const bool has_model = c.string(n, cpath, "model", spec.model);
+    if (spec.kind == PluginKind::learner) {
+      if (!has_in || spec.inputs.empty())
+        c.error(n, cpath + ".inputs", "a learner needs its network's inputs");
+      if (!has_out || spec.outputs.empty())
+        c.error(n, cpath + ".outputs", "a learner needs its network's outputs");
+      if (spec.inputs.size() > 32 || spec.outputs.size() > 32) {
+        c.error(n, cpath + ".inputs", "at most 32 inputs and 32 outputs");
+      }
+      if (!has_model) spec.model = spec.name + ".model";
+      if (spec.model.empty() || spec.model.find('/') != std::string::npos) {
+        c.error(n["model"], cpath + ".model",
+                "'" + spec.model + "' is not a file name in state_dir");
+      }
+    } else {
+      for (const char* k : {"inputs", "outputs", "model"}) {
+        if (n[k]) c.error(n[k], cpath + "." + k, "only learners have " + std::string(k));
+      }
+    }
     spec.params = Params(cpath + ".params", c.where(n));
     spec.params.set_base_dir(base_dir);
     if (const YAML::Node p = n["params"]) {
@@ -240,8 +272,7 @@ void check_components(Checker& c, const YAML::Node& list, const std::string& bas
       if (d == s.name) {
         c.error_at(s.where, paths[i] + ".depends_on", "a component cannot depend on itself");
       } else if (names.count(d) == 0) {
-        c.error_at(s.where, paths[i] + ".depends_on",
-                   "'" + d + "' is not a configured component");
+        c.error_at(s.where, paths[i] + ".depends_on", "'" + d + "' is not a configured component");
       }
     }
   }
@@ -256,7 +287,8 @@ Expected<DaemonConfig> check(const YAML::Node& root, const std::string& name) {
   }
   if (c.map(root, "", {"daemon", "executive", "components"})) {
     if (const YAML::Node d = root["daemon"]) {
-      if (c.map(d, "daemon", {"plugin_path", "state_dir", "transition_timeout_s", "stats_period_s"})) {
+      if (c.map(d, "daemon",
+                {"plugin_path", "state_dir", "transition_timeout_s", "stats_period_s"})) {
         c.strings(d, "daemon", "plugin_path", cfg.plugin_path);
         c.string(d, "daemon", "state_dir", cfg.state_dir);
         c.number(d, "daemon", "transition_timeout_s", 0.001, 600.0, cfg.transition_timeout_s);
@@ -365,7 +397,8 @@ Expected<Params> load_params(const std::string& path, const std::vector<std::str
       for (const auto& item : v) {
         if (item.IsScalar()) e.items.push_back(item.Scalar());
       }
-      if (e.items.size() != v.size()) c.error_at("--set", key, "a parameter sequence holds scalars only");
+      if (e.items.size() != v.size())
+        c.error_at("--set", key, "a parameter sequence holds scalars only");
     } else {
       c.error_at("--set", key, "expected a value or a [sequence]");
       continue;
@@ -376,12 +409,16 @@ Expected<Params> load_params(const std::string& path, const std::vector<std::str
     bool replaced = false;
     for (const Params::Entry& x : extra) replaced = replaced || x.key == e.key;
     if (replaced) continue;
-    if (e.is_sequence) merged.add_sequence(e.key, e.items, e.where);
-    else merged.add_scalar(e.key, e.items[0], e.where);
+    if (e.is_sequence)
+      merged.add_sequence(e.key, e.items, e.where);
+    else
+      merged.add_scalar(e.key, e.items[0], e.where);
   }
   for (Params::Entry& e : extra) {
-    if (e.is_sequence) merged.add_sequence(std::move(e.key), std::move(e.items), std::move(e.where));
-    else merged.add_scalar(std::move(e.key), std::move(e.items[0]), std::move(e.where));
+    if (e.is_sequence)
+      merged.add_sequence(std::move(e.key), std::move(e.items), std::move(e.where));
+    else
+      merged.add_scalar(std::move(e.key), std::move(e.items[0]), std::move(e.where));
   }
   if (!c.errors().empty()) {
     std::string all;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <sstream>
 
 #include "log.hpp"
@@ -19,7 +20,9 @@ Daemon::Daemon(DaemonConfig config, std::vector<std::string> plugin_path)
   executive_ = std::make_unique<Executive>(config_.period_ns, *clock_);
 }
 
-Daemon::~Daemon() { stop(); }
+Daemon::~Daemon() {
+  stop();
+}
 
 std::chrono::milliseconds Daemon::timeout() const {
   return std::chrono::milliseconds(std::llround(config_.transition_timeout_s * 1000.0));
@@ -81,6 +84,91 @@ bool Daemon::dependencies_active(const ManagedComponent& mc, std::string& why) c
   return true;
 }
 
+Daemon::Network* Daemon::network(const std::string& name) noexcept {
+  for (Network& n : networks_) {
+    if (n.name == name) return &n;
+  }
+  return nullptr;
+}
+
+Trainer* Daemon::trainer(const std::string& name) noexcept {
+  Network* n = network(name);
+  return n != nullptr ? n->trainer.get() : nullptr;
+}
+
+Result Daemon::prepare_network(ManagedComponent& mc) {
+  Learner* l = mc.component() != nullptr ? mc.component()->as_learner() : nullptr;
+  if (l == nullptr) return Result::failure("component '" + mc.name() + "': not a learner");
+  const ComponentSpec& spec = mc.spec();
+  if (network(mc.name()) == nullptr)
+    networks_.push_back({mc.name(), config_.state_dir + "/" + spec.model, true, nullptr});
+  Network& n = *network(mc.name());
+  const MapShape shape{spec.inputs, spec.outputs};
+  if (Result r = l->reset(shape, nullptr); !r) {
+    return Result::failure(spec.where + ": component '" + mc.name() + "': " + r.message());
+  }
+  std::error_code ec;
+  if (!std::filesystem::exists(n.path, ec)) {
+    log::info(mc.name(), ": no model in ", n.path, " yet: starting from an empty one");
+    return Result::success();
+  }
+  // A file that cannot be read stays as it is: the network starts empty and
+  // the file is not written over.
+  if (Result r = l->load(n.path); !r) {
+    n.may_save = false;
+    (void)l->reset(shape, nullptr);
+    log::error(mc.name(), ": ", r.message(),
+               "; starting from an empty model and leaving the file alone");
+    return Result::success();
+  }
+  const MapShape loaded = l->shape();
+  if (loaded.inputs != shape.inputs || loaded.outputs != shape.outputs) {
+    n.may_save = false;
+    (void)l->reset(shape, nullptr);
+    log::error(mc.name(), ": ", n.path, ": the model's inputs and outputs are not the network's (",
+               spec.where, "); starting from an empty model and leaving the file alone");
+    return Result::success();
+  }
+  n.may_save = true;
+  const LearnerStats st = l->stats();
+  log::info(mc.name(), ": model loaded from ", n.path, " (", st.samples, " samples)");
+  return Result::success();
+}
+
+void Daemon::start_network(ManagedComponent& mc) {
+  Network* n = network(mc.name());
+  Learner* l = mc.component() != nullptr ? mc.component()->as_learner() : nullptr;
+  if (n == nullptr || l == nullptr || n->trainer) return;
+  n->trainer = std::make_unique<Trainer>(*l);
+  n->trainer->start();
+}
+
+void Daemon::stop_network(const std::string& name) {
+  Network* n = network(name);
+  if (n == nullptr || !n->trainer) return;
+  n->trainer->stop();
+  // Snapshots hold the plugin's code: they go before the learner can.
+  n->trainer.reset();
+  if (Result r = save_model(name); !r) log::error(r.message());
+}
+
+Result Daemon::save_model(const std::string& name) {
+  Network* n = network(name);
+  ManagedComponent* mc = component(name);
+  Learner* l =
+      mc != nullptr && mc->component() != nullptr ? mc->component()->as_learner() : nullptr;
+  if (n == nullptr || l == nullptr) return Result::failure("no network named '" + name + "'");
+  if (!n->may_save) {
+    return Result::failure(name + ": not saving over " + n->path + ", which could not be loaded");
+  }
+  if (l->stats().samples == 0) return Result::success();  // nothing learned: keep what is there
+  std::error_code ec;
+  std::filesystem::create_directories(config_.state_dir, ec);
+  if (Result r = l->save(n->path); !r) return Result::failure(name + ": " + r.message());
+  log::info(name, ": model saved to ", n->path);
+  return Result::success();
+}
+
 Result Daemon::bring_up(ManagedComponent& mc) {
   std::string why;
   if (!dependencies_active(mc, why)) {
@@ -89,11 +177,13 @@ Result Daemon::bring_up(ManagedComponent& mc) {
   Result r = mc.activate();
   if (!r) return r;
   if (auto slot = loop_->slot_of(mc.name())) loop_->enable(*slot);
+  if (mc.spec().kind == PluginKind::learner) start_network(mc);
   log::info(mc.name(), ": active");
   return r;
 }
 
 Result Daemon::take_down(ManagedComponent& mc) {
+  if (mc.spec().kind == PluginKind::learner) stop_network(mc.name());
   if (auto slot = loop_->slot_of(mc.name())) {
     loop_->disable(*slot);
     if (!loop_->quiesce(*executive_, timeout())) {
@@ -140,6 +230,14 @@ Result Daemon::start() {
   for (ManagedComponent* b : behaviours) b->set_layout(&loop_->layout());
   configure_kind(PluginKind::vision);
   configure_kind(PluginKind::learner);
+  for (auto& c : components_) {
+    if (c->spec().kind != PluginKind::learner || c->state() != LifecycleState::inactive) continue;
+    if (Result r = prepare_network(*c); !r) {
+      log::error(r.message());
+      (void)c->cleanup();
+      if (c->spec().required) required_failures.push_back(r.message());
+    }
+  }
   configure_kind(PluginKind::behaviour);
   if (!required_failures.empty()) {
     stop();
@@ -212,6 +310,7 @@ Result Daemon::recover(const std::string& name) {
   ManagedComponent* mc = component(name);
   if (mc == nullptr) return Result::failure("no component named '" + name + "'");
   poll();
+  if (mc->state() != LifecycleState::active) stop_network(name);
   if (mc->state() == LifecycleState::error) {
     Result r = mc->recover();
     if (!r) return r;
@@ -219,6 +318,13 @@ Result Daemon::recover(const std::string& name) {
   if (mc->state() == LifecycleState::unconfigured) {
     Result r = mc->configure();
     if (!r) return r;
+    if (mc->spec().kind == PluginKind::learner) {
+      r = prepare_network(*mc);
+      if (!r) {
+        (void)mc->cleanup();
+        return r;
+      }
+    }
   }
   if (auto slot = loop_->slot_of(name)) {
     Result r = loop_->rebind(*slot);
@@ -292,7 +398,8 @@ Result Daemon::reload(const std::string& name) {
   if (!file) return Result::failure("component '" + name + "': " + file.error());
   auto lib = PluginLibrary::open(file.value());
   if (!lib) return Result::failure("component '" + name + "': " + lib.error());
-  if (lib.value()->info().kind != mc->spec().kind || lib.value()->info().name != mc->spec().plugin) {
+  if (lib.value()->info().kind != mc->spec().kind ||
+      lib.value()->info().name != mc->spec().plugin) {
     return Result::failure("component '" + name + "': reloaded plugin is a different plugin");
   }
   auto created = lib.value()->create();
@@ -306,6 +413,7 @@ Result Daemon::reload(const std::string& name) {
 }
 
 void Daemon::stop() {
+  for (Network& n : networks_) stop_network(n.name);
   if (loop_) {
     // Behaviours first, then hardware: nothing commands a device being shut.
     for (std::size_t i = loop_->slot_count(); i-- > 0;) loop_->disable(i);
@@ -330,6 +438,15 @@ std::string Daemon::stats_line() const {
   s << "cycles " << executive_->cycles() << ", overruns " << executive_->overruns()
     << ", wake latency us p50/p99/max " << w.p50_us << "/" << w.p99_us << "/" << w.max_us
     << ", cycle us p50/p99/max " << x.p50_us << "/" << x.p99_us << "/" << x.max_us;
+  for (const Network& n : networks_) {
+    if (!n.trainer) continue;
+    const TrainerCounters c = n.trainer->counters();
+    s << "; " << n.name << ": " << c.updated << " samples trained, " << c.dropped << " dropped";
+    if (const auto map = n.trainer->latest()) {
+      s << ", local models";
+      for (std::size_t m : map->stats().local_models) s << " " << m;
+    }
+  }
   return s.str();
 }
 

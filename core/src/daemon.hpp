@@ -16,6 +16,7 @@
 #include "executive.hpp"
 #include "lifecycle.hpp"
 #include "plugin_loader.hpp"
+#include "trainer.hpp"
 
 namespace handeye {
 
@@ -52,6 +53,11 @@ class Daemon {
   const Executive& executive() const noexcept { return *executive_; }
   ControlLoop* loop() noexcept { return loop_.get(); }
   ManagedComponent* component(const std::string& name) noexcept;
+  /// The trainer of the network learner `name` learns while it is active,
+  /// else null.
+  Trainer* trainer(const std::string& name) noexcept;
+  /// Saves the model of learner `name` to its file in state_dir, atomically.
+  Result save_model(const std::string& name);
   /// One line of executive statistics for the log.
   std::string stats_line() const;
 
@@ -60,6 +66,18 @@ class Daemon {
   Result bring_up(ManagedComponent& mc);
   Result take_down(ManagedComponent& mc);
   bool dependencies_active(const ManagedComponent& mc, std::string& why) const;
+  // Networks: after a learner's configure, an empty model of the network's
+  // shape, or the one in its file; while it is active, its trainer.
+  struct Network {
+    std::string name;
+    std::string path;      // the model file
+    bool may_save = true;  // false when the file on disk could not be read
+    std::unique_ptr<Trainer> trainer;
+  };
+  Network* network(const std::string& name) noexcept;
+  Result prepare_network(ManagedComponent& mc);
+  void start_network(ManagedComponent& mc);
+  void stop_network(const std::string& name);
   std::chrono::milliseconds timeout() const;
 
   DaemonConfig config_;
@@ -69,6 +87,7 @@ class Daemon {
   std::vector<std::unique_ptr<ManagedComponent>> components_;  // configuration order
   std::unique_ptr<ControlLoop> loop_;
   std::vector<std::string> deactivated_by_dependency_;
+  std::vector<Network> networks_;
   bool started_ = false;
 };
 

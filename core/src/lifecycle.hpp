@@ -47,6 +47,10 @@ struct ComponentSpec {
   bool depends_on_given = false;        ///< false: the kind's default applies
   Params params;
   std::string where;  ///< "file:line" of the entry
+  /// Learners: the network it learns (names of its inputs and outputs) and
+  /// its model file, relative to the daemon's state_dir.
+  std::vector<std::string> inputs, outputs;
+  std::string model;
 };
 
 class ManagedComponent {

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs the SDK from the build tree into a scratch prefix, builds an
-# example plugin against it with find_package(handeye), and has the daemon
-# list it, then run it.
+# example behaviour and learner against it with find_package(handeye), and has the daemon
+# list them, run the behaviour in the daemon and the learner in handeye-learn.
 set -euo pipefail
 build=$1 example=$2 cmake=${3:-cmake}
 work=$(mktemp -d)
@@ -16,6 +16,20 @@ listing=$("$build/bin/handeyed" --list-plugins --plugin-path "$work/build/plugin
 echo "$listing"
 grep -q "accepted  behaviour  example_counter      1.0.0" <<<"$listing" || {
   echo "FAIL: the out-of-tree plugin was not accepted"; exit 1; }
+grep -q "accepted  learner    example_nearest      1.0.0" <<<"$listing" || {
+  echo "FAIL: the out-of-tree learner was not accepted"; exit 1; }
+
+# The out-of-tree learner trained, saved, found by its file and used by
+# handeye-learn, like a shipped one.
+printf 'a,b,y\n0,0,1\n1,0,2\n0,1,3\n' >"$work/train.csv"
+printf 'a,b\n0.1,0.1\n0.9,0.2\n' >"$work/query.csv"
+"$build/bin/handeye-learn" train --learner example_nearest --data "$work/train.csv" --inputs a,b --outputs y \
+  --save "$work/nn.model" --plugin-path "$work/build/plugins" --json >"$work/train.json"
+grep -q '"local_models": \[3\]' "$work/train.json" || { cat "$work/train.json"; echo "FAIL: training"; exit 1; }
+"$build/bin/handeye-learn" predict --model "$work/nn.model" --data "$work/query.csv" --out "$work/pred.csv" \
+  --plugin-path "$build/lib/handeye/plugins:$work/build/plugins" >/dev/null
+[ "$(cut -d, -f3 "$work/pred.csv" | tr '\n' ' ')" = "y_pred 1 2 " ] || {
+  cat "$work/pred.csv"; echo "FAIL: out-of-tree predictions"; exit 1; }
 
 # Run it in the daemon for a moment beside the shipped mock hardware.
 cat >"$work/handeyed.yaml" <<YAML

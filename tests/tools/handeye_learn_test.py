@@ -96,6 +96,17 @@ se = sum((float(p["y_noisy_pred"]) - float(g["y_true"])) ** 2 for p, g in zip(ro
 var = sum((float(g["y_true"]) - mean) ** 2 for g in grid)
 assert se / var < 0.1, se / var
 
+# Saved as .xml, the A1 replay is the reference library's own XML file but for
+# the name and the model-level input statistics (lines 4-11), which this LWPR
+# does not keep.
+train(a1, path("A1.xml"), "--order", f"{data}/cross_order.csv")
+ours = open(path("A1.xml")).read().splitlines()
+theirs = open(f"{data}/cross_A1_model.xml").read().splitlines()
+assert len(ours) == len(theirs), (len(ours), len(theirs))
+differ = [i + 1 for i, (a, b) in enumerate(zip(ours, theirs)) if a != b and not 3 <= i <= 10 and i != 1]
+assert not differ, differ[:5]
+assert "local models per output: [46]" in run("info", path("A1.xml")).stdout
+
 # Shuffled epochs are reproducible by seed.
 for name, seed in (("s1a", "7"), ("s1b", "7"), ("s2", "8")):
     train(a1, path(f"{name}.lwpr"), "--epochs", "3", "--seed", seed)

@@ -12,9 +12,10 @@ using Reader = ByteReader;
 
 void write_rf(Writer& w, const ReceptiveField& rf) {
   w.u32(static_cast<std::uint32_t>(rf.n_reg));
-  for (const auto* v : {&rf.c, &rf.mean_x, &rf.var_x, &rf.D, &rf.M, &rf.alpha, &rf.b, &rf.h, &rf.U,
-                        &rf.P, &rf.SXresYres, &rf.SSXres, &rf.beta, &rf.SSs2, &rf.SSYres, &rf.H,
-                        &rf.r, &rf.sum_w, &rf.sum_e_cv2, &rf.n_data, &rf.lambda, &rf.s}) {
+  for (const auto* v :
+       {&rf.c, &rf.mean_x, &rf.var_x,     &rf.D,      &rf.M,      &rf.alpha, &rf.b,      &rf.h,
+        &rf.U, &rf.P,      &rf.SXresYres, &rf.SSXres, &rf.beta,   &rf.SSs2,  &rf.SSYres, &rf.H,
+        &rf.r, &rf.sum_w,  &rf.sum_e_cv2, &rf.n_data, &rf.lambda, &rf.s}) {
     w.f64s(*v);
   }
   w.f64(rf.beta0);
@@ -61,7 +62,8 @@ std::unique_ptr<Model> deserialize(const std::string& bytes, const std::string& 
     error = name + ": " + what;
     return nullptr;
   };
-  if (const std::string bad = check_frame(bytes, kMagic, kFileVersion, "a handeye LWPR model"); !bad.empty()) {
+  if (const std::string bad = check_frame(bytes, kMagic, kFileVersion, "a handeye LWPR model");
+      !bad.empty()) {
     return fail(bad);
   }
   Reader r(bytes, kFrameHeader, bytes.size() - 4);

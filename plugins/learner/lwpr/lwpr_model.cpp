@@ -46,11 +46,16 @@ std::string Model::validate(const Parameters& p) {
   if (p.n_out < 1) return "n_out: must be at least 1";
   const auto nn = static_cast<std::size_t>(p.n_in) * static_cast<std::size_t>(p.n_in);
   if (!p.init_D.empty() && p.init_D.size() != nn) return "init_D: needs n_in x n_in values";
-  if (!p.init_alpha.empty() && p.init_alpha.size() != nn) return "init_alpha: needs n_in x n_in values";
-  if (!p.norm_in.empty() && p.norm_in.size() != static_cast<std::size_t>(p.n_in)) return "norm_in: needs n_in values";
-  if (!p.norm_out.empty() && p.norm_out.size() != static_cast<std::size_t>(p.n_out)) return "norm_out: needs n_out values";
-  if (!p.input_names.empty() && p.input_names.size() != static_cast<std::size_t>(p.n_in)) return "input names: needs n_in names";
-  if (!p.output_names.empty() && p.output_names.size() != static_cast<std::size_t>(p.n_out)) return "output names: needs n_out names";
+  if (!p.init_alpha.empty() && p.init_alpha.size() != nn)
+    return "init_alpha: needs n_in x n_in values";
+  if (!p.norm_in.empty() && p.norm_in.size() != static_cast<std::size_t>(p.n_in))
+    return "norm_in: needs n_in values";
+  if (!p.norm_out.empty() && p.norm_out.size() != static_cast<std::size_t>(p.n_out))
+    return "norm_out: needs n_out values";
+  if (!p.input_names.empty() && p.input_names.size() != static_cast<std::size_t>(p.n_in))
+    return "input names: needs n_in names";
+  if (!p.output_names.empty() && p.output_names.size() != static_cast<std::size_t>(p.n_out))
+    return "output names: needs n_out names";
   if (!(p.w_gen > 0 && p.w_gen < 1)) return "w_gen: must be in (0, 1)";
   if (!(p.init_lambda > 0 && p.init_lambda <= 1)) return "init_lambda: must be in (0, 1]";
   if (!(p.final_lambda > 0 && p.final_lambda <= 1)) return "final_lambda: must be in (0, 1]";
@@ -62,11 +67,14 @@ std::string Model::validate(const Parameters& p) {
 }
 
 Model::Model(Parameters p)
-    : p_(std::move(p)), n_(p_.n_in), stride_(static_cast<std::size_t>(n_) * static_cast<std::size_t>(n_ + 1)) {
+    : p_(std::move(p)),
+      n_(p_.n_in),
+      stride_(static_cast<std::size_t>(n_) * static_cast<std::size_t>(n_ + 1)) {
   const auto nn = static_cast<std::size_t>(n_) * static_cast<std::size_t>(n_);
   if (p_.init_D.empty()) {
     p_.init_D.assign(nn, 0.0);
-    for (int i = 0; i < n_; ++i) p_.init_D[static_cast<std::size_t>(i) * static_cast<std::size_t>(n_ + 1)] = 25.0;
+    for (int i = 0; i < n_; ++i)
+      p_.init_D[static_cast<std::size_t>(i) * static_cast<std::size_t>(n_ + 1)] = 25.0;
   }
   if (p_.init_alpha.empty()) p_.init_alpha.assign(nn, 50.0);
   if (p_.norm_in.empty()) p_.norm_in.assign(static_cast<std::size_t>(n_), 1.0);
@@ -193,7 +201,10 @@ ReceptiveField Model::new_rf(const double* xn, double yn, const ReceptiveField* 
     rf.n_reg = n_ == 1 ? 1 : 2;
   }
   rf.b.resize(n * n);
-  for (std::size_t i = 0; i < n * n; ++i) rf.b[i] = std::log(rf.alpha[i] + 1e-10);
+  // log α on and above the diagonal (M is upper-triangular); 0 below, as in the reference.
+  for (std::size_t c = 0; c < n; ++c) {
+    for (std::size_t r = 0; r <= c; ++r) rf.b[r + c * n] = std::log(rf.alpha[r + c * n] + 1e-10);
+  }
   rf.h.assign(n * n, 0.0);
   rf.mean_x.assign(n, 0.0);  // the reference starts the means at 0, not at the centre
   rf.var_x.assign(n, 0.0);
@@ -254,7 +265,9 @@ double Model::update_one(SubModel& sm, const double* xn, double yn) {
   for (std::size_t i = 0; i < sm.rfs.size(); ++i) {
     const double w = activation<N>(packed + i * stride_, xn, q_update_);
     ReceptiveField& rf = sm.rfs[i];
-    rf.w = w;
+    rf.w = w > kUpdateThreshold
+               ? w
+               : 0.0;  // as the reference keeps it: the activation of its last update
     if (w > w_max) {
       w_sec = w_max;
       i_sec = i_max;
@@ -382,7 +395,8 @@ double Model::update_rf(ReceptiveField& rf, const double* xn, double yn, double 
   const double e_cv_used = used > 0 ? e_cv[used - 1] : ymz;
   if (rf.n_data[0] * (1.0 - rf.lambda[0]) > 0.1) {
     rf.sum_e2 = rf.lambda[R - 1] * rf.sum_e2 + w * e * e;
-    for (int r = 0; r < R; ++r) rf.sum_e_cv2[r] = rf.lambda[r] * rf.sum_e_cv2[r] + w * e_cv[r] * e_cv[r];
+    for (int r = 0; r < R; ++r)
+      rf.sum_e_cv2[r] = rf.lambda[r] * rf.sum_e_cv2[r] + w * e_cv[r] * e_cv[r];
   }
   if (rf.n_data[0] > 2.0 * n) rf.trustworthy = true;
   const double yp = fit + rf.beta0;
@@ -460,7 +474,8 @@ void Model::update_distance_metric(ReceptiveField& rf, const double* dx, double 
       for (int i = a; i < n; ++i) MD += M0[a + i * n] * rf.D[i + c * n];
       const double dJ2dM = 4.0 * penalty * MD;
       const double g = (w / W) * dJ2dM + dJ1dw * dwdM;
-      const std::size_t k = static_cast<std::size_t>(a) + static_cast<std::size_t>(c) * static_cast<std::size_t>(n);
+      const std::size_t k =
+          static_cast<std::size_t>(a) + static_cast<std::size_t>(c) * static_cast<std::size_t>(n);
       if (p_.meta) {
         // Incremental delta-bar-delta on b = log α with diagonal second
         // derivatives of w and of the penalty in M_ac.
@@ -502,7 +517,9 @@ void Model::add_projection_if_due(ReceptiveField& rf) {
   if (!(rf.n_data[R - 1] > 0.99 * rf.n_data[0])) return;
   if (!(rf.n_data[R - 1] * (1.0 - rf.lambda[R - 1]) > 0.5)) return;
   const auto n = static_cast<std::size_t>(n_);
-  auto grow = [&](std::vector<double>& v, double fill, std::size_t per) { v.resize(v.size() + per, fill); };
+  auto grow = [&](std::vector<double>& v, double fill, std::size_t per) {
+    v.resize(v.size() + per, fill);
+  };
   grow(rf.U, 0.0, n);
   grow(rf.P, 0.0, n);
   rf.U[static_cast<std::size_t>(R) + static_cast<std::size_t>(R) * n] = 1.0;
@@ -582,8 +599,8 @@ double Model::predict_n(const double* x, double* y, double* conf, double cutoff)
     }
     y[d] = sw > 0 ? swy / sw * p_.norm_out[d] : 0.0;
     if (conf != nullptr) {
-      conf[d] = sw > 0 ? std::sqrt(std::fabs(sws2 + swy2 - swy * swy / sw)) / sw * p_.norm_out[d]
-                       : 1e20;
+      conf[d] =
+          sw > 0 ? std::sqrt(std::fabs(sws2 + swy2 - swy * swy / sw)) / sw * p_.norm_out[d] : 1e20;
     }
   }
   return max_w;
@@ -634,7 +651,8 @@ double Model::predict_jacobian(const double* x, double* y, double* J, double cut
       for (int r = used - 1; r >= 0; --r) {
         double pv = 0;
         for (int j = 0; j < n_; ++j) pv += rf.P[j + r * n_] * slope[j];
-        for (int j = 0; j < n_; ++j) slope[j] = rf.beta[r] * rf.U[j + r * n_] + slope[j] - rf.U[j + r * n_] * pv;
+        for (int j = 0; j < n_; ++j)
+          slope[j] = rf.beta[r] * rf.U[j + r * n_] + slope[j] - rf.U[j + r * n_] * pv;
       }
       double yp = rf.beta0;
       for (int j = 0; j < n_; ++j) yp += slope[j] * (xn[j] - rf.mean_x[j]);
@@ -649,7 +667,8 @@ double Model::predict_jacobian(const double* x, double* y, double* J, double cut
     y[d] = sw > 0 ? swy / sw * p_.norm_out[d] : 0.0;
     for (int j = 0; j < n_; ++j) {
       const double g = sw > 0 ? (acc[j] - swy / sw * sdw[j]) / sw : 0.0;
-      J[static_cast<std::size_t>(d) + static_cast<std::size_t>(j) * static_cast<std::size_t>(p_.n_out)] =
+      J[static_cast<std::size_t>(d) +
+        static_cast<std::size_t>(j) * static_cast<std::size_t>(p_.n_out)] =
           g * p_.norm_out[d] / p_.norm_in[j];
     }
   }
@@ -662,9 +681,10 @@ std::size_t Model::bytes() const noexcept {
     b += sm.rfs.capacity() * sizeof(ReceptiveField);
     for (const ReceptiveField& rf : sm.rfs) {
       for (const std::vector<double>* v :
-           {&rf.c, &rf.D, &rf.M, &rf.alpha, &rf.b, &rf.h, &rf.mean_x, &rf.var_x, &rf.U, &rf.P, &rf.SXresYres,
-            &rf.SSXres, &rf.beta, &rf.SSs2, &rf.SSYres, &rf.H, &rf.r, &rf.sum_w, &rf.sum_e_cv2, &rf.n_data,
-            &rf.lambda, &rf.s}) {
+           {&rf.c,         &rf.D,      &rf.M,      &rf.alpha, &rf.b,         &rf.h,
+            &rf.mean_x,    &rf.var_x,  &rf.U,      &rf.P,     &rf.SXresYres, &rf.SSXres,
+            &rf.beta,      &rf.SSs2,   &rf.SSYres, &rf.H,     &rf.r,         &rf.sum_w,
+            &rf.sum_e_cv2, &rf.n_data, &rf.lambda, &rf.s}) {
         b += v->capacity() * sizeof(double);
       }
     }

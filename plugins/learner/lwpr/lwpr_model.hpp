@@ -102,7 +102,9 @@ class Model {
 
   const Parameters& parameters() const noexcept { return p_; }
   const std::vector<SubModel>& sub_models() const noexcept { return sub_; }
-  std::size_t receptive_fields(int out) const { return sub_[static_cast<std::size_t>(out)].rfs.size(); }
+  std::size_t receptive_fields(int out) const {
+    return sub_[static_cast<std::size_t>(out)].rfs.size();
+  }
   std::uint64_t samples() const noexcept { return n_data_; }
   /// Memory held by the receptive fields of all outputs, in bytes.
   std::size_t bytes() const noexcept;
@@ -115,8 +117,8 @@ class Model {
   template <int N>  // N: n_in when fixed at compile time, else 0
   double update_rf(ReceptiveField& rf, const double* xn, double yn, double w);
   template <int N>
-  void update_distance_metric(ReceptiveField& rf, const double* dx, double w, double e_cv,
-                              double e, int r_used);
+  void update_distance_metric(ReceptiveField& rf, const double* dx, double w, double e_cv, double e,
+                              int r_used);
   void add_projection_if_due(ReceptiveField& rf);
   ReceptiveField new_rf(const double* xn, double yn, const ReceptiveField* parent) const;
   /// The activation, or 0 when the Gaussian's q exceeds q_skip (the

@@ -16,8 +16,9 @@
 //   nIn: N   nOut: N      optional: the dimensions the network must have
 //   cutoff: 0.001         activation below which prediction ignores a field
 //
-// Files: its own format (lwpr_file.hpp); load() also takes the reference
-// library's XML files (lwpr_xml.hpp) by their .xml extension.
+// Files: its own format (lwpr_file.hpp); a path ending in .xml is the
+// reference library's XML format (lwpr_xml.hpp), read and written (six
+// decimals: for exchange with that library, not for keeping a model exactly).
 #include <cmath>
 #include <memory>
 #include <sstream>
@@ -55,9 +56,7 @@ class LwprMap final : public handeye::LearnedMap {
         (conf != nullptr || jacobian == nullptr) ? model_.predict(x, y, conf, cutoff_) : w;
     return std::max(w, w2) > cutoff_;
   }
-  handeye::LearnerStats stats() const override {
-    return stats_of(model_);
-  }
+  handeye::LearnerStats stats() const override { return stats_of(model_); }
 
  private:
   handeye::lwpr::Model model_;
@@ -88,6 +87,10 @@ Setting read_setting(handeye::Params& p, const std::string& key, bool allow_rang
     return s;
   }
   return s;
+}
+
+bool is_xml(const std::string& path) {
+  return path.size() > 4 && path.compare(path.size() - 4, 4, ".xml") == 0;
 }
 
 class Lwpr final : public handeye::Learner {
@@ -212,14 +215,16 @@ class Lwpr final : public handeye::Learner {
 
   Result save(const std::string& path) const override {
     if (!model_) return Result::failure("lwpr: nothing to save: no model");
-    const std::string err = handeye::lwpr::save(*model_, path);
+    const std::string err = is_xml(path)
+                                ? handeye::lwpr::save_reference_xml(*model_, path, "handeye")
+                                : handeye::lwpr::save(*model_, path);
     return err.empty() ? Result::success() : Result::failure(err);
   }
 
   Result load(const std::string& path) override {
     std::string err;
-    const bool xml = path.size() > 4 && path.compare(path.size() - 4, 4, ".xml") == 0;
-    auto m = xml ? handeye::lwpr::load_reference_xml(path, err) : handeye::lwpr::load(path, err);
+    auto m = is_xml(path) ? handeye::lwpr::load_reference_xml(path, err)
+                          : handeye::lwpr::load(path, err);
     if (!m) return Result::failure(err);
     model_ = std::move(m);
     return Result::success();

@@ -1,11 +1,14 @@
 #include "lwpr_xml.hpp"
 
-#include "handeye/files.hpp"
-
+#include <algorithm>
 #include <cctype>
+#include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <vector>
+
+#include "handeye/files.hpp"
 
 namespace handeye::lwpr {
 namespace {
@@ -116,7 +119,8 @@ class XmlReader {
       const char* begin = t_.c_str() + pos_;
       char* end = nullptr;
       const double v = std::strtod(begin, &end);
-      if (end == begin) return fail("'" + t_.substr(pos_, 12) + "' in <" + e.tag + "> is not a number");
+      if (end == begin)
+        return fail("'" + t_.substr(pos_, 12) + "' in <" + e.tag + "> is not a number");
       e.numbers.push_back(v);
       pos_ += static_cast<std::size_t>(end - begin);
     }
@@ -193,7 +197,8 @@ std::unique_ptr<Model> parse_reference_xml(const std::string& text, const std::s
     return nullptr;
   }
   if (root.tag != "LWPR") {
-    error = name + ":" + std::to_string(root.line) + ": not an LWPR model (root <" + root.tag + ">)";
+    error =
+        name + ":" + std::to_string(root.line) + ": not an LWPR model (root <" + root.tag + ">)";
     return nullptr;
   }
   Builder b(name);
@@ -286,7 +291,8 @@ std::unique_ptr<Model> parse_reference_xml(const std::string& text, const std::s
                              std::to_string(sm.rfs.size()));
     }
   }
-  if (b.ok() && seen != n_out) b.fail(root.line, std::to_string(seen) + " SubModels for nOut " + std::to_string(n_out));
+  if (b.ok() && seen != n_out)
+    b.fail(root.line, std::to_string(seen) + " SubModels for nOut " + std::to_string(n_out));
   if (!b.ok()) {
     error = b.error();
     return nullptr;
@@ -306,6 +312,158 @@ std::unique_ptr<Model> load_reference_xml(const std::string& path, std::string& 
     return nullptr;
   }
   return parse_reference_xml(text, path, error);
+}
+
+}  // namespace handeye::lwpr
+
+namespace handeye::lwpr {
+namespace {
+
+// The reference writer's number format: fixed with 6 decimals, or
+// exponential when the first value of the element is >= 1000 or below 0.01
+// (and not 0) in magnitude; one format for a whole vector or matrix.
+const char* format_for(double first) {
+  const double a = std::fabs(first);
+  return (a >= 1000 || (a != 0 && a < 0.01)) ? " %12.6e" : " %12.6f";
+}
+
+class XmlWriter {
+ public:
+  std::string& text() { return out_; }
+  void line(int depth, const std::string& s) {
+    out_.append(static_cast<std::size_t>(depth), '\t');
+    out_ += s;
+    out_ += '\n';
+  }
+  void integer(int depth, const char* name, long long v) {
+    line(depth, "<integer name='" + std::string(name) + "'> " + std::to_string(v) + " </integer>");
+  }
+  void scalar(int depth, const char* name, double v) {
+    char buf[64];
+    if (v == 0) {
+      std::snprintf(buf, sizeof buf, " 0.0");  // the reference's way with a zero scalar
+    } else {
+      std::snprintf(buf, sizeof buf, format_for(v), v);
+    }
+    line(depth, "<scalar name='" + std::string(name) + "'>" + buf + " </scalar>");
+  }
+  // `v` column-major rows x cols; written row by row.
+  void matrix(int depth, const char* name, const std::vector<double>& v, std::size_t rows,
+              std::size_t cols) {
+    const char* fmt = format_for(v.empty() ? 0.0 : v[0]);
+    if (cols == 1) {
+      line(depth,
+           "<vector name='" + std::string(name) + "' length='" + std::to_string(rows) + "'>");
+    } else {
+      line(depth, "<matrix name='" + std::string(name) + "' rows='" + std::to_string(rows) +
+                      "' columns='" + std::to_string(cols) + "'>");
+    }
+    char buf[64];
+    for (std::size_t r = 0; r < rows; ++r) {
+      std::string row;
+      for (std::size_t c = 0; c < cols; ++c) {
+        std::snprintf(buf, sizeof buf, fmt, v[r + c * rows]);
+        row += buf;
+      }
+      line(depth, row);
+    }
+    line(depth, cols == 1 ? "</vector>" : "</matrix>");
+  }
+
+ private:
+  std::string out_;
+};
+
+}  // namespace
+
+std::string to_reference_xml(const Model& m, const std::string& name) {
+  const Parameters& p = m.parameters();
+  const auto n = static_cast<std::size_t>(p.n_in);
+  XmlWriter w;
+  w.line(0, "<?xml version='1.0' encoding='US-ASCII' ?>");
+  w.line(0, "<LWPR name='" + name + "' nIn='" + std::to_string(p.n_in) + "' nOut='" +
+                std::to_string(p.n_out) + "' kernel='" +
+                (p.kernel == Kernel::gaussian ? "Gaussian" : "BiSquare") + "'>");
+  w.integer(1, "n_data", static_cast<long long>(m.samples()));
+  // The model-level running statistics of the raw inputs, which learning
+  // never uses, are not kept here: written as 0.
+  w.matrix(1, "mean_x", std::vector<double>(n, 0.0), n, 1);
+  w.matrix(1, "var_x", std::vector<double>(n, 0.0), n, 1);
+  w.integer(1, "diag_only", p.diag_only ? 1 : 0);
+  w.integer(1, "update_D", p.update_D ? 1 : 0);
+  w.integer(1, "meta", p.meta ? 1 : 0);
+  w.scalar(1, "meta_rate", p.meta_rate);
+  w.scalar(1, "penalty", p.penalty);
+  w.matrix(1, "init_alpha", p.init_alpha, n, n);
+  w.matrix(1, "norm_in", p.norm_in, n, 1);
+  w.matrix(1, "norm_out", p.norm_out, static_cast<std::size_t>(p.n_out), 1);
+  w.matrix(1, "init_D", p.init_D, n, n);
+  // init_M: the upper Cholesky factor of init_D.
+  std::vector<double> M(n * n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    double d = p.init_D[i + i * n];
+    for (std::size_t k = 0; k < i; ++k) d -= M[k + i * n] * M[k + i * n];
+    M[i + i * n] = std::sqrt(std::max(d, 0.0));
+    for (std::size_t j = i + 1; j < n; ++j) {
+      double v = p.init_D[i + j * n];
+      for (std::size_t k = 0; k < i; ++k) v -= M[k + i * n] * M[k + j * n];
+      M[i + j * n] = M[i + i * n] > 0 ? v / M[i + i * n] : 0.0;
+    }
+  }
+  w.matrix(1, "init_M", M, n, n);
+  w.scalar(1, "w_gen", p.w_gen);
+  w.scalar(1, "w_prune", p.w_prune);
+  w.scalar(1, "init_lambda", p.init_lambda);
+  w.scalar(1, "final_lambda", p.final_lambda);
+  w.scalar(1, "tau_lambda", p.tau_lambda);
+  w.scalar(1, "init_S2", p.init_S2);
+  w.scalar(1, "add_threshold", p.add_threshold);
+  for (std::size_t d = 0; d < m.sub_models().size(); ++d) {
+    const SubModel& sm = m.sub_models()[d];
+    w.line(1, "<SubModel out_dim='" + std::to_string(d) + "' numRFS='" +
+                  std::to_string(sm.rfs.size()) + "'>");
+    w.integer(2, "n_pruned", sm.n_pruned);
+    for (const ReceptiveField& rf : sm.rfs) {
+      const auto R = static_cast<std::size_t>(rf.n_reg);
+      w.line(2, "<ReceptiveField nReg='" + std::to_string(rf.n_reg) + "'>");
+      w.matrix(3, "D", rf.D, n, n);
+      w.matrix(3, "M", rf.M, n, n);
+      w.matrix(3, "alpha", rf.alpha, n, n);
+      w.scalar(3, "beta0", rf.beta0);
+      w.matrix(3, "beta", rf.beta, R, 1);
+      w.matrix(3, "c", rf.c, n, 1);
+      w.matrix(3, "SXresYres", rf.SXresYres, n, R);
+      w.matrix(3, "SSs2", rf.SSs2, R, 1);
+      w.matrix(3, "SSYres", rf.SSYres, R, 1);
+      w.matrix(3, "SSXres", rf.SSXres, n, R);
+      w.matrix(3, "U", rf.U, n, R);
+      w.matrix(3, "P", rf.P, n, R);
+      w.matrix(3, "H", rf.H, R, 1);
+      w.matrix(3, "r", rf.r, R, 1);
+      w.matrix(3, "h", rf.h, n, n);
+      w.matrix(3, "b", rf.b, n, n);
+      w.matrix(3, "sum_w", rf.sum_w, R, 1);
+      w.matrix(3, "sum_e_cv2", rf.sum_e_cv2, R, 1);
+      w.scalar(3, "sum_e2", rf.sum_e2);
+      w.scalar(3, "SSp", rf.SSp);
+      w.matrix(3, "n_data", rf.n_data, R, 1);
+      w.integer(3, "trustworthy", rf.trustworthy ? 1 : 0);
+      w.matrix(3, "lambda", rf.lambda, R, 1);
+      w.matrix(3, "mean_x", rf.mean_x, n, 1);
+      w.matrix(3, "var_x", rf.var_x, n, 1);
+      w.scalar(3, "w", rf.w);
+      w.matrix(3, "s", rf.s, R, 1);
+      w.line(2, "</ReceptiveField>");
+    }
+    w.line(1, "</SubModel>");
+  }
+  w.line(0, "</LWPR>");
+  return std::move(w.text());
+}
+
+std::string save_reference_xml(const Model& m, const std::string& path, const std::string& name) {
+  const Result r = write_file_atomically(path, to_reference_xml(m, name));
+  return r.ok() ? std::string() : r.message();
 }
 
 }  // namespace handeye::lwpr

@@ -1,5 +1,6 @@
-// Import of the reference LWPR library's XML model files (lwpr_write_xml),
-// so that users of that library can bring their models. The file keeps six
+// The reference LWPR library's XML model files (lwpr_write_xml), read and
+// written, so that users of that library can bring their models and take
+// them back. The file keeps six
 // significant decimals, so an imported model predicts like the original only
 // to about that precision.
 //
@@ -17,5 +18,12 @@ namespace handeye::lwpr {
 std::unique_ptr<Model> parse_reference_xml(const std::string& text, const std::string& name,
                                            std::string& error);
 std::unique_ptr<Model> load_reference_xml(const std::string& path, std::string& error);
+
+/// The model in the reference's XML format (what its lwpr_write_xml
+/// writes): six decimals, so a model read back predicts like this one only
+/// to about that precision. `name` is the LWPR element's name attribute.
+std::string to_reference_xml(const Model& m, const std::string& name);
+/// Writes it to `path` atomically. Empty on success, else the reason.
+std::string save_reference_xml(const Model& m, const std::string& path, const std::string& name);
 
 }  // namespace handeye::lwpr

@@ -4,8 +4,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
+#include <vector>
 
 #include "csv.hpp"
+#include "handeye/files.hpp"
+#include "lwpr_model.hpp"
 #include "support/test_paths.hpp"
 
 namespace handeye::lwpr {
@@ -39,9 +43,10 @@ TEST(LwprXml, ImportedReferenceModelPredictsLikeTheReference) {
 
 TEST(LwprXml, BrokenFilesAreRefusedWithTheLine) {
   std::string error;
-  EXPECT_EQ(parse_reference_xml("<LWPR nIn='2' nOut='1'>\n<scalar name='w_gen'> 0.2 </vector>\n</LWPR>",
-                                "m.xml", error),
-            nullptr);
+  EXPECT_EQ(
+      parse_reference_xml("<LWPR nIn='2' nOut='1'>\n<scalar name='w_gen'> 0.2 </vector>\n</LWPR>",
+                          "m.xml", error),
+      nullptr);
   EXPECT_EQ(error, "m.xml:2: </vector> closes <scalar>");
   EXPECT_EQ(parse_reference_xml("<model/>", "m.xml", error), nullptr);
   EXPECT_EQ(error, "m.xml:1: not an LWPR model (root <model>)");
@@ -49,6 +54,73 @@ TEST(LwprXml, BrokenFilesAreRefusedWithTheLine) {
   EXPECT_EQ(error, "m.xml:1: <LWPR> has no 'diag_only'");
   EXPECT_EQ(load_reference_xml(kData + "none.xml", error), nullptr);
   EXPECT_EQ(error, kData + "none.xml: cannot be read");
+}
+
+}  // namespace
+}  // namespace handeye::lwpr
+
+namespace handeye::lwpr {
+namespace {
+
+// The A1 replay, written in the reference's XML format, is the reference's
+// own file but for the model-level input statistics (which learning never
+// uses and this LWPR does not keep: written as 0).
+TEST(LwprXml, ExportOfTheA1ReplayIsTheReferenceFile) {
+  auto train = read_csv(kData + "cross_train.csv");
+  auto order = read_csv(kData + "cross_order.csv");
+  ASSERT_TRUE(train.ok() && order.ok());
+  Parameters p;
+  p.n_in = 2;
+  p.init_D = {50, 0, 0, 50};
+  p.init_alpha = {250, 250, 250, 250};
+  p.w_gen = 0.2;
+  Model m(p);
+  for (const auto& o : order.value().rows) {
+    const auto& t = train.value().rows[static_cast<std::size_t>(o[2])];
+    const double x[2] = {t[1], t[2]}, y[1] = {t[3]};
+    m.update(x, y, nullptr);
+  }
+  const std::string ours = to_reference_xml(m, "cross2d");
+  std::string theirs;
+  ASSERT_TRUE(read_file(kData + "cross_A1_model.xml", theirs).ok());
+  auto lines = [](const std::string& s) {
+    std::vector<std::string> out;
+    std::size_t begin = 0;
+    while (begin < s.size()) {
+      const std::size_t end = s.find('\n', begin);
+      out.push_back(s.substr(begin, end - begin));
+      begin = end == std::string::npos ? s.size() : end + 1;
+    }
+    return out;
+  };
+  const auto a = lines(ours), b = lines(theirs);
+  ASSERT_EQ(a.size(), b.size());
+  int differ = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const bool model_stats = i >= 3 && i <= 10;  // top-level mean_x and var_x values
+    if (a[i] != b[i] && !model_stats) {
+      ++differ;
+      ADD_FAILURE() << "line " << i + 1 << ":\n  ours:   " << a[i] << "\n  theirs: " << b[i];
+    }
+  }
+  EXPECT_EQ(differ, 0);
+  // And it reads back: the same receptive fields, predictions to the six
+  // decimals the format keeps.
+  std::string error;
+  auto back = parse_reference_xml(ours, "ours.xml", error);
+  ASSERT_NE(back, nullptr) << error;
+  EXPECT_EQ(back->receptive_fields(0), 46u);
+  double worst = 0;
+  for (int i = 0; i <= 40; ++i) {
+    const double x[2] = {-1 + 0.05 * i, 0.3};
+    double y0 = 0, y1 = 0;
+    m.predict(x, &y0, nullptr);
+    back->predict(x, &y1, nullptr);
+    worst = std::max(worst, std::fabs(y0 - y1));
+  }
+  EXPECT_LT(worst, 5e-6);
+  EXPECT_EQ(to_reference_xml(*back, "cross2d"), ours)
+      << "the format is a fixed point of read and write";
 }
 
 }  // namespace
