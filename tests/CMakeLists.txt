@@ -50,6 +50,7 @@ add_dependencies(sim_test sim)
 # sanitizer build does itself.
 if(NOT HANDEYE_SANITIZE)
   handeye_add_test(rt_path_test core/rt_path_test.cpp support/alloc_counter.cpp)
+  handeye_add_test(learner_rt_alloc_test core/learner_rt_alloc_test.cpp support/alloc_counter.cpp)
   handeye_add_test(lwpr_alloc_test plugins/learner/lwpr/lwpr_alloc_test.cpp support/alloc_counter.cpp
     LIBS handeye_lwpr)
 endif()
