@@ -20,7 +20,7 @@ target_include_directories(handeye_sdk INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${HANDEYE_GENERATED_INCLUDE}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(handeye_sdk INTERFACE Boost::headers)
+target_link_libraries(handeye_sdk INTERFACE Boost::headers Eigen3::Eigen)
 set_target_properties(handeye_sdk PROPERTIES EXPORT_NAME sdk)
 
 # --- The host ---------------------------------------------------------------

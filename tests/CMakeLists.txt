@@ -45,6 +45,7 @@ handeye_add_test(lwpr_model_test plugins/learner/lwpr/lwpr_model_test.cpp LIBS h
 handeye_add_test(lwpr_file_test plugins/learner/lwpr/lwpr_file_test.cpp LIBS handeye_lwpr)
 handeye_add_test(lwpr_xml_test plugins/learner/lwpr/lwpr_xml_test.cpp LIBS handeye_lwpr)
 handeye_add_test(issgpr_test plugins/learner/issgpr/issgpr_test.cpp LIBS handeye_issgpr Eigen3::Eigen)
+handeye_add_test(eye_test plugins/vision/eye/eye_test.cpp LIBS handeye_vision handeye_sim)
 add_dependencies(sim_test sim)
 # The allocation guard interposes malloc for the whole test binary, which a
 # sanitizer build does itself.

@@ -18,33 +18,4 @@ ArmPose arm_forward_kinematics(const ArmGeometry& g, double q1, double q2, doubl
   return p;
 }
 
-Eigen::Isometry3d to_isometry(const Pose& p) noexcept {
-  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) t.linear()(r, c) = p.rotation[r * 3 + c];
-    t.translation()(r) = p.translation[r];
-  }
-  return t;
-}
-
-Pose to_pose(const Eigen::Isometry3d& t) noexcept {
-  Pose p;
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) p.rotation[r * 3 + c] = t.linear()(r, c);
-    p.translation[r] = t.translation()(r);
-  }
-  return p;
-}
-
-Eigen::Isometry3d head_frame(const StereoModel& m, double pan, double tilt) noexcept {
-  Eigen::Isometry3d t = to_isometry(m.head_base_in_root);
-  t.rotate(Eigen::AngleAxisd(pan, Eigen::Vector3d::UnitZ()));
-  t.rotate(Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitY()));  // +tilt pitches x down
-  return t;
-}
-
-Eigen::Isometry3d left_camera_in_root(const StereoModel& m, double pan, double tilt) noexcept {
-  return head_frame(m, pan, tilt) * to_isometry(m.left_in_head);
-}
-
 }  // namespace handeye::sim

@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 
 #include "handeye/devices.hpp"
+#include "handeye/stereo_geometry.hpp"
 
 namespace handeye::sim {
 
@@ -28,12 +29,10 @@ struct ArmPose {
 /// of the forearm relative to the upper arm (rad).
 ArmPose arm_forward_kinematics(const ArmGeometry& g, double q1, double q2, double q3) noexcept;
 
-Eigen::Isometry3d to_isometry(const Pose& p) noexcept;
-Pose to_pose(const Eigen::Isometry3d& t) noexcept;
-
-/// The tilted head frame in the root frame (see StereoModel).
-Eigen::Isometry3d head_frame(const StereoModel& m, double pan, double tilt) noexcept;
-/// The left camera's optical frame in the root frame.
-Eigen::Isometry3d left_camera_in_root(const StereoModel& m, double pan, double tilt) noexcept;
+// The head's geometry is the SDK's (stereo_geometry.hpp), shared with vision.
+using handeye::head_frame;
+using handeye::left_camera_in_root;
+using handeye::to_isometry;
+using handeye::to_pose;
 
 }  // namespace handeye::sim

@@ -1,0 +1,66 @@
+// The stereo head's geometry (StereoModel in devices.hpp) as Eigen
+// transforms: where the head and the left camera are for given pan and tilt,
+// and the pinhole projection. Shared by the simulator, which draws with it,
+// and vision, which inverts it (saccade maps, 3-D positions in the root
+// frame).
+//
+// Head kinematics: pan turns about the head base's z axis, tilt about the
+// panned y axis, positive tilt looks down. The left optical frame is fixed
+// in the tilted head frame (left_in_head): optical z forward, x right, y
+// down. The right camera is `baseline` along the left's optical x.
+//
+// Thread contract: pure functions, any thread, RT-safe (no allocation).
+#pragma once
+
+#include <Eigen/Geometry>
+
+#include "handeye/devices.hpp"
+
+namespace handeye {
+
+inline Eigen::Isometry3d to_isometry(const Pose& p) noexcept {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) t.linear()(r, c) = p.rotation[r * 3 + c];
+    t.translation()(r) = p.translation[r];
+  }
+  return t;
+}
+
+inline Pose to_pose(const Eigen::Isometry3d& t) noexcept {
+  Pose p;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) p.rotation[r * 3 + c] = t.linear()(r, c);
+    p.translation[r] = t.translation()(r);
+  }
+  return p;
+}
+
+/// The tilted head frame in the root frame.
+inline Eigen::Isometry3d head_frame(const StereoModel& m, double pan, double tilt) noexcept {
+  Eigen::Isometry3d t = to_isometry(m.head_base_in_root);
+  t.rotate(Eigen::AngleAxisd(pan, Eigen::Vector3d::UnitZ()));
+  t.rotate(Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitY()));  // +tilt pitches x down
+  return t;
+}
+
+/// The left camera's optical frame in the root frame.
+inline Eigen::Isometry3d left_camera_in_root(const StereoModel& m, double pan, double tilt) noexcept {
+  return head_frame(m, pan, tilt) * to_isometry(m.left_in_head);
+}
+
+/// Pixel coordinates (continuous: pixel u spans [u, u + 1)) of a point in the
+/// left optical frame; false behind the camera.
+inline bool project(const CameraIntrinsics& k, const Eigen::Vector3d& p, double& u, double& v) noexcept {
+  if (!(p.z() > 1e-9)) return false;
+  u = k.fx * p.x() / p.z() + k.cx;
+  v = k.fy * p.y() / p.z() + k.cy;
+  return true;
+}
+
+/// The unit ray through pixel coordinates (u, v), left optical frame.
+inline Eigen::Vector3d ray(const CameraIntrinsics& k, double u, double v) noexcept {
+  return Eigen::Vector3d((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0).normalized();
+}
+
+}  // namespace handeye

@@ -1,0 +1,133 @@
+#include "salience.hpp"
+
+#include <algorithm>
+
+namespace handeye::vision {
+
+Salience::Salience(const SalienceParams& p, int width, int height)
+    : p_(p), w_(width), h_(height) {
+  const auto n = static_cast<std::size_t>(w_) * static_cast<std::size_t>(h_);
+  label_.assign(n, 0);
+  // 4-connected provisional labels: at most one per two pixels, plus 0.
+  parent_.assign(n / 2 + 2, 0);
+  acc_.assign(n / 2 + 2, Acc{});
+}
+
+std::int32_t Salience::find(std::int32_t x) noexcept {
+  std::int32_t r = x;
+  while (parent_[static_cast<std::size_t>(r)] != r) r = parent_[static_cast<std::size_t>(r)];
+  while (parent_[static_cast<std::size_t>(x)] != r) {  // path compression
+    const std::int32_t next = parent_[static_cast<std::size_t>(x)];
+    parent_[static_cast<std::size_t>(x)] = r;
+    x = next;
+  }
+  return r;
+}
+
+namespace {
+
+// BGR byte offsets of the target and the other two channels.
+void channels(Channel c, int& t, int& o1, int& o2) noexcept {
+  switch (c) {
+    case Channel::red: t = 2, o1 = 1, o2 = 0; break;
+    case Channel::green: t = 1, o1 = 2, o2 = 0; break;
+    case Channel::blue: t = 0, o1 = 2, o2 = 1; break;
+  }
+}
+
+}  // namespace
+
+int Salience::detect(const Image& bgr, std::span<Blob> out) noexcept {
+  if (bgr.width != w_ || bgr.height != h_ || bgr.format != PixelFormat::bgr8) return 0;
+  int t = 2, o1 = 1, o2 = 0;
+  channels(p_.target, t, o1, o2);
+  // (T - (O1 + O2) / 2) / S > threshold, without the division: 2T - O1 - O2 > 2 threshold S.
+  const float k = static_cast<float>(2.0 * p_.threshold);
+  const float dark = static_cast<float>(p_.min_intensity);
+  std::int32_t next = 1;
+  const std::uint8_t* px = bgr.data.data();
+  std::int32_t* lab = label_.data();
+  for (int v = 0; v < h_; ++v) {
+    const std::uint8_t* row = px + static_cast<std::size_t>(v) * bgr.stride();
+    std::int32_t* lrow = lab + static_cast<std::size_t>(v) * static_cast<std::size_t>(w_);
+    const std::int32_t* up = v > 0 ? lrow - w_ : nullptr;
+    for (int u = 0; u < w_; ++u) {
+      const float T = row[3 * u + t], A = row[3 * u + o1], B = row[3 * u + o2];
+      const float S = T + A + B;
+      if (!(S >= dark && 2.0f * T - A - B > k * S)) {
+        lrow[u] = 0;
+        continue;
+      }
+      const std::int32_t l = u > 0 ? lrow[u - 1] : 0;
+      const std::int32_t a = up != nullptr ? up[u] : 0;
+      if (l == 0 && a == 0) {
+        parent_[static_cast<std::size_t>(next)] = next;
+        lrow[u] = next++;
+      } else if (l == 0 || a == 0 || l == a) {
+        lrow[u] = l != 0 ? l : a;
+      } else {
+        const std::int32_t rl = find(l), ra = find(a);
+        const std::int32_t r = std::min(rl, ra);
+        parent_[static_cast<std::size_t>(rl)] = r;
+        parent_[static_cast<std::size_t>(ra)] = r;
+        lrow[u] = r;
+      }
+    }
+  }
+  for (std::int32_t i = 1; i < next; ++i) acc_[static_cast<std::size_t>(i)] = Acc{0, 0, 0, w_, -1, h_, -1};
+  for (int v = 0; v < h_; ++v) {
+    std::int32_t* lrow = lab + static_cast<std::size_t>(v) * static_cast<std::size_t>(w_);
+    for (int u = 0; u < w_; ++u) {
+      if (lrow[u] == 0) continue;
+      const std::int32_t r = find(lrow[u]);
+      lrow[u] = r;
+      Acc& a = acc_[static_cast<std::size_t>(r)];
+      ++a.n;
+      a.su += u;
+      a.sv += v;
+      a.left = std::min(a.left, u);
+      a.right = std::max(a.right, u);
+      a.top = std::min(a.top, v);
+      a.bottom = std::max(a.bottom, v);
+    }
+  }
+  // The largest blobs, by insertion into `out`.
+  int count = 0;
+  const int cap = static_cast<int>(out.size());
+  for (std::int32_t i = 1; i < next; ++i) {
+    const Acc& a = acc_[static_cast<std::size_t>(i)];
+    if (parent_[static_cast<std::size_t>(i)] != i || a.n < p_.min_area) continue;
+    int at = count;
+    while (at > 0 && out[static_cast<std::size_t>(at - 1)].area < a.n) --at;
+    if (at >= cap) continue;
+    for (int j = std::min(count, cap - 1); j > at; --j) out[static_cast<std::size_t>(j)] = out[static_cast<std::size_t>(j - 1)];
+    Blob& b = out[static_cast<std::size_t>(at)];
+    b.area = static_cast<std::int32_t>(a.n);
+    b.u = static_cast<double>(a.su) / static_cast<double>(a.n) + 0.5;
+    b.v = static_cast<double>(a.sv) / static_cast<double>(a.n) + 0.5;
+    b.left = a.left;
+    b.right = a.right;
+    b.top = a.top;
+    b.bottom = a.bottom;
+    b.label = i;
+    count = std::min(count + 1, cap);
+  }
+  return count;
+}
+
+void Salience::grey(const Image& bgr, std::uint8_t* out) const noexcept {
+  int t = 2, o1 = 1, o2 = 0;
+  channels(p_.target, t, o1, o2);
+  for (int v = 0; v < h_; ++v) {
+    const std::uint8_t* row = bgr.data.data() + static_cast<std::size_t>(v) * bgr.stride();
+    for (int u = 0; u < w_; ++u) {
+      const float T = row[3 * u + t], A = row[3 * u + o1], B = row[3 * u + o2];
+      const float S = T + A + B;
+      const float value = S >= static_cast<float>(p_.min_intensity) ? (T - 0.5f * (A + B)) / S : 0.0f;
+      out[static_cast<std::size_t>(v) * static_cast<std::size_t>(w_) + static_cast<std::size_t>(u)] =
+          static_cast<std::uint8_t>(std::clamp((value + 0.5f) / 1.5f * 255.0f, 0.0f, 255.0f));
+    }
+  }
+}
+
+}  // namespace handeye::vision

@@ -1,0 +1,235 @@
+// The eye on frames the simulator draws, against the simulator's ground
+// truth: salience, 3-D, the retina's geometry (paper A eqs. 1-4) and
+// saccades.
+#include "eye.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "handeye/stereo_geometry.hpp"
+#include "renderer.hpp"
+#include "sim_robot.hpp"
+#include "world.hpp"
+
+namespace handeye::vision {
+namespace {
+
+using sim::default_config;
+using sim::Renderer;
+using sim::SceneState;
+using sim::SimConfig;
+using sim::World;
+
+World world(const std::string& objects, const std::string& background = "[205, 205, 210]") {
+  World w;
+  std::string error;
+  EXPECT_TRUE(sim::parse_world("background: " + background + "\nobjects:\n" + objects, "test.yaml", w, error))
+      << error;
+  return w;
+}
+
+std::string ball(double x, double y, double z, const std::string& colour = "[255, 115, 0]", double r = 0.02) {
+  return "  - {name: ball, shape: sphere, radius: " + std::to_string(r) + ", position: [" + std::to_string(x) +
+         ", " + std::to_string(y) + ", " + std::to_string(z) + "], colour: " + colour + "}\n";
+}
+
+const char* const kTable = "  - {name: table, shape: box, size: [1.0, 1.0, 0.04], position: [0.30, 0.0, -0.02], "
+                           "colour: [120, 150, 110]}\n";
+
+struct Rig {
+  SimConfig c = default_config();
+  World w;
+  Renderer renderer;
+  StereoFrame frame;
+  Rig(World world_in, double noise_px = 0.1)
+      : w(std::move(world_in)), renderer((c.render.disparity_noise_px = noise_px, c.stereo), c.arm, w, c.render) {
+    renderer.allocate(frame);
+  }
+  // Draws with the arm turned away, the head at (pan, tilt).
+  const StereoFrame& look(double pan, double tilt) {
+    SceneState s;
+    const auto& cal = c.calibration;
+    s.arm[0] = cal[sim::kJ1].to_rad(430);
+    s.arm[1] = cal[sim::kJ2].to_rad(600);
+    s.arm[2] = cal[sim::kJ3].to_rad(700);
+    s.pan = s.measured_pan = pan;
+    s.tilt = s.measured_tilt = tilt;
+    s.ball_in_gripper = false;
+    renderer.render(s, frame);
+    frame.head_pan = pan;
+    frame.head_tilt = tilt;
+    return frame;
+  }
+  // Where a root-frame point appears in the left image.
+  Eigen::Vector2d pixel(const Eigen::Vector3d& p, double pan, double tilt) const {
+    const Eigen::Vector3d q = left_camera_in_root(c.stereo, pan, tilt).inverse() * p;
+    double u = 0, v = 0;
+    project(c.stereo.intrinsics, q, u, v);
+    return {u, v};
+  }
+  // A head pose that looks straight at p.
+  void aim(const Eigen::Vector3d& p, double& pan, double& tilt) const {
+    const Eigen::Vector2d px = pixel(p, 0, 0.8);
+    const Eigen::Vector3d cam = left_camera_in_root(c.stereo, 0, 0.8).inverse() * p;
+    double dp = 0, dt = 0;
+    ASSERT_TRUE(foveate(c.stereo, 0, 0.8, px.x(), px.y(), cam.norm(), dp, dt));
+    pan = dp;
+    tilt = 0.8 + dt;
+  }
+};
+
+TEST(Retina, GeometryIsPaperAEquationsOneToFour) {
+  CameraIntrinsics k{1024, 768, 800, 800, 512, 384};
+  Retina r(k);
+  const double d2 = 586.52 * (std::pow(1.1055, 2) - 1), d3 = 586.52 * (std::pow(1.1055, 3) - 1);
+  EXPECT_NEAR(r.distance(2), d2, 1e-9);
+  EXPECT_NEAR(r.distance(3), d3, 1e-9);
+  EXPECT_NEAR(r.radius(2), d2 * M_PI * 0.13, 1e-9);
+  EXPECT_NEAR(r.radius(3), d3 * M_PI * 0.13, 1e-9);
+  EXPECT_NEAR(d2, 130.29, 0.01);
+  EXPECT_NEAR(d3, 205.91, 0.01);
+  EXPECT_NEAR(r.central_radius(), d2 - d2 * M_PI * 0.13, 1e-9);
+  for (int j = 1; j <= 12; ++j) {
+    const auto& in = r.inner()[static_cast<std::size_t>(j - 1)];
+    const auto& out = r.outer()[static_cast<std::size_t>(j - 1)];
+    EXPECT_NEAR(in.beta, j * M_PI / 6, 1e-12);
+    EXPECT_NEAR(in.u, 512 + d2 * std::cos(j * M_PI / 6), 1e-9);
+    EXPECT_NEAR(in.v, 384 - d2 * std::sin(j * M_PI / 6), 1e-9);
+    EXPECT_NEAR(out.u, 512 + d3 * std::cos(j * M_PI / 6), 1e-9);
+    // Eq. 4's boundary points are on the cell's circle: they classify into
+    // that ring (or a neighbour where cells overlap), never outside.
+    for (int n = 0; n < 100; ++n) {
+      const double a = n * M_PI / 50;
+      const double x = 0.999 * in.radius * std::cos(a) + d2 * std::cos(in.beta);
+      const double y = 0.999 * in.radius * std::sin(a) + d2 * std::sin(in.beta);
+      const auto w = r.classify(512 + x, 384 - y);
+      EXPECT_TRUE(w.area == RetinaArea::inner || w.area == RetinaArea::central) << j << " " << n;
+    }
+  }
+  EXPECT_EQ(r.classify(512, 384).area, RetinaArea::central);
+  EXPECT_EQ(r.classify(512 + d2, 384).area, RetinaArea::inner);
+  EXPECT_EQ(r.classify(512 + d2, 384).cell, 11);  // beta = 2 pi
+  EXPECT_EQ(r.classify(512, 384 - d3).area, RetinaArea::outer);
+  EXPECT_EQ(r.classify(512, 384 - d3).cell, 2);  // beta = pi / 2
+  EXPECT_EQ(r.classify(5, 5).area, RetinaArea::outside);
+  // Scaled to the image: a 640-wide image has the paper's geometry times 0.625.
+  Retina small(CameraIntrinsics{640, 480, 500, 500, 320, 240});
+  EXPECT_NEAR(small.distance(3), 0.625 * d3, 1e-9);
+  EXPECT_NEAR(small.radius(2), 0.625 * d2 * M_PI * 0.13, 1e-9);
+}
+
+TEST(Eye, SalientCentroidAndThreeDMatchTheGroundTruth) {
+  // A ball 0.5 m from the camera on its optical axis, then at other places
+  // in the view.
+  const SimConfig c = default_config();
+  double pan = 0.1, tilt = 0.75;
+  const Eigen::Isometry3d cam0 = left_camera_in_root(c.stereo, pan, tilt);
+  const Eigen::Vector3d truth = cam0 * Eigen::Vector3d(0, 0, 0.5);
+  ASSERT_GT(truth.z(), 0.02) << "above the table";
+  Rig rig(world(std::string(kTable) + ball(truth.x(), truth.y(), truth.z())));
+  EyeParams p;
+  Eye eye(rig.c.stereo, p);
+  const Eigen::Vector3d cam = cam0.inverse() * truth;
+  PerceptSet out;
+  eye.process(rig.look(pan, tilt), out);
+  ASSERT_EQ(out.count, 1);
+  const Percept& b = out.items[0];
+  const Eigen::Vector2d px = rig.pixel(truth, pan, tilt);
+  EXPECT_NEAR(b.u, px.x(), 1.5);
+  EXPECT_NEAR(b.v, px.y(), 1.5);
+  EXPECT_EQ(b.area, RetinaArea::central);
+  ASSERT_TRUE(b.has_position);
+  const Eigen::Vector3d root(b.position_root[0], b.position_root[1], b.position_root[2]);
+  EXPECT_LT((root - truth).norm(), 0.005) << "3-D error at " << cam.norm() << " m";
+  std::printf("3-D error %.2f mm at %.3f m; centroid error %.2f, %.2f px\n", 1e3 * (root - truth).norm(), cam.norm(),
+              b.u - px.x(), b.v - px.y());
+  EXPECT_NEAR(b.size_m, 0.04, 0.004);
+  // Across the view: the centroid stays within 1.5 px wherever the ball is.
+  for (double dp : {-0.25, -0.12, 0.0, 0.12, 0.25}) {
+    for (double dt : {-0.15, 0.0, 0.15}) {
+      eye.process(rig.look(pan + dp, tilt + dt), out);
+      const Eigen::Vector2d q = rig.pixel(truth, pan + dp, tilt + dt);
+      const bool inside = q.x() > 20 && q.x() < 1004 && q.y() > 20 && q.y() < 748;
+      if (!inside) continue;
+      ASSERT_EQ(out.count, 1) << dp << " " << dt;
+      EXPECT_NEAR(out.items[0].u, q.x(), 1.5) << dp << " " << dt;
+      EXPECT_NEAR(out.items[0].v, q.y(), 1.5) << dp << " " << dt;
+      EXPECT_EQ(out.items[0].has_position, out.items[0].area == RetinaArea::central);
+    }
+  }
+}
+
+TEST(Eye, TwoColoursGiveTwoPerceptsAndNothingSalientGivesNone) {
+  const std::string blue_box = "  - {name: box, shape: box, size: [0.05, 0.05, 0.05], position: [0.30, -0.08, 0.025], "
+                               "colour: [20, 60, 230]}\n";
+  Rig rig(world(std::string(kTable) + ball(0.30, 0.06, 0.02) + blue_box));
+  EyeParams p;
+  SalienceParams blue;
+  blue.target = Channel::blue;
+  p.colours = {SalienceParams{}, blue};
+  Eye eye(rig.c.stereo, p);
+  double pan = 0, tilt = 0;
+  rig.aim(Eigen::Vector3d(0.30, 0.0, 0.02), pan, tilt);
+  PerceptSet out;
+  eye.process(rig.look(pan, tilt), out);
+  ASSERT_EQ(out.count, 2);
+  const Percept& a = out.items[0].colour == 0 ? out.items[0] : out.items[1];
+  const Percept& b = out.items[0].colour == 0 ? out.items[1] : out.items[0];
+  EXPECT_EQ(a.colour, 0);
+  EXPECT_EQ(b.colour, 1);
+  const Eigen::Vector2d pa = rig.pixel({0.30, 0.06, 0.02}, pan, tilt);
+  EXPECT_NEAR(a.u, pa.x(), 1.5);
+  EXPECT_LT(a.u + 50, b.u) << "the ball is left of the box in the image (+y is left)";
+  // The table alone: nothing.
+  Rig empty(world(kTable));
+  Eye eye2(empty.c.stereo, EyeParams{});
+  eye2.process(empty.look(pan, tilt), out);
+  EXPECT_EQ(out.count, 0);
+  // A large uniform region that is not the target colour (thesis B's sky:
+  // a bright, bluish-white wall filling the view) is never salient, and
+  // neither is a dark one.
+  for (const char* wall : {"[215, 225, 255]", "[250, 250, 250]", "[25, 12, 10]"}) {
+    Rig sky(world(std::string("  - {name: wall, shape: box, size: [0.05, 3.0, 3.0], position: [0.6, 0.0, 0.2], "
+                              "colour: ") + wall + "}\n", wall));
+    Eye eye3(sky.c.stereo, EyeParams{});
+    eye3.process(sky.look(0.0, 0.5), out);
+    EXPECT_EQ(out.count, 0) << wall;
+  }
+}
+
+TEST(Eye, SaccadesBringAnyVisibleSalienceToTheCentreInThreeSteps) {
+  Rig rig(world(std::string(kTable) + ball(0.30, 0.05, 0.02)));
+  Eye eye(rig.c.stereo, EyeParams{});
+  const Eigen::Vector3d truth(0.30, 0.05, 0.02);
+  double pan0 = 0, tilt0 = 0;
+  rig.aim(truth, pan0, tilt0);
+  int tried = 0, worst = 0;
+  for (double dp = -0.45; dp <= 0.451; dp += 0.15) {
+    for (double dt = -0.3; dt <= 0.301; dt += 0.1) {
+      double pan = pan0 + dp, tilt = tilt0 + dt;
+      const Eigen::Vector2d q = rig.pixel(truth, pan, tilt);
+      if (!(q.x() > 15 && q.x() < 1009 && q.y() > 15 && q.y() < 753)) continue;  // not visible
+      ++tried;
+      int steps = 0;
+      PerceptSet out;
+      for (;;) {
+        eye.process(rig.look(pan, tilt), out);
+        ASSERT_GE(out.count, 1) << "lost the ball after " << steps << " saccades from " << dp << ", " << dt;
+        if (out.items[0].area == RetinaArea::central) break;
+        pan += out.items[0].saccade_pan;
+        tilt += out.items[0].saccade_tilt;
+        ASSERT_LE(++steps, 3) << "from " << dp << ", " << dt;
+      }
+      worst = std::max(worst, steps);
+    }
+  }
+  EXPECT_GT(tried, 20);
+  RecordProperty("most_saccades", worst);
+  std::printf("%d starting poses, at most %d saccades\n", tried, worst);
+}
+
+}  // namespace
+}  // namespace handeye::vision
