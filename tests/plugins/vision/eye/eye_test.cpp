@@ -233,3 +233,106 @@ TEST(Eye, SaccadesBringAnyVisibleSalienceToTheCentreInThreeSteps) {
 
 }  // namespace
 }  // namespace handeye::vision
+
+#include "hand_tracker.hpp"
+#include "kinematics.hpp"
+
+namespace handeye::vision {
+namespace {
+
+// A recorded reach: the arm moves from one pose to another over 40 frames,
+// the orange ball in the gripper, the head still or panning.
+void follow_a_reach(double pan_rate, bool with_expected, int& frames_followed, int& frames, double& on_arm_fraction) {
+  Rig rig(world(kTable));
+  const auto& cal = rig.c.calibration;
+  const double a0[3] = {cal[sim::kJ1].to_rad(470), cal[sim::kJ2].to_rad(560), cal[sim::kJ3].to_rad(640)};
+  const double a1[3] = {cal[sim::kJ1].to_rad(500), cal[sim::kJ2].to_rad(520), cal[sim::kJ3].to_rad(560)};
+  HandTracker tracker(rig.c.stereo);
+  const double pan0 = 0.0, tilt = 0.85;
+  frames_followed = frames = 0;
+  long arm_features = 0, hand_features = 0;
+  for (int f = 0; f <= 40; ++f) {
+    const double s = f / 40.0;
+    SceneState st;
+    for (int j = 0; j < 3; ++j) st.arm[j] = a0[j] + s * (a1[j] - a0[j]);
+    st.pan = st.measured_pan = pan0 + pan_rate * f;
+    st.tilt = st.measured_tilt = tilt;
+    st.ball_in_gripper = true;
+    rig.renderer.render(st, rig.frame);
+    rig.frame.head_pan = st.pan;
+    rig.frame.head_tilt = st.tilt;
+    const sim::ArmPose pose = sim::arm_forward_kinematics(rig.c.arm, st.arm[0], st.arm[1], st.arm[2]);
+    const Eigen::Vector2d hand = rig.pixel(pose.hand, st.pan, st.tilt);
+    const Eigen::Vector2d elbow = rig.pixel(pose.elbow, st.pan, st.tilt);
+    const Eigen::Vector2d shoulder = rig.pixel(pose.shoulder, st.pan, st.tilt);
+    const cv::Point2d target(hand.x(), hand.y());
+    // The commanded motion's image direction, as a behaviour has it from the
+    // reverse network: here from the arm's kinematics one frame ahead, in the
+    // still camera.
+    const double s1 = (f + 1) / 40.0;
+    double next[3];
+    for (int j = 0; j < 3; ++j) next[j] = a0[j] + s1 * (a1[j] - a0[j]);
+    const Eigen::Vector2d ahead =
+        rig.pixel(sim::arm_forward_kinematics(rig.c.arm, next[0], next[1], next[2]).hand, st.pan, st.tilt);
+    const cv::Point2d expected(ahead.x() - hand.x(), ahead.y() - hand.y());
+    const HandEstimate e = tracker.step(rig.frame, with_expected ? &expected : nullptr, &target);
+    if (f < 2) continue;
+    ++frames;
+    // Followed: the hand is inside the moving features' extent (a margin
+    // of the ball's image size) and some hand feature is on it.
+    const double margin = 25;
+    if (e.found && hand.x() > e.left - margin && hand.x() < e.right + margin && hand.y() > e.top - margin &&
+        hand.y() < e.bottom + margin && std::hypot(e.offset_u, e.offset_v) < 30) {
+      ++frames_followed;
+    }
+    // Every feature called the hand's should be on the arm, not on the
+    // background the head's motion moves.
+    for (std::size_t i = 0; i < tracker.features().size(); ++i) {
+      if (!tracker.is_hand()[i]) continue;
+      ++hand_features;
+      const Eigen::Vector2d p(tracker.features()[i].x, tracker.features()[i].y);
+      // On the arm: the arm's dark grey or the ball's orange within a few
+      // pixels (features sit on edges), in the frame as drawn.
+      auto arm_pixel = [&](int u, int v) {
+        if (u < 0 || v < 0 || u >= rig.frame.left.width || v >= rig.frame.left.height) return false;
+        const std::uint8_t* px =
+            &rig.frame.left.data[3 * (static_cast<std::size_t>(v) * static_cast<std::size_t>(rig.frame.left.width) +
+                                      static_cast<std::size_t>(u))];
+        const int b = px[0], g = px[1], r = px[2];
+        const int hi = std::max({r, g, b}), lo = std::min({r, g, b});
+        return (hi < 110 && hi - lo < 30) || (r > 50 && 10 * r > 16 * g && 2 * b < r);
+      };
+      bool on = false;
+      for (int dv = -4; dv <= 4 && !on; ++dv) {
+        for (int du = -4; du <= 4 && !on; ++du) on = arm_pixel(static_cast<int>(p.x()) + du, static_cast<int>(p.y()) + dv);
+      }
+      if (on) ++arm_features;
+    }
+  }
+  on_arm_fraction = hand_features > 0 ? static_cast<double>(arm_features) / static_cast<double>(hand_features) : 0.0;
+}
+
+TEST(HandTracker, FollowsTheGripperAcrossARecordedReach) {
+  int followed = 0, frames = 0;
+  double on_arm = 0;
+  follow_a_reach(0.0, false, followed, frames, on_arm);
+  std::printf("head still: followed %d of %d frames, %.0f%% of hand features on the arm\n", followed, frames,
+              100 * on_arm);
+  EXPECT_GE(followed, frames * 9 / 10);
+  EXPECT_GT(on_arm, 0.9);
+}
+
+TEST(HandTracker, TakesOutTheHeadsOwnMotion) {
+  int followed = 0, frames = 0;
+  double on_arm = 0;
+  // The head pans 0.23 deg a frame during the reach; the tracker is told the
+  // commanded motion's direction.
+  follow_a_reach(0.004, true, followed, frames, on_arm);
+  std::printf("head panning: followed %d of %d frames, %.0f%% of hand features on the arm\n", followed, frames,
+              100 * on_arm);
+  EXPECT_GE(followed, frames * 8 / 10);
+  EXPECT_GT(on_arm, 0.9) << "background features the head's motion moved were taken for the hand";
+}
+
+}  // namespace
+}  // namespace handeye::vision
