@@ -263,8 +263,6 @@ void follow_a_reach(double pan_rate, bool with_expected, int& frames_followed, i
     rig.frame.head_tilt = st.tilt;
     const sim::ArmPose pose = sim::arm_forward_kinematics(rig.c.arm, st.arm[0], st.arm[1], st.arm[2]);
     const Eigen::Vector2d hand = rig.pixel(pose.hand, st.pan, st.tilt);
-    const Eigen::Vector2d elbow = rig.pixel(pose.elbow, st.pan, st.tilt);
-    const Eigen::Vector2d shoulder = rig.pixel(pose.shoulder, st.pan, st.tilt);
     const cv::Point2d target(hand.x(), hand.y());
     // The commanded motion's image direction, as a behaviour has it from the
     // reverse network: here from the arm's kinematics one frame ahead, in the
