@@ -52,6 +52,8 @@ add_dependencies(sim_test sim)
 if(NOT HANDEYE_SANITIZE)
   handeye_add_test(rt_path_test core/rt_path_test.cpp support/alloc_counter.cpp)
   handeye_add_test(learner_rt_alloc_test core/learner_rt_alloc_test.cpp support/alloc_counter.cpp)
+  handeye_add_test(eye_alloc_test plugins/vision/eye/eye_alloc_test.cpp support/alloc_counter.cpp
+    LIBS handeye_vision handeye_sim)
   handeye_add_test(lwpr_alloc_test plugins/learner/lwpr/lwpr_alloc_test.cpp support/alloc_counter.cpp
     LIBS handeye_lwpr)
 endif()
@@ -96,3 +98,6 @@ target_link_libraries(make_handeye_map PRIVATE handeye_sim)
 add_test(NAME handeye_map_data
   COMMAND bash -c "diff -q <($<TARGET_FILE:make_handeye_map> 1200 1) ${CMAKE_CURRENT_SOURCE_DIR}/data/handeye/handeye_map.csv"
 )
+add_test(NAME bench_vision_json
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/bench_vision_test.py
+          ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/handeye-bench)

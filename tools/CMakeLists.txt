@@ -1,7 +1,7 @@
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs)
 add_executable(handeye-bench bench/bench_main.cpp bench/bench_executive.cpp bench/bench_sim.cpp
-  bench/bench_learner.cpp)
-target_link_libraries(handeye-bench PRIVATE handeye_core handeye_sim opencv_core opencv_imgcodecs)
+  bench/bench_learner.cpp bench/bench_vision.cpp)
+target_link_libraries(handeye-bench PRIVATE handeye_core handeye_sim handeye_vision opencv_core opencv_imgcodecs)
 target_compile_definitions(handeye-bench PRIVATE HANDEYE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_compile_options(handeye-bench PRIVATE ${HANDEYE_WARNINGS})
 install(TARGETS handeye-bench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)

@@ -1,10 +1,39 @@
 // handeye-bench subcommands.
 #pragma once
 
+#include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <string>
 #include <vector>
 
 namespace handeye::bench {
+
+struct Percentiles {
+  double p50 = 0, p99 = 0;
+};
+
+/// The 50th and 99th percentiles (nearest rank) of samples.
+inline Percentiles percentiles(std::vector<double> v) {
+  if (v.empty()) return {};
+  std::sort(v.begin(), v.end());
+  auto at = [&](double p) {
+    const auto i = static_cast<std::size_t>(std::ceil(p * static_cast<double>(v.size())));
+    return v[std::min(i == 0 ? 0 : i - 1, v.size() - 1)];
+  };
+  return {at(0.50), at(0.99)};
+}
+
+/// Milliseconds on the steady clock.
+inline double now_ms() {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+/// `handeye-bench vision [--json] [--frames N]`: the eye's per-frame pipeline
+/// (salience, 3-D, retina) on a 1024 x 768 sim frame, and one hand-tracking
+/// step.
+int vision(const std::vector<std::string>& args);
+
 
 /// `handeye-bench executive [--seconds N] [--period-us P] [--priority P]
 /// [--cpu C] [--json] [--histogram]`: the executive with a trivial task; its wake-up

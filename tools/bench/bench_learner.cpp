@@ -31,12 +31,6 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-double p99(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1,
-                    static_cast<std::size_t>(std::ceil(0.99 * static_cast<double>(v.size()))) - 1)];
-}
 
 struct DataSet {
   std::string name;
@@ -226,8 +220,8 @@ bool run(const DataSet& d, const std::string& learner, const std::string& dir,
   }
   f.updates_per_s = static_cast<double>(d.train_x.size()) / best_update_s;
   f.predictions_per_s = static_cast<double>(d.test_x.size()) / best_predict_s;
-  f.update_p99_us = p99(update_us);
-  f.predict_p99_us = p99(predict_us);
+  f.update_p99_us = percentiles(update_us).p99;
+  f.predict_p99_us = percentiles(predict_us).p99;
   if (sink == 1e300) std::printf(" ");  // keeps the timed predictions from being optimised away
   return true;
 }

@@ -19,25 +19,6 @@
 namespace handeye::bench {
 namespace {
 
-struct Percentiles {
-  double p50, p99;
-};
-
-Percentiles percentiles(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  auto at = [&](double p) {
-    const auto i = static_cast<std::size_t>(std::ceil(p * static_cast<double>(v.size()))) - 1;
-    return v[std::min(i, v.size() - 1)];
-  };
-  return {at(0.50), at(0.99)};
-}
-
-double now_ms() {
-  return std::chrono::duration<double, std::milli>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
-
 }  // namespace
 
 void write_frame_png(const StereoFrame& frame, const std::string& dir) {

@@ -1,0 +1,111 @@
+// handeye-bench vision: the eye's per-frame pipeline (colour salience, 3-D
+// from the per-pixel image, retina areas and saccades) on a 1024 x 768 frame
+// of the simulated platform with the ball in view, and one hand-tracking
+// step (optical flow, the head's motion taken out) on a recorded reach.
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "bench.hpp"
+#include "eye.hpp"
+#include "hand_tracker.hpp"
+#include "handeye/stereo_geometry.hpp"
+#include "renderer.hpp"
+#include "sim_robot.hpp"
+#include "world.hpp"
+
+namespace handeye::bench {
+
+int vision(const std::vector<std::string>& args) {
+  bool json = false;
+  int frames = 300;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    if (args[i] == "--json") {
+      json = true;
+    } else if (args[i] == "--frames" && i + 1 < args.size() && std::atoi(args[i + 1].c_str()) > 0) {
+      frames = std::atoi(args[++i].c_str());
+    } else {
+      std::fprintf(stderr, "handeye-bench vision: bad argument '%s'\n", args[i].c_str());
+      return 2;
+    }
+  }
+  sim::World world;
+  std::string error;
+  if (!sim::load_world(std::string(HANDEYE_SOURCE_DIR) + "/etc/worlds/default.yaml", world, error)) {
+    std::fprintf(stderr, "handeye-bench vision: %s\n", error.c_str());
+    return 1;
+  }
+  sim::SimConfig c = sim::default_config();
+  sim::Renderer renderer(c.stereo, c.arm, world, c.render);
+  StereoFrame frame;
+  renderer.allocate(frame);
+  // Look at the target ball.
+  const sim::Object* ball = world.find("target_ball");
+  double pan = 0, tilt = 0.8;
+  if (ball != nullptr) {
+    const Eigen::Vector3d cam = left_camera_in_root(c.stereo, 0, 0.8).inverse() * ball->position;
+    double u = 0, v = 0;
+    project(c.stereo.intrinsics, cam, u, v);
+    double dp = 0, dt = 0;
+    if (vision::foveate(c.stereo, 0, 0.8, u, v, cam.norm(), dp, dt)) {
+      pan = dp;
+      tilt = 0.8 + dt;
+    }
+  }
+  const auto& cal = c.calibration;
+  sim::SceneState s;
+  s.arm[0] = cal[sim::kJ1].to_rad(470);
+  s.arm[1] = cal[sim::kJ2].to_rad(560);
+  s.arm[2] = cal[sim::kJ3].to_rad(640);
+  s.pan = s.measured_pan = pan;
+  s.tilt = s.measured_tilt = tilt;
+  renderer.render(s, frame);
+  frame.head_pan = pan;
+  frame.head_tilt = tilt;
+
+  vision::Eye eye(c.stereo, vision::EyeParams{});
+  PerceptSet out;
+  eye.process(frame, out);  // the first frame sizes what it needs
+  std::vector<double> frame_ms;
+  for (int k = 0; k < frames; ++k) {
+    const double t0 = now_ms();
+    eye.process(frame, out);
+    frame_ms.push_back(now_ms() - t0);
+  }
+  // Hand tracking on a reach: frames drawn first, tracking timed.
+  const int reach = 60;
+  std::vector<StereoFrame> recorded(static_cast<std::size_t>(reach));
+  for (int f = 0; f < reach; ++f) {
+    StereoFrame& r = recorded[static_cast<std::size_t>(f)];
+    renderer.allocate(r);
+    const double a = f / static_cast<double>(reach);
+    s.arm[0] = cal[sim::kJ1].to_rad(470 + 30 * a);
+    s.arm[1] = cal[sim::kJ2].to_rad(560 - 40 * a);
+    s.arm[2] = cal[sim::kJ3].to_rad(640 - 80 * a);
+    renderer.render(s, r);
+    r.head_pan = pan;
+    r.head_tilt = tilt;
+  }
+  vision::HandTracker tracker(c.stereo);
+  std::vector<double> track_ms;
+  for (int round = 0; round < std::max(1, frames / reach); ++round) {
+    for (const StereoFrame& r : recorded) {
+      const double t0 = now_ms();
+      (void)tracker.step(r);
+      track_ms.push_back(now_ms() - t0);
+    }
+  }
+  const Percentiles f = percentiles(frame_ms), h = percentiles(track_ms);
+  if (json) {
+    std::printf("{\"frame_ms\": {\"p50\": %.3f, \"p99\": %.3f}, \"hand_track_ms\": {\"p50\": %.3f, \"p99\": %.3f}, "
+                "\"width\": %d, \"height\": %d, \"percepts\": %d}\n",
+                f.p50, f.p99, h.p50, h.p99, c.stereo.intrinsics.width, c.stereo.intrinsics.height, out.count);
+  } else {
+    std::printf("eye, %dx%d, %d percept(s): p50 %.2f ms  p99 %.2f ms\n", c.stereo.intrinsics.width,
+                c.stereo.intrinsics.height, out.count, f.p50, f.p99);
+    std::printf("hand tracking step:            p50 %.2f ms  p99 %.2f ms\n", h.p50, h.p99);
+  }
+  return 0;
+}
+
+}  // namespace handeye::bench
