@@ -36,7 +36,8 @@ add_library(handeye_core STATIC
   src/log.cpp
   src/plugin_loader.cpp
   src/rt_setup.cpp
-  src/trainer.cpp)
+  src/trainer.cpp
+  src/vision_runner.cpp)
 target_include_directories(handeye_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(handeye_core PUBLIC handeye::sdk yaml-cpp Threads::Threads ${CMAKE_DL_LIBS}
   PkgConfig::SYSTEMD)

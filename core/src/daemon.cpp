@@ -169,6 +169,74 @@ Result Daemon::save_model(const std::string& name) {
   return Result::success();
 }
 
+Daemon::Eye* Daemon::eye(const std::string& name) noexcept {
+  for (Eye& e : eyes_) {
+    if (e.name == name) return &e;
+  }
+  return nullptr;
+}
+
+VisionRunner* Daemon::vision(const std::string& name) noexcept {
+  Eye* e = eye(name);
+  return e != nullptr ? e->runner.get() : nullptr;
+}
+
+Result Daemon::prepare_eye(ManagedComponent& mc) {
+  Vision* v = mc.component() != nullptr ? mc.component()->as_vision() : nullptr;
+  if (v == nullptr) return Result::failure("component '" + mc.name() + "': not a vision component");
+  // The camera: of the hardware it depends on, or of the first hardware
+  // that has one.
+  StereoCamera* camera = nullptr;
+  std::string from;
+  for (auto& c : components_) {
+    if (c->spec().kind != PluginKind::hardware || c->component() == nullptr) continue;
+    const auto& deps = mc.spec().depends_on;
+    if (mc.spec().depends_on_given && std::find(deps.begin(), deps.end(), c->name()) == deps.end()) continue;
+    if (Hardware* h = c->component()->as_hardware(); h != nullptr && h->stereo_camera() != nullptr) {
+      camera = h->stereo_camera();
+      from = c->name();
+      break;
+    }
+  }
+  if (camera == nullptr) {
+    return Result::failure(mc.spec().where + ": component '" + mc.name() + "': no hardware component" +
+                           (mc.spec().depends_on_given ? " it depends on" : "") + " has a stereo camera");
+  }
+  if (Result r = v->bind_camera(camera->stereo_model()); !r) {
+    return Result::failure(mc.spec().where + ": component '" + mc.name() + "': " + r.message());
+  }
+  if (eye(mc.name()) == nullptr) eyes_.push_back({mc.name(), nullptr, nullptr});
+  eye(mc.name())->camera = camera;
+  log::info(mc.name(), ": sees through ", from, "'s camera");
+  return Result::success();
+}
+
+void Daemon::start_eye(ManagedComponent& mc) {
+  Eye* e = eye(mc.name());
+  Vision* v = mc.component() != nullptr ? mc.component()->as_vision() : nullptr;
+  if (e == nullptr || v == nullptr || e->camera == nullptr || e->runner) return;
+  e->runner = std::make_unique<VisionRunner>(*v, *e->camera);
+  e->runner->start();
+}
+
+void Daemon::rebind_eyes() {
+  for (auto& c : components_) {
+    if (c->spec().kind != PluginKind::vision || c->state() != LifecycleState::active) continue;
+    if (Result r = prepare_eye(*c); !r) {
+      log::error(r.message());
+      continue;
+    }
+    start_eye(*c);
+  }
+}
+
+void Daemon::stop_eye(const std::string& name) {
+  Eye* e = eye(name);
+  if (e == nullptr || !e->runner) return;
+  e->runner->stop();
+  e->runner.reset();
+}
+
 Result Daemon::bring_up(ManagedComponent& mc) {
   std::string why;
   if (!dependencies_active(mc, why)) {
@@ -178,12 +246,14 @@ Result Daemon::bring_up(ManagedComponent& mc) {
   if (!r) return r;
   if (auto slot = loop_->slot_of(mc.name())) loop_->enable(*slot);
   if (mc.spec().kind == PluginKind::learner) start_network(mc);
+  if (mc.spec().kind == PluginKind::vision) start_eye(mc);
   log::info(mc.name(), ": active");
   return r;
 }
 
 Result Daemon::take_down(ManagedComponent& mc) {
   if (mc.spec().kind == PluginKind::learner) stop_network(mc.name());
+  if (mc.spec().kind == PluginKind::vision) stop_eye(mc.name());
   if (auto slot = loop_->slot_of(mc.name())) {
     loop_->disable(*slot);
     if (!loop_->quiesce(*executive_, timeout())) {
@@ -229,6 +299,14 @@ Result Daemon::start() {
   loop_ = std::move(loop.value());
   for (ManagedComponent* b : behaviours) b->set_layout(&loop_->layout());
   configure_kind(PluginKind::vision);
+  for (auto& c : components_) {
+    if (c->spec().kind != PluginKind::vision || c->state() != LifecycleState::inactive) continue;
+    if (Result r = prepare_eye(*c); !r) {
+      log::error(r.message());
+      (void)c->cleanup();
+      if (c->spec().required) required_failures.push_back(r.message());
+    }
+  }
   configure_kind(PluginKind::learner);
   for (auto& c : components_) {
     if (c->spec().kind != PluginKind::learner || c->state() != LifecycleState::inactive) continue;
@@ -310,7 +388,16 @@ Result Daemon::recover(const std::string& name) {
   ManagedComponent* mc = component(name);
   if (mc == nullptr) return Result::failure("no component named '" + name + "'");
   poll();
-  if (mc->state() != LifecycleState::active) stop_network(name);
+  if (mc->state() != LifecycleState::active) {
+    stop_network(name);
+    stop_eye(name);
+  }
+  // A hardware component's camera goes with its cleanup: the eyes stop
+  // first and are bound again after.
+  const bool hardware = mc->spec().kind == PluginKind::hardware;
+  if (hardware) {
+    for (Eye& e : eyes_) stop_eye(e.name);
+  }
   if (mc->state() == LifecycleState::error) {
     Result r = mc->recover();
     if (!r) return r;
@@ -318,6 +405,13 @@ Result Daemon::recover(const std::string& name) {
   if (mc->state() == LifecycleState::unconfigured) {
     Result r = mc->configure();
     if (!r) return r;
+    if (mc->spec().kind == PluginKind::vision) {
+      r = prepare_eye(*mc);
+      if (!r) {
+        (void)mc->cleanup();
+        return r;
+      }
+    }
     if (mc->spec().kind == PluginKind::learner) {
       r = prepare_network(*mc);
       if (!r) {
@@ -351,6 +445,7 @@ Result Daemon::recover(const std::string& name) {
     Result r = bring_up(*d);
     if (!r) log::error(r.message());
   }
+  if (hardware) rebind_eyes();
   log::info(name, ": recovered");
   return Result::success();
 }
@@ -368,6 +463,9 @@ Result Daemon::reload(const std::string& name) {
   ManagedComponent* mc = component(name);
   if (mc == nullptr) return Result::failure("no component named '" + name + "'");
   poll();
+  if (mc->spec().kind == PluginKind::hardware) {
+    for (Eye& e : eyes_) stop_eye(e.name);
+  }
   if (mc->state() == LifecycleState::active) {
     // Dependents first: they must not run against a component being replaced.
     if (auto slot = loop_->slot_of(name)) {
@@ -414,6 +512,7 @@ Result Daemon::reload(const std::string& name) {
 
 void Daemon::stop() {
   for (Network& n : networks_) stop_network(n.name);
+  for (Eye& e : eyes_) stop_eye(e.name);
   if (loop_) {
     // Behaviours first, then hardware: nothing commands a device being shut.
     for (std::size_t i = loop_->slot_count(); i-- > 0;) loop_->disable(i);
@@ -438,6 +537,11 @@ std::string Daemon::stats_line() const {
   s << "cycles " << executive_->cycles() << ", overruns " << executive_->overruns()
     << ", wake latency us p50/p99/max " << w.p50_us << "/" << w.p99_us << "/" << w.max_us
     << ", cycle us p50/p99/max " << x.p50_us << "/" << x.p99_us << "/" << x.max_us;
+  for (const Eye& e : eyes_) {
+    if (!e.runner) continue;
+    s << "; " << e.name << ": " << e.runner->frames() << " frames, slowest "
+      << static_cast<double>(e.runner->max_process_ns()) / 1e6 << " ms";
+  }
   for (const Network& n : networks_) {
     if (!n.trainer) continue;
     const TrainerCounters c = n.trainer->counters();

@@ -17,6 +17,7 @@
 #include "lifecycle.hpp"
 #include "plugin_loader.hpp"
 #include "trainer.hpp"
+#include "vision_runner.hpp"
 
 namespace handeye {
 
@@ -58,6 +59,9 @@ class Daemon {
   Trainer* trainer(const std::string& name) noexcept;
   /// Saves the model of learner `name` to its file in state_dir, atomically.
   Result save_model(const std::string& name);
+  /// The vision thread of vision component `name` while it is active, else
+  /// null: its newest percepts and counters.
+  VisionRunner* vision(const std::string& name) noexcept;
   /// One line of executive statistics for the log.
   std::string stats_line() const;
 
@@ -78,6 +82,18 @@ class Daemon {
   Result prepare_network(ManagedComponent& mc);
   void start_network(ManagedComponent& mc);
   void stop_network(const std::string& name);
+  // Eyes: a vision component bound to a hardware component's camera; while
+  // it is active, its vision thread.
+  struct Eye {
+    std::string name;
+    StereoCamera* camera = nullptr;
+    std::unique_ptr<VisionRunner> runner;
+  };
+  Eye* eye(const std::string& name) noexcept;
+  Result prepare_eye(ManagedComponent& mc);
+  void start_eye(ManagedComponent& mc);
+  void stop_eye(const std::string& name);
+  void rebind_eyes();
   std::chrono::milliseconds timeout() const;
 
   DaemonConfig config_;
@@ -88,6 +104,7 @@ class Daemon {
   std::unique_ptr<ControlLoop> loop_;
   std::vector<std::string> deactivated_by_dependency_;
   std::vector<Network> networks_;
+  std::vector<Eye> eyes_;
   bool started_ = false;
 };
 

@@ -25,6 +25,7 @@
 
 #include "handeye/learner.hpp"
 #include "handeye/params.hpp"
+#include "handeye/percepts.hpp"
 #include "handeye/result.hpp"
 
 namespace handeye {
@@ -79,6 +80,8 @@ class Behaviour;
 class TouchSensor;
 class Gripper;
 class StereoCamera;
+struct StereoModel;
+struct StereoFrame;
 class Vision;
 class Learner;
 
@@ -148,12 +151,18 @@ class Behaviour : public Component {
                             std::span<double> target) noexcept = 0;
 };
 
-/// A perception component, with its own thread at the camera rate. Through
-/// this SDK version the host manages its lifecycle only; percept channels to
-/// the RT thread are not yet part of the ABI.
+/// A perception component (paper A's eye): the host runs it on its own
+/// vision thread at the camera's rate, hands it each frame, and publishes
+/// what it finds to the RT thread (Latest<PerceptSet>, channel.hpp).
 class Vision : public Component {
  public:
   Vision* as_vision() noexcept final { return this; }
+  /// Lifecycle thread, after on_configure: the camera whose frames it will
+  /// get. Size every buffer here.
+  virtual Result bind_camera(const StereoModel& model) = 0;
+  /// Vision thread, while active: one frame to percepts. Must not throw and
+  /// should not allocate after the first frame.
+  virtual void process(const StereoFrame& frame, PerceptSet& out) noexcept = 0;
 };
 
 /// A learning component: one map (paper A's forward or reverse network),

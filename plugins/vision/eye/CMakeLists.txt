@@ -9,3 +9,7 @@ target_include_directories(handeye_vision SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_compile_options(handeye_vision PRIVATE ${HANDEYE_WARNINGS})
 set_target_properties(handeye_vision PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
                                                 POSITION_INDEPENDENT_CODE ON)
+
+handeye_add_plugin(eye SOURCES eye_plugin.cpp)
+target_link_libraries(eye PRIVATE handeye_vision)
+target_compile_options(eye PRIVATE ${HANDEYE_WARNINGS})

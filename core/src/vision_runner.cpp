@@ -1,0 +1,48 @@
+#include "vision_runner.hpp"
+
+#include <pthread.h>
+#include <time.h>
+
+namespace handeye {
+
+namespace {
+std::int64_t monotonic_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+}  // namespace
+
+VisionRunner::VisionRunner(Vision& vision, StereoCamera& camera) : vision_(vision), camera_(camera) {
+  camera_.prepare(frame_);
+}
+
+VisionRunner::~VisionRunner() { stop(); }
+
+void VisionRunner::start() {
+  if (running_.exchange(true)) return;
+  thread_ = std::thread([this] {
+    pthread_setname_np(pthread_self(), "handeye-vision");
+    run();
+  });
+}
+
+void VisionRunner::stop() {
+  if (!running_.exchange(false)) return;
+  if (thread_.joinable()) thread_.join();
+}
+
+void VisionRunner::run() {
+  while (running_.load(std::memory_order_acquire)) {
+    // A bounded wait, so that stop() is seen within it.
+    if (!camera_.grab(frame_, 100'000'000)) continue;
+    const std::int64_t t0 = monotonic_ns();
+    vision_.process(frame_, out_);
+    const std::int64_t dt = monotonic_ns() - t0;
+    if (dt > max_ns_.load(std::memory_order_relaxed)) max_ns_.store(dt, std::memory_order_relaxed);
+    percepts_.write(out_);
+    frames_.fetch_add(1, std::memory_order_relaxed);
+  }
+}
+
+}  // namespace handeye

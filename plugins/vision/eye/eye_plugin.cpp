@@ -1,0 +1,69 @@
+// eye: paper A's retina-like visual system with thesis B's colour salience,
+// as a vision plugin. Each frame: salient blobs per colour, their area of the
+// retina and saccade, and in the central area their 3-D position.
+//
+// params:
+//   colours: [red]            target channels (red, green, blue), one rule each
+//   threshold: 0.25           on target - mean(other two) in normalised RGB
+//   min_intensity: 60         R + G + B below which a pixel has no colour
+//   min_area: 20              px
+//   map_pan: 0, map_tilt: 0.8, map_depth: 0.5   the saccade map's reference
+//                             head pose (rad) and nominal depth (m)
+#include <memory>
+#include <optional>
+
+#include "eye.hpp"
+#include "handeye/plugin.hpp"
+
+namespace {
+
+using handeye::Result;
+
+class EyePlugin final : public handeye::Vision {
+ public:
+  Result on_configure(handeye::Params& p) override {
+    params_ = {};
+    params_.colours.clear();
+    handeye::vision::SalienceParams base;
+    base.threshold = p.number("threshold", base.threshold, -0.5, 1.0);
+    base.min_intensity = p.number("min_intensity", base.min_intensity, 0, 765);
+    base.min_area = static_cast<int>(p.integer("min_area", base.min_area, 1, 1'000'000));
+    for (const std::string& c : p.strings("colours", {"red"})) {
+      handeye::vision::SalienceParams s = base;
+      if (c == "red") s.target = handeye::vision::Channel::red;
+      else if (c == "green") s.target = handeye::vision::Channel::green;
+      else if (c == "blue") s.target = handeye::vision::Channel::blue;
+      else p.fail("colours", "'" + c + "' is not red, green or blue");
+      params_.colours.push_back(s);
+    }
+    if (params_.colours.empty()) p.fail("colours", "needs at least one colour");
+    params_.map_pan = p.number("map_pan", params_.map_pan, -3.2, 3.2);
+    params_.map_tilt = p.number("map_tilt", params_.map_tilt, -3.2, 3.2);
+    params_.map_depth = p.number("map_depth", params_.map_depth, 0.05, 10.0);
+    return p.finish();
+  }
+
+  Result bind_camera(const handeye::StereoModel& model) override {
+    if (model.intrinsics.width < 16 || model.intrinsics.height < 16 || !(model.intrinsics.fx > 0)) {
+      return Result::failure("eye: the camera's model is not usable (image size or focal length)");
+    }
+    eye_ = std::make_unique<handeye::vision::Eye>(model, params_);
+    return Result::success();
+  }
+
+  Result on_activate() override {
+    return eye_ ? Result::success() : Result::failure("eye: no camera bound");
+  }
+
+  void process(const handeye::StereoFrame& frame, handeye::PerceptSet& out) noexcept override {
+    if (eye_) eye_->process(frame, out);
+  }
+
+ private:
+  handeye::vision::EyeParams params_;
+  std::unique_ptr<handeye::vision::Eye> eye_;
+};
+
+}  // namespace
+
+HANDEYE_PLUGIN(vision, EyePlugin, "eye", "1.0.0")
