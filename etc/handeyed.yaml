@@ -30,6 +30,17 @@ components:
     kind: behaviour
     every: 1
 
+  # Paper A's eye (Fig. 4) with thesis B's colour salience, on the robot's
+  # camera: the orange ball is salient in the red channel.
+  - name: eye
+    plugin: eye
+    kind: vision
+    depends_on: [robot]
+    params:
+      colours: [red]
+      threshold: 0.25
+      min_area: 20
+
   # Paper A's two networks (Fig. 3), both LWPR with Table II's parameters.
   # Swap a learner by changing `plugin` (and its params), e.g. to issgpr.
   # Models live in daemon.state_dir as <name>.model (or `model:`).

@@ -17,15 +17,17 @@ TEST(Config, ShippedConfigurationIsValid) {
   auto c = load_config(test::source_dir() + "/etc/handeyed.yaml");
   ASSERT_TRUE(c.ok()) << c.error();
   EXPECT_EQ(c.value().period_ns, 1'000'000);
-  ASSERT_EQ(c.value().components.size(), 4u);
+  ASSERT_EQ(c.value().components.size(), 5u);
   EXPECT_EQ(c.value().components[0].name, "robot");
   EXPECT_EQ(c.value().components[0].plugin, "sim");
   EXPECT_EQ(c.value().components[0].kind, PluginKind::hardware);
   EXPECT_EQ(c.value().components[0].params.base_dir(), test::source_dir() + "/etc");
   EXPECT_EQ(c.value().components[1].kind, PluginKind::behaviour);
   // Paper A's networks: the forward and the reverse map, LWPR with Table II.
-  const ComponentSpec& fwd = c.value().components[2];
-  const ComponentSpec& rev = c.value().components[3];
+  EXPECT_EQ(c.value().components[2].kind, PluginKind::vision);
+  EXPECT_EQ(c.value().components[2].plugin, "eye");
+  const ComponentSpec& fwd = c.value().components[3];
+  const ComponentSpec& rev = c.value().components[4];
   EXPECT_EQ(fwd.kind, PluginKind::learner);
   EXPECT_EQ(fwd.plugin, "lwpr");
   EXPECT_EQ(fwd.inputs, (std::vector<std::string>{"x", "y", "z", "pan", "tilt"}));
