@@ -5,12 +5,15 @@
 // 3-D: the median of the blob's 3-D points near its centroid is a point on
 // the object's visible surface; the object's size follows from its extent
 // and that depth; its centre lies half a size further along the ray through
-// the centroid (exact for a sphere, the paper's ball).
+// the centroid (exact for a sphere, the paper's ball). Without a 3-D image,
+// the blob's disparity in the stereo pair (SAD, StereoBM or SGBM) gives the
+// depth of its outline, about that of its centre.
 //
 // Thread contract: one Eye per thread; process() does not allocate.
 #pragma once
 
 #include <array>
+#include <memory>
 #include <vector>
 
 #include "handeye/devices.hpp"
@@ -20,12 +23,22 @@
 
 namespace handeye::vision {
 
+/// Where depth comes from when the camera gives no per-pixel 3-D image.
+enum class StereoMethod : int { sad = 0, bm = 1, sgbm = 2 };
+
 struct EyeParams {
   std::vector<SalienceParams> colours{SalienceParams{}};
   /// The saccade map's reference head pose and nominal depth.
   double map_pan = 0, map_tilt = 0.8, map_depth = 0.5;
   /// Half-width of the window around the centroid whose 3-D points are used.
   int window = 3;
+  /// Without per-pixel 3-D: the blob's disparity between the rectified
+  /// pair, by sum of absolute differences over the blob's box along the
+  /// epipolar line (thesis B's SAD, sub-pixel by a parabola), or OpenCV's
+  /// StereoBM / StereoSGBM on the band of rows that holds the blob.
+  StereoMethod stereo = StereoMethod::sad;
+  double min_depth = 0.25;  ///< m: bounds the disparity search
+  int block_size = 11;      ///< bm, sgbm
 };
 
 class Eye {
@@ -40,6 +53,11 @@ class Eye {
 
  private:
   bool locate(const StereoFrame& f, const Salience& s, const Blob& b, Percept& p) noexcept;
+  /// The blob's disparity (px) from the stereo pair, or <= 0.
+  double disparity(const StereoFrame& f, const Salience& s, const Blob& b) noexcept;
+  /// The blob's centre and size from a depth: of its visible surface (then
+  /// the centre is half a size further), or of its centre.
+  bool place(const StereoFrame& f, const Blob& b, double z, bool surface_depth, Percept& p) noexcept;
 
   StereoModel model_;
   EyeParams p_;
@@ -47,6 +65,9 @@ class Eye {
   std::vector<Salience> salience_;
   std::array<Blob, PerceptSet::kMax> blobs_{};
   std::vector<float> zs_;  // window scratch
+  std::vector<double> sad_;  // per disparity
+  struct Matchers;
+  std::shared_ptr<Matchers> matchers_;  // OpenCV state for bm / sgbm
 };
 
 }  // namespace handeye::vision

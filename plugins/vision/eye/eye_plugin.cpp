@@ -9,6 +9,10 @@
 //   min_area: 20              px
 //   map_pan: 0, map_tilt: 0.8, map_depth: 0.5   the saccade map's reference
 //                             head pose (rad) and nominal depth (m)
+//   stereo: sad               for cameras without a 3-D image: sad, bm
+//                             (StereoBM) or sgbm (StereoSGBM)
+//   min_depth: 0.25           m, bounds the disparity search
+//   block_size: 11            px, bm and sgbm
 #include <memory>
 #include <optional>
 
@@ -40,6 +44,13 @@ class EyePlugin final : public handeye::Vision {
     params_.map_pan = p.number("map_pan", params_.map_pan, -3.2, 3.2);
     params_.map_tilt = p.number("map_tilt", params_.map_tilt, -3.2, 3.2);
     params_.map_depth = p.number("map_depth", params_.map_depth, 0.05, 10.0);
+    const std::string stereo = p.string("stereo", "sad");
+    if (stereo == "sad") params_.stereo = handeye::vision::StereoMethod::sad;
+    else if (stereo == "bm") params_.stereo = handeye::vision::StereoMethod::bm;
+    else if (stereo == "sgbm") params_.stereo = handeye::vision::StereoMethod::sgbm;
+    else p.fail("stereo", "'" + stereo + "' is not sad, bm or sgbm");
+    params_.min_depth = p.number("min_depth", params_.min_depth, 0.05, 10.0);
+    params_.block_size = static_cast<int>(p.integer("block_size", params_.block_size, 5, 51));
     return p.finish();
   }
 

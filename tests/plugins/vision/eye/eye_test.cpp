@@ -334,3 +334,35 @@ TEST(HandTracker, TakesOutTheHeadsOwnMotion) {
 
 }  // namespace
 }  // namespace handeye::vision
+
+namespace handeye::vision {
+namespace {
+
+TEST(Eye, StereoDepthWithoutThePerPixelImage) {
+  const SimConfig c = default_config();
+  for (double range : {0.4, 0.5, 0.7}) {
+    const double pan = 0.1, tilt = 0.75;
+    const Eigen::Isometry3d cam0 = left_camera_in_root(c.stereo, pan, tilt);
+    const Eigen::Vector3d truth = cam0 * Eigen::Vector3d(0.03, -0.02, range);
+    Rig rig(world(std::string(kTable) + ball(truth.x(), truth.y(), truth.z())));
+    StereoFrame f = rig.look(pan, tilt);
+    f.has_points = false;  // a camera without a 3-D image: stereo matching
+    const double z_true = (cam0.inverse() * truth).z();
+    for (StereoMethod m : {StereoMethod::sad, StereoMethod::bm, StereoMethod::sgbm}) {
+      EyeParams p;
+      p.stereo = m;
+      Eye eye(rig.c.stereo, p);
+      PerceptSet out;
+      eye.process(f, out);
+      ASSERT_EQ(out.count, 1);
+      ASSERT_TRUE(out.items[0].has_position) << static_cast<int>(m) << " at " << range;
+      const double signed_err = (out.items[0].position[2] - z_true) / z_true;
+      const double err = std::fabs(signed_err);
+      std::printf("stereo %d at %.2f m: depth error %+.2f%%\n", static_cast<int>(m), z_true, 100 * signed_err);
+      EXPECT_LT(err, 0.02) << "method " << static_cast<int>(m) << " at " << z_true << " m";
+    }
+  }
+}
+
+}  // namespace
+}  // namespace handeye::vision
