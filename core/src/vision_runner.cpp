@@ -13,11 +13,14 @@ std::int64_t monotonic_ns() {
 }
 }  // namespace
 
-VisionRunner::VisionRunner(Vision& vision, StereoCamera& camera) : vision_(vision), camera_(camera) {
+VisionRunner::VisionRunner(Vision& vision, StereoCamera& camera)
+    : vision_(vision), camera_(camera) {
   camera_.prepare(frame_);
 }
 
-VisionRunner::~VisionRunner() { stop(); }
+VisionRunner::~VisionRunner() {
+  stop();
+}
 
 void VisionRunner::start() {
   if (running_.exchange(true)) return;

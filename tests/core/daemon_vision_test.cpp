@@ -1,31 +1,32 @@
 // Vision in the daemon: the eye sees through the simulated robot's camera on
 // its own thread, percepts reach a reader without locks, and a hardware
 // recovery (which replaces the camera) brings the eye back.
-#include "daemon.hpp"
-
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <functional>
 #include <thread>
 
+#include "daemon.hpp"
 #include "support/test_paths.hpp"
 
 namespace handeye {
 namespace {
 
 std::string config_text(const std::string& hardware, const std::string& eye_extra = "") {
-  return "daemon:\n  plugin_path: [" + test::plugin_dir() + "]\n  stats_period_s: 0\n"
-         "executive:\n  period_s: 0.001\ncomponents:\n" + hardware +
-         "  - name: eye\n    plugin: eye\n    kind: vision\n" + eye_extra;
+  return "daemon:\n  plugin_path: [" + test::plugin_dir() +
+         "]\n  stats_period_s: 0\n"
+         "executive:\n  period_s: 0.001\ncomponents:\n" +
+         hardware + "  - name: eye\n    plugin: eye\n    kind: vision\n" + eye_extra;
 }
 
 std::string sim() {
-  return "  - name: robot\n    plugin: sim\n    kind: hardware\n    params:\n      world: " + test::source_dir() +
-         "/etc/worlds/default.yaml\n      ball_in_gripper: false\n";
+  return "  - name: robot\n    plugin: sim\n    kind: hardware\n    params:\n      world: " +
+         test::source_dir() + "/etc/worlds/default.yaml\n      ball_in_gripper: false\n";
 }
 
-bool wait_for(Daemon& d, const std::function<bool()>& pred, std::chrono::seconds timeout = std::chrono::seconds(10)) {
+bool wait_for(Daemon& d, const std::function<bool()>& pred,
+              std::chrono::seconds timeout = std::chrono::seconds(10)) {
   const auto end = std::chrono::steady_clock::now() + timeout;
   while (std::chrono::steady_clock::now() < end) {
     d.poll();
@@ -42,14 +43,16 @@ TEST(DaemonVision, PerceptsOfTheSimulatedCameraReachAReader) {
   ASSERT_TRUE(d.start().ok());
   ASSERT_NE(d.vision("eye"), nullptr);
   PerceptSet seen;
-  ASSERT_TRUE(wait_for(d, [&] { return d.vision("eye")->percepts().try_read(seen) && seen.count > 0; }));
+  ASSERT_TRUE(
+      wait_for(d, [&] { return d.vision("eye")->percepts().try_read(seen) && seen.count > 0; }));
   // The target ball of the default world, orange: one red percept.
   EXPECT_EQ(seen.items[0].colour, 0);
   EXPECT_GT(seen.items[0].area_px, 20);
   const std::uint64_t first = seen.sequence;
   PerceptSet later;
-  ASSERT_TRUE(wait_for(d, [&] { return d.vision("eye")->percepts().try_read(later) && later.sequence > first; }))
-      << "frames keep coming";
+  ASSERT_TRUE(wait_for(d, [&] {
+    return d.vision("eye")->percepts().try_read(later) && later.sequence > first;
+  })) << "frames keep coming";
   const std::uint64_t before = d.vision("eye")->frames();
   // Recovering the hardware replaces its camera; the eye stops first and
   // sees again after.
@@ -63,7 +66,8 @@ TEST(DaemonVision, PerceptsOfTheSimulatedCameraReachAReader) {
 
 TEST(DaemonVision, AnEyeWithoutACameraIsRefusedByName) {
   const std::string mock =
-      "  - name: arm\n    plugin: mock_hardware\n    kind: hardware\n    params: {joints: [J1], min_position: [-1], "
+      "  - name: arm\n    plugin: mock_hardware\n    kind: hardware\n    params: {joints: [J1], "
+      "min_position: [-1], "
       "max_position: [1], max_velocity: [1]}\n";
   auto cfg = parse_config(config_text(mock), "test.yaml");
   ASSERT_TRUE(cfg.ok()) << cfg.error();

@@ -29,9 +29,9 @@ inline double now_ms() {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-/// `handeye-bench vision [--json] [--frames N]`: the eye's per-frame pipeline
-/// (salience, 3-D, retina) on a 1024 x 768 sim frame, and one hand-tracking
-/// step.
+/// `handeye-bench vision [--json] [--frames N] [--png DIR]`: the eye's
+/// per-frame pipeline (salience, 3-D, retina) on a 1024 x 768 sim frame, and
+/// one hand-tracking step; with --png, the frame with the retina drawn on it.
 int vision(const std::vector<std::string>& args);
 
 

@@ -12,7 +12,7 @@ int main(int argc, char** argv) {
       "  executive [--seconds N] [--period-us P] [--priority P] [--cpu C] [--json] [--histogram]\n"
       "  sim [--json] [--frames N] [--world FILE] [--png DIR]\n"
       "  learner [--json] [--rounds N] [--data DIR] [--learner NAME] [--plugin-path DIR] [--dataset NAME]\n"
-      "  vision [--json] [--frames N]\n";
+      "  vision [--json] [--frames N] [--png DIR]\n";
   if (argc < 2) {
     std::fputs(usage, stderr);
     return 2;

@@ -3,6 +3,7 @@
 // of the simulated platform with the ball in view, and one hand-tracking
 // step (optical flow, the head's motion taken out) on a recorded reach.
 #include <cstdio>
+#include <opencv2/imgcodecs.hpp>
 #include <string>
 #include <vector>
 
@@ -10,6 +11,7 @@
 #include "eye.hpp"
 #include "hand_tracker.hpp"
 #include "handeye/stereo_geometry.hpp"
+#include "overlay.hpp"
 #include "renderer.hpp"
 #include "sim_robot.hpp"
 #include "world.hpp"
@@ -19,9 +21,12 @@ namespace handeye::bench {
 int vision(const std::vector<std::string>& args) {
   bool json = false;
   int frames = 300;
+  std::string png;
   for (std::size_t i = 0; i < args.size(); ++i) {
     if (args[i] == "--json") {
       json = true;
+    } else if (args[i] == "--png" && i + 1 < args.size()) {
+      png = args[++i];
     } else if (args[i] == "--frames" && i + 1 < args.size() && std::atoi(args[i + 1].c_str()) > 0) {
       frames = std::atoi(args[++i].c_str());
     } else {
@@ -31,7 +36,8 @@ int vision(const std::vector<std::string>& args) {
   }
   sim::World world;
   std::string error;
-  if (!sim::load_world(std::string(HANDEYE_SOURCE_DIR) + "/etc/worlds/default.yaml", world, error)) {
+  if (!sim::load_world(std::string(HANDEYE_SOURCE_DIR) + "/etc/worlds/default.yaml", world,
+                       error)) {
     std::fprintf(stderr, "handeye-bench vision: %s\n", error.c_str());
     return 1;
   }
@@ -72,6 +78,11 @@ int vision(const std::vector<std::string>& args) {
     eye.process(frame, out);
     frame_ms.push_back(now_ms() - t0);
   }
+  if (!png.empty() &&
+      !cv::imwrite(png + "/eye_overlay.png", vision::overlay(frame, eye.retina(), out))) {
+    std::fprintf(stderr, "handeye-bench vision: cannot write %s/eye_overlay.png\n", png.c_str());
+    return 1;
+  }
   // Hand tracking on a reach: frames drawn first, tracking timed.
   const int reach = 60;
   std::vector<StereoFrame> recorded(static_cast<std::size_t>(reach));
@@ -97,9 +108,12 @@ int vision(const std::vector<std::string>& args) {
   }
   const Percentiles f = percentiles(frame_ms), h = percentiles(track_ms);
   if (json) {
-    std::printf("{\"frame_ms\": {\"p50\": %.3f, \"p99\": %.3f}, \"hand_track_ms\": {\"p50\": %.3f, \"p99\": %.3f}, "
-                "\"width\": %d, \"height\": %d, \"percepts\": %d}\n",
-                f.p50, f.p99, h.p50, h.p99, c.stereo.intrinsics.width, c.stereo.intrinsics.height, out.count);
+    std::printf(
+        "{\"frame_ms\": {\"p50\": %.3f, \"p99\": %.3f}, \"hand_track_ms\": {\"p50\": %.3f, "
+        "\"p99\": %.3f}, "
+        "\"width\": %d, \"height\": %d, \"percepts\": %d}\n",
+        f.p50, f.p99, h.p50, h.p99, c.stereo.intrinsics.width, c.stereo.intrinsics.height,
+        out.count);
   } else {
     std::printf("eye, %dx%d, %d percept(s): p50 %.2f ms  p99 %.2f ms\n", c.stereo.intrinsics.width,
                 c.stereo.intrinsics.height, out.count, f.p50, f.p99);

@@ -16,8 +16,8 @@ namespace handeye {
 enum class RetinaArea : int { central = 0, inner = 1, outer = 2, outside = 3 };
 
 struct Percept {
-  double u = 0, v = 0;     ///< centroid, left image, continuous pixels (pixel u spans [u, u + 1))
-  double size_px = 0;      ///< extent from leftmost to rightmost pixel
+  double u = 0, v = 0;  ///< centroid, left image, continuous pixels (pixel u spans [u, u + 1))
+  double size_px = 0;   ///< extent from leftmost to rightmost pixel
   std::int32_t area_px = 0;
   std::int32_t colour = 0;  ///< index of the colour rule that found it
   RetinaArea area = RetinaArea::outside;
@@ -34,13 +34,23 @@ struct Percept {
   double size_m = 0;
 };
 
+/// The hand as the hand tracker sees it (thesis B 3.3.4): the features that
+/// move on their own (not with the head), their median and extent.
+struct HandView {
+  bool found = false;
+  std::int32_t features = 0;
+  double u = 0, v = 0;
+  double left = 0, right = 0, top = 0, bottom = 0;
+};
+
 struct PerceptSet {
   static constexpr int kMax = 8;
-  std::uint64_t sequence = 0;  ///< the frame's
-  std::int64_t stamp_ns = 0;   ///< the frame's capture time
+  std::uint64_t sequence = 0;          ///< the frame's
+  std::int64_t stamp_ns = 0;           ///< the frame's capture time
   double head_pan = 0, head_tilt = 0;  ///< head at capture
-  std::int32_t count = 0;      ///< largest first
+  std::int32_t count = 0;              ///< largest first
   std::array<Percept, kMax> items{};
+  HandView hand;  ///< when the eye tracks the hand
 };
 
 }  // namespace handeye

@@ -45,13 +45,15 @@ inline Eigen::Isometry3d head_frame(const StereoModel& m, double pan, double til
 }
 
 /// The left camera's optical frame in the root frame.
-inline Eigen::Isometry3d left_camera_in_root(const StereoModel& m, double pan, double tilt) noexcept {
+inline Eigen::Isometry3d left_camera_in_root(const StereoModel& m, double pan,
+                                             double tilt) noexcept {
   return head_frame(m, pan, tilt) * to_isometry(m.left_in_head);
 }
 
 /// Pixel coordinates (continuous: pixel u spans [u, u + 1)) of a point in the
 /// left optical frame; false behind the camera.
-inline bool project(const CameraIntrinsics& k, const Eigen::Vector3d& p, double& u, double& v) noexcept {
+inline bool project(const CameraIntrinsics& k, const Eigen::Vector3d& p, double& u,
+                    double& v) noexcept {
   if (!(p.z() > 1e-9)) return false;
   u = k.fx * p.x() / p.z() + k.cx;
   v = k.fy * p.y() / p.z() + k.cy;

@@ -2,7 +2,7 @@
 # visual system and its saccade map (a static library the plugin, the tools
 # and the tests share).
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc video imgcodecs)
-add_library(handeye_vision STATIC salience.cpp retina.cpp eye.cpp hand_tracker.cpp)
+add_library(handeye_vision STATIC salience.cpp retina.cpp eye.cpp hand_tracker.cpp overlay.cpp)
 target_include_directories(handeye_vision PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(handeye_vision PUBLIC handeye::sdk opencv_core opencv_imgproc opencv_video opencv_imgcodecs)
 target_include_directories(handeye_vision SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -19,7 +18,7 @@ Eye::Eye(const StereoModel& model, const EyeParams& p)
     : model_(model), p_(p), retina_(model.intrinsics) {
   const CameraIntrinsics& k = model_.intrinsics;
   const int max_disparity = static_cast<int>(std::ceil(k.fx * model_.baseline / p_.min_depth));
-  sad_.resize(static_cast<std::size_t>(max_disparity + 2));
+  sad_.resize(static_cast<std::size_t>(max_disparity) + 2);
   if (p_.stereo != StereoMethod::sad) {
     matchers_ = std::make_shared<Matchers>();
     const int n = (max_disparity + 15) / 16 * 16;
@@ -34,11 +33,12 @@ Eye::Eye(const StereoModel& model, const EyeParams& p)
   for (const SalienceParams& c : p_.colours) {
     salience_.emplace_back(c, model_.intrinsics.width, model_.intrinsics.height);
   }
-  const auto side = static_cast<std::size_t>(2 * p_.window + 1);
+  const auto side = 2 * static_cast<std::size_t>(p_.window) + 1;
   zs_.resize(std::max<std::size_t>(side * side, 4096));
 }
 
-bool Eye::place(const StereoFrame& f, const Blob& b, double z_surface, bool surface_depth, Percept& p) noexcept {
+bool Eye::place(const StereoFrame& f, const Blob& b, double z_surface, bool surface_depth,
+                Percept& p) noexcept {
   if (!(z_surface > 0) || !std::isfinite(z_surface)) return false;
   const CameraIntrinsics& k = model_.intrinsics;
   const Eigen::Vector3d dir = ray(k, b.u, b.v);
@@ -46,7 +46,8 @@ bool Eye::place(const StereoFrame& f, const Blob& b, double z_surface, bool surf
   // object's size further along it.
   const Eigen::Vector3d surface = dir * (z_surface / dir.z());
   p.size_m = b.size_px() * z_surface / k.fx;
-  const Eigen::Vector3d centre = surface_depth ? Eigen::Vector3d(surface + dir * (0.5 * p.size_m)) : surface;
+  const Eigen::Vector3d centre =
+      surface_depth ? Eigen::Vector3d(surface + dir * (0.5 * p.size_m)) : surface;
   const Eigen::Vector3d root = left_camera_in_root(model_, f.head_pan, f.head_tilt) * centre;
   for (int i = 0; i < 3; ++i) {
     p.position[i] = centre[i];
@@ -68,14 +69,16 @@ bool Eye::locate(const StereoFrame& f, const Salience& s, const Blob& b, Percept
   std::size_t n = 0;
   for (int v = std::max(0, cv - p_.window); v <= std::min(h - 1, cv + p_.window); ++v) {
     for (int u = std::max(0, cu - p_.window); u <= std::min(w - 1, cu + p_.window); ++u) {
-      const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
+      const std::size_t i =
+          static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
       if (s.labels()[i] != b.label) continue;
       const float z = pts[3 * i + 2];
       if (std::isfinite(z) && z > 0) zs_[n++] = z;
     }
   }
   if (n == 0) return false;
-  std::nth_element(zs_.begin(), zs_.begin() + static_cast<std::ptrdiff_t>(n / 2), zs_.begin() + static_cast<std::ptrdiff_t>(n));
+  std::nth_element(zs_.begin(), zs_.begin() + static_cast<std::ptrdiff_t>(n / 2),
+                   zs_.begin() + static_cast<std::ptrdiff_t>(n));
   return place(f, b, zs_[n / 2], true, p);
 }
 
@@ -83,8 +86,8 @@ double Eye::disparity(const StereoFrame& f, const Salience& s, const Blob& b) no
   if (f.right.width != s.width() || f.right.height != s.height()) return 0;
   const int w = s.width();
   const int dmax = static_cast<int>(sad_.size()) - 2;
-  const std::uint8_t* L = f.left.data.data();
-  const std::uint8_t* R = f.right.data.data();
+  const std::uint8_t* lpx = f.left.data.data();
+  const std::uint8_t* rpx = f.right.data.data();
   const std::size_t stride = f.left.stride();
   if (p_.stereo == StereoMethod::sad) {
     // The blob's box in the left image against the right image shifted by d
@@ -94,8 +97,8 @@ double Eye::disparity(const StereoFrame& f, const Salience& s, const Blob& b) no
     for (int d = 0; d <= d_hi; ++d) {
       double cost = 0;
       for (int v = b.top; v <= b.bottom; ++v) {
-        const std::uint8_t* l = L + static_cast<std::size_t>(v) * stride;
-        const std::uint8_t* r = R + static_cast<std::size_t>(v) * stride;
+        const std::uint8_t* l = lpx + static_cast<std::size_t>(v) * stride;
+        const std::uint8_t* r = rpx + static_cast<std::size_t>(v) * stride;
         for (int u = b.left; u <= b.right; ++u) {
           for (int c = 0; c < 3; ++c) cost += std::abs(int{l[3 * u + c]} - int{r[3 * (u - d) + c]});
         }
@@ -107,8 +110,9 @@ double Eye::disparity(const StereoFrame& f, const Salience& s, const Blob& b) no
       if (sad_[static_cast<std::size_t>(d)] < sad_[static_cast<std::size_t>(best)]) best = d;
     }
     if (best == 0 || best == d_hi) return 0;  // no minimum inside the range
-    const double c0 = sad_[static_cast<std::size_t>(best - 1)], c1 = sad_[static_cast<std::size_t>(best)],
-                 c2 = sad_[static_cast<std::size_t>(best + 1)];
+    const double c0 = sad_[static_cast<std::size_t>(best - 1)],
+                 c1 = sad_[static_cast<std::size_t>(best)],
+                 c2 = sad_[static_cast<std::size_t>(best) + 1];
     const double den = c0 - 2 * c1 + c2;
     return best + (den > 0 ? 0.5 * (c0 - c2) / den : 0.0);
   }
@@ -117,8 +121,8 @@ double Eye::disparity(const StereoFrame& f, const Salience& s, const Blob& b) no
   Matchers& m = *matchers_;
   const int pad = p_.block_size;
   const int v0 = std::max(0, b.top - pad), v1 = std::min(s.height(), b.bottom + pad + 1);
-  const cv::Mat left(f.left.height, w, CV_8UC3, const_cast<std::uint8_t*>(L), stride);
-  const cv::Mat right(f.right.height, w, CV_8UC3, const_cast<std::uint8_t*>(R), stride);
+  const cv::Mat left(f.left.height, w, CV_8UC3, const_cast<std::uint8_t*>(lpx), stride);
+  const cv::Mat right(f.right.height, w, CV_8UC3, const_cast<std::uint8_t*>(rpx), stride);
   cv::cvtColor(left.rowRange(v0, v1), m.left, cv::COLOR_BGR2GRAY);
   cv::cvtColor(right.rowRange(v0, v1), m.right, cv::COLOR_BGR2GRAY);
   m.matcher->compute(m.left, m.right, m.disparity);
@@ -127,19 +131,22 @@ double Eye::disparity(const StereoFrame& f, const Salience& s, const Blob& b) no
   const auto& lab = s.labels();
   auto in_blob = [&](int u, int v) {
     return u >= 0 && v >= 0 && u < w && v < s.height() &&
-           lab[static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u)] == b.label;
+           lab[static_cast<std::size_t>(v) * static_cast<std::size_t>(w) +
+               static_cast<std::size_t>(u)] == b.label;
   };
   std::size_t n = 0;
   for (int v = b.top; v <= b.bottom; ++v) {
     const auto* row = m.disparity.ptr<std::int16_t>(v - v0);
     for (int u = b.left; u <= b.right && n < zs_.size(); ++u) {
       if (!in_blob(u, v)) continue;
-      if (in_blob(u - 1, v) && in_blob(u + 1, v) && in_blob(u, v - 1) && in_blob(u, v + 1)) continue;
+      if (in_blob(u - 1, v) && in_blob(u + 1, v) && in_blob(u, v - 1) && in_blob(u, v + 1))
+        continue;
       if (row[u] > 0) zs_[n++] = static_cast<float>(row[u]) / 16.0f;
     }
   }
   if (n == 0) return 0;
-  std::nth_element(zs_.begin(), zs_.begin() + static_cast<std::ptrdiff_t>(n / 2), zs_.begin() + static_cast<std::ptrdiff_t>(n));
+  std::nth_element(zs_.begin(), zs_.begin() + static_cast<std::ptrdiff_t>(n / 2),
+                   zs_.begin() + static_cast<std::ptrdiff_t>(n));
   return zs_[n / 2];
 }
 

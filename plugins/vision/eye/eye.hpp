@@ -57,14 +57,15 @@ class Eye {
   double disparity(const StereoFrame& f, const Salience& s, const Blob& b) noexcept;
   /// The blob's centre and size from a depth: of its visible surface (then
   /// the centre is half a size further), or of its centre.
-  bool place(const StereoFrame& f, const Blob& b, double z, bool surface_depth, Percept& p) noexcept;
+  bool place(const StereoFrame& f, const Blob& b, double z, bool surface_depth,
+             Percept& p) noexcept;
 
   StereoModel model_;
   EyeParams p_;
   Retina retina_;
   std::vector<Salience> salience_;
   std::array<Blob, PerceptSet::kMax> blobs_{};
-  std::vector<float> zs_;  // window scratch
+  std::vector<float> zs_;    // window scratch
   std::vector<double> sad_;  // per disparity
   struct Matchers;
   std::shared_ptr<Matchers> matchers_;  // OpenCV state for bm / sgbm

@@ -13,10 +13,13 @@
 //                             (StereoBM) or sgbm (StereoSGBM)
 //   min_depth: 0.25           m, bounds the disparity search
 //   block_size: 11            px, bm and sgbm
+//   track_hand: false         also track the moving hand (optical flow; the
+//                             tracker allocates inside OpenCV each frame)
 #include <memory>
 #include <optional>
 
 #include "eye.hpp"
+#include "hand_tracker.hpp"
 #include "handeye/plugin.hpp"
 
 namespace {
@@ -34,10 +37,14 @@ class EyePlugin final : public handeye::Vision {
     base.min_area = static_cast<int>(p.integer("min_area", base.min_area, 1, 1'000'000));
     for (const std::string& c : p.strings("colours", {"red"})) {
       handeye::vision::SalienceParams s = base;
-      if (c == "red") s.target = handeye::vision::Channel::red;
-      else if (c == "green") s.target = handeye::vision::Channel::green;
-      else if (c == "blue") s.target = handeye::vision::Channel::blue;
-      else p.fail("colours", "'" + c + "' is not red, green or blue");
+      if (c == "red")
+        s.target = handeye::vision::Channel::red;
+      else if (c == "green")
+        s.target = handeye::vision::Channel::green;
+      else if (c == "blue")
+        s.target = handeye::vision::Channel::blue;
+      else
+        p.fail("colours", "'" + c + "' is not red, green or blue");
       params_.colours.push_back(s);
     }
     if (params_.colours.empty()) p.fail("colours", "needs at least one colour");
@@ -45,12 +52,17 @@ class EyePlugin final : public handeye::Vision {
     params_.map_tilt = p.number("map_tilt", params_.map_tilt, -3.2, 3.2);
     params_.map_depth = p.number("map_depth", params_.map_depth, 0.05, 10.0);
     const std::string stereo = p.string("stereo", "sad");
-    if (stereo == "sad") params_.stereo = handeye::vision::StereoMethod::sad;
-    else if (stereo == "bm") params_.stereo = handeye::vision::StereoMethod::bm;
-    else if (stereo == "sgbm") params_.stereo = handeye::vision::StereoMethod::sgbm;
-    else p.fail("stereo", "'" + stereo + "' is not sad, bm or sgbm");
+    if (stereo == "sad")
+      params_.stereo = handeye::vision::StereoMethod::sad;
+    else if (stereo == "bm")
+      params_.stereo = handeye::vision::StereoMethod::bm;
+    else if (stereo == "sgbm")
+      params_.stereo = handeye::vision::StereoMethod::sgbm;
+    else
+      p.fail("stereo", "'" + stereo + "' is not sad, bm or sgbm");
     params_.min_depth = p.number("min_depth", params_.min_depth, 0.05, 10.0);
     params_.block_size = static_cast<int>(p.integer("block_size", params_.block_size, 5, 51));
+    track_hand_ = p.boolean("track_hand", false);
     return p.finish();
   }
 
@@ -59,6 +71,8 @@ class EyePlugin final : public handeye::Vision {
       return Result::failure("eye: the camera's model is not usable (image size or focal length)");
     }
     eye_ = std::make_unique<handeye::vision::Eye>(model, params_);
+    tracker_.reset();
+    if (track_hand_) tracker_ = std::make_unique<handeye::vision::HandTracker>(model);
     return Result::success();
   }
 
@@ -68,11 +82,22 @@ class EyePlugin final : public handeye::Vision {
 
   void process(const handeye::StereoFrame& frame, handeye::PerceptSet& out) noexcept override {
     if (eye_) eye_->process(frame, out);
+    out.hand = {};
+    if (tracker_) {
+      try {
+        const handeye::vision::HandEstimate e = tracker_->step(frame);
+        out.hand = {e.found, e.features, e.u, e.v, e.left, e.right, e.top, e.bottom};
+      } catch (...) {
+        out.hand = {};  // OpenCV failed (out of memory): no hand this frame
+      }
+    }
   }
 
  private:
   handeye::vision::EyeParams params_;
   std::unique_ptr<handeye::vision::Eye> eye_;
+  std::unique_ptr<handeye::vision::HandTracker> tracker_;
+  bool track_hand_ = false;
 };
 
 }  // namespace

@@ -1,16 +1,16 @@
 #include "hand_tracker.hpp"
 
-#include <opencv2/imgproc.hpp>
-#include <opencv2/video/tracking.hpp>
-
 #include <algorithm>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
 
 #include "handeye/stereo_geometry.hpp"
 
 namespace handeye::vision {
 
-HandTracker::HandTracker(const StereoModel& model, const HandTrackerParams& p) : model_(model), p_(p) {
+HandTracker::HandTracker(const StereoModel& model, const HandTrackerParams& p)
+    : model_(model), p_(p) {
   grey_.create(model.intrinsics.height, model.intrinsics.width, CV_8UC1);
   prev_grey_.create(model.intrinsics.height, model.intrinsics.width, CV_8UC1);
 }
@@ -24,28 +24,31 @@ double median(std::vector<double>& v) {
 
 }  // namespace
 
-HandEstimate HandTracker::step(const StereoFrame& frame, const cv::Point2d* expected, const cv::Point2d* target) {
+HandEstimate HandTracker::step(const StereoFrame& frame, const cv::Point2d* expected,
+                               const cv::Point2d* target) {
   HandEstimate est;
-  const cv::Mat bgr(frame.left.height, frame.left.width, CV_8UC3, const_cast<std::uint8_t*>(frame.left.data.data()),
-                    frame.left.stride());
+  const cv::Mat bgr(frame.left.height, frame.left.width, CV_8UC3,
+                    const_cast<std::uint8_t*>(frame.left.data.data()), frame.left.stride());
   cv::cvtColor(bgr, grey_, cv::COLOR_BGR2GRAY);
   const CameraIntrinsics& k = model_.intrinsics;
   hand_.clear();
   if (have_prev_ && !prev_.empty()) {
-    cv::calcOpticalFlowPyrLK(prev_grey_, grey_, prev_, cur_, status_, err_, cv::Size(p_.window, p_.window),
-                             p_.levels);
+    cv::calcOpticalFlowPyrLK(prev_grey_, grey_, prev_, cur_, status_, err_,
+                             cv::Size(p_.window, p_.window), p_.levels);
     // Forward-backward check: a feature that does not track back to where
     // it came from (occlusion at the arm's edge, drift) is dropped.
-    cv::calcOpticalFlowPyrLK(grey_, prev_grey_, cur_, back_, back_status_, err_, cv::Size(p_.window, p_.window),
-                             p_.levels);
+    cv::calcOpticalFlowPyrLK(grey_, prev_grey_, cur_, back_, back_status_, err_,
+                             cv::Size(p_.window, p_.window), p_.levels);
     for (std::size_t i = 0; i < cur_.size(); ++i) {
-      if (!back_status_[i] || std::hypot(back_[i].x - prev_[i].x, back_[i].y - prev_[i].y) > p_.max_round_trip_px) {
+      if (!back_status_[i] ||
+          std::hypot(back_[i].x - prev_[i].x, back_[i].y - prev_[i].y) > p_.max_round_trip_px) {
         status_[i] = 0;
       }
     }
     // Where the head's motion alone moves a static point seen at prev_[i].
     const Eigen::Isometry3d before = left_camera_in_root(model_, prev_pan_, prev_tilt_);
-    const Eigen::Isometry3d after_inv = left_camera_in_root(model_, frame.head_pan, frame.head_tilt).inverse();
+    const Eigen::Isometry3d after_inv =
+        left_camera_in_root(model_, frame.head_pan, frame.head_tilt).inverse();
     const Eigen::Isometry3d moved = after_inv * before;
     hand_.assign(cur_.size(), 0);
     std::size_t kept = 0;
@@ -156,13 +159,15 @@ HandEstimate HandTracker::step(const StereoFrame& frame, const cv::Point2d* expe
   prev_ = cur_;
   // Each feature's depth in this frame, for taking out the head's motion at
   // the next step.
-  const auto* pts = frame.has_points ? reinterpret_cast<const float*>(frame.points.data.data()) : nullptr;
+  const auto* pts =
+      frame.has_points ? reinterpret_cast<const float*>(frame.points.data.data()) : nullptr;
   prev_depth_.assign(prev_.size(), p_.nominal_depth);
   for (std::size_t i = 0; i < prev_.size() && pts != nullptr; ++i) {
     const int pu = static_cast<int>(prev_[i].x), pv = static_cast<int>(prev_[i].y);
     if (pu < 0 || pv < 0 || pu >= k.width || pv >= k.height) continue;
-    const float z =
-        pts[3 * (static_cast<std::size_t>(pv) * static_cast<std::size_t>(k.width) + static_cast<std::size_t>(pu)) + 2];
+    const float z = pts[3 * (static_cast<std::size_t>(pv) * static_cast<std::size_t>(k.width) +
+                             static_cast<std::size_t>(pu)) +
+                        2];
     if (std::isfinite(z) && z > 0) prev_depth_[i] = z;
   }
   prev_pan_ = frame.head_pan;

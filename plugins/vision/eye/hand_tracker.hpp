@@ -14,7 +14,6 @@
 #pragma once
 
 #include <opencv2/core.hpp>
-
 #include <vector>
 
 #include "handeye/devices.hpp"
@@ -24,21 +23,21 @@ namespace handeye::vision {
 struct HandTrackerParams {
   int max_corners = 300;
   double quality = 0.01;
-  double min_distance = 6;   ///< px between corners
-  int window = 21;           ///< LK window, px
-  int levels = 3;            ///< pyramid levels above the image
-  double min_motion_px = 1.0;  ///< residual flow that counts as moving...
+  double min_distance = 6;         ///< px between corners
+  int window = 21;                 ///< LK window, px
+  int levels = 3;                  ///< pyramid levels above the image
+  double min_motion_px = 1.0;      ///< residual flow that counts as moving...
   double head_motion_share = 0.5;  ///< ...plus this share of the head's own image motion there
-  double nominal_depth = 0.6;  ///< m, where the frame has no 3-D point
-  int redetect_below = 80;     ///< corners are found again when fewer are tracked
+  double nominal_depth = 0.6;      ///< m, where the frame has no 3-D point
+  int redetect_below = 80;         ///< corners are found again when fewer are tracked
   double max_round_trip_px = 0.5;  ///< forward-backward tracking error that drops a feature
   double cluster_px = 150;         ///< hand features lie this close to their median
 };
 
 struct HandEstimate {
   bool found = false;
-  int features = 0;        ///< features moving as the arm
-  double u = 0, v = 0;     ///< their median
+  int features = 0;                                 ///< features moving as the arm
+  double u = 0, v = 0;                              ///< their median
   double left = 0, right = 0, top = 0, bottom = 0;  ///< their extent
   /// The hand feature nearest to the target given to step(), and its offset
   /// from it (px); 0 when no target was given.

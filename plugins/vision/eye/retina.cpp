@@ -21,9 +21,13 @@ Retina::Retina(const CameraIntrinsics& k, const RetinaConstants& rc)
   }
 }
 
-double Retina::distance(int i) const noexcept { return scale_ * rc_.d_o * (std::pow(rc_.mu, i) - 1.0); }
+double Retina::distance(int i) const noexcept {
+  return scale_ * rc_.d_o * (std::pow(rc_.mu, i) - 1.0);
+}
 
-double Retina::radius(int i) const noexcept { return distance(i) * M_PI * rc_.c; }
+double Retina::radius(int i) const noexcept {
+  return distance(i) * M_PI * rc_.c;
+}
 
 Retina::Where Retina::classify(double u, double v) const noexcept {
   const double du = u - cu_, dv = v - cv_;
@@ -60,8 +64,8 @@ void Retina::saccade(double u, double v, double& pan, double& tilt) const noexce
   tilt = (*ring)[static_cast<std::size_t>(cell)].tilt;
 }
 
-bool foveate(const StereoModel& m, double pan0, double tilt0, double u, double v, double depth, double& pan,
-             double& tilt) {
+bool foveate(const StereoModel& m, double pan0, double tilt0, double u, double v, double depth,
+             double& pan, double& tilt) {
   const CameraIntrinsics& k = m.intrinsics;
   const Eigen::Vector3d target = left_camera_in_root(m, pan0, tilt0) * (ray(k, u, v) * depth);
   // Residual: where the target appears, minus the image centre.
@@ -76,10 +80,10 @@ bool foveate(const StereoModel& m, double pan0, double tilt0, double u, double v
     const Eigen::Vector2d r = residual(p, t);
     if (r.norm() < 1e-6) break;
     const double h = 1e-6;
-    Eigen::Matrix2d J;
-    J.col(0) = (residual(p + h, t) - residual(p - h, t)) / (2 * h);
-    J.col(1) = (residual(p, t + h) - residual(p, t - h)) / (2 * h);
-    const Eigen::Vector2d step = J.colPivHouseholderQr().solve(r);
+    Eigen::Matrix2d jac;
+    jac.col(0) = (residual(p + h, t) - residual(p - h, t)) / (2 * h);
+    jac.col(1) = (residual(p, t + h) - residual(p, t - h)) / (2 * h);
+    const Eigen::Vector2d step = jac.colPivHouseholderQr().solve(r);
     if (!step.allFinite()) return false;
     p -= step.x();
     t -= step.y();

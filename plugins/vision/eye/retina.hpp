@@ -39,7 +39,7 @@ struct RetinaConstants {
 struct RetinaCell {
   double u = 0, v = 0;  ///< centre, continuous pixels
   double radius = 0;
-  double beta = 0;      ///< rad
+  double beta = 0;           ///< rad
   double pan = 0, tilt = 0;  ///< the saccade that foveates the centre, rad
 };
 
@@ -85,7 +85,7 @@ class Retina {
 /// metres along the ray through (u, v) to the image centre: Newton on the
 /// head kinematics (stereo_geometry.hpp). Returns false if it does not
 /// converge.
-bool foveate(const StereoModel& m, double pan0, double tilt0, double u, double v, double depth, double& pan,
-             double& tilt);
+bool foveate(const StereoModel& m, double pan0, double tilt0, double u, double v, double depth,
+             double& pan, double& tilt);
 
 }  // namespace handeye::vision

@@ -4,8 +4,7 @@
 
 namespace handeye::vision {
 
-Salience::Salience(const SalienceParams& p, int width, int height)
-    : p_(p), w_(width), h_(height) {
+Salience::Salience(const SalienceParams& p, int width, int height) : p_(p), w_(width), h_(height) {
   const auto n = static_cast<std::size_t>(w_) * static_cast<std::size_t>(h_);
   label_.assign(n, 0);
   // 4-connected provisional labels: at most one per two pixels, plus 0.
@@ -52,9 +51,9 @@ int Salience::detect(const Image& bgr, std::span<Blob> out) noexcept {
     std::int32_t* lrow = lab + static_cast<std::size_t>(v) * static_cast<std::size_t>(w_);
     const std::int32_t* up = v > 0 ? lrow - w_ : nullptr;
     for (int u = 0; u < w_; ++u) {
-      const float T = row[3 * u + t], A = row[3 * u + o1], B = row[3 * u + o2];
-      const float S = T + A + B;
-      if (!(S >= dark && 2.0f * T - A - B > k * S)) {
+      const float tgt = row[3 * u + t], oa = row[3 * u + o1], ob = row[3 * u + o2];
+      const float sum = tgt + oa + ob;
+      if (!(sum >= dark && 2.0f * tgt - oa - ob > k * sum)) {
         lrow[u] = 0;
         continue;
       }
@@ -74,7 +73,8 @@ int Salience::detect(const Image& bgr, std::span<Blob> out) noexcept {
       }
     }
   }
-  for (std::int32_t i = 1; i < next; ++i) acc_[static_cast<std::size_t>(i)] = Acc{0, 0, 0, w_, -1, h_, -1};
+  for (std::int32_t i = 1; i < next; ++i)
+    acc_[static_cast<std::size_t>(i)] = Acc{0, 0, 0, w_, -1, h_, -1};
   for (int v = 0; v < h_; ++v) {
     std::int32_t* lrow = lab + static_cast<std::size_t>(v) * static_cast<std::size_t>(w_);
     for (int u = 0; u < w_; ++u) {
@@ -100,7 +100,8 @@ int Salience::detect(const Image& bgr, std::span<Blob> out) noexcept {
     int at = count;
     while (at > 0 && out[static_cast<std::size_t>(at - 1)].area < a.n) --at;
     if (at >= cap) continue;
-    for (int j = std::min(count, cap - 1); j > at; --j) out[static_cast<std::size_t>(j)] = out[static_cast<std::size_t>(j - 1)];
+    for (int j = std::min(count, cap - 1); j > at; --j)
+      out[static_cast<std::size_t>(j)] = out[static_cast<std::size_t>(j - 1)];
     Blob& b = out[static_cast<std::size_t>(at)];
     b.area = static_cast<std::int32_t>(a.n);
     b.u = static_cast<double>(a.su) / static_cast<double>(a.n) + 0.5;
@@ -121,10 +122,12 @@ void Salience::grey(const Image& bgr, std::uint8_t* out) const noexcept {
   for (int v = 0; v < h_; ++v) {
     const std::uint8_t* row = bgr.data.data() + static_cast<std::size_t>(v) * bgr.stride();
     for (int u = 0; u < w_; ++u) {
-      const float T = row[3 * u + t], A = row[3 * u + o1], B = row[3 * u + o2];
-      const float S = T + A + B;
-      const float value = S >= static_cast<float>(p_.min_intensity) ? (T - 0.5f * (A + B)) / S : 0.0f;
-      out[static_cast<std::size_t>(v) * static_cast<std::size_t>(w_) + static_cast<std::size_t>(u)] =
+      const float tgt = row[3 * u + t], oa = row[3 * u + o1], ob = row[3 * u + o2];
+      const float sum = tgt + oa + ob;
+      const float value =
+          sum >= static_cast<float>(p_.min_intensity) ? (tgt - 0.5f * (oa + ob)) / sum : 0.0f;
+      out[static_cast<std::size_t>(v) * static_cast<std::size_t>(w_) +
+          static_cast<std::size_t>(u)] =
           static_cast<std::uint8_t>(std::clamp((value + 0.5f) / 1.5f * 255.0f, 0.0f, 255.0f));
     }
   }

@@ -33,7 +33,7 @@ struct Blob {
   double u = 0, v = 0;  ///< centroid, continuous pixel coordinates
   std::int32_t area = 0;
   std::int32_t left = 0, right = 0, top = 0, bottom = 0;  ///< inclusive pixel bounds
-  std::int32_t label = 0;  ///< in labels()
+  std::int32_t label = 0;                                 ///< in labels()
   double size_px() const noexcept { return right - left + 1; }
 };
 

@@ -26,18 +26,22 @@ using sim::World;
 World world(const std::string& objects, const std::string& background = "[205, 205, 210]") {
   World w;
   std::string error;
-  EXPECT_TRUE(sim::parse_world("background: " + background + "\nobjects:\n" + objects, "test.yaml", w, error))
+  EXPECT_TRUE(sim::parse_world("background: " + background + "\nobjects:\n" + objects, "test.yaml",
+                               w, error))
       << error;
   return w;
 }
 
-std::string ball(double x, double y, double z, const std::string& colour = "[255, 115, 0]", double r = 0.02) {
-  return "  - {name: ball, shape: sphere, radius: " + std::to_string(r) + ", position: [" + std::to_string(x) +
-         ", " + std::to_string(y) + ", " + std::to_string(z) + "], colour: " + colour + "}\n";
+std::string ball(double x, double y, double z, const std::string& colour = "[255, 115, 0]",
+                 double r = 0.02) {
+  return "  - {name: ball, shape: sphere, radius: " + std::to_string(r) + ", position: [" +
+         std::to_string(x) + ", " + std::to_string(y) + ", " + std::to_string(z) +
+         "], colour: " + colour + "}\n";
 }
 
-const char* const kTable = "  - {name: table, shape: box, size: [1.0, 1.0, 0.04], position: [0.30, 0.0, -0.02], "
-                           "colour: [120, 150, 110]}\n";
+const char* const kTable =
+    "  - {name: table, shape: box, size: [1.0, 1.0, 0.04], position: [0.30, 0.0, -0.02], "
+    "colour: [120, 150, 110]}\n";
 
 struct Rig {
   SimConfig c = default_config();
@@ -45,7 +49,8 @@ struct Rig {
   Renderer renderer;
   StereoFrame frame;
   Rig(World world_in, double noise_px = 0.1)
-      : w(std::move(world_in)), renderer((c.render.disparity_noise_px = noise_px, c.stereo), c.arm, w, c.render) {
+      : w(std::move(world_in)),
+        renderer((c.render.disparity_noise_px = noise_px, c.stereo), c.arm, w, c.render) {
     renderer.allocate(frame);
   }
   // Draws with the arm turned away, the head at (pan, tilt).
@@ -144,8 +149,8 @@ TEST(Eye, SalientCentroidAndThreeDMatchTheGroundTruth) {
   ASSERT_TRUE(b.has_position);
   const Eigen::Vector3d root(b.position_root[0], b.position_root[1], b.position_root[2]);
   EXPECT_LT((root - truth).norm(), 0.005) << "3-D error at " << cam.norm() << " m";
-  std::printf("3-D error %.2f mm at %.3f m; centroid error %.2f, %.2f px\n", 1e3 * (root - truth).norm(), cam.norm(),
-              b.u - px.x(), b.v - px.y());
+  std::printf("3-D error %.2f mm at %.3f m; centroid error %.2f, %.2f px\n",
+              1e3 * (root - truth).norm(), cam.norm(), b.u - px.x(), b.v - px.y());
   EXPECT_NEAR(b.size_m, 0.04, 0.004);
   // Across the view: the centroid stays within 1.5 px wherever the ball is.
   for (double dp : {-0.25, -0.12, 0.0, 0.12, 0.25}) {
@@ -163,8 +168,9 @@ TEST(Eye, SalientCentroidAndThreeDMatchTheGroundTruth) {
 }
 
 TEST(Eye, TwoColoursGiveTwoPerceptsAndNothingSalientGivesNone) {
-  const std::string blue_box = "  - {name: box, shape: box, size: [0.05, 0.05, 0.05], position: [0.30, -0.08, 0.025], "
-                               "colour: [20, 60, 230]}\n";
+  const std::string blue_box =
+      "  - {name: box, shape: box, size: [0.05, 0.05, 0.05], position: [0.30, -0.08, 0.025], "
+      "colour: [20, 60, 230]}\n";
   Rig rig(world(std::string(kTable) + ball(0.30, 0.06, 0.02) + blue_box));
   EyeParams p;
   SalienceParams blue;
@@ -192,8 +198,12 @@ TEST(Eye, TwoColoursGiveTwoPerceptsAndNothingSalientGivesNone) {
   // a bright, bluish-white wall filling the view) is never salient, and
   // neither is a dark one.
   for (const char* wall : {"[215, 225, 255]", "[250, 250, 250]", "[25, 12, 10]"}) {
-    Rig sky(world(std::string("  - {name: wall, shape: box, size: [0.05, 3.0, 3.0], position: [0.6, 0.0, 0.2], "
-                              "colour: ") + wall + "}\n", wall));
+    Rig sky(
+        world(std::string(
+                  "  - {name: wall, shape: box, size: [0.05, 3.0, 3.0], position: [0.6, 0.0, 0.2], "
+                  "colour: ") +
+                  wall + "}\n",
+              wall));
     Eye eye3(sky.c.stereo, EyeParams{});
     eye3.process(sky.look(0.0, 0.5), out);
     EXPECT_EQ(out.count, 0) << wall;
@@ -217,7 +227,8 @@ TEST(Eye, SaccadesBringAnyVisibleSalienceToTheCentreInThreeSteps) {
       PerceptSet out;
       for (;;) {
         eye.process(rig.look(pan, tilt), out);
-        ASSERT_GE(out.count, 1) << "lost the ball after " << steps << " saccades from " << dp << ", " << dt;
+        ASSERT_GE(out.count, 1) << "lost the ball after " << steps << " saccades from " << dp
+                                << ", " << dt;
         if (out.items[0].area == RetinaArea::central) break;
         pan += out.items[0].saccade_pan;
         tilt += out.items[0].saccade_tilt;
@@ -242,11 +253,14 @@ namespace {
 
 // A recorded reach: the arm moves from one pose to another over 40 frames,
 // the orange ball in the gripper, the head still or panning.
-void follow_a_reach(double pan_rate, bool with_expected, int& frames_followed, int& frames, double& on_arm_fraction) {
+void follow_a_reach(double pan_rate, bool with_expected, int& frames_followed, int& frames,
+                    double& on_arm_fraction) {
   Rig rig(world(kTable));
   const auto& cal = rig.c.calibration;
-  const double a0[3] = {cal[sim::kJ1].to_rad(470), cal[sim::kJ2].to_rad(560), cal[sim::kJ3].to_rad(640)};
-  const double a1[3] = {cal[sim::kJ1].to_rad(500), cal[sim::kJ2].to_rad(520), cal[sim::kJ3].to_rad(560)};
+  const double a0[3] = {cal[sim::kJ1].to_rad(470), cal[sim::kJ2].to_rad(560),
+                        cal[sim::kJ3].to_rad(640)};
+  const double a1[3] = {cal[sim::kJ1].to_rad(500), cal[sim::kJ2].to_rad(520),
+                        cal[sim::kJ3].to_rad(560)};
   HandTracker tracker(rig.c.stereo);
   const double pan0 = 0.0, tilt = 0.85;
   frames_followed = frames = 0;
@@ -261,7 +275,8 @@ void follow_a_reach(double pan_rate, bool with_expected, int& frames_followed, i
     rig.renderer.render(st, rig.frame);
     rig.frame.head_pan = st.pan;
     rig.frame.head_tilt = st.tilt;
-    const sim::ArmPose pose = sim::arm_forward_kinematics(rig.c.arm, st.arm[0], st.arm[1], st.arm[2]);
+    const sim::ArmPose pose =
+        sim::arm_forward_kinematics(rig.c.arm, st.arm[0], st.arm[1], st.arm[2]);
     const Eigen::Vector2d hand = rig.pixel(pose.hand, st.pan, st.tilt);
     const cv::Point2d target(hand.x(), hand.y());
     // The commanded motion's image direction, as a behaviour has it from the
@@ -270,8 +285,8 @@ void follow_a_reach(double pan_rate, bool with_expected, int& frames_followed, i
     const double s1 = (f + 1) / 40.0;
     double next[3];
     for (int j = 0; j < 3; ++j) next[j] = a0[j] + s1 * (a1[j] - a0[j]);
-    const Eigen::Vector2d ahead =
-        rig.pixel(sim::arm_forward_kinematics(rig.c.arm, next[0], next[1], next[2]).hand, st.pan, st.tilt);
+    const Eigen::Vector2d ahead = rig.pixel(
+        sim::arm_forward_kinematics(rig.c.arm, next[0], next[1], next[2]).hand, st.pan, st.tilt);
     const cv::Point2d expected(ahead.x() - hand.x(), ahead.y() - hand.y());
     const HandEstimate e = tracker.step(rig.frame, with_expected ? &expected : nullptr, &target);
     if (f < 2) continue;
@@ -279,8 +294,9 @@ void follow_a_reach(double pan_rate, bool with_expected, int& frames_followed, i
     // Followed: the hand is inside the moving features' extent (a margin
     // of the ball's image size) and some hand feature is on it.
     const double margin = 25;
-    if (e.found && hand.x() > e.left - margin && hand.x() < e.right + margin && hand.y() > e.top - margin &&
-        hand.y() < e.bottom + margin && std::hypot(e.offset_u, e.offset_v) < 30) {
+    if (e.found && hand.x() > e.left - margin && hand.x() < e.right + margin &&
+        hand.y() > e.top - margin && hand.y() < e.bottom + margin &&
+        std::hypot(e.offset_u, e.offset_v) < 30) {
       ++frames_followed;
     }
     // Every feature called the hand's should be on the arm, not on the
@@ -294,7 +310,8 @@ void follow_a_reach(double pan_rate, bool with_expected, int& frames_followed, i
       auto arm_pixel = [&](int u, int v) {
         if (u < 0 || v < 0 || u >= rig.frame.left.width || v >= rig.frame.left.height) return false;
         const std::uint8_t* px =
-            &rig.frame.left.data[3 * (static_cast<std::size_t>(v) * static_cast<std::size_t>(rig.frame.left.width) +
+            &rig.frame.left.data[3 * (static_cast<std::size_t>(v) *
+                                          static_cast<std::size_t>(rig.frame.left.width) +
                                       static_cast<std::size_t>(u))];
         const int b = px[0], g = px[1], r = px[2];
         const int hi = std::max({r, g, b}), lo = std::min({r, g, b});
@@ -302,20 +319,23 @@ void follow_a_reach(double pan_rate, bool with_expected, int& frames_followed, i
       };
       bool on = false;
       for (int dv = -4; dv <= 4 && !on; ++dv) {
-        for (int du = -4; du <= 4 && !on; ++du) on = arm_pixel(static_cast<int>(p.x()) + du, static_cast<int>(p.y()) + dv);
+        for (int du = -4; du <= 4 && !on; ++du)
+          on = arm_pixel(static_cast<int>(p.x()) + du, static_cast<int>(p.y()) + dv);
       }
       if (on) ++arm_features;
     }
   }
-  on_arm_fraction = hand_features > 0 ? static_cast<double>(arm_features) / static_cast<double>(hand_features) : 0.0;
+  on_arm_fraction = hand_features > 0
+                        ? static_cast<double>(arm_features) / static_cast<double>(hand_features)
+                        : 0.0;
 }
 
 TEST(HandTracker, FollowsTheGripperAcrossARecordedReach) {
   int followed = 0, frames = 0;
   double on_arm = 0;
   follow_a_reach(0.0, false, followed, frames, on_arm);
-  std::printf("head still: followed %d of %d frames, %.0f%% of hand features on the arm\n", followed, frames,
-              100 * on_arm);
+  std::printf("head still: followed %d of %d frames, %.0f%% of hand features on the arm\n",
+              followed, frames, 100 * on_arm);
   EXPECT_GE(followed, frames * 9 / 10);
   EXPECT_GT(on_arm, 0.9);
 }
@@ -326,8 +346,8 @@ TEST(HandTracker, TakesOutTheHeadsOwnMotion) {
   // The head pans 0.23 deg a frame during the reach; the tracker is told the
   // commanded motion's direction.
   follow_a_reach(0.004, true, followed, frames, on_arm);
-  std::printf("head panning: followed %d of %d frames, %.0f%% of hand features on the arm\n", followed, frames,
-              100 * on_arm);
+  std::printf("head panning: followed %d of %d frames, %.0f%% of hand features on the arm\n",
+              followed, frames, 100 * on_arm);
   EXPECT_GE(followed, frames * 8 / 10);
   EXPECT_GT(on_arm, 0.9) << "background features the head's motion moved were taken for the hand";
 }
@@ -358,7 +378,8 @@ TEST(Eye, StereoDepthWithoutThePerPixelImage) {
       ASSERT_TRUE(out.items[0].has_position) << static_cast<int>(m) << " at " << range;
       const double signed_err = (out.items[0].position[2] - z_true) / z_true;
       const double err = std::fabs(signed_err);
-      std::printf("stereo %d at %.2f m: depth error %+.2f%%\n", static_cast<int>(m), z_true, 100 * signed_err);
+      std::printf("stereo %d at %.2f m: depth error %+.2f%%\n", static_cast<int>(m), z_true,
+                  100 * signed_err);
       EXPECT_LT(err, 0.02) << "method " << static_cast<int>(m) << " at " << z_true << " m";
     }
   }

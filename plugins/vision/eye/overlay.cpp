@@ -1,0 +1,46 @@
+#include "overlay.hpp"
+
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+namespace handeye::vision {
+
+namespace {
+
+// One cell's circle through eq. 4's points: x = r cos(alpha) + d cos(beta),
+// y = r sin(alpha) + d sin(beta), image y pointing down.
+void cell(cv::Mat& img, const Retina& r, const RetinaCell& c, const cv::Scalar& colour) {
+  std::vector<cv::Point> pts;
+  for (int n = 0; n <= 100; ++n) {
+    const double a = n * M_PI / 50.0;
+    pts.emplace_back(static_cast<int>(std::lround(c.u + c.radius * std::cos(a))),
+                     static_cast<int>(std::lround(c.v - c.radius * std::sin(a))));
+  }
+  (void)r;
+  cv::polylines(img, pts, true, colour, 1, cv::LINE_AA);
+}
+
+}  // namespace
+
+cv::Mat overlay(const StereoFrame& frame, const Retina& retina, const PerceptSet& percepts) {
+  const cv::Mat left(frame.left.height, frame.left.width, CV_8UC3,
+                     const_cast<std::uint8_t*>(frame.left.data.data()), frame.left.stride());
+  cv::Mat img = left.clone();
+  const cv::Point centre(static_cast<int>(std::lround(retina.centre_u())),
+                         static_cast<int>(std::lround(retina.centre_v())));
+  cv::circle(img, centre, static_cast<int>(std::lround(retina.central_radius())),
+             cv::Scalar(255, 255, 255), 2, cv::LINE_AA);
+  for (const RetinaCell& c : retina.inner()) cell(img, retina, c, cv::Scalar(255, 200, 0));
+  for (const RetinaCell& c : retina.outer()) cell(img, retina, c, cv::Scalar(0, 200, 255));
+  for (int i = 0; i < percepts.count; ++i) {
+    const Percept& p = percepts.items[static_cast<std::size_t>(i)];
+    const int half = static_cast<int>(std::lround(0.5 * p.size_px)) + 4;
+    const cv::Point at(static_cast<int>(std::lround(p.u)), static_cast<int>(std::lround(p.v)));
+    cv::rectangle(img, at - cv::Point(half, half), at + cv::Point(half, half),
+                  cv::Scalar(255, 255, 255), 2);
+    cv::drawMarker(img, at, cv::Scalar(255, 255, 255), cv::MARKER_CROSS, 8, 1);
+  }
+  return img;
+}
+
+}  // namespace handeye::vision
