@@ -48,11 +48,13 @@ find_package(Threads REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(Boost 1.74 REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(CycloneDDS 0.10 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 
 include(cmake/HandeyePlugin.cmake)
 
+add_subdirectory(idl)
 add_subdirectory(core)
 add_subdirectory(plugins)
 add_subdirectory(tools)
@@ -63,7 +65,7 @@ if(HANDEYE_BUILD_TESTS)
 endif()
 
 # Configuration and service files.
-install(FILES etc/handeyed.yaml DESTINATION ${HANDEYE_CONFIG_DIR} COMPONENT config)
+install(FILES etc/handeyed.yaml etc/cyclonedds.xml DESTINATION ${HANDEYE_CONFIG_DIR} COMPONENT config)
 install(DIRECTORY etc/worlds DESTINATION ${HANDEYE_CONFIG_DIR} COMPONENT config)
 configure_file(systemd/handeyed.service.in "${CMAKE_BINARY_DIR}/systemd/handeyed.service" @ONLY)
 install(FILES "${CMAKE_BINARY_DIR}/systemd/handeyed.service" DESTINATION lib/systemd/system COMPONENT config)

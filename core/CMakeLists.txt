@@ -28,6 +28,7 @@ add_library(handeye_core STATIC
   src/config.cpp
   src/control_loop.cpp
   src/csv.cpp
+  src/dds_bridge.cpp
   src/daemon.cpp
   src/executive.cpp
   src/histogram.cpp
@@ -40,6 +41,7 @@ add_library(handeye_core STATIC
   src/vision_runner.cpp)
 target_include_directories(handeye_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(handeye_core PUBLIC handeye::sdk yaml-cpp Threads::Threads ${CMAKE_DL_LIBS}
+  handeye_idl CycloneDDS::ddsc
   PkgConfig::SYSTEMD)
 target_compile_options(handeye_core PRIVATE ${HANDEYE_WARNINGS})
 target_compile_definitions(handeye_core PUBLIC

@@ -285,7 +285,17 @@ Expected<DaemonConfig> check(const YAML::Node& root, const std::string& name) {
   if (!root || root.IsNull()) {
     return Error{name + ":1: the configuration is empty"};
   }
-  if (c.map(root, "", {"daemon", "executive", "components"})) {
+  if (c.map(root, "", {"daemon", "executive", "components", "dds"})) {
+    if (const YAML::Node d = root["dds"]) {
+      if (c.map(d, "dds", {"enabled", "domain", "partition", "config", "joint_rate_hz"})) {
+        c.boolean(d, "dds", "enabled", cfg.dds_enabled);
+        long long domain = 0;
+        if (c.integer(d, "dds", "domain", 0, 232, domain)) cfg.dds_domain = static_cast<std::uint32_t>(domain);
+        c.string(d, "dds", "partition", cfg.dds_partition);
+        cfg.dds_config_given = c.string(d, "dds", "config", cfg.dds_config);
+        c.number(d, "dds", "joint_rate_hz", 0.0, 1000.0, cfg.dds_joint_rate_hz);
+      }
+    }
     if (const YAML::Node d = root["daemon"]) {
       if (c.map(d, "daemon",
                 {"plugin_path", "state_dir", "transition_timeout_s", "stats_period_s"})) {
@@ -321,8 +331,11 @@ Expected<DaemonConfig> check(const YAML::Node& root, const std::string& name) {
     for (const std::string& e : c.errors()) all += (all.empty() ? "" : "\n") + e;
     return Error{all};
   }
-  // Relative plugin directories are relative to the configuration file.
+  // Relative plugin directories (and the DDS configuration) are relative to
+  // the configuration file.
   const std::filesystem::path base = std::filesystem::path(name).parent_path();
+  if (cfg.dds_config.empty()) cfg.dds_config = "cyclonedds.xml";
+  if (cfg.dds_config[0] != '/') cfg.dds_config = (base / cfg.dds_config).lexically_normal().string();
   for (std::string& dir : cfg.plugin_path) {
     if (!dir.empty() && dir[0] != '/') dir = (base / dir).lexically_normal().string();
   }

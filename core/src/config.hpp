@@ -30,6 +30,14 @@ struct DaemonConfig {
   double time_scale = 1.0;
 
   std::vector<ComponentSpec> components;
+
+  /// DDS (section `dds`): the bridge to remote clients.
+  bool dds_enabled = true;
+  std::uint32_t dds_domain = 0;
+  std::string dds_partition = "handeye";
+  std::string dds_config;  ///< Cyclone configuration file; default cyclonedds.xml beside this file
+  bool dds_config_given = false;  ///< false: a missing default file means no DDS (with a warning)
+  double dds_joint_rate_hz = 100;
 };
 
 /// Reads and validates `path`. The error lists every problem found, one per

@@ -141,8 +141,8 @@ Result ControlLoop::rebind(std::size_t slot) {
     for (std::size_t j = 0; j < s.count; ++j) {
       if (joints[j].name != layout_->joints()[s.first + j].name) {
         return Result::failure("'" + s.mc->name() + "' joint " + std::to_string(j) + " is now '" +
-                               joints[j].name + "', was '" +
-                               layout_->joints()[s.first + j].name + "'");
+                               joints[j].name + "', was '" + layout_->joints()[s.first + j].name +
+                               "'");
       }
     }
     s.hw = hw;
@@ -240,8 +240,8 @@ void ControlLoop::read(const CycleContext& ctx) noexcept {
     const std::span<JointState> state(state_.data() + s.first, s.count);
     const ReturnType rc = s.hw->read(ctx, state);
     if (rc != ReturnType::ok) {
-      rt_disable(si, rc == ReturnType::error ? FaultReason::failed
-                                              : FaultReason::requested_deactivate);
+      rt_disable(si,
+                 rc == ReturnType::error ? FaultReason::failed : FaultReason::requested_deactivate);
       continue;
     }
     if (!s.seeded) {
@@ -267,8 +267,8 @@ void ControlLoop::update(std::size_t si, const CycleContext& ctx) noexcept {
   }
   const ReturnType rc = s.beh->update(ctx, state_, target_);
   if (rc != ReturnType::ok) {
-    rt_disable(si, rc == ReturnType::error ? FaultReason::failed
-                                            : FaultReason::requested_deactivate);
+    rt_disable(si,
+               rc == ReturnType::error ? FaultReason::failed : FaultReason::requested_deactivate);
   }
 }
 
@@ -298,12 +298,26 @@ void ControlLoop::write(const CycleContext& ctx) noexcept {
     const std::span<const double> command(command_.data() + s.first, s.count);
     const ReturnType rc = s.hw->write(ctx, command);
     if (rc != ReturnType::ok) {
-      rt_disable(si, rc == ReturnType::error ? FaultReason::failed
-                                              : FaultReason::requested_deactivate);
+      rt_disable(si,
+                 rc == ReturnType::error ? FaultReason::failed : FaultReason::requested_deactivate);
     }
   }
   if (pos_clamps != 0) position_clamps_.fetch_add(pos_clamps, std::memory_order_relaxed);
   if (vel_clamps != 0) velocity_clamps_.fetch_add(vel_clamps, std::memory_order_relaxed);
+  // The joint states for whoever reads them (the DDS bridge): a copy into a
+  // triple buffer, never waiting.
+  JointSnapshot& snap = snapshot_;
+  snap.cycle = ctx.cycle;
+  snap.stamp_ns = ctx.now_ns;
+  snap.count =
+      static_cast<std::uint32_t>(std::min<std::size_t>(state_.size(), JointSnapshot::kMax));
+  for (std::size_t j = 0; j < snap.count; ++j) {
+    snap.position[j] = state_[j].position;
+    snap.velocity[j] = state_[j].velocity;
+    snap.command[j] = command_[j];
+  }
+  snap.estopped = estop;
+  joints_.write(snap);
 }
 
 }  // namespace handeye

@@ -23,6 +23,7 @@
 
 #include "executive.hpp"
 #include "expected.hpp"
+#include "handeye/channel.hpp"
 #include "handeye/component.hpp"
 #include "lifecycle.hpp"
 
@@ -34,6 +35,17 @@ struct Fault {
   std::size_t slot;
   FaultReason reason;
   std::size_t cause;  ///< for dependency: the slot whose fault disabled this one
+};
+
+/// The measured and commanded joints of one cycle, for readers off the RT
+/// thread.
+struct JointSnapshot {
+  static constexpr std::size_t kMax = 16;
+  std::uint64_t cycle = 0;
+  std::int64_t stamp_ns = 0;
+  std::uint32_t count = 0;
+  double position[kMax] = {}, velocity[kMax] = {}, command[kMax] = {};
+  bool estopped = false;
 };
 
 class ControlLoop {
@@ -77,6 +89,9 @@ class ControlLoop {
   void estop(bool on) noexcept { estop_.store(on, std::memory_order_release); }
   bool estopped() const noexcept { return estop_.load(std::memory_order_acquire); }
 
+  /// The newest joint states, written every cycle; one reader.
+  Latest<JointSnapshot>& joint_states() noexcept { return joints_; }
+
   /// Counts of targets the safety limiter changed (position, velocity).
   std::uint64_t position_clamps() const noexcept { return position_clamps_.load(); }
   std::uint64_t velocity_clamps() const noexcept { return velocity_clamps_.load(); }
@@ -90,9 +105,9 @@ class ControlLoop {
     std::uint32_t every = 1;
     std::vector<std::size_t> dependents;  // direct
     std::atomic<bool> enabled{false};
-    std::atomic<int> fault{0};            // FaultReason, set by RT, cleared by take_faults
+    std::atomic<int> fault{0};  // FaultReason, set by RT, cleared by take_faults
     std::atomic<std::size_t> cause{0};
-    bool seeded = false;                  // RT-private: enabled and re-seeded
+    bool seeded = false;  // RT-private: enabled and re-seeded
   };
 
   class ReadTask;
@@ -113,11 +128,13 @@ class ControlLoop {
 
   // Joint buffers, sized at build.
   std::vector<JointState> state_;
-  std::vector<double> target_;    // what behaviours ask for
-  std::vector<double> command_;   // what the limiter lets through
+  std::vector<double> target_;   // what behaviours ask for
+  std::vector<double> command_;  // what the limiter lets through
   std::vector<double> min_, max_, max_velocity_;
 
   std::atomic<bool> estop_{false};
+  JointSnapshot snapshot_;  // RT scratch
+  Latest<JointSnapshot> joints_;
   std::atomic<std::uint64_t> position_clamps_{0}, velocity_clamps_{0};
 };
 

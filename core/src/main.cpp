@@ -8,11 +8,13 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "config.hpp"
 #include "daemon.hpp"
+#include "dds_bridge.hpp"
 #include "log.hpp"
 #include "plugin_loader.hpp"
 
@@ -23,7 +25,8 @@ constexpr int kExitFailure = 1;
 constexpr int kExitUsage = 2;
 
 const char* const kUsage =
-    "usage: handeyed [--config FILE] [--plugin-path DIR[:DIR...]] [--log-level LEVEL]\n"
+    "usage: handeyed [--config FILE] [--plugin-path DIR[:DIR...]] [--log-level LEVEL] [--domain "
+    "N]\n"
     "       handeyed --check-config FILE\n"
     "       handeyed --list-plugins [--plugin-path DIR[:DIR...]] [--config FILE]\n"
     "       handeyed --version | --help\n"
@@ -40,6 +43,7 @@ struct Options {
   std::string check_config;
   bool list_plugins = false;
   std::string log_level = "info";
+  std::string domain;  ///< --domain, else HANDEYE_DDS_DOMAIN, else the configuration's
 };
 
 int parse(int argc, char** argv, Options& o) {
@@ -64,6 +68,8 @@ int parse(int argc, char** argv, Options& o) {
       o.list_plugins = true;
     } else if (a == "--log-level") {
       if (!value(o.log_level)) return kExitUsage;
+    } else if (a == "--domain") {
+      if (!value(o.domain)) return kExitUsage;
     } else if (a == "--version") {
       std::printf("handeyed %s (plugin ABI %u.%u, SDK %s, %s, %s)\n", HANDEYE_VERSION,
                   handeye::kAbiMajor, handeye::kAbiMinor, HANDEYE_SDK_HASH, HANDEYE_COMPILER_ID,
@@ -106,8 +112,8 @@ int list_plugins(const Options& o) {
   for (const auto& e : handeye::scan_plugins(path)) {
     if (e.accepted) {
       std::printf("accepted  %-10s %-20s %-10s ABI %u.%u  %s\n", handeye::to_string(e.info.kind),
-                  e.info.name.c_str(), e.info.version.c_str(), e.info.abi_major,
-                  e.info.abi_minor, e.path.c_str());
+                  e.info.name.c_str(), e.info.version.c_str(), e.info.abi_major, e.info.abi_minor,
+                  e.path.c_str());
     } else {
       ++refused;
       std::printf("refused   %s\n", e.error.c_str());
@@ -160,11 +166,69 @@ int run(const Options& o) {
   sigaddset(&set, SIGHUP);
   pthread_sigmask(SIG_BLOCK, &set, nullptr);
 
+  // The DDS domain: --domain, else HANDEYE_DDS_DOMAIN, else the file's.
+  std::string domain = o.domain;
+  if (domain.empty() && std::getenv("HANDEYE_DDS_DOMAIN") != nullptr)
+    domain = std::getenv("HANDEYE_DDS_DOMAIN");
+  std::uint32_t dds_domain = cfg.value().dds_domain;
+  if (!domain.empty()) {
+    char* end = nullptr;
+    const long d = std::strtol(domain.c_str(), &end, 10);
+    if (*end != '\0' || d < 0 || d > 232) {
+      std::fprintf(stderr,
+                   "handeyed: --domain / HANDEYE_DDS_DOMAIN: '%s' is not a domain id in [0, 232]\n",
+                   domain.c_str());
+      return kExitUsage;
+    }
+    dds_domain = static_cast<std::uint32_t>(d);
+  }
+  // Never a participant without the configuration that keeps it on its
+  // interface: a missing default file means no DDS; a named one must be
+  // there.
+  std::string dds_xml;
+  bool dds = cfg.value().dds_enabled;
+  if (dds) {
+    std::error_code ec;
+    if (!cfg.value().dds_config_given && !std::filesystem::exists(cfg.value().dds_config, ec)) {
+      handeye::log::warning("dds: no ", cfg.value().dds_config, ": running without DDS");
+      dds = false;
+    } else {
+      auto xml = handeye::read_dds_config(cfg.value().dds_config);
+      if (!xml) {
+        std::fprintf(stderr, "handeyed: dds.config: %s\n", xml.error().c_str());
+        return kExitUsage;
+      }
+      dds_xml = std::move(xml.value());
+    }
+  }
+
   handeye::Daemon daemon(cfg.value(), search_path(o, &cfg.value()));
   handeye::Result started = daemon.start();
   if (!started) {
     handeye::log::error("not started: ", started.message());
     return kExitFailure;
+  }
+  std::unique_ptr<handeye::DdsBridge> bridge;
+  if (dds) {
+    handeye::DdsOptions opts;
+    opts.domain = dds_domain;
+    opts.partition = cfg.value().dds_partition;
+    opts.config_xml = dds_xml;
+    opts.joint_rate_hz = cfg.value().dds_joint_rate_hz;
+    std::string components;
+    for (const auto& spec : cfg.value().components) {
+      handeye::ManagedComponent* mc = daemon.component(spec.name);
+      components +=
+          spec.name + " " + handeye::to_string(spec.kind) + " " + spec.plugin + " " +
+          (mc != nullptr ? mc->plugin().version + " " + std::string(handeye::to_string(mc->state()))
+                         : "- -") +
+          "\n";
+    }
+    bridge = std::make_unique<handeye::DdsBridge>(daemon, opts, components, cfg.value().path);
+    if (handeye::Result r = bridge->start(); !r) {
+      handeye::log::error(r.message(), ": running without DDS");
+      bridge.reset();
+    }
   }
   sd_notify(0, "READY=1\nSTATUS=running");
 
@@ -192,6 +256,7 @@ int run(const Options& o) {
     }
   }
   sd_notify(0, "STOPPING=1");
+  if (bridge) bridge->stop();
   daemon.stop();
   handeye::log::info("stopped: ", daemon.stats_line());
   return kExitOk;
@@ -202,10 +267,14 @@ int run(const Options& o) {
 int main(int argc, char** argv) {
   Options o;
   if (int rc = parse(argc, argv, o); rc >= 0) return rc;
-  if (o.log_level == "error") handeye::log::set_threshold(handeye::log::Level::error);
-  else if (o.log_level == "warning") handeye::log::set_threshold(handeye::log::Level::warning);
-  else if (o.log_level == "info") handeye::log::set_threshold(handeye::log::Level::info);
-  else if (o.log_level == "debug") handeye::log::set_threshold(handeye::log::Level::debug);
+  if (o.log_level == "error")
+    handeye::log::set_threshold(handeye::log::Level::error);
+  else if (o.log_level == "warning")
+    handeye::log::set_threshold(handeye::log::Level::warning);
+  else if (o.log_level == "info")
+    handeye::log::set_threshold(handeye::log::Level::info);
+  else if (o.log_level == "debug")
+    handeye::log::set_threshold(handeye::log::Level::debug);
   else {
     std::fprintf(stderr, "handeyed: --log-level: '%s' is not error, warning, info or debug\n",
                  o.log_level.c_str());

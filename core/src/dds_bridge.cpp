@@ -1,0 +1,272 @@
+#include "dds_bridge.hpp"
+
+#include <dds/dds.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <ctime>
+
+#include "daemon.hpp"
+#include "handeye.h"
+#include "handeye/files.hpp"
+#include "log.hpp"
+
+namespace handeye {
+
+Expected<std::string> read_dds_config(const std::string& path) {
+  std::string text;
+  if (const Result r = read_file(path, text); !r) return Error{r.message()};
+  if (text.find("CycloneDDS") == std::string::npos)
+    return Error{path + ": not a Cyclone DDS configuration"};
+  return text;
+}
+
+struct DdsBridge::Entities {
+  dds_entity_t domain = 0, participant = 0, publisher = 0, subscriber = 0;
+  dds_entity_t status_topic = 0, joints_topic = 0, command_topic = 0, reply_topic = 0;
+  dds_entity_t status_writer = 0, joints_writer = 0, reply_writer = 0, command_reader = 0;
+  dds_entity_t waitset = 0, command_ready = 0;
+};
+
+namespace {
+
+void copy(char* dst, std::size_t cap, const std::string& s) {
+  const std::size_t n = std::min(cap - 1, s.size());
+  std::memcpy(dst, s.data(), n);
+  dst[n] = '\0';
+}
+
+std::string error_of(const char* what, dds_return_t rc) {
+  return std::string("dds: ") + what + ": " + dds_strretcode(rc);
+}
+
+const char* kind_name(handeye_CommandKind k) {
+  switch (k) {
+    case handeye_CMD_STATUS: return "status";
+    case handeye_CMD_REACH: return "reach";
+    case handeye_CMD_REACH_OBJECT: return "reach the salient object";
+    case handeye_CMD_BABBLE: return "babble";
+    case handeye_CMD_TRAIN: return "train";
+    case handeye_CMD_SAVE: return "save";
+    case handeye_CMD_LOAD: return "load";
+    case handeye_CMD_EXPLORE: return "explore";
+    case handeye_CMD_CONFIRM: return "confirm";
+    case handeye_CMD_REJECT: return "reject";
+    case handeye_CMD_GRASP: return "grasp";
+    case handeye_CMD_RELEASE: return "release";
+    case handeye_CMD_HOME: return "home";
+    case handeye_CMD_STOP: return "stop";
+    case handeye_CMD_ESTOP: return "estop";
+    case handeye_CMD_ESTOP_RELEASE: return "estop release";
+    case handeye_CMD_RELOAD: return "reload";
+    case handeye_CMD_SET_LEARNER: return "learner set";
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+DdsBridge::DdsBridge(Daemon& daemon, DdsOptions options, std::string status_components,
+                     std::string config_digest)
+    : daemon_(daemon),
+      options_(std::move(options)),
+      components_(std::move(status_components)),
+      digest_(std::move(config_digest)) {}
+
+DdsBridge::~DdsBridge() {
+  stop();
+}
+
+Result DdsBridge::start() {
+  auto* e = new Entities;
+  auto fail = [&](const char* what, dds_return_t rc) {
+    if (e->domain > 0) dds_delete(e->domain);
+    delete e;
+    return Result::failure(error_of(what, rc));
+  };
+  e->domain = dds_create_domain(options_.domain, options_.config_xml.c_str());
+  if (e->domain < 0) return fail("create domain (check the configuration file)", e->domain);
+  e->participant = dds_create_participant(options_.domain, nullptr, nullptr);
+  if (e->participant < 0) return fail("create participant", e->participant);
+  dds_qos_t* pq = dds_create_qos();
+  const char* parts[] = {options_.partition.c_str()};
+  dds_qset_partition(pq, 1, parts);
+  e->publisher = dds_create_publisher(e->participant, pq, nullptr);
+  e->subscriber = dds_create_subscriber(e->participant, pq, nullptr);
+  dds_delete_qos(pq);
+  if (e->publisher < 0 || e->subscriber < 0)
+    return fail("create publisher/subscriber", e->publisher);
+
+  e->status_topic = dds_create_topic(e->participant, &handeye_DaemonStatus_desc, "handeye/status",
+                                     nullptr, nullptr);
+  e->joints_topic = dds_create_topic(e->participant, &handeye_JointStates_desc, "handeye/joints",
+                                     nullptr, nullptr);
+  e->command_topic =
+      dds_create_topic(e->participant, &handeye_Command_desc, "handeye/command", nullptr, nullptr);
+  e->reply_topic =
+      dds_create_topic(e->participant, &handeye_Reply_desc, "handeye/reply", nullptr, nullptr);
+  if (e->status_topic < 0 || e->joints_topic < 0 || e->command_topic < 0 || e->reply_topic < 0) {
+    return fail("create topics", e->status_topic < 0 ? e->status_topic : e->command_topic);
+  }
+  dds_qos_t* latched = dds_create_qos();
+  dds_qset_reliability(latched, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+  dds_qset_durability(latched, DDS_DURABILITY_TRANSIENT_LOCAL);
+  dds_qset_history(latched, DDS_HISTORY_KEEP_LAST, 1);
+  e->status_writer = dds_create_writer(e->publisher, e->status_topic, latched, nullptr);
+  dds_delete_qos(latched);
+  dds_qos_t* newest = dds_create_qos();
+  dds_qset_reliability(newest, DDS_RELIABILITY_BEST_EFFORT, 0);
+  dds_qset_history(newest, DDS_HISTORY_KEEP_LAST, 1);
+  e->joints_writer = dds_create_writer(e->publisher, e->joints_topic, newest, nullptr);
+  dds_delete_qos(newest);
+  dds_qos_t* reliable = dds_create_qos();
+  dds_qset_reliability(reliable, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+  dds_qset_history(reliable, DDS_HISTORY_KEEP_LAST, 256);
+  e->reply_writer = dds_create_writer(e->publisher, e->reply_topic, reliable, nullptr);
+  e->command_reader = dds_create_reader(e->subscriber, e->command_topic, reliable, nullptr);
+  dds_delete_qos(reliable);
+  if (e->status_writer < 0 || e->joints_writer < 0 || e->reply_writer < 0 ||
+      e->command_reader < 0) {
+    return fail("create readers and writers",
+                e->command_reader < 0 ? e->command_reader : e->status_writer);
+  }
+  e->waitset = dds_create_waitset(e->participant);
+  e->command_ready = dds_create_readcondition(e->command_reader, DDS_ANY_STATE);
+  dds_waitset_attach(e->waitset, e->command_ready, 0);
+
+  handeye_DaemonStatus st{};
+  st.data_model_version = handeye_DATA_MODEL_VERSION;
+  copy(st.version, sizeof st.version, HANDEYE_VERSION);
+  copy(st.state, sizeof st.state, "running");
+  copy(st.components, sizeof st.components, components_);
+  copy(st.config_digest, sizeof st.config_digest, digest_);
+  st.started_ns = static_cast<std::int64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                                std::chrono::system_clock::now().time_since_epoch())
+                                                .count());
+  if (const dds_return_t rc = dds_write(e->status_writer, &st); rc < 0)
+    return fail("write status", rc);
+  e_ = e;
+  running_.store(true, std::memory_order_release);
+  thread_ = std::thread([this] { run(); });
+  log::info("dds: domain ", options_.domain, ", partition '", options_.partition, "'");
+  return Result::success();
+}
+
+void DdsBridge::stop() {
+  if (running_.exchange(false)) {
+    if (e_ != nullptr) dds_waitset_set_trigger(e_->waitset, true);
+    if (thread_.joinable()) thread_.join();
+  }
+  if (e_ != nullptr) {
+    handeye_DaemonStatus st{};
+    st.data_model_version = handeye_DATA_MODEL_VERSION;
+    copy(st.version, sizeof st.version, HANDEYE_VERSION);
+    copy(st.state, sizeof st.state, "stopping");
+    copy(st.components, sizeof st.components, components_);
+    copy(st.config_digest, sizeof st.config_digest, digest_);
+    (void)dds_write(e_->status_writer, &st);
+    dds_delete(e_->domain);
+    delete e_;
+    e_ = nullptr;
+  }
+}
+
+void DdsBridge::run() {
+  using clock = std::chrono::steady_clock;
+  const auto joint_period =
+      options_.joint_rate_hz > 0
+          ? std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / options_.joint_rate_hz))
+          : std::chrono::nanoseconds(0);
+  auto next_joints = clock::now();
+  handeye_Command cmd{};
+  void* samples[1] = {&cmd};
+  dds_sample_info_t info[1];
+  handeye_Reply reply{};
+  auto answer = [&](const handeye_Command& c, handeye_ReplyKind kind, const std::string& reason) {
+    copy(reply.client, sizeof reply.client, c.client);
+    reply.request_id = c.request_id;
+    reply.kind = kind;
+    copy(reply.reason, sizeof reply.reason, reason);
+    if (dds_write(e_->reply_writer, &reply) >= 0) replies_.fetch_add(1, std::memory_order_relaxed);
+  };
+  while (running_.load(std::memory_order_acquire)) {
+    const dds_duration_t wait =
+        joint_period.count() > 0
+            ? std::max<dds_duration_t>(0, std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                              next_joints - clock::now())
+                                              .count())
+            : DDS_MSECS(100);
+    (void)dds_waitset_wait(e_->waitset, nullptr, 0, wait);
+    while (dds_take(e_->command_reader, samples, info, 1, 1) > 0) {
+      if (!info[0].valid_data) continue;
+      commands_.fetch_add(1, std::memory_order_relaxed);
+      const char* what = kind_name(cmd.kind);
+      if (what == nullptr) {
+        answer(cmd, handeye_REPLY_REJECTED,
+               "unknown command " + std::to_string(static_cast<int>(cmd.kind)));
+        continue;
+      }
+      ControlLoop* loop = daemon_.loop();
+      switch (cmd.kind) {
+        case handeye_CMD_STATUS: answer(cmd, handeye_REPLY_DONE, components_); break;
+        case handeye_CMD_ESTOP:
+          if (loop == nullptr) {
+            answer(cmd, handeye_REPLY_FAILED, "estop: no control loop");
+          } else {
+            loop->estop(true);
+            answer(cmd, handeye_REPLY_DONE, "estop: every joint holds; estop release ends it");
+          }
+          break;
+        case handeye_CMD_ESTOP_RELEASE:
+          if (loop != nullptr) loop->estop(false);
+          answer(cmd, handeye_REPLY_DONE, "estop released");
+          break;
+        case handeye_CMD_REACH: {
+          const double* t = cmd.target;
+          if (!(std::isfinite(t[0]) && std::isfinite(t[1]) && std::isfinite(t[2]))) {
+            answer(cmd, handeye_REPLY_REJECTED, "reach: the target is not finite");
+          } else if (std::sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]) >
+                     options_.workspace_radius_m) {
+            answer(cmd, handeye_REPLY_REJECTED,
+                   "reach: the target is outside the workspace (more than " +
+                       std::to_string(options_.workspace_radius_m) + " m from the root)");
+          } else if (!(std::isfinite(cmd.tolerance) && cmd.tolerance >= 0 &&
+                       std::isfinite(cmd.timeout_s) && cmd.timeout_s >= 0)) {
+            answer(cmd, handeye_REPLY_REJECTED,
+                   "reach: tolerance and timeout must be finite and >= 0");
+          } else {
+            answer(cmd, handeye_REPLY_REJECTED, "reach: no reaching behaviour is loaded");
+          }
+          break;
+        }
+        default:
+          answer(cmd, handeye_REPLY_REJECTED,
+                 std::string(what) + ": no component that does it is loaded");
+          break;
+      }
+    }
+    if (joint_period.count() > 0 && clock::now() >= next_joints) {
+      next_joints += joint_period;
+      if (clock::now() > next_joints)
+        next_joints = clock::now() + joint_period;  // no bursts after a stall
+      ControlLoop* loop = daemon_.loop();
+      JointSnapshot snap;
+      if (loop != nullptr && loop->joint_states().try_read(snap)) {
+        handeye_JointStates js{};
+        js.cycle = snap.cycle;
+        js.stamp_ns = snap.stamp_ns;
+        js.count = snap.count;
+        for (std::uint32_t j = 0; j < snap.count && j < 16; ++j) {
+          js.position[j] = snap.position[j];
+          js.velocity[j] = snap.velocity[j];
+          js.command[j] = snap.command[j];
+        }
+        js.estopped = snap.estopped;
+        (void)dds_write(e_->joints_writer, &js);
+      }
+    }
+  }
+}
+
+}  // namespace handeye

@@ -1,0 +1,68 @@
+// The daemon's DDS side (Eclipse Cyclone DDS, in-process): publishes the
+// latched daemon status and the joint states, takes commands and answers
+// each with exactly one final reply. Runs on its own thread; the RT thread
+// never calls DDS and never waits for the bridge: joint states come from the
+// control loop's Latest, commands that act (e-stop) go through atomics the RT
+// thread reads.
+//
+// Commands are validated before anything reaches the RT side: non-finite or
+// out-of-workspace targets, unknown kinds, and commands no loaded component
+// can carry out (the behaviours that reach, babble, explore, grasp) are
+// rejected with the reason.
+//
+// Thread contract: start()/stop() from the manager thread; everything else
+// runs on the bridge's thread.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <string>
+#include <thread>
+
+#include "expected.hpp"
+#include "handeye/result.hpp"
+
+namespace handeye {
+
+class Daemon;
+
+struct DdsOptions {
+  std::uint32_t domain = 0;
+  std::string partition = "handeye";
+  std::string config_xml;           ///< Cyclone's configuration (the loopback one)
+  double joint_rate_hz = 100;       ///< 0: no joint states
+  double workspace_radius_m = 1.0;  ///< reach targets farther from the root are refused
+};
+
+/// The Cyclone configuration text in `path`, or an error naming the file.
+Expected<std::string> read_dds_config(const std::string& path);
+
+class DdsBridge {
+ public:
+  DdsBridge(Daemon& daemon, DdsOptions options, std::string status_components,
+            std::string config_digest);
+  ~DdsBridge();
+  DdsBridge(const DdsBridge&) = delete;
+  DdsBridge& operator=(const DdsBridge&) = delete;
+
+  /// Creates the domain, participant, topics, readers and writers, and
+  /// starts the thread. An error names what DDS refused.
+  Result start();
+  void stop();
+
+  std::uint64_t commands() const noexcept { return commands_.load(std::memory_order_relaxed); }
+  std::uint64_t replies() const noexcept { return replies_.load(std::memory_order_relaxed); }
+
+ private:
+  void run();
+  struct Entities;
+  Daemon& daemon_;
+  DdsOptions options_;
+  std::string components_, digest_;
+  Entities* e_ = nullptr;
+  std::atomic<bool> running_{false};
+  std::atomic<std::uint64_t> commands_{0}, replies_{0};
+  std::thread thread_;
+};
+
+}  // namespace handeye

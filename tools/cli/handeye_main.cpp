@@ -1,0 +1,388 @@
+// handeye: the command-line DDS client of handeyed, for people and scripts.
+#include <dds/dds.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "handeye.h"
+#include "handeye/files.hpp"
+
+namespace {
+
+constexpr int kDone = 0, kFailed = 1, kUsage = 2, kNoDaemon = 3;
+
+const char* const kUsageText =
+    "usage: handeye [--domain N] [--timeout S] [--json] [--dds-config FILE] COMMAND [ARGS]\n"
+    "commands:\n"
+    "  status                      the daemon's latched status\n"
+    "  watch [--seconds S]         stream joint states\n"
+    "  reach X Y Z [--tolerance M] [--goal-timeout S]   reach a point in the root frame (m)\n"
+    "  reach --object              reach the salient object\n"
+    "  babble N | train | save [FILE] | load [FILE] | explore | confirm | reject\n"
+    "  grasp | release | home | stop | estop [--release] | plugins\n"
+    "  reload COMPONENT | learner set NETWORK PLUGIN\n"
+    "The domain is --domain, else HANDEYE_DDS_DOMAIN, else 0. Exit status: 0 done, 1 rejected or\n"
+    "failed, 2 bad usage, 3 no daemon answered.\n";
+
+int usage(const std::string& why) {
+  std::fprintf(stderr, "handeye: %s\n%s", why.c_str(), kUsageText);
+  return kUsage;
+}
+
+void copy(char* dst, std::size_t cap, const std::string& s) {
+  const std::size_t n = std::min(cap - 1, s.size());
+  std::memcpy(dst, s.data(), n);
+  dst[n] = '\0';
+}
+
+std::string json_string(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\')
+      out += '\\', out += c;
+    else if (c == '\n')
+      out += "\\n";
+    else if (static_cast<unsigned char>(c) < 0x20)
+      out += ' ';
+    else
+      out += c;
+  }
+  return out + "\"";
+}
+
+std::string default_dds_config() {
+  if (const char* e = std::getenv("HANDEYE_DDS_CONFIG")) return e;
+  std::error_code ec;
+  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const auto tree =
+        (exe.parent_path().parent_path().parent_path() / "etc/cyclonedds.xml").lexically_normal();
+    if (std::filesystem::exists(tree, ec)) return tree.string();
+  }
+  return HANDEYE_SYSCONF_DIR "/cyclonedds.xml";
+}
+
+struct Client {
+  dds_entity_t domain = 0, participant = 0, command_writer = 0, reply_reader = 0, status_reader = 0,
+               joints_reader = 0;
+  ~Client() {
+    if (domain > 0) dds_delete(domain);
+  }
+};
+
+bool wait_matched(dds_entity_t writer, double timeout_s) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  dds_publication_matched_status_t st{};
+  while (std::chrono::steady_clock::now() < end) {
+    if (dds_get_publication_matched_status(writer, &st) == DDS_RETCODE_OK && st.current_count > 0)
+      return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  return false;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  std::string domain_text, dds_config;
+  double timeout_s = 3.0;
+  bool json = false;
+  std::vector<std::string> rest;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&](std::string& out) {
+      if (i + 1 >= args.size()) return false;
+      out = args[++i];
+      return true;
+    };
+    if (a == "--domain") {
+      if (!value(domain_text)) return usage("--domain needs a value");
+    } else if (a == "--timeout") {
+      std::string v;
+      if (!value(v)) return usage("--timeout needs a value");
+      char* end = nullptr;
+      timeout_s = std::strtod(v.c_str(), &end);
+      if (*end != '\0' || !(timeout_s > 0) || !std::isfinite(timeout_s))
+        return usage("--timeout: '" + v + "' is not a duration");
+    } else if (a == "--json") {
+      json = true;
+    } else if (a == "--dds-config") {
+      if (!value(dds_config)) return usage("--dds-config needs a value");
+    } else if (a == "--help" || a == "-h") {
+      std::fputs(kUsageText, stdout);
+      return kDone;
+    } else {
+      rest.push_back(a);
+    }
+  }
+  if (rest.empty()) return usage("no command");
+  if (domain_text.empty() && std::getenv("HANDEYE_DDS_DOMAIN") != nullptr)
+    domain_text = std::getenv("HANDEYE_DDS_DOMAIN");
+  std::uint32_t domain = 0;
+  if (!domain_text.empty()) {
+    char* end = nullptr;
+    const long d = std::strtol(domain_text.c_str(), &end, 10);
+    if (*end != '\0' || d < 0 || d > 232)
+      return usage("domain '" + domain_text + "' is not in [0, 232]");
+    domain = static_cast<std::uint32_t>(d);
+  }
+
+  // The command, checked before anything goes out.
+  handeye_Command cmd{};
+  const std::string& verb = rest[0];
+  auto number = [&](const std::string& s, double& out) {
+    char* end = nullptr;
+    out = std::strtod(s.c_str(), &end);
+    return !s.empty() && *end == '\0';
+  };
+  bool watch = false;
+  double watch_s = 1e30;
+  bool status = false;
+  if (verb == "status" && rest.size() == 1) {
+    status = true;
+  } else if (verb == "watch") {
+    watch = true;
+    if (rest.size() == 3 && rest[1] == "--seconds" && number(rest[2], watch_s) && watch_s > 0) {
+    } else if (rest.size() != 1) {
+      return usage("watch [--seconds S]");
+    }
+  } else if (verb == "reach") {
+    if (rest.size() == 2 && rest[1] == "--object") {
+      cmd.kind = handeye_CMD_REACH_OBJECT;
+    } else {
+      if (rest.size() < 4)
+        return usage("reach X Y Z [--tolerance M] [--goal-timeout S] | reach --object");
+      cmd.kind = handeye_CMD_REACH;
+      for (int k = 0; k < 3; ++k) {
+        // Sent as given (NaN and infinity included): the daemon says why it refuses.
+        if (!number(rest[static_cast<std::size_t>(k) + 1], cmd.target[k])) {
+          return usage("reach: '" + rest[static_cast<std::size_t>(k) + 1] + "' is not a number");
+        }
+      }
+      cmd.tolerance = 0.01;
+      cmd.timeout_s = 30;
+      for (std::size_t i = 4; i + 1 < rest.size(); i += 2) {
+        double v = 0;
+        if (!number(rest[i + 1], v))
+          return usage(rest[i] + ": '" + rest[i + 1] + "' is not a number");
+        if (rest[i] == "--tolerance")
+          cmd.tolerance = v;
+        else if (rest[i] == "--goal-timeout")
+          cmd.timeout_s = v;
+        else
+          return usage("reach: unknown option " + rest[i]);
+      }
+      if (rest.size() % 2 != 0) return usage("reach: an option without its value");
+    }
+  } else if (verb == "babble" && rest.size() == 2) {
+    double n = 0;
+    if (!number(rest[1], n) || n < 1 || n != std::floor(n) || n > 1e6)
+      return usage("babble N: N movements, 1..1000000");
+    cmd.kind = handeye_CMD_BABBLE;
+    cmd.count = static_cast<std::uint32_t>(n);
+  } else if (verb == "estop") {
+    if (rest.size() == 2 && rest[1] == "--release")
+      cmd.kind = handeye_CMD_ESTOP_RELEASE;
+    else if (rest.size() == 1)
+      cmd.kind = handeye_CMD_ESTOP;
+    else
+      return usage("estop [--release]");
+  } else if ((verb == "save" || verb == "load") && rest.size() <= 2) {
+    cmd.kind = verb == "save" ? handeye_CMD_SAVE : handeye_CMD_LOAD;
+    if (rest.size() == 2) copy(cmd.value, sizeof cmd.value, rest[1]);
+  } else if (verb == "reload" && rest.size() == 2) {
+    cmd.kind = handeye_CMD_RELOAD;
+    copy(cmd.name, sizeof cmd.name, rest[1]);
+  } else if (verb == "learner" && rest.size() == 4 && rest[1] == "set") {
+    cmd.kind = handeye_CMD_SET_LEARNER;
+    copy(cmd.name, sizeof cmd.name, rest[2]);
+    copy(cmd.value, sizeof cmd.value, rest[3]);
+  } else if (rest.size() == 1) {
+    struct {
+      const char* name;
+      handeye_CommandKind kind;
+    } const simple[] = {{"train", handeye_CMD_TRAIN},     {"explore", handeye_CMD_EXPLORE},
+                        {"confirm", handeye_CMD_CONFIRM}, {"reject", handeye_CMD_REJECT},
+                        {"grasp", handeye_CMD_GRASP},     {"release", handeye_CMD_RELEASE},
+                        {"home", handeye_CMD_HOME},       {"stop", handeye_CMD_STOP},
+                        {"plugins", handeye_CMD_STATUS}};
+    bool found = false;
+    for (const auto& s : simple) {
+      if (verb == s.name) {
+        cmd.kind = s.kind;
+        found = true;
+      }
+    }
+    if (!found) return usage("unknown command '" + verb + "'");
+  } else {
+    return usage("bad arguments for '" + verb + "'");
+  }
+
+  std::string xml;
+  const std::string xml_path = dds_config.empty() ? default_dds_config() : dds_config;
+  if (const handeye::Result r = handeye::read_file(xml_path, xml); !r) {
+    std::fprintf(stderr, "handeye: DDS configuration: %s\n", r.message().c_str());
+    return kUsage;
+  }
+  Client c;
+  c.domain = dds_create_domain(domain, xml.c_str());
+  c.participant = c.domain > 0 ? dds_create_participant(domain, nullptr, nullptr) : c.domain;
+  if (c.participant < 0) {
+    std::fprintf(stderr, "handeye: DDS: %s\n", dds_strretcode(c.participant));
+    return kFailed;
+  }
+  dds_qos_t* pq = dds_create_qos();
+  const char* parts[] = {"handeye"};
+  dds_qset_partition(pq, 1, parts);
+  const dds_entity_t pub = dds_create_publisher(c.participant, pq, nullptr);
+  const dds_entity_t sub = dds_create_subscriber(c.participant, pq, nullptr);
+  dds_delete_qos(pq);
+
+  if (status) {
+    const dds_entity_t topic = dds_create_topic(c.participant, &handeye_DaemonStatus_desc,
+                                                "handeye/status", nullptr, nullptr);
+    dds_qos_t* q = dds_create_qos();
+    dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+    dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
+    dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
+    const dds_entity_t reader = dds_create_reader(sub, topic, q, nullptr);
+    dds_delete_qos(q);
+    handeye_DaemonStatus st{};
+    void* samples[1] = {&st};
+    dds_sample_info_t info[1];
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (std::chrono::steady_clock::now() < end) {
+      if (dds_take(reader, samples, info, 1, 1) > 0 && info[0].valid_data) {
+        if (json) {
+          std::printf(
+              "{\"state\": %s, \"version\": %s, \"data_model_version\": %u, \"config\": %s, "
+              "\"components\": %s}\n",
+              json_string(st.state).c_str(), json_string(st.version).c_str(), st.data_model_version,
+              json_string(st.config_digest).c_str(), json_string(st.components).c_str());
+        } else {
+          std::printf("handeyed %s: %s (data model %u, %s)\n%s", st.version, st.state,
+                      st.data_model_version, st.config_digest, st.components);
+        }
+        return kDone;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    std::fprintf(stderr, "handeye: no daemon answered on domain %u within %.1f s\n", domain,
+                 timeout_s);
+    return kNoDaemon;
+  }
+
+  if (watch) {
+    const dds_entity_t topic = dds_create_topic(c.participant, &handeye_JointStates_desc,
+                                                "handeye/joints", nullptr, nullptr);
+    dds_qos_t* q = dds_create_qos();
+    dds_qset_reliability(q, DDS_RELIABILITY_BEST_EFFORT, 0);
+    dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
+    const dds_entity_t reader = dds_create_reader(sub, topic, q, nullptr);
+    dds_delete_qos(q);
+    handeye_JointStates js{};
+    void* samples[1] = {&js};
+    dds_sample_info_t info[1];
+    const auto end =
+        std::chrono::steady_clock::now() + std::chrono::duration<double>(std::min(watch_s, 1e9));
+    auto last = std::chrono::steady_clock::now();
+    long seen = 0;
+    while (std::chrono::steady_clock::now() < end) {
+      if (dds_take(reader, samples, info, 1, 1) > 0 && info[0].valid_data) {
+        ++seen;
+        last = std::chrono::steady_clock::now();
+        std::string pos;
+        for (std::uint32_t j = 0; j < js.count && j < 16; ++j) {
+          char buf[32];
+          std::snprintf(buf, sizeof buf, "%s%.5f", j ? ", " : "", js.position[j]);
+          pos += buf;
+        }
+        if (json)
+          std::printf("{\"cycle\": %llu, \"position\": [%s], \"estopped\": %s}\n",
+                      static_cast<unsigned long long>(js.cycle), pos.c_str(),
+                      js.estopped ? "true" : "false");
+        else
+          std::printf("cycle %llu: %s%s\n", static_cast<unsigned long long>(js.cycle), pos.c_str(),
+                      js.estopped ? " (e-stop)" : "");
+        std::fflush(stdout);
+      } else {
+        if (std::chrono::steady_clock::now() - last > std::chrono::duration<double>(timeout_s)) {
+          std::fprintf(stderr, "handeye: no joint states on domain %u for %.1f s\n", domain,
+                       timeout_s);
+          return kNoDaemon;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      }
+    }
+    return seen > 0 ? kDone : kNoDaemon;
+  }
+
+  // A command and its reply.
+  const dds_entity_t ctopic =
+      dds_create_topic(c.participant, &handeye_Command_desc, "handeye/command", nullptr, nullptr);
+  const dds_entity_t rtopic =
+      dds_create_topic(c.participant, &handeye_Reply_desc, "handeye/reply", nullptr, nullptr);
+  dds_qos_t* q = dds_create_qos();
+  dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 256);
+  c.command_writer = dds_create_writer(pub, ctopic, q, nullptr);
+  c.reply_reader = dds_create_reader(sub, rtopic, q, nullptr);
+  dds_delete_qos(q);
+  char host[64] = "host";
+  gethostname(host, sizeof host - 1);
+  const std::string client = std::string("cli-") + std::to_string(getpid()) + "@" + host;
+  copy(cmd.client, sizeof cmd.client, client);
+  cmd.request_id =
+      static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count());
+  if (!wait_matched(c.command_writer, timeout_s)) {
+    std::fprintf(stderr, "handeye: no daemon answered on domain %u within %.1f s\n", domain,
+                 timeout_s);
+    return kNoDaemon;
+  }
+  // The reply reader must be matched too, or the reply could pass it by.
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  dds_subscription_matched_status_t ms{};
+  while (std::chrono::steady_clock::now() < end &&
+         !(dds_get_subscription_matched_status(c.reply_reader, &ms) == DDS_RETCODE_OK &&
+           ms.current_count > 0)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  if (dds_write(c.command_writer, &cmd) < 0) {
+    std::fprintf(stderr, "handeye: the command could not be sent\n");
+    return kFailed;
+  }
+  handeye_Reply reply{};
+  void* samples[1] = {&reply};
+  dds_sample_info_t info[1];
+  const auto reply_end =
+      std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (std::chrono::steady_clock::now() < reply_end) {
+    if (dds_take(c.reply_reader, samples, info, 1, 1) > 0 && info[0].valid_data) {
+      if (client != reply.client || reply.request_id != cmd.request_id) continue;
+      const char* kind = reply.kind == handeye_REPLY_DONE       ? "done"
+                         : reply.kind == handeye_REPLY_ACCEPTED ? "accepted"
+                         : reply.kind == handeye_REPLY_REJECTED ? "rejected"
+                                                                : "failed";
+      if (json)
+        std::printf("{\"reply\": \"%s\", \"reason\": %s}\n", kind,
+                    json_string(reply.reason).c_str());
+      else
+        std::printf("%s: %s\n", kind, reply.reason);
+      std::fflush(stdout);
+      if (reply.kind == handeye_REPLY_ACCEPTED) continue;  // progress; the final reply follows
+      return reply.kind == handeye_REPLY_DONE ? kDone : kFailed;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  std::fprintf(stderr, "handeye: no reply from the daemon within %.1f s\n", timeout_s);
+  return kNoDaemon;
+}
