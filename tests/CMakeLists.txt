@@ -102,3 +102,12 @@ add_test(NAME handeye_map_data
 add_test(NAME bench_vision_json
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/bench_vision_test.py
           ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/handeye-bench)
+
+# DDS end to end: the real daemon (sim) and the real client, on loopback, on
+# a domain of the test's own.
+add_executable(dds_flood support/dds_flood.cpp)
+target_link_libraries(dds_flood PRIVATE handeye::sdk handeye_idl CycloneDDS::ddsc)
+add_test(NAME handeye_cli
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/handeye_cli_test.py
+          ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${CMAKE_SOURCE_DIR})
+set_tests_properties(handeye_cli PROPERTIES TIMEOUT 180)

@@ -1,0 +1,96 @@
+// Sends N commands to handeyed in one burst over DDS and counts the replies:
+// every command must get exactly one. Prints "sent N replies M duplicates D".
+//
+//   dds_flood DOMAIN CONFIG.xml N
+#include <dds/dds.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "handeye.h"
+#include "handeye/files.hpp"
+
+int main(int argc, char** argv) {
+  if (argc != 4) {
+    std::fprintf(stderr, "usage: dds_flood DOMAIN CONFIG.xml N\n");
+    return 2;
+  }
+  const auto domain = static_cast<std::uint32_t>(std::atoi(argv[1]));
+  const long n = std::atol(argv[3]);
+  std::string xml;
+  if (!handeye::read_file(argv[2], xml)) return 2;
+  const dds_entity_t d = dds_create_domain(domain, xml.c_str());
+  const dds_entity_t p = dds_create_participant(domain, nullptr, nullptr);
+  if (d < 0 || p < 0) return 1;
+  dds_qos_t* pq = dds_create_qos();
+  const char* parts[] = {"handeye"};
+  dds_qset_partition(pq, 1, parts);
+  const dds_entity_t pub = dds_create_publisher(p, pq, nullptr),
+                     sub = dds_create_subscriber(p, pq, nullptr);
+  dds_delete_qos(pq);
+  const dds_entity_t ct =
+      dds_create_topic(p, &handeye_Command_desc, "handeye/command", nullptr, nullptr);
+  const dds_entity_t rt =
+      dds_create_topic(p, &handeye_Reply_desc, "handeye/reply", nullptr, nullptr);
+  dds_qos_t* q = dds_create_qos();
+  dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(10));
+  dds_qset_history(q, DDS_HISTORY_KEEP_ALL, 0);
+  const dds_entity_t w = dds_create_writer(pub, ct, q, nullptr);
+  const dds_entity_t r = dds_create_reader(sub, rt, q, nullptr);
+  dds_delete_qos(q);
+  dds_publication_matched_status_t pm{};
+  dds_subscription_matched_status_t sm{};
+  for (int i = 0; i < 2000; ++i) {
+    dds_get_publication_matched_status(w, &pm);
+    dds_get_subscription_matched_status(r, &sm);
+    if (pm.current_count > 0 && sm.current_count > 0) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  if (pm.current_count == 0) {
+    std::fprintf(stderr, "dds_flood: no daemon\n");
+    return 3;
+  }
+  const std::string client = "flood-" + std::to_string(getpid());
+  std::vector<int> seen(static_cast<std::size_t>(n), 0);
+  long replies = 0, duplicates = 0;
+  handeye_Reply reply{};
+  void* samples[1] = {&reply};
+  dds_sample_info_t info[1];
+  auto drain = [&] {
+    while (dds_take(r, samples, info, 1, 1) > 0) {
+      if (!info[0].valid_data || client != reply.client ||
+          reply.request_id >= static_cast<std::uint64_t>(n))
+        continue;
+      if (seen[reply.request_id]++ > 0) ++duplicates;
+      ++replies;
+    }
+  };
+  for (long i = 0; i < n; ++i) {
+    handeye_Command c{};
+    std::strncpy(c.client, client.c_str(), sizeof c.client - 1);
+    c.request_id = static_cast<std::uint64_t>(i);
+    c.kind = (i % 2 == 0) ? handeye_CMD_STATUS : handeye_CMD_REACH;
+    c.target[0] = 0.3;
+    c.target[1] = (i % 3 == 0) ? NAN : 0.0;
+    if (dds_write(w, &c) < 0) {
+      std::fprintf(stderr, "dds_flood: write %ld failed\n", i);
+      return 1;
+    }
+    drain();
+  }
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (replies < n && std::chrono::steady_clock::now() < end) {
+    drain();
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  std::printf("sent %ld replies %ld duplicates %ld\n", n, replies, duplicates);
+  dds_delete(d);
+  return replies == n && duplicates == 0 ? 0 : 1;
+}

@@ -1,0 +1,126 @@
+#!/usr/bin/env python3
+"""DDS end to end: the real handeyed on the simulated robot and the real
+handeye client as separate processes, on loopback only (the shipped
+etc/cyclonedds.xml), on a domain id of this test's own."""
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+bin_dir, source = sys.argv[1], sys.argv[2]
+handeyed, handeye = f"{bin_dir}/handeyed", f"{bin_dir}/handeye"
+domain = str(100 + os.getpid() % 120)
+other_domain = str(int(domain) + 1)
+work = tempfile.mkdtemp(prefix="handeye-cli-test.")
+xml = f"{source}/etc/cyclonedds.xml"
+env = dict(os.environ, HANDEYE_DDS_CONFIG=xml, CYCLONEDDS_URI=f"file://{xml}")
+
+config = f"""daemon:
+  plugin_path: [{bin_dir}/../lib/handeye/plugins]
+  state_dir: {work}/state
+  stats_period_s: 0
+executive:
+  period_s: 0.001
+dds:
+  domain: 0
+  config: {xml}
+components:
+  - name: robot
+    plugin: sim
+    kind: hardware
+    params: {{world: {source}/etc/worlds/default.yaml}}
+  - name: hold
+    plugin: hold
+    kind: behaviour
+"""
+with open(f"{work}/handeyed.yaml", "w") as f:
+    f.write(config)
+
+
+def cli(*args, timeout=3.0):
+    return subprocess.run([handeye, "--domain", domain, "--timeout", str(timeout), *args],
+                          capture_output=True, text=True, env=env, timeout=60)
+
+
+def joints(seconds=0.3):
+    r = cli("--json", "watch", "--seconds", str(seconds))
+    assert r.returncode == 0, r
+    return [json.loads(line) for line in r.stdout.splitlines()]
+
+
+# No daemon yet: exit 3, promptly.
+t0 = time.monotonic()
+r = cli("status", timeout=0.5)
+assert r.returncode == 3 and "no daemon answered" in r.stderr, r
+r = cli("reach", "0.3", "0", "0.05", timeout=0.5)
+assert r.returncode == 3, r
+assert time.monotonic() - t0 < 10
+
+daemon = subprocess.Popen([handeyed, "--config", f"{work}/handeyed.yaml", "--domain", domain],
+                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+try:
+    time.sleep(1.0)  # the daemon has published its status before this client exists
+    # A late joiner gets the latched status.
+    r = cli("--json", "status")
+    assert r.returncode == 0, r
+    s = json.loads(r.stdout)
+    assert s["state"] == "running" and s["data_model_version"] == 1, s
+    assert "robot hardware sim" in s["components"] and "hold behaviour hold" in s["components"], s
+    # --domain wins over HANDEYE_DDS_DOMAIN, and another domain sees nothing.
+    r = subprocess.run([handeye, "--domain", other_domain, "--timeout", "0.5", "status"], capture_output=True,
+                       text=True, env=dict(env, HANDEYE_DDS_DOMAIN=domain))
+    assert r.returncode == 3, r
+    r = subprocess.run([handeye, "--timeout", "2", "status"], capture_output=True, text=True,
+                       env=dict(env, HANDEYE_DDS_DOMAIN=domain))
+    assert r.returncode == 0, r
+
+    before = joints()
+    assert before and len(before[-1]["position"]) == 5, before
+    # Malformed and out-of-range goals are rejected with the reason, and the
+    # arm does not move; a well-formed one is rejected because nothing reaches.
+    for args, reason in ((("reach", "nan", "0", "0.05"), "not finite"),
+                         (("reach", "inf", "0", "0.05"), "not finite"),
+                         (("reach", "5", "0", "0"), "outside the workspace"),
+                         (("reach", "0.3", "0.1", "0.05", "--tolerance", "-1"), "tolerance"),
+                         (("reach", "0.3", "0.1", "0.05"), "no reaching behaviour"),
+                         (("babble", "350"), "babble: no component"),
+                         (("explore",), "explore: no component")):
+        r = cli("--json", *args)
+        assert r.returncode == 1, (args, r)
+        reply = json.loads(r.stdout)
+        assert reply["reply"] == "rejected" and reason in reply["reason"], (args, reply)
+    after = joints()
+    for a, b in zip(before[-1]["position"], after[-1]["position"]):
+        assert abs(a - b) < 0.0125, (before[-1], after[-1])  # two encoder units (0.35 deg each)
+    # Bad usage: exit 2, nothing sent.
+    for args in (("reach", "1", "2"), ("reach", "x", "0", "0"), ("babble", "0"), ("frobnicate",)):
+        r = cli(*args)
+        assert r.returncode == 2 and "usage:" in r.stderr, (args, r)
+
+    # A burst of commands: every one gets exactly one reply, and the RT
+    # thread goes on (the joint states' cycle counter keeps its pace).
+    r = subprocess.run([f"{bin_dir}/dds_flood", domain, xml, "10000"], capture_output=True, text=True,
+                       timeout=120, env=env)
+    assert r.returncode == 0 and "sent 10000 replies 10000 duplicates 0" in r.stdout, r
+    a = joints(0.5)
+    span = a[-1]["cycle"] - a[0]["cycle"]
+    assert span > 300, a  # about 500 cycles of 1 ms in 0.5 s
+
+    # E-stop and its release, seen in the joint states.
+    assert cli("estop").returncode == 0
+    assert all(j["estopped"] for j in joints(0.2)[1:])
+    assert cli("estop", "--release").returncode == 0
+    assert not joints(0.2)[-1]["estopped"]
+finally:
+    daemon.send_signal(signal.SIGTERM)
+    out, _ = daemon.communicate(timeout=30)
+    shutil.rmtree(work, ignore_errors=True)
+assert daemon.returncode == 0, out
+assert "dds: domain " + domain in out, out
+# After the daemon: no daemon answers again.
+assert cli("status", timeout=0.5).returncode == 3
+print("handeye CLI over DDS: ok")
