@@ -82,6 +82,7 @@ Result DdsBridge::start() {
   auto* e = new Entities;
   auto fail = [&](const char* what, dds_return_t rc) {
     if (e->domain > 0) dds_delete(e->domain);
+    e_ = nullptr;
     delete e;
     return Result::failure(error_of(what, rc));
   };
@@ -92,6 +93,7 @@ Result DdsBridge::start() {
   dds_qos_t* pq = dds_create_qos();
   const char* parts[] = {options_.partition.c_str()};
   dds_qset_partition(pq, 1, parts);
+  e_ = e;  // the command listener uses it from the first sample
   e->publisher = dds_create_publisher(e->participant, pq, nullptr);
   e->subscriber = dds_create_subscriber(e->participant, pq, nullptr);
   dds_delete_qos(pq);
@@ -124,16 +126,18 @@ Result DdsBridge::start() {
   dds_qset_reliability(reliable, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
   dds_qset_history(reliable, DDS_HISTORY_KEEP_LAST, 256);
   e->reply_writer = dds_create_writer(e->publisher, e->reply_topic, reliable, nullptr);
-  e->command_reader = dds_create_reader(e->subscriber, e->command_topic, reliable, nullptr);
+  dds_listener_t* listener = dds_create_listener(this);
+  dds_lset_data_available(
+      listener, [](dds_entity_t, void* self) { static_cast<DdsBridge*>(self)->on_commands(); });
+  e->command_reader = dds_create_reader(e->subscriber, e->command_topic, reliable, listener);
+  dds_delete_listener(listener);
   dds_delete_qos(reliable);
   if (e->status_writer < 0 || e->joints_writer < 0 || e->reply_writer < 0 ||
       e->command_reader < 0) {
     return fail("create readers and writers",
                 e->command_reader < 0 ? e->command_reader : e->status_writer);
   }
-  e->waitset = dds_create_waitset(e->participant);
-  e->command_ready = dds_create_readcondition(e->command_reader, DDS_ANY_STATE);
-  dds_waitset_attach(e->waitset, e->command_ready, 0);
+  e->waitset = dds_create_waitset(e->participant);  // the bridge thread's timer; stop() triggers it
 
   handeye_DaemonStatus st{};
   st.data_model_version = handeye_DATA_MODEL_VERSION;
@@ -172,13 +176,10 @@ void DdsBridge::stop() {
   }
 }
 
-void DdsBridge::run() {
-  using clock = std::chrono::steady_clock;
-  const auto joint_period =
-      options_.joint_rate_hz > 0
-          ? std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / options_.joint_rate_hz))
-          : std::chrono::nanoseconds(0);
-  auto next_joints = clock::now();
+void DdsBridge::on_commands() noexcept {
+  // On Cyclone's receive thread: every command is checked and answered here
+  // at once, without blocking (what acts on the robot only sets atomics the
+  // RT thread reads), so that receiving is never held up.
   handeye_Command cmd{};
   void* samples[1] = {&cmd};
   dds_sample_info_t info[1];
@@ -190,6 +191,63 @@ void DdsBridge::run() {
     copy(reply.reason, sizeof reply.reason, reason);
     if (dds_write(e_->reply_writer, &reply) >= 0) replies_.fetch_add(1, std::memory_order_relaxed);
   };
+  while (dds_take(e_->command_reader, samples, info, 1, 1) > 0) {
+    if (!info[0].valid_data) continue;
+    commands_.fetch_add(1, std::memory_order_relaxed);
+    const char* what = kind_name(cmd.kind);
+    if (what == nullptr) {
+      answer(cmd, handeye_REPLY_REJECTED,
+             "unknown command " + std::to_string(static_cast<int>(cmd.kind)));
+      continue;
+    }
+    ControlLoop* loop = daemon_.loop();
+    switch (cmd.kind) {
+      case handeye_CMD_STATUS: answer(cmd, handeye_REPLY_DONE, components_); break;
+      case handeye_CMD_ESTOP:
+        if (loop == nullptr) {
+          answer(cmd, handeye_REPLY_FAILED, "estop: no control loop");
+        } else {
+          loop->estop(true);
+          answer(cmd, handeye_REPLY_DONE, "estop: every joint holds; estop release ends it");
+        }
+        break;
+      case handeye_CMD_ESTOP_RELEASE:
+        if (loop != nullptr) loop->estop(false);
+        answer(cmd, handeye_REPLY_DONE, "estop released");
+        break;
+      case handeye_CMD_REACH: {
+        const double* t = cmd.target;
+        if (!(std::isfinite(t[0]) && std::isfinite(t[1]) && std::isfinite(t[2]))) {
+          answer(cmd, handeye_REPLY_REJECTED, "reach: the target is not finite");
+        } else if (std::sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]) >
+                   options_.workspace_radius_m) {
+          answer(cmd, handeye_REPLY_REJECTED,
+                 "reach: the target is outside the workspace (more than " +
+                     std::to_string(options_.workspace_radius_m) + " m from the root)");
+        } else if (!(std::isfinite(cmd.tolerance) && cmd.tolerance >= 0 &&
+                     std::isfinite(cmd.timeout_s) && cmd.timeout_s >= 0)) {
+          answer(cmd, handeye_REPLY_REJECTED,
+                 "reach: tolerance and timeout must be finite and >= 0");
+        } else {
+          answer(cmd, handeye_REPLY_REJECTED, "reach: no reaching behaviour is loaded");
+        }
+        break;
+      }
+      default:
+        answer(cmd, handeye_REPLY_REJECTED,
+               std::string(what) + ": no component that does it is loaded");
+        break;
+    }
+  }
+}
+
+void DdsBridge::run() {
+  using clock = std::chrono::steady_clock;
+  const auto joint_period =
+      options_.joint_rate_hz > 0
+          ? std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / options_.joint_rate_hz))
+          : std::chrono::nanoseconds(0);
+  auto next_joints = clock::now();
   while (running_.load(std::memory_order_acquire)) {
     const dds_duration_t wait =
         joint_period.count() > 0
@@ -198,54 +256,6 @@ void DdsBridge::run() {
                                               .count())
             : DDS_MSECS(100);
     (void)dds_waitset_wait(e_->waitset, nullptr, 0, wait);
-    while (dds_take(e_->command_reader, samples, info, 1, 1) > 0) {
-      if (!info[0].valid_data) continue;
-      commands_.fetch_add(1, std::memory_order_relaxed);
-      const char* what = kind_name(cmd.kind);
-      if (what == nullptr) {
-        answer(cmd, handeye_REPLY_REJECTED,
-               "unknown command " + std::to_string(static_cast<int>(cmd.kind)));
-        continue;
-      }
-      ControlLoop* loop = daemon_.loop();
-      switch (cmd.kind) {
-        case handeye_CMD_STATUS: answer(cmd, handeye_REPLY_DONE, components_); break;
-        case handeye_CMD_ESTOP:
-          if (loop == nullptr) {
-            answer(cmd, handeye_REPLY_FAILED, "estop: no control loop");
-          } else {
-            loop->estop(true);
-            answer(cmd, handeye_REPLY_DONE, "estop: every joint holds; estop release ends it");
-          }
-          break;
-        case handeye_CMD_ESTOP_RELEASE:
-          if (loop != nullptr) loop->estop(false);
-          answer(cmd, handeye_REPLY_DONE, "estop released");
-          break;
-        case handeye_CMD_REACH: {
-          const double* t = cmd.target;
-          if (!(std::isfinite(t[0]) && std::isfinite(t[1]) && std::isfinite(t[2]))) {
-            answer(cmd, handeye_REPLY_REJECTED, "reach: the target is not finite");
-          } else if (std::sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]) >
-                     options_.workspace_radius_m) {
-            answer(cmd, handeye_REPLY_REJECTED,
-                   "reach: the target is outside the workspace (more than " +
-                       std::to_string(options_.workspace_radius_m) + " m from the root)");
-          } else if (!(std::isfinite(cmd.tolerance) && cmd.tolerance >= 0 &&
-                       std::isfinite(cmd.timeout_s) && cmd.timeout_s >= 0)) {
-            answer(cmd, handeye_REPLY_REJECTED,
-                   "reach: tolerance and timeout must be finite and >= 0");
-          } else {
-            answer(cmd, handeye_REPLY_REJECTED, "reach: no reaching behaviour is loaded");
-          }
-          break;
-        }
-        default:
-          answer(cmd, handeye_REPLY_REJECTED,
-                 std::string(what) + ": no component that does it is loaded");
-          break;
-      }
-    }
     if (joint_period.count() > 0 && clock::now() >= next_joints) {
       next_joints += joint_period;
       if (clock::now() > next_joints)

@@ -1,17 +1,18 @@
 // The daemon's DDS side (Eclipse Cyclone DDS, in-process): publishes the
-// latched daemon status and the joint states, takes commands and answers
-// each with exactly one final reply. Runs on its own thread; the RT thread
-// never calls DDS and never waits for the bridge: joint states come from the
-// control loop's Latest, commands that act (e-stop) go through atomics the RT
-// thread reads.
+// latched daemon status and the joint states (on the bridge's own thread, at
+// the configured rate), takes commands and answers each with exactly one
+// final reply (in the command reader's listener, on Cyclone's receive
+// thread: checking and answering never block). The RT thread never calls DDS
+// and never waits for the bridge: joint states come from the control loop's
+// Latest, commands that act (e-stop) set atomics the RT thread reads.
 //
 // Commands are validated before anything reaches the RT side: non-finite or
 // out-of-workspace targets, unknown kinds, and commands no loaded component
 // can carry out (the behaviours that reach, babble, explore, grasp) are
 // rejected with the reason.
 //
-// Thread contract: start()/stop() from the manager thread; everything else
-// runs on the bridge's thread.
+// Thread contract: start()/stop() from the manager thread; the joint states
+// on the bridge's thread; commands on Cyclone's receive thread.
 #pragma once
 
 #include <atomic>
@@ -55,6 +56,7 @@ class DdsBridge {
 
  private:
   void run();
+  void on_commands() noexcept;
   struct Entities;
   Daemon& daemon_;
   DdsOptions options_;

@@ -34,6 +34,11 @@ inline double now_ms() {
 /// one hand-tracking step; with --png, the frame with the retina drawn on it.
 int vision(const std::vector<std::string>& args);
 
+/// `handeye-bench dds [--json] [--count N] [--domain N]`: a command's round
+/// trip through a handeyed it starts (sim, loopback), beside ddsperf's
+/// ping-pong, and the RT thread's share of publishing joint states.
+int dds(const std::vector<std::string>& args);
+
 
 /// `handeye-bench executive [--seconds N] [--period-us P] [--priority P]
 /// [--cpu C] [--json] [--histogram]`: the executive with a trivial task; its wake-up

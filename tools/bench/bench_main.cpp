@@ -12,7 +12,8 @@ int main(int argc, char** argv) {
       "  executive [--seconds N] [--period-us P] [--priority P] [--cpu C] [--json] [--histogram]\n"
       "  sim [--json] [--frames N] [--world FILE] [--png DIR]\n"
       "  learner [--json] [--rounds N] [--data DIR] [--learner NAME] [--plugin-path DIR] [--dataset NAME]\n"
-      "  vision [--json] [--frames N] [--png DIR]\n";
+      "  vision [--json] [--frames N] [--png DIR]\n"
+      "  dds [--json] [--count N] [--domain N]\n";
   if (argc < 2) {
     std::fputs(usage, stderr);
     return 2;
@@ -23,6 +24,7 @@ int main(int argc, char** argv) {
   if (sub == "sim") return handeye::bench::sim(args);
   if (sub == "learner") return handeye::bench::learner(args);
   if (sub == "vision") return handeye::bench::vision(args);
+  if (sub == "dds") return handeye::bench::dds(args);
   if (sub == "--help" || sub == "-h") {
     std::fputs(usage, stdout);
     return 0;

@@ -1,0 +1,19 @@
+#!/usr/bin/env python3
+"""handeye-bench dds prints the documented JSON object (it starts its own
+handeyed and ddsperf on loopback); figures belong together, speed unchecked."""
+import json
+import os
+import subprocess
+import sys
+
+bench = sys.argv[1]
+domain = str(40 + os.getpid() % 50)
+out = subprocess.run([bench, "dds", "--json", "--count", "200", "--domain", domain], check=True,
+                     capture_output=True, text=True, timeout=120).stdout
+r = json.loads(out)
+assert set(r) == {"roundtrip_us", "ddsperf_roundtrip_us", "rt_publish_cost_us", "ratio_p50", "commands"}, r
+assert r["commands"] == 200, r
+for key in ("roundtrip_us", "ddsperf_roundtrip_us", "rt_publish_cost_us"):
+    assert 0 < r[key]["p50"] <= r[key]["p99"], r
+assert abs(r["ratio_p50"] - r["roundtrip_us"]["p50"] / r["ddsperf_roundtrip_us"]["p50"]) < 0.05, r
+print("bench dds JSON: ok")

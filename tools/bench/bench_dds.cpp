@@ -1,0 +1,223 @@
+// handeye-bench dds: a command's round trip through handeyed (the real
+// daemon on the simulated robot, started here) on loopback, beside ddsperf's
+// ping-pong on another domain in the same run, and the RT thread's share of
+// publishing the joint states (the snapshot copy into its Latest, timed in
+// isolation: the rest happens on the bridge's thread).
+#include <dds/dds.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "bench.hpp"
+#include "control_loop.hpp"
+#include "handeye.h"
+#include "handeye/files.hpp"
+
+extern char** environ;
+
+namespace handeye::bench {
+namespace {
+
+pid_t spawn(const std::vector<std::string>& argv, const std::string& out) {
+  std::vector<char*> a;
+  for (const auto& s : argv) a.push_back(const_cast<char*>(s.c_str()));
+  a.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&fa, 1, 2);
+  pid_t pid = -1;
+  if (posix_spawn(&pid, a[0], &fa, nullptr, a.data(), environ) != 0) pid = -1;
+  posix_spawn_file_actions_destroy(&fa);
+  return pid;
+}
+
+void stop(pid_t pid) {
+  if (pid <= 0) return;
+  kill(pid, SIGTERM);
+  int status = 0;
+  waitpid(pid, &status, 0);
+}
+
+// The last "50% Xus ... 99% Yus" of ddsperf's ping output: one-way times.
+bool ddsperf_percentiles(const std::string& log, double& p50, double& p99) {
+  std::ifstream in(log);
+  std::string line;
+  bool found = false;
+  while (std::getline(in, line)) {
+    const auto a = line.find(" 50% "), b = line.find(" 99% ");
+    if (a == std::string::npos || b == std::string::npos) continue;
+    p50 = std::atof(line.c_str() + a + 5);
+    p99 = std::atof(line.c_str() + b + 5);
+    found = p50 > 0 && p99 > 0;
+  }
+  return found;
+}
+
+}  // namespace
+
+int dds(const std::vector<std::string>& args) {
+  bool json = false;
+  int count = 2000;
+  long domain = 150 + getpid() % 60;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    if (args[i] == "--json")
+      json = true;
+    else if (args[i] == "--count" && i + 1 < args.size() && std::atoi(args[i + 1].c_str()) > 0)
+      count = std::atoi(args[++i].c_str());
+    else if (args[i] == "--domain" && i + 1 < args.size())
+      domain = std::atol(args[++i].c_str());
+    else {
+      std::fprintf(stderr, "handeye-bench dds: bad argument '%s'\n", args[i].c_str());
+      return 2;
+    }
+  }
+  if (domain < 0 || domain > 231) {
+    std::fprintf(stderr, "handeye-bench dds: domain must be in [0, 231]\n");
+    return 2;
+  }
+  const std::string src = HANDEYE_SOURCE_DIR, xml_path = src + "/etc/cyclonedds.xml";
+  std::string xml;
+  if (!read_file(xml_path, xml)) {
+    std::fprintf(stderr, "handeye-bench dds: cannot read %s\n", xml_path.c_str());
+    return 1;
+  }
+  setenv("CYCLONEDDS_URI", ("file://" + xml_path).c_str(), 1);  // ddsperf: loopback too
+  const std::filesystem::path bin = std::filesystem::read_symlink("/proc/self/exe").parent_path();
+  const std::string work =
+      std::filesystem::temp_directory_path() / ("handeye-bench-dds-" + std::to_string(getpid()));
+  std::filesystem::create_directories(work);
+  {
+    std::ofstream cfg(work + "/handeyed.yaml");
+    cfg << "daemon:\n  plugin_path: [" << (bin.parent_path() / "lib/handeye/plugins").string()
+        << "]\n  state_dir: " << work
+        << "/state\n  stats_period_s: 0\nexecutive:\n  period_s: 0.001\ndds:\n  config: "
+        << xml_path
+        << "\ncomponents:\n  - {name: robot, plugin: sim, kind: hardware, params: {world: " << src
+        << "/etc/worlds/default.yaml}}\n  - {name: hold, plugin: hold, kind: behaviour}\n";
+  }
+  const pid_t daemon = spawn({(bin / "handeyed").string(), "--config", work + "/handeyed.yaml",
+                              "--domain", std::to_string(domain)},
+                             work + "/handeyed.log");
+  // A client like the handeye CLI, on the daemon's domain.
+  const auto dom = static_cast<dds_domainid_t>(domain);
+  const dds_entity_t d = dds_create_domain(dom, xml.c_str());
+  const dds_entity_t p = dds_create_participant(dom, nullptr, nullptr);
+  dds_qos_t* pq = dds_create_qos();
+  const char* parts[] = {"handeye"};
+  dds_qset_partition(pq, 1, parts);
+  const dds_entity_t pub = dds_create_publisher(p, pq, nullptr),
+                     sub = dds_create_subscriber(p, pq, nullptr);
+  dds_delete_qos(pq);
+  dds_qos_t* q = dds_create_qos();
+  dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 256);
+  const dds_entity_t w = dds_create_writer(
+      pub, dds_create_topic(p, &handeye_Command_desc, "handeye/command", nullptr, nullptr), q,
+      nullptr);
+  const dds_entity_t r = dds_create_reader(
+      sub, dds_create_topic(p, &handeye_Reply_desc, "handeye/reply", nullptr, nullptr), q, nullptr);
+  dds_delete_qos(q);
+  const dds_entity_t ws = dds_create_waitset(p);
+  dds_waitset_attach(ws, dds_create_readcondition(r, DDS_ANY_STATE), 0);
+  dds_publication_matched_status_t pm{};
+  dds_subscription_matched_status_t sm{};
+  for (int i = 0; i < 5000 && !(pm.current_count > 0 && sm.current_count > 0); ++i) {
+    dds_get_publication_matched_status(w, &pm);
+    dds_get_subscription_matched_status(r, &sm);
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  std::vector<double> rtt;
+  if (pm.current_count > 0 && sm.current_count > 0) {
+    handeye_Command c{};
+    std::strncpy(c.client, "bench", sizeof c.client - 1);
+    c.kind = handeye_CMD_ESTOP_RELEASE;  // cheap, answered at once
+    handeye_Reply reply{};
+    void* samples[1] = {&reply};
+    dds_sample_info_t info[1];
+    for (int k = 0; k < count + 100; ++k) {
+      c.request_id = static_cast<std::uint64_t>(k);
+      const auto t0 = std::chrono::steady_clock::now();
+      dds_write(w, &c);
+      bool got = false;
+      while (!got) {
+        if (dds_waitset_wait(ws, nullptr, 0, DDS_SECS(2)) <= 0) break;
+        while (dds_take(r, samples, info, 1, 1) > 0)
+          got = got || (info[0].valid_data && reply.request_id == c.request_id);
+      }
+      if (!got) break;
+      if (k >= 100)
+        rtt.push_back(
+            std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0)
+                .count());
+    }
+  }
+  dds_delete(d);
+  stop(daemon);
+  // ddsperf ping-pong on the next domain, in the same run.
+  const std::string d2 = std::to_string(domain + 1);
+  const pid_t pong = spawn({"/usr/bin/ddsperf", "-D", "5", "-i", d2, "pong"}, work + "/pong.log");
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const pid_t ping = spawn({"/usr/bin/ddsperf", "-D", "3", "-i", d2, "ping"}, work + "/ping.log");
+  int status = 0;
+  if (ping > 0) waitpid(ping, &status, 0);
+  stop(pong);
+  double one_way_p50 = 0, one_way_p99 = 0;
+  const bool have_ddsperf = ddsperf_percentiles(work + "/ping.log", one_way_p50, one_way_p99);
+  // The RT thread's share: one cycle's snapshot into the Latest.
+  JointSnapshot snap;
+  Latest<JointSnapshot> latest;
+  std::vector<double> publish;
+  for (int k = 0; k < 20000; ++k) {
+    const auto t0 = std::chrono::steady_clock::now();
+    snap.cycle = static_cast<std::uint64_t>(k);
+    snap.count = 5;
+    for (std::size_t j = 0; j < 5; ++j) {
+      snap.position[j] = 0.1 * static_cast<double>(j + k);
+      snap.velocity[j] = 0;
+      snap.command[j] = snap.position[j];
+    }
+    latest.write(snap);
+    publish.push_back(
+        std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::filesystem::remove_all(work);
+  if (rtt.empty()) {
+    std::fprintf(stderr, "handeye-bench dds: no reply from handeyed on domain %ld\n", domain);
+    return 1;
+  }
+  const Percentiles ours = percentiles(rtt), pub_cost = percentiles(publish);
+  const double ref50 = 2 * one_way_p50, ref99 = 2 * one_way_p99;  // ddsperf prints one-way times
+  if (json) {
+    std::printf(
+        "{\"roundtrip_us\": {\"p50\": %.1f, \"p99\": %.1f}, \"ddsperf_roundtrip_us\": {\"p50\": "
+        "%.1f, "
+        "\"p99\": %.1f}, \"rt_publish_cost_us\": {\"p50\": %.3f, \"p99\": %.3f}, \"ratio_p50\": "
+        "%.2f, "
+        "\"commands\": %zu}\n",
+        ours.p50, ours.p99, have_ddsperf ? ref50 : 0.0, have_ddsperf ? ref99 : 0.0, pub_cost.p50,
+        pub_cost.p99, have_ddsperf && ref50 > 0 ? ours.p50 / ref50 : 0.0, rtt.size());
+  } else {
+    std::printf("command round trip through handeyed: p50 %.1f us  p99 %.1f us (%zu commands)\n",
+                ours.p50, ours.p99, rtt.size());
+    std::printf("ddsperf ping-pong round trip:        p50 %.1f us  p99 %.1f us%s\n", ref50, ref99,
+                have_ddsperf ? "" : " (ddsperf gave nothing)");
+    std::printf("RT thread's publishing share:        p50 %.3f us  p99 %.3f us\n", pub_cost.p50,
+                pub_cost.p99);
+  }
+  return have_ddsperf ? 0 : 1;
+}
+
+}  // namespace handeye::bench
