@@ -73,3 +73,12 @@ components:
     inputs: [j1, j2, j3, pan, tilt]  # the arm and the head
     outputs: [x, y, z]               # the hand in visual space
     params: *table_ii
+
+# DDS to remote clients (idl/handeye.idl): loopback by cyclonedds.xml beside
+# this file. `handeyed --domain N` or HANDEYE_DDS_DOMAIN overrides the domain.
+dds:
+  enabled: true
+  domain: 0
+  partition: handeye
+  config: cyclonedds.xml
+  joint_rate_hz: 100
