@@ -176,6 +176,39 @@ void DdsBridge::stop() {
   }
 }
 
+bool DdsBridge::reply_reader_of(const dds_guid_t& participant) noexcept {
+  dds_instance_handle_t handles[64];
+  const dds_return_t n = dds_get_matched_subscriptions(e_->reply_writer, handles, 64);
+  for (dds_return_t i = 0; i < n && i < 64; ++i) {
+    dds_builtintopic_endpoint_t* ep =
+        dds_get_matched_subscription_data(e_->reply_writer, handles[i]);
+    if (ep == nullptr) continue;
+    const bool same = std::memcmp(&ep->participant_key, &participant, sizeof participant) == 0;
+    dds_builtintopic_free_endpoint(ep);
+    if (same) return true;
+  }
+  return false;
+}
+
+void DdsBridge::send_pending() {
+  const std::lock_guard<std::mutex> lock(pending_mutex_);
+  const auto now = std::chrono::steady_clock::now();
+  for (auto it = pending_.begin(); it != pending_.end();) {
+    if (reply_reader_of(it->participant)) {
+      if (dds_write(e_->reply_writer, &it->reply) >= 0)
+        replies_.fetch_add(1, std::memory_order_relaxed);
+      it = pending_.erase(it);
+    } else if (now > it->deadline) {
+      log::warning("dds: client ", it->reply.client, " never matched the reply topic; reply ",
+                   it->reply.request_id, " dropped");
+      it = pending_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  have_pending_.store(!pending_.empty(), std::memory_order_release);
+}
+
 void DdsBridge::on_commands() noexcept {
   // On Cyclone's receive thread: every command is checked and answered here
   // at once, without blocking (what acts on the robot only sets atomics the
@@ -184,15 +217,37 @@ void DdsBridge::on_commands() noexcept {
   void* samples[1] = {&cmd};
   dds_sample_info_t info[1];
   handeye_Reply reply{};
+  dds_guid_t sender{};
+  // A client's reply reader may not be matched by our reply writer yet when
+  // its command arrives (discovery runs both ways): such a reply waits on
+  // the bridge's thread until it is, so that every command gets its reply.
   auto answer = [&](const handeye_Command& c, handeye_ReplyKind kind, const std::string& reason) {
     copy(reply.client, sizeof reply.client, c.client);
     reply.request_id = c.request_id;
     reply.kind = kind;
     copy(reply.reason, sizeof reply.reason, reason);
-    if (dds_write(e_->reply_writer, &reply) >= 0) replies_.fetch_add(1, std::memory_order_relaxed);
+    if (reply_reader_of(sender)) {
+      if (dds_write(e_->reply_writer, &reply) >= 0)
+        replies_.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
+    try {
+      const std::lock_guard<std::mutex> lock(pending_mutex_);
+      pending_.push_back(
+          {reply, sender, std::chrono::steady_clock::now() + std::chrono::seconds(10)});
+      have_pending_.store(true, std::memory_order_release);
+    } catch (...) {
+      log::error("dds: out of memory for a reply to ", reply.client);
+    }
   };
   while (dds_take(e_->command_reader, samples, info, 1, 1) > 0) {
     if (!info[0].valid_data) continue;
+    std::memset(&sender, 0, sizeof sender);
+    if (dds_builtintopic_endpoint_t* ep =
+            dds_get_matched_publication_data(e_->command_reader, info[0].publication_handle)) {
+      sender = ep->participant_key;
+      dds_builtintopic_free_endpoint(ep);
+    }
     commands_.fetch_add(1, std::memory_order_relaxed);
     const char* what = kind_name(cmd.kind);
     if (what == nullptr) {

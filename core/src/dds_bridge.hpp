@@ -15,12 +15,18 @@
 // on the bridge's thread; commands on Cyclone's receive thread.
 #pragma once
 
+#include <dds/dds.h>
+
 #include <atomic>
+#include <chrono>
 #include <cstdint>
+#include <mutex>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "expected.hpp"
+#include "handeye.h"
 #include "handeye/result.hpp"
 
 namespace handeye {
@@ -57,6 +63,8 @@ class DdsBridge {
  private:
   void run();
   void on_commands() noexcept;
+  bool reply_reader_of(const dds_guid_t& participant) noexcept;
+  void send_pending();
   struct Entities;
   Daemon& daemon_;
   DdsOptions options_;
@@ -64,6 +72,15 @@ class DdsBridge {
   Entities* e_ = nullptr;
   std::atomic<bool> running_{false};
   std::atomic<std::uint64_t> commands_{0}, replies_{0};
+  // Replies whose client's reader our writer has not matched yet.
+  struct Pending {
+    handeye_Reply reply;
+    dds_guid_t participant;
+    std::chrono::steady_clock::time_point deadline;
+  };
+  std::mutex pending_mutex_;
+  std::vector<Pending> pending_;
+  std::atomic<bool> have_pending_{false};
   std::thread thread_;
 };
 
