@@ -152,6 +152,12 @@ void Daemon::stop_network(const std::string& name) {
   if (Result r = save_model(name); !r) log::error(r.message());
 }
 
+std::vector<std::string> Daemon::network_names() const {
+  std::vector<std::string> out;
+  for (const Network& n : networks_) out.push_back(n.name);
+  return out;
+}
+
 Result Daemon::save_model(const std::string& name) {
   Network* n = network(name);
   ManagedComponent* mc = component(name);

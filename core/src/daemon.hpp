@@ -59,6 +59,8 @@ class Daemon {
   Trainer* trainer(const std::string& name) noexcept;
   /// Saves the model of learner `name` to its file in state_dir, atomically.
   Result save_model(const std::string& name);
+  /// The names of the networks (learner components), in configuration order.
+  std::vector<std::string> network_names() const;
   /// The vision thread of vision component `name` while it is active, else
   /// null: its newest percepts and counters.
   VisionRunner* vision(const std::string& name) noexcept;

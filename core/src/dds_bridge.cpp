@@ -209,6 +209,55 @@ void DdsBridge::send_pending() {
   have_pending_.store(!pending_.empty(), std::memory_order_release);
 }
 
+void DdsBridge::reply_to(const handeye_Command& c, const dds_guid_t& sender, handeye_ReplyKind kind,
+                         const std::string& reason) {
+  handeye_Reply reply{};
+  copy(reply.client, sizeof reply.client, c.client);
+  reply.request_id = c.request_id;
+  reply.kind = kind;
+  copy(reply.reason, sizeof reply.reason, reason);
+  if (reply_reader_of(sender)) {
+    if (dds_write(e_->reply_writer, &reply) >= 0) replies_.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
+  const std::lock_guard<std::mutex> lock(pending_mutex_);
+  pending_.push_back({reply, sender, std::chrono::steady_clock::now() + std::chrono::seconds(10)});
+  have_pending_.store(true, std::memory_order_release);
+}
+
+bool DdsBridge::push_to_manager(const ManagerCommand& m) noexcept {
+  // Listener calls are the only producers; the lock keeps the queue
+  // single-producer even if Cyclone ever called them concurrently.
+  const std::lock_guard<std::mutex> lock(manager_push_mutex_);
+  return to_manager_.try_push(m);
+}
+
+void DdsBridge::serve_manager() {
+  ManagerCommand m;
+  while (e_ != nullptr && to_manager_.try_pop(m)) {
+    const handeye_Command& c = m.cmd;
+    if (c.kind == handeye_CMD_RELOAD) {
+      const Result r = daemon_.reload(c.name);
+      reply_to(c, m.sender, r ? handeye_REPLY_DONE : handeye_REPLY_FAILED,
+               r ? std::string("reload: ") + c.name + " reloaded" : "reload: " + r.message());
+    } else if (c.kind == handeye_CMD_SAVE) {
+      std::vector<std::string> names = daemon_.network_names();
+      if (c.value[0] != '\0') names = {c.value};
+      if (names.empty()) {
+        reply_to(c, m.sender, handeye_REPLY_DONE, "save: no networks to save");
+        continue;
+      }
+      std::string done, failed;
+      for (const std::string& n : names) {
+        const Result r = daemon_.save_model(n);
+        (r ? done : failed) += (r ? n : r.message()) + "; ";
+      }
+      reply_to(c, m.sender, failed.empty() ? handeye_REPLY_DONE : handeye_REPLY_FAILED,
+               failed.empty() ? "save: " + done : "save: " + failed);
+    }
+  }
+}
+
 void DdsBridge::on_commands() noexcept {
   // On Cyclone's receive thread: every command is checked and answered here
   // at once, without blocking (what acts on the robot only sets atomics the
@@ -216,28 +265,15 @@ void DdsBridge::on_commands() noexcept {
   handeye_Command cmd{};
   void* samples[1] = {&cmd};
   dds_sample_info_t info[1];
-  handeye_Reply reply{};
   dds_guid_t sender{};
   // A client's reply reader may not be matched by our reply writer yet when
   // its command arrives (discovery runs both ways): such a reply waits on
   // the bridge's thread until it is, so that every command gets its reply.
   auto answer = [&](const handeye_Command& c, handeye_ReplyKind kind, const std::string& reason) {
-    copy(reply.client, sizeof reply.client, c.client);
-    reply.request_id = c.request_id;
-    reply.kind = kind;
-    copy(reply.reason, sizeof reply.reason, reason);
-    if (reply_reader_of(sender)) {
-      if (dds_write(e_->reply_writer, &reply) >= 0)
-        replies_.fetch_add(1, std::memory_order_relaxed);
-      return;
-    }
     try {
-      const std::lock_guard<std::mutex> lock(pending_mutex_);
-      pending_.push_back(
-          {reply, sender, std::chrono::steady_clock::now() + std::chrono::seconds(10)});
-      have_pending_.store(true, std::memory_order_release);
+      reply_to(c, sender, kind, reason);
     } catch (...) {
-      log::error("dds: out of memory for a reply to ", reply.client);
+      log::error("dds: out of memory for a reply to ", c.client);
     }
   };
   while (dds_take(e_->command_reader, samples, info, 1, 1) > 0) {
@@ -288,6 +324,15 @@ void DdsBridge::on_commands() noexcept {
         }
         break;
       }
+      case handeye_CMD_RELOAD:
+      case handeye_CMD_SAVE:
+        // Component changes belong to the manager thread.
+        if (cmd.kind == handeye_CMD_RELOAD && cmd.name[0] == '\0') {
+          answer(cmd, handeye_REPLY_REJECTED, "reload: which component?");
+        } else if (!push_to_manager({cmd, sender})) {
+          answer(cmd, handeye_REPLY_REJECTED, std::string(what) + ": busy, try again");
+        }
+        break;
       default:
         answer(cmd, handeye_REPLY_REJECTED,
                std::string(what) + ": no component that does it is loaded");

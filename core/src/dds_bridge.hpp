@@ -11,8 +11,9 @@
 // can carry out (the behaviours that reach, babble, explore, grasp) are
 // rejected with the reason.
 //
-// Thread contract: start()/stop() from the manager thread; the joint states
-// on the bridge's thread; commands on Cyclone's receive thread.
+// Thread contract: start()/stop() and serve_manager() from the manager
+// thread; the joint states on the bridge's thread; commands on Cyclone's
+// receive thread, except reload and save, which it queues for the manager.
 #pragma once
 
 #include <dds/dds.h>
@@ -27,6 +28,7 @@
 
 #include "expected.hpp"
 #include "handeye.h"
+#include "handeye/channel.hpp"
 #include "handeye/result.hpp"
 
 namespace handeye {
@@ -57,6 +59,11 @@ class DdsBridge {
   Result start();
   void stop();
 
+  /// Manager thread: carries out the commands that change components
+  /// (reload, save), which only that thread may do, and replies. Call it
+  /// regularly (the main loop does).
+  void serve_manager();
+
   std::uint64_t commands() const noexcept { return commands_.load(std::memory_order_relaxed); }
   std::uint64_t replies() const noexcept { return replies_.load(std::memory_order_relaxed); }
 
@@ -65,6 +72,8 @@ class DdsBridge {
   void on_commands() noexcept;
   bool reply_reader_of(const dds_guid_t& participant) noexcept;
   void send_pending();
+  void reply_to(const handeye_Command& c, const dds_guid_t& sender, handeye_ReplyKind kind,
+                const std::string& reason);
   struct Entities;
   Daemon& daemon_;
   DdsOptions options_;
@@ -81,6 +90,14 @@ class DdsBridge {
   std::mutex pending_mutex_;
   std::vector<Pending> pending_;
   std::atomic<bool> have_pending_{false};
+  // Commands for the manager thread (from the listener: one producer).
+  struct ManagerCommand {
+    handeye_Command cmd;
+    dds_guid_t sender;
+  };
+  SpscQueue<ManagerCommand, 64> to_manager_;
+  std::mutex manager_push_mutex_;
+  bool push_to_manager(const ManagerCommand& m) noexcept;
   std::thread thread_;
 };
 

@@ -249,6 +249,7 @@ int run(const Options& o) {
       daemon.recover_all();
     }
     daemon.poll();
+    if (bridge) bridge->serve_manager();
     watchdog.tick(daemon.executive().cycles());
     if (stats_period > 0 && std::chrono::steady_clock::now() >= next_stats) {
       handeye::log::info(daemon.stats_line());

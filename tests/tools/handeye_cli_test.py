@@ -110,6 +110,16 @@ try:
     span = a[-1]["cycle"] - a[0]["cycle"]
     assert span > 300, a  # about 500 cycles of 1 ms in 0.5 s
 
+    # Component changes go to the manager thread: reload a plugin from disk,
+    # save the networks' models; failures say why.
+    r = cli("--json", "reload", "robot", timeout=10)
+    assert r.returncode == 0 and json.loads(r.stdout)["reply"] == "done", r
+    assert joints(0.3), "the robot runs again after its reload"
+    r = cli("--json", "reload", "nosuch")
+    assert r.returncode == 1 and "no component named 'nosuch'" in json.loads(r.stdout)["reason"], r
+    r = cli("--json", "save")
+    assert r.returncode == 0 and "no networks" in json.loads(r.stdout)["reason"], r
+
     # E-stop and its release, seen in the joint states.
     assert cli("estop").returncode == 0
     assert all(j["estopped"] for j in joints(0.2)[1:])
