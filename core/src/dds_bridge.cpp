@@ -10,6 +10,7 @@
 #include "daemon.hpp"
 #include "handeye.h"
 #include "handeye/files.hpp"
+#include "handeye_dds.hpp"
 #include "log.hpp"
 
 namespace handeye {
@@ -30,12 +31,6 @@ struct DdsBridge::Entities {
 };
 
 namespace {
-
-void copy(char* dst, std::size_t cap, const std::string& s) {
-  const std::size_t n = std::min(cap - 1, s.size());
-  std::memcpy(dst, s.data(), n);
-  dst[n] = '\0';
-}
 
 std::string error_of(const char* what, dds_return_t rc) {
   return std::string("dds: ") + what + ": " + dds_strretcode(rc);
@@ -90,48 +85,27 @@ Result DdsBridge::start() {
   if (e->domain < 0) return fail("create domain (check the configuration file)", e->domain);
   e->participant = dds_create_participant(options_.domain, nullptr, nullptr);
   if (e->participant < 0) return fail("create participant", e->participant);
-  dds_qos_t* pq = dds_create_qos();
-  const char* parts[] = {options_.partition.c_str()};
-  dds_qset_partition(pq, 1, parts);
+  namespace m = ddsmodel;
   e_ = e;  // the command listener uses it from the first sample
-  e->publisher = dds_create_publisher(e->participant, pq, nullptr);
-  e->subscriber = dds_create_subscriber(e->participant, pq, nullptr);
-  dds_delete_qos(pq);
+  e->publisher = m::publisher(e->participant, options_.partition);
+  e->subscriber = m::subscriber(e->participant, options_.partition);
   if (e->publisher < 0 || e->subscriber < 0)
     return fail("create publisher/subscriber", e->publisher);
-
-  e->status_topic = dds_create_topic(e->participant, &handeye_DaemonStatus_desc, "handeye/status",
-                                     nullptr, nullptr);
-  e->joints_topic = dds_create_topic(e->participant, &handeye_JointStates_desc, "handeye/joints",
-                                     nullptr, nullptr);
-  e->command_topic =
-      dds_create_topic(e->participant, &handeye_Command_desc, "handeye/command", nullptr, nullptr);
-  e->reply_topic =
-      dds_create_topic(e->participant, &handeye_Reply_desc, "handeye/reply", nullptr, nullptr);
+  e->status_topic = m::create_topic(e->participant, m::Topic::status);
+  e->joints_topic = m::create_topic(e->participant, m::Topic::joints);
+  e->command_topic = m::create_topic(e->participant, m::Topic::command);
+  e->reply_topic = m::create_topic(e->participant, m::Topic::reply);
   if (e->status_topic < 0 || e->joints_topic < 0 || e->command_topic < 0 || e->reply_topic < 0) {
     return fail("create topics", e->status_topic < 0 ? e->status_topic : e->command_topic);
   }
-  dds_qos_t* latched = dds_create_qos();
-  dds_qset_reliability(latched, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
-  dds_qset_durability(latched, DDS_DURABILITY_TRANSIENT_LOCAL);
-  dds_qset_history(latched, DDS_HISTORY_KEEP_LAST, 1);
-  e->status_writer = dds_create_writer(e->publisher, e->status_topic, latched, nullptr);
-  dds_delete_qos(latched);
-  dds_qos_t* newest = dds_create_qos();
-  dds_qset_reliability(newest, DDS_RELIABILITY_BEST_EFFORT, 0);
-  dds_qset_history(newest, DDS_HISTORY_KEEP_LAST, 1);
-  e->joints_writer = dds_create_writer(e->publisher, e->joints_topic, newest, nullptr);
-  dds_delete_qos(newest);
-  dds_qos_t* reliable = dds_create_qos();
-  dds_qset_reliability(reliable, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
-  dds_qset_history(reliable, DDS_HISTORY_KEEP_LAST, 256);
-  e->reply_writer = dds_create_writer(e->publisher, e->reply_topic, reliable, nullptr);
+  e->status_writer = m::writer(e->publisher, e->status_topic, m::Topic::status);
+  e->joints_writer = m::writer(e->publisher, e->joints_topic, m::Topic::joints);
+  e->reply_writer = m::writer(e->publisher, e->reply_topic, m::Topic::reply);
   dds_listener_t* listener = dds_create_listener(this);
   dds_lset_data_available(
       listener, [](dds_entity_t, void* self) { static_cast<DdsBridge*>(self)->on_commands(); });
-  e->command_reader = dds_create_reader(e->subscriber, e->command_topic, reliable, listener);
+  e->command_reader = m::reader(e->subscriber, e->command_topic, m::Topic::command, listener);
   dds_delete_listener(listener);
-  dds_delete_qos(reliable);
   if (e->status_writer < 0 || e->joints_writer < 0 || e->reply_writer < 0 ||
       e->command_reader < 0) {
     return fail("create readers and writers",
@@ -139,18 +113,10 @@ Result DdsBridge::start() {
   }
   e->waitset = dds_create_waitset(e->participant);  // the bridge thread's timer; stop() triggers it
 
-  handeye_DaemonStatus st{};
-  st.data_model_version = handeye_DATA_MODEL_VERSION;
-  copy(st.version, sizeof st.version, HANDEYE_VERSION);
-  copy(st.state, sizeof st.state, "running");
-  copy(st.components, sizeof st.components, components_);
-  copy(st.config_digest, sizeof st.config_digest, digest_);
-  st.started_ns = static_cast<std::int64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                                std::chrono::system_clock::now().time_since_epoch())
-                                                .count());
-  if (const dds_return_t rc = dds_write(e->status_writer, &st); rc < 0)
-    return fail("write status", rc);
-  e_ = e;
+  started_ns_ = static_cast<std::int64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                              std::chrono::system_clock::now().time_since_epoch())
+                                              .count());
+  if (const dds_return_t rc = write_status("running"); rc < 0) return fail("write status", rc);
   running_.store(true, std::memory_order_release);
   thread_ = std::thread([this] { run(); });
   log::info("dds: domain ", options_.domain, ", partition '", options_.partition, "'");
@@ -163,17 +129,22 @@ void DdsBridge::stop() {
     if (thread_.joinable()) thread_.join();
   }
   if (e_ != nullptr) {
-    handeye_DaemonStatus st{};
-    st.data_model_version = handeye_DATA_MODEL_VERSION;
-    copy(st.version, sizeof st.version, HANDEYE_VERSION);
-    copy(st.state, sizeof st.state, "stopping");
-    copy(st.components, sizeof st.components, components_);
-    copy(st.config_digest, sizeof st.config_digest, digest_);
-    (void)dds_write(e_->status_writer, &st);
+    (void)write_status("stopping");
     dds_delete(e_->domain);
     delete e_;
     e_ = nullptr;
   }
+}
+
+dds_return_t DdsBridge::write_status(const char* state) {
+  handeye_DaemonStatus st{};
+  st.data_model_version = handeye_DATA_MODEL_VERSION;
+  ddsmodel::copy(st.version, HANDEYE_VERSION);
+  ddsmodel::copy(st.state, state);
+  ddsmodel::copy(st.components, components_);
+  ddsmodel::copy(st.config_digest, digest_);
+  st.started_ns = started_ns_;
+  return dds_write(e_->status_writer, &st);
 }
 
 bool DdsBridge::reply_reader_of(const dds_guid_t& participant) noexcept {
@@ -212,10 +183,10 @@ void DdsBridge::send_pending() {
 void DdsBridge::reply_to(const handeye_Command& c, const dds_guid_t& sender, handeye_ReplyKind kind,
                          const std::string& reason) {
   handeye_Reply reply{};
-  copy(reply.client, sizeof reply.client, c.client);
+  ddsmodel::copy(reply.client, c.client);
   reply.request_id = c.request_id;
   reply.kind = kind;
-  copy(reply.reason, sizeof reply.reason, reason);
+  ddsmodel::copy(reply.reason, reason);
   if (reply_reader_of(sender)) {
     if (dds_write(e_->reply_writer, &reply) >= 0) replies_.fetch_add(1, std::memory_order_relaxed);
     return;

@@ -72,6 +72,8 @@ class DdsBridge {
   void on_commands() noexcept;
   bool reply_reader_of(const dds_guid_t& participant) noexcept;
   void send_pending();
+  /// Publishes the latched status in this state.
+  dds_return_t write_status(const char* state);
   void reply_to(const handeye_Command& c, const dds_guid_t& sender, handeye_ReplyKind kind,
                 const std::string& reason);
   struct Entities;
@@ -79,6 +81,7 @@ class DdsBridge {
   DdsOptions options_;
   std::string components_, digest_;
   Entities* e_ = nullptr;
+  std::int64_t started_ns_ = 0;  // CLOCK_REALTIME at start()
   std::atomic<bool> running_{false};
   std::atomic<std::uint64_t> commands_{0}, replies_{0};
   // Replies whose client's reader our writer has not matched yet.

@@ -16,6 +16,7 @@
 
 #include "handeye.h"
 #include "handeye/files.hpp"
+#include "handeye_dds.hpp"
 
 int main(int argc, char** argv) {
   if (argc != 4) {
@@ -29,16 +30,11 @@ int main(int argc, char** argv) {
   const dds_entity_t d = dds_create_domain(domain, xml.c_str());
   const dds_entity_t p = dds_create_participant(domain, nullptr, nullptr);
   if (d < 0 || p < 0) return 1;
-  dds_qos_t* pq = dds_create_qos();
-  const char* parts[] = {"handeye"};
-  dds_qset_partition(pq, 1, parts);
-  const dds_entity_t pub = dds_create_publisher(p, pq, nullptr),
-                     sub = dds_create_subscriber(p, pq, nullptr);
-  dds_delete_qos(pq);
-  const dds_entity_t ct =
-      dds_create_topic(p, &handeye_Command_desc, "handeye/command", nullptr, nullptr);
-  const dds_entity_t rt =
-      dds_create_topic(p, &handeye_Reply_desc, "handeye/reply", nullptr, nullptr);
+  namespace m = handeye::ddsmodel;
+  const dds_entity_t pub = m::publisher(p), sub = m::subscriber(p);
+  const dds_entity_t ct = m::create_topic(p, m::Topic::command);
+  const dds_entity_t rt = m::create_topic(p, m::Topic::reply);
+  // Not the topics' keep-last 256: a burst must neither drop nor be dropped.
   dds_qos_t* q = dds_create_qos();
   dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(10));
   dds_qset_history(q, DDS_HISTORY_KEEP_ALL, 0);
@@ -74,7 +70,7 @@ int main(int argc, char** argv) {
   };
   for (long i = 0; i < n; ++i) {
     handeye_Command c{};
-    std::strncpy(c.client, client.c_str(), sizeof c.client - 1);
+    m::copy(c.client, client);
     c.request_id = static_cast<std::uint64_t>(i);
     c.kind = (i % 2 == 0) ? handeye_CMD_STATUS : handeye_CMD_REACH;
     c.target[0] = 0.3;

@@ -24,6 +24,7 @@
 #include "control_loop.hpp"
 #include "handeye.h"
 #include "handeye/files.hpp"
+#include "handeye_dds.hpp"
 
 extern char** environ;
 
@@ -115,21 +116,11 @@ int dds(const std::vector<std::string>& args) {
   const auto dom = static_cast<dds_domainid_t>(domain);
   const dds_entity_t d = dds_create_domain(dom, xml.c_str());
   const dds_entity_t p = dds_create_participant(dom, nullptr, nullptr);
-  dds_qos_t* pq = dds_create_qos();
-  const char* parts[] = {"handeye"};
-  dds_qset_partition(pq, 1, parts);
-  const dds_entity_t pub = dds_create_publisher(p, pq, nullptr),
-                     sub = dds_create_subscriber(p, pq, nullptr);
-  dds_delete_qos(pq);
-  dds_qos_t* q = dds_create_qos();
-  dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
-  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 256);
-  const dds_entity_t w = dds_create_writer(
-      pub, dds_create_topic(p, &handeye_Command_desc, "handeye/command", nullptr, nullptr), q,
-      nullptr);
-  const dds_entity_t r = dds_create_reader(
-      sub, dds_create_topic(p, &handeye_Reply_desc, "handeye/reply", nullptr, nullptr), q, nullptr);
-  dds_delete_qos(q);
+  namespace m = ddsmodel;
+  const dds_entity_t w =
+      m::writer(m::publisher(p), m::create_topic(p, m::Topic::command), m::Topic::command);
+  const dds_entity_t r =
+      m::reader(m::subscriber(p), m::create_topic(p, m::Topic::reply), m::Topic::reply);
   const dds_entity_t ws = dds_create_waitset(p);
   dds_waitset_attach(ws, dds_create_readcondition(r, DDS_ANY_STATE), 0);
   dds_publication_matched_status_t pm{};
@@ -142,7 +133,7 @@ int dds(const std::vector<std::string>& args) {
   std::vector<double> rtt;
   if (pm.current_count > 0 && sm.current_count > 0) {
     handeye_Command c{};
-    std::strncpy(c.client, "bench", sizeof c.client - 1);
+    m::copy(c.client, "bench");
     c.kind = handeye_CMD_ESTOP_RELEASE;  // cheap, answered at once
     handeye_Reply reply{};
     void* samples[1] = {&reply};

@@ -14,6 +14,7 @@
 
 #include "handeye.h"
 #include "handeye/files.hpp"
+#include "handeye_dds.hpp"
 
 namespace {
 
@@ -35,12 +36,6 @@ const char* const kUsageText =
 int usage(const std::string& why) {
   std::fprintf(stderr, "handeye: %s\n%s", why.c_str(), kUsageText);
   return kUsage;
-}
-
-void copy(char* dst, std::size_t cap, const std::string& s) {
-  const std::size_t n = std::min(cap - 1, s.size());
-  std::memcpy(dst, s.data(), n);
-  dst[n] = '\0';
 }
 
 std::string json_string(const std::string& s) {
@@ -198,14 +193,14 @@ int main(int argc, char** argv) {
       return usage("estop [--release]");
   } else if ((verb == "save" || verb == "load") && rest.size() <= 2) {
     cmd.kind = verb == "save" ? handeye_CMD_SAVE : handeye_CMD_LOAD;
-    if (rest.size() == 2) copy(cmd.value, sizeof cmd.value, rest[1]);
+    if (rest.size() == 2) handeye::ddsmodel::copy(cmd.value, rest[1]);
   } else if (verb == "reload" && rest.size() == 2) {
     cmd.kind = handeye_CMD_RELOAD;
-    copy(cmd.name, sizeof cmd.name, rest[1]);
+    handeye::ddsmodel::copy(cmd.name, rest[1]);
   } else if (verb == "learner" && rest.size() == 4 && rest[1] == "set") {
     cmd.kind = handeye_CMD_SET_LEARNER;
-    copy(cmd.name, sizeof cmd.name, rest[2]);
-    copy(cmd.value, sizeof cmd.value, rest[3]);
+    handeye::ddsmodel::copy(cmd.name, rest[2]);
+    handeye::ddsmodel::copy(cmd.value, rest[3]);
   } else if (rest.size() == 1) {
     struct {
       const char* name;
@@ -240,22 +235,13 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "handeye: DDS: %s\n", dds_strretcode(c.participant));
     return kFailed;
   }
-  dds_qos_t* pq = dds_create_qos();
-  const char* parts[] = {"handeye"};
-  dds_qset_partition(pq, 1, parts);
-  const dds_entity_t pub = dds_create_publisher(c.participant, pq, nullptr);
-  const dds_entity_t sub = dds_create_subscriber(c.participant, pq, nullptr);
-  dds_delete_qos(pq);
+  namespace m = handeye::ddsmodel;
+  const dds_entity_t pub = m::publisher(c.participant);
+  const dds_entity_t sub = m::subscriber(c.participant);
 
   if (status) {
-    const dds_entity_t topic = dds_create_topic(c.participant, &handeye_DaemonStatus_desc,
-                                                "handeye/status", nullptr, nullptr);
-    dds_qos_t* q = dds_create_qos();
-    dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
-    dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
-    dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
-    const dds_entity_t reader = dds_create_reader(sub, topic, q, nullptr);
-    dds_delete_qos(q);
+    const dds_entity_t reader =
+        m::reader(sub, m::create_topic(c.participant, m::Topic::status), m::Topic::status);
     handeye_DaemonStatus st{};
     void* samples[1] = {&st};
     dds_sample_info_t info[1];
@@ -282,13 +268,8 @@ int main(int argc, char** argv) {
   }
 
   if (watch) {
-    const dds_entity_t topic = dds_create_topic(c.participant, &handeye_JointStates_desc,
-                                                "handeye/joints", nullptr, nullptr);
-    dds_qos_t* q = dds_create_qos();
-    dds_qset_reliability(q, DDS_RELIABILITY_BEST_EFFORT, 0);
-    dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
-    const dds_entity_t reader = dds_create_reader(sub, topic, q, nullptr);
-    dds_delete_qos(q);
+    const dds_entity_t reader =
+        m::reader(sub, m::create_topic(c.participant, m::Topic::joints), m::Topic::joints);
     handeye_JointStates js{};
     void* samples[1] = {&js};
     dds_sample_info_t info[1];
@@ -327,20 +308,13 @@ int main(int argc, char** argv) {
   }
 
   // A command and its reply.
-  const dds_entity_t ctopic =
-      dds_create_topic(c.participant, &handeye_Command_desc, "handeye/command", nullptr, nullptr);
-  const dds_entity_t rtopic =
-      dds_create_topic(c.participant, &handeye_Reply_desc, "handeye/reply", nullptr, nullptr);
-  dds_qos_t* q = dds_create_qos();
-  dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
-  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 256);
-  c.command_writer = dds_create_writer(pub, ctopic, q, nullptr);
-  c.reply_reader = dds_create_reader(sub, rtopic, q, nullptr);
-  dds_delete_qos(q);
+  c.command_writer =
+      m::writer(pub, m::create_topic(c.participant, m::Topic::command), m::Topic::command);
+  c.reply_reader = m::reader(sub, m::create_topic(c.participant, m::Topic::reply), m::Topic::reply);
   char host[64] = "host";
   gethostname(host, sizeof host - 1);
   const std::string client = std::string("cli-") + std::to_string(getpid()) + "@" + host;
-  copy(cmd.client, sizeof cmd.client, client);
+  handeye::ddsmodel::copy(cmd.client, client);
   cmd.request_id =
       static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count());
   if (!wait_matched(c.command_writer, timeout_s)) {
