@@ -35,10 +35,17 @@ TEST(Params, ErrorsNameFileLineAndKey) {
   Result r = p.finish();
   ASSERT_FALSE(r.ok());
   const std::string& m = r.message();
-  EXPECT_NE(m.find("f.yaml:4: components.arm.params.speed: must be in [0, 1], got 1.5"), std::string::npos) << m;
-  EXPECT_NE(m.find("f.yaml:8: components.arm.params.port: expected a whole number"), std::string::npos) << m;
-  EXPECT_NE(m.find("f.yaml:5: components.arm.params.count: expected true or false"), std::string::npos) << m;
-  EXPECT_NE(m.find("f.yaml:7: components.arm.params.limits: expected a number"), std::string::npos) << m;
+  EXPECT_NE(m.find("f.yaml:4: components.arm.params.speed: must be in [0, 1], got 1.5"),
+            std::string::npos)
+      << m;
+  EXPECT_NE(m.find("f.yaml:8: components.arm.params.port: expected a whole number"),
+            std::string::npos)
+      << m;
+  EXPECT_NE(m.find("f.yaml:5: components.arm.params.count: expected true or false"),
+            std::string::npos)
+      << m;
+  EXPECT_NE(m.find("f.yaml:7: components.arm.params.limits: expected a number"), std::string::npos)
+      << m;
   EXPECT_NE(m.find("f.yaml:6: components.arm.params.enabled: unknown key"), std::string::npos)
       << "a key never read is reported: " << m;
 }
@@ -59,6 +66,26 @@ TEST(Params, FailNamesAbsentKeyAtTheMap) {
   p.fail("joints", "at least one joint is needed");
   Result r = p.finish();
   EXPECT_EQ(r.message(), "f.yaml:3: components.arm.params.joints: at least one joint is needed");
+}
+
+}  // namespace
+}  // namespace handeye
+
+namespace handeye {
+namespace {
+
+TEST(Params, OneNumberOrASequenceOfThem) {
+  Params p("components.c.params");
+  p.add_scalar("one", "50", "f.yaml:2");
+  p.add_sequence("many", {"50", "0", "0", "50"}, "f.yaml:3");
+  p.add_scalar("low", "-1", "f.yaml:4");
+  EXPECT_EQ(p.number_or_numbers("one", {}), (std::vector<double>{50}));
+  EXPECT_EQ(p.number_or_numbers("many", {}), (std::vector<double>{50, 0, 0, 50}));
+  EXPECT_EQ(p.number_or_numbers("absent", {7}), (std::vector<double>{7}));
+  EXPECT_EQ(p.number_or_numbers("low", {1}, 0.0), (std::vector<double>{1}));
+  const Result r = p.finish();
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.message(), "f.yaml:4: components.c.params.low: must be in [0, inf], got -1");
 }
 
 }  // namespace

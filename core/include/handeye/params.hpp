@@ -146,6 +146,18 @@ class Params {
     return out;
   }
 
+  /// One number or a sequence of them, each in [min, max]: a single value
+  /// gives a one-element list (`init_D: 50` or `init_D: [50, 0, 0, 50]`).
+  /// `fallback` when absent.
+  std::vector<double> number_or_numbers(std::string_view key, std::vector<double> fallback,
+                                        double min = -std::numeric_limits<double>::infinity(),
+                                        double max = std::numeric_limits<double>::infinity()) {
+    const Entry* e = find(key);
+    if (e == nullptr) return fallback;
+    if (e->is_sequence) return numbers(key, std::move(fallback), min, max);
+    return {number(key, fallback.empty() ? 0.0 : fallback[0], min, max)};
+  }
+
   /// A sequence of strings; `fallback` when absent.
   std::vector<std::string> strings(std::string_view key, std::vector<std::string> fallback) {
     Entry* e = take(key);

@@ -54,21 +54,7 @@ class Issgpr final : public handeye::Learner {
     base_ = {};
     base_.features =
         static_cast<int>(p.integer("features", 200, 1, handeye::issgpr::kMaxFeatures - 1));
-    for (const auto& e : p.entries()) {
-      if (e.key == "lengthscales") lengthscales_given_ = true;
-    }
-    if (lengthscales_given_) {
-      const bool seq = [&] {
-        for (const auto& e : p.entries()) {
-          if (e.key == "lengthscales") return e.is_sequence;
-        }
-        return false;
-      }();
-      lengthscales_ = seq ? p.numbers("lengthscales", {}, 1e-12)
-                          : std::vector<double>{p.number("lengthscales", 1, 1e-12)};
-    } else {
-      lengthscales_ = {1.0};
-    }
+    lengthscales_ = p.number_or_numbers("lengthscales", {1.0}, 1e-12);
     base_.signal = p.number("signal", 1.0, 1e-12);
     base_.noise = p.number("noise", 0.1, 1e-12);
     base_.seed = static_cast<std::uint64_t>(p.integer("seed", 1, 0));
@@ -164,7 +150,6 @@ class Issgpr final : public handeye::Learner {
  private:
   handeye::issgpr::Parameters base_;
   std::vector<double> lengthscales_;
-  bool lengthscales_given_ = false;
   std::unique_ptr<handeye::issgpr::Model> model_;
 };
 

@@ -73,19 +73,18 @@ struct Setting {
 
 Setting read_setting(handeye::Params& p, const std::string& key, bool allow_range) {
   Setting s;
-  for (const auto& e : p.entries()) {
-    if (e.key != key) continue;
-    s.given = true;
-    if (!e.is_sequence && allow_range && e.items[0] == "range") {
-      (void)p.string(key, "");
-      s.range = true;
-    } else if (e.is_sequence) {
-      s.values = p.numbers(key, {});
-    } else {
-      s.values = {p.number(key, 0)};
+  s.given = p.has(key);
+  if (!s.given) return s;
+  if (allow_range) {
+    for (const auto& e : p.entries()) {
+      if (e.key == key && !e.is_sequence && e.items[0] == "range") {
+        (void)p.string(key, "");
+        s.range = true;
+        return s;
+      }
     }
-    return s;
   }
+  s.values = p.number_or_numbers(key, {});
   return s;
 }
 

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "cross_data.hpp"
 #include "csv.hpp"
 #include "lwpr_model.hpp"
 #include "support/alloc_counter.hpp"
@@ -13,22 +14,11 @@
 namespace handeye::lwpr {
 namespace {
 
-std::vector<std::vector<double>> read_csv(const std::string& name) {
-  auto t = handeye::read_csv(test::source_dir() + "/tests/data/lwpr/" + name);
-  EXPECT_TRUE(t.ok()) << (t.ok() ? "" : t.error());
-  return t.ok() ? t.value().rows : std::vector<std::vector<double>>{};
-}
-
 TEST(LwprAllocation, PredictNeverAndUpdateOnlyWhenTheModelGrows) {
-  const auto train = read_csv("cross_train.csv");
-  const auto order = read_csv("cross_order.csv");
+  const auto train = cross::rows("cross_train.csv");
+  const auto order = cross::rows("cross_order.csv");
   ASSERT_EQ(order.size(), 10000u);
-  Parameters p;
-  p.n_in = 2;
-  p.init_D = {50, 0, 0, 50};
-  p.init_alpha = {250, 250, 250, 250};
-  p.w_gen = 0.2;
-  Model m(p);
+  Model m(cross::a1());
   test::track_this_thread(true);
   long growth_updates = 0, allocations_elsewhere = 0;
   for (const auto& o : order) {

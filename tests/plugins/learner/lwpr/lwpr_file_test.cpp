@@ -3,25 +3,20 @@
 #include "lwpr_file.hpp"
 
 #include <gtest/gtest.h>
-
 #include <sys/stat.h>
 
 #include <cmath>
 #include <cstring>
 #include <random>
 
+#include "cross_data.hpp"
 #include "support/test_paths.hpp"
 
 namespace handeye::lwpr {
 namespace {
 
 Model trained(int samples = 3000) {
-  Parameters p;
-  p.n_in = 2;
-  p.n_out = 2;
-  p.init_D = {50, 0, 0, 50};
-  p.init_alpha = {250, 250, 250, 250};
-  p.w_gen = 0.2;
+  Parameters p = cross::a1(2);
   p.diag_only = false;
   Model m(p);
   std::mt19937 rng(5);

@@ -1,6 +1,5 @@
 // The LWPR algorithm against the reference library's outputs, sample for
 // sample (tests/data/lwpr).
-#include "csv.hpp"
 #include "lwpr_model.hpp"
 
 #include <gtest/gtest.h>
@@ -10,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "cross_data.hpp"
+#include "csv.hpp"
 #include "support/test_paths.hpp"
 
 namespace handeye::lwpr {
@@ -17,21 +18,8 @@ namespace {
 
 using Table = std::vector<std::vector<double>>;
 
-std::vector<std::vector<double>> read_csv(const std::string& name) {
-  auto t = handeye::read_csv(test::source_dir() + "/tests/data/lwpr/" + name);
-  EXPECT_TRUE(t.ok()) << (t.ok() ? "" : t.error());
-  return t.ok() ? t.value().rows : std::vector<std::vector<double>>{};
-}
-
-Parameters a1() {
-  Parameters p;
-  p.n_in = 2;
-  p.n_out = 1;
-  p.init_D = {50, 0, 0, 50};
-  p.init_alpha = {250, 250, 250, 250};
-  p.w_gen = 0.2;
-  return p;
-}
+using cross::a1;
+using cross::rows;
 
 // A2: the full metric with meta-learning of its learning rates.
 Parameters a2() {
@@ -47,25 +35,23 @@ Parameters a2() {
 // fields after every epoch, then the grid predictions, confidence bounds
 // and nMSE against the reference's.
 void replay_matches_reference(const Parameters& p, const std::string& set, double nmse) {
-  const Table train = read_csv("cross_train.csv");
-  const Table order = read_csv("cross_order.csv");
-  const Table trace = read_csv("cross_" + set + "_epoch_trace.csv");
-  const Table grid = read_csv("cross_" + set + "_grid_pred.csv");
+  const Table train = rows("cross_train.csv");
+  const Table order = rows("cross_order.csv");
+  const Table trace = rows("cross_" + set + "_epoch_trace.csv");
+  const Table grid = rows("cross_" + set + "_grid_pred.csv");
   ASSERT_EQ(train.size(), 500u);
   ASSERT_EQ(order.size(), 10000u);
   ASSERT_EQ(trace.size(), 20u);
   ASSERT_EQ(Model::validate(p), "");
   Model m(p);
-  for (std::size_t k = 0; k < order.size(); ++k) {
-    const auto& t = train[static_cast<std::size_t>(order[k][2])];
-    const double x[2] = {t[1], t[2]}, y[1] = {t[3]};
-    m.update(x, y, nullptr);
+  cross::replay(m, train, order, [&](std::size_t k) {
     if ((k + 1) % 500 == 0) {
       const std::size_t epoch = k / 500;
       ASSERT_EQ(m.receptive_fields(0), static_cast<std::size_t>(trace[epoch][2]))
           << set << ": receptive fields after epoch " << epoch + 1;
     }
-  }
+  });
+  if (::testing::Test::HasFatalFailure()) return;
   EXPECT_EQ(m.samples(), 10000u);
   for (const ReceptiveField& rf : m.sub_models()[0].rfs) EXPECT_EQ(rf.n_reg, 2);
   double worst_y = 0, worst_conf = 0;
@@ -76,7 +62,8 @@ void replay_matches_reference(const Parameters& p, const std::string& set, doubl
     worst_y = std::max(worst_y, std::fabs(y - g[4]) / std::max(std::fabs(g[4]), 1e-300));
     worst_conf = std::max(worst_conf, std::fabs(conf - g[6]) / std::fabs(g[6]));
   }
-  std::printf("%s: worst relative error: prediction %.3g, confidence %.3g\n", set.c_str(), worst_y, worst_conf);
+  std::printf("%s: worst relative error: prediction %.3g, confidence %.3g\n", set.c_str(), worst_y,
+              worst_conf);
   EXPECT_LT(worst_y, 1e-9) << set << ": grid predictions, relative";
   EXPECT_LT(worst_conf, 1e-9) << set << ": grid confidence bounds, relative";
   // The grid nMSE the reference reports (README).
@@ -94,9 +81,13 @@ void replay_matches_reference(const Parameters& p, const std::string& set, doubl
   EXPECT_NEAR(se / var, nmse, 0.0001) << set;
 }
 
-TEST(Lwpr, ReplayOfCrossA1MatchesTheReference) { replay_matches_reference(a1(), "A1", 0.0311); }
+TEST(Lwpr, ReplayOfCrossA1MatchesTheReference) {
+  replay_matches_reference(a1(), "A1", 0.0311);
+}
 
-TEST(Lwpr, ReplayOfCrossA2MatchesTheReference) { replay_matches_reference(a2(), "A2", 0.0293); }
+TEST(Lwpr, ReplayOfCrossA2MatchesTheReference) {
+  replay_matches_reference(a2(), "A2", 0.0293);
+}
 
 TEST(Lwpr, PredictWithoutReceptiveFieldsIsZeroWithAHugeBound) {
   Model m(a1());
@@ -126,12 +117,7 @@ namespace handeye::lwpr {
 namespace {
 
 TEST(Lwpr, JacobianMatchesFiniteDifferences) {
-  Parameters p;
-  p.n_in = 2;
-  p.n_out = 2;
-  p.init_D = {50, 0, 0, 50};
-  p.init_alpha = {250, 250, 250, 250};
-  p.w_gen = 0.2;
+  Parameters p = a1(2);
   p.norm_in = {2.0, 0.5};
   p.norm_out = {1.0, 3.0};
   Model m(p);

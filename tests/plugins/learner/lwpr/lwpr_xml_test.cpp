@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "cross_data.hpp"
 #include "csv.hpp"
 #include "handeye/files.hpp"
 #include "lwpr_model.hpp"
@@ -66,20 +67,11 @@ namespace {
 // own file but for the model-level input statistics (which learning never
 // uses and this LWPR does not keep: written as 0).
 TEST(LwprXml, ExportOfTheA1ReplayIsTheReferenceFile) {
-  auto train = read_csv(kData + "cross_train.csv");
-  auto order = read_csv(kData + "cross_order.csv");
-  ASSERT_TRUE(train.ok() && order.ok());
-  Parameters p;
-  p.n_in = 2;
-  p.init_D = {50, 0, 0, 50};
-  p.init_alpha = {250, 250, 250, 250};
-  p.w_gen = 0.2;
-  Model m(p);
-  for (const auto& o : order.value().rows) {
-    const auto& t = train.value().rows[static_cast<std::size_t>(o[2])];
-    const double x[2] = {t[1], t[2]}, y[1] = {t[3]};
-    m.update(x, y, nullptr);
-  }
+  const auto train = cross::rows("cross_train.csv");
+  const auto order = cross::rows("cross_order.csv");
+  ASSERT_EQ(order.size(), 10000u);
+  Model m(cross::a1());
+  cross::replay(m, train, order);
   const std::string ours = to_reference_xml(m, "cross2d");
   std::string theirs;
   ASSERT_TRUE(read_file(kData + "cross_A1_model.xml", theirs).ok());
