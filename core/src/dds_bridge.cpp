@@ -111,7 +111,12 @@ Result DdsBridge::start() {
     return fail("create readers and writers",
                 e->command_reader < 0 ? e->command_reader : e->status_writer);
   }
-  e->waitset = dds_create_waitset(e->participant);  // the bridge thread's timer; stop() triggers it
+  // The bridge thread's timer; stop() triggers it. A waitset with nothing
+  // attached returns at once, so it watches its own trigger.
+  e->waitset = dds_create_waitset(e->participant);
+  if (e->waitset < 0) return fail("create waitset", e->waitset);
+  if (const dds_return_t rc = dds_waitset_attach(e->waitset, e->waitset, 0); rc < 0)
+    return fail("attach waitset", rc);
 
   started_ns_ = static_cast<std::int64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
                                               std::chrono::system_clock::now().time_since_epoch())
@@ -161,6 +166,32 @@ bool DdsBridge::reply_reader_of(const dds_guid_t& participant) noexcept {
   return false;
 }
 
+dds_guid_t DdsBridge::sender_of(dds_instance_handle_t publication) noexcept {
+  for (const SenderEntry& e : senders_) {
+    if (e.publication == publication && publication != 0) return e.participant;
+  }
+  dds_guid_t guid{};
+  if (dds_builtintopic_endpoint_t* ep =
+          dds_get_matched_publication_data(e_->command_reader, publication)) {
+    guid = ep->participant_key;
+    dds_builtintopic_free_endpoint(ep);
+    senders_[senders_next_] = {publication, guid};
+    senders_next_ = (senders_next_ + 1) % kCache;
+  }
+  return guid;
+}
+
+bool DdsBridge::known_reply_reader(const dds_guid_t& participant) noexcept {
+  for (std::size_t i = 0; i < matched_count_; ++i) {
+    if (std::memcmp(&matched_[i], &participant, sizeof participant) == 0) return true;
+  }
+  if (!reply_reader_of(participant)) return false;
+  matched_[matched_next_] = participant;
+  matched_next_ = (matched_next_ + 1) % kCache;
+  matched_count_ = std::min(matched_count_ + 1, kCache);
+  return true;
+}
+
 void DdsBridge::send_pending() {
   const std::lock_guard<std::mutex> lock(pending_mutex_);
   const auto now = std::chrono::steady_clock::now();
@@ -181,13 +212,13 @@ void DdsBridge::send_pending() {
 }
 
 void DdsBridge::reply_to(const handeye_Command& c, const dds_guid_t& sender, handeye_ReplyKind kind,
-                         const std::string& reason) {
+                         const std::string& reason, bool in_listener) {
   handeye_Reply reply{};
   ddsmodel::copy(reply.client, c.client);
   reply.request_id = c.request_id;
   reply.kind = kind;
   ddsmodel::copy(reply.reason, reason);
-  if (reply_reader_of(sender)) {
+  if (in_listener ? known_reply_reader(sender) : reply_reader_of(sender)) {
     if (dds_write(e_->reply_writer, &reply) >= 0) replies_.fetch_add(1, std::memory_order_relaxed);
     return;
   }
@@ -242,19 +273,14 @@ void DdsBridge::on_commands() noexcept {
   // the bridge's thread until it is, so that every command gets its reply.
   auto answer = [&](const handeye_Command& c, handeye_ReplyKind kind, const std::string& reason) {
     try {
-      reply_to(c, sender, kind, reason);
+      reply_to(c, sender, kind, reason, true);
     } catch (...) {
       log::error("dds: out of memory for a reply to ", c.client);
     }
   };
   while (dds_take(e_->command_reader, samples, info, 1, 1) > 0) {
     if (!info[0].valid_data) continue;
-    std::memset(&sender, 0, sizeof sender);
-    if (dds_builtintopic_endpoint_t* ep =
-            dds_get_matched_publication_data(e_->command_reader, info[0].publication_handle)) {
-      sender = ep->participant_key;
-      dds_builtintopic_free_endpoint(ep);
-    }
+    sender = sender_of(info[0].publication_handle);
     commands_.fetch_add(1, std::memory_order_relaxed);
     const char* what = kind_name(cmd.kind);
     if (what == nullptr) {
@@ -326,7 +352,8 @@ void DdsBridge::run() {
                                               next_joints - clock::now())
                                               .count())
             : DDS_MSECS(100);
-    (void)dds_waitset_wait(e_->waitset, nullptr, 0, wait);
+    dds_attach_t fired[1];
+    (void)dds_waitset_wait(e_->waitset, fired, 1, wait);
     if (joint_period.count() > 0 && clock::now() >= next_joints) {
       next_joints += joint_period;
       if (clock::now() > next_joints)

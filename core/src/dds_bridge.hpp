@@ -71,11 +71,29 @@ class DdsBridge {
   void run();
   void on_commands() noexcept;
   bool reply_reader_of(const dds_guid_t& participant) noexcept;
+  // Listener-only caches, so that a command from a known client costs no
+  // built-in topic lookups (each allocates and copies QoS): which
+  // participant wrote through a publication handle, and which participants'
+  // reply readers our writer has matched (a participant's GUID is never
+  // reused, so a match once seen stays true for as long as it matters).
+  dds_guid_t sender_of(dds_instance_handle_t publication) noexcept;
+  bool known_reply_reader(const dds_guid_t& participant) noexcept;
+  static constexpr std::size_t kCache = 64;
+  struct SenderEntry {
+    dds_instance_handle_t publication = 0;
+    dds_guid_t participant{};
+  };
+  SenderEntry senders_[kCache]{};
+  std::size_t senders_next_ = 0;
+  dds_guid_t matched_[kCache]{};
+  std::size_t matched_count_ = 0, matched_next_ = 0;
   void send_pending();
   /// Publishes the latched status in this state.
   dds_return_t write_status(const char* state);
+  /// `in_listener`: called from the command listener, which may use the
+  /// listener-only caches.
   void reply_to(const handeye_Command& c, const dds_guid_t& sender, handeye_ReplyKind kind,
-                const std::string& reason);
+                const std::string& reason, bool in_listener = false);
   struct Entities;
   Daemon& daemon_;
   DdsOptions options_;

@@ -11,6 +11,8 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <condition_variable>
+#include <mutex>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -119,10 +121,45 @@ int dds(const std::vector<std::string>& args) {
   namespace m = ddsmodel;
   const dds_entity_t w =
       m::writer(m::publisher(p), m::create_topic(p, m::Topic::command), m::Topic::command);
-  const dds_entity_t r =
-      m::reader(m::subscriber(p), m::create_topic(p, m::Topic::reply), m::Topic::reply);
-  const dds_entity_t ws = dds_create_waitset(p);
-  dds_waitset_attach(ws, dds_create_readcondition(r, DDS_ANY_STATE), 0);
+  // Like ddsperf's ping: the reply listener (on Cyclone's receive thread)
+  // times the reply and writes the next command at once.
+  struct PingState {
+    dds_entity_t writer = 0;
+    handeye_Command c{};
+    int sent = 0, total = 0, warmup = 100;
+    std::chrono::steady_clock::time_point t0;
+    std::vector<double> rtt;
+    std::mutex mutex;
+    std::condition_variable done;
+    bool finished = false;
+  } pinger;
+  pinger.writer = w;
+  dds_listener_t* listener = dds_create_listener(&pinger);
+  dds_lset_data_available(listener, [](dds_entity_t reader, void* arg) {
+    auto& s = *static_cast<PingState*>(arg);
+    handeye_Reply reply{};
+    void* samples[1] = {&reply};
+    dds_sample_info_t info[1];
+    bool got = false;
+    while (dds_take(reader, samples, info, 1, 1) > 0)
+      got = got || (info[0].valid_data && reply.request_id == s.c.request_id);
+    if (!got) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (s.sent > s.warmup)
+      s.rtt.push_back(std::chrono::duration<double, std::micro>(now - s.t0).count());
+    if (s.sent >= s.total) {
+      const std::lock_guard<std::mutex> lock(s.mutex);
+      s.finished = true;
+      s.done.notify_one();
+      return;
+    }
+    s.c.request_id = static_cast<std::uint64_t>(s.sent++);
+    s.t0 = std::chrono::steady_clock::now();
+    dds_write(s.writer, &s.c);
+  });
+  const dds_entity_t r = m::reader(m::subscriber(p), m::create_topic(p, m::Topic::reply),
+                                   m::Topic::reply, listener);
+  dds_delete_listener(listener);
   dds_publication_matched_status_t pm{};
   dds_subscription_matched_status_t sm{};
   for (int i = 0; i < 5000 && !(pm.current_count > 0 && sm.current_count > 0); ++i) {
@@ -132,29 +169,20 @@ int dds(const std::vector<std::string>& args) {
   }
   std::vector<double> rtt;
   if (pm.current_count > 0 && sm.current_count > 0) {
-    handeye_Command c{};
-    m::copy(c.client, "bench");
-    c.kind = handeye_CMD_ESTOP_RELEASE;  // cheap, answered at once
-    handeye_Reply reply{};
-    void* samples[1] = {&reply};
-    dds_sample_info_t info[1];
-    for (int k = 0; k < count + 100; ++k) {
-      c.request_id = static_cast<std::uint64_t>(k);
-      const auto t0 = std::chrono::steady_clock::now();
-      dds_write(w, &c);
-      bool got = false;
-      while (!got) {
-        if (dds_waitset_wait(ws, nullptr, 0, DDS_SECS(2)) <= 0) break;
-        while (dds_take(r, samples, info, 1, 1) > 0)
-          got = got || (info[0].valid_data && reply.request_id == c.request_id);
-      }
-      if (!got) break;
-      if (k >= 100)
-        rtt.push_back(
-            std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0)
-                .count());
+    m::copy(pinger.c.client, "bench");
+    pinger.c.kind = handeye_CMD_ESTOP_RELEASE;  // cheap, answered at once
+    pinger.total = count + pinger.warmup;
+    {
+      std::unique_lock<std::mutex> lock(pinger.mutex);
+      pinger.c.request_id = static_cast<std::uint64_t>(pinger.sent++);
+      pinger.t0 = std::chrono::steady_clock::now();
+      dds_write(w, &pinger.c);
+      // A lost reply ends the run (what was timed so far is reported).
+      pinger.done.wait_for(lock, std::chrono::seconds(30), [&] { return pinger.finished; });
     }
   }
+  dds_set_listener(r, nullptr);
+  rtt = pinger.rtt;
   dds_delete(d);
   stop(daemon);
   // ddsperf ping-pong on the next domain, in the same run.
