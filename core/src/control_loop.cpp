@@ -1,7 +1,10 @@
 #include "control_loop.hpp"
 
 #include <algorithm>
+#include <cstring>
 #include <thread>
+
+#include "trainer.hpp"
 
 namespace handeye {
 
@@ -35,7 +38,7 @@ class ControlLoop::WriteTask final : public RtTask {
 
 Expected<std::unique_ptr<ControlLoop>> ControlLoop::build(
     const std::vector<ManagedComponent*>& hardware,
-    const std::vector<ManagedComponent*>& behaviours) {
+    const std::vector<ManagedComponent*>& behaviours, const std::vector<std::string>& networks) {
   std::unique_ptr<ControlLoop> loop(new ControlLoop());
   std::vector<JointInfo> joints;
   for (ManagedComponent* mc : hardware) {
@@ -73,8 +76,17 @@ Expected<std::unique_ptr<ControlLoop>> ControlLoop::build(
       return Error{"component '" + mc->name() + "' is not a behaviour component"};
     }
     slot->every = mc->spec().every;
+    slot->reflex = slot->beh->reflex();
     loop->behaviour_slots_.push_back(loop->slots_.size());
     loop->slots_.push_back(std::move(slot));
+  }
+  // Reflexes run after the others, in configuration order among themselves.
+  std::stable_partition(loop->behaviour_slots_.begin(), loop->behaviour_slots_.end(),
+                        [&](std::size_t s) { return !loop->slots_[s]->reflex; });
+  for (const std::string& n : networks) {
+    auto port = std::make_unique<NetworkPort>();
+    port->name = n;
+    loop->networks_.push_back(std::move(port));
   }
   // Dependencies: each slot lists its direct dependents.
   for (std::size_t i = 0; i < loop->slots_.size(); ++i) {
@@ -150,11 +162,19 @@ Result ControlLoop::rebind(std::size_t slot) {
     Behaviour* b = c != nullptr ? c->as_behaviour() : nullptr;
     if (b == nullptr) return Result::failure("'" + s.mc->name() + "' is no longer a behaviour");
     s.beh = b;
+    s.status = {};  // its phase text lived in the old plugin
   }
   return Result::success();
 }
 
 void ControlLoop::enable(std::size_t slot) noexcept {
+  if (Behaviour* b = slots_[slot]->beh) {
+    std::uint32_t bits = 0;
+    for (int k = 0; k < kGoalKinds; ++k) {
+      if (b->accepts(static_cast<GoalKind>(k))) bits |= 1u << k;
+    }
+    slots_[slot]->accepts.store(bits, std::memory_order_relaxed);
+  }
   slots_[slot]->fault.store(0, std::memory_order_relaxed);
   slots_[slot]->enabled.store(true, std::memory_order_release);
 }
@@ -252,7 +272,17 @@ void ControlLoop::read(const CycleContext& ctx) noexcept {
       }
       s.seeded = true;
     }
+    if (TouchSensor* t = s.hw->touch_sensor()) touch_ = t->touch();
   }
+  // What behaviours see this cycle: the newest percepts and snapshots.
+  if (Latest<PerceptSet>* p = percepts_source_.load(std::memory_order_acquire)) {
+    (void)p->try_read(percepts_);
+  }
+  for (auto& n : networks_) {
+    Trainer* t = n->trainer.load(std::memory_order_acquire);
+    n->current = t != nullptr ? t->channel().acquire() : nullptr;
+  }
+  serve_goals(ctx);
 }
 
 void ControlLoop::update(std::size_t si, const CycleContext& ctx) noexcept {
@@ -261,14 +291,32 @@ void ControlLoop::update(std::size_t si, const CycleContext& ctx) noexcept {
     s.seeded = false;
     return;
   }
+  if (!s.reflex && reflex_engaged_) {
+    // Suspended by a reflex: reseeded from where the joints are when it
+    // lets go.
+    s.seeded = false;
+    return;
+  }
+  current_slot_ = si;
   if (!s.seeded) {
     s.beh->reseed(state_);
     s.seeded = true;
   }
   const ReturnType rc = s.beh->update(ctx, state_, target_);
+  s.status = s.beh->status();
   if (rc != ReturnType::ok) {
     rt_disable(si,
                rc == ReturnType::error ? FaultReason::failed : FaultReason::requested_deactivate);
+    s.status = {};
+  }
+  if (s.reflex) {
+    // Reflexes run last; this decides whether the others run next cycle.
+    bool engaged = false;
+    for (std::size_t b : behaviour_slots_) {
+      const Slot& r = *slots_[b];
+      if (r.reflex && r.enabled.load(std::memory_order_relaxed) && r.status.busy) engaged = true;
+    }
+    reflex_engaged_ = engaged;
   }
 }
 
@@ -318,6 +366,176 @@ void ControlLoop::write(const CycleContext& ctx) noexcept {
   }
   snap.estopped = estop;
   joints_.write(snap);
+  if (ctx.cycle % 10 == 0) report(ctx);
+}
+
+// ---- The behaviours' host ---------------------------------------------------
+
+void ControlLoop::set_network(const std::string& name, Trainer* trainer) noexcept {
+  for (auto& n : networks_) {
+    if (n->name == name) n->trainer.store(trainer, std::memory_order_release);
+  }
+}
+
+int ControlLoop::find_network(std::string_view name) const {
+  for (std::size_t i = 0; i < networks_.size(); ++i) {
+    if (networks_[i]->name == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+const LearnedMap* ControlLoop::map(int network) const noexcept {
+  if (network < 0 || static_cast<std::size_t>(network) >= networks_.size()) return nullptr;
+  return networks_[static_cast<std::size_t>(network)]->current;
+}
+
+bool ControlLoop::submit(int network, std::span<const double> x,
+                         std::span<const double> y) noexcept {
+  if (network < 0 || static_cast<std::size_t>(network) >= networks_.size()) return false;
+  Trainer* t = networks_[static_cast<std::size_t>(network)]->trainer.load(std::memory_order_acquire);
+  if (t == nullptr || x.size() != static_cast<std::size_t>(t->inputs()) ||
+      y.size() != static_cast<std::size_t>(t->outputs())) {
+    return false;
+  }
+  return t->submit(x.data(), y.data());
+}
+
+bool ControlLoop::emit(Event& event) noexcept {
+  const std::string& name = slots_[current_slot_]->mc->name();
+  const std::size_t n = std::min(name.size(), sizeof event.source - 1);
+  std::memcpy(event.source, name.data(), n);
+  event.source[n] = '\0';
+  if (event.stamp_ns == 0) event.stamp_ns = last_now_ns_;
+  if (!events_.try_push(event)) {
+    events_lost_.fetch_add(1, std::memory_order_relaxed);
+    return false;
+  }
+  return true;
+}
+
+void ControlLoop::gripper(bool close) noexcept {
+  for (std::size_t si : hardware_slots_) {
+    Slot& s = *slots_[si];
+    if (!s.enabled.load(std::memory_order_acquire)) continue;
+    if (Gripper* g = s.hw->gripper()) g->command_gripper(close);
+  }
+}
+
+bool ControlLoop::push_goal(const Goal& goal) noexcept {
+  const std::lock_guard<std::mutex> lock(goal_push_mutex_);
+  return goals_.try_push(goal);
+}
+
+bool ControlLoop::handles(GoalKind kind) const noexcept {
+  if (kind == GoalKind::stop) return true;
+  for (std::size_t si : behaviour_slots_) {
+    const Slot& s = *slots_[si];
+    if (s.enabled.load(std::memory_order_acquire) &&
+        (s.accepts.load(std::memory_order_relaxed) & (1u << static_cast<int>(kind))) != 0) {
+      return true;
+    }
+  }
+  return false;
+}
+
+void ControlLoop::answer(const Goal& goal, EventKind kind, std::string_view text,
+                         std::string_view more, std::string_view more2,
+                         std::string_view more3) noexcept {
+  Event e;
+  e.kind = kind;
+  e.ticket = goal.ticket;
+  e.set_text(goal_name(goal.kind));
+  e.add_text(": ");
+  e.add_text(text);
+  e.add_text(more);
+  e.add_text(more2);
+  e.add_text(more3);
+  (void)emit(e);
+}
+
+void ControlLoop::cancel_all(const char* why) noexcept {
+  for (std::size_t si : behaviour_slots_) {
+    Slot& s = *slots_[si];
+    if (!s.enabled.load(std::memory_order_acquire) || !s.status.busy) continue;
+    current_slot_ = si;
+    s.beh->cancel(why);
+    s.status = s.beh->status();
+  }
+  reflex_engaged_ = false;
+}
+
+void ControlLoop::serve_goals(const CycleContext& ctx) noexcept {
+  last_now_ns_ = ctx.now_ns;
+  const bool estop = estop_.load(std::memory_order_acquire);
+  if (estop && !estop_seen_) cancel_all("e-stop");
+  estop_seen_ = estop;
+  Goal g;
+  while (goals_.try_pop(g)) {
+    current_slot_ = behaviour_slots_.empty() ? 0 : behaviour_slots_.front();
+    if (estop) {
+      answer(g, EventKind::goal_rejected, "the e-stop is on (estop release ends it)");
+      continue;
+    }
+    if (g.kind == GoalKind::stop) {
+      cancel_all("stopped");
+      answer(g, EventKind::goal_done, "every behaviour is idle");
+      continue;
+    }
+    const std::uint32_t bit = 1u << static_cast<int>(g.kind);
+    std::size_t taker = slots_.size(), owner = slots_.size();
+    for (std::size_t si : behaviour_slots_) {
+      const Slot& s = *slots_[si];
+      if (!s.enabled.load(std::memory_order_acquire)) continue;
+      if (taker == slots_.size() && (s.accepts.load(std::memory_order_relaxed) & bit) != 0) {
+        taker = si;
+      }
+    }
+    for (std::size_t si : behaviour_slots_) {
+      const Slot& s = *slots_[si];
+      if (s.enabled.load(std::memory_order_acquire) && s.status.busy && si != taker) owner = si;
+    }
+    if (taker == slots_.size()) {
+      answer(g, EventKind::goal_rejected, "no active behaviour takes it");
+    } else if (owner != slots_.size()) {
+      const Slot& o = *slots_[owner];
+      answer(g, EventKind::goal_rejected, o.mc->name(),
+             o.reflex ? " is engaged (" : " owns the arm (",
+             o.status.phase != nullptr ? o.status.phase : "", ")");
+    } else {
+      current_slot_ = taker;
+      Slot& t = *slots_[taker];
+      if (const char* why = t.beh->on_goal(g)) {
+        answer(g, EventKind::goal_rejected, why);
+      } else {
+        t.status = t.beh->status();
+        answer(g, EventKind::goal_accepted, "accepted by ", t.mc->name());
+      }
+    }
+  }
+}
+
+void ControlLoop::report(const CycleContext& ctx) noexcept {
+  BehaviourReport& r = report_scratch_;
+  r.cycle = ctx.cycle;
+  r.count = 0;
+  for (std::size_t si : behaviour_slots_) {
+    if (r.count >= BehaviourReport::kMax) break;
+    const Slot& s = *slots_[si];
+    BehaviourReport::Entry& e = r.entries[r.count++];
+    const std::string& name = s.mc->name();
+    const std::size_t n = std::min(name.size(), sizeof e.name - 1);
+    std::memcpy(e.name, name.data(), n);
+    e.name[n] = '\0';
+    e.enabled = s.enabled.load(std::memory_order_relaxed);
+    e.busy = e.enabled && s.status.busy;
+    e.reflex = s.reflex;
+    e.suspended = e.enabled && !s.reflex && reflex_engaged_;
+    e.progress = s.status.progress;
+    const char* phase = e.enabled ? (s.status.phase != nullptr ? s.status.phase : "") : "inactive";
+    std::strncpy(e.phase, phase, sizeof e.phase - 1);
+    e.phase[sizeof e.phase - 1] = '\0';
+  }
+  report_.write(r);
 }
 
 }  // namespace handeye

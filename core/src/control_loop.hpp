@@ -23,9 +23,14 @@
 
 #include "executive.hpp"
 #include "expected.hpp"
+#include "handeye/behaviour.hpp"
 #include "handeye/channel.hpp"
 #include "handeye/component.hpp"
+#include "handeye/devices.hpp"
+#include "handeye/percepts.hpp"
 #include "lifecycle.hpp"
+
+#include <mutex>
 
 namespace handeye {
 
@@ -48,15 +53,35 @@ struct JointSnapshot {
   bool estopped = false;
 };
 
-class ControlLoop {
+class Trainer;
+
+/// The behaviours as the RT thread saw them, for readers off it (the
+/// behaviour status topic, the bridge's checks).
+struct BehaviourReport {
+  static constexpr std::size_t kMax = 16;
+  struct Entry {
+    char name[33] = {};
+    char phase[24] = {};
+    bool enabled = false, busy = false, reflex = false, suspended = false;
+    double progress = 0;
+  };
+  std::uint64_t cycle = 0;
+  std::uint32_t count = 0;
+  Entry entries[kMax];
+};
+
+class ControlLoop final : public BehaviourHost {
  public:
   /// Builds the joint layout from the configured hardware components and
   /// the slots for hardware and behaviours, in configuration order.
   /// Dependencies: a component's depends_on names; a behaviour with none
   /// given depends on every hardware component.
+  /// `networks`: the learner components' names, which behaviours find
+  /// with find_network() (their trainers come and go with set_network()).
   static Expected<std::unique_ptr<ControlLoop>> build(
       const std::vector<ManagedComponent*>& hardware,
-      const std::vector<ManagedComponent*>& behaviours);
+      const std::vector<ManagedComponent*>& behaviours,
+      const std::vector<std::string>& networks = {});
 
   /// Joint table of the hardware given to build(); behaviours bind to it.
   const JointLayout& layout() const noexcept { return *layout_; }
@@ -92,6 +117,39 @@ class ControlLoop {
   /// The newest joint states, written every cycle; one reader.
   Latest<JointSnapshot>& joint_states() noexcept { return joints_; }
 
+  // The behaviours' host (behaviour.hpp). Manager thread: the sources.
+  /// The trainer of network `name` while it runs, or null before it goes.
+  /// Call quiesce() after setting null and before destroying the trainer.
+  void set_network(const std::string& name, Trainer* trainer) noexcept;
+  /// The percepts the RT thread reads (one reader: this loop), or null.
+  /// Call quiesce() after setting null and before the source goes.
+  void set_percepts(Latest<PerceptSet>* source) noexcept {
+    percepts_source_.store(source, std::memory_order_release);
+  }
+  void set_stereo_model(const StereoModel* model) noexcept { stereo_model_ = model; }
+
+  /// One producer thread at a time (callers are serialised by a mutex):
+  /// queues a goal for the RT thread, which hands it to the behaviour that
+  /// takes it and answers with an event. False when the queue is full.
+  bool push_goal(const Goal& goal) noexcept;
+  /// One consumer thread: the next event from the RT thread.
+  bool pop_event(Event& event) noexcept { return events_.try_pop(event); }
+  std::uint64_t events_lost() const noexcept { return events_lost_.load(); }
+  /// Any thread: whether an active behaviour takes goals of this kind
+  /// (stop: always).
+  bool handles(GoalKind kind) const noexcept;
+  /// The behaviours' state, written every 10 cycles; one reader.
+  Latest<BehaviourReport>& behaviour_report() noexcept { return report_; }
+
+  int find_network(std::string_view name) const override;
+  const StereoModel* stereo_model() const override { return stereo_model_; }
+  const PerceptSet& percepts() const noexcept override { return percepts_; }
+  const TouchState& touch() const noexcept override { return touch_; }
+  const LearnedMap* map(int network) const noexcept override;
+  bool submit(int network, std::span<const double> x, std::span<const double> y) noexcept override;
+  bool emit(Event& event) noexcept override;
+  void gripper(bool close) noexcept override;
+
   /// Counts of targets the safety limiter changed (position, velocity).
   std::uint64_t position_clamps() const noexcept { return position_clamps_.load(); }
   std::uint64_t velocity_clamps() const noexcept { return velocity_clamps_.load(); }
@@ -108,6 +166,14 @@ class ControlLoop {
     std::atomic<int> fault{0};  // FaultReason, set by RT, cleared by take_faults
     std::atomic<std::size_t> cause{0};
     bool seeded = false;  // RT-private: enabled and re-seeded
+    bool reflex = false;  // runs last; suspends the others while busy
+    std::atomic<std::uint32_t> accepts{0};  // GoalKind bits, set at enable()
+    BehaviourStatus status;                 // RT-private, this cycle's
+  };
+  struct NetworkPort {
+    std::string name;
+    std::atomic<Trainer*> trainer{nullptr};
+    const LearnedMap* current = nullptr;  // RT-private, this cycle's
   };
 
   class ReadTask;
@@ -119,6 +185,12 @@ class ControlLoop {
   void update(std::size_t slot, const CycleContext& ctx) noexcept;
   void write(const CycleContext& ctx) noexcept;
   void rt_disable(std::size_t slot, FaultReason reason) noexcept;
+  void serve_goals(const CycleContext& ctx) noexcept;
+  void cancel_all(const char* why) noexcept;
+  void answer(const Goal& goal, EventKind kind, std::string_view text,
+              std::string_view more = {}, std::string_view more2 = {},
+              std::string_view more3 = {}) noexcept;
+  void report(const CycleContext& ctx) noexcept;
 
   std::unique_ptr<JointLayout> layout_;
   std::vector<std::unique_ptr<Slot>> slots_;
@@ -136,6 +208,22 @@ class ControlLoop {
   JointSnapshot snapshot_;  // RT scratch
   Latest<JointSnapshot> joints_;
   std::atomic<std::uint64_t> position_clamps_{0}, velocity_clamps_{0};
+
+  // Host services.
+  std::vector<std::unique_ptr<NetworkPort>> networks_;
+  std::atomic<Latest<PerceptSet>*> percepts_source_{nullptr};
+  const StereoModel* stereo_model_ = nullptr;
+  PerceptSet percepts_;
+  TouchState touch_;
+  std::size_t current_slot_ = 0;
+  std::int64_t last_now_ns_ = 0;  // RT: whose call is running (event source)
+  bool reflex_engaged_ = false, estop_seen_ = false;
+  std::mutex goal_push_mutex_;
+  SpscQueue<Goal, 64> goals_;
+  SpscQueue<Event, 512> events_;
+  std::atomic<std::uint64_t> events_lost_{0};
+  BehaviourReport report_scratch_;
+  Latest<BehaviourReport> report_;
 };
 
 }  // namespace handeye

@@ -141,11 +141,16 @@ void Daemon::start_network(ManagedComponent& mc) {
   if (n == nullptr || l == nullptr || n->trainer) return;
   n->trainer = std::make_unique<Trainer>(*l);
   n->trainer->start();
+  if (loop_) loop_->set_network(n->name, n->trainer.get());
 }
 
 void Daemon::stop_network(const std::string& name) {
   Network* n = network(name);
   if (n == nullptr || !n->trainer) return;
+  if (loop_) {
+    loop_->set_network(name, nullptr);
+    (void)loop_->quiesce(*executive_, timeout());
+  }
   n->trainer->stop();
   // Snapshots hold the plugin's code: they go before the learner can.
   n->trainer.reset();
@@ -223,6 +228,21 @@ void Daemon::start_eye(ManagedComponent& mc) {
   if (e == nullptr || v == nullptr || e->camera == nullptr || e->runner) return;
   e->runner = std::make_unique<VisionRunner>(*v, *e->camera);
   e->runner->start();
+  // The behaviours see the first eye that runs.
+  if (!eyes_.empty() && &eyes_.front() == e) loop_->set_percepts(&e->runner->rt_percepts());
+}
+
+void Daemon::bind_stereo_model() {
+  const StereoModel* model = nullptr;
+  for (auto& c : components_) {
+    if (c->spec().kind != PluginKind::hardware || c->component() == nullptr) continue;
+    if (c->state() != LifecycleState::inactive && c->state() != LifecycleState::active) continue;
+    if (Hardware* h = c->component()->as_hardware(); h != nullptr && h->stereo_camera() != nullptr) {
+      model = &h->stereo_camera()->stereo_model();
+      break;
+    }
+  }
+  if (loop_) loop_->set_stereo_model(model);
 }
 
 void Daemon::rebind_eyes() {
@@ -239,6 +259,10 @@ void Daemon::rebind_eyes() {
 void Daemon::stop_eye(const std::string& name) {
   Eye* e = eye(name);
   if (e == nullptr || !e->runner) return;
+  if (loop_) {
+    loop_->set_percepts(nullptr);
+    (void)loop_->quiesce(*executive_, timeout());
+  }
   e->runner->stop();
   e->runner.reset();
 }
@@ -297,13 +321,21 @@ Result Daemon::start() {
     if (c->spec().kind == PluginKind::hardware) hardware.push_back(c.get());
     if (c->spec().kind == PluginKind::behaviour) behaviours.push_back(c.get());
   }
-  auto loop = ControlLoop::build(hardware, behaviours);
+  std::vector<std::string> network_list;
+  for (const ComponentSpec& spec : config_.components) {
+    if (spec.kind == PluginKind::learner) network_list.push_back(spec.name);
+  }
+  auto loop = ControlLoop::build(hardware, behaviours, network_list);
   if (!loop) {
     stop();
     return Result::failure(loop.error());
   }
   loop_ = std::move(loop.value());
-  for (ManagedComponent* b : behaviours) b->set_layout(&loop_->layout());
+  for (ManagedComponent* b : behaviours) {
+    b->set_layout(&loop_->layout());
+    b->set_host(loop_.get());
+  }
+  bind_stereo_model();
   configure_kind(PluginKind::vision);
   for (auto& c : components_) {
     if (c->spec().kind != PluginKind::vision || c->state() != LifecycleState::inactive) continue;
@@ -451,7 +483,10 @@ Result Daemon::recover(const std::string& name) {
     Result r = bring_up(*d);
     if (!r) log::error(r.message());
   }
-  if (hardware) rebind_eyes();
+  if (hardware) {
+    bind_stereo_model();
+    rebind_eyes();
+  }
   log::info(name, ": recovered");
   return Result::success();
 }

@@ -96,6 +96,8 @@ class Daemon {
   void start_eye(ManagedComponent& mc);
   void stop_eye(const std::string& name);
   void rebind_eyes();
+  /// Tells the behaviours' host the stereo head's model (the first camera).
+  void bind_stereo_model();
   std::chrono::milliseconds timeout() const;
 
   DaemonConfig config_;

@@ -82,7 +82,8 @@ Result ManagedComponent::configure() {
   if (state() != LifecycleState::unconfigured) return wrong_state("configure");
   Params params = spec_.params;  // a fresh copy: unknown-key tracking starts anew
   const JointLayout* layout = layout_;
-  Result r = run_bounded("on_configure", [params, layout](Component& c) mutable {
+  BehaviourHost* host = host_;
+  Result r = run_bounded("on_configure", [params, layout, host](Component& c) mutable {
     Result rc = c.on_configure(params);
     if (!rc) return rc;
     if (Behaviour* b = c.as_behaviour()) {
@@ -91,6 +92,13 @@ Result ManagedComponent::configure() {
       if (!rb) {
         (void)c.on_cleanup();
         return Result::failure("bind: " + rb.message());
+      }
+      if (host != nullptr) {
+        Result ra = b->attach(*host);
+        if (!ra) {
+          (void)c.on_cleanup();
+          return ra;
+        }
       }
     }
     return rc;

@@ -72,6 +72,9 @@ class ManagedComponent {
 
   /// Behaviours bind to this layout as part of configure.
   void set_layout(const JointLayout* layout) noexcept { layout_ = layout; }
+  /// Behaviours attach to this host after binding (null: they are not
+  /// attached, for tests that run a behaviour without one).
+  void set_host(BehaviourHost* host) noexcept { host_ = host; }
 
   Result configure();
   Result activate();
@@ -94,6 +97,7 @@ class ManagedComponent {
   PluginInfo plugin_;
   std::chrono::milliseconds timeout_;
   const JointLayout* layout_ = nullptr;
+  BehaviourHost* host_ = nullptr;
   std::atomic<LifecycleState> state_{LifecycleState::unconfigured};
   std::string last_error_;
   bool hung_ = false;

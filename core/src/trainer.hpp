@@ -73,6 +73,8 @@ class Trainer {
   std::shared_ptr<const LearnedMap> latest() const;
 
   TrainerCounters counters() const noexcept;
+  int inputs() const noexcept { return n_in_; }
+  int outputs() const noexcept { return n_out_; }
 
   /// With the thread stopped: hands a snapshot the reader was too far
   /// behind to take over to the channel. True when none is left waiting.

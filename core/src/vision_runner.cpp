@@ -44,6 +44,7 @@ void VisionRunner::run() {
     const std::int64_t dt = monotonic_ns() - t0;
     if (dt > max_ns_.load(std::memory_order_relaxed)) max_ns_.store(dt, std::memory_order_relaxed);
     percepts_.write(out_);
+    rt_percepts_.write(out_);
     frames_.fetch_add(1, std::memory_order_relaxed);
   }
 }

@@ -29,8 +29,10 @@ class VisionRunner {
   void start();
   void stop();
 
-  /// The newest percepts, for one reader.
+  /// The newest percepts, for one reader (the DDS bridge, tests).
   Latest<PerceptSet>& percepts() noexcept { return percepts_; }
+  /// The same, for the RT thread (the behaviours' host).
+  Latest<PerceptSet>& rt_percepts() noexcept { return rt_percepts_; }
   std::uint64_t frames() const noexcept { return frames_.load(std::memory_order_relaxed); }
   /// Longest time one frame took in process(), ns.
   std::int64_t max_process_ns() const noexcept { return max_ns_.load(std::memory_order_relaxed); }
@@ -42,7 +44,7 @@ class VisionRunner {
   StereoCamera& camera_;
   StereoFrame frame_;
   PerceptSet out_;
-  Latest<PerceptSet> percepts_;
+  Latest<PerceptSet> percepts_, rt_percepts_;
   std::atomic<bool> running_{false};
   std::atomic<std::uint64_t> frames_{0};
   std::atomic<std::int64_t> max_ns_{0};

@@ -23,6 +23,7 @@
 #include <string_view>
 #include <vector>
 
+#include "handeye/behaviour.hpp"
 #include "handeye/learner.hpp"
 #include "handeye/params.hpp"
 #include "handeye/percepts.hpp"
@@ -149,6 +150,36 @@ class Behaviour : public Component {
   /// (they hold their previous target).
   virtual ReturnType update(const CycleContext& ctx, std::span<const JointState> state,
                             std::span<double> target) noexcept = 0;
+
+  // Goals and the host's services (behaviour.hpp). The defaults suit a
+  // behaviour that takes no goals, like hold.
+
+  /// Lifecycle thread, after bind(): the host's services, valid until
+  /// on_cleanup. Resolve networks here.
+  virtual Result attach(BehaviourHost& host) {
+    (void)host;
+    return Result::success();
+  }
+  /// Lifecycle thread: whether it carries out goals of this kind.
+  virtual bool accepts(GoalKind kind) const noexcept {
+    (void)kind;
+    return false;
+  }
+  /// RT thread: a goal of a kind it accepts. Returns null when it takes the
+  /// goal (and later emits goal_done or goal_failed with its ticket), else
+  /// why not (a string literal); the host answers either way.
+  virtual const char* on_goal(const Goal& goal) noexcept {
+    (void)goal;
+    return "not supported";
+  }
+  /// RT thread: give up the current goal (stop, e-stop, a reflex that
+  /// aborts): emit goal_failed with `why` for it and go idle.
+  virtual void cancel(const char* why) noexcept { (void)why; }
+  /// RT thread: busy, phase and progress now.
+  virtual BehaviourStatus status() const noexcept { return {}; }
+  /// Lifecycle thread: a reflex runs after every other behaviour and
+  /// suspends them while it is busy (engaged).
+  virtual bool reflex() const noexcept { return false; }
 };
 
 /// A perception component (paper A's eye): the host runs it on its own
