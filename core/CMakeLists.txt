@@ -37,6 +37,7 @@ add_library(handeye_core STATIC
   src/log.cpp
   src/plugin_loader.cpp
   src/rt_setup.cpp
+  src/sample_store.cpp
   src/trainer.cpp
   src/vision_runner.cpp)
 target_include_directories(handeye_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -16,7 +16,7 @@ namespace handeye::ddsmodel {
 
 inline constexpr const char* kPartition = "handeye";
 
-enum class Topic { status, joints, command, reply };
+enum class Topic { status, joints, command, reply, events, behaviours, percepts, learners, executive };
 
 inline const char* name(Topic t) noexcept {
   switch (t) {
@@ -24,6 +24,11 @@ inline const char* name(Topic t) noexcept {
     case Topic::joints: return "handeye/joints";
     case Topic::command: return "handeye/command";
     case Topic::reply: return "handeye/reply";
+    case Topic::events: return "handeye/events";
+    case Topic::behaviours: return "handeye/behaviours";
+    case Topic::percepts: return "handeye/percepts";
+    case Topic::learners: return "handeye/learners";
+    case Topic::executive: return "handeye/executive";
   }
   return "";
 }
@@ -34,6 +39,11 @@ inline const dds_topic_descriptor_t* descriptor(Topic t) noexcept {
     case Topic::joints: return &handeye_JointStates_desc;
     case Topic::command: return &handeye_Command_desc;
     case Topic::reply: return &handeye_Reply_desc;
+    case Topic::events: return &handeye_Event_desc;
+    case Topic::behaviours: return &handeye_BehaviourStatus_desc;
+    case Topic::percepts: return &handeye_Percepts_desc;
+    case Topic::learners: return &handeye_LearnerStatus_desc;
+    case Topic::executive: return &handeye_ExecutiveStats_desc;
   }
   return nullptr;
 }
@@ -48,9 +58,18 @@ inline dds_qos_t* qos(Topic t) {
       dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
       break;
     case Topic::joints:  // the newest matters
+    case Topic::behaviours:
+    case Topic::percepts:
+    case Topic::executive:
       dds_qset_reliability(q, DDS_RELIABILITY_BEST_EFFORT, 0);
       dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
       break;
+    case Topic::learners:  // latched per network
+      dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+      dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
+      dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
+      break;
+    case Topic::events:
     case Topic::command:
     case Topic::reply:
       dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));

@@ -276,7 +276,7 @@ void ControlLoop::read(const CycleContext& ctx) noexcept {
   }
   // What behaviours see this cycle: the newest percepts and snapshots.
   if (Latest<PerceptSet>* p = percepts_source_.load(std::memory_order_acquire)) {
-    (void)p->try_read(percepts_);
+    if (p->try_read(percepts_)) percepts_out_.write(percepts_);
   }
   for (auto& n : networks_) {
     Trainer* t = n->trainer.load(std::memory_order_acquire);

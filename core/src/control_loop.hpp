@@ -138,6 +138,8 @@ class ControlLoop final : public BehaviourHost {
   /// Any thread: whether an active behaviour takes goals of this kind
   /// (stop: always).
   bool handles(GoalKind kind) const noexcept;
+  /// The percepts the behaviours saw, passed on when new; one reader.
+  Latest<PerceptSet>& percepts_out() noexcept { return percepts_out_; }
   /// The behaviours' state, written every 10 cycles; one reader.
   Latest<BehaviourReport>& behaviour_report() noexcept { return report_; }
 
@@ -224,6 +226,7 @@ class ControlLoop final : public BehaviourHost {
   std::atomic<std::uint64_t> events_lost_{0};
   BehaviourReport report_scratch_;
   Latest<BehaviourReport> report_;
+  Latest<PerceptSet> percepts_out_;
 };
 
 }  // namespace handeye

@@ -139,7 +139,13 @@ void Daemon::start_network(ManagedComponent& mc) {
   Network* n = network(mc.name());
   Learner* l = mc.component() != nullptr ? mc.component()->as_learner() : nullptr;
   if (n == nullptr || l == nullptr || n->trainer) return;
-  n->trainer = std::make_unique<Trainer>(*l);
+  TrainerOptions options;
+  options.sample_file = config_.state_dir + "/" + n->name + ".samples";
+  options.curve_file = config_.state_dir + "/" + n->name + ".curve.csv";
+  n->trainer = std::make_unique<Trainer>(*l, options);
+  if (const std::string note = n->trainer->storage_note(); !note.empty()) {
+    log::warning(mc.name(), ": ", note);
+  }
   n->trainer->start();
   if (loop_) loop_->set_network(n->name, n->trainer.get());
 }
@@ -155,6 +161,57 @@ void Daemon::stop_network(const std::string& name) {
   // Snapshots hold the plugin's code: they go before the learner can.
   n->trainer.reset();
   if (Result r = save_model(name); !r) log::error(r.message());
+}
+
+Result Daemon::train(const std::string& name, const TrainingJob& job) {
+  Network* n = network(name);
+  if (n == nullptr) return Result::failure("no network named '" + name + "'");
+  if (!n->trainer) return Result::failure(name + ": its learner is not active");
+  if (!n->trainer->train(job)) return Result::failure(name + ": a training run is going on");
+  return Result::success();
+}
+
+Result Daemon::load_model(const std::string& name, const std::string& file) {
+  Network* n = network(name);
+  ManagedComponent* mc = component(name);
+  if (n == nullptr || mc == nullptr) return Result::failure("no network named '" + name + "'");
+  Learner* l = mc->component() != nullptr ? mc->component()->as_learner() : nullptr;
+  if (l == nullptr) return Result::failure(name + ": not loaded");
+  const std::string path = file.empty() ? n->path
+                           : file.front() == '/' ? file
+                                                 : config_.state_dir + "/" + file;
+  const bool was_running = static_cast<bool>(n->trainer);
+  if (was_running) {
+    loop_->set_network(name, nullptr);
+    (void)loop_->quiesce(*executive_, timeout());
+    n->trainer->stop();
+    n->trainer.reset();
+  }
+  // On failure the learner keeps its model (Learner::load's contract).
+  Result r = l->load(path);
+  if (r) {
+    const MapShape loaded = l->shape();
+    if (loaded.inputs != mc->spec().inputs || loaded.outputs != mc->spec().outputs) {
+      r = Result::failure(path + ": the model's inputs and outputs are not the network's");
+      (void)l->reset(MapShape{mc->spec().inputs, mc->spec().outputs}, nullptr);
+    } else {
+      n->may_save = true;
+    }
+  }
+  if (was_running && mc->state() == LifecycleState::active) start_network(*mc);
+  return r;
+}
+
+std::vector<Daemon::TrainingOutcome> Daemon::finished_training() {
+  std::vector<TrainingOutcome> out;
+  for (Network& n : networks_) {
+    TrainingOutcome o;
+    if (n.trainer && n.trainer->training_finished(o.message, o.ok)) {
+      o.network = n.name;
+      out.push_back(std::move(o));
+    }
+  }
+  return out;
 }
 
 std::vector<std::string> Daemon::network_names() const {

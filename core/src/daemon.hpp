@@ -59,6 +59,19 @@ class Daemon {
   Trainer* trainer(const std::string& name) noexcept;
   /// Saves the model of learner `name` to its file in state_dir, atomically.
   Result save_model(const std::string& name);
+  /// Starts an offline training run of network `name` on its stored
+  /// samples (on its trainer thread; finished_training() tells the end).
+  Result train(const std::string& name, const TrainingJob& job);
+  struct TrainingOutcome {
+    std::string network, message;
+    bool ok = false;
+  };
+  /// The runs that have finished since the last call.
+  std::vector<TrainingOutcome> finished_training();
+  /// Replaces network `name`'s model by the one in `file` (in state_dir
+  /// unless absolute; empty: its own model file). On failure it keeps its
+  /// model and the error names the file.
+  Result load_model(const std::string& name, const std::string& file);
   /// The names of the networks (learner components), in configuration order.
   std::vector<std::string> network_names() const;
   /// The vision thread of vision component `name` while it is active, else

@@ -27,6 +27,8 @@ struct DdsBridge::Entities {
   dds_entity_t domain = 0, participant = 0, publisher = 0, subscriber = 0;
   dds_entity_t status_topic = 0, joints_topic = 0, command_topic = 0, reply_topic = 0;
   dds_entity_t status_writer = 0, joints_writer = 0, reply_writer = 0, command_reader = 0;
+  dds_entity_t events_writer = 0, behaviours_writer = 0, percepts_writer = 0,
+               learners_writer = 0, executive_writer = 0;
   dds_entity_t waitset = 0, command_ready = 0;
 };
 
@@ -101,6 +103,16 @@ Result DdsBridge::start() {
   e->status_writer = m::writer(e->publisher, e->status_topic, m::Topic::status);
   e->joints_writer = m::writer(e->publisher, e->joints_topic, m::Topic::joints);
   e->reply_writer = m::writer(e->publisher, e->reply_topic, m::Topic::reply);
+  for (auto [t, w] : {std::pair{m::Topic::events, &e->events_writer},
+                      std::pair{m::Topic::behaviours, &e->behaviours_writer},
+                      std::pair{m::Topic::percepts, &e->percepts_writer},
+                      std::pair{m::Topic::learners, &e->learners_writer},
+                      std::pair{m::Topic::executive, &e->executive_writer}}) {
+    const dds_entity_t topic = m::create_topic(e->participant, t);
+    if (topic < 0) return fail("create topic", topic);
+    *w = m::writer(e->publisher, topic, t);
+    if (*w < 0) return fail("create writer", *w);
+  }
   dds_listener_t* listener = dds_create_listener(this);
   dds_lset_data_available(
       listener, [](dds_entity_t, void* self) { static_cast<DdsBridge*>(self)->on_commands(); });
@@ -235,9 +247,78 @@ bool DdsBridge::push_to_manager(const ManagerCommand& m) noexcept {
 }
 
 void DdsBridge::serve_manager() {
+  if (e_ != nullptr && std::chrono::steady_clock::now() >= next_slow_) {
+    next_slow_ = std::chrono::steady_clock::now() + std::chrono::seconds(1);
+    write_learners();
+    write_executive();
+  }
+  for (const Daemon::TrainingOutcome& o : daemon_.finished_training()) {
+    for (auto it = training_.begin(); it != training_.end();) {
+      auto& names = it->waiting;
+      const auto n = std::find(names.begin(), names.end(), o.network);
+      if (n == names.end()) {
+        ++it;
+        continue;
+      }
+      names.erase(n);
+      (o.ok ? it->done : it->failed) += o.network + ": " + o.message + "; ";
+      if (names.empty()) {
+        reply_to(it->cmd, it->sender, it->failed.empty() ? handeye_REPLY_DONE : handeye_REPLY_FAILED,
+                 "train: " + (it->failed.empty() ? it->done : it->failed));
+        it = training_.erase(it);
+      } else {
+        reply_to(it->cmd, it->sender, handeye_REPLY_ACCEPTED, "train: " + it->done);
+        ++it;
+      }
+    }
+  }
   ManagerCommand m;
   while (e_ != nullptr && to_manager_.try_pop(m)) {
     const handeye_Command& c = m.cmd;
+    if (c.kind == handeye_CMD_TRAIN) {
+      std::vector<std::string> names = daemon_.network_names();
+      if (c.name[0] != '\0') names = {c.name};
+      TrainingJob job;
+      if (c.count > 0) job.iterations = c.count;
+      job.test = c.test;
+      std::string failed;
+      std::vector<std::string> started;
+      for (const std::string& n : names) {
+        if (Result r = daemon_.train(n, job); r) {
+          started.push_back(n);
+        } else {
+          failed += r.message() + "; ";
+        }
+      }
+      if (started.empty()) {
+        reply_to(c, m.sender, handeye_REPLY_FAILED,
+                 names.empty() ? "train: no networks" : "train: " + failed);
+        continue;
+      }
+      reply_to(c, m.sender, handeye_REPLY_ACCEPTED,
+               "train: " + std::to_string(job.iterations) + " iterations started on " +
+                   std::to_string(started.size()) + " network(s)");
+      training_.push_back({c, m.sender, started, "", failed});
+      continue;
+    }
+    if (c.kind == handeye_CMD_LOAD) {
+      std::vector<std::string> names = daemon_.network_names();
+      if (c.name[0] != '\0') names = {c.name};
+      std::string done, failed;
+      for (const std::string& n : names) {
+        const Result r = daemon_.load_model(n, names.size() == 1 ? c.value : "");
+        (r ? done : failed) += (r ? n : r.message()) + "; ";
+      }
+      reply_to(c, m.sender, failed.empty() && !names.empty() ? handeye_REPLY_DONE : handeye_REPLY_FAILED,
+               names.empty() ? "load: no networks" : "load: " + (failed.empty() ? done : failed));
+      continue;
+    }
+    if (c.kind == handeye_CMD_SET_LEARNER) {
+      reply_to(c, m.sender, handeye_REPLY_REJECTED,
+               "learner set: switching a running network's plugin is not built; change its "
+               "`plugin` in the configuration and restart");
+      continue;
+    }
     if (c.kind == handeye_CMD_RELOAD) {
       const Result r = daemon_.reload(c.name);
       reply_to(c, m.sender, r ? handeye_REPLY_DONE : handeye_REPLY_FAILED,
@@ -260,27 +341,59 @@ void DdsBridge::serve_manager() {
   }
 }
 
+void DdsBridge::answer_now(const handeye_Command& c, handeye_ReplyKind kind,
+                           const std::string& reason) noexcept {
+  try {
+    reply_to(c, current_sender_, kind, reason, true);
+  } catch (...) {
+    log::error("dds: out of memory for a reply to ", c.client);
+  }
+}
+
+void DdsBridge::remember_sender(const handeye_Command& c, const dds_guid_t& sender) noexcept {
+  try {
+    const std::lock_guard<std::mutex> lock(in_flight_mutex_);
+    if (in_flight_.size() >= 4096) in_flight_.erase(in_flight_.begin());  // never answered
+    in_flight_.push_back({std::string(c.client), c.request_id, sender});
+  } catch (...) {
+    log::error("dds: out of memory for a goal of ", c.client);
+  }
+}
+
+std::optional<GoalKind> DdsBridge::goal_kind(int kind) noexcept {
+  switch (kind) {
+    case handeye_CMD_REACH: return GoalKind::reach;
+    case handeye_CMD_REACH_OBJECT: return GoalKind::reach_object;
+    case handeye_CMD_BABBLE: return GoalKind::babble;
+    case handeye_CMD_EXPLORE: return GoalKind::explore;
+    case handeye_CMD_CONFIRM: return GoalKind::confirm;
+    case handeye_CMD_REJECT: return GoalKind::reject;
+    case handeye_CMD_GRASP: return GoalKind::grasp;
+    case handeye_CMD_RELEASE: return GoalKind::release;
+    case handeye_CMD_HOME: return GoalKind::home;
+    case handeye_CMD_STOP: return GoalKind::stop;
+    default: return std::nullopt;
+  }
+}
+
 void DdsBridge::on_commands() noexcept {
-  // On Cyclone's receive thread: every command is checked and answered here
-  // at once, without blocking (what acts on the robot only sets atomics the
-  // RT thread reads), so that receiving is never held up.
+  // On Cyclone's receive thread: every command is checked here at once,
+  // without blocking. What acts on the robot goes to the RT thread as a
+  // goal (answered through its events) or sets atomics it reads; what
+  // changes components goes to the manager thread.
   handeye_Command cmd{};
   void* samples[1] = {&cmd};
   dds_sample_info_t info[1];
-  dds_guid_t sender{};
   // A client's reply reader may not be matched by our reply writer yet when
   // its command arrives (discovery runs both ways): such a reply waits on
   // the bridge's thread until it is, so that every command gets its reply.
   auto answer = [&](const handeye_Command& c, handeye_ReplyKind kind, const std::string& reason) {
-    try {
-      reply_to(c, sender, kind, reason, true);
-    } catch (...) {
-      log::error("dds: out of memory for a reply to ", c.client);
-    }
+    answer_now(c, kind, reason);
   };
   while (dds_take(e_->command_reader, samples, info, 1, 1) > 0) {
     if (!info[0].valid_data) continue;
-    sender = sender_of(info[0].publication_handle);
+    current_sender_ = sender_of(info[0].publication_handle);
+    const dds_guid_t& sender = current_sender_;
     commands_.fetch_add(1, std::memory_order_relaxed);
     const char* what = kind_name(cmd.kind);
     if (what == nullptr) {
@@ -288,6 +401,7 @@ void DdsBridge::on_commands() noexcept {
              "unknown command " + std::to_string(static_cast<int>(cmd.kind)));
       continue;
     }
+    bool reach_valid = false;
     ControlLoop* loop = daemon_.loop();
     switch (cmd.kind) {
       case handeye_CMD_STATUS: answer(cmd, handeye_REPLY_DONE, components_); break;
@@ -317,25 +431,227 @@ void DdsBridge::on_commands() noexcept {
           answer(cmd, handeye_REPLY_REJECTED,
                  "reach: tolerance and timeout must be finite and >= 0");
         } else {
-          answer(cmd, handeye_REPLY_REJECTED, "reach: no reaching behaviour is loaded");
+          reach_valid = true;
         }
         break;
       }
       case handeye_CMD_RELOAD:
       case handeye_CMD_SAVE:
-        // Component changes belong to the manager thread.
+      case handeye_CMD_LOAD:
+      case handeye_CMD_TRAIN:
+      case handeye_CMD_SET_LEARNER:
+        // Component and model changes belong to the manager thread.
         if (cmd.kind == handeye_CMD_RELOAD && cmd.name[0] == '\0') {
           answer(cmd, handeye_REPLY_REJECTED, "reload: which component?");
+        } else if (cmd.kind == handeye_CMD_SET_LEARNER &&
+                   (cmd.name[0] == '\0' || cmd.value[0] == '\0')) {
+          answer(cmd, handeye_REPLY_REJECTED, "learner set: which network and which plugin?");
         } else if (!push_to_manager({cmd, sender})) {
           answer(cmd, handeye_REPLY_REJECTED, std::string(what) + ": busy, try again");
         }
         break;
       default:
-        answer(cmd, handeye_REPLY_REJECTED,
-               std::string(what) + ": no component that does it is loaded");
         break;
     }
+    if (goal_kind(cmd.kind).has_value() && (cmd.kind != handeye_CMD_REACH || reach_valid)) {
+      route_goal(cmd, *goal_kind(cmd.kind));
+    }
   }
+}
+
+void DdsBridge::route_goal(const handeye_Command& cmd, GoalKind kind) noexcept {
+  ControlLoop* loop = daemon_.loop();
+  const std::string what = goal_name(kind);
+  if (loop == nullptr) {
+    answer_now(cmd, handeye_REPLY_FAILED, what + ": no control loop");
+    return;
+  }
+  if (cmd.kind == handeye_CMD_BABBLE && cmd.count == 0) {
+    answer_now(cmd, handeye_REPLY_REJECTED, "babble: how many movements? (count 0)");
+    return;
+  }
+  if (!loop->handles(kind)) {
+    answer_now(cmd, handeye_REPLY_REJECTED, what + ": no active behaviour takes it");
+    return;
+  }
+  Goal g;
+  g.kind = kind;
+  ddsmodel::copy(g.ticket.client, std::string(cmd.client));
+  g.ticket.request_id = cmd.request_id;
+  for (int i = 0; i < 3; ++i) g.target[i] = cmd.target[i];
+  g.tolerance = cmd.tolerance;
+  g.timeout_s = cmd.timeout_s;
+  g.count = cmd.count;
+  // The RT thread answers (accepted or rejected, then done or failed)
+  // through the events; the senders of goals in flight are kept for it.
+  remember_sender(cmd, current_sender_);
+  if (!loop->push_goal(g)) answer_now(cmd, handeye_REPLY_REJECTED, what + ": busy, try again");
+}
+
+void DdsBridge::drain_events() {
+  ControlLoop* loop = daemon_.loop();
+  if (loop == nullptr) return;
+  Event ev;
+  while (loop->pop_event(ev)) {
+    handeye_Event out{};
+    ddsmodel::copy(out.client, std::string(ev.ticket.client));
+    out.request_id = ev.ticket.request_id;
+    out.kind = static_cast<handeye_EventKind>(static_cast<int>(ev.kind));
+    out.stamp_ns = ev.stamp_ns;
+    ddsmodel::copy(out.source, std::string(ev.source));
+    for (int i = 0; i < 3; ++i) out.position[i] = ev.position[i];
+    out.value = ev.value;
+    ddsmodel::copy(out.text, std::string(ev.text));
+    (void)dds_write(e_->events_writer, &out);
+    if (ev.ticket.client[0] == '\0') continue;
+    // A goal's event answers its command.
+    handeye_ReplyKind kind = handeye_REPLY_ACCEPTED;
+    bool final = true;
+    switch (ev.kind) {
+      case EventKind::goal_accepted:
+      case EventKind::progress: final = false; break;
+      case EventKind::goal_rejected: kind = handeye_REPLY_REJECTED; break;
+      case EventKind::goal_done: kind = handeye_REPLY_DONE; break;
+      case EventKind::goal_failed: kind = handeye_REPLY_FAILED; break;
+      default: continue;
+    }
+    dds_guid_t sender{};
+    bool known = false;
+    {
+      const std::lock_guard<std::mutex> lock(in_flight_mutex_);
+      for (auto it = in_flight_.begin(); it != in_flight_.end(); ++it) {
+        if (it->request_id == ev.ticket.request_id && it->client == ev.ticket.client) {
+          sender = it->sender;
+          known = true;
+          if (final) in_flight_.erase(it);
+          break;
+        }
+      }
+    }
+    if (!known) continue;  // not sent over DDS
+    handeye_Command c{};
+    ddsmodel::copy(c.client, std::string(ev.ticket.client));
+    c.request_id = ev.ticket.request_id;
+    reply_to(c, sender, kind, ev.text);
+  }
+}
+
+void DdsBridge::write_behaviours() {
+  ControlLoop* loop = daemon_.loop();
+  BehaviourReport r;
+  if (loop == nullptr || !loop->behaviour_report().try_read(r)) return;
+  handeye_BehaviourStatus out{};
+  out.cycle = r.cycle;
+  out.count = std::min<std::uint32_t>(r.count, 16);
+  for (std::uint32_t i = 0; i < out.count; ++i) {
+    const BehaviourReport::Entry& e = r.entries[i];
+    handeye_BehaviourEntry& o = out.entries[i];
+    ddsmodel::copy(o.name, std::string(e.name));
+    ddsmodel::copy(o.phase, std::string(e.phase));
+    o.enabled = e.enabled;
+    o.busy = e.busy;
+    o.reflex = e.reflex;
+    o.suspended = e.suspended;
+    o.progress = e.progress;
+  }
+  (void)dds_write(e_->behaviours_writer, &out);
+}
+
+void DdsBridge::write_percepts() {
+  ControlLoop* loop = daemon_.loop();
+  PerceptSet p;
+  if (loop == nullptr || !loop->percepts_out().try_read(p)) return;
+  handeye_Percepts out{};
+  out.frame = p.sequence;
+  out.stamp_ns = p.stamp_ns;
+  out.head[0] = p.head_pan;
+  out.head[1] = p.head_tilt;
+  out.count = static_cast<std::uint32_t>(std::clamp(p.count, 0, PerceptSet::kMax));
+  out.fixated = -1;
+  for (std::uint32_t i = 0; i < out.count; ++i) {
+    const Percept& s = p.items[i];
+    handeye_Percept& o = out.items[i];
+    o.u = s.u;
+    o.v = s.v;
+    o.size_px = s.size_px;
+    o.colour = s.colour;
+    o.area = static_cast<handeye_RetinaArea>(static_cast<int>(s.area));
+    o.cell = s.cell;
+    o.saccade[0] = s.saccade_pan;
+    o.saccade[1] = s.saccade_tilt;
+    o.has_position = s.has_position;
+    for (int k = 0; k < 3; ++k) {
+      o.position[k] = s.position[k];
+      o.position_root[k] = s.position_root[k];
+    }
+    o.size_m = s.size_m;
+    if (s.area == RetinaArea::central && out.fixated < 0) out.fixated = static_cast<std::int32_t>(i);
+  }
+  if (out.count > 0) {
+    out.saccade[0] = p.items[0].saccade_pan;
+    out.saccade[1] = p.items[0].saccade_tilt;
+  }
+  out.hand_found = p.hand.found;
+  out.hand[0] = p.hand.u;
+  out.hand[1] = p.hand.v;
+  (void)dds_write(e_->percepts_writer, &out);
+}
+
+void DdsBridge::write_learners() {
+  const auto now_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                          std::chrono::steady_clock::now().time_since_epoch())
+                          .count();
+  for (const std::string& name : daemon_.network_names()) {
+    handeye_LearnerStatus out{};
+    ddsmodel::copy(out.network, name);
+    if (ManagedComponent* mc = daemon_.component(name)) {
+      ddsmodel::copy(out.plugin, mc->spec().plugin);
+    }
+    out.stamp_ns = now_ns;
+    if (Trainer* t = daemon_.trainer(name)) {
+      out.active = true;
+      const TrainerCounters c = t->counters();
+      out.trained = c.updated;
+      out.dropped = c.dropped;
+      out.recent_error = t->recent_error();
+      out.stored = t->stored();
+      out.training_progress = t->training_progress();
+      if (const auto map = t->latest()) {
+        const LearnerStats st = map->stats();
+        out.samples = st.samples;
+        out.outputs = static_cast<std::uint32_t>(std::min<std::size_t>(st.local_models.size(), 8));
+        for (std::uint32_t i = 0; i < out.outputs; ++i) out.local_models[i] =
+            static_cast<std::uint32_t>(st.local_models[i]);
+      }
+    }
+    (void)dds_write(e_->learners_writer, &out);
+  }
+}
+
+void DdsBridge::write_executive() {
+  const Executive& x = daemon_.executive();
+  handeye_ExecutiveStats out{};
+  out.cycles = x.cycles();
+  out.overruns = x.overruns();
+  out.missed_deadlines = x.missed_deadlines();
+  out.period_us = static_cast<double>(x.period_ns()) / 1e3;
+  auto three = [](const Histogram& h, double (&dst)[3]) {
+    const LatencySummary s = h.summary();
+    dst[0] = s.p50_us;
+    dst[1] = s.p99_us;
+    dst[2] = s.max_us;
+  };
+  three(x.period_seen(), out.period_seen_us);
+  three(x.wake_latency(), out.wake_latency_us);
+  three(x.cycle_time(), out.cycle_us);
+  out.count = static_cast<std::uint32_t>(std::min<std::size_t>(x.task_count(), 16));
+  for (std::uint32_t i = 0; i < out.count; ++i) {
+    ddsmodel::copy(out.tasks[i].name, x.task_name(i));
+    out.tasks[i].every = x.task_every(i);
+    out.tasks[i].runs = x.task_runs(i);
+    three(x.task_exec_time(i), out.tasks[i].exec_us);
+  }
+  (void)dds_write(e_->executive_writer, &out);
 }
 
 void DdsBridge::run() {
@@ -345,6 +661,7 @@ void DdsBridge::run() {
           ? std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / options_.joint_rate_hz))
           : std::chrono::nanoseconds(0);
   auto next_joints = clock::now();
+  auto next_behaviours = clock::now();
   while (running_.load(std::memory_order_acquire)) {
     const dds_duration_t wait =
         joint_period.count() > 0
@@ -353,7 +670,13 @@ void DdsBridge::run() {
                                               .count())
             : DDS_MSECS(100);
     dds_attach_t fired[1];
-    (void)dds_waitset_wait(e_->waitset, fired, 1, wait);
+    (void)dds_waitset_wait(e_->waitset, fired, 1, std::min<dds_duration_t>(wait, DDS_MSECS(10)));
+    drain_events();
+    write_percepts();
+    if (clock::now() >= next_behaviours) {
+      next_behaviours = clock::now() + std::chrono::milliseconds(100);
+      write_behaviours();
+    }
     if (joint_period.count() > 0 && clock::now() >= next_joints) {
       next_joints += joint_period;
       if (clock::now() > next_joints)

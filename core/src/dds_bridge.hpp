@@ -22,12 +22,14 @@
 #include <chrono>
 #include <cstdint>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "expected.hpp"
 #include "handeye.h"
+#include "handeye/behaviour.hpp"
 #include "handeye/channel.hpp"
 #include "handeye/result.hpp"
 
@@ -70,6 +72,39 @@ class DdsBridge {
  private:
   void run();
   void on_commands() noexcept;
+  // Listener: answers the command being handled.
+  void answer_now(const handeye_Command& c, handeye_ReplyKind kind,
+                  const std::string& reason) noexcept;
+  static std::optional<GoalKind> goal_kind(int kind) noexcept;
+  void route_goal(const handeye_Command& cmd, GoalKind kind) noexcept;
+  // Goals in flight: who sent them, for the replies the RT thread's events
+  // bring (bridge thread) after the listener queued them.
+  struct InFlight {
+    std::string client;
+    std::uint64_t request_id;
+    dds_guid_t sender;
+  };
+  void remember_sender(const handeye_Command& c, const dds_guid_t& sender) noexcept;
+  std::mutex in_flight_mutex_;
+  std::vector<InFlight> in_flight_;
+  dds_guid_t current_sender_{};
+  // Bridge thread: the RT thread's events to the events topic and replies;
+  // the behaviours and percepts at their rates.
+  void drain_events();
+  void write_behaviours();
+  void write_percepts();
+  // Manager thread, 1 Hz: learner status and executive statistics.
+  void write_learners();
+  void write_executive();
+  std::chrono::steady_clock::time_point next_slow_{};
+  // Training runs being waited for (manager thread).
+  struct TrainingWait {
+    handeye_Command cmd;
+    dds_guid_t sender;
+    std::vector<std::string> waiting;
+    std::string done, failed;
+  };
+  std::vector<TrainingWait> training_;
   bool reply_reader_of(const dds_guid_t& participant) noexcept;
   // Listener-only caches, so that a command from a known client costs no
   // built-in topic lookups (each allocates and copies QoS): which

@@ -17,11 +17,14 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include "handeye/channel.hpp"
 #include "handeye/component.hpp"
 #include "handeye/learner.hpp"
+#include "sample_store.hpp"
 
 namespace handeye {
 
@@ -38,6 +41,21 @@ struct TrainerOptions {
   std::uint32_t publish_every = 64;
   /// How long the idle thread sleeps between looks at the queue.
   std::int64_t idle_sleep_ns = 2'000'000;
+  /// Where submitted samples are kept (SampleStore); empty: nowhere.
+  std::string sample_file;
+  /// Where an offline training run writes its learning curve (CSV); empty:
+  /// nowhere.
+  std::string curve_file;
+};
+
+/// An offline training run (paper A IV): the stored samples, the first
+/// ones for training and the last `test` for testing, presented one per
+/// iteration in a shuffled order per pass, to a model started anew.
+struct TrainingJob {
+  std::uint64_t iterations = 44'800;  ///< updates (paper A: 44,800)
+  std::uint32_t test = 0;             ///< samples held out at the end
+  std::uint32_t curve_every = 0;      ///< curve points every N iterations; 0: 100 points
+  std::uint64_t seed = 1;
 };
 
 struct TrainerCounters {
@@ -76,6 +94,25 @@ class Trainer {
   int inputs() const noexcept { return n_in_; }
   int outputs() const noexcept { return n_out_; }
 
+  /// Samples in the sample file (0 without one).
+  std::uint64_t stored() const noexcept { return stored_.load(std::memory_order_relaxed); }
+  /// A running mean (last ~32 samples) of the RMS over outputs of each
+  /// sample's prediction error before it was learned, output units.
+  double recent_error() const noexcept { return recent_error_.load(std::memory_order_relaxed); }
+  /// Any thread: starts an offline run on the trainer thread. False when
+  /// one is running.
+  bool train(const TrainingJob& job);
+  /// Progress of the current or last run in [0, 1].
+  double training_progress() const noexcept {
+    return training_progress_.load(std::memory_order_relaxed);
+  }
+  /// True once when a run has finished since the last call; `message` says
+  /// what it did or why it failed, `ok` which.
+  bool training_finished(std::string& message, bool& ok);
+  /// What opening the sample file said (a torn tail cut off, or why it
+  /// could not be opened); empty when nothing.
+  std::string storage_note() const;
+
   /// With the thread stopped: hands a snapshot the reader was too far
   /// behind to take over to the channel. True when none is left waiting.
   bool flush();
@@ -83,6 +120,8 @@ class Trainer {
  private:
   void run();
   void publish();
+  void learn(const Sample& s);
+  void run_training(const TrainingJob& job);
 
   Learner& learner_;
   TrainerOptions options_;
@@ -94,6 +133,15 @@ class Trainer {
   std::atomic<bool> running_{false};
   std::thread thread_;
   std::atomic<std::uint64_t> submitted_{0}, dropped_{0}, updated_{0}, rejected_{0}, published_{0};
+  SampleStore store_;
+  std::atomic<std::uint64_t> stored_{0};
+  std::atomic<double> recent_error_{0};
+  bool have_error_ = false;
+  std::atomic<double> training_progress_{0};
+  mutable std::mutex job_mutex_;  // the job and its outcome
+  bool job_pending_ = false, job_running_ = false, job_finished_ = false, job_ok_ = false;
+  TrainingJob job_;
+  std::string job_message_, storage_note_;
 };
 
 }  // namespace handeye

@@ -81,14 +81,15 @@ try:
     before = joints()
     assert before and len(before[-1]["position"]) == 5, before
     # Malformed and out-of-range goals are rejected with the reason, and the
-    # arm does not move; a well-formed one is rejected because nothing reaches.
+    # arm does not move; a well-formed one is rejected because no behaviour
+    # here takes it (this daemon runs hold only).
     for args, reason in ((("reach", "nan", "0", "0.05"), "not finite"),
                          (("reach", "inf", "0", "0.05"), "not finite"),
                          (("reach", "5", "0", "0"), "outside the workspace"),
                          (("reach", "0.3", "0.1", "0.05", "--tolerance", "-1"), "tolerance"),
-                         (("reach", "0.3", "0.1", "0.05"), "no reaching behaviour"),
-                         (("babble", "350"), "babble: no component"),
-                         (("explore",), "explore: no component")):
+                         (("reach", "0.3", "0.1", "0.05"), "reach: no active behaviour takes it"),
+                         (("babble", "350"), "babble: no active behaviour takes it"),
+                         (("explore",), "explore: no active behaviour takes it")):
         r = cli("--json", *args)
         assert r.returncode == 1, (args, r)
         reply = json.loads(r.stdout)

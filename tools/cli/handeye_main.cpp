@@ -27,11 +27,14 @@ const char* const kUsageText =
     "  watch [--seconds S]         stream joint states\n"
     "  reach X Y Z [--tolerance M] [--goal-timeout S]   reach a point in the root frame (m)\n"
     "  reach --object              reach the salient object\n"
-    "  babble N | train | save [FILE] | load [FILE] | explore | confirm | reject\n"
+    "  babble N                    N babbling movements (paper A Fig. 5); samples are stored\n"
+    "  train [NETWORK] [--iterations N] [--test N]   offline training on the stored samples\n"
+    "  save [NETWORK] | load [NETWORK [FILE]] | explore | confirm | reject\n"
     "  grasp | release | home | stop | estop [--release] | plugins\n"
     "  reload COMPONENT | learner set NETWORK PLUGIN\n"
     "The domain is --domain, else HANDEYE_DDS_DOMAIN, else 0. Exit status: 0 done, 1 rejected or\n"
-    "failed, 2 bad usage, 3 no daemon answered.\n";
+    "failed, 2 bad usage, 3 no daemon answered. --timeout is how long to wait for each reply;\n"
+    "a long command's progress replies restart it.\n";
 
 int usage(const std::string& why) {
   std::fprintf(stderr, "handeye: %s\n%s", why.c_str(), kUsageText);
@@ -191,9 +194,28 @@ int main(int argc, char** argv) {
       cmd.kind = handeye_CMD_ESTOP;
     else
       return usage("estop [--release]");
-  } else if ((verb == "save" || verb == "load") && rest.size() <= 2) {
-    cmd.kind = verb == "save" ? handeye_CMD_SAVE : handeye_CMD_LOAD;
+  } else if (verb == "save" && rest.size() <= 2) {
+    cmd.kind = handeye_CMD_SAVE;
     if (rest.size() == 2) handeye::ddsmodel::copy(cmd.value, rest[1]);
+  } else if (verb == "load" && rest.size() <= 3) {
+    cmd.kind = handeye_CMD_LOAD;
+    if (rest.size() >= 2) handeye::ddsmodel::copy(cmd.name, rest[1]);
+    if (rest.size() == 3) handeye::ddsmodel::copy(cmd.value, rest[2]);
+  } else if (verb == "train") {
+    cmd.kind = handeye_CMD_TRAIN;
+    std::size_t i = 1;
+    if (i < rest.size() && rest[i].rfind("--", 0) != 0) handeye::ddsmodel::copy(cmd.name, rest[i++]);
+    for (; i < rest.size(); i += 2) {
+      double v = 0;
+      if (i + 1 >= rest.size() || !number(rest[i + 1], v) || v < 0 || v != std::floor(v) || v > 4e9)
+        return usage("train [NETWORK] [--iterations N] [--test N]");
+      if (rest[i] == "--iterations")
+        cmd.count = static_cast<std::uint32_t>(v);
+      else if (rest[i] == "--test")
+        cmd.test = static_cast<std::uint32_t>(v);
+      else
+        return usage("train: unknown option " + rest[i]);
+    }
   } else if (verb == "reload" && rest.size() == 2) {
     cmd.kind = handeye_CMD_RELOAD;
     handeye::ddsmodel::copy(cmd.name, rest[1]);
@@ -205,7 +227,7 @@ int main(int argc, char** argv) {
     struct {
       const char* name;
       handeye_CommandKind kind;
-    } const simple[] = {{"train", handeye_CMD_TRAIN},     {"explore", handeye_CMD_EXPLORE},
+    } const simple[] = {{"explore", handeye_CMD_EXPLORE},
                         {"confirm", handeye_CMD_CONFIRM}, {"reject", handeye_CMD_REJECT},
                         {"grasp", handeye_CMD_GRASP},     {"release", handeye_CMD_RELEASE},
                         {"home", handeye_CMD_HOME},       {"stop", handeye_CMD_STOP},
@@ -337,8 +359,7 @@ int main(int argc, char** argv) {
   handeye_Reply reply{};
   void* samples[1] = {&reply};
   dds_sample_info_t info[1];
-  const auto reply_end =
-      std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  auto reply_end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
   while (std::chrono::steady_clock::now() < reply_end) {
     if (dds_take(c.reply_reader, samples, info, 1, 1) > 0 && info[0].valid_data) {
       if (client != reply.client || reply.request_id != cmd.request_id) continue;
@@ -352,7 +373,12 @@ int main(int argc, char** argv) {
       else
         std::printf("%s: %s\n", kind, reply.reason);
       std::fflush(stdout);
-      if (reply.kind == handeye_REPLY_ACCEPTED) continue;  // progress; the final reply follows
+      if (reply.kind == handeye_REPLY_ACCEPTED) {
+        // Accepted or progress: the final reply follows; each one shows the
+        // daemon is still at it.
+        reply_end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+        continue;
+      }
       return reply.kind == handeye_REPLY_DONE ? kDone : kFailed;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
