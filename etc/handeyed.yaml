@@ -25,10 +25,6 @@ components:
       world: worlds/default.yaml
       seed: 1
       ball_in_gripper: true
-  - name: hold
-    plugin: hold
-    kind: behaviour
-    every: 1
 
   # Paper A's eye (Fig. 4) with thesis B's colour salience, on the robot's
   # camera: the orange ball is salient in the red channel.
@@ -73,6 +69,29 @@ components:
     inputs: [j1, j2, j3, pan, tilt]  # the arm and the head
     outputs: [x, y, z]               # the hand in visual space
     params: *table_ii
+
+  # The behaviours (plugins/behaviour/coordination): paper A's motor
+  # babbling, thesis B's reaching with closed-loop correction, and the
+  # Stop-to-Fixate reflex. Targets persist between cycles, so no resting
+  # behaviour is needed: an idle arm holds its last target.
+  - name: babble
+    plugin: babble
+    kind: behaviour
+    params:
+      move_s: 1.0
+      saccade_s: 0.3
+      xi_threshold_m: 0.02    # paper A's 20 (mm of its depth camera's space)
+  - name: reach
+    plugin: reach
+    kind: behaviour
+    params:
+      move_s: 2.0             # iCub's default reach time
+      tolerance_m: 0.005
+  - name: stop_to_fixate
+    plugin: stop_to_fixate
+    kind: behaviour
+    params:
+      after_contact: abort    # or resume, wait
 
 # DDS to remote clients (idl/handeye.idl): loopback by cyclonedds.xml beside
 # this file. `handeyed --domain N` or HANDEYE_DDS_DOMAIN overrides the domain.

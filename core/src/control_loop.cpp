@@ -453,6 +453,18 @@ void ControlLoop::answer(const Goal& goal, EventKind kind, std::string_view text
   (void)emit(e);
 }
 
+void ControlLoop::cancel_others(const char* why) noexcept {
+  const std::size_t caller = current_slot_;
+  for (std::size_t si : behaviour_slots_) {
+    Slot& s = *slots_[si];
+    if (s.reflex || !s.enabled.load(std::memory_order_acquire) || !s.status.busy) continue;
+    current_slot_ = si;
+    s.beh->cancel(why);
+    s.status = s.beh->status();
+  }
+  current_slot_ = caller;
+}
+
 void ControlLoop::cancel_all(const char* why) noexcept {
   for (std::size_t si : behaviour_slots_) {
     Slot& s = *slots_[si];

@@ -151,6 +151,7 @@ class ControlLoop final : public BehaviourHost {
   bool submit(int network, std::span<const double> x, std::span<const double> y) noexcept override;
   bool emit(Event& event) noexcept override;
   void gripper(bool close) noexcept override;
+  void cancel_others(const char* why) noexcept override;
 
   /// Counts of targets the safety limiter changed (position, velocity).
   std::uint64_t position_clamps() const noexcept { return position_clamps_.load(); }

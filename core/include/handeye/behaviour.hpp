@@ -144,6 +144,9 @@ class BehaviourHost {
   /// RT: reports an event (the host fills in the source and the time).
   /// False when the queue is full; the event is then counted as lost.
   virtual bool emit(Event& event) noexcept = 0;
+  /// RT, for reflexes: makes every busy non-reflex behaviour give up its
+  /// goal (Behaviour::cancel with `why`).
+  virtual void cancel_others(const char* why) noexcept = 0;
   /// RT: opens or closes the gripper, when there is one.
   virtual void gripper(bool close) noexcept = 0;
 };

@@ -65,4 +65,35 @@ inline Eigen::Vector3d ray(const CameraIntrinsics& k, double u, double v) noexce
   return Eigen::Vector3d((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0).normalized();
 }
 
+/// The head angles (pan, tilt) that bring the root-frame point `target` to
+/// the left image's centre, starting the search from (pan0, tilt0): Newton
+/// on the head kinematics. False when it does not converge (the point
+/// cannot be fixated).
+inline bool fixation(const StereoModel& m, const Eigen::Vector3d& target, double pan0,
+                     double tilt0, double& pan, double& tilt) noexcept {
+  const CameraIntrinsics& k = m.intrinsics;
+  auto residual = [&](double p, double t) {
+    const Eigen::Vector3d c = left_camera_in_root(m, p, t).inverse() * target;
+    double pu = 0, pv = 0;
+    if (!project(k, c, pu, pv)) return Eigen::Vector2d(1e9, 1e9);
+    return Eigen::Vector2d(pu - k.cx, pv - k.cy);
+  };
+  double p = pan0, t = tilt0;
+  for (int it = 0; it < 30; ++it) {
+    const Eigen::Vector2d r = residual(p, t);
+    if (r.norm() < 1e-6) break;
+    const double h = 1e-6;
+    Eigen::Matrix2d jac;
+    jac.col(0) = (residual(p + h, t) - residual(p - h, t)) / (2 * h);
+    jac.col(1) = (residual(p, t + h) - residual(p, t - h)) / (2 * h);
+    const Eigen::Vector2d step = jac.colPivHouseholderQr().solve(r);
+    if (!step.allFinite()) return false;
+    p -= step.x();
+    t -= step.y();
+  }
+  pan = p;
+  tilt = t;
+  return residual(p, t).norm() < 1e-3;
+}
+
 }  // namespace handeye

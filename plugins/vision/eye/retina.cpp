@@ -66,31 +66,13 @@ void Retina::saccade(double u, double v, double& pan, double& tilt) const noexce
 
 bool foveate(const StereoModel& m, double pan0, double tilt0, double u, double v, double depth,
              double& pan, double& tilt) {
-  const CameraIntrinsics& k = m.intrinsics;
-  const Eigen::Vector3d target = left_camera_in_root(m, pan0, tilt0) * (ray(k, u, v) * depth);
-  // Residual: where the target appears, minus the image centre.
-  auto residual = [&](double p, double t) {
-    const Eigen::Vector3d c = left_camera_in_root(m, pan0 + p, tilt0 + t).inverse() * target;
-    double pu = 0, pv = 0;
-    if (!project(k, c, pu, pv)) return Eigen::Vector2d(1e9, 1e9);
-    return Eigen::Vector2d(pu - k.cx, pv - k.cy);
-  };
+  const Eigen::Vector3d target =
+      left_camera_in_root(m, pan0, tilt0) * (ray(m.intrinsics, u, v) * depth);
   double p = 0, t = 0;
-  for (int it = 0; it < 30; ++it) {
-    const Eigen::Vector2d r = residual(p, t);
-    if (r.norm() < 1e-6) break;
-    const double h = 1e-6;
-    Eigen::Matrix2d jac;
-    jac.col(0) = (residual(p + h, t) - residual(p - h, t)) / (2 * h);
-    jac.col(1) = (residual(p, t + h) - residual(p, t - h)) / (2 * h);
-    const Eigen::Vector2d step = jac.colPivHouseholderQr().solve(r);
-    if (!step.allFinite()) return false;
-    p -= step.x();
-    t -= step.y();
-  }
-  pan = p;
-  tilt = t;
-  return residual(p, t).norm() < 1e-3;
+  if (!fixation(m, target, pan0, tilt0, p, t)) return false;
+  pan = p - pan0;
+  tilt = t - tilt0;
+  return true;
 }
 
 void Retina::build_saccade_map(const StereoModel& m, double pan0, double tilt0, double depth) {

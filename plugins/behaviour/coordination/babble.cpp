@@ -1,0 +1,314 @@
+// babble: paper A's motor babbling (Fig. 5), for `babble N` goals.
+//   1. move the arm to random joint targets within its limits
+//      (minimum-jerk, move_s) and find the salience once it has settled;
+//   2. ask the reverse network where the hand should be and compare
+//      (eq. 8): xi = |S_t - S^_t|, in metres of gaze space. Below
+//      xi_threshold_m the salience is the hand as the robot knows it, and
+//      it is ignored (self-recognition);
+//   3. otherwise saccade to it (the eye's innate saccade map, up to
+//      max_saccades times) until it is in the central area;
+//   4. read its 3-D position from the central area;
+//   5. store the sample: forward (x y z pan tilt -> j1 j2 j3) and reverse
+//      (j1 j2 j3 pan tilt -> x y z), which their trainers keep on disk and
+//      learn from at once (online, beyond the paper's offline training).
+// Repeat for N movements. The paper's threshold is 20 in its visual units,
+// millimetres of depth-camera space; here gaze space is in metres, so
+// 0.020 m.
+//
+// Where the salience is outside the central area, eq. 8 is taken in the
+// image: the pixel distance between the salience and the projection of
+// S^_t, scaled to metres at S^_t's depth.
+//
+// params:
+//   forward: NAME, reverse: NAME   the networks (default forward, reverse)
+//   move_s: 1.0         duration of each arm movement
+//   saccade_s: 0.3      duration of each saccade
+//   settle_s: 0.2       wait after a movement before looking
+//   xi_threshold_m: 0.02
+//   max_saccades: 4
+//   margin: 0.1         fraction of each joint's range kept clear of its limits
+//   head_home: [pan, tilt]   where the head looks when the hand is lost (rad)
+//   seed: 1
+#include <cmath>
+#include <vector>
+
+#include "coordination.hpp"
+#include "handeye/plugin.hpp"
+
+namespace handeye::coordination {
+namespace {
+
+enum class Phase { idle, moving, settling, looking, saccading, homing };
+
+const char* phase_name(Phase p) {
+  switch (p) {
+    case Phase::idle: return "idle";
+    case Phase::moving: return "moving";
+    case Phase::settling: return "settling";
+    case Phase::looking: return "looking";
+    case Phase::saccading: return "saccading";
+    case Phase::homing: return "finding the hand";
+  }
+  return "?";
+}
+
+class Babble final : public Behaviour {
+ public:
+  Result on_configure(Params& p) override {
+    forward_name_ = p.string("forward", "forward");
+    reverse_name_ = p.string("reverse", "reverse");
+    move_s_ = p.number("move_s", 1.0, 0.05, 60);
+    saccade_s_ = p.number("saccade_s", 0.3, 0.02, 10);
+    settle_s_ = p.number("settle_s", 0.2, 0, 10);
+    xi_ = p.number("xi_threshold_m", 0.02, 0, 10);
+    max_saccades_ = static_cast<int>(p.integer("max_saccades", 4, 1, 20));
+    margin_ = p.number("margin", 0.1, 0, 0.45);
+    const auto home = p.numbers("head_home", {0.0, 0.0}, -10, 10);
+    if (home.size() != 2) p.fail("head_home", "needs [pan, tilt]");
+    if (home.size() == 2) head_home_ = {home[0], home[1]};
+    seed_ = static_cast<std::uint64_t>(p.integer("seed", 1, 0));
+    return p.finish();
+  }
+  Result bind(const JointLayout& layout) override { return joints_.bind(layout); }
+  Result attach(BehaviourHost& host) override {
+    host_ = &host;
+    forward_ = host.find_network(forward_name_);
+    reverse_ = host.find_network(reverse_name_);
+    if (forward_ < 0) return Result::failure("forward: no network named '" + forward_name_ + "'");
+    if (reverse_ < 0) return Result::failure("reverse: no network named '" + reverse_name_ + "'");
+    if (host.stereo_model() == nullptr) return Result::failure("needs a stereo camera");
+    model_ = *host.stereo_model();
+    rng_ = Rng(seed_);
+    return Result::success();
+  }
+  bool accepts(GoalKind k) const noexcept override { return k == GoalKind::babble; }
+
+  const char* on_goal(const Goal& g) noexcept override {
+    if (phase_ != Phase::idle) return "already babbling";
+    if (g.count == 0) return "no movements asked for";
+    ticket_ = g.ticket;
+    total_ = g.count;
+    done_ = stored_ = seen_ = recognised_ = 0;
+    next_movement_ = true;
+    phase_ = Phase::moving;
+    return nullptr;
+  }
+  void cancel(const char* why) noexcept override {
+    if (phase_ == Phase::idle) return;
+    finish(EventKind::goal_failed, why);
+  }
+  BehaviourStatus status() const noexcept override {
+    return {phase_ != Phase::idle, phase_name(phase_),
+            total_ > 0 ? static_cast<double>(done_) / static_cast<double>(total_) : 0.0};
+  }
+  void reseed(std::span<const JointState> measured) noexcept override {
+    // After a reflex let go (or a reactivation): this movement is given up
+    // and the next one starts from where the arm is.
+    (void)measured;
+    if (phase_ != Phase::idle) {
+      phase_ = Phase::moving;
+      next_movement_ = true;
+      arm_motion_.stop();
+      head_motion_.stop();
+    }
+  }
+
+  ReturnType update(const CycleContext& ctx, std::span<const JointState> state,
+                    std::span<double> target) noexcept override {
+    const double dt = static_cast<double>(ctx.period_ns) * 1e-9;
+    now_ = ctx.now_ns;
+    if (phase_ == Phase::idle) return ReturnType::ok;
+    const PerceptSet& seen = host_->percepts();
+    switch (phase_) {
+      case Phase::moving: {
+        if (next_movement_) {
+          if (done_ >= total_) {
+            finish(EventKind::goal_done, "babbling done");
+            return ReturnType::ok;
+          }
+          double from[kArm], to[kArm];
+          for (int i = 0; i < kArm; ++i) {
+            const auto k = static_cast<std::size_t>(i);
+            from[i] = state[joints_.arm[k]].position;
+            const double lo = joints_.arm_min[k], hi = joints_.arm_max[k];
+            const double m = margin_ * (hi - lo);
+            to[i] = rng_.uniform(lo + m, hi - m);
+          }
+          arm_motion_.start(from, to, kArm, move_s_);
+          next_movement_ = false;
+        }
+        double q[kArm] = {0, 0, 0};
+        const bool arrived = arm_motion_.step(dt, q);
+        for (int i = 0; i < kArm; ++i) target[joints_.arm[static_cast<std::size_t>(i)]] = q[i];
+        if (arrived) enter(Phase::settling);
+        break;
+      }
+      case Phase::settling:
+        if (elapsed() >= settle_s_) {
+          saccades_ = 0;
+          homed_ = false;
+          enter(Phase::looking);
+        }
+        break;
+      case Phase::looking:
+        // A frame captured after the arm and head stopped.
+        if (seen.sequence == 0 || seen.stamp_ns <= phase_start_ns_) break;
+        look(seen, state, target);
+        break;
+      case Phase::saccading:
+      case Phase::homing: {
+        double h[2] = {0, 0};
+        const bool arrived = head_motion_.step(dt, h);
+        target[joints_.pan] = h[0];
+        target[joints_.tilt] = h[1];
+        if (arrived) enter(Phase::looking);
+        break;
+      }
+      case Phase::idle: break;
+    }
+    return ReturnType::ok;
+  }
+
+ private:
+  void enter(Phase p) noexcept {
+    phase_ = p;
+    phase_start_ns_ = now_;
+  }
+  double elapsed() const noexcept { return static_cast<double>(now_ - phase_start_ns_) * 1e-9; }
+
+  void move_head(std::span<const JointState> state, double pan, double tilt, Phase p) noexcept {
+    const double from[2] = {state[joints_.pan].position, state[joints_.tilt].position};
+    const double to[2] = {std::clamp(pan, joints_.pan_min, joints_.pan_max),
+                          std::clamp(tilt, joints_.tilt_min, joints_.tilt_max)};
+    head_motion_.start(from, to, 2, saccade_s_);
+    enter(p);
+  }
+
+  void next() noexcept {
+    ++done_;
+    Event e;
+    e.kind = EventKind::progress;
+    e.ticket = ticket_;
+    e.value = static_cast<double>(done_) / static_cast<double>(total_);
+    e.set_text("babble: ");
+    append_number(e, static_cast<double>(done_), 0);
+    e.add_text("/");
+    append_number(e, static_cast<double>(total_), 0);
+    e.add_text(" movements, ");
+    append_number(e, static_cast<double>(stored_), 0);
+    e.add_text(" samples, ");
+    append_number(e, static_cast<double>(recognised_), 0);
+    e.add_text(" recognised as the hand");
+    (void)host_->emit(e);
+    next_movement_ = true;
+    enter(Phase::moving);
+  }
+
+  void look(const PerceptSet& seen, std::span<const JointState> state,
+            std::span<double> target) noexcept {
+    (void)target;
+    const double pan = seen.head_pan, tilt = seen.head_tilt;
+    if (seen.count == 0) {
+      // Step 1 found nothing: the hand is out of view. Look from the home
+      // pose once; else give this movement up.
+      if (!homed_) {
+        homed_ = true;
+        move_head(state, head_home_[0], head_home_[1], Phase::homing);
+      } else {
+        next();
+      }
+      return;
+    }
+    double arm[kArm];
+    for (int i = 0; i < kArm; ++i) arm[i] = state[joints_.arm[static_cast<std::size_t>(i)]].position;
+    const Percept& s = seen.items[0];
+    if (saccades_ == 0) {
+      // Step 2, once per movement (before any saccade of ours): is it the hand?
+      ++seen_;
+      Eigen::Vector3d predicted;
+      if (predict_hand(host_->map(reverse_), arm, pan, tilt, predicted)) {
+        double xi = 1e9;
+        if (s.has_position) {
+          xi = (Eigen::Vector3d(s.position[0], s.position[1], s.position[2]) - predicted).norm();
+        } else if (double u = 0, v = 0; project(model_.intrinsics, predicted, u, v)) {
+          xi = std::hypot(u - s.u, v - s.v) * predicted.z() / model_.intrinsics.fx;
+        }
+        if (xi < xi_) {
+          ++recognised_;
+          next();
+          return;
+        }
+      }
+    }
+    if (!s.has_position || s.area != RetinaArea::central) {
+      // Step 3: saccade to it.
+      if (saccades_ >= max_saccades_) {
+        next();
+        return;
+      }
+      ++saccades_;
+      move_head(state, state[joints_.pan].position + s.saccade_pan,
+                state[joints_.tilt].position + s.saccade_tilt, Phase::saccading);
+      return;
+    }
+    // Steps 4 and 5: the central area's 3-D position, and the sample.
+    const double fx[5] = {s.position[0], s.position[1], s.position[2], pan, tilt};
+    const double rx[5] = {arm[0], arm[1], arm[2], pan, tilt};
+    const bool a = host_->submit(forward_, fx, std::span<const double>(arm, kArm));
+    const bool b = host_->submit(reverse_, rx, std::span<const double>(s.position, 3));
+    if (a && b) {
+      ++stored_;
+      Event e;
+      e.kind = EventKind::sample;
+      e.value = static_cast<double>(stored_);
+      for (int i = 0; i < 3; ++i) e.position[i] = s.position_root[i];
+      e.set_text("babble: sample stored");
+      (void)host_->emit(e);
+    }
+    next();
+  }
+
+  void finish(EventKind kind, const char* why) noexcept {
+    Event e;
+    e.kind = kind;
+    e.ticket = ticket_;
+    e.value = seen_ > 0 ? static_cast<double>(recognised_) / static_cast<double>(seen_) : 0.0;
+    e.set_text("babble: ");
+    e.add_text(why);
+    e.add_text(": ");
+    append_number(e, static_cast<double>(done_), 0);
+    e.add_text(" movements, ");
+    append_number(e, static_cast<double>(stored_), 0);
+    e.add_text(" samples stored, hand seen ");
+    append_number(e, static_cast<double>(seen_), 0);
+    e.add_text(" times, recognised ");
+    append_number(e, static_cast<double>(recognised_), 0);
+    (void)host_->emit(e);
+    phase_ = Phase::idle;
+    arm_motion_.stop();
+    head_motion_.stop();
+  }
+
+  std::string forward_name_, reverse_name_;
+  double move_s_ = 1, saccade_s_ = 0.3, settle_s_ = 0.2, xi_ = 0.02, margin_ = 0.1;
+  int max_saccades_ = 4;
+  std::array<double, 2> head_home_{0, 0};
+  std::uint64_t seed_ = 1;
+  ArmHead joints_;
+  BehaviourHost* host_ = nullptr;
+  StereoModel model_;
+  int forward_ = -1, reverse_ = -1;
+  Rng rng_;
+  Phase phase_ = Phase::idle;
+  GoalTicket ticket_;
+  std::uint32_t total_ = 0, done_ = 0, stored_ = 0, seen_ = 0, recognised_ = 0;
+  int saccades_ = 0;
+  bool next_movement_ = false, homed_ = false;
+  std::int64_t now_ = 0, phase_start_ns_ = 0;
+  MinJerk arm_motion_, head_motion_;
+};
+
+}  // namespace
+}  // namespace handeye::coordination
+
+HANDEYE_PLUGIN(behaviour, handeye::coordination::Babble, "babble", "0.1.0")

@@ -1,0 +1,219 @@
+// What the hand-eye behaviours (babble, reach, stop_to_fixate) share: the
+// arm and head joints found by their roles, minimum-jerk motion in joint
+// space, the gaze's fixation of a point, the networks' gaze-space
+// coordinates, and a small random generator. Header-only and RT-safe
+// (fixed-size, no allocation) except where marked.
+#pragma once
+
+#include <Eigen/Dense>
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include "handeye/behaviour.hpp"
+#include "handeye/component.hpp"
+#include "handeye/devices.hpp"
+#include "handeye/learner.hpp"
+#include "handeye/percepts.hpp"
+#include "handeye/stereo_geometry.hpp"
+
+namespace handeye::coordination {
+
+inline constexpr int kArm = 3;  ///< paper A's arm: J1-J3
+
+/// The joints a hand-eye behaviour moves, found by role (lifecycle).
+struct ArmHead {
+  std::array<std::size_t, kArm> arm{};
+  std::size_t pan = 0, tilt = 0;
+  std::array<double, kArm> arm_min{}, arm_max{};
+  double pan_min = 0, pan_max = 0, tilt_min = 0, tilt_max = 0;
+
+  Result bind(const JointLayout& layout) {
+    int n = 0;
+    bool has_pan = false, has_tilt = false;
+    for (std::size_t i = 0; i < layout.size(); ++i) {
+      const JointInfo& j = layout.joints()[i];
+      if (j.role == JointRole::arm && n < kArm) {
+        arm[static_cast<std::size_t>(n)] = i;
+        arm_min[static_cast<std::size_t>(n)] = j.min_position;
+        arm_max[static_cast<std::size_t>(n)] = j.max_position;
+        ++n;
+      } else if (j.role == JointRole::head_pan && !has_pan) {
+        pan = i;
+        pan_min = j.min_position;
+        pan_max = j.max_position;
+        has_pan = true;
+      } else if (j.role == JointRole::head_tilt && !has_tilt) {
+        tilt = i;
+        tilt_min = j.min_position;
+        tilt_max = j.max_position;
+        has_tilt = true;
+      }
+    }
+    if (n != kArm)
+      return Result::failure("needs " + std::to_string(kArm) + " arm joints, the hardware has " +
+                             std::to_string(n));
+    if (!has_pan || !has_tilt) return Result::failure("needs a pan/tilt head");
+    return Result::success();
+  }
+};
+
+/// Minimum-jerk motion (Flash & Hogan 1985) of up to 8 joints from one
+/// position to another in `duration` seconds: x = x0 + D (10 s^3 - 15 s^4 +
+/// 6 s^5), s = t / T.
+class MinJerk {
+ public:
+  static constexpr int kMax = 8;
+  void start(const double* from, const double* to, int n, double duration) noexcept {
+    n_ = n < kMax ? n : kMax;
+    for (int i = 0; i < n_; ++i) {
+      from_[static_cast<std::size_t>(i)] = from[i];
+      to_[static_cast<std::size_t>(i)] = to[i];
+    }
+    duration_ = duration > 1e-3 ? duration : 1e-3;
+    t_ = 0;
+    active_ = true;
+  }
+  /// Advances by dt and writes the positions; true when it has arrived.
+  bool step(double dt, double* out) noexcept {
+    t_ += dt;
+    const double s = t_ >= duration_ ? 1.0 : t_ / duration_;
+    const double shape = s * s * s * (10.0 + s * (-15.0 + 6.0 * s));
+    for (int i = 0; i < n_; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      out[i] = from_[k] + (to_[k] - from_[k]) * shape;
+    }
+    if (s >= 1.0) active_ = false;
+    return s >= 1.0;
+  }
+  bool active() const noexcept { return active_; }
+  void stop() noexcept { active_ = false; }
+  double progress() const noexcept { return t_ >= duration_ ? 1.0 : t_ / duration_; }
+  const double* goal() const noexcept { return to_.data(); }
+
+ private:
+  std::array<double, kMax> from_{}, to_{};
+  double duration_ = 1, t_ = 0;
+  int n_ = 0;
+  bool active_ = false;
+};
+
+/// xorshift64*: the same numbers on every platform, RT-safe.
+class Rng {
+ public:
+  explicit Rng(std::uint64_t seed = 1) noexcept : s_(seed != 0 ? seed : 0x9E3779B97F4A7C15ull) {}
+  double uniform(double lo, double hi) noexcept {
+    s_ ^= s_ >> 12;
+    s_ ^= s_ << 25;
+    s_ ^= s_ >> 27;
+    const std::uint64_t r = s_ * 0x2545F4914F6CDD1Dull;
+    return lo + (hi - lo) * static_cast<double>(r >> 11) * 0x1.0p-53;
+  }
+
+ private:
+  std::uint64_t s_;
+};
+
+/// The networks' visual space (paper A: the salience's 3-D position as the
+/// eye gives it): the left camera's optical frame at the current head.
+inline Eigen::Vector3d to_gaze(const StereoModel& m, double pan, double tilt,
+                               const Eigen::Vector3d& root) noexcept {
+  return left_camera_in_root(m, pan, tilt).inverse() * root;
+}
+inline Eigen::Vector3d to_root(const StereoModel& m, double pan, double tilt,
+                               const Eigen::Vector3d& gaze) noexcept {
+  return left_camera_in_root(m, pan, tilt) * gaze;
+}
+
+/// The reverse network's prediction of where the hand is (gaze space) for
+/// these arm joints and this head; false without a model.
+inline bool predict_hand(const LearnedMap* reverse, const double* arm, double pan, double tilt,
+                         Eigen::Vector3d& gaze, double* jacobian = nullptr) noexcept {
+  if (reverse == nullptr || reverse->inputs() != kArm + 2 || reverse->outputs() != 3) return false;
+  const double x[kArm + 2] = {arm[0], arm[1], arm[2], pan, tilt};
+  double y[3] = {0, 0, 0};
+  const bool covered = reverse->predict(x, y, nullptr, jacobian);
+  gaze = Eigen::Vector3d(y[0], y[1], y[2]);
+  return covered && gaze.allFinite();
+}
+
+/// The forward network's arm joints for a target (gaze space) and head;
+/// false without a model or outside what it knows.
+inline bool predict_arm(const LearnedMap* forward, const Eigen::Vector3d& gaze, double pan,
+                        double tilt, double* arm) noexcept {
+  if (forward == nullptr || forward->inputs() != 5 || forward->outputs() != kArm) return false;
+  const double x[5] = {gaze.x(), gaze.y(), gaze.z(), pan, tilt};
+  const bool covered = forward->predict(x, arm, nullptr, nullptr);
+  return covered && std::isfinite(arm[0]) && std::isfinite(arm[1]) && std::isfinite(arm[2]);
+}
+
+/// The percept nearest to the image point (u, v), or -1 when there is none
+/// within max_px.
+inline int nearest_percept(const PerceptSet& p, double u, double v, double max_px) noexcept {
+  int best = -1;
+  double best_d = max_px;
+  for (int i = 0; i < p.count && i < PerceptSet::kMax; ++i) {
+    const Percept& q = p.items[static_cast<std::size_t>(i)];
+    const double d = std::hypot(q.u - u, q.v - v);
+    if (d < best_d) {
+      best_d = d;
+      best = i;
+    }
+  }
+  return best;
+}
+
+/// Copies a literal into an event's text and emits it.
+inline void emit(BehaviourHost& host, EventKind kind, const GoalTicket& ticket,
+                 const char* text, double value = 0, const double* position = nullptr) noexcept {
+  Event e;
+  e.kind = kind;
+  e.ticket = ticket;
+  e.value = value;
+  e.set_text(text);
+  if (position != nullptr) {
+    for (int i = 0; i < 3; ++i) e.position[i] = position[i];
+  }
+  (void)host.emit(e);
+}
+
+/// Writes a number into a small buffer (RT-safe: no locale, no allocation).
+inline void append_number(Event& e, double v, int decimals) noexcept {
+  char buf[32];
+  int n = 0;
+  if (!std::isfinite(v)) {
+    e.add_text("nan");
+    return;
+  }
+  if (v < 0) {
+    buf[n++] = '-';
+    v = -v;
+  }
+  double scale = 1;
+  for (int i = 0; i < decimals; ++i) scale *= 10;
+  const auto fixed = static_cast<std::uint64_t>(std::llround(v * scale));
+  const std::uint64_t whole = fixed / static_cast<std::uint64_t>(scale);
+  std::uint64_t frac = fixed % static_cast<std::uint64_t>(scale);
+  char digits[24];
+  int d = 0;
+  std::uint64_t w = whole;
+  do {
+    digits[d++] = static_cast<char>('0' + w % 10);
+    w /= 10;
+  } while (w != 0 && d < 20);
+  while (d > 0) buf[n++] = digits[--d];
+  if (decimals > 0) {
+    buf[n++] = '.';
+    for (int i = decimals - 1; i >= 0; --i) {
+      buf[n + i] = static_cast<char>('0' + frac % 10);
+      frac /= 10;
+    }
+    n += decimals;
+  }
+  buf[n] = '\0';
+  e.add_text(buf);
+}
+
+}  // namespace handeye::coordination

@@ -1,0 +1,393 @@
+// reach: thesis B's reaching with paper A's networks, for `reach X Y Z`,
+// `reach --object` and `home` goals.
+//   1. fixate: the gaze brings the target to the image centre (head
+//      kinematics, minimum-jerk, saccade_s);
+//   2. open loop: the forward network maps (the target in gaze space, pan,
+//      tilt) to arm joints, reached by a minimum-jerk motion in joint space
+//      (move_s);
+//   3. closed loop: the hand is seen (the salience nearest to where the
+//      reverse network puts it, 3-D from the central area); the visual
+//      error (target - hand, gaze space) is mapped to a joint correction
+//      through the reverse network's Jacobian (damped least squares, gain,
+//      at most max_step_rad per joint), moved in correct_s; repeated until
+//      the error is within the tolerance or the goal times out.
+// The goal's reply says the final and the open-loop error (value: the
+// final error in metres; position: the hand, root frame).
+//
+// params:
+//   forward: NAME, reverse: NAME   (default forward, reverse)
+//   move_s: 2.0, saccade_s: 0.4, correct_s: 0.4, settle_s: 0.25
+//   tolerance_m: 0.005 (when the goal gives none), timeout_s: 20
+//   gain: 0.8, damping: 0.01, max_step_rad: 0.15, max_corrections: 12
+//   home: [j1, j2, j3]   rad (default: the middle of each joint's range)
+//   hand_radius_px: 80   how far from the reverse network's prediction a
+//                        salience may be to count as the hand
+#include <cmath>
+
+#include "coordination.hpp"
+#include "handeye/plugin.hpp"
+
+namespace handeye::coordination {
+namespace {
+
+enum class Phase { idle, locating, fixating, moving, settling, observing, correcting, homing };
+
+const char* phase_name(Phase p) {
+  switch (p) {
+    case Phase::idle: return "idle";
+    case Phase::locating: return "locating";
+    case Phase::fixating: return "fixating";
+    case Phase::moving: return "open loop";
+    case Phase::settling: return "settling";
+    case Phase::observing: return "observing";
+    case Phase::correcting: return "closed loop";
+    case Phase::homing: return "homing";
+  }
+  return "?";
+}
+
+class Reach final : public Behaviour {
+ public:
+  Result on_configure(Params& p) override {
+    forward_name_ = p.string("forward", "forward");
+    reverse_name_ = p.string("reverse", "reverse");
+    move_s_ = p.number("move_s", 2.0, 0.05, 60);
+    saccade_s_ = p.number("saccade_s", 0.4, 0.02, 10);
+    correct_s_ = p.number("correct_s", 0.4, 0.02, 10);
+    settle_s_ = p.number("settle_s", 0.25, 0, 10);
+    tolerance_ = p.number("tolerance_m", 0.005, 1e-4, 1);
+    timeout_s_ = p.number("timeout_s", 20, 0.1, 3600);
+    gain_ = p.number("gain", 0.8, 0.01, 2);
+    damping_ = p.number("damping", 0.01, 0, 10);
+    max_step_ = p.number("max_step_rad", 0.15, 1e-3, 3);
+    max_corrections_ = static_cast<int>(p.integer("max_corrections", 12, 0, 1000));
+    hand_radius_px_ = p.number("hand_radius_px", 80, 1, 10000);
+    home_given_ = p.has("home");
+    const auto home = p.numbers("home", {0, 0, 0}, -10, 10);
+    if (home.size() != 3) p.fail("home", "needs [j1, j2, j3]");
+    for (std::size_t i = 0; i < 3 && i < home.size(); ++i) home_[i] = home[i];
+    return p.finish();
+  }
+  Result bind(const JointLayout& layout) override {
+    if (Result r = joints_.bind(layout); !r) return r;
+    if (!home_given_) {
+      for (int i = 0; i < kArm; ++i) {
+        const auto k = static_cast<std::size_t>(i);
+        home_[k] = 0.5 * (joints_.arm_min[k] + joints_.arm_max[k]);
+      }
+    }
+    return Result::success();
+  }
+  Result attach(BehaviourHost& host) override {
+    host_ = &host;
+    forward_ = host.find_network(forward_name_);
+    reverse_ = host.find_network(reverse_name_);
+    if (forward_ < 0) return Result::failure("forward: no network named '" + forward_name_ + "'");
+    if (reverse_ < 0) return Result::failure("reverse: no network named '" + reverse_name_ + "'");
+    if (host.stereo_model() == nullptr) return Result::failure("needs a stereo camera");
+    model_ = *host.stereo_model();
+    return Result::success();
+  }
+  bool accepts(GoalKind k) const noexcept override {
+    return k == GoalKind::reach || k == GoalKind::reach_object || k == GoalKind::home;
+  }
+
+  const char* on_goal(const Goal& g) noexcept override {
+    if (phase_ != Phase::idle) return "already reaching";
+    if (g.kind != GoalKind::home && host_->map(forward_) == nullptr)
+      return "the forward network has no model yet (babble and train first)";
+    ticket_ = g.ticket;
+    kind_ = g.kind;
+    tolerance_goal_ = g.tolerance > 0 ? g.tolerance : tolerance_;
+    timeout_goal_ = g.timeout_s > 0 ? g.timeout_s : timeout_s_;
+    corrections_ = 0;
+    locate_tries_ = 0;
+    open_loop_error_ = -1;
+    start_ = true;
+    goal_start_ns_ = -1;
+    target_root_ = Eigen::Vector3d(g.target[0], g.target[1], g.target[2]);
+    phase_ = g.kind == GoalKind::home           ? Phase::homing
+             : g.kind == GoalKind::reach_object ? Phase::locating
+                                                : Phase::fixating;
+    return nullptr;
+  }
+  void cancel(const char* why) noexcept override {
+    if (phase_ == Phase::idle) return;
+    finish(EventKind::goal_failed, why, -1);
+  }
+  BehaviourStatus status() const noexcept override {
+    return {phase_ != Phase::idle, phase_name(phase_), progress_};
+  }
+  void reseed(std::span<const JointState>) noexcept override {
+    // Resumed after a reflex: plan again from where the joints are.
+    if (phase_ == Phase::moving || phase_ == Phase::correcting || phase_ == Phase::settling ||
+        phase_ == Phase::observing) {
+      phase_ = Phase::fixating;
+      start_ = true;
+    } else if (phase_ != Phase::idle) {
+      start_ = true;
+    }
+  }
+
+  ReturnType update(const CycleContext& ctx, std::span<const JointState> state,
+                    std::span<double> target) noexcept override {
+    now_ = ctx.now_ns;
+    if (phase_ == Phase::idle) return ReturnType::ok;
+    if (goal_start_ns_ < 0) goal_start_ns_ = now_;
+    const double dt = static_cast<double>(ctx.period_ns) * 1e-9;
+    if (static_cast<double>(now_ - goal_start_ns_) * 1e-9 > timeout_goal_) {
+      finish(EventKind::goal_failed, "timed out", last_error_);
+      return ReturnType::ok;
+    }
+    const PerceptSet& seen = host_->percepts();
+    switch (phase_) {
+      case Phase::homing: {
+        if (start_) {
+          double from[kArm];
+          arm_now(state, from);
+          arm_motion_.start(from, home_.data(), kArm, move_s_);
+          start_ = false;
+        }
+        double q[kArm] = {0, 0, 0};
+        const bool arrived = arm_motion_.step(dt, q);
+        set_arm(target, q);
+        progress_ = arm_motion_.progress();
+        if (arrived) finish(EventKind::goal_done, "home", 0);
+        break;
+      }
+      case Phase::locating:
+        if (head_motion_.active()) {  // saccading to the object
+          double h[2] = {0, 0};
+          if (head_motion_.step(dt, h)) phase_start_ns_ = now_;
+          target[joints_.pan] = h[0];
+          target[joints_.tilt] = h[1];
+          break;
+        }
+        if (seen.sequence == 0 || seen.stamp_ns <= phase_start_ns_) break;
+        locate(seen, state);
+        break;
+      case Phase::fixating: {
+        if (start_) {
+          double pan = state[joints_.pan].position, tilt = state[joints_.tilt].position;
+          double p = pan, t = tilt;
+          if (fixation(model_, target_root_, pan, tilt, p, t)) {
+            pan = std::clamp(p, joints_.pan_min, joints_.pan_max);
+            tilt = std::clamp(t, joints_.tilt_min, joints_.tilt_max);
+          }
+          const double from[2] = {state[joints_.pan].position, state[joints_.tilt].position};
+          const double to[2] = {pan, tilt};
+          head_motion_.start(from, to, 2, saccade_s_);
+          start_ = false;
+        }
+        double h[2] = {0, 0};
+        const bool arrived = head_motion_.step(dt, h);
+        target[joints_.pan] = h[0];
+        target[joints_.tilt] = h[1];
+        if (arrived) {
+          double q[kArm] = {0, 0, 0};
+          const Eigen::Vector3d gaze = to_gaze(model_, h[0], h[1], target_root_);
+          if (!predict_arm(host_->map(forward_), gaze, h[0], h[1], q)) {
+            finish(EventKind::goal_failed, "the forward network does not cover the target", -1);
+            break;
+          }
+          clamp_arm(q);
+          double from[kArm];
+          arm_now(state, from);
+          arm_motion_.start(from, q, kArm, move_s_);
+          enter(Phase::moving);
+        }
+        break;
+      }
+      case Phase::moving:
+      case Phase::correcting: {
+        double q[kArm] = {0, 0, 0};
+        const bool arrived = arm_motion_.step(dt, q);
+        set_arm(target, q);
+        if (phase_ == Phase::moving) progress_ = 0.5 * arm_motion_.progress();
+        if (arrived) enter(Phase::settling);
+        break;
+      }
+      case Phase::settling:
+        if (elapsed() >= settle_s_) enter(Phase::observing);
+        break;
+      case Phase::observing:
+        if (seen.sequence == 0 || seen.stamp_ns <= phase_start_ns_) break;
+        observe(seen, state);
+        break;
+      case Phase::idle: break;
+    }
+    return ReturnType::ok;
+  }
+
+ private:
+  void enter(Phase p) noexcept {
+    phase_ = p;
+    phase_start_ns_ = now_;
+  }
+  double elapsed() const noexcept { return static_cast<double>(now_ - phase_start_ns_) * 1e-9; }
+  void arm_now(std::span<const JointState> state, double* q) const noexcept {
+    for (int i = 0; i < kArm; ++i) q[i] = state[joints_.arm[static_cast<std::size_t>(i)]].position;
+  }
+  void set_arm(std::span<double> target, const double* q) const noexcept {
+    for (int i = 0; i < kArm; ++i) target[joints_.arm[static_cast<std::size_t>(i)]] = q[i];
+  }
+  void clamp_arm(double* q) const noexcept {
+    for (int i = 0; i < kArm; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      q[i] = std::clamp(q[i], joints_.arm_min[k], joints_.arm_max[k]);
+    }
+  }
+
+  /// The salience that is the hand: nearest to where the reverse network
+  /// puts it. -1 when none is near enough.
+  int find_hand(const PerceptSet& seen, const double* arm, Eigen::Vector3d& predicted,
+                double* jacobian) const noexcept {
+    if (!predict_hand(host_->map(reverse_), arm, seen.head_pan, seen.head_tilt, predicted,
+                      jacobian))
+      return -1;
+    double u = 0, v = 0;
+    if (!project(model_.intrinsics, predicted, u, v)) return -1;
+    return nearest_percept(seen, u, v, hand_radius_px_);
+  }
+
+  void locate(const PerceptSet& seen, std::span<const JointState> state) noexcept {
+    // The salient object: the largest salience that is not the hand.
+    double arm[kArm];
+    arm_now(state, arm);
+    Eigen::Vector3d predicted;
+    const int hand = find_hand(seen, arm, predicted, nullptr);
+    int object = -1;
+    for (int i = 0; i < seen.count && i < PerceptSet::kMax; ++i) {
+      if (i != hand) {
+        object = i;
+        break;
+      }
+    }
+    if (object < 0) {
+      finish(EventKind::goal_failed, "nothing salient in view but the hand", -1);
+      return;
+    }
+    const Percept& o = seen.items[static_cast<std::size_t>(object)];
+    if (!o.has_position) {
+      // Saccade to it for its 3-D position (the central area's).
+      if (++locate_tries_ > 4) {
+        finish(EventKind::goal_failed, "the object never came into the central area", -1);
+        return;
+      }
+      // Look again once the head has moved there.
+      const double from[2] = {state[joints_.pan].position, state[joints_.tilt].position};
+      const double to[2] = {
+          std::clamp(from[0] + o.saccade_pan, joints_.pan_min, joints_.pan_max),
+          std::clamp(from[1] + o.saccade_tilt, joints_.tilt_min, joints_.tilt_max)};
+      head_motion_.start(from, to, 2, saccade_s_);
+      return;
+    }
+    target_root_ = Eigen::Vector3d(o.position_root[0], o.position_root[1], o.position_root[2]);
+    start_ = true;
+    enter(Phase::fixating);
+  }
+
+  void observe(const PerceptSet& seen, std::span<const JointState> state) noexcept {
+    double arm[kArm];
+    arm_now(state, arm);
+    Eigen::Vector3d predicted;
+    double jac[15];
+    const int hand = find_hand(seen, arm, predicted, jac);
+    if (hand < 0 || !seen.items[static_cast<std::size_t>(hand)].has_position) {
+      finish(EventKind::goal_failed,
+             hand < 0 ? "the hand is not in view where the reverse network puts it"
+                      : "the hand is not in the central area (no 3-D position)",
+             last_error_);
+      return;
+    }
+    const Percept& h = seen.items[static_cast<std::size_t>(hand)];
+    const Eigen::Vector3d hand_gaze(h.position[0], h.position[1], h.position[2]);
+    hand_root_ = Eigen::Vector3d(h.position_root[0], h.position_root[1], h.position_root[2]);
+    const Eigen::Vector3d target_gaze = to_gaze(model_, seen.head_pan, seen.head_tilt, target_root_);
+    const Eigen::Vector3d e = target_gaze - hand_gaze;
+    last_error_ = e.norm();
+    if (open_loop_error_ < 0) open_loop_error_ = last_error_;
+    progress_ = 0.5 + 0.5 * std::min(1.0, static_cast<double>(corrections_) /
+                                               std::max(1, max_corrections_));
+    if (last_error_ <= tolerance_goal_) {
+      finish(EventKind::goal_done, "reached", last_error_);
+      return;
+    }
+    if (corrections_ >= max_corrections_) {
+      finish(EventKind::goal_failed, "not within tolerance after the corrections", last_error_);
+      return;
+    }
+    // Damped least squares on the arm columns of d(hand)/d(j1 j2 j3 pan tilt).
+    Eigen::Matrix3d J;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) J(r, c) = jac[r + c * 3];
+    const Eigen::Matrix3d A = J.transpose() * J + damping_ * damping_ * Eigen::Matrix3d::Identity();
+    Eigen::Vector3d dq = A.ldlt().solve(J.transpose() * e) * gain_;
+    if (!dq.allFinite()) {
+      finish(EventKind::goal_failed, "the reverse network's Jacobian is singular", last_error_);
+      return;
+    }
+    const double biggest = dq.cwiseAbs().maxCoeff();
+    if (biggest > max_step_) dq *= max_step_ / biggest;
+    double q[kArm];
+    for (int i = 0; i < kArm; ++i) q[i] = arm[i] + dq(i);
+    clamp_arm(q);
+    arm_motion_.start(arm, q, kArm, correct_s_);
+    ++corrections_;
+    enter(Phase::correcting);
+  }
+
+  void finish(EventKind kind, const char* why, double error) noexcept {
+    Event e;
+    e.kind = kind;
+    e.ticket = ticket_;
+    e.value = error;
+    for (int i = 0; i < 3; ++i) e.position[i] = hand_root_(i);
+    e.set_text(goal_name(kind_));
+    e.add_text(": ");
+    e.add_text(why);
+    if (error >= 0) {
+      e.add_text(": error ");
+      append_number(e, error * 1000, 2);
+      e.add_text(" mm");
+      if (open_loop_error_ >= 0) {
+        e.add_text(", open loop ");
+        append_number(e, open_loop_error_ * 1000, 2);
+        e.add_text(" mm, ");
+        append_number(e, corrections_, 0);
+        e.add_text(" corrections");
+      }
+    }
+    (void)host_->emit(e);
+    phase_ = Phase::idle;
+    progress_ = 0;
+    arm_motion_.stop();
+    head_motion_.stop();
+  }
+
+  std::string forward_name_, reverse_name_;
+  double move_s_ = 2, saccade_s_ = 0.4, correct_s_ = 0.4, settle_s_ = 0.25, tolerance_ = 0.005;
+  double timeout_s_ = 20, gain_ = 0.8, damping_ = 0.01, max_step_ = 0.15, hand_radius_px_ = 80;
+  int max_corrections_ = 12;
+  bool home_given_ = false;
+  std::array<double, kArm> home_{};
+  ArmHead joints_;
+  BehaviourHost* host_ = nullptr;
+  StereoModel model_;
+  int forward_ = -1, reverse_ = -1;
+  Phase phase_ = Phase::idle;
+  GoalKind kind_ = GoalKind::reach;
+  GoalTicket ticket_;
+  double tolerance_goal_ = 0.005, timeout_goal_ = 20, progress_ = 0;
+  double open_loop_error_ = -1, last_error_ = -1;
+  int corrections_ = 0, locate_tries_ = 0;
+  bool start_ = false;
+  std::int64_t now_ = 0, phase_start_ns_ = 0, goal_start_ns_ = -1;
+  Eigen::Vector3d target_root_ = Eigen::Vector3d::Zero(), hand_root_ = Eigen::Vector3d::Zero();
+  MinJerk arm_motion_, head_motion_;
+};
+
+}  // namespace
+}  // namespace handeye::coordination
+
+HANDEYE_PLUGIN(behaviour, handeye::coordination::Reach, "reach", "0.1.0")

@@ -1,0 +1,194 @@
+// stop_to_fixate: paper A's Stop-to-Fixate (Fig. 12), a reflex. When the
+// hand touches something while the arm moves, the arm is stopped in that
+// cycle (every arm joint's target becomes where it is); the reverse network
+// says where the hand is in visual space, and the gaze saccades to it, so
+// that what the eye could not see comes into the central area. Then an
+// obstacle event goes out (the contact point, root frame, when the sensor
+// gives it; else the hand as the reverse network puts it), and per
+// after_contact: abort (what was running gives up its goal), resume (it
+// goes on, reseeded from where the arm is), or wait (everything holds until
+// a stop goal).
+//
+// As a reflex it runs after every other behaviour, so its targets win in
+// the cycle of contact, and it suspends them while engaged.
+//
+// params:
+//   reverse: NAME        (default reverse)
+//   saccade_s: 0.3
+//   after_contact: abort | resume | wait   (default abort)
+//   moving_rad_s: 0.02   an arm joint faster than this is moving
+//   hold_s: 0.3          fixation held after the saccade, before letting go
+#include <cmath>
+
+#include "coordination.hpp"
+#include "handeye/plugin.hpp"
+
+namespace handeye::coordination {
+namespace {
+
+enum class Phase { watching, fixating, holding, waiting };
+enum class After { abort, resume, wait };
+
+const char* phase_name(Phase p) {
+  switch (p) {
+    case Phase::watching: return "watching";
+    case Phase::fixating: return "fixating";
+    case Phase::holding: return "holding";
+    case Phase::waiting: return "waiting";
+  }
+  return "?";
+}
+
+class StopToFixate final : public Behaviour {
+ public:
+  Result on_configure(Params& p) override {
+    reverse_name_ = p.string("reverse", "reverse");
+    saccade_s_ = p.number("saccade_s", 0.3, 0.02, 10);
+    moving_ = p.number("moving_rad_s", 0.02, 0, 100);
+    hold_s_ = p.number("hold_s", 0.3, 0, 60);
+    const std::string after = p.string("after_contact", "abort");
+    if (after == "abort")
+      after_ = After::abort;
+    else if (after == "resume")
+      after_ = After::resume;
+    else if (after == "wait")
+      after_ = After::wait;
+    else
+      p.fail("after_contact", "'" + after + "' is not abort, resume or wait");
+    return p.finish();
+  }
+  Result bind(const JointLayout& layout) override { return joints_.bind(layout); }
+  Result attach(BehaviourHost& host) override {
+    host_ = &host;
+    reverse_ = host.find_network(reverse_name_);
+    if (reverse_ < 0) return Result::failure("reverse: no network named '" + reverse_name_ + "'");
+    if (host.stereo_model() == nullptr) return Result::failure("needs a stereo camera");
+    model_ = *host.stereo_model();
+    return Result::success();
+  }
+  bool reflex() const noexcept override { return true; }
+  BehaviourStatus status() const noexcept override {
+    return {phase_ != Phase::watching, phase_name(phase_), phase_ == Phase::watching ? 0.0 : 0.5};
+  }
+  void cancel(const char* why) noexcept override {
+    (void)why;
+    phase_ = Phase::watching;  // a stop goal ends the wait
+  }
+  void reseed(std::span<const JointState>) noexcept override {}
+
+  ReturnType update(const CycleContext& ctx, std::span<const JointState> state,
+                    std::span<double> target) noexcept override {
+    const double dt = static_cast<double>(ctx.period_ns) * 1e-9;
+    const TouchState& touch = host_->touch();
+    if (!touch.contact) armed_ = true;
+    switch (phase_) {
+      case Phase::watching: {
+        if (!touch.contact || !armed_) break;
+        bool moving = false;
+        for (std::size_t j : joints_.arm) {
+          if (std::abs(state[j].velocity) > moving_ || std::abs(target[j] - state[j].position) > 0.01)
+            moving = true;
+        }
+        if (!moving) break;
+        engage(ctx, state, touch);
+        break;
+      }
+      case Phase::fixating: {
+        double h[2] = {0, 0};
+        const bool arrived = head_motion_.step(dt, h);
+        target[joints_.pan] = h[0];
+        target[joints_.tilt] = h[1];
+        if (arrived) {
+          phase_ = Phase::holding;
+          phase_start_ns_ = ctx.now_ns;
+        }
+        break;
+      }
+      case Phase::holding:
+        if (static_cast<double>(ctx.now_ns - phase_start_ns_) * 1e-9 >= hold_s_) {
+          Event e;
+          e.kind = EventKind::obstacle;
+          for (int i = 0; i < 3; ++i) e.position[i] = obstacle_[i];
+          e.value = static_cast<double>(contact_ns_);
+          e.set_text("obstacle: the hand touched what the eye did not see; fixated at the hand");
+          (void)host_->emit(e);
+          if (after_ == After::abort) {
+            host_->cancel_others("stopped: the hand touched an obstacle (stop_to_fixate)");
+            phase_ = Phase::watching;
+          } else if (after_ == After::resume) {
+            phase_ = Phase::watching;
+          } else {
+            phase_ = Phase::waiting;
+          }
+        }
+        break;
+      case Phase::waiting: break;
+    }
+    if (phase_ != Phase::watching) {
+      for (int i = 0; i < kArm; ++i) target[joints_.arm[static_cast<std::size_t>(i)]] = hold_[i];
+    }
+    return ReturnType::ok;
+  }
+
+ private:
+  void engage(const CycleContext& ctx, std::span<const JointState> state,
+              const TouchState& touch) noexcept {
+    armed_ = false;
+    contact_ns_ = ctx.now_ns;
+    double arm[kArm];
+    for (int i = 0; i < kArm; ++i) {
+      arm[i] = state[joints_.arm[static_cast<std::size_t>(i)]].position;
+      hold_[i] = arm[i];  // stop here, this cycle
+    }
+    const double pan = state[joints_.pan].position, tilt = state[joints_.tilt].position;
+    Event t;
+    t.kind = EventKind::touch;
+    if (touch.point_known) {
+      for (int i = 0; i < 3; ++i) t.position[i] = touch.point[i];
+    }
+    t.set_text("touch: the arm stopped");
+    (void)host_->emit(t);
+    // Where the hand is, in visual space, by the reverse network.
+    Eigen::Vector3d hand_gaze;
+    double to[2] = {pan, tilt};
+    if (predict_hand(host_->map(reverse_), arm, pan, tilt, hand_gaze)) {
+      const Eigen::Vector3d hand_root = to_root(model_, pan, tilt, hand_gaze);
+      for (int i = 0; i < 3; ++i) obstacle_[i] = hand_root(i);
+      double p = pan, q = tilt;
+      if (fixation(model_, hand_root, pan, tilt, p, q)) {
+        to[0] = std::clamp(p, joints_.pan_min, joints_.pan_max);
+        to[1] = std::clamp(q, joints_.tilt_min, joints_.tilt_max);
+      }
+    } else {
+      Event f;
+      f.kind = EventKind::fault;
+      f.set_text("stop_to_fixate: the reverse network has no model: the gaze cannot find the hand");
+      (void)host_->emit(f);
+    }
+    if (touch.point_known) {
+      for (int i = 0; i < 3; ++i) obstacle_[i] = touch.point[i];
+    }
+    const double from[2] = {pan, tilt};
+    head_motion_.start(from, to, 2, saccade_s_);
+    phase_ = Phase::fixating;
+  }
+
+  std::string reverse_name_;
+  double saccade_s_ = 0.3, moving_ = 0.02, hold_s_ = 0.3;
+  After after_ = After::abort;
+  ArmHead joints_;
+  BehaviourHost* host_ = nullptr;
+  StereoModel model_;
+  int reverse_ = -1;
+  Phase phase_ = Phase::watching;
+  bool armed_ = true;
+  double hold_[kArm] = {0, 0, 0};
+  double obstacle_[3] = {0, 0, 0};
+  std::int64_t contact_ns_ = 0, phase_start_ns_ = 0;
+  MinJerk head_motion_;
+};
+
+}  // namespace
+}  // namespace handeye::coordination
+
+HANDEYE_PLUGIN(behaviour, handeye::coordination::StopToFixate, "stop_to_fixate", "0.1.0")
