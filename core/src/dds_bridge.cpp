@@ -160,6 +160,7 @@ dds_return_t DdsBridge::write_status(const char* state) {
   ddsmodel::copy(st.state, state);
   ddsmodel::copy(st.components, components_);
   ddsmodel::copy(st.config_digest, digest_);
+  ddsmodel::copy(st.state_dir, options_.state_dir);
   st.started_ns = started_ns_;
   return dds_write(e_->status_writer, &st);
 }
@@ -281,6 +282,7 @@ void DdsBridge::serve_manager() {
       TrainingJob job;
       if (c.count > 0) job.iterations = c.count;
       job.test = c.test;
+      job.newest = c.samples;
       std::string failed;
       std::vector<std::string> started;
       for (const std::string& n : names) {

@@ -43,6 +43,7 @@ struct DdsOptions {
   std::string config_xml;           ///< Cyclone's configuration (the loopback one)
   double joint_rate_hz = 100;       ///< 0: no joint states
   double workspace_radius_m = 1.0;  ///< reach targets farther from the root are refused
+  std::string state_dir;            ///< told in the status, for clients on this host
 };
 
 /// The Cyclone configuration text in `path`, or an error naming the file.

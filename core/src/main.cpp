@@ -27,12 +27,14 @@ constexpr int kExitUsage = 2;
 const char* const kUsage =
     "usage: handeyed [--config FILE] [--plugin-path DIR[:DIR...]] [--log-level LEVEL] [--domain "
     "N]\n"
+    "                [--state-dir DIR]\n"
     "       handeyed --check-config FILE\n"
     "       handeyed --list-plugins [--plugin-path DIR[:DIR...]] [--config FILE]\n"
     "       handeyed --version | --help\n"
     "\n"
     "Runs the handeye daemon in the foreground; logs to stderr. SIGINT or SIGTERM stop it\n"
     "gracefully; SIGHUP recovers components that are in the error state.\n"
+    "--state-dir replaces the configuration's daemon.state_dir (models, samples, curves).\n"
     "LEVEL is error, warning, info or debug. The default configuration is " HANDEYE_SYSCONF_CONFIG
     ".\n";
 
@@ -44,6 +46,7 @@ struct Options {
   bool list_plugins = false;
   std::string log_level = "info";
   std::string domain;  ///< --domain, else HANDEYE_DDS_DOMAIN, else the configuration's
+  std::string state_dir;  ///< --state-dir, else the configuration's
 };
 
 int parse(int argc, char** argv, Options& o) {
@@ -70,6 +73,8 @@ int parse(int argc, char** argv, Options& o) {
       if (!value(o.log_level)) return kExitUsage;
     } else if (a == "--domain") {
       if (!value(o.domain)) return kExitUsage;
+    } else if (a == "--state-dir") {
+      if (!value(o.state_dir)) return kExitUsage;
     } else if (a == "--version") {
       std::printf("handeyed %s (plugin ABI %u.%u, SDK %s, %s, %s)\n", HANDEYE_VERSION,
                   handeye::kAbiMajor, handeye::kAbiMinor, HANDEYE_SDK_HASH, HANDEYE_COMPILER_ID,
@@ -157,6 +162,7 @@ int run(const Options& o) {
     std::fprintf(stderr, "%s\n", cfg.error().c_str());
     return kExitUsage;
   }
+  if (!o.state_dir.empty()) cfg.value().state_dir = o.state_dir;
   // Signals are taken synchronously by the main thread; every thread the
   // daemon starts inherits the mask, so none is interrupted by them.
   sigset_t set;
@@ -215,6 +221,7 @@ int run(const Options& o) {
     opts.partition = cfg.value().dds_partition;
     opts.config_xml = dds_xml;
     opts.joint_rate_hz = cfg.value().dds_joint_rate_hz;
+    opts.state_dir = cfg.value().state_dir;
     std::string components;
     for (const auto& spec : cfg.value().components) {
       handeye::ManagedComponent* mc = daemon.component(spec.name);

@@ -203,7 +203,10 @@ void Trainer::run_training(const TrainingJob& job) {
     finish(false, rows.error());
     return;
   }
-  const std::vector<std::vector<double>>& all = rows.value();
+  std::vector<std::vector<double>>& stored = rows.value();
+  if (job.newest > 0 && stored.size() > job.newest)
+    stored.erase(stored.begin(), stored.end() - job.newest);
+  const std::vector<std::vector<double>>& all = stored;
   if (all.size() < static_cast<std::size_t>(job.test) + 2) {
     finish(false, std::to_string(all.size()) + " samples stored: too few to train on with " +
                       std::to_string(job.test) + " held out for testing");

@@ -54,6 +54,7 @@ struct TrainerOptions {
 struct TrainingJob {
   std::uint64_t iterations = 44'800;  ///< updates (paper A: 44,800)
   std::uint32_t test = 0;             ///< samples held out at the end
+  std::uint32_t newest = 0;           ///< train and test on the newest N samples only; 0: all
   std::uint32_t curve_every = 0;      ///< curve points every N iterations; 0: 100 points
   std::uint64_t seed = 1;
 };

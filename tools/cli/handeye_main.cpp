@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cerrno>
 #include <cstring>
 #include <filesystem>
 #include <string>
@@ -28,10 +29,13 @@ const char* const kUsageText =
     "  reach X Y Z [--tolerance M] [--goal-timeout S]   reach a point in the root frame (m)\n"
     "  reach --object              reach the salient object\n"
     "  babble N                    N babbling movements (paper A Fig. 5); samples are stored\n"
-    "  train [NETWORK] [--iterations N] [--test N]   offline training on the stored samples\n"
+    "  train [NETWORK] [--iterations N] [--test N] [--samples N]\n"
+    "                              offline training on the (newest N) stored samples, the last\n"
+    "                              --test of them held out\n"
     "  save [NETWORK] | load [NETWORK [FILE]] | explore | confirm | reject\n"
     "  grasp | release | home | stop | estop [--release] | plugins\n"
     "  reload COMPONENT | learner set NETWORK PLUGIN\n"
+    "  experiment --out DIR [--trials N]   paper A's experiment (handeye-experiment --help)\n"
     "The domain is --domain, else HANDEYE_DDS_DOMAIN, else 0. Exit status: 0 done, 1 rejected or\n"
     "failed, 2 bad usage, 3 no daemon answered. --timeout is how long to wait for each reply;\n"
     "a long command's progress replies restart it.\n";
@@ -123,6 +127,22 @@ int main(int argc, char** argv) {
     }
   }
   if (rest.empty()) return usage("no command");
+  if (rest[0] == "experiment") {
+    // Paper A's experiment is its own program, beside this one.
+    std::error_code ec;
+    const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+    const std::string prog = (exe.parent_path() / "handeye-experiment").string();
+    std::vector<std::string> a{prog};
+    if (!domain_text.empty()) a.insert(a.end(), {"--domain", domain_text});
+    if (!dds_config.empty()) a.insert(a.end(), {"--dds-config", dds_config});
+    a.insert(a.end(), rest.begin() + 1, rest.end());
+    std::vector<char*> argv2;
+    for (auto& x : a) argv2.push_back(x.data());
+    argv2.push_back(nullptr);
+    execv(prog.c_str(), argv2.data());
+    std::fprintf(stderr, "handeye: %s: %s\n", prog.c_str(), std::strerror(errno));
+    return kUsage;
+  }
   if (domain_text.empty() && std::getenv("HANDEYE_DDS_DOMAIN") != nullptr)
     domain_text = std::getenv("HANDEYE_DDS_DOMAIN");
   std::uint32_t domain = 0;
@@ -208,11 +228,13 @@ int main(int argc, char** argv) {
     for (; i < rest.size(); i += 2) {
       double v = 0;
       if (i + 1 >= rest.size() || !number(rest[i + 1], v) || v < 0 || v != std::floor(v) || v > 4e9)
-        return usage("train [NETWORK] [--iterations N] [--test N]");
+        return usage("train [NETWORK] [--iterations N] [--test N] [--samples N]");
       if (rest[i] == "--iterations")
         cmd.count = static_cast<std::uint32_t>(v);
       else if (rest[i] == "--test")
         cmd.test = static_cast<std::uint32_t>(v);
+      else if (rest[i] == "--samples")
+        cmd.samples = static_cast<std::uint32_t>(v);
       else
         return usage("train: unknown option " + rest[i]);
     }

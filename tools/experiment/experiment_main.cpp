@@ -1,0 +1,661 @@
+// handeye-experiment (also `handeye experiment`): paper A's experiment
+// against a running handeyed on the simulated robot, over DDS.
+//   1. motor babbling until `--samples` (350) samples are stored;
+//   2. offline training of both networks on them, the last `--test` (50)
+//      held out, for `--iterations` (44,800) iterations (the daemon writes
+//      the learning curves into its state directory);
+//   3. self-recognition: babbling again, the fraction of views of the hand
+//      that eq. 8 recognises as the hand;
+//   4. reach trials to random visible, reachable targets;
+//   5. Stop-to-Fixate: for each placement a daemon of its own is started
+//      on the bottle world with the bottle put on the hand's path and the
+//      trained models, and the hand reaches for the ball behind it.
+// Writes DIR/report.json, the CSVs behind it, and the figures (made by
+// figures.py with matplotlib).
+//
+// Errors are normalised as report.json's "normalisation" says: per output,
+// the absolute error divided by that output's range over the test set
+// (capped at 1, as paper A's Fig. 8 caps at 100%); a sample's error is the
+// mean over its outputs.
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <random>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "client.hpp"
+#include "handeye/files.hpp"
+#include "handeye/stereo_geometry.hpp"
+#include "handeye_dds.hpp"
+#include "kinematics.hpp"
+#include "overlay.hpp"
+#include "renderer.hpp"
+#include "retina.hpp"
+#include "sim_robot.hpp"
+#include "world.hpp"
+
+extern char** environ;
+
+namespace handeye::experiment {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Options {
+  std::string out;
+  int reach_trials = 50, placements = 20;
+  std::uint32_t samples = 350, test = 50, iterations = 44'800, recognition_moves = 50;
+  std::uint32_t domain = 0;
+  std::string dds_config;
+  double time_scale = 3.0;  // for the Stop-to-Fixate daemons
+  std::uint64_t seed = 1;
+};
+
+constexpr const char* kUsage =
+    "usage: handeye-experiment --out DIR [--trials N] [--domain N] [--dds-config FILE]\n"
+    "                          [--samples 350] [--test 50] [--iterations 44800] [--seed S]\n"
+    "Runs paper A's experiment against the handeyed on --domain (else HANDEYE_DDS_DOMAIN,\n"
+    "else 0) on the simulated robot. --trials N: N reach trials and N Stop-to-Fixate\n"
+    "placements (default 50 and 20).\n";
+
+int usage(const std::string& why) {
+  std::fprintf(stderr, "handeye-experiment: %s\n%s", why.c_str(), kUsage);
+  return 2;
+}
+
+std::string json_escape(const std::string& s) {
+  std::string o = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\')
+      o += '\\', o += c;
+    else if (c == '\n')
+      o += "\\n";
+    else if (static_cast<unsigned char>(c) >= 0x20)
+      o += c;
+  }
+  return o + "\"";
+}
+
+/// The number before `key` in `text` ("25 samples stored" -> 25), or NaN.
+double number_before(const std::string& text, const std::string& key) {
+  const auto at = text.find(key);
+  if (at == std::string::npos || at == 0) return NAN;
+  std::size_t b = at;
+  while (b > 0 && text[b - 1] == ' ') --b;
+  std::size_t a = b;
+  while (a > 0 && (std::isdigit(static_cast<unsigned char>(text[a - 1])) || text[a - 1] == '.'))
+    --a;
+  return a < b ? std::atof(text.substr(a, b - a).c_str()) : NAN;
+}
+
+/// The number after `key` ("error 3.20 mm" with key "error " -> 3.2), or NaN.
+double number_after(const std::string& text, const std::string& key) {
+  const auto at = text.find(key);
+  if (at == std::string::npos) return NAN;
+  return std::atof(text.c_str() + at + key.size());
+}
+
+struct Csv {
+  std::vector<std::string> header;
+  std::vector<std::vector<double>> rows;
+  int column(const std::string& name) const {
+    for (std::size_t i = 0; i < header.size(); ++i)
+      if (header[i] == name) return static_cast<int>(i);
+    return -1;
+  }
+};
+
+bool read_csv(const std::string& path, Csv& csv) {
+  std::ifstream in(path);
+  std::string line;
+  if (!std::getline(in, line)) return false;
+  std::stringstream h(line);
+  for (std::string f; std::getline(h, f, ',');) csv.header.push_back(f);
+  while (std::getline(in, line)) {
+    std::stringstream r(line);
+    std::vector<double> row;
+    for (std::string f; std::getline(r, f, ',');) row.push_back(std::atof(f.c_str()));
+    if (row.size() == csv.header.size()) csv.rows.push_back(std::move(row));
+  }
+  return !csv.rows.empty();
+}
+
+pid_t spawn(const std::vector<std::string>& argv, const std::string& log) {
+  std::vector<char*> a;
+  for (const auto& s : argv) a.push_back(const_cast<char*>(s.c_str()));
+  a.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&fa, 1, 2);
+  pid_t pid = -1;
+  if (posix_spawn(&pid, a[0], &fa, nullptr, a.data(), environ) != 0) pid = -1;
+  posix_spawn_file_actions_destroy(&fa);
+  return pid;
+}
+
+void stop(pid_t pid) {
+  if (pid <= 0) return;
+  kill(pid, SIGTERM);
+  int status = 0;
+  waitpid(pid, &status, 0);
+}
+
+// The simulated platform's geometry (ground truth, which the daemon's
+// behaviours never see).
+struct Platform {
+  sim::SimConfig c = sim::default_config();
+  Eigen::Vector3d hand(const double* q) const {
+    return sim::arm_forward_kinematics(c.arm, q[0], q[1], q[2]).hand;
+  }
+  double lo(int j) const { return c.calibration[static_cast<std::size_t>(j)].min_rad(); }
+  double hi(int j) const { return c.calibration[static_cast<std::size_t>(j)].max_rad(); }
+  /// Arm joints that put the hand at p (damped least squares on the
+  /// forward kinematics, within the limits); false when out of reach.
+  bool inverse(const Eigen::Vector3d& p, double* q) const {
+    for (int j = 0; j < 3; ++j) q[j] = 0.5 * (lo(j) + hi(j));
+    for (int it = 0; it < 200; ++it) {
+      const Eigen::Vector3d e = p - hand(q);
+      if (e.norm() < 1e-6) return true;
+      Eigen::Matrix3d J;
+      for (int j = 0; j < 3; ++j) {
+        double d[3] = {q[0], q[1], q[2]};
+        d[j] += 1e-6;
+        J.col(j) = (hand(d) - hand(q)) / 1e-6;
+      }
+      const Eigen::Vector3d dq =
+          (J.transpose() * J + 1e-4 * Eigen::Matrix3d::Identity()).ldlt().solve(J.transpose() * e);
+      for (int j = 0; j < 3; ++j) q[j] = std::clamp(q[j] + dq(j), lo(j), hi(j));
+    }
+    return (p - hand(q)).norm() < 1e-4;
+  }
+  /// Whether the head can fixate p within its limits.
+  bool fixatable(const Eigen::Vector3d& p, double& pan, double& tilt) const {
+    const double p0 = 0.5 * (lo(sim::kPan) + hi(sim::kPan)),
+                 t0 = 0.5 * (lo(sim::kTilt) + hi(sim::kTilt));
+    if (!fixation(c.stereo, p, p0, t0, pan, tilt)) return false;
+    return pan >= lo(sim::kPan) && pan <= hi(sim::kPan) && tilt >= lo(sim::kTilt) &&
+           tilt <= hi(sim::kTilt);
+  }
+};
+
+struct Percentile {
+  double p50 = 0, p95 = 0, max = 0;
+};
+Percentile percentile(std::vector<double> v) {
+  Percentile p;
+  if (v.empty()) return p;
+  std::sort(v.begin(), v.end());
+  p.p50 = v[v.size() / 2];
+  p.p95 = v[std::min(v.size() - 1, static_cast<std::size_t>(0.95 * static_cast<double>(v.size())))];
+  p.max = v.back();
+  return p;
+}
+
+void say(const char* fmt, const std::string& s) {
+  std::printf(fmt, s.c_str());
+  std::fflush(stdout);
+}
+
+int run(const Options& o) {
+  std::string xml;
+  const std::string xml_path = o.dds_config;
+  if (Result r = read_file(xml_path, xml); !r) {
+    std::fprintf(stderr, "handeye-experiment: DDS configuration: %s\n", r.message().c_str());
+    return 2;
+  }
+  fs::create_directories(o.out);
+  Client client;
+  std::string error, state_dir;
+  if (!client.open(o.domain, xml, error)) {
+    std::fprintf(stderr, "handeye-experiment: %s\n", error.c_str());
+    return 1;
+  }
+  if (!client.wait_daemon(30, state_dir)) {
+    std::fprintf(stderr, "handeye-experiment: no handeyed answered on domain %u\n", o.domain);
+    return 3;
+  }
+  std::printf("daemon on domain %u, state in %s\n", o.domain, state_dir.c_str());
+  auto progress = [](const std::string& s) { say("  %s\r", s); };
+  std::ostringstream report;
+  report << "{\n  \"paper\": \"A: LWPR hand-eye coordination with Stop-to-Fixate\",\n";
+  report << "  \"normalisation\": \"per output, |predicted - true| divided by that output's range "
+            "over the test set, capped at 1; a sample's error is the mean over its outputs; a "
+            "curve's error is the mean over the test samples\",\n";
+
+  // 1. Babbling until enough samples are stored.
+  std::uint32_t stored = 0, movements = 0, rounds = 0;
+  while (stored < o.samples && rounds < 8) {
+    const std::uint32_t want = o.samples - stored;
+    const Reply r = client.send(
+        [&](handeye_Command& c) {
+          c.kind = handeye_CMD_BABBLE;
+          c.count = want;
+        },
+        120, progress);
+    ++rounds;
+    if (!r.answered || r.kind != handeye_REPLY_DONE) {
+      std::fprintf(stderr, "\nhandeye-experiment: babble: %s\n", r.reason.c_str());
+      return 1;
+    }
+    const double s = number_before(r.reason, "samples stored");
+    movements += want;
+    stored += std::isfinite(s) ? static_cast<std::uint32_t>(s) : 0;
+    std::printf("\nbabble round %u: %s\n", rounds, r.reason.c_str());
+  }
+  if (stored < o.samples) {
+    std::fprintf(stderr, "handeye-experiment: only %u samples after %u movements\n", stored,
+                 movements);
+    return 1;
+  }
+  report << "  \"babble\": {\"movements\": " << movements << ", \"samples\": " << stored
+         << ", \"paper\": \"[350 movements, 300 training and 50 test samples]\"},\n";
+
+  // 2. Offline training.
+  const Reply t = client.send(
+      [&](handeye_Command& c) {
+        c.kind = handeye_CMD_TRAIN;
+        c.count = o.iterations;
+        c.test = o.test;
+        c.samples = o.samples;
+      },
+      900, progress);
+  if (!t.answered || t.kind != handeye_REPLY_DONE) {
+    std::fprintf(stderr, "\nhandeye-experiment: train: %s\n", t.reason.c_str());
+    return 1;
+  }
+  std::printf("\n%s\n", t.reason.c_str());
+  for (const char* net : {"forward", "reverse"}) {
+    const std::string from = state_dir + "/" + net + ".curve.csv";
+    std::error_code ec;
+    fs::copy_file(from, o.out + "/" + net + "_curve.csv", fs::copy_options::overwrite_existing, ec);
+    fs::copy_file(from + ".test.csv", o.out + "/" + net + "_test.csv",
+                  fs::copy_options::overwrite_existing, ec);
+    if (ec) {
+      std::fprintf(stderr, "handeye-experiment: %s: %s\n", from.c_str(), ec.message().c_str());
+      return 1;
+    }
+  }
+  Csv fwd, rev, rev_test;
+  if (!read_csv(o.out + "/forward_curve.csv", fwd) || !read_csv(o.out + "/reverse_curve.csv", rev) ||
+      !read_csv(o.out + "/reverse_test.csv", rev_test)) {
+    std::fprintf(stderr, "handeye-experiment: the learning curves are unreadable\n");
+    return 1;
+  }
+  auto rfs = [](const Csv& c) {
+    std::ostringstream s;
+    s << "[";
+    for (int k = 0; k < 3; ++k)
+      s << (k ? ", " : "") << c.rows.back()[static_cast<std::size_t>(c.column("rf_" + std::to_string(k)))];
+    return s.str() + "]";
+  };
+  double fwd600 = NAN;
+  for (const auto& row : fwd.rows)
+    if (row[0] == 600) fwd600 = row[static_cast<std::size_t>(fwd.column("error_mean"))];
+  const double rev_frac = rev.rows.back()[static_cast<std::size_t>(rev.column("fraction_below_0_05"))];
+  const double fwd_final = fwd.rows.back()[static_cast<std::size_t>(fwd.column("error_mean"))];
+  report << "  \"training\": {\"iterations\": " << o.iterations << ", \"train_samples\": "
+         << o.samples - o.test << ", \"test_samples\": " << o.test
+         << ", \"daemon_says\": " << json_escape(t.reason) << "},\n";
+  report << "  \"reverse\": {\"fraction_error_below_0_05\": " << rev_frac
+         << ", \"target\": 0.96, \"met\": " << (rev_frac >= 0.96 ? "true" : "false")
+         << ", \"receptive_fields\": " << rfs(rev)
+         << ", \"final_error_mean\": " << rev.rows.back()[static_cast<std::size_t>(rev.column("error_mean"))]
+         << ", \"paper\": \"[96% below 0.05, 50 RFs]\"},\n";
+  report << "  \"forward\": {\"error_after_600_iterations\": " << fwd600
+         << ", \"target\": 0.10, \"met\": " << (fwd600 < 0.10 ? "true" : "false")
+         << ", \"final_error_mean\": " << fwd_final << ", \"receptive_fields\": " << rfs(fwd)
+         << ", \"paper\": \"[<10% after 600 iterations, 108 RFs]\"},\n";
+
+  // 3. Self-recognition after training.
+  const Reply sr = client.send(
+      [&](handeye_Command& c) {
+        c.kind = handeye_CMD_BABBLE;
+        c.count = o.recognition_moves;
+      },
+      120, progress);
+  const double seen = number_before(sr.reason, "times, recognised");
+  const double recognised = number_after(sr.reason, "recognised ");
+  const double sr_frac = seen > 0 ? recognised / seen : 0.0;
+  std::printf("\nself-recognition: %s\n", sr.reason.c_str());
+  report << "  \"self_recognition\": {\"fraction\": " << sr_frac << ", \"target\": 0.95, \"met\": "
+         << (sr_frac >= 0.95 ? "true" : "false") << ", \"hand_seen\": " << (std::isfinite(seen) ? seen : 0)
+         << ", \"recognised\": " << (std::isfinite(recognised) ? recognised : 0)
+         << ", \"threshold_m\": 0.02, \"paper\": \"[eq. 8, threshold 20 (mm)]\"},\n";
+
+  // 4. Reach trials.
+  Platform plat;
+  std::mt19937_64 rng(o.seed);
+  auto uniform = [&](double a, double b) {
+    return a + (b - a) * static_cast<double>(rng() >> 11) * 0x1.0p-53;
+  };
+  std::ofstream reach_csv(o.out + "/reach.csv");
+  reach_csv << "trial,x,y,z,outcome,error_m,open_loop_m,visual_error_m\n";
+  std::vector<double> errors, open_loop;
+  int within = 0, trials = 0;
+  for (int k = 0; k < o.reach_trials; ++k) {
+    // A reachable, visible target: the hand at random joints (in the
+    // babbled range), above the table, which the head can fixate.
+    Eigen::Vector3d target;
+    for (int tries = 0; tries < 1000; ++tries) {
+      double q[3];
+      for (int j = 0; j < 3; ++j) {
+        const double m = 0.15 * (plat.hi(j) - plat.lo(j));
+        q[j] = uniform(plat.lo(j) + m, plat.hi(j) - m);
+      }
+      target = plat.hand(q);
+      double pan = 0, tilt = 0;
+      if (target.z() > 0.04 && plat.fixatable(target, pan, tilt)) break;
+    }
+    client.clear();
+    const Reply r = client.send(
+        [&](handeye_Command& c) {
+          c.kind = handeye_CMD_REACH;
+          for (int i = 0; i < 3; ++i) c.target[i] = target(i);
+          c.tolerance = 0.004;
+          c.timeout_s = 30;
+        },
+        60);
+    std::this_thread::sleep_for(std::chrono::milliseconds(150));  // the joint states catch up
+    const auto js = client.joints();
+    double err = NAN;
+    if (!js.empty() && js.back().position.size() >= 3) err = (plat.hand(js.back().position.data()) - target).norm();
+    const double ol = number_after(r.reason, "open loop ") / 1000.0;
+    const double visual = number_after(r.reason, "error ") / 1000.0;
+    ++trials;
+    if (std::isfinite(err)) {
+      errors.push_back(err);
+      if (err <= 0.010) ++within;
+    }
+    if (std::isfinite(ol)) open_loop.push_back(ol);
+    reach_csv << k << "," << target.x() << "," << target.y() << "," << target.z() << ","
+              << (r.kind == handeye_REPLY_DONE ? "reached" : "failed") << "," << err << "," << ol
+              << "," << visual << "\n";
+    std::printf("reach %d/%d: %s\n", k + 1, o.reach_trials, r.reason.c_str());
+  }
+  reach_csv.close();
+  const Percentile pe = percentile(errors), po = percentile(open_loop);
+  const double reach_frac = trials > 0 ? static_cast<double>(within) / trials : 0.0;
+  report << "  \"reach\": {\"fraction_within_10mm\": " << reach_frac << ", \"target\": 0.95, \"met\": "
+         << (reach_frac >= 0.95 ? "true" : "false") << ", \"trials\": " << trials
+         << ", \"error_m\": {\"p50\": " << pe.p50 << ", \"p95\": " << pe.p95 << ", \"max\": " << pe.max
+         << "}, \"open_loop_error_m\": {\"p50\": " << po.p50 << ", \"p95\": " << po.p95
+         << ", \"max\": " << po.max
+         << "}, \"measured\": \"ground truth: the simulator's hand at the final joint states; open "
+            "loop: the eye's measure after the forward network's move\", \"paper\": \"[iCub demo "
+            "tolerance 1 cm]\"},\n";
+
+  // 5. Stop-to-Fixate placements, each on a daemon of its own.
+  const Reply saved = client.send([](handeye_Command& c) { c.kind = handeye_CMD_SAVE; }, 30);
+  if (saved.kind != handeye_REPLY_DONE) {
+    std::fprintf(stderr, "handeye-experiment: save: %s\n", saved.reason.c_str());
+    return 1;
+  }
+  const fs::path bin = fs::read_symlink("/proc/self/exe").parent_path();
+  const std::string src = HANDEYE_SOURCE_DIR;
+  const vision::Retina retina(plat.c.stereo.intrinsics);
+  const CameraIntrinsics& k = plat.c.stereo.intrinsics;
+  sim::World bottle_world;
+  if (!sim::load_world(src + "/etc/worlds/bottle.yaml", bottle_world, error)) {
+    std::fprintf(stderr, "handeye-experiment: %s\n", error.c_str());
+    return 1;
+  }
+  const sim::Object* ball = bottle_world.find("target_ball");
+  const Eigen::Vector3d ball_at = ball != nullptr ? ball->position : Eigen::Vector3d(0.34, 0.10, 0.02);
+  // The hand's start and its joint-space path to the ball (what reach's
+  // minimum-jerk open loop follows, the forward network permitting).
+  double q0[3], q1[3];
+  for (int j = 0; j < 3; ++j)
+    q0[j] = plat.c.calibration[static_cast<std::size_t>(j)].to_rad(plat.c.initial_pw[static_cast<std::size_t>(j)]);
+  if (!plat.inverse(ball_at, q1)) {
+    std::fprintf(stderr, "handeye-experiment: the ball is out of the arm's reach\n");
+    return 1;
+  }
+  std::ofstream stf_csv(o.out + "/stop_to_fixate.csv");
+  stf_csv << "placement,bottle_x,bottle_y,touched,stopped,fixated,fixation_s,contact_x,contact_y,contact_z,outcome\n";
+  int touched_n = 0, success_n = 0;
+  const std::uint32_t helper_domain = o.domain + 1;
+  for (int p = 0; p < o.placements; ++p) {
+    // The bottle on the path, between 40% and 75% of the way.
+    double s = uniform(0.4, 0.75);
+    const double shape = s * s * s * (10 + s * (-15 + 6 * s));
+    double qs[3];
+    for (int j = 0; j < 3; ++j) qs[j] = q0[j] + (q1[j] - q0[j]) * shape;
+    const Eigen::Vector3d on_path = plat.hand(qs);
+    const double bx = on_path.x() + uniform(-0.01, 0.01), by = on_path.y() + uniform(-0.01, 0.01);
+    const std::string dir = o.out + "/stf/" + std::to_string(p);
+    fs::create_directories(dir + "/state");
+    std::error_code ec;
+    for (const char* f : {"forward.model", "reverse.model"})
+      fs::copy_file(state_dir + "/" + f, dir + "/state/" + f, fs::copy_options::overwrite_existing, ec);
+    std::string world_text;
+    (void)read_file(src + "/etc/worlds/bottle.yaml", world_text);
+    {
+      // Move the bottle: its position line follows its name.
+      const auto at = world_text.find("name: bottle");
+      const auto pos = world_text.find("position:", at);
+      const auto eol = world_text.find('\n', pos);
+      std::ostringstream line;
+      line << "position: [" << bx << ", " << by << ", 0.11]";
+      if (at != std::string::npos && pos != std::string::npos)
+        world_text.replace(pos, eol - pos, line.str());
+      std::ofstream(dir + "/world.yaml") << world_text;
+    }
+    {
+      std::ofstream cfg(dir + "/handeyed.yaml");
+      cfg << "daemon:\n  plugin_path: [" << (bin.parent_path() / "lib/handeye/plugins").string()
+          << "]\n  state_dir: " << dir << "/state\n  stats_period_s: 0\n"
+          << "executive:\n  period_s: 0.001\n  time_scale: " << o.time_scale << "\n"
+          << "dds:\n  config: " << xml_path << "\n"
+          << "components:\n"
+          << "  - {name: robot, plugin: sim, kind: hardware, params: {world: " << dir << "/world.yaml}}\n"
+          << "  - {name: eye, plugin: eye, kind: vision, depends_on: [robot], params: {colours: [red], "
+             "threshold: 0.25, min_area: 20}}\n"
+          << "  - {name: forward, plugin: lwpr, kind: learner, inputs: [x, y, z, pan, tilt], outputs: [j1, j2, j3]}\n"
+          << "  - {name: reverse, plugin: lwpr, kind: learner, inputs: [j1, j2, j3, pan, tilt], outputs: [x, y, z]}\n"
+          << "  - {name: reach, plugin: reach, kind: behaviour}\n"
+          << "  - {name: stop_to_fixate, plugin: stop_to_fixate, kind: behaviour, params: {after_contact: abort}}\n";
+    }
+    const pid_t helper = spawn({(bin / "handeyed").string(), "--config", dir + "/handeyed.yaml",
+                                "--domain", std::to_string(helper_domain)},
+                               dir + "/handeyed.log");
+    Client h;
+    std::string hdir;
+    bool touched = false, stopped = false, fixated = false;
+    double fixation_s = NAN;
+    Eigen::Vector3d contact = Eigen::Vector3d::Constant(NAN);
+    std::string outcome = "no daemon";
+    if (h.open(helper_domain, xml, error) && h.wait_daemon(30, hdir)) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(300));
+      const Reply r = h.send(
+          [&](handeye_Command& c) {
+            c.kind = handeye_CMD_REACH;
+            for (int i = 0; i < 3; ++i) c.target[i] = ball_at(i);
+            c.tolerance = 0.004;
+            c.timeout_s = 20;
+          },
+          60);
+      std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // the fixation's second
+      outcome = r.reason;
+      std::int64_t contact_ns = -1;
+      for (const handeye_Event& e : h.events()) {
+        if (e.kind == handeye_EV_TOUCH && contact_ns < 0) {
+          contact_ns = e.stamp_ns;
+          contact = Eigen::Vector3d(e.position[0], e.position[1], e.position[2]);
+        }
+      }
+      touched = contact_ns >= 0;
+      if (touched) {
+        const auto js = h.joints();
+        // Stopped in the cycle of contact: the arm's commands do not change
+        // after it.
+        const JointRecord* first = nullptr;
+        double drift = 0;
+        for (const JointRecord& j : js) {
+          if (j.stamp_ns < contact_ns + 1'000'000 || j.stamp_ns > contact_ns + 500'000'000) continue;
+          if (first == nullptr) first = &j;
+          for (int a = 0; a < 3; ++a) drift = std::max(drift, std::abs(j.command[static_cast<std::size_t>(a)] - first->command[static_cast<std::size_t>(a)]));
+        }
+        stopped = first != nullptr && drift < 1e-3;
+        // Within 1 s the contact point projects into the central area.
+        for (const JointRecord& j : js) {
+          if (j.stamp_ns < contact_ns || j.stamp_ns > contact_ns + 1'000'000'000) continue;
+          const Eigen::Vector3d c =
+              left_camera_in_root(plat.c.stereo, j.position[sim::kPan], j.position[sim::kTilt]).inverse() * contact;
+          double u = 0, v = 0;
+          if (project(k, c, u, v) &&
+              std::hypot(u - retina.centre_u(), v - retina.centre_v()) <= retina.central_radius()) {
+            fixated = true;
+            fixation_s = static_cast<double>(j.stamp_ns - contact_ns) * 1e-9;
+            break;
+          }
+        }
+        if (p == 0) {
+          // Fig. 12's strip: before the reach, at contact, after fixation.
+          sim::Renderer renderer(plat.c.stereo, plat.c.arm, bottle_world, plat.c.render);
+          StereoFrame frame;
+          renderer.allocate(frame);
+          std::vector<cv::Mat> strip;
+          const std::int64_t at[3] = {js.empty() ? 0 : js.front().stamp_ns, contact_ns,
+                                      contact_ns + static_cast<std::int64_t>((std::isfinite(fixation_s) ? fixation_s : 1.0) * 1e9)};
+          for (std::int64_t when : at) {
+            const JointRecord* best = js.empty() ? nullptr : &js.front();
+            for (const JointRecord& j : js)
+              if (std::abs(j.stamp_ns - when) < std::abs(best->stamp_ns - when)) best = &j;
+            if (best == nullptr) break;
+            sim::SceneState sc;
+            for (int a = 0; a < 3; ++a) sc.arm[a] = best->position[static_cast<std::size_t>(a)];
+            sc.pan = sc.measured_pan = best->position[sim::kPan];
+            sc.tilt = sc.measured_tilt = best->position[sim::kTilt];
+            renderer.render(sc, frame);
+            cv::Mat img = vision::overlay(frame, retina, PerceptSet{});
+            const Eigen::Vector3d c = left_camera_in_root(plat.c.stereo, sc.pan, sc.tilt).inverse() * contact;
+            double u = 0, v = 0;
+            if (project(k, c, u, v))
+              cv::drawMarker(img, cv::Point(static_cast<int>(u), static_cast<int>(v)), cv::Scalar(255, 0, 255),
+                             cv::MARKER_CROSS, 30, 3);
+            strip.push_back(img);
+          }
+          if (strip.size() == 3) {
+            cv::Mat row;
+            cv::hconcat(strip, row);
+            cv::Mat small;
+            cv::resize(row, small, cv::Size(), 0.5, 0.5);
+            cv::imwrite(o.out + "/fig12_stop_to_fixate.png", small);
+          }
+        }
+      }
+    }
+    stop(helper);
+    if (touched) ++touched_n;
+    if (touched && stopped && fixated) ++success_n;
+    stf_csv << p << "," << bx << "," << by << "," << touched << "," << stopped << "," << fixated << ","
+            << fixation_s << "," << contact.x() << "," << contact.y() << "," << contact.z() << ","
+            << json_escape(outcome) << "\n";
+    std::printf("placement %d/%d: touched %d stopped %d fixated %d (%.3f s): %s\n", p + 1,
+                o.placements, touched, stopped, fixated, fixation_s, outcome.c_str());
+  }
+  stf_csv.close();
+  const double stf_frac = o.placements > 0 ? static_cast<double>(success_n) / o.placements : 0.0;
+  report << "  \"stop_to_fixate\": {\"success_fraction\": " << stf_frac << ", \"target\": 0.95, \"met\": "
+         << (stf_frac >= 0.95 ? "true" : "false") << ", \"placements\": " << o.placements
+         << ", \"touched\": " << touched_n << ", \"succeeded\": " << success_n
+         << ", \"success\": \"the arm's commands held from the cycle of contact on, and within 1 s "
+            "the contact point (the simulator's, ground truth) projects inside the retina's central "
+            "area (radius "
+         << retina.central_radius() << " px)\", \"paper\": \"[Fig. 12]\"}\n}\n";
+  if (Result r = write_file_atomically(o.out + "/report.json", report.str()); !r) {
+    std::fprintf(stderr, "handeye-experiment: %s\n", r.message().c_str());
+    return 1;
+  }
+  // The figures.
+  const std::string script = src + "/tools/experiment/figures.py";
+  const pid_t fig = spawn({"/usr/bin/python3", script, o.out}, o.out + "/figures.log");
+  int status = 1;
+  if (fig > 0) waitpid(fig, &status, 0);
+  std::printf("report: %s/report.json%s\n", o.out.c_str(),
+              WIFEXITED(status) && WEXITSTATUS(status) == 0 ? " (figures beside it)"
+                                                            : " (figures failed: see figures.log)");
+  return 0;
+}
+
+}  // namespace
+}  // namespace handeye::experiment
+
+int main(int argc, char** argv) {
+  using handeye::experiment::Options;
+  using handeye::experiment::usage;
+  Options o;
+  std::string domain_text;
+  if (const char* d = std::getenv("HANDEYE_DDS_DOMAIN")) domain_text = d;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&](std::string& out) {
+      if (i + 1 >= argc) return false;
+      out = argv[++i];
+      return true;
+    };
+    auto count = [&](auto& out, long lo, long hi) {
+      std::string v;
+      if (!value(v)) return false;
+      char* end = nullptr;
+      const long n = std::strtol(v.c_str(), &end, 10);
+      if (*end != '\0' || n < lo || n > hi) return false;
+      out = static_cast<std::remove_reference_t<decltype(out)>>(n);
+      return true;
+    };
+    if (a == "--out") {
+      if (!value(o.out)) return usage("--out needs a directory");
+    } else if (a == "--trials") {
+      int n = 0;
+      if (!count(n, 1, 10000)) return usage("--trials needs a number in [1, 10000]");
+      o.reach_trials = o.placements = n;
+    } else if (a == "--domain") {
+      if (!value(domain_text)) return usage("--domain needs a value");
+    } else if (a == "--dds-config") {
+      if (!value(o.dds_config)) return usage("--dds-config needs a file");
+    } else if (a == "--samples") {
+      if (!count(o.samples, 10, 100000)) return usage("--samples needs a number in [10, 100000]");
+    } else if (a == "--test") {
+      if (!count(o.test, 1, 100000)) return usage("--test needs a number");
+    } else if (a == "--iterations") {
+      if (!count(o.iterations, 1, 100000000)) return usage("--iterations needs a number");
+    } else if (a == "--seed") {
+      if (!count(o.seed, 0, 1L << 62)) return usage("--seed needs a number");
+    } else if (a == "--help" || a == "-h") {
+      std::fputs(handeye::experiment::kUsage, stdout);
+      return 0;
+    } else {
+      return usage("unknown argument '" + a + "'");
+    }
+  }
+  if (o.out.empty()) return usage("--out DIR is required");
+  if (o.test + 2 > o.samples) return usage("--test must leave samples to train on");
+  if (!domain_text.empty()) {
+    char* end = nullptr;
+    const long d = std::strtol(domain_text.c_str(), &end, 10);
+    if (*end != '\0' || d < 0 || d > 231) return usage("domain '" + domain_text + "' is not in [0, 231]");
+    o.domain = static_cast<std::uint32_t>(d);
+  }
+  if (o.dds_config.empty()) {
+    if (const char* e = std::getenv("HANDEYE_DDS_CONFIG")) o.dds_config = e;
+    else o.dds_config = std::string(HANDEYE_SOURCE_DIR) + "/etc/cyclonedds.xml";
+  }
+  return handeye::experiment::run(o);
+}
