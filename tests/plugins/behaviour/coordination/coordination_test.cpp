@@ -1,0 +1,442 @@
+// The hand-eye behaviours' state machines (babble, reach, stop_to_fixate),
+// each plugin on its own against a fake host: the simulated platform's
+// geometry as ground truth, ideal servos, percepts made from it, and
+// networks that are either exact or deliberately off.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "handeye/stereo_geometry.hpp"
+#include "kinematics.hpp"
+#include "sim_robot.hpp"
+#include "support/plugin_component.hpp"
+
+namespace handeye {
+namespace {
+
+const sim::SimConfig kSim = sim::default_config();
+
+Eigen::Vector3d hand_of(const double* q) {
+  return sim::arm_forward_kinematics(kSim.arm, q[0], q[1], q[2]).hand;
+}
+
+// The reverse network, exact: the hand in gaze space for (j1 j2 j3 pan tilt).
+class ExactReverse final : public LearnedMap {
+ public:
+  const MapShape& shape() const noexcept override { return shape_; }
+  bool has_jacobian() const noexcept override { return true; }
+  bool predict(const double* x, double* y, double* conf, double* jac) const noexcept override {
+    eval(x, y);
+    if (conf != nullptr) conf[0] = conf[1] = conf[2] = 0.001;
+    if (jac != nullptr) {
+      for (int c = 0; c < 5; ++c) {
+        double xp[5], yp[3], ym[3];
+        std::memcpy(xp, x, sizeof xp);
+        xp[c] += 1e-6;
+        eval(xp, yp);
+        xp[c] -= 2e-6;
+        eval(xp, ym);
+        for (int r = 0; r < 3; ++r) jac[r + c * 3] = (yp[r] - ym[r]) / 2e-6;
+      }
+    }
+    return true;
+  }
+  LearnerStats stats() const override { return {}; }
+
+ private:
+  static void eval(const double* x, double* y) noexcept {
+    const Eigen::Vector3d g = left_camera_in_root(kSim.stereo, x[3], x[4]).inverse() * hand_of(x);
+    y[0] = g.x();
+    y[1] = g.y();
+    y[2] = g.z();
+  }
+  MapShape shape_{{"j1", "j2", "j3", "pan", "tilt"}, {"x", "y", "z"}};
+};
+
+// The forward network: inverse kinematics, plus an offset per joint (a
+// network that is off by that much).
+class Forward final : public LearnedMap {
+ public:
+  explicit Forward(double offset) : offset_(offset) {}
+  const MapShape& shape() const noexcept override { return shape_; }
+  bool has_jacobian() const noexcept override { return false; }
+  bool predict(const double* x, double* y, double*, double*) const noexcept override {
+    const Eigen::Vector3d root =
+        left_camera_in_root(kSim.stereo, x[3], x[4]) * Eigen::Vector3d(x[0], x[1], x[2]);
+    double q[3] = {0.0, 0.6, -1.2};
+    for (int it = 0; it < 100; ++it) {
+      const Eigen::Vector3d e = root - hand_of(q);
+      Eigen::Matrix3d J;
+      for (int j = 0; j < 3; ++j) {
+        double d[3] = {q[0], q[1], q[2]};
+        d[j] += 1e-7;
+        J.col(j) = (hand_of(d) - hand_of(q)) / 1e-7;
+      }
+      const Eigen::Vector3d dq = (J.transpose() * J + 1e-6 * Eigen::Matrix3d::Identity())
+                                     .ldlt()
+                                     .solve(J.transpose() * e);
+      for (int j = 0; j < 3; ++j) q[j] += dq(j);
+    }
+    for (int j = 0; j < 3; ++j) y[j] = q[j] + offset_;
+    return true;
+  }
+  LearnerStats stats() const override { return {}; }
+
+ private:
+  double offset_;
+  MapShape shape_{{"x", "y", "z", "pan", "tilt"}, {"j1", "j2", "j3"}};
+};
+
+struct Submitted {
+  int network;
+  std::vector<double> x, y;
+};
+
+class FakeHost final : public BehaviourHost {
+ public:
+  int find_network(std::string_view name) const override {
+    return name == "forward" ? 0 : name == "reverse" ? 1 : -1;
+  }
+  const StereoModel* stereo_model() const override { return &kSim.stereo; }
+  const PerceptSet& percepts() const noexcept override { return percepts_; }
+  const TouchState& touch() const noexcept override { return touch_; }
+  const LearnedMap* map(int n) const noexcept override { return n == 0 ? forward : n == 1 ? reverse : nullptr; }
+  bool submit(int n, std::span<const double> x, std::span<const double> y) noexcept override {
+    submitted.push_back({n, {x.begin(), x.end()}, {y.begin(), y.end()}});
+    return true;
+  }
+  bool emit(Event& e) noexcept override {
+    events.push_back(e);
+    return true;
+  }
+  void gripper(bool) noexcept override {}
+  void cancel_others(const char* why) noexcept override { cancelled.push_back(why); }
+
+  const LearnedMap* forward = nullptr;
+  const LearnedMap* reverse = nullptr;
+  PerceptSet percepts_;
+  TouchState touch_;
+  std::vector<Submitted> submitted;
+  std::vector<Event> events;
+  std::vector<std::string> cancelled;
+  int count(EventKind k) const {
+    int n = 0;
+    for (const Event& e : events) n += e.kind == k ? 1 : 0;
+    return n;
+  }
+  const Event* last(EventKind k) const {
+    for (auto it = events.rbegin(); it != events.rend(); ++it)
+      if (it->kind == k) return &*it;
+    return nullptr;
+  }
+};
+
+JointLayout platform_layout() {
+  std::vector<JointInfo> j;
+  const char* names[5] = {"J1", "J2", "J3", "pan", "tilt"};
+  const JointRole roles[5] = {JointRole::arm, JointRole::arm, JointRole::arm, JointRole::head_pan,
+                              JointRole::head_tilt};
+  for (int i = 0; i < 5; ++i) {
+    const auto& c = kSim.calibration[static_cast<std::size_t>(i)];
+    j.push_back({names[i], c.min_rad(), c.max_rad(), 3.0, roles[i]});
+  }
+  return JointLayout(std::move(j));
+}
+
+// The world around one behaviour: ideal servos (the joints are where they
+// were commanded), and every 50 ms a frame's percepts: the hand's ball, in
+// the central area (with 3-D) within 60 px of the centre, else in an inner
+// cell whose saccade is the head motion that fixates it.
+struct Rig {
+  ComponentPtr component;
+  Behaviour* b = nullptr;
+  FakeHost host;
+  JointLayout layout = platform_layout();
+  std::vector<JointState> state = std::vector<JointState>(5);
+  std::vector<double> target = std::vector<double>(5);
+  std::int64_t now = 0;
+  std::uint64_t cycle = 0;
+  bool see_hand = true;
+
+  explicit Rig(const std::string& plugin, const std::vector<std::pair<std::string, std::string>>& params = {}) {
+    component = test::make_component(plugin);
+    b = component->as_behaviour();
+    Params p("p");
+    for (const auto& [k, v] : params) p.add_scalar(k, v, "test");
+    EXPECT_TRUE(component->on_configure(p).ok());
+    EXPECT_TRUE(b->bind(layout).ok());
+    const double start[5] = {0.0, 0.6, -1.4, 0.0, 0.75};
+    for (int i = 0; i < 5; ++i) state[static_cast<std::size_t>(i)].position = target[static_cast<std::size_t>(i)] = start[i];
+  }
+  Result attach() { return b->attach(host); }
+
+  void frame() {
+    PerceptSet& p = host.percepts_;
+    p.sequence += 1;
+    p.stamp_ns = now;
+    p.head_pan = state[3].position;
+    p.head_tilt = state[4].position;
+    p.count = 0;
+    if (!see_hand) return;
+    const double q[3] = {state[0].position, state[1].position, state[2].position};
+    const Eigen::Vector3d root = hand_of(q);
+    const Eigen::Vector3d g = left_camera_in_root(kSim.stereo, p.head_pan, p.head_tilt).inverse() * root;
+    double u = 0, v = 0;
+    const CameraIntrinsics& k = kSim.stereo.intrinsics;
+    if (!project(k, g, u, v) || u < 0 || v < 0 || u >= k.width || v >= k.height) return;
+    Percept& s = p.items[0];
+    s = Percept{};
+    s.u = u;
+    s.v = v;
+    s.size_px = 20;
+    if (std::hypot(u - k.cx, v - k.cy) < 60) {
+      s.area = RetinaArea::central;
+      s.has_position = true;
+      for (int i = 0; i < 3; ++i) {
+        s.position[i] = g(i);
+        s.position_root[i] = root(i);
+      }
+    } else {
+      s.area = RetinaArea::inner;
+      s.cell = 0;
+      double pan = 0, tilt = 0;
+      if (fixation(kSim.stereo, root, p.head_pan, p.head_tilt, pan, tilt)) {
+        s.saccade_pan = pan - p.head_pan;
+        s.saccade_tilt = tilt - p.head_tilt;
+      }
+    }
+    p.count = 1;
+  }
+
+  // One 1 ms cycle: the behaviour, then the servos.
+  ReturnType step() {
+    if (cycle % 50 == 0) frame();
+    const CycleContext ctx{now, 1'000'000, cycle};
+    const ReturnType rc = b->update(ctx, state, target);
+    for (std::size_t j = 0; j < 5; ++j) {
+      const JointInfo& info = layout.joints()[j];
+      const double to = std::clamp(target[j], info.min_position, info.max_position);
+      state[j].velocity = (to - state[j].position) / 1e-3;
+      state[j].position = to;
+    }
+    now += 1'000'000;
+    ++cycle;
+    return rc;
+  }
+  /// Runs until `done` or `seconds` of cycles.
+  void run(double seconds, const std::function<bool()>& done) {
+    for (int i = 0; i < static_cast<int>(seconds * 1000) && !done(); ++i) ASSERT_EQ(step(), ReturnType::ok);
+  }
+  Eigen::Vector3d hand() const {
+    const double q[3] = {state[0].position, state[1].position, state[2].position};
+    return hand_of(q);
+  }
+};
+
+Goal reach_goal(const Eigen::Vector3d& p, double tolerance = 0.003) {
+  Goal g;
+  g.kind = GoalKind::reach;
+  std::strcpy(g.ticket.client, "test");
+  g.ticket.request_id = 7;
+  for (int i = 0; i < 3; ++i) g.target[i] = p(i);
+  g.tolerance = tolerance;
+  g.timeout_s = 30;
+  return g;
+}
+
+Eigen::Vector3d reachable_target() {
+  const double q[3] = {0.15, 0.35, -1.1};
+  return hand_of(q);
+}
+
+// ---- reach -------------------------------------------------------------------
+
+TEST(Reach, OpenLoopWithAnExactForwardNetworkIsWithinTolerance) {
+  Rig r("reach", {{"move_s", "0.5"}, {"saccade_s", "0.2"}});
+  ExactReverse rev;
+  Forward fwd(0.0);
+  r.host.forward = &fwd;
+  r.host.reverse = &rev;
+  ASSERT_TRUE(r.attach().ok());
+  ASSERT_TRUE(r.b->accepts(GoalKind::reach) && r.b->accepts(GoalKind::home));
+  ASSERT_FALSE(r.b->accepts(GoalKind::babble));
+  const Eigen::Vector3d t = reachable_target();
+  ASSERT_EQ(r.b->on_goal(reach_goal(t)), nullptr);
+  EXPECT_TRUE(r.b->status().busy);
+  EXPECT_NE(r.b->on_goal(reach_goal(t)), nullptr) << "a second goal while reaching is refused";
+  r.run(10, [&] { return !r.b->status().busy; });
+  const Event* done = r.host.last(EventKind::goal_done);
+  ASSERT_NE(done, nullptr) << (r.host.events.empty() ? "" : r.host.events.back().text);
+  EXPECT_EQ(done->ticket.request_id, 7u);
+  EXPECT_LT((r.hand() - t).norm(), 0.003);
+  EXPECT_NE(std::string(done->text).find("open loop"), std::string::npos) << done->text;
+}
+
+TEST(Reach, ClosedLoopCorrectsAForwardNetworkThatIsOff) {
+  Rig r("reach", {{"move_s", "0.5"}, {"saccade_s", "0.2"}, {"correct_s", "0.2"}});
+  ExactReverse rev;
+  Forward fwd(0.05);  // every joint 0.05 rad off: centimetres at the hand
+  r.host.forward = &fwd;
+  r.host.reverse = &rev;
+  ASSERT_TRUE(r.attach().ok());
+  const Eigen::Vector3d t = reachable_target();
+  ASSERT_EQ(r.b->on_goal(reach_goal(t)), nullptr);
+  r.run(20, [&] { return !r.b->status().busy; });
+  const Event* done = r.host.last(EventKind::goal_done);
+  ASSERT_NE(done, nullptr) << (r.host.events.empty() ? "" : r.host.events.back().text);
+  EXPECT_LT((r.hand() - t).norm(), 0.003) << done->text;
+  const std::string text = done->text;
+  const double open_loop_mm = std::atof(text.c_str() + text.find("open loop ") + 10);
+  EXPECT_GT(open_loop_mm, 5.0) << "the open loop alone is off: " << text;
+  EXPECT_EQ(text.find(" 0 corrections"), std::string::npos) << text;
+}
+
+TEST(Reach, RefusesWithoutAForwardModelAndFailsOnCancel) {
+  Rig r("reach");
+  ExactReverse rev;
+  r.host.reverse = &rev;
+  ASSERT_TRUE(r.attach().ok());
+  const char* why = r.b->on_goal(reach_goal(reachable_target()));
+  ASSERT_NE(why, nullptr);
+  EXPECT_NE(std::string(why).find("no model"), std::string::npos);
+  Forward fwd(0.0);
+  r.host.forward = &fwd;
+  ASSERT_EQ(r.b->on_goal(reach_goal(reachable_target())), nullptr);
+  r.run(0.1, [] { return false; });
+  r.b->cancel("e-stop");
+  EXPECT_FALSE(r.b->status().busy);
+  const Event* failed = r.host.last(EventKind::goal_failed);
+  ASSERT_NE(failed, nullptr);
+  EXPECT_NE(std::string(failed->text).find("e-stop"), std::string::npos);
+}
+
+// ---- babble ------------------------------------------------------------------
+
+Goal babble_goal(std::uint32_t n) {
+  Goal g;
+  g.kind = GoalKind::babble;
+  std::strcpy(g.ticket.client, "test");
+  g.count = n;
+  return g;
+}
+
+TEST(Babble, StoresASamplePerMovementWhileTheHandIsNotRecognised) {
+  Rig r("babble", {{"move_s", "0.3"}, {"saccade_s", "0.1"}, {"settle_s", "0.05"}, {"seed", "3"}});
+  ASSERT_TRUE(r.attach().ok());  // no reverse model yet: nothing is recognised
+  ASSERT_EQ(r.b->on_goal(babble_goal(6)), nullptr);
+  r.run(60, [&] { return !r.b->status().busy; });
+  const Event* done = r.host.last(EventKind::goal_done);
+  ASSERT_NE(done, nullptr);
+  EXPECT_EQ(r.host.count(EventKind::progress), 6);
+  ASSERT_GE(r.host.submitted.size(), 2u) << done->text;
+  // Forward (x y z pan tilt -> arm) and reverse (arm pan tilt -> x y z) in
+  // pairs, with the central area's 3-D position: the true hand.
+  for (std::size_t i = 0; i + 1 < r.host.submitted.size(); i += 2) {
+    const Submitted& f = r.host.submitted[i];
+    const Submitted& v = r.host.submitted[i + 1];
+    ASSERT_EQ(f.network, 0);
+    ASSERT_EQ(v.network, 1);
+    ASSERT_EQ(f.x.size(), 5u);
+    ASSERT_EQ(v.y.size(), 3u);
+    const Eigen::Vector3d gaze = left_camera_in_root(kSim.stereo, v.x[3], v.x[4]).inverse() * hand_of(v.x.data());
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(v.y[static_cast<std::size_t>(k)], gaze(k), 1e-9);
+      EXPECT_DOUBLE_EQ(f.x[static_cast<std::size_t>(k)], v.y[static_cast<std::size_t>(k)]);
+      EXPECT_DOUBLE_EQ(f.y[static_cast<std::size_t>(k)], v.x[static_cast<std::size_t>(k)]);
+    }
+  }
+}
+
+TEST(Babble, AHandTheReverseNetworkPredictsIsRecognisedAndNotStored) {
+  Rig r("babble", {{"move_s", "0.3"}, {"saccade_s", "0.1"}, {"settle_s", "0.05"}, {"seed", "3"}});
+  ExactReverse rev;
+  r.host.reverse = &rev;
+  ASSERT_TRUE(r.attach().ok());
+  ASSERT_EQ(r.b->on_goal(babble_goal(6)), nullptr);
+  r.run(60, [&] { return !r.b->status().busy; });
+  const Event* done = r.host.last(EventKind::goal_done);
+  ASSERT_NE(done, nullptr);
+  EXPECT_TRUE(r.host.submitted.empty()) << done->text;
+  EXPECT_NE(std::string(done->text).find("recognised 6"), std::string::npos) << done->text;
+  EXPECT_DOUBLE_EQ(done->value, 1.0) << "the fraction recognised";
+}
+
+// ---- stop_to_fixate ----------------------------------------------------------
+
+TEST(StopToFixate, StopsTheArmInTheCycleOfContactAndFixatesTheHand) {
+  Rig r("stop_to_fixate", {{"saccade_s", "0.2"}, {"hold_s", "0.1"}});
+  ExactReverse rev;
+  r.host.reverse = &rev;
+  ASSERT_TRUE(r.attach().ok());
+  EXPECT_TRUE(r.b->reflex());
+  // The arm moving (another behaviour's targets ahead of it), no contact.
+  for (int i = 0; i < 20; ++i) {
+    r.target[1] = r.state[1].position + 0.002;
+    ASSERT_EQ(r.step(), ReturnType::ok);
+  }
+  EXPECT_FALSE(r.b->status().busy);
+  // Contact: in this very update the arm's targets become where it is.
+  r.host.touch_.contact = true;
+  r.host.touch_.point_known = true;
+  const Eigen::Vector3d contact = r.hand() + Eigen::Vector3d(0.02, 0, 0);
+  for (int i = 0; i < 3; ++i) r.host.touch_.point[i] = contact(i);
+  r.target[1] = r.state[1].position + 0.01;
+  const double held[3] = {r.state[0].position, r.state[1].position, r.state[2].position};
+  const CycleContext ctx{r.now, 1'000'000, r.cycle};
+  ASSERT_EQ(r.b->update(ctx, r.state, r.target), ReturnType::ok);
+  for (int j = 0; j < 3; ++j) EXPECT_DOUBLE_EQ(r.target[static_cast<std::size_t>(j)], held[j]);
+  EXPECT_TRUE(r.b->status().busy);
+  EXPECT_EQ(r.host.count(EventKind::touch), 1);
+  // Then the gaze goes to where the reverse network puts the hand.
+  r.run(1.0, [&] { return !r.b->status().busy; });
+  EXPECT_FALSE(r.b->status().busy);
+  for (int j = 0; j < 3; ++j) EXPECT_DOUBLE_EQ(r.state[static_cast<std::size_t>(j)].position, held[j]);
+  const Eigen::Vector3d c = left_camera_in_root(kSim.stereo, r.state[3].position, r.state[4].position).inverse() * r.hand();
+  double u = 0, v = 0;
+  ASSERT_TRUE(project(kSim.stereo.intrinsics, c, u, v));
+  EXPECT_LT(std::hypot(u - kSim.stereo.intrinsics.cx, v - kSim.stereo.intrinsics.cy), 1.0);
+  const Event* obstacle = r.host.last(EventKind::obstacle);
+  ASSERT_NE(obstacle, nullptr);
+  for (int i = 0; i < 3; ++i) EXPECT_DOUBLE_EQ(obstacle->position[i], contact(i));
+  ASSERT_EQ(r.host.cancelled.size(), 1u) << "after_contact abort: what ran gives up";
+  // Still touching: no second engagement until the contact is gone.
+  r.run(0.2, [] { return false; });
+  EXPECT_EQ(r.host.count(EventKind::touch), 1);
+}
+
+TEST(StopToFixate, ATouchWhileTheArmRestsIsNotAReflexAndWaitHoldsUntilStopped) {
+  Rig r("stop_to_fixate", {{"after_contact", "wait"}, {"saccade_s", "0.1"}, {"hold_s", "0"}});
+  ExactReverse rev;
+  r.host.reverse = &rev;
+  ASSERT_TRUE(r.attach().ok());
+  r.host.touch_.contact = true;
+  r.run(0.2, [] { return false; });
+  EXPECT_FALSE(r.b->status().busy) << "nothing moved";
+  r.host.touch_.contact = false;
+  r.step();
+  r.host.touch_.contact = true;
+  r.target[0] = r.state[0].position + 0.05;
+  r.step();
+  EXPECT_TRUE(r.b->status().busy);
+  r.run(1.0, [] { return false; });
+  EXPECT_TRUE(r.b->status().busy) << "wait: held until a stop";
+  EXPECT_TRUE(r.host.cancelled.empty());
+  r.b->cancel("stopped");
+  EXPECT_FALSE(r.b->status().busy);
+}
+
+TEST(StopToFixate, BadAfterContactIsRefusedByName) {
+  ComponentPtr c = test::make_component("stop_to_fixate");
+  Params p("p");
+  p.add_scalar("after_contact", "bounce", "f:3");
+  const Result r = c->on_configure(p);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.message().find("after_contact"), std::string::npos) << r.message();
+  EXPECT_NE(r.message().find("bounce"), std::string::npos) << r.message();
+}
+
+}  // namespace
+}  // namespace handeye
