@@ -45,14 +45,19 @@ components:
     kind: learner
     inputs: [x, y, z, pan, tilt]   # the target in gaze space and the head
     outputs: [j1, j2, j3]          # the arm joints
-    params: &table_ii
+    # Table II, except the normalisation: Table II's 1 is for the paper's
+    # units (mm, pulse widths); in SI units init_D 50 would make one field
+    # span all of gaze space. Each input is divided by its range over
+    # babbled data (tools/run-experiment's), so init_D 50 is a field about
+    # 0.14 of each range wide.
+    params:
       diag_only: true
       meta: false
       meta_rate: 250
       penalty: 1.0e-6
       init_alpha: 250
-      norm_in: 1
-      norm_out: 1
+      norm_in: [0.10, 0.10, 0.25, 0.50, 0.30]   # x y z (m), pan tilt (rad)
+      norm_out: [0.50, 1.20, 2.10]              # j1 j2 j3 (rad)
       init_D: 50
       w_gen: 0.2
       w_prune: 1
@@ -68,7 +73,24 @@ components:
     kind: learner
     inputs: [j1, j2, j3, pan, tilt]  # the arm and the head
     outputs: [x, y, z]               # the hand in visual space
-    params: *table_ii
+    params:
+      diag_only: true
+      meta: false
+      meta_rate: 250
+      penalty: 1.0e-6
+      init_alpha: 250
+      norm_in: [0.50, 1.20, 2.10, 0.50, 0.30]   # j1 j2 j3 pan tilt (rad)
+      norm_out: [0.10, 0.10, 0.25]              # x y z (m)
+      init_D: 50
+      w_gen: 0.2
+      w_prune: 1
+      init_lambda: 0.999
+      final_lambda: 0.99999
+      tau_lambda: 0.9999
+      init_S2: 1.0e-10
+      add_threshold: 0.5
+      kernel: gaussian
+      update_D: true
 
   # The behaviours (plugins/behaviour/coordination): paper A's motor
   # babbling, thesis B's reaching with closed-loop correction, and the

@@ -114,6 +114,10 @@ add_test(NAME handeye_cli
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/handeye_cli_test.py
           ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${CMAKE_SOURCE_DIR})
 set_tests_properties(handeye_cli PROPERTIES TIMEOUT 180)
+add_test(NAME behaviours
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/behaviours_test.py
+          ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${CMAKE_SOURCE_DIR})
+set_tests_properties(behaviours PROPERTIES TIMEOUT 1500)
 add_test(NAME bench_dds_json
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/bench_dds_test.py ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/handeye-bench)
 set_tests_properties(bench_dds_json PROPERTIES TIMEOUT 180)

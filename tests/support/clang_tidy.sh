@@ -5,7 +5,9 @@ set -euo pipefail
 src=$1 build=$2
 command -v clang-tidy >/dev/null || { echo "clang-tidy not installed"; exit 1; }
 cd "$src"
-out=$(clang-tidy -p "$build" --quiet core/src/*.cpp plugins/*/*/*.cpp 2>&1 | grep -E "(warning|error):" || true)
+# One file per clang-tidy, two at a time (it is the slowest test otherwise).
+out=$(printf '%s\n' core/src/*.cpp plugins/*/*/*.cpp |
+  xargs -P 2 -n 1 clang-tidy -p "$build" --quiet 2>&1 | grep -E "(warning|error):" || true)
 if [ -n "$out" ]; then
   echo "$out"
   exit 1

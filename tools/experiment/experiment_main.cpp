@@ -64,15 +64,18 @@ struct Options {
   std::uint32_t domain = 0;
   std::string dds_config;
   double time_scale = 3.0;  // for the Stop-to-Fixate daemons
+  bool skip_babble = false;  // train on the samples the daemon has stored already
   std::uint64_t seed = 1;
 };
 
 constexpr const char* kUsage =
     "usage: handeye-experiment --out DIR [--trials N] [--domain N] [--dds-config FILE]\n"
     "                          [--samples 350] [--test 50] [--iterations 44800] [--seed S]\n"
+    "                          [--skip-babble]\n"
     "Runs paper A's experiment against the handeyed on --domain (else HANDEYE_DDS_DOMAIN,\n"
     "else 0) on the simulated robot. --trials N: N reach trials and N Stop-to-Fixate\n"
-    "placements (default 50 and 20).\n";
+    "placements (default 50 and 20). --skip-babble trains on the newest --samples samples\n"
+    "the daemon has stored already.\n";
 
 int usage(const std::string& why) {
   std::fprintf(stderr, "handeye-experiment: %s\n%s", why.c_str(), kUsage);
@@ -241,8 +244,14 @@ int run(const Options& o) {
 
   // 1. Babbling until enough samples are stored.
   std::uint32_t stored = 0, movements = 0, rounds = 0;
-  while (stored < o.samples && rounds < 8) {
-    const std::uint32_t want = o.samples - stored;
+  if (o.skip_babble) {
+    stored = o.samples;
+    std::printf("babbling skipped: training on the newest %u stored samples\n", o.samples);
+  }
+  while (stored < o.samples && rounds < 20) {
+    // About half the movements give a sample (the hand out of view, or not
+    // brought into the central area in time): ask for twice what is missing.
+    const std::uint32_t want = 2 * (o.samples - stored);
     const Reply r = client.send(
         [&](handeye_Command& c) {
           c.kind = handeye_CMD_BABBLE;
@@ -264,7 +273,8 @@ int run(const Options& o) {
                  movements);
     return 1;
   }
-  report << "  \"babble\": {\"movements\": " << movements << ", \"samples\": " << stored
+  report << "  \"babble\": {\"skipped\": " << (o.skip_babble ? "true" : "false")
+         << ", \"movements\": " << movements << ", \"samples\": " << stored
          << ", \"paper\": \"[350 movements, 300 training and 50 test samples]\"},\n";
 
   // 2. Offline training.
@@ -638,6 +648,8 @@ int main(int argc, char** argv) {
       if (!count(o.iterations, 1, 100000000)) return usage("--iterations needs a number");
     } else if (a == "--seed") {
       if (!count(o.seed, 0, 1L << 62)) return usage("--seed needs a number");
+    } else if (a == "--skip-babble") {
+      o.skip_babble = true;
     } else if (a == "--help" || a == "-h") {
       std::fputs(handeye::experiment::kUsage, stdout);
       return 0;

@@ -11,6 +11,11 @@
 //   5. store the sample: forward (x y z pan tilt -> j1 j2 j3) and reverse
 //      (j1 j2 j3 pan tilt -> x y z), which their trainers keep on disk and
 //      learn from at once (online, beyond the paper's offline training).
+//      After a saccade, a second sample pairs the head as it was before it
+//      with the same point carried back through the head's motion: samples
+//      taken only at fixation put every hand at the image centre, and the
+//      reverse network would never learn where a hand off-centre is (which
+//      eq. 8 and Stop-to-Fixate ask of it).
 // Repeat for N movements. The paper's threshold is 20 in its visual units,
 // millimetres of depth-camera space; here gaze space is in metres, so
 // 0.020 m.
@@ -126,7 +131,7 @@ class Babble final : public Behaviour {
             finish(EventKind::goal_done, "babbling done");
             return ReturnType::ok;
           }
-          double from[kArm], to[kArm];
+          double from[kArm] = {0, 0, 0}, to[kArm] = {0, 0, 0};
           for (int i = 0; i < kArm; ++i) {
             const auto k = static_cast<std::size_t>(i);
             from[i] = state[joints_.arm[k]].position;
@@ -219,12 +224,14 @@ class Babble final : public Behaviour {
       }
       return;
     }
-    double arm[kArm];
+    double arm[kArm] = {0, 0, 0};
     for (int i = 0; i < kArm; ++i) arm[i] = state[joints_.arm[static_cast<std::size_t>(i)]].position;
     const Percept& s = seen.items[0];
     if (saccades_ == 0) {
       // Step 2, once per movement (before any saccade of ours): is it the hand?
       ++seen_;
+      first_head_[0] = pan;
+      first_head_[1] = tilt;
       Eigen::Vector3d predicted;
       if (predict_hand(host_->map(reverse_), arm, pan, tilt, predicted)) {
         double xi = 1e9;
@@ -256,6 +263,20 @@ class Babble final : public Behaviour {
     const double rx[5] = {arm[0], arm[1], arm[2], pan, tilt};
     const bool a = host_->submit(forward_, fx, std::span<const double>(arm, kArm));
     const bool b = host_->submit(reverse_, rx, std::span<const double>(s.position, 3));
+    if (a && b && saccades_ > 0) {
+      // The same hand as it was seen before the saccades: its position
+      // carried back through the head's motion, so that the networks also
+      // learn the hand away from the image centre (the eye knows its own
+      // head, as its innate saccade map does).
+      const Eigen::Vector3d root(s.position_root[0], s.position_root[1], s.position_root[2]);
+      const Eigen::Vector3d before = to_gaze(model_, first_head_[0], first_head_[1], root);
+      const double bf[5] = {before.x(), before.y(), before.z(), first_head_[0], first_head_[1]};
+      const double br[5] = {arm[0], arm[1], arm[2], first_head_[0], first_head_[1]};
+      const double bp[3] = {before.x(), before.y(), before.z()};
+      if (host_->submit(forward_, bf, std::span<const double>(arm, kArm)) &&
+          host_->submit(reverse_, br, std::span<const double>(bp, 3)))
+        ++stored_;
+    }
     if (a && b) {
       ++stored_;
       Event e;
@@ -303,6 +324,7 @@ class Babble final : public Behaviour {
   GoalTicket ticket_;
   std::uint32_t total_ = 0, done_ = 0, stored_ = 0, seen_ = 0, recognised_ = 0;
   int saccades_ = 0;
+  double first_head_[2] = {0, 0};
   bool next_movement_ = false, homed_ = false;
   std::int64_t now_ = 0, phase_start_ns_ = 0;
   MinJerk arm_motion_, head_motion_;

@@ -30,7 +30,7 @@
 namespace handeye::coordination {
 namespace {
 
-enum class Phase { idle, locating, fixating, moving, settling, observing, correcting, homing };
+enum class Phase { idle, locating, fixating, moving, settling, observing, correcting, homing, looking };
 
 const char* phase_name(Phase p) {
   switch (p) {
@@ -42,6 +42,7 @@ const char* phase_name(Phase p) {
     case Phase::observing: return "observing";
     case Phase::correcting: return "closed loop";
     case Phase::homing: return "homing";
+    case Phase::looking: return "finding the hand";
   }
   return "?";
 }
@@ -103,6 +104,9 @@ class Reach final : public Behaviour {
     corrections_ = 0;
     locate_tries_ = 0;
     open_loop_error_ = -1;
+    last_error_ = -1;
+    hand_root_ = Eigen::Vector3d::Zero();
+    look_tries_ = 0;
     start_ = true;
     goal_start_ns_ = -1;
     target_root_ = Eigen::Vector3d(g.target[0], g.target[1], g.target[2]);
@@ -121,7 +125,7 @@ class Reach final : public Behaviour {
   void reseed(std::span<const JointState>) noexcept override {
     // Resumed after a reflex: plan again from where the joints are.
     if (phase_ == Phase::moving || phase_ == Phase::correcting || phase_ == Phase::settling ||
-        phase_ == Phase::observing) {
+        phase_ == Phase::observing || phase_ == Phase::looking) {
       phase_ = Phase::fixating;
       start_ = true;
     } else if (phase_ != Phase::idle) {
@@ -143,7 +147,7 @@ class Reach final : public Behaviour {
     switch (phase_) {
       case Phase::homing: {
         if (start_) {
-          double from[kArm];
+          double from[kArm] = {0, 0, 0};
           arm_now(state, from);
           arm_motion_.start(from, home_.data(), kArm, move_s_);
           start_ = false;
@@ -191,7 +195,7 @@ class Reach final : public Behaviour {
             break;
           }
           clamp_arm(q);
-          double from[kArm];
+          double from[kArm] = {0, 0, 0};
           arm_now(state, from);
           arm_motion_.start(from, q, kArm, move_s_);
           enter(Phase::moving);
@@ -210,6 +214,14 @@ class Reach final : public Behaviour {
       case Phase::settling:
         if (elapsed() >= settle_s_) enter(Phase::observing);
         break;
+      case Phase::looking: {
+        double h[2] = {0, 0};
+        const bool arrived = head_motion_.step(dt, h);
+        target[joints_.pan] = h[0];
+        target[joints_.tilt] = h[1];
+        if (arrived) enter(Phase::observing);
+        break;
+      }
       case Phase::observing:
         if (seen.sequence == 0 || seen.stamp_ns <= phase_start_ns_) break;
         observe(seen, state);
@@ -252,7 +264,7 @@ class Reach final : public Behaviour {
 
   void locate(const PerceptSet& seen, std::span<const JointState> state) noexcept {
     // The salient object: the largest salience that is not the hand.
-    double arm[kArm];
+    double arm[kArm] = {0, 0, 0};
     arm_now(state, arm);
     Eigen::Vector3d predicted;
     const int hand = find_hand(seen, arm, predicted, nullptr);
@@ -288,11 +300,24 @@ class Reach final : public Behaviour {
   }
 
   void observe(const PerceptSet& seen, std::span<const JointState> state) noexcept {
-    double arm[kArm];
+    double arm[kArm] = {0, 0, 0};
     arm_now(state, arm);
     Eigen::Vector3d predicted;
-    double jac[15];
+    double jac[15] = {};
     const int hand = find_hand(seen, arm, predicted, jac);
+    if (hand >= 0 && !seen.items[static_cast<std::size_t>(hand)].has_position && look_tries_ < 2) {
+      // The hand is in view but outside the central area: saccade to it for
+      // its 3-D position (the target's is known in the root frame).
+      ++look_tries_;
+      const Percept& h = seen.items[static_cast<std::size_t>(hand)];
+      const double from[2] = {state[joints_.pan].position, state[joints_.tilt].position};
+      const double to[2] = {
+          std::clamp(from[0] + h.saccade_pan, joints_.pan_min, joints_.pan_max),
+          std::clamp(from[1] + h.saccade_tilt, joints_.tilt_min, joints_.tilt_max)};
+      head_motion_.start(from, to, 2, saccade_s_);
+      enter(Phase::looking);
+      return;
+    }
     if (hand < 0 || !seen.items[static_cast<std::size_t>(hand)].has_position) {
       finish(EventKind::goal_failed,
              hand < 0 ? "the hand is not in view where the reverse network puts it"
@@ -318,22 +343,24 @@ class Reach final : public Behaviour {
       return;
     }
     // Damped least squares on the arm columns of d(hand)/d(j1 j2 j3 pan tilt).
-    Eigen::Matrix3d J;
+    Eigen::Matrix3d jacobian;
     for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) J(r, c) = jac[r + c * 3];
-    const Eigen::Matrix3d A = J.transpose() * J + damping_ * damping_ * Eigen::Matrix3d::Identity();
-    Eigen::Vector3d dq = A.ldlt().solve(J.transpose() * e) * gain_;
+      for (int c = 0; c < 3; ++c) jacobian(r, c) = jac[r + c * 3];
+    const Eigen::Matrix3d normal =
+        jacobian.transpose() * jacobian + damping_ * damping_ * Eigen::Matrix3d::Identity();
+    Eigen::Vector3d dq = normal.ldlt().solve(jacobian.transpose() * e) * gain_;
     if (!dq.allFinite()) {
       finish(EventKind::goal_failed, "the reverse network's Jacobian is singular", last_error_);
       return;
     }
     const double biggest = dq.cwiseAbs().maxCoeff();
     if (biggest > max_step_) dq *= max_step_ / biggest;
-    double q[kArm];
+    double q[kArm] = {0, 0, 0};
     for (int i = 0; i < kArm; ++i) q[i] = arm[i] + dq(i);
     clamp_arm(q);
     arm_motion_.start(arm, q, kArm, correct_s_);
     ++corrections_;
+    look_tries_ = 0;
     enter(Phase::correcting);
   }
 
@@ -380,7 +407,7 @@ class Reach final : public Behaviour {
   GoalTicket ticket_;
   double tolerance_goal_ = 0.005, timeout_goal_ = 20, progress_ = 0;
   double open_loop_error_ = -1, last_error_ = -1;
-  int corrections_ = 0, locate_tries_ = 0;
+  int corrections_ = 0, locate_tries_ = 0, look_tries_ = 0;
   bool start_ = false;
   std::int64_t now_ = 0, phase_start_ns_ = 0, goal_start_ns_ = -1;
   Eigen::Vector3d target_root_ = Eigen::Vector3d::Zero(), hand_root_ = Eigen::Vector3d::Zero();

@@ -135,7 +135,7 @@ class StopToFixate final : public Behaviour {
               const TouchState& touch) noexcept {
     armed_ = false;
     contact_ns_ = ctx.now_ns;
-    double arm[kArm];
+    double arm[kArm] = {0, 0, 0};
     for (int i = 0; i < kArm; ++i) {
       arm[i] = state[joints_.arm[static_cast<std::size_t>(i)]].position;
       hold_[i] = arm[i];  // stop here, this cycle

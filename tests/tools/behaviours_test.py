@@ -1,0 +1,128 @@
+#!/usr/bin/env python3
+"""The behaviours end to end in the sim, over DDS (loopback, a domain of
+this test's own), with the real handeyed and the real clients:
+- a reach before any model is rejected with the reason;
+- a small babble-train-reach-Stop-to-Fixate run of the experiment: the
+  reaches end within tolerance, and the Stop-to-Fixate placements stop
+  the arm and fixate the contact point;
+- a conflicting reach during babbling is rejected, naming the owner, and
+  stop cancels the babbling; every sample is on disk, whole;
+- e-stop during a reach stops the arm at once, the reach fails, and
+  nothing moves after the release."""
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+
+bin_dir, source = sys.argv[1], sys.argv[2]
+handeyed, handeye = f"{bin_dir}/handeyed", f"{bin_dir}/handeye"
+domain = str(20 + (os.getpid() % 39) * 2)  # the experiment's own daemons use domain + 1
+work = tempfile.mkdtemp(prefix="handeye-behaviours-test.")
+xml = f"{source}/etc/cyclonedds.xml"
+env = dict(os.environ, HANDEYE_DDS_CONFIG=xml, CYCLONEDDS_URI=f"file://{xml}")
+
+with open(f"{source}/etc/experiment.yaml") as f:
+    config = f.read()
+config = (config.replace("plugin_path: []", f"plugin_path: [{bin_dir}/../lib/handeye/plugins]")
+          .replace("world: worlds/babble.yaml", f"world: {source}/etc/worlds/babble.yaml")
+          .replace("config: cyclonedds.xml", f"config: {xml}")
+          .replace("time_scale: 3.0", "time_scale: 4.0"))
+assert "time_scale: 4.0" in config and "babble.yaml" in config
+with open(f"{work}/handeyed.yaml", "w") as f:
+    f.write(config)
+
+
+def cli(*args, timeout=5.0):
+    return subprocess.run([handeye, "--domain", domain, "--timeout", str(timeout), "--json", *args],
+                          capture_output=True, text=True, env=env, timeout=600)
+
+
+def replies(r):
+    return [json.loads(line) for line in r.stdout.splitlines() if line.startswith("{")]
+
+
+def joints(seconds=0.3):
+    r = subprocess.run([handeye, "--domain", domain, "--json", "watch", "--seconds", str(seconds)],
+                       capture_output=True, text=True, env=env, timeout=60)
+    assert r.returncode == 0, r
+    return [json.loads(line) for line in r.stdout.splitlines()]
+
+
+daemon = subprocess.Popen([handeyed, "--config", f"{work}/handeyed.yaml", "--domain", domain,
+                           "--state-dir", f"{work}/state"],
+                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+log = []
+threading.Thread(target=lambda: log.extend(daemon.stdout), daemon=True).start()
+try:
+    time.sleep(1.5)
+    r = cli("reach", "0.3", "0.05", "0.12")
+    assert r.returncode == 1 and "no model yet" in replies(r)[-1]["reason"], r
+
+    # A small experiment: babbling, training, reaching, Stop-to-Fixate.
+    r = subprocess.run([handeye, "--domain", domain, "experiment", "--out", f"{work}/exp", "--samples", "120",
+                        "--test", "20", "--iterations", "6000", "--trials", "3"],
+                       capture_output=True, text=True, env=env, timeout=1500)
+    assert r.returncode == 0, (r.stdout[-3000:], r.stderr)
+    report = json.load(open(f"{work}/exp/report.json"))
+    print(json.dumps(report, indent=1))
+    for key in ("reverse", "forward", "reach", "stop_to_fixate", "self_recognition"):
+        assert key in report, key
+    assert report["babble"]["samples"] >= 120, report["babble"]
+    reach = report["reach"]
+    assert reach["trials"] == 3 and reach["fraction_within_10mm"] >= 2 / 3, reach
+    stf = report["stop_to_fixate"]
+    assert stf["touched"] >= 2 and stf["succeeded"] >= 2, stf
+    for png in ("fig07_forward_rfs", "fig08_forward_error", "fig09_reverse_rfs", "fig10_11_test_error",
+                "reach_error", "fig12_stop_to_fixate"):
+        assert os.path.getsize(f"{work}/exp/{png}.png") > 1000, png
+    with open(f"{work}/exp/reach.csv") as f:
+        target = f.read().splitlines()[1].split(",")[1:4]
+
+    # Babbling owns the arm: a reach meanwhile is rejected with why; stop
+    # ends the babbling.
+    babble = subprocess.Popen([handeye, "--domain", domain, "--timeout", "30", "--json", "babble", "400"],
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    time.sleep(3)
+    r = cli("reach", *target)
+    assert r.returncode == 1, r
+    assert "babble owns the arm" in replies(r)[-1]["reason"], r
+    r = cli("stop")
+    assert r.returncode == 0 and replies(r)[-1]["reply"] == "done", r
+    out, _ = babble.communicate(timeout=30)
+    assert babble.returncode == 1, out
+    last = json.loads(out.splitlines()[-1])
+    assert last["reply"] == "failed" and "stopped" in last["reason"], last
+    # Every sample is on disk, whole: the header and 68-byte records.
+    size = os.path.getsize(f"{work}/state/forward.samples")
+    assert (size - 20) % 68 == 0 and (size - 20) // 68 >= 120, size
+
+    # E-stop during a reach: the arm holds at once, the reach fails, and
+    # nothing moves after the release.
+    reach = subprocess.Popen([handeye, "--domain", domain, "--timeout", "30", "--json", "reach", *target],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    time.sleep(0.5)
+    moving = joints(0.3)
+    assert any(abs(a - b) > 1e-6 for a, b in zip(moving[0]["command"], moving[-1]["command"])), moving
+    assert cli("estop").returncode == 0
+    out, _ = reach.communicate(timeout=30)
+    final = json.loads(out.splitlines()[-1])
+    assert final["reply"] == "failed" and "e-stop" in final["reason"], final
+    held = joints(0.5)
+    assert all(j["estopped"] for j in held[1:]), held
+    for j in held[1:]:
+        assert j["command"] == held[1]["command"], (held[1], j)
+    assert cli("estop", "--release").returncode == 0
+    after = joints(0.5)
+    for j in after[1:]:
+        assert not j["estopped"] and j["command"] == held[1]["command"], (held[1], j)
+finally:
+    daemon.send_signal(signal.SIGTERM)
+    daemon.wait(timeout=60)
+assert daemon.returncode == 0, "".join(log)
+shutil.rmtree(work)
+print("behaviours: experiment, conflicts, stop and e-stop hold")
