@@ -65,17 +65,18 @@ struct Options {
   std::string dds_config;
   double time_scale = 3.0;  // for the Stop-to-Fixate daemons
   bool skip_babble = false;  // train on the samples the daemon has stored already
+  bool skip_training = false;
   std::uint64_t seed = 1;
 };
 
 constexpr const char* kUsage =
     "usage: handeye-experiment --out DIR [--trials N] [--domain N] [--dds-config FILE]\n"
     "                          [--samples 350] [--test 50] [--iterations 44800] [--seed S]\n"
-    "                          [--skip-babble]\n"
+    "                          [--skip-babble] [--skip-training]\n"
     "Runs paper A's experiment against the handeyed on --domain (else HANDEYE_DDS_DOMAIN,\n"
     "else 0) on the simulated robot. --trials N: N reach trials and N Stop-to-Fixate\n"
     "placements (default 50 and 20). --skip-babble trains on the newest --samples samples\n"
-    "the daemon has stored already.\n";
+    "the daemon has stored already; --skip-training also keeps its models and curves.\n";
 
 int usage(const std::string& why) {
   std::fprintf(stderr, "handeye-experiment: %s\n%s", why.c_str(), kUsage);
@@ -278,7 +279,13 @@ int run(const Options& o) {
          << ", \"paper\": \"[350 movements, 300 training and 50 test samples]\"},\n";
 
   // 2. Offline training.
-  const Reply t = client.send(
+  Reply t;
+  if (o.skip_training) {
+    t.kind = handeye_REPLY_DONE;
+    t.answered = true;
+    t.reason = "training skipped: the daemon's models and last curves";
+  } else {
+    t = client.send(
       [&](handeye_Command& c) {
         c.kind = handeye_CMD_TRAIN;
         c.count = o.iterations;
@@ -286,6 +293,7 @@ int run(const Options& o) {
         c.samples = o.samples;
       },
       900, progress);
+  }
   if (!t.answered || t.kind != handeye_REPLY_DONE) {
     std::fprintf(stderr, "\nhandeye-experiment: train: %s\n", t.reason.c_str());
     return 1;
@@ -433,8 +441,21 @@ int run(const Options& o) {
   double q0[3], q1[3];
   for (int j = 0; j < 3; ++j)
     q0[j] = plat.c.calibration[static_cast<std::size_t>(j)].to_rad(plat.c.initial_pw[static_cast<std::size_t>(j)]);
-  if (!plat.inverse(ball_at, q1)) {
-    std::fprintf(stderr, "handeye-experiment: the ball is out of the arm's reach\n");
+  // The hand reaches towards the ball: the farthest point on the way from
+  // where the hand starts that the arm can reach and the head can fixate
+  // (the ball itself, low on the table, is beyond the arm).
+  const Eigen::Vector3d start_hand = plat.hand(q0);
+  Eigen::Vector3d reach_at = ball_at;
+  bool reachable = false;
+  for (int step = 0; step <= 14 && !reachable; ++step) {
+    const double f = 1.0 - 0.05 * step;
+    reach_at = start_hand + f * (ball_at - start_hand);
+    reach_at.z() = std::max(reach_at.z(), 0.05);
+    double pan = 0, tilt = 0;
+    reachable = plat.inverse(reach_at, q1) && plat.fixatable(reach_at, pan, tilt);
+  }
+  if (!reachable) {
+    std::fprintf(stderr, "handeye-experiment: nothing on the way to the ball is in reach\n");
     return 1;
   }
   std::ofstream stf_csv(o.out + "/stop_to_fixate.csv");
@@ -496,7 +517,7 @@ int run(const Options& o) {
       const Reply r = h.send(
           [&](handeye_Command& c) {
             c.kind = handeye_CMD_REACH;
-            for (int i = 0; i < 3; ++i) c.target[i] = ball_at(i);
+            for (int i = 0; i < 3; ++i) c.target[i] = reach_at(i);
             c.tolerance = 0.004;
             c.timeout_s = 20;
           },
@@ -650,6 +671,8 @@ int main(int argc, char** argv) {
       if (!count(o.seed, 0, 1L << 62)) return usage("--seed needs a number");
     } else if (a == "--skip-babble") {
       o.skip_babble = true;
+    } else if (a == "--skip-training") {
+      o.skip_training = o.skip_babble = true;
     } else if (a == "--help" || a == "-h") {
       std::fputs(handeye::experiment::kUsage, stdout);
       return 0;
