@@ -557,6 +557,42 @@ void Daemon::recover_all() {
   }
 }
 
+Result Daemon::set_learner(const std::string& name, const std::string& plugin) {
+  ManagedComponent* mc = component(name);
+  if (mc == nullptr || mc->spec().kind != PluginKind::learner)
+    return Result::failure("no network named '" + name + "'");
+  if (plugin == mc->spec().plugin) return Result::failure(name + " already learns with " + plugin);
+  auto file = find_plugin_file(plugin, plugin_path_);
+  if (!file) return Result::failure("plugin '" + plugin + "': " + file.error());
+  {
+    auto lib = PluginLibrary::open(file.value());
+    if (!lib) return Result::failure("plugin '" + plugin + "': " + lib.error());
+    if (lib.value()->info().kind != PluginKind::learner)
+      return Result::failure("plugin '" + plugin + "' is not a learner");
+  }
+  const std::string old_plugin = mc->spec().plugin;
+  const Params old_params = mc->spec().params;
+  // Down first: the trainer stops and the model is saved (it is the old
+  // plugin's, in its file).
+  if (mc->state() == LifecycleState::active) {
+    if (Result r = take_down(*mc); !r) return r;
+  }
+  if (mc->state() == LifecycleState::inactive) {
+    if (Result r = mc->cleanup(); !r) return r;
+  }
+  mc->set_plugin_spec(plugin, Params(name + ".params", mc->spec().where));
+  Result r = reload(name);
+  if (!r) {
+    log::error(name, ": switching to ", plugin, " failed: ", r.message(), "; back to ", old_plugin);
+    if (mc->state() == LifecycleState::active) (void)take_down(*mc);
+    if (mc->state() == LifecycleState::inactive) (void)mc->cleanup();
+    mc->set_plugin_spec(old_plugin, old_params);
+    if (Result back = reload(name); !back) log::error(name, ": ", back.message());
+    return r;
+  }
+  return Result::success();
+}
+
 Result Daemon::reload(const std::string& name) {
   ManagedComponent* mc = component(name);
   if (mc == nullptr) return Result::failure("no component named '" + name + "'");
@@ -626,6 +662,15 @@ void Daemon::stop() {
     }
   }
   started_ = false;
+}
+
+std::string Daemon::components_summary() const {
+  std::string out;
+  for (const auto& c : components_) {
+    out += c->name() + " " + to_string(c->spec().kind) + " " + c->spec().plugin + " " +
+           c->plugin().version + " " + to_string(c->state()) + "\n";
+  }
+  return out;
 }
 
 std::string Daemon::stats_line() const {

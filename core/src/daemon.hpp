@@ -43,6 +43,12 @@ class Daemon {
   /// Unloads and reloads the component's plugin from disk, and brings the
   /// new instance up in the old one's place. Its joints must not change.
   Result reload(const std::string& name);
+  /// Switches network `name` to learner plugin `plugin` with that plugin's
+  /// default parameters: the component is reloaded onto it and its network
+  /// starts empty (a model file of the old plugin is left alone and not
+  /// written over); `train` learns the stored samples again. On failure the
+  /// old plugin is brought back.
+  Result set_learner(const std::string& name, const std::string& plugin);
   /// Deactivates, stops the RT thread, cleans up, finalizes. Idempotent.
   void stop();
   /// Called on the RT thread before its first cycle and after its last
@@ -77,6 +83,9 @@ class Daemon {
   /// The vision thread of vision component `name` while it is active, else
   /// null: its newest percepts and counters.
   VisionRunner* vision(const std::string& name) noexcept;
+  /// One "name kind plugin version state" line per component, in
+  /// configuration order (the latched DDS status).
+  std::string components_summary() const;
   /// One line of executive statistics for the log.
   std::string stats_line() const;
 

@@ -158,7 +158,10 @@ dds_return_t DdsBridge::write_status(const char* state) {
   st.data_model_version = handeye_DATA_MODEL_VERSION;
   ddsmodel::copy(st.version, HANDEYE_VERSION);
   ddsmodel::copy(st.state, state);
-  ddsmodel::copy(st.components, components_);
+  {
+    const std::lock_guard<std::mutex> lock(components_mutex_);
+    ddsmodel::copy(st.components, components_);
+  }
   ddsmodel::copy(st.config_digest, digest_);
   ddsmodel::copy(st.state_dir, options_.state_dir);
   st.started_ns = started_ns_;
@@ -315,17 +318,28 @@ void DdsBridge::serve_manager() {
                names.empty() ? "load: no networks" : "load: " + (failed.empty() ? done : failed));
       continue;
     }
-    if (c.kind == handeye_CMD_SET_LEARNER) {
-      reply_to(c, m.sender, handeye_REPLY_REJECTED,
-               "learner set: switching a running network's plugin is not built; change its "
-               "`plugin` in the configuration and restart");
+    if (c.kind == handeye_CMD_SET_LEARNER || c.kind == handeye_CMD_RELOAD) {
+      // The components changed: the latched status says so.
+      const Result r = c.kind == handeye_CMD_RELOAD ? daemon_.reload(c.name)
+                                                    : daemon_.set_learner(c.name, c.value);
+      {
+        const std::lock_guard<std::mutex> lock(components_mutex_);
+        components_ = daemon_.components_summary();
+      }
+      (void)write_status("running");
+      if (c.kind == handeye_CMD_RELOAD) {
+        reply_to(c, m.sender, r ? handeye_REPLY_DONE : handeye_REPLY_FAILED,
+                 r ? std::string("reload: ") + c.name + " reloaded" : "reload: " + r.message());
+        continue;
+      }
+      reply_to(c, m.sender, r ? handeye_REPLY_DONE : handeye_REPLY_FAILED,
+               r ? std::string("learner set: ") + c.name + " learns with " + c.value +
+                       " (default parameters), from an empty model; train learns the stored "
+                       "samples"
+                 : "learner set: " + r.message());
       continue;
     }
-    if (c.kind == handeye_CMD_RELOAD) {
-      const Result r = daemon_.reload(c.name);
-      reply_to(c, m.sender, r ? handeye_REPLY_DONE : handeye_REPLY_FAILED,
-               r ? std::string("reload: ") + c.name + " reloaded" : "reload: " + r.message());
-    } else if (c.kind == handeye_CMD_SAVE) {
+    if (c.kind == handeye_CMD_SAVE) {
       std::vector<std::string> names = daemon_.network_names();
       if (c.value[0] != '\0') names = {c.value};
       if (names.empty()) {
@@ -406,7 +420,15 @@ void DdsBridge::on_commands() noexcept {
     bool reach_valid = false;
     ControlLoop* loop = daemon_.loop();
     switch (cmd.kind) {
-      case handeye_CMD_STATUS: answer(cmd, handeye_REPLY_DONE, components_); break;
+      case handeye_CMD_STATUS: {
+        std::string components;
+        {
+          const std::lock_guard<std::mutex> lock(components_mutex_);
+          components = components_;
+        }
+        answer(cmd, handeye_REPLY_DONE, components);
+        break;
+      }
       case handeye_CMD_ESTOP:
         if (loop == nullptr) {
           answer(cmd, handeye_REPLY_FAILED, "estop: no control loop");

@@ -134,6 +134,7 @@ class DdsBridge {
   Daemon& daemon_;
   DdsOptions options_;
   std::string components_, digest_;
+  std::mutex components_mutex_;  // components_: the manager writes, the listener reads
   Entities* e_ = nullptr;
   std::int64_t started_ns_ = 0;  // CLOCK_REALTIME at start()
   std::atomic<bool> running_{false};

@@ -85,6 +85,12 @@ class ManagedComponent {
   /// Enters error after the component was stopped by the RT side (its
   /// on_deactivate is run first, as for any deactivation).
   void fail(const std::string& why);
+  /// Makes the next replace()/configure use another plugin with these
+  /// parameters (switching a network's learner). @pre state is unconfigured.
+  void set_plugin_spec(std::string plugin, Params params) {
+    spec_.plugin = std::move(plugin);
+    spec_.params = std::move(params);
+  }
   /// Swaps in a new instance (plugin reload). @pre state is unconfigured.
   Result replace(ComponentPtr component);
 

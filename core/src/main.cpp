@@ -222,16 +222,8 @@ int run(const Options& o) {
     opts.config_xml = dds_xml;
     opts.joint_rate_hz = cfg.value().dds_joint_rate_hz;
     opts.state_dir = cfg.value().state_dir;
-    std::string components;
-    for (const auto& spec : cfg.value().components) {
-      handeye::ManagedComponent* mc = daemon.component(spec.name);
-      components +=
-          spec.name + " " + handeye::to_string(spec.kind) + " " + spec.plugin + " " +
-          (mc != nullptr ? mc->plugin().version + " " + std::string(handeye::to_string(mc->state()))
-                         : "- -") +
-          "\n";
-    }
-    bridge = std::make_unique<handeye::DdsBridge>(daemon, opts, components, cfg.value().path);
+    bridge = std::make_unique<handeye::DdsBridge>(daemon, opts, daemon.components_summary(),
+                                                  cfg.value().path);
     if (handeye::Result r = bridge->start(); !r) {
       handeye::log::error(r.message(), ": running without DDS");
       bridge.reset();

@@ -82,6 +82,11 @@ try:
         assert os.path.getsize(f"{work}/exp/{png}.png") > 1000, png
     with open(f"{work}/exp/reach.csv") as f:
         target = f.read().splitlines()[1].split(",")[1:4]
+    # A reach goal from the command-line client: accepted, then done.
+    r = cli("reach", *target, "--tolerance", "0.005", timeout=30)
+    rs = replies(r)
+    assert r.returncode == 0 and rs[0]["reply"] == "accepted" and rs[-1]["reply"] == "done", r
+    assert "error" in rs[-1]["reason"] and "open loop" in rs[-1]["reason"], rs
 
     # Babbling owns the arm: a reach meanwhile is rejected with why; stop
     # ends the babbling.
@@ -120,6 +125,18 @@ try:
     after = joints(0.5)
     for j in after[1:]:
         assert not j["estopped"] and j["command"] == held[1]["command"], (held[1], j)
+
+    # Swapping a network's learner at run time: the reverse network onto
+    # issgpr, trained again from the stored samples; a plugin that does not
+    # exist is refused by name and changes nothing.
+    r = cli("learner", "set", "reverse", "nosuch", timeout=20)
+    assert r.returncode == 1 and "nosuch" in replies(r)[-1]["reason"], r
+    r = cli("learner", "set", "reverse", "issgpr", timeout=30)
+    assert r.returncode == 0 and "issgpr" in replies(r)[-1]["reason"], r
+    r = cli("status")
+    assert "reverse learner issgpr" in json.loads(r.stdout)["components"], r.stdout
+    r = cli("train", "reverse", "--iterations", "2000", "--test", "20", timeout=120)
+    assert r.returncode == 0 and "reverse: 2000 iterations" in replies(r)[-1]["reason"], r
 finally:
     daemon.send_signal(signal.SIGTERM)
     daemon.wait(timeout=60)

@@ -364,8 +364,8 @@ int run(const Options& o) {
     return a + (b - a) * static_cast<double>(rng() >> 11) * 0x1.0p-53;
   };
   std::ofstream reach_csv(o.out + "/reach.csv");
-  reach_csv << "trial,x,y,z,outcome,error_m,open_loop_m,visual_error_m\n";
-  std::vector<double> errors, open_loop;
+  reach_csv << "trial,x,y,z,outcome,error_m,open_loop_m,visual_error_m,eye_hand_error_m\n";
+  std::vector<double> errors, open_loop, eye_bias;
   int within = 0, trials = 0;
   for (int k = 0; k < o.reach_trials; ++k) {
     // A reachable, visible target: the hand at random joints (in the
@@ -394,6 +394,18 @@ int run(const Options& o) {
     const auto js = client.joints();
     double err = NAN;
     if (!js.empty() && js.back().position.size() >= 3) err = (plat.hand(js.back().position.data()) - target).norm();
+    // How far the eye's last view of the hand (the goal's event) was from
+    // where the hand is.
+    double eye_error = NAN;
+    for (const handeye_Event& e : client.events()) {
+      if ((e.kind == handeye_EV_GOAL_DONE || e.kind == handeye_EV_GOAL_FAILED) && !js.empty() &&
+          (e.position[0] != 0 || e.position[1] != 0 || e.position[2] != 0)) {
+        eye_error = (Eigen::Vector3d(e.position[0], e.position[1], e.position[2]) -
+                     plat.hand(js.back().position.data()))
+                        .norm();
+      }
+    }
+    if (std::isfinite(eye_error)) eye_bias.push_back(eye_error);
     const double ol = number_after(r.reason, "open loop ") / 1000.0;
     const double visual = number_after(r.reason, "error ") / 1000.0;
     ++trials;
@@ -404,19 +416,21 @@ int run(const Options& o) {
     if (std::isfinite(ol)) open_loop.push_back(ol);
     reach_csv << k << "," << target.x() << "," << target.y() << "," << target.z() << ","
               << (r.kind == handeye_REPLY_DONE ? "reached" : "failed") << "," << err << "," << ol
-              << "," << visual << "\n";
+              << "," << visual << "," << eye_error << "\n";
     std::printf("reach %d/%d: %s\n", k + 1, o.reach_trials, r.reason.c_str());
   }
   reach_csv.close();
-  const Percentile pe = percentile(errors), po = percentile(open_loop);
+  const Percentile pe = percentile(errors), po = percentile(open_loop), pb = percentile(eye_bias);
   const double reach_frac = trials > 0 ? static_cast<double>(within) / trials : 0.0;
   report << "  \"reach\": {\"fraction_within_10mm\": " << reach_frac << ", \"target\": 0.95, \"met\": "
          << (reach_frac >= 0.95 ? "true" : "false") << ", \"trials\": " << trials
          << ", \"error_m\": {\"p50\": " << pe.p50 << ", \"p95\": " << pe.p95 << ", \"max\": " << pe.max
          << "}, \"open_loop_error_m\": {\"p50\": " << po.p50 << ", \"p95\": " << po.p95
-         << ", \"max\": " << po.max
+         << ", \"max\": " << po.max << "}, \"eye_hand_error_m\": {\"p50\": " << pb.p50
+         << ", \"p95\": " << pb.p95 << ", \"max\": " << pb.max
          << "}, \"measured\": \"ground truth: the simulator's hand at the final joint states; open "
-            "loop: the eye's measure after the forward network's move\", \"paper\": \"[iCub demo "
+            "loop: the eye's measure after the forward network's move; eye_hand_error: the eye's "
+            "3-D position of the hand against the simulator's\", \"paper\": \"[iCub demo "
             "tolerance 1 cm]\"},\n";
 
   // 5. Stop-to-Fixate placements, each on a daemon of its own.
