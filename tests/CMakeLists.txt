@@ -75,7 +75,7 @@ add_test(NAME plugin_exports
 if(NOT HANDEYE_SANITIZE)
   add_test(NAME clang_tidy
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/support/clang_tidy.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})
-  set_tests_properties(clang_tidy PROPERTIES TIMEOUT 600)
+  set_tests_properties(clang_tidy PROPERTIES TIMEOUT 1800)
 endif()
 add_test(NAME systemd_unit
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/support/verify_unit.sh

@@ -354,6 +354,12 @@ Result Daemon::take_down(ManagedComponent& mc) {
 Result Daemon::start() {
   if (started_) return Result::failure("already started");
   std::vector<std::string> required_failures;
+  // Models, samples and learning curves live in state_dir.
+  if (std::error_code ec; !config_.state_dir.empty() &&
+                          !std::filesystem::create_directories(config_.state_dir, ec) && ec) {
+    log::warning("state_dir ", config_.state_dir, ": ", ec.message(),
+                 ": models and samples cannot be kept");
+  }
   for (const ComponentSpec& spec : config_.components) {
     Result r = load(spec);
     if (!r) {

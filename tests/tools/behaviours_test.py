@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The behaviours end to end in the sim, over DDS (loopback, a domain of
 this test's own), with the real handeyed and the real clients:
-- a reach before any model is rejected with the reason;
+- a reach before anything is learned fails with the reason;
 - a small babble-train-reach-Stop-to-Fixate run of the experiment: the
   reaches end within tolerance, and the Stop-to-Fixate placements stop
   the arm and fixate the contact point;
@@ -30,9 +30,8 @@ with open(f"{source}/etc/experiment.yaml") as f:
     config = f.read()
 config = (config.replace("plugin_path: []", f"plugin_path: [{bin_dir}/../lib/handeye/plugins]")
           .replace("world: worlds/babble.yaml", f"world: {source}/etc/worlds/babble.yaml")
-          .replace("config: cyclonedds.xml", f"config: {xml}")
-          .replace("time_scale: 3.0", "time_scale: 4.0"))
-assert "time_scale: 4.0" in config and "babble.yaml" in config
+          .replace("config: cyclonedds.xml", f"config: {xml}"))
+assert f"world: {source}/etc/worlds/babble.yaml" in config and f"config: {xml}" in config
 with open(f"{work}/handeyed.yaml", "w") as f:
     f.write(config)
 
@@ -60,8 +59,9 @@ log = []
 threading.Thread(target=lambda: log.extend(daemon.stdout), daemon=True).start()
 try:
     time.sleep(1.5)
+    # Nothing learned yet: the reach fails, saying why.
     r = cli("reach", "0.3", "0.05", "0.12")
-    assert r.returncode == 1 and "no model yet" in replies(r)[-1]["reason"], r
+    assert r.returncode == 1 and "forward network does not cover" in replies(r)[-1]["reason"], r
 
     # A small experiment: babbling, training, reaching, Stop-to-Fixate.
     r = subprocess.run([handeye, "--domain", domain, "experiment", "--out", f"{work}/exp", "--samples", "120",

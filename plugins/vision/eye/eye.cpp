@@ -64,6 +64,17 @@ bool Eye::locate(const StereoFrame& f, const Salience& s, const Blob& b, Percept
     // at about its centre's depth: no half-size step.
     return d > 0 && place(f, b, model_.intrinsics.fx * model_.baseline / d, false, p);
   }
+  Eigen::Vector3d centre;
+  double radius = 0;
+  if (p_.fit_spheres && fit_sphere(f, s, b, centre, radius)) {
+    const Eigen::Vector3d root = left_camera_in_root(model_, f.head_pan, f.head_tilt) * centre;
+    for (int i = 0; i < 3; ++i) {
+      p.position[i] = centre[i];
+      p.position_root[i] = root[i];
+    }
+    p.size_m = 2 * radius;
+    return true;
+  }
   const auto* pts = reinterpret_cast<const float*>(f.points.data.data());
   const int cu = static_cast<int>(std::floor(b.u)), cv = static_cast<int>(std::floor(b.v));
   std::size_t n = 0;
@@ -80,6 +91,56 @@ bool Eye::locate(const StereoFrame& f, const Salience& s, const Blob& b, Percept
   std::nth_element(zs_.begin(), zs_.begin() + static_cast<std::ptrdiff_t>(n / 2),
                    zs_.begin() + static_cast<std::ptrdiff_t>(n));
   return place(f, b, zs_[n / 2], true, p);
+}
+
+bool Eye::fit_sphere(const StereoFrame& f, const Salience& s, const Blob& b,
+                     Eigen::Vector3d& centre, double& radius) const noexcept {
+  const int w = s.width();
+  const auto* pts = reinterpret_cast<const float*>(f.points.data.data());
+  auto each = [&](auto&& fn) {
+    for (int v = b.top; v <= b.bottom; ++v) {
+      for (int u = b.left; u <= b.right; ++u) {
+        const std::size_t i =
+            static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
+        if (s.labels()[i] != b.label) continue;
+        const Eigen::Vector3d q(pts[3 * i], pts[3 * i + 1], pts[3 * i + 2]);
+        if (q.allFinite() && q.z() > 0) fn(q);
+      }
+    }
+  };
+  // Relative to the points' mean, for conditioning: 2 q.c + k = |q|^2 with
+  // k = r^2 - |c|^2, by least squares (4 x 4 normal equations).
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  int n = 0;
+  each([&](const Eigen::Vector3d& q) {
+    mean += q;
+    ++n;
+  });
+  if (n < 30) return false;
+  mean /= n;
+  Eigen::Matrix4d a = Eigen::Matrix4d::Zero();
+  Eigen::Vector4d rhs = Eigen::Vector4d::Zero();
+  each([&](const Eigen::Vector3d& q) {
+    const Eigen::Vector3d d = q - mean;
+    const Eigen::Vector4d row(2 * d.x(), 2 * d.y(), 2 * d.z(), 1.0);
+    a += row * row.transpose();
+    rhs += row * d.squaredNorm();
+  });
+  const Eigen::Vector4d x = a.ldlt().solve(rhs);
+  if (!x.allFinite()) return false;
+  const Eigen::Vector3d c = x.head<3>();
+  const double r2 = x(3) + c.squaredNorm();
+  if (!(r2 > 0)) return false;
+  const double r = std::sqrt(r2);
+  double sq = 0;
+  each([&](const Eigen::Vector3d& q) {
+    const double e = (q - mean - c).norm() - r;
+    sq += e * e;
+  });
+  if (!(std::sqrt(sq / n) < 0.1 * r) || r > 1.0) return false;
+  centre = mean + c;
+  radius = r;
+  return true;
 }
 
 double Eye::disparity(const StereoFrame& f, const Salience& s, const Blob& b) noexcept {

@@ -16,6 +16,8 @@
 #include <memory>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "handeye/devices.hpp"
 #include "handeye/percepts.hpp"
 #include "retina.hpp"
@@ -39,6 +41,11 @@ struct EyeParams {
   StereoMethod stereo = StereoMethod::sad;
   double min_depth = 0.25;  ///< m: bounds the disparity search
   int block_size = 11;      ///< bm, sgbm
+  /// With per-pixel 3-D: fit a sphere to the blob's surface points and take
+  /// its centre when the fit holds (round objects, the hand's ball, part of
+  /// which the arm hides: the visible part's centroid and extent would be
+  /// off by up to its radius). Else the centroid-and-extent estimate.
+  bool fit_spheres = true;
 };
 
 class Eye {
@@ -59,6 +66,11 @@ class Eye {
   /// the centre is half a size further), or of its centre.
   bool place(const StereoFrame& f, const Blob& b, double z, bool surface_depth,
              Percept& p) noexcept;
+  /// A sphere through the blob's 3-D points (left optical frame): true with
+  /// its centre and radius when at least 30 points fit it within a tenth of
+  /// its radius (RMS).
+  bool fit_sphere(const StereoFrame& f, const Salience& s, const Blob& b, Eigen::Vector3d& centre,
+                  double& radius) const noexcept;
 
   StereoModel model_;
   EyeParams p_;

@@ -13,6 +13,7 @@
 #include "renderer.hpp"
 #include "sim_robot.hpp"
 #include "world.hpp"
+#include "kinematics.hpp"
 
 namespace handeye::vision {
 namespace {
@@ -165,6 +166,48 @@ TEST(Eye, SalientCentroidAndThreeDMatchTheGroundTruth) {
       EXPECT_EQ(out.items[0].has_position, out.items[0].area == RetinaArea::central);
     }
   }
+}
+
+// The ball in the gripper, partly hidden by the forearm: the visible part's
+// centroid and extent are off by up to the ball's radius; a sphere fitted to
+// its 3-D points is not.
+TEST(Eye, TheHandsBallPartlyHiddenByTheArmIsLocatedByItsSphere) {
+  Rig rig(world(kTable));
+  const double poses[][3] = {{0.1, 0.4, -1.2}, {-0.1, 0.6, -1.5}, {0.2, 0.3, -0.9}, {0.0, 0.8, -1.8}};
+  double worst_fit = 0, worst_plain = 0;
+  for (const auto& q : poses) {
+    const Eigen::Vector3d hand = sim::arm_forward_kinematics(rig.c.arm, q[0], q[1], q[2]).hand;
+    double pan = 0, tilt = 0;
+    ASSERT_TRUE(fixation(rig.c.stereo, hand, 0, 0.8, pan, tilt));
+    SceneState st;
+    for (int i = 0; i < 3; ++i) st.arm[i] = q[i];
+    st.pan = st.measured_pan = pan;
+    st.tilt = st.measured_tilt = tilt;
+    rig.renderer.render(st, rig.frame);
+    rig.frame.head_pan = pan;
+    rig.frame.head_tilt = tilt;
+    for (bool fit : {true, false}) {
+      EyeParams ep;
+      ep.fit_spheres = fit;
+      Eye eye(rig.c.stereo, ep);
+      PerceptSet out;
+      eye.process(rig.frame, out);
+      ASSERT_GE(out.count, 1);
+      const Percept& p = out.items[0];
+      if (!p.has_position) {
+        EXPECT_FALSE(fit) << "the fit needs no window around the centroid";
+        continue;
+      }
+      const double e =
+          (Eigen::Vector3d(p.position_root[0], p.position_root[1], p.position_root[2]) - hand).norm();
+      (fit ? worst_fit : worst_plain) = std::max(fit ? worst_fit : worst_plain, e);
+      if (fit) {
+        EXPECT_NEAR(p.size_m, 2 * rig.c.arm.ball_radius, 0.001);
+      }
+    }
+  }
+  EXPECT_LT(worst_fit, 0.001);
+  EXPECT_GT(worst_plain, 0.004) << "the arm hides enough of the ball to matter";
 }
 
 TEST(Eye, TwoColoursGiveTwoPerceptsAndNothingSalientGivesNone) {
