@@ -17,17 +17,16 @@ TEST(Config, ShippedConfigurationIsValid) {
   auto c = load_config(test::source_dir() + "/etc/handeyed.yaml");
   ASSERT_TRUE(c.ok()) << c.error();
   EXPECT_EQ(c.value().period_ns, 1'000'000);
-  ASSERT_EQ(c.value().components.size(), 5u);
+  ASSERT_EQ(c.value().components.size(), 7u);
   EXPECT_EQ(c.value().components[0].name, "robot");
   EXPECT_EQ(c.value().components[0].plugin, "sim");
   EXPECT_EQ(c.value().components[0].kind, PluginKind::hardware);
   EXPECT_EQ(c.value().components[0].params.base_dir(), test::source_dir() + "/etc");
-  EXPECT_EQ(c.value().components[1].kind, PluginKind::behaviour);
+  EXPECT_EQ(c.value().components[1].kind, PluginKind::vision);
+  EXPECT_EQ(c.value().components[1].plugin, "eye");
   // Paper A's networks: the forward and the reverse map, LWPR with Table II.
-  EXPECT_EQ(c.value().components[2].kind, PluginKind::vision);
-  EXPECT_EQ(c.value().components[2].plugin, "eye");
-  const ComponentSpec& fwd = c.value().components[3];
-  const ComponentSpec& rev = c.value().components[4];
+  const ComponentSpec& fwd = c.value().components[2];
+  const ComponentSpec& rev = c.value().components[3];
   EXPECT_EQ(fwd.kind, PluginKind::learner);
   EXPECT_EQ(fwd.plugin, "lwpr");
   EXPECT_EQ(fwd.inputs, (std::vector<std::string>{"x", "y", "z", "pan", "tilt"}));
@@ -35,7 +34,12 @@ TEST(Config, ShippedConfigurationIsValid) {
   EXPECT_EQ(fwd.model, "forward.model");
   EXPECT_EQ(rev.inputs, (std::vector<std::string>{"j1", "j2", "j3", "pan", "tilt"}));
   EXPECT_EQ(rev.outputs, (std::vector<std::string>{"x", "y", "z"}));
-  EXPECT_TRUE(rev.params.has("init_D") && rev.params.has("w_gen")) << "the Table II anchor is shared";
+  EXPECT_TRUE(rev.params.has("init_D") && rev.params.has("w_gen") && rev.params.has("norm_in"));
+  // The behaviours: babble, reach and the stop_to_fixate reflex.
+  for (std::size_t i = 4; i < 7; ++i) EXPECT_EQ(c.value().components[i].kind, PluginKind::behaviour);
+  EXPECT_EQ(c.value().components[4].plugin, "babble");
+  EXPECT_EQ(c.value().components[5].plugin, "reach");
+  EXPECT_EQ(c.value().components[6].plugin, "stop_to_fixate");
   EXPECT_DOUBLE_EQ(c.value().time_scale, 1.0);
 }
 
