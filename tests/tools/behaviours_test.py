@@ -10,6 +10,7 @@ this test's own), with the real handeyed and the real clients:
 - e-stop during a reach stops the arm at once, the reach fails, and
   nothing moves after the release."""
 import json
+import re
 import os
 import shutil
 import signal
@@ -88,6 +89,20 @@ try:
     assert r.returncode == 0 and rs[0]["reply"] == "accepted" and rs[-1]["reply"] == "done", r
     assert "error" in rs[-1]["reason"] and "open loop" in rs[-1]["reason"], rs
 
+    # The rest in real time, on a daemon that starts from the models the
+    # first one saved when it stopped.
+    daemon.send_signal(signal.SIGTERM)
+    daemon.wait(timeout=60)
+    assert daemon.returncode == 0, "".join(log)
+    with open(f"{work}/handeyed.yaml", "w") as f:
+        f.write(re.sub(r"time_scale: [0-9.]+", "time_scale: 1.0", config))
+    log.clear()
+    daemon = subprocess.Popen([handeyed, "--config", f"{work}/handeyed.yaml", "--domain", domain,
+                               "--state-dir", f"{work}/state"],
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+    threading.Thread(target=lambda: log.extend(daemon.stdout), daemon=True).start()
+    time.sleep(1.5)
+
     # Babbling owns the arm: a reach meanwhile is rejected with why; stop
     # ends the babbling.
     babble = subprocess.Popen([handeye, "--domain", domain, "--timeout", "30", "--json", "babble", "400"],
@@ -110,7 +125,7 @@ try:
     # nothing moves after the release.
     reach = subprocess.Popen([handeye, "--domain", domain, "--timeout", "30", "--json", "reach", *target],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
-    time.sleep(0.5)
+    time.sleep(0.8)  # fixating (0.4 s), then the open loop's 2 s move
     moving = joints(0.3)
     assert any(abs(a - b) > 1e-6 for a, b in zip(moving[0]["command"], moving[-1]["command"])), moving
     assert cli("estop").returncode == 0

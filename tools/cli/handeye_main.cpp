@@ -25,7 +25,7 @@ const char* const kUsageText =
     "usage: handeye [--domain N] [--timeout S] [--json] [--dds-config FILE] COMMAND [ARGS]\n"
     "commands:\n"
     "  status                      the daemon's latched status\n"
-    "  watch [--seconds S]         stream joint states\n"
+    "  watch [--seconds S]         stream joint states (measured and commanded)\n"
     "  reach X Y Z [--tolerance M] [--goal-timeout S]   reach a point in the root frame (m)\n"
     "  reach --object              reach the salient object\n"
     "  babble N                    N babbling movements (paper A Fig. 5); samples are stored\n"
@@ -325,16 +325,19 @@ int main(int argc, char** argv) {
       if (dds_take(reader, samples, info, 1, 1) > 0 && info[0].valid_data) {
         ++seen;
         last = std::chrono::steady_clock::now();
-        std::string pos;
+        std::string pos, command;
         for (std::uint32_t j = 0; j < js.count && j < 16; ++j) {
           char buf[32];
           std::snprintf(buf, sizeof buf, "%s%.5f", j ? ", " : "", js.position[j]);
           pos += buf;
+          std::snprintf(buf, sizeof buf, "%s%.6f", j ? ", " : "", js.command[j]);
+          command += buf;
         }
         if (json)
-          std::printf("{\"cycle\": %llu, \"position\": [%s], \"estopped\": %s}\n",
-                      static_cast<unsigned long long>(js.cycle), pos.c_str(),
-                      js.estopped ? "true" : "false");
+          std::printf(
+              "{\"cycle\": %llu, \"position\": [%s], \"command\": [%s], \"estopped\": %s}\n",
+              static_cast<unsigned long long>(js.cycle), pos.c_str(), command.c_str(),
+              js.estopped ? "true" : "false");
         else
           std::printf("cycle %llu: %s%s\n", static_cast<unsigned long long>(js.cycle), pos.c_str(),
                       js.estopped ? " (e-stop)" : "");
