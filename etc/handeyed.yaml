@@ -56,8 +56,8 @@ components:
       meta_rate: 250
       penalty: 1.0e-6
       init_alpha: 250
-      norm_in: [0.10, 0.10, 0.25, 0.50, 0.30]   # x y z (m), pan tilt (rad)
-      norm_out: [0.50, 1.20, 2.10]              # j1 j2 j3 (rad)
+      norm_in: [0.30, 0.40, 0.25, 0.46, 0.30]   # x y z (m), pan tilt (rad)
+      norm_out: [0.51, 1.18, 2.08]              # j1 j2 j3 (rad)
       init_D: 50
       w_gen: 0.2
       w_prune: 1
@@ -79,8 +79,8 @@ components:
       meta_rate: 250
       penalty: 1.0e-6
       init_alpha: 250
-      norm_in: [0.50, 1.20, 2.10, 0.50, 0.30]   # j1 j2 j3 pan tilt (rad)
-      norm_out: [0.10, 0.10, 0.25]              # x y z (m)
+      norm_in: [0.51, 1.18, 2.08, 0.46, 0.30]   # j1 j2 j3 pan tilt (rad)
+      norm_out: [0.30, 0.40, 0.25]              # x y z (m)
       init_D: 50
       w_gen: 0.2
       w_prune: 1
