@@ -695,6 +695,8 @@ void DdsBridge::run() {
             : DDS_MSECS(100);
     dds_attach_t fired[1];
     (void)dds_waitset_wait(e_->waitset, fired, 1, std::min<dds_duration_t>(wait, DDS_MSECS(10)));
+    // Replies whose client's reader had not been matched yet.
+    if (have_pending_.load(std::memory_order_acquire)) send_pending();
     drain_events();
     write_percepts();
     if (clock::now() >= next_behaviours) {
