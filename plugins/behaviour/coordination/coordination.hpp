@@ -69,8 +69,10 @@ class MinJerk {
   void start(const double* from, const double* to, int n, double duration) noexcept {
     n_ = n < kMax ? n : kMax;
     for (int i = 0; i < n_; ++i) {
-      from_[static_cast<std::size_t>(i)] = from[i];
-      to_[static_cast<std::size_t>(i)] = to[i];
+      // The analyzer loses track of the callers' arrays, each filled for
+      // all n joints before the call; it reports them as uninitialised.
+      from_[static_cast<std::size_t>(i)] = from[i];  // NOLINT(clang-analyzer-core.uninitialized.Assign)
+      to_[static_cast<std::size_t>(i)] = to[i];      // NOLINT(clang-analyzer-core.uninitialized.Assign)
     }
     duration_ = duration > 1e-3 ? duration : 1e-3;
     t_ = 0;
