@@ -542,7 +542,7 @@ void ControlLoop::report(const CycleContext& ctx) noexcept {
     e.busy = e.enabled && s.status.busy;
     e.reflex = s.reflex;
     e.suspended = e.enabled && !s.reflex && reflex_engaged_;
-    e.progress = s.status.progress;
+    e.progress = e.enabled ? s.status.progress : 0.0;  // a disabled slot's status is the manager's
     const char* phase = e.enabled ? (s.status.phase != nullptr ? s.status.phase : "") : "inactive";
     std::strncpy(e.phase, phase, sizeof e.phase - 1);
     e.phase[sizeof e.phase - 1] = '\0';
