@@ -162,7 +162,6 @@ Result ControlLoop::rebind(std::size_t slot) {
     Behaviour* b = c != nullptr ? c->as_behaviour() : nullptr;
     if (b == nullptr) return Result::failure("'" + s.mc->name() + "' is no longer a behaviour");
     s.beh = b;
-    s.status = {};  // its phase text lived in the old plugin
   }
   return Result::success();
 }
@@ -175,6 +174,9 @@ void ControlLoop::enable(std::size_t slot) noexcept {
     }
     slots_[slot]->accepts.store(bits, std::memory_order_relaxed);
   }
+  // The status may point into a plugin since reloaded: cleared before the
+  // RT thread sees the slot again.
+  slots_[slot]->status = {};
   slots_[slot]->fault.store(0, std::memory_order_relaxed);
   slots_[slot]->enabled.store(true, std::memory_order_release);
 }
@@ -303,11 +305,12 @@ void ControlLoop::update(std::size_t si, const CycleContext& ctx) noexcept {
     s.seeded = true;
   }
   const ReturnType rc = s.beh->update(ctx, state_, target_);
-  s.status = s.beh->status();
   if (rc != ReturnType::ok) {
+    s.status = {};  // before the release in rt_disable: the manager's from then on
     rt_disable(si,
                rc == ReturnType::error ? FaultReason::failed : FaultReason::requested_deactivate);
-    s.status = {};
+  } else {
+    s.status = s.beh->status();
   }
   if (s.reflex) {
     // Reflexes run last; this decides whether the others run next cycle.
