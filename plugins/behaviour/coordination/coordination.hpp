@@ -60,6 +60,23 @@ struct ArmHead {
   }
 };
 
+/// Lifecycle: the index of the network `name` that parameter `key` names,
+/// or an error saying so.
+inline Result network_of(const BehaviourHost& host, const char* key, const std::string& name,
+                         int& index) {
+  index = host.find_network(name);
+  if (index < 0) return Result::failure(std::string(key) + ": no network named '" + name + "'");
+  return Result::success();
+}
+
+/// Lifecycle: a copy of the host's stereo head model, or an error when it
+/// has no camera.
+inline Result stereo_model_of(const BehaviourHost& host, StereoModel& model) {
+  if (host.stereo_model() == nullptr) return Result::failure("needs a stereo camera");
+  model = *host.stereo_model();
+  return Result::success();
+}
+
 /// Minimum-jerk motion (Flash & Hogan 1985) of up to 8 joints from one
 /// position to another in `duration` seconds: x = x0 + D (10 s^3 - 15 s^4 +
 /// 6 s^5), s = t / T.

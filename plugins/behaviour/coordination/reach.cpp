@@ -81,12 +81,9 @@ class Reach final : public Behaviour {
   }
   Result attach(BehaviourHost& host) override {
     host_ = &host;
-    forward_ = host.find_network(forward_name_);
-    reverse_ = host.find_network(reverse_name_);
-    if (forward_ < 0) return Result::failure("forward: no network named '" + forward_name_ + "'");
-    if (reverse_ < 0) return Result::failure("reverse: no network named '" + reverse_name_ + "'");
-    if (host.stereo_model() == nullptr) return Result::failure("needs a stereo camera");
-    model_ = *host.stereo_model();
+    if (Result r = network_of(host, "forward", forward_name_, forward_); !r) return r;
+    if (Result r = network_of(host, "reverse", reverse_name_, reverse_); !r) return r;
+    if (Result r = stereo_model_of(host, model_); !r) return r;
     return Result::success();
   }
   bool accepts(GoalKind k) const noexcept override {

@@ -60,10 +60,8 @@ class StopToFixate final : public Behaviour {
   Result bind(const JointLayout& layout) override { return joints_.bind(layout); }
   Result attach(BehaviourHost& host) override {
     host_ = &host;
-    reverse_ = host.find_network(reverse_name_);
-    if (reverse_ < 0) return Result::failure("reverse: no network named '" + reverse_name_ + "'");
-    if (host.stereo_model() == nullptr) return Result::failure("needs a stereo camera");
-    model_ = *host.stereo_model();
+    if (Result r = network_of(host, "reverse", reverse_name_, reverse_); !r) return r;
+    if (Result r = stereo_model_of(host, model_); !r) return r;
     return Result::success();
   }
   bool reflex() const noexcept override { return true; }
