@@ -4,6 +4,7 @@ add_executable(handeye-bench bench/bench_main.cpp bench/bench_executive.cpp benc
 target_link_libraries(handeye-bench PRIVATE handeye_core handeye_sim handeye_vision opencv_core opencv_imgcodecs)
 target_compile_definitions(handeye-bench PRIVATE HANDEYE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_compile_options(handeye-bench PRIVATE ${HANDEYE_WARNINGS})
+target_include_directories(handeye-bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 install(TARGETS handeye-bench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
 
 add_executable(handeye-learn learn/learn_main.cpp)
@@ -15,6 +16,7 @@ add_executable(handeye cli/handeye_main.cpp)
 target_link_libraries(handeye PRIVATE handeye::sdk handeye_idl CycloneDDS::ddsc)
 target_compile_definitions(handeye PRIVATE HANDEYE_SYSCONF_DIR="${HANDEYE_CONFIG_DIR}")
 target_compile_options(handeye PRIVATE ${HANDEYE_WARNINGS})
+target_include_directories(handeye PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 install(TARGETS handeye RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
 
 # Paper A's experiment against a running daemon (also `handeye experiment`).
@@ -22,7 +24,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs imgproc)
 add_executable(handeye-experiment experiment/experiment_main.cpp experiment/client.cpp)
 target_link_libraries(handeye-experiment PRIVATE handeye_core handeye_idl CycloneDDS::ddsc handeye_sim
   handeye_vision opencv_core opencv_imgcodecs opencv_imgproc)
-target_include_directories(handeye-experiment PRIVATE ${PROJECT_SOURCE_DIR}/idl)
+target_include_directories(handeye-experiment PRIVATE ${PROJECT_SOURCE_DIR}/idl ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(handeye-experiment PRIVATE HANDEYE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_compile_options(handeye-experiment PRIVATE ${HANDEYE_WARNINGS})
 install(TARGETS handeye-experiment RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)

@@ -4,10 +4,6 @@
 // publishing the joint states (the snapshot copy into its Latest, timed in
 // isolation: the rest happens on the bridge's thread).
 #include <dds/dds.h>
-#include <fcntl.h>
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -23,36 +19,17 @@
 #include <vector>
 
 #include "bench.hpp"
+#include "common/tool_support.hpp"
 #include "control_loop.hpp"
 #include "handeye.h"
 #include "handeye/files.hpp"
 #include "handeye_dds.hpp"
 
-extern char** environ;
-
 namespace handeye::bench {
 namespace {
 
-pid_t spawn(const std::vector<std::string>& argv, const std::string& out) {
-  std::vector<char*> a;
-  for (const auto& s : argv) a.push_back(const_cast<char*>(s.c_str()));
-  a.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&fa, 1, 2);
-  pid_t pid = -1;
-  if (posix_spawn(&pid, a[0], &fa, nullptr, a.data(), environ) != 0) pid = -1;
-  posix_spawn_file_actions_destroy(&fa);
-  return pid;
-}
-
-void stop(pid_t pid) {
-  if (pid <= 0) return;
-  kill(pid, SIGTERM);
-  int status = 0;
-  waitpid(pid, &status, 0);
-}
+using tools::spawn;
+using tools::stop;
 
 // The last "50% Xus ... 99% Yus" of ddsperf's ping output: one-way times.
 bool ddsperf_percentiles(const std::string& log, double& p50, double& p99) {
@@ -190,8 +167,7 @@ int dds(const std::vector<std::string>& args) {
   const pid_t pong = spawn({"/usr/bin/ddsperf", "-D", "5", "-i", d2, "pong"}, work + "/pong.log");
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const pid_t ping = spawn({"/usr/bin/ddsperf", "-D", "3", "-i", d2, "ping"}, work + "/ping.log");
-  int status = 0;
-  if (ping > 0) waitpid(ping, &status, 0);
+  tools::wait_for(ping);
   stop(pong);
   double one_way_p50 = 0, one_way_p99 = 0;
   const bool have_ddsperf = ddsperf_percentiles(work + "/ping.log", one_way_p50, one_way_p99);

@@ -13,6 +13,7 @@
 #include <thread>
 #include <vector>
 
+#include "common/tool_support.hpp"
 #include "handeye.h"
 #include "handeye/files.hpp"
 #include "handeye_dds.hpp"
@@ -45,20 +46,7 @@ int usage(const std::string& why) {
   return kUsage;
 }
 
-std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\')
-      out += '\\', out += c;
-    else if (c == '\n')
-      out += "\\n";
-    else if (static_cast<unsigned char>(c) < 0x20)
-      out += ' ';
-    else
-      out += c;
-  }
-  return out + "\"";
-}
+using handeye::tools::json_string;
 
 std::string default_dds_config() {
   if (const char* e = std::getenv("HANDEYE_DDS_CONFIG")) return e;

@@ -17,10 +17,6 @@
 // the absolute error divided by that output's range over the test set
 // (capped at 1, as paper A's Fig. 8 caps at 100%); a sample's error is the
 // mean over its outputs.
-#include <fcntl.h>
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <Eigen/Dense>
@@ -40,6 +36,7 @@
 #include <vector>
 
 #include "client.hpp"
+#include "common/tool_support.hpp"
 #include "handeye/files.hpp"
 #include "handeye/stereo_geometry.hpp"
 #include "handeye_dds.hpp"
@@ -50,12 +47,13 @@
 #include "sim_robot.hpp"
 #include "world.hpp"
 
-extern char** environ;
-
 namespace handeye::experiment {
 namespace {
 
 namespace fs = std::filesystem;
+using tools::json_string;
+using tools::spawn;
+using tools::stop;
 
 struct Options {
   std::string out;
@@ -81,19 +79,6 @@ constexpr const char* kUsage =
 int usage(const std::string& why) {
   std::fprintf(stderr, "handeye-experiment: %s\n%s", why.c_str(), kUsage);
   return 2;
-}
-
-std::string json_escape(const std::string& s) {
-  std::string o = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\')
-      o += '\\', o += c;
-    else if (c == '\n')
-      o += "\\n";
-    else if (static_cast<unsigned char>(c) >= 0x20)
-      o += c;
-  }
-  return o + "\"";
 }
 
 /// The number before `key` in `text` ("25 samples stored" -> 25), or NaN.
@@ -138,27 +123,6 @@ bool read_csv(const std::string& path, Csv& csv) {
     if (row.size() == csv.header.size()) csv.rows.push_back(std::move(row));
   }
   return !csv.rows.empty();
-}
-
-pid_t spawn(const std::vector<std::string>& argv, const std::string& log) {
-  std::vector<char*> a;
-  for (const auto& s : argv) a.push_back(const_cast<char*>(s.c_str()));
-  a.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&fa, 1, 2);
-  pid_t pid = -1;
-  if (posix_spawn(&pid, a[0], &fa, nullptr, a.data(), environ) != 0) pid = -1;
-  posix_spawn_file_actions_destroy(&fa);
-  return pid;
-}
-
-void stop(pid_t pid) {
-  if (pid <= 0) return;
-  kill(pid, SIGTERM);
-  int status = 0;
-  waitpid(pid, &status, 0);
 }
 
 // The simulated platform's geometry (ground truth, which the daemon's
@@ -330,7 +294,7 @@ int run(const Options& o) {
   const double fwd_final = fwd.rows.back()[static_cast<std::size_t>(fwd.column("error_mean"))];
   report << "  \"training\": {\"iterations\": " << o.iterations << ", \"train_samples\": "
          << o.samples - o.test << ", \"test_samples\": " << o.test
-         << ", \"daemon_says\": " << json_escape(t.reason) << "},\n";
+         << ", \"daemon_says\": " << json_string(t.reason) << "},\n";
   report << "  \"reverse\": {\"fraction_error_below_0_05\": " << rev_frac
          << ", \"target\": 0.96, \"met\": " << (rev_frac >= 0.96 ? "true" : "false")
          << ", \"receptive_fields\": " << rfs(rev)
@@ -612,7 +576,7 @@ int run(const Options& o) {
     if (touched && stopped && fixated) ++success_n;
     stf_csv << p << "," << bx << "," << by << "," << touched << "," << stopped << "," << fixated << ","
             << fixation_s << "," << contact.x() << "," << contact.y() << "," << contact.z() << ","
-            << json_escape(outcome) << "\n";
+            << json_string(outcome) << "\n";
     std::printf("placement %d/%d: touched %d stopped %d fixated %d (%.3f s): %s\n", p + 1,
                 o.placements, touched, stopped, fixated, fixation_s, outcome.c_str());
   }
@@ -632,8 +596,7 @@ int run(const Options& o) {
   // The figures.
   const std::string script = src + "/tools/experiment/figures.py";
   const pid_t fig = spawn({"/usr/bin/python3", script, o.out}, o.out + "/figures.log");
-  int status = 1;
-  if (fig > 0) waitpid(fig, &status, 0);
+  const int status = tools::wait_for(fig);
   std::printf("report: %s/report.json%s\n", o.out.c_str(),
               WIFEXITED(status) && WEXITSTATUS(status) == 0 ? " (figures beside it)"
                                                             : " (figures failed: see figures.log)");

@@ -141,7 +141,7 @@ class Babble final : public Behaviour {
         }
         double q[kArm] = {0, 0, 0};
         const bool arrived = arm_motion_.step(dt, q);
-        for (int i = 0; i < kArm; ++i) target[joints_.arm[static_cast<std::size_t>(i)]] = q[i];
+        joints_.set_arm(target, q);
         if (arrived) enter(Phase::settling);
         break;
       }
@@ -158,14 +158,9 @@ class Babble final : public Behaviour {
         look(seen, state, target);
         break;
       case Phase::saccading:
-      case Phase::homing: {
-        double h[2] = {0, 0};
-        const bool arrived = head_motion_.step(dt, h);
-        target[joints_.pan] = h[0];
-        target[joints_.tilt] = h[1];
-        if (arrived) enter(Phase::looking);
+      case Phase::homing:
+        if (joints_.step_head(head_motion_, dt, target)) enter(Phase::looking);
         break;
-      }
       case Phase::idle: break;
     }
     return ReturnType::ok;
@@ -179,10 +174,7 @@ class Babble final : public Behaviour {
   double elapsed() const noexcept { return static_cast<double>(now_ - phase_start_ns_) * 1e-9; }
 
   void move_head(std::span<const JointState> state, double pan, double tilt, Phase p) noexcept {
-    const double from[2] = {state[joints_.pan].position, state[joints_.tilt].position};
-    const double to[2] = {std::clamp(pan, joints_.pan_min, joints_.pan_max),
-                          std::clamp(tilt, joints_.tilt_min, joints_.tilt_max)};
-    head_motion_.start(from, to, 2, saccade_s_);
+    joints_.move_head(head_motion_, state, pan, tilt, saccade_s_);
     enter(p);
   }
 
@@ -222,7 +214,7 @@ class Babble final : public Behaviour {
       return;
     }
     double arm[kArm] = {0, 0, 0};
-    for (int i = 0; i < kArm; ++i) arm[i] = state[joints_.arm[static_cast<std::size_t>(i)]].position;
+    joints_.arm_now(state, arm);
     const Percept& s = seen.items[0];
     if (saccades_ == 0) {
       // Step 2, once per movement (before any saccade of ours): is it the hand?

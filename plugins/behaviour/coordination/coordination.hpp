@@ -6,10 +6,12 @@
 #pragma once
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <string>
 
 #include "handeye/behaviour.hpp"
@@ -22,60 +24,6 @@
 namespace handeye::coordination {
 
 inline constexpr int kArm = 3;  ///< paper A's arm: J1-J3
-
-/// The joints a hand-eye behaviour moves, found by role (lifecycle).
-struct ArmHead {
-  std::array<std::size_t, kArm> arm{};
-  std::size_t pan = 0, tilt = 0;
-  std::array<double, kArm> arm_min{}, arm_max{};
-  double pan_min = 0, pan_max = 0, tilt_min = 0, tilt_max = 0;
-
-  Result bind(const JointLayout& layout) {
-    int n = 0;
-    bool has_pan = false, has_tilt = false;
-    for (std::size_t i = 0; i < layout.size(); ++i) {
-      const JointInfo& j = layout.joints()[i];
-      if (j.role == JointRole::arm && n < kArm) {
-        arm[static_cast<std::size_t>(n)] = i;
-        arm_min[static_cast<std::size_t>(n)] = j.min_position;
-        arm_max[static_cast<std::size_t>(n)] = j.max_position;
-        ++n;
-      } else if (j.role == JointRole::head_pan && !has_pan) {
-        pan = i;
-        pan_min = j.min_position;
-        pan_max = j.max_position;
-        has_pan = true;
-      } else if (j.role == JointRole::head_tilt && !has_tilt) {
-        tilt = i;
-        tilt_min = j.min_position;
-        tilt_max = j.max_position;
-        has_tilt = true;
-      }
-    }
-    if (n != kArm)
-      return Result::failure("needs " + std::to_string(kArm) + " arm joints, the hardware has " +
-                             std::to_string(n));
-    if (!has_pan || !has_tilt) return Result::failure("needs a pan/tilt head");
-    return Result::success();
-  }
-};
-
-/// Lifecycle: the index of the network `name` that parameter `key` names,
-/// or an error saying so.
-inline Result network_of(const BehaviourHost& host, const char* key, const std::string& name,
-                         int& index) {
-  index = host.find_network(name);
-  if (index < 0) return Result::failure(std::string(key) + ": no network named '" + name + "'");
-  return Result::success();
-}
-
-/// Lifecycle: a copy of the host's stereo head model, or an error when it
-/// has no camera.
-inline Result stereo_model_of(const BehaviourHost& host, StereoModel& model) {
-  if (host.stereo_model() == nullptr) return Result::failure("needs a stereo camera");
-  model = *host.stereo_model();
-  return Result::success();
-}
 
 /// Minimum-jerk motion (Flash & Hogan 1985) of up to 8 joints from one
 /// position to another in `duration` seconds: x = x0 + D (10 s^3 - 15 s^4 +
@@ -118,6 +66,93 @@ class MinJerk {
   int n_ = 0;
   bool active_ = false;
 };
+
+/// The joints a hand-eye behaviour moves, found by role (lifecycle).
+struct ArmHead {
+  std::array<std::size_t, kArm> arm{};
+  std::size_t pan = 0, tilt = 0;
+  std::array<double, kArm> arm_min{}, arm_max{};
+  double pan_min = 0, pan_max = 0, tilt_min = 0, tilt_max = 0;
+
+  Result bind(const JointLayout& layout) {
+    int n = 0;
+    bool has_pan = false, has_tilt = false;
+    for (std::size_t i = 0; i < layout.size(); ++i) {
+      const JointInfo& j = layout.joints()[i];
+      if (j.role == JointRole::arm && n < kArm) {
+        arm[static_cast<std::size_t>(n)] = i;
+        arm_min[static_cast<std::size_t>(n)] = j.min_position;
+        arm_max[static_cast<std::size_t>(n)] = j.max_position;
+        ++n;
+      } else if (j.role == JointRole::head_pan && !has_pan) {
+        pan = i;
+        pan_min = j.min_position;
+        pan_max = j.max_position;
+        has_pan = true;
+      } else if (j.role == JointRole::head_tilt && !has_tilt) {
+        tilt = i;
+        tilt_min = j.min_position;
+        tilt_max = j.max_position;
+        has_tilt = true;
+      }
+    }
+    if (n != kArm)
+      return Result::failure("needs " + std::to_string(kArm) + " arm joints, the hardware has " +
+                             std::to_string(n));
+    if (!has_pan || !has_tilt) return Result::failure("needs a pan/tilt head");
+    return Result::success();
+  }
+
+  /// RT: the measured arm joints.
+  void arm_now(std::span<const JointState> state, double* q) const noexcept {
+    for (int i = 0; i < kArm; ++i) q[i] = state[arm[static_cast<std::size_t>(i)]].position;
+  }
+  /// RT: writes the arm joints' targets.
+  void set_arm(std::span<double> target, const double* q) const noexcept {
+    for (int i = 0; i < kArm; ++i) target[arm[static_cast<std::size_t>(i)]] = q[i];
+  }
+  /// RT: clamps arm joints to their limits.
+  void clamp_arm(double* q) const noexcept {
+    for (int i = 0; i < kArm; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      q[i] = std::clamp(q[i], arm_min[k], arm_max[k]);
+    }
+  }
+  /// RT: starts a minimum-jerk head move from the measured head to (pan,
+  /// tilt), clamped to the head's limits.
+  void move_head(MinJerk& motion, std::span<const JointState> state, double to_pan,
+                 double to_tilt, double duration) const noexcept {
+    const double from[2] = {state[pan].position, state[tilt].position};
+    const double to[2] = {std::clamp(to_pan, pan_min, pan_max),
+                          std::clamp(to_tilt, tilt_min, tilt_max)};
+    motion.start(from, to, 2, duration);
+  }
+  /// RT: steps a head move and writes the head's targets; true on arrival.
+  bool step_head(MinJerk& motion, double dt, std::span<double> target) const noexcept {
+    double h[2] = {0, 0};
+    const bool arrived = motion.step(dt, h);
+    target[pan] = h[0];
+    target[tilt] = h[1];
+    return arrived;
+  }
+};
+
+/// Lifecycle: the index of the network `name` that parameter `key` names,
+/// or an error saying so.
+inline Result network_of(const BehaviourHost& host, const char* key, const std::string& name,
+                         int& index) {
+  index = host.find_network(name);
+  if (index < 0) return Result::failure(std::string(key) + ": no network named '" + name + "'");
+  return Result::success();
+}
+
+/// Lifecycle: a copy of the host's stereo head model, or an error when it
+/// has no camera.
+inline Result stereo_model_of(const BehaviourHost& host, StereoModel& model) {
+  if (host.stereo_model() == nullptr) return Result::failure("needs a stereo camera");
+  model = *host.stereo_model();
+  return Result::success();
+}
 
 /// xorshift64*: the same numbers on every platform, RT-safe.
 class Rng {

@@ -145,23 +145,20 @@ class Reach final : public Behaviour {
       case Phase::homing: {
         if (start_) {
           double from[kArm] = {0, 0, 0};
-          arm_now(state, from);
+          joints_.arm_now(state, from);
           arm_motion_.start(from, home_.data(), kArm, move_s_);
           start_ = false;
         }
         double q[kArm] = {0, 0, 0};
         const bool arrived = arm_motion_.step(dt, q);
-        set_arm(target, q);
+        joints_.set_arm(target, q);
         progress_ = arm_motion_.progress();
         if (arrived) finish(EventKind::goal_done, "home", 0);
         break;
       }
       case Phase::locating:
         if (head_motion_.active()) {  // saccading to the object
-          double h[2] = {0, 0};
-          if (head_motion_.step(dt, h)) phase_start_ns_ = now_;
-          target[joints_.pan] = h[0];
-          target[joints_.tilt] = h[1];
+          if (joints_.step_head(head_motion_, dt, target)) phase_start_ns_ = now_;
           break;
         }
         if (seen.sequence == 0 || seen.stamp_ns <= phase_start_ns_) break;
@@ -169,31 +166,26 @@ class Reach final : public Behaviour {
         break;
       case Phase::fixating: {
         if (start_) {
-          double pan = state[joints_.pan].position, tilt = state[joints_.tilt].position;
+          const double pan = state[joints_.pan].position, tilt = state[joints_.tilt].position;
           double p = pan, t = tilt;
-          if (fixation(model_, target_root_, pan, tilt, p, t)) {
-            pan = std::clamp(p, joints_.pan_min, joints_.pan_max);
-            tilt = std::clamp(t, joints_.tilt_min, joints_.tilt_max);
+          if (!fixation(model_, target_root_, pan, tilt, p, t)) {
+            p = pan;
+            t = tilt;
           }
-          const double from[2] = {state[joints_.pan].position, state[joints_.tilt].position};
-          const double to[2] = {pan, tilt};
-          head_motion_.start(from, to, 2, saccade_s_);
+          joints_.move_head(head_motion_, state, p, t, saccade_s_);
           start_ = false;
         }
-        double h[2] = {0, 0};
-        const bool arrived = head_motion_.step(dt, h);
-        target[joints_.pan] = h[0];
-        target[joints_.tilt] = h[1];
-        if (arrived) {
+        if (joints_.step_head(head_motion_, dt, target)) {
+          const double pan = target[joints_.pan], tilt = target[joints_.tilt];
           double q[kArm] = {0, 0, 0};
-          const Eigen::Vector3d gaze = to_gaze(model_, h[0], h[1], target_root_);
-          if (!predict_arm(host_->map(forward_), gaze, h[0], h[1], q)) {
+          const Eigen::Vector3d gaze = to_gaze(model_, pan, tilt, target_root_);
+          if (!predict_arm(host_->map(forward_), gaze, pan, tilt, q)) {
             finish(EventKind::goal_failed, "the forward network does not cover the target", -1);
             break;
           }
-          clamp_arm(q);
+          joints_.clamp_arm(q);
           double from[kArm] = {0, 0, 0};
-          arm_now(state, from);
+          joints_.arm_now(state, from);
           arm_motion_.start(from, q, kArm, move_s_);
           enter(Phase::moving);
         }
@@ -203,7 +195,7 @@ class Reach final : public Behaviour {
       case Phase::correcting: {
         double q[kArm] = {0, 0, 0};
         const bool arrived = arm_motion_.step(dt, q);
-        set_arm(target, q);
+        joints_.set_arm(target, q);
         if (phase_ == Phase::moving) progress_ = 0.5 * arm_motion_.progress();
         if (arrived) enter(Phase::settling);
         break;
@@ -211,14 +203,9 @@ class Reach final : public Behaviour {
       case Phase::settling:
         if (elapsed() >= settle_s_) enter(Phase::observing);
         break;
-      case Phase::looking: {
-        double h[2] = {0, 0};
-        const bool arrived = head_motion_.step(dt, h);
-        target[joints_.pan] = h[0];
-        target[joints_.tilt] = h[1];
-        if (arrived) enter(Phase::observing);
+      case Phase::looking:
+        if (joints_.step_head(head_motion_, dt, target)) enter(Phase::observing);
         break;
-      }
       case Phase::observing:
         if (seen.sequence == 0 || seen.stamp_ns <= phase_start_ns_) break;
         observe(seen, state);
@@ -234,19 +221,6 @@ class Reach final : public Behaviour {
     phase_start_ns_ = now_;
   }
   double elapsed() const noexcept { return static_cast<double>(now_ - phase_start_ns_) * 1e-9; }
-  void arm_now(std::span<const JointState> state, double* q) const noexcept {
-    for (int i = 0; i < kArm; ++i) q[i] = state[joints_.arm[static_cast<std::size_t>(i)]].position;
-  }
-  void set_arm(std::span<double> target, const double* q) const noexcept {
-    for (int i = 0; i < kArm; ++i) target[joints_.arm[static_cast<std::size_t>(i)]] = q[i];
-  }
-  void clamp_arm(double* q) const noexcept {
-    for (int i = 0; i < kArm; ++i) {
-      const auto k = static_cast<std::size_t>(i);
-      q[i] = std::clamp(q[i], joints_.arm_min[k], joints_.arm_max[k]);
-    }
-  }
-
   /// The salience that is the hand: nearest to where the reverse network
   /// puts it. -1 when none is near enough.
   int find_hand(const PerceptSet& seen, const double* arm, Eigen::Vector3d& predicted,
@@ -262,7 +236,7 @@ class Reach final : public Behaviour {
   void locate(const PerceptSet& seen, std::span<const JointState> state) noexcept {
     // The salient object: the largest salience that is not the hand.
     double arm[kArm] = {0, 0, 0};
-    arm_now(state, arm);
+    joints_.arm_now(state, arm);
     Eigen::Vector3d predicted;
     const int hand = find_hand(seen, arm, predicted, nullptr);
     int object = -1;
@@ -284,11 +258,8 @@ class Reach final : public Behaviour {
         return;
       }
       // Look again once the head has moved there.
-      const double from[2] = {state[joints_.pan].position, state[joints_.tilt].position};
-      const double to[2] = {
-          std::clamp(from[0] + o.saccade_pan, joints_.pan_min, joints_.pan_max),
-          std::clamp(from[1] + o.saccade_tilt, joints_.tilt_min, joints_.tilt_max)};
-      head_motion_.start(from, to, 2, saccade_s_);
+      joints_.move_head(head_motion_, state, state[joints_.pan].position + o.saccade_pan,
+                        state[joints_.tilt].position + o.saccade_tilt, saccade_s_);
       return;
     }
     target_root_ = Eigen::Vector3d(o.position_root[0], o.position_root[1], o.position_root[2]);
@@ -298,7 +269,7 @@ class Reach final : public Behaviour {
 
   void observe(const PerceptSet& seen, std::span<const JointState> state) noexcept {
     double arm[kArm] = {0, 0, 0};
-    arm_now(state, arm);
+    joints_.arm_now(state, arm);
     Eigen::Vector3d predicted;
     double jac[15] = {};
     const int hand = find_hand(seen, arm, predicted, jac);
@@ -307,11 +278,8 @@ class Reach final : public Behaviour {
       // its 3-D position (the target's is known in the root frame).
       ++look_tries_;
       const Percept& h = seen.items[static_cast<std::size_t>(hand)];
-      const double from[2] = {state[joints_.pan].position, state[joints_.tilt].position};
-      const double to[2] = {
-          std::clamp(from[0] + h.saccade_pan, joints_.pan_min, joints_.pan_max),
-          std::clamp(from[1] + h.saccade_tilt, joints_.tilt_min, joints_.tilt_max)};
-      head_motion_.start(from, to, 2, saccade_s_);
+      joints_.move_head(head_motion_, state, state[joints_.pan].position + h.saccade_pan,
+                        state[joints_.tilt].position + h.saccade_tilt, saccade_s_);
       enter(Phase::looking);
       return;
     }
@@ -354,7 +322,7 @@ class Reach final : public Behaviour {
     if (biggest > max_step_) dq *= max_step_ / biggest;
     double q[kArm] = {0, 0, 0};
     for (int i = 0; i < kArm; ++i) q[i] = arm[i] + dq(i);
-    clamp_arm(q);
+    joints_.clamp_arm(q);
     arm_motion_.start(arm, q, kArm, correct_s_);
     ++corrections_;
     look_tries_ = 0;

@@ -91,17 +91,12 @@ class StopToFixate final : public Behaviour {
         engage(ctx, state, touch);
         break;
       }
-      case Phase::fixating: {
-        double h[2] = {0, 0};
-        const bool arrived = head_motion_.step(dt, h);
-        target[joints_.pan] = h[0];
-        target[joints_.tilt] = h[1];
-        if (arrived) {
+      case Phase::fixating:
+        if (joints_.step_head(head_motion_, dt, target)) {
           phase_ = Phase::holding;
           phase_start_ns_ = ctx.now_ns;
         }
         break;
-      }
       case Phase::holding:
         if (static_cast<double>(ctx.now_ns - phase_start_ns_) * 1e-9 >= hold_s_) {
           Event e;
@@ -123,7 +118,7 @@ class StopToFixate final : public Behaviour {
       case Phase::waiting: break;
     }
     if (phase_ != Phase::watching) {
-      for (int i = 0; i < kArm; ++i) target[joints_.arm[static_cast<std::size_t>(i)]] = hold_[i];
+      joints_.set_arm(target, hold_);
     }
     return ReturnType::ok;
   }
