@@ -424,6 +424,21 @@ void ControlLoop::gripper(bool close) noexcept {
   }
 }
 
+bool ControlLoop::gripper_closed() const noexcept {
+  for (std::size_t si : hardware_slots_) {
+    Slot& s = *slots_[si];
+    if (!s.enabled.load(std::memory_order_acquire)) continue;
+    if (Gripper* g = s.hw->gripper()) return g->gripper_closed();
+  }
+  return false;
+}
+
+bool ControlLoop::request(const Goal& goal) noexcept {
+  if (request_count_ >= kRequests) return false;
+  requests_[static_cast<std::size_t>(request_count_++)] = goal;
+  return true;
+}
+
 bool ControlLoop::push_goal(const Goal& goal) noexcept {
   const std::lock_guard<std::mutex> lock(goal_push_mutex_);
   return goals_.try_push(goal);
@@ -484,47 +499,56 @@ void ControlLoop::serve_goals(const CycleContext& ctx) noexcept {
   const bool estop = estop_.load(std::memory_order_acquire);
   if (estop && !estop_seen_) cancel_all("e-stop");
   estop_seen_ = estop;
+  // Goals the behaviours handed on last cycle first: their requester has
+  // let go of the arm since.
+  // (Copied out first: serving one may hand on another, for next cycle.)
+  const int handed_on = request_count_;
+  const std::array<Goal, kRequests> waiting = requests_;
+  request_count_ = 0;
+  for (int i = 0; i < handed_on; ++i) serve(waiting[static_cast<std::size_t>(i)], estop);
   Goal g;
-  while (goals_.try_pop(g)) {
-    current_slot_ = behaviour_slots_.empty() ? 0 : behaviour_slots_.front();
-    if (estop) {
-      answer(g, EventKind::goal_rejected, "the e-stop is on (estop release ends it)");
-      continue;
+  while (goals_.try_pop(g)) serve(g, estop);
+}
+
+void ControlLoop::serve(const Goal& g, bool estop) noexcept {
+  current_slot_ = behaviour_slots_.empty() ? 0 : behaviour_slots_.front();
+  if (estop) {
+    answer(g, EventKind::goal_rejected, "the e-stop is on (estop release ends it)");
+    return;
+  }
+  if (g.kind == GoalKind::stop) {
+    cancel_all("stopped");
+    answer(g, EventKind::goal_done, "every behaviour is idle");
+    return;
+  }
+  const std::uint32_t bit = 1u << static_cast<int>(g.kind);
+  std::size_t taker = slots_.size(), owner = slots_.size();
+  for (std::size_t si : behaviour_slots_) {
+    const Slot& s = *slots_[si];
+    if (!s.enabled.load(std::memory_order_acquire)) continue;
+    if (taker == slots_.size() && (s.accepts.load(std::memory_order_relaxed) & bit) != 0) {
+      taker = si;
     }
-    if (g.kind == GoalKind::stop) {
-      cancel_all("stopped");
-      answer(g, EventKind::goal_done, "every behaviour is idle");
-      continue;
-    }
-    const std::uint32_t bit = 1u << static_cast<int>(g.kind);
-    std::size_t taker = slots_.size(), owner = slots_.size();
-    for (std::size_t si : behaviour_slots_) {
-      const Slot& s = *slots_[si];
-      if (!s.enabled.load(std::memory_order_acquire)) continue;
-      if (taker == slots_.size() && (s.accepts.load(std::memory_order_relaxed) & bit) != 0) {
-        taker = si;
-      }
-    }
-    for (std::size_t si : behaviour_slots_) {
-      const Slot& s = *slots_[si];
-      if (s.enabled.load(std::memory_order_acquire) && s.status.busy && si != taker) owner = si;
-    }
-    if (taker == slots_.size()) {
-      answer(g, EventKind::goal_rejected, "no active behaviour takes it");
-    } else if (owner != slots_.size()) {
-      const Slot& o = *slots_[owner];
-      answer(g, EventKind::goal_rejected, o.mc->name(),
-             o.reflex ? " is engaged (" : " owns the arm (",
-             o.status.phase != nullptr ? o.status.phase : "", ")");
+  }
+  for (std::size_t si : behaviour_slots_) {
+    const Slot& s = *slots_[si];
+    if (s.enabled.load(std::memory_order_acquire) && s.status.busy && si != taker) owner = si;
+  }
+  if (taker == slots_.size()) {
+    answer(g, EventKind::goal_rejected, "no active behaviour takes it");
+  } else if (owner != slots_.size()) {
+    const Slot& o = *slots_[owner];
+    answer(g, EventKind::goal_rejected, o.mc->name(),
+           o.reflex ? " is engaged (" : " owns the arm (",
+           o.status.phase != nullptr ? o.status.phase : "", ")");
+  } else {
+    current_slot_ = taker;
+    Slot& t = *slots_[taker];
+    if (const char* why = t.beh->on_goal(g)) {
+      answer(g, EventKind::goal_rejected, why);
     } else {
-      current_slot_ = taker;
-      Slot& t = *slots_[taker];
-      if (const char* why = t.beh->on_goal(g)) {
-        answer(g, EventKind::goal_rejected, why);
-      } else {
-        t.status = t.beh->status();
-        answer(g, EventKind::goal_accepted, "accepted by ", t.mc->name());
-      }
+      t.status = t.beh->status();
+      answer(g, EventKind::goal_accepted, "accepted by ", t.mc->name());
     }
   }
 }

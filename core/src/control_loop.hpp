@@ -14,6 +14,7 @@
 // on the manager thread; the tasks on the RT thread; estop() from any thread.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <memory>
@@ -151,6 +152,8 @@ class ControlLoop final : public BehaviourHost {
   bool submit(int network, std::span<const double> x, std::span<const double> y) noexcept override;
   bool emit(Event& event) noexcept override;
   void gripper(bool close) noexcept override;
+  bool gripper_closed() const noexcept override;
+  bool request(const Goal& goal) noexcept override;
   void cancel_others(const char* why) noexcept override;
 
   /// Counts of targets the safety limiter changed (position, velocity).
@@ -189,6 +192,7 @@ class ControlLoop final : public BehaviourHost {
   void write(const CycleContext& ctx) noexcept;
   void rt_disable(std::size_t slot, FaultReason reason) noexcept;
   void serve_goals(const CycleContext& ctx) noexcept;
+  void serve(const Goal& g, bool estop) noexcept;
   void cancel_all(const char* why) noexcept;
   void answer(const Goal& goal, EventKind kind, std::string_view text,
               std::string_view more = {}, std::string_view more2 = {},
@@ -223,6 +227,9 @@ class ControlLoop final : public BehaviourHost {
   bool reflex_engaged_ = false, estop_seen_ = false;
   std::mutex goal_push_mutex_;
   SpscQueue<Goal, 64> goals_;
+  static constexpr int kRequests = 4;  // goals behaviours hand on (RT-private)
+  std::array<Goal, kRequests> requests_{};
+  int request_count_ = 0;
   SpscQueue<Event, 512> events_;
   std::atomic<std::uint64_t> events_lost_{0};
   BehaviourReport report_scratch_;

@@ -58,6 +58,8 @@ const char* kind_name(handeye_CommandKind k) {
     case handeye_CMD_ESTOP_RELEASE: return "estop release";
     case handeye_CMD_RELOAD: return "reload";
     case handeye_CMD_SET_LEARNER: return "learner set";
+    case handeye_CMD_LOOK: return "look";
+    case handeye_CMD_TRACK: return "track";
   }
   return nullptr;
 }
@@ -388,6 +390,8 @@ std::optional<GoalKind> DdsBridge::goal_kind(int kind) noexcept {
     case handeye_CMD_RELEASE: return GoalKind::release;
     case handeye_CMD_HOME: return GoalKind::home;
     case handeye_CMD_STOP: return GoalKind::stop;
+    case handeye_CMD_LOOK: return GoalKind::look;
+    case handeye_CMD_TRACK: return GoalKind::track;
     default: return std::nullopt;
   }
 }
@@ -417,7 +421,7 @@ void DdsBridge::on_commands() noexcept {
              "unknown command " + std::to_string(static_cast<int>(cmd.kind)));
       continue;
     }
-    bool reach_valid = false;
+    bool target_valid = false;
     ControlLoop* loop = daemon_.loop();
     switch (cmd.kind) {
       case handeye_CMD_STATUS: {
@@ -455,10 +459,21 @@ void DdsBridge::on_commands() noexcept {
           answer(cmd, handeye_REPLY_REJECTED,
                  "reach: tolerance and timeout must be finite and >= 0");
         } else {
-          reach_valid = true;
+          target_valid = true;
         }
         break;
       }
+      case handeye_CMD_LOOK:
+      case handeye_CMD_TRACK:
+        if (!(std::isfinite(cmd.target[0]) && std::isfinite(cmd.target[1]) &&
+              std::isfinite(cmd.target[2]))) {
+          answer(cmd, handeye_REPLY_REJECTED, std::string(what) + ": the target is not finite");
+        } else if (!(std::isfinite(cmd.timeout_s) && cmd.timeout_s >= 0)) {
+          answer(cmd, handeye_REPLY_REJECTED, std::string(what) + ": the timeout must be finite and >= 0");
+        } else {
+          target_valid = true;
+        }
+        break;
       case handeye_CMD_RELOAD:
       case handeye_CMD_SAVE:
       case handeye_CMD_LOAD:
@@ -477,7 +492,9 @@ void DdsBridge::on_commands() noexcept {
       default:
         break;
     }
-    if (goal_kind(cmd.kind).has_value() && (cmd.kind != handeye_CMD_REACH || reach_valid)) {
+    const bool checked = cmd.kind == handeye_CMD_REACH || cmd.kind == handeye_CMD_LOOK ||
+                         cmd.kind == handeye_CMD_TRACK;
+    if (goal_kind(cmd.kind).has_value() && (!checked || target_valid)) {
       route_goal(cmd, *goal_kind(cmd.kind));
     }
   }

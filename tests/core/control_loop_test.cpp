@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
 #include <limits>
 
 namespace handeye {
@@ -48,7 +51,7 @@ class FakeArm final : public Hardware {
 };
 
 // Asks every joint for `goal` (NaN: leave the targets alone).
-class Goal final : public Behaviour {
+class Aim final : public Behaviour {
  public:
   Result on_configure(Params&) override { return Result::success(); }
   Result bind(const JointLayout& l) override {
@@ -66,9 +69,41 @@ class Goal final : public Behaviour {
     if (!std::isnan(goal)) {
       for (double& t : target) t = goal;
     }
+    if (hand_on_next && host != nullptr) {
+      hand_on_next = false;
+      handed_on = host->request(hand_on);
+      busy = false;
+    }
     if (fail_at == updates) return ReturnType::error;
     return ReturnType::ok;
   }
+  // Goals: takes the kinds in `takes`, is busy from a goal until `busy` is
+  // cleared, and can hand a goal on from its next update.
+  Result attach(BehaviourHost& h) override {
+    host = &h;
+    return Result::success();
+  }
+  bool accepts(GoalKind k) const noexcept override {
+    return (takes & (1u << static_cast<int>(k))) != 0;
+  }
+  const char* on_goal(const handeye::Goal& g) noexcept override {
+    if (refuse != nullptr) return refuse;
+    got.push_back(g);
+    busy = true;
+    return nullptr;
+  }
+  void cancel(const char* why) noexcept override {
+    cancelled = why;
+    busy = false;
+  }
+  BehaviourStatus status() const noexcept override { return {busy, "working", 0.5}; }
+  BehaviourHost* host = nullptr;
+  std::uint32_t takes = 0;
+  bool busy = false, hand_on_next = false, handed_on = false;
+  const char* refuse = nullptr;
+  std::string cancelled;
+  std::vector<handeye::Goal> got;
+  handeye::Goal hand_on;
   std::size_t n = 0;
   double goal = std::numeric_limits<double>::quiet_NaN();
   int reseeds = 0, updates = 0, fail_at = -1;
@@ -81,8 +116,8 @@ struct Rig {
   Executive exec{1'000'000, clock};
   std::shared_ptr<FakeArm> arm = std::make_shared<FakeArm>("a");
   std::shared_ptr<FakeArm> head = std::make_shared<FakeArm>("h");
-  std::shared_ptr<Goal> goal = std::make_shared<Goal>();
-  std::shared_ptr<Goal> head_goal = std::make_shared<Goal>();
+  std::shared_ptr<Aim> goal = std::make_shared<Aim>();
+  std::shared_ptr<Aim> head_goal = std::make_shared<Aim>();
   std::vector<std::unique_ptr<ManagedComponent>> mcs;
   std::unique_ptr<ControlLoop> loop;
 
@@ -111,6 +146,8 @@ struct Rig {
     loop = std::move(built.value());
     g->set_layout(&loop->layout());
     hg->set_layout(&loop->layout());
+    g->set_host(loop.get());
+    hg->set_host(loop.get());
     EXPECT_TRUE(g->configure().ok());
     EXPECT_TRUE(hg->configure().ok());
     loop->attach(exec);
@@ -299,6 +336,105 @@ TEST(ControlLoop, EstopHoldsAndCancelsTargets) {
   r.exec.run_cycles(5);
   EXPECT_DOUBLE_EQ(r.arm->writes.back().j0, held)
       << "the target from before the e-stop is cancelled, not resumed";
+}
+
+handeye::Goal make_goal(GoalKind kind, std::uint64_t id) {
+  handeye::Goal g;
+  g.kind = kind;
+  std::snprintf(g.ticket.client, sizeof g.ticket.client, "%s", "client");
+  g.ticket.request_id = id;
+  return g;
+}
+
+std::vector<Event> drain(ControlLoop& loop) {
+  std::vector<Event> out;
+  Event e;
+  while (loop.pop_event(e)) out.push_back(e);
+  return out;
+}
+
+constexpr std::uint32_t bit(GoalKind k) { return 1u << static_cast<int>(k); }
+
+TEST(ControlLoop, GoalsGoToTheBehaviourThatTakesThemAndConflictsAreRefused) {
+  Rig r;
+  r.goal->takes = bit(GoalKind::reach);
+  r.head_goal->takes = bit(GoalKind::look);
+  r.activate_all();
+  EXPECT_TRUE(r.loop->handles(GoalKind::reach));
+  EXPECT_TRUE(r.loop->handles(GoalKind::stop));
+  EXPECT_FALSE(r.loop->handles(GoalKind::grasp));
+  ASSERT_TRUE(r.loop->push_goal(make_goal(GoalKind::reach, 1)));
+  r.exec.run_cycles(1);
+  auto ev = drain(*r.loop);
+  ASSERT_EQ(ev.size(), 1u);
+  EXPECT_EQ(ev[0].kind, EventKind::goal_accepted);
+  EXPECT_EQ(ev[0].ticket.request_id, 1u);
+  EXPECT_STREQ(ev[0].text, "reach: accepted by goal");
+  ASSERT_EQ(r.goal->got.size(), 1u);
+
+  // While it is busy, a goal for the other behaviour is refused by name.
+  ASSERT_TRUE(r.loop->push_goal(make_goal(GoalKind::look, 2)));
+  ASSERT_TRUE(r.loop->push_goal(make_goal(GoalKind::grasp, 3)));
+  r.exec.run_cycles(1);
+  ev = drain(*r.loop);
+  ASSERT_EQ(ev.size(), 2u);
+  EXPECT_EQ(ev[0].kind, EventKind::goal_rejected);
+  EXPECT_STREQ(ev[0].text, "look: goal owns the arm (working)");
+  EXPECT_STREQ(ev[1].text, "grasp: no active behaviour takes it");
+  EXPECT_TRUE(r.head_goal->got.empty());
+
+  // stop cancels it; then the other behaviour takes its goal.
+  ASSERT_TRUE(r.loop->push_goal(make_goal(GoalKind::stop, 4)));
+  ASSERT_TRUE(r.loop->push_goal(make_goal(GoalKind::look, 5)));
+  r.exec.run_cycles(1);
+  ev = drain(*r.loop);
+  ASSERT_EQ(ev.size(), 2u);
+  EXPECT_EQ(ev[0].kind, EventKind::goal_done);
+  EXPECT_EQ(r.goal->cancelled, "stopped");
+  EXPECT_EQ(ev[1].kind, EventKind::goal_accepted);
+  EXPECT_STREQ(ev[1].text, "look: accepted by head_goal");
+}
+
+TEST(ControlLoop, AHandedOnGoalIsServedNextCycleToItsTicket) {
+  Rig r;
+  r.goal->takes = bit(GoalKind::confirm);
+  r.head_goal->takes = bit(GoalKind::reach);
+  r.activate_all();
+  ASSERT_TRUE(r.loop->push_goal(make_goal(GoalKind::confirm, 9)));
+  r.exec.run_cycles(1);
+  r.goal->hand_on = make_goal(GoalKind::reach, 9);
+  r.goal->hand_on.target[0] = 0.25;
+  r.goal->hand_on_next = true;
+  r.exec.run_cycles(1);  // the request is made in this cycle's update
+  EXPECT_TRUE(r.goal->handed_on);
+  EXPECT_TRUE(r.head_goal->got.empty()) << "served at the next cycle's start, not at once";
+  r.exec.run_cycles(1);
+  ASSERT_EQ(r.head_goal->got.size(), 1u);
+  EXPECT_DOUBLE_EQ(r.head_goal->got[0].target[0], 0.25);
+  const auto ev = drain(*r.loop);
+  ASSERT_EQ(ev.size(), 2u);
+  EXPECT_STREQ(ev[0].text, "confirm: accepted by goal");
+  EXPECT_EQ(ev[1].ticket.request_id, 9u);
+  EXPECT_STREQ(ev[1].text, "reach: accepted by head_goal");
+}
+
+TEST(ControlLoop, HandedOnGoalsAreBoundedAndRefusedDuringTheEstop) {
+  Rig r;
+  r.goal->takes = bit(GoalKind::confirm);
+  r.head_goal->takes = bit(GoalKind::reach);
+  r.activate_all();
+  int accepted = 0;
+  for (int i = 0; i < 6; ++i) accepted += r.loop->request(make_goal(GoalKind::reach, 20)) ? 1 : 0;
+  EXPECT_EQ(accepted, 4) << "the host keeps four";
+  r.loop->estop(true);
+  r.exec.run_cycles(1);
+  const auto ev = drain(*r.loop);
+  ASSERT_EQ(ev.size(), 4u);
+  for (const Event& e : ev) {
+    EXPECT_EQ(e.kind, EventKind::goal_rejected);
+    EXPECT_STREQ(e.text, "reach: the e-stop is on (estop release ends it)");
+  }
+  EXPECT_TRUE(r.head_goal->got.empty());
 }
 
 TEST(ControlLoop, BehaviourRunsAtItsRate) {

@@ -29,6 +29,8 @@ const char* const kUsageText =
     "  watch [--seconds S]         stream joint states (measured and commanded)\n"
     "  reach X Y Z [--tolerance M] [--goal-timeout S]   reach a point in the root frame (m)\n"
     "  reach --object              reach the salient object\n"
+    "  look X Y Z                  fixate a point in the root frame (m)\n"
+    "  track [--for S]             fixate the largest salience and hold it (until stop)\n"
     "  babble N                    N babbling movements (paper A Fig. 5); samples are stored\n"
     "  train [NETWORK] [--iterations N] [--test N] [--samples N]\n"
     "                              offline training on the (newest N) stored samples, the last\n"
@@ -188,6 +190,20 @@ int main(int argc, char** argv) {
           return usage("reach: unknown option " + rest[i]);
       }
       if (rest.size() % 2 != 0) return usage("reach: an option without its value");
+    }
+  } else if (verb == "look") {
+    if (rest.size() != 4) return usage("look X Y Z");
+    cmd.kind = handeye_CMD_LOOK;
+    for (int k = 0; k < 3; ++k) {
+      if (!number(rest[static_cast<std::size_t>(k) + 1], cmd.target[k]))
+        return usage("look: '" + rest[static_cast<std::size_t>(k) + 1] + "' is not a number");
+    }
+  } else if (verb == "track") {
+    cmd.kind = handeye_CMD_TRACK;
+    if (rest.size() == 3 && rest[1] == "--for" && number(rest[2], cmd.timeout_s) &&
+        cmd.timeout_s > 0) {
+    } else if (rest.size() != 1) {
+      return usage("track [--for S]");
     }
   } else if (verb == "babble" && rest.size() == 2) {
     double n = 0;

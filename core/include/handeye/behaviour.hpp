@@ -36,9 +36,11 @@ enum class GoalKind : int {
   grasp = 6,
   release = 7,
   home = 8,
-  stop = 9,  ///< cancels whatever runs (handled by the host)
+  stop = 9,   ///< cancels whatever runs (handled by the host)
+  look = 10,  ///< target: fixate this point (root frame)
+  track = 11, ///< fixate the largest salience and hold it; timeout_s 0: until stop
 };
-inline constexpr int kGoalKinds = 10;
+inline constexpr int kGoalKinds = 12;
 
 inline const char* goal_name(GoalKind k) noexcept {
   switch (k) {
@@ -52,6 +54,8 @@ inline const char* goal_name(GoalKind k) noexcept {
     case GoalKind::release: return "release";
     case GoalKind::home: return "home";
     case GoalKind::stop: return "stop";
+    case GoalKind::look: return "look";
+    case GoalKind::track: return "track";
   }
   return "?";
 }
@@ -149,6 +153,13 @@ class BehaviourHost {
   virtual void cancel_others(const char* why) noexcept = 0;
   /// RT: opens or closes the gripper, when there is one.
   virtual void gripper(bool close) noexcept = 0;
+  /// RT: whether the gripper says it is closed (false without one).
+  virtual bool gripper_closed() const noexcept = 0;
+  /// RT: hands a goal on to the behaviour that takes its kind (explore's
+  /// confirm goes on as a reach). It is served at the start of the next
+  /// cycle like a client's goal, with the same arbitration, and answered to
+  /// goal.ticket. False when too many are waiting (the host keeps 4).
+  virtual bool request(const Goal& goal) noexcept = 0;
 };
 
 }  // namespace handeye

@@ -112,7 +112,14 @@ class FakeHost final : public BehaviourHost {
     events.push_back(e);
     return true;
   }
-  void gripper(bool) noexcept override {}
+  void gripper(bool close) noexcept override { gripper_commands.push_back(close); }
+  bool gripper_closed() const noexcept override {
+    return gripper_works && !gripper_commands.empty() && gripper_commands.back();
+  }
+  bool request(const Goal& g) noexcept override {
+    requested.push_back(g);
+    return true;
+  }
   void cancel_others(const char* why) noexcept override { cancelled.push_back(why); }
 
   const LearnedMap* forward = nullptr;
@@ -122,6 +129,9 @@ class FakeHost final : public BehaviourHost {
   std::vector<Submitted> submitted;
   std::vector<Event> events;
   std::vector<std::string> cancelled;
+  std::vector<bool> gripper_commands;
+  bool gripper_works = true;
+  std::vector<Goal> requested;
   int count(EventKind k) const {
     int n = 0;
     for (const Event& e : events) n += e.kind == k ? 1 : 0;
@@ -173,6 +183,8 @@ struct Rig {
   }
   Result attach() { return b->attach(host); }
 
+  std::vector<Eigen::Vector3d> objects;  // more salient balls in the world (root frame)
+
   void frame() {
     PerceptSet& p = host.percepts_;
     p.sequence += 1;
@@ -180,14 +192,20 @@ struct Rig {
     p.head_pan = state[3].position;
     p.head_tilt = state[4].position;
     p.count = 0;
-    if (!see_hand) return;
-    const double q[3] = {state[0].position, state[1].position, state[2].position};
-    const Eigen::Vector3d root = hand_of(q);
+    if (see_hand) {
+      const double q[3] = {state[0].position, state[1].position, state[2].position};
+      add_percept(hand_of(q));
+    }
+    for (const Eigen::Vector3d& o : objects) add_percept(o);
+  }
+  void add_percept(const Eigen::Vector3d& root) {
+    PerceptSet& p = host.percepts_;
+    if (p.count >= PerceptSet::kMax) return;
     const Eigen::Vector3d g = left_camera_in_root(kSim.stereo, p.head_pan, p.head_tilt).inverse() * root;
     double u = 0, v = 0;
     const CameraIntrinsics& k = kSim.stereo.intrinsics;
     if (!project(k, g, u, v) || u < 0 || v < 0 || u >= k.width || v >= k.height) return;
-    Percept& s = p.items[0];
+    Percept& s = p.items[static_cast<std::size_t>(p.count)];
     s = Percept{};
     s.u = u;
     s.v = v;
@@ -208,7 +226,7 @@ struct Rig {
         s.saccade_tilt = tilt - p.head_tilt;
       }
     }
-    p.count = 1;
+    p.count += 1;
   }
 
   // One 1 ms cycle: the behaviour, then the servos.
