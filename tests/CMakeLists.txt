@@ -43,7 +43,7 @@ handeye_add_test(mock_hardware_test plugins/hardware/mock/mock_hardware_test.cpp
 handeye_add_test(hold_test plugins/behaviour/hold/hold_test.cpp)
 handeye_add_test(coordination_test plugins/behaviour/coordination/coordination_test.cpp
   LIBS handeye_sim)
-add_dependencies(coordination_test babble reach stop_to_fixate)
+add_dependencies(coordination_test babble reach stop_to_fixate gaze explore grasp)
 handeye_add_test(sim_test plugins/hardware/sim/sim_test.cpp LIBS handeye_sim)
 handeye_add_test(lwpr_model_test plugins/learner/lwpr/lwpr_model_test.cpp LIBS handeye_lwpr)
 handeye_add_test(lwpr_file_test plugins/learner/lwpr/lwpr_file_test.cpp LIBS handeye_lwpr)

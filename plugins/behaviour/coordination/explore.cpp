@@ -56,7 +56,8 @@ class Explore final : public Behaviour {
     reverse_name_ = p.string("reverse", "reverse");
     scan_given_ = p.has("scan_pan");
     const auto range = p.numbers("scan_pan", {0, 0}, -10, 10);
-    if (range.size() != 2 || !(range[0] < range[1])) p.fail("scan_pan", "needs [lo, hi] with lo < hi");
+    if (scan_given_ && (range.size() != 2 || !(range[0] < range[1])))
+      p.fail("scan_pan", "needs [lo, hi] with lo < hi");
     if (range.size() == 2) {
       scan_lo_ = range[0];
       scan_hi_ = range[1];

@@ -1,4 +1,5 @@
-// The hand-eye behaviours' state machines (babble, reach, stop_to_fixate),
+// The hand-eye behaviours' state machines (babble, reach, stop_to_fixate,
+// gaze, explore, grasp),
 // each plugin on its own against a fake host: the simulated platform's
 // geometry as ground truth, ideal servos, percepts made from it, and
 // networks that are either exact or deliberately off.
@@ -454,6 +455,215 @@ TEST(StopToFixate, BadAfterContactIsRefusedByName) {
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.message().find("after_contact"), std::string::npos) << r.message();
   EXPECT_NE(r.message().find("bounce"), std::string::npos) << r.message();
+}
+
+// ---- gaze -------------------------------------------------------------------
+
+// How far from the image centre a root-frame point is, at the rig's head.
+double off_centre_px(const Rig& r, const Eigen::Vector3d& root) {
+  const Eigen::Vector3d c =
+      left_camera_in_root(kSim.stereo, r.state[3].position, r.state[4].position).inverse() * root;
+  double u = 0, v = 0;
+  if (!project(kSim.stereo.intrinsics, c, u, v)) return 1e9;
+  return std::hypot(u - kSim.stereo.intrinsics.cx, v - kSim.stereo.intrinsics.cy);
+}
+
+Goal simple_goal(GoalKind kind, std::uint64_t id, const Eigen::Vector3d& target = Eigen::Vector3d::Zero()) {
+  Goal g;
+  g.kind = kind;
+  std::strcpy(g.ticket.client, "test");
+  g.ticket.request_id = id;
+  for (int i = 0; i < 3; ++i) g.target[i] = target(i);
+  return g;
+}
+
+TEST(Gaze, LookFixatesThePointAndRefusesOneBeyondTheHeadsRange) {
+  Rig r("gaze", {{"saccade_s", "0.2"}});
+  ASSERT_TRUE(r.attach().ok());
+  ASSERT_TRUE(r.b->accepts(GoalKind::look) && r.b->accepts(GoalKind::track));
+  ASSERT_FALSE(r.b->accepts(GoalKind::reach));
+  const Eigen::Vector3d p = reachable_target();
+  ASSERT_GT(off_centre_px(r, p), 30) << "the point starts off the centre";
+  const double arm[3] = {r.state[0].position, r.state[1].position, r.state[2].position};
+  ASSERT_EQ(r.b->on_goal(simple_goal(GoalKind::look, 3, p)), nullptr);
+  EXPECT_NE(r.b->on_goal(simple_goal(GoalKind::look, 4, p)), nullptr) << "busy";
+  r.run(2, [&] { return !r.b->status().busy; });
+  const Event* done = r.host.last(EventKind::goal_done);
+  ASSERT_NE(done, nullptr) << (r.host.events.empty() ? "" : r.host.events.back().text);
+  EXPECT_EQ(done->ticket.request_id, 3u);
+  EXPECT_LT(off_centre_px(r, p), 1.0);
+  for (int j = 0; j < 3; ++j) EXPECT_DOUBLE_EQ(r.state[static_cast<std::size_t>(j)].position, arm[j]) << "the arm is left alone";
+
+  // Straight behind the head: beyond its pan range.
+  ASSERT_EQ(r.b->on_goal(simple_goal(GoalKind::look, 5, Eigen::Vector3d(-0.5, 0.0, 0.3))), nullptr);
+  r.run(1, [&] { return !r.b->status().busy; });
+  const Event* failed = r.host.last(EventKind::goal_failed);
+  ASSERT_NE(failed, nullptr);
+  EXPECT_EQ(failed->ticket.request_id, 5u);
+  EXPECT_NE(std::string(failed->text).find("look: "), std::string::npos) << failed->text;
+}
+
+TEST(Gaze, TrackSaccadesToTheSalienceAndHoldsItAsItMovesUntilStopped) {
+  Rig r("gaze", {{"saccade_s", "0.15"}, {"progress_s", "0.5"}});
+  ASSERT_TRUE(r.attach().ok());
+  r.state[3].position = r.target[3] = 0.25;  // the hand starts off the centre
+  ASSERT_GT(off_centre_px(r, r.hand()), 60);
+  ASSERT_EQ(r.b->on_goal(simple_goal(GoalKind::track, 8)), nullptr);
+  r.run(1.5, [] { return false; });
+  EXPECT_LT(off_centre_px(r, r.hand()), 8.0) << "the innate saccade, then fixation";
+  // The arm moves on; the gaze follows.
+  for (int k = 0; k < 40; ++k) {
+    r.state[0].position = r.target[0] = r.state[0].position + 0.004;
+    r.run(0.05, [] { return false; });
+  }
+  r.run(1.0, [] { return false; });
+  EXPECT_LT(off_centre_px(r, r.hand()), 8.0);
+  EXPECT_TRUE(r.b->status().busy);
+  EXPECT_GE(r.host.count(EventKind::progress), 3);
+  r.b->cancel("stopped");
+  const Event* done = r.host.last(EventKind::goal_done);
+  ASSERT_NE(done, nullptr) << "stop is a track's normal end";
+  EXPECT_EQ(done->ticket.request_id, 8u);
+  EXPECT_FALSE(r.b->status().busy);
+}
+
+TEST(Gaze, TrackFailsWhenNothingIsSalientAndEndsAtItsTimeout) {
+  Rig r("gaze", {{"lost_s", "0.5"}});
+  ASSERT_TRUE(r.attach().ok());
+  r.see_hand = false;
+  ASSERT_EQ(r.b->on_goal(simple_goal(GoalKind::track, 1)), nullptr);
+  r.run(2, [&] { return !r.b->status().busy; });
+  const Event* failed = r.host.last(EventKind::goal_failed);
+  ASSERT_NE(failed, nullptr);
+  EXPECT_STREQ(failed->text, "track: nothing salient in view");
+
+  r.see_hand = true;
+  Goal g = simple_goal(GoalKind::track, 2);
+  g.timeout_s = 0.4;
+  ASSERT_EQ(r.b->on_goal(g), nullptr);
+  r.run(2, [&] { return !r.b->status().busy; });
+  const Event* done = r.host.last(EventKind::goal_done);
+  ASSERT_NE(done, nullptr);
+  EXPECT_EQ(done->ticket.request_id, 2u);
+  EXPECT_STREQ(done->text, "track: tracked for the time asked");
+}
+
+// ---- explore ----------------------------------------------------------------
+
+const Eigen::Vector3d kTableBall(0.34, 0.10, 0.02);  // the default world's target ball
+
+TEST(Explore, ScansFindsTheObjectNotTheHandAsksAndConfirmHandsOnAReach) {
+  Rig r("explore", {{"sweep_s", "2"}, {"saccade_s", "0.15"}});
+  ExactReverse rev;
+  r.host.reverse = &rev;
+  ASSERT_TRUE(r.attach().ok());
+  r.objects = {kTableBall};
+  ASSERT_EQ(r.b->on_goal(simple_goal(GoalKind::confirm, 1)) != nullptr, true)
+      << "nothing to confirm before anything is found";
+  ASSERT_EQ(r.b->on_goal(simple_goal(GoalKind::explore, 2)), nullptr);
+  r.run(15, [&] { return r.host.count(EventKind::progress) > 0; });
+  const Event* ask = r.host.last(EventKind::progress);
+  ASSERT_NE(ask, nullptr) << (r.host.events.empty() ? "" : r.host.events.back().text);
+  EXPECT_EQ(ask->ticket.request_id, 2u);
+  EXPECT_NE(std::string(ask->text).find("confirm or reject"), std::string::npos) << ask->text;
+  const Eigen::Vector3d found(ask->position[0], ask->position[1], ask->position[2]);
+  EXPECT_LT((found - kTableBall).norm(), 1e-9) << "the object, not the hand";
+  EXPECT_LT(off_centre_px(r, kTableBall), 60) << "in the central area";
+  EXPECT_STREQ(r.b->status().phase, "waiting for confirm or reject");
+  const double pan = r.state[3].position;
+  r.run(0.5, [] { return false; });
+  EXPECT_DOUBLE_EQ(r.state[3].position, pan) << "the scan pauses";
+
+  ASSERT_EQ(r.b->on_goal(simple_goal(GoalKind::confirm, 3)), nullptr);
+  ASSERT_EQ(r.host.requested.size(), 1u);
+  const Goal& reach = r.host.requested[0];
+  EXPECT_EQ(reach.kind, GoalKind::reach);
+  EXPECT_EQ(reach.ticket.request_id, 3u) << "the confirm's client gets the reach's replies";
+  for (int i = 0; i < 3; ++i) EXPECT_DOUBLE_EQ(reach.target[i], kTableBall(i));
+  const Event* done = r.host.last(EventKind::goal_done);
+  ASSERT_NE(done, nullptr);
+  EXPECT_EQ(done->ticket.request_id, 2u);
+  EXPECT_FALSE(r.b->status().busy) << "explore lets go of the head for the reach";
+}
+
+TEST(Explore, RejectedObjectsAreIgnoredAndTheScanFailsWhenNothingElseIsThere) {
+  Rig r("explore", {{"sweep_s", "1.5"}, {"sweeps", "2"}, {"saccade_s", "0.15"}});
+  ExactReverse rev;
+  r.host.reverse = &rev;
+  ASSERT_TRUE(r.attach().ok());
+  r.objects = {kTableBall};
+  ASSERT_EQ(r.b->on_goal(simple_goal(GoalKind::explore, 2)), nullptr);
+  r.run(15, [&] { return r.host.count(EventKind::progress) > 0; });
+  ASSERT_EQ(r.host.count(EventKind::progress), 1);
+  ASSERT_EQ(r.b->on_goal(simple_goal(GoalKind::reject, 4)), nullptr);
+  r.run(15, [&] { return !r.b->status().busy; });
+  EXPECT_EQ(r.host.count(EventKind::progress), 1) << "never asked about it again";
+  const Event* rejected = r.host.last(EventKind::goal_done);
+  ASSERT_NE(rejected, nullptr);
+  EXPECT_EQ(rejected->ticket.request_id, 4u);
+  const Event* failed = r.host.last(EventKind::goal_failed);
+  ASSERT_NE(failed, nullptr);
+  EXPECT_EQ(failed->ticket.request_id, 2u);
+  EXPECT_STREQ(failed->text, "explore: nothing found in the sweeps");
+  EXPECT_NE(r.b->on_goal(simple_goal(GoalKind::reject, 5)), nullptr) << "nothing to reject";
+  EXPECT_TRUE(r.host.requested.empty());
+}
+
+TEST(Explore, AScanRangeBeyondTheHeadIsRefused) {
+  ComponentPtr c = test::make_component("explore");
+  Params p("p");
+  p.add_sequence("scan_pan", {"-3.0", "3.0"}, "f:4");
+  ASSERT_TRUE(c->on_configure(p).ok());
+  const Result r = c->as_behaviour()->bind(platform_layout());
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.message().find("scan_pan"), std::string::npos) << r.message();
+}
+
+// ---- grasp ------------------------------------------------------------------
+
+TEST(Grasp, OpensApproachesClosesAndLiftsByTheConfiguredOffsets) {
+  Rig r("grasp", {{"move_s", "0.3"}, {"open_s", "0.1"}});
+  ASSERT_TRUE(r.attach().ok());
+  const double start[3] = {r.state[0].position, r.state[1].position, r.state[2].position};
+  const double head[2] = {r.state[3].position, r.state[4].position};
+  ASSERT_EQ(r.b->on_goal(simple_goal(GoalKind::grasp, 6)), nullptr);
+  r.run(5, [&] { return !r.b->status().busy; });
+  const Event* done = r.host.last(EventKind::goal_done);
+  ASSERT_NE(done, nullptr) << (r.host.events.empty() ? "" : r.host.events.back().text);
+  EXPECT_STREQ(done->text, "grasp: grasped and lifted");
+  EXPECT_EQ(r.host.gripper_commands, (std::vector<bool>{false, true})) << "open, then close";
+  const double lift[3] = {0, 0.2, 0};  // the defaults: no approach, J2 up 0.2 rad
+  for (int j = 0; j < 3; ++j)
+    EXPECT_NEAR(r.state[static_cast<std::size_t>(j)].position, start[j] + lift[j], 1e-9);
+  EXPECT_DOUBLE_EQ(r.state[3].position, head[0]);
+  EXPECT_DOUBLE_EQ(r.state[4].position, head[1]);
+
+  ASSERT_EQ(r.b->on_goal(simple_goal(GoalKind::release, 7)), nullptr);
+  r.run(2, [&] { return !r.b->status().busy; });
+  EXPECT_STREQ(r.host.last(EventKind::goal_done)->text, "release: released");
+  EXPECT_EQ(r.host.gripper_commands.back(), false);
+}
+
+TEST(Grasp, FailsWithoutLiftingWhenTheGripperDoesNotClose) {
+  Rig q("grasp", {{"move_s", "0.2"}, {"open_s", "0"}, {"close_timeout_s", "0.3"}});
+  q.host.gripper_works = false;
+  ASSERT_TRUE(q.attach().ok());
+  const double j2 = q.state[1].position;
+  ASSERT_EQ(q.b->on_goal(simple_goal(GoalKind::grasp, 9)), nullptr);
+  q.run(3, [&] { return !q.b->status().busy; });
+  const Event* failed = q.host.last(EventKind::goal_failed);
+  ASSERT_NE(failed, nullptr);
+  EXPECT_STREQ(failed->text, "grasp: the gripper did not close in time");
+  EXPECT_DOUBLE_EQ(q.state[1].position, j2) << "not lifted";
+}
+
+TEST(Grasp, ABadOffsetIsRefusedByName) {
+  ComponentPtr c = test::make_component("grasp");
+  Params p("p");
+  p.add_sequence("lift", {"0", "0.2"}, "f:7");
+  const Result r = c->on_configure(p);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.message().find("lift"), std::string::npos) << r.message();
 }
 
 }  // namespace
