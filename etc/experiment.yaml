@@ -95,9 +95,11 @@ components:
       update_D: true
 
   # The behaviours (plugins/behaviour/coordination): paper A's motor
-  # babbling, thesis B's reaching with closed-loop correction, and the
-  # Stop-to-Fixate reflex. Targets persist between cycles, so no resting
-  # behaviour is needed: an idle arm holds its last target.
+  # babbling, thesis B's reaching with closed-loop correction, the gaze on
+  # its own (look, track), thesis B's explore (scan, confirm -> reach) and
+  # grasp, and the Stop-to-Fixate reflex. One of them owns the arm at a
+  # time. Targets persist between cycles, so no resting behaviour is
+  # needed: an idle arm holds its last target.
   - name: babble
     plugin: babble
     kind: behaviour
@@ -111,6 +113,23 @@ components:
     params:
       move_s: 2.0             # iCub's default reach time
       tolerance_m: 0.005
+  - name: gaze
+    plugin: gaze
+    kind: behaviour
+    params:
+      saccade_s: 0.3
+  - name: explore
+    plugin: explore
+    kind: behaviour
+    params:
+      sweep_s: 4.0            # one look from one side to the other
+      sweeps: 3
+  - name: grasp
+    plugin: grasp
+    kind: behaviour
+    params:
+      approach: [0.0, 0.0, 0.0]   # rad per joint from where the reach ended
+      lift: [0.0, 0.2, 0.0]       # J2 raises the upper arm
   - name: stop_to_fixate
     plugin: stop_to_fixate
     kind: behaviour

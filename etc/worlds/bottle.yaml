@@ -1,4 +1,4 @@
-# The Stop-to-Fixate world (paper A Fig. 12): the default world with a glass
+# The Stop-to-Fixate world (paper A Fig. 12): the table, the orange ball and a glass
 # bottle between the arm and the ball. The camera cannot see it; the touch
 # sensor can feel it.
 background: [205, 205, 210]

@@ -15,7 +15,7 @@ objects:
   - name: target_ball
     shape: sphere
     radius: 0.02
-    position: [0.34, 0.10, 0.02]
+    position: [0.32, 0.05, 0.02]
     colour: [255, 115, 0]
     visible: true
     solid: true

@@ -17,7 +17,7 @@ TEST(Config, ShippedConfigurationIsValid) {
   auto c = load_config(test::source_dir() + "/etc/handeyed.yaml");
   ASSERT_TRUE(c.ok()) << c.error();
   EXPECT_EQ(c.value().period_ns, 1'000'000);
-  ASSERT_EQ(c.value().components.size(), 7u);
+  ASSERT_EQ(c.value().components.size(), 10u);
   EXPECT_EQ(c.value().components[0].name, "robot");
   EXPECT_EQ(c.value().components[0].plugin, "sim");
   EXPECT_EQ(c.value().components[0].kind, PluginKind::hardware);
@@ -35,11 +35,13 @@ TEST(Config, ShippedConfigurationIsValid) {
   EXPECT_EQ(rev.inputs, (std::vector<std::string>{"j1", "j2", "j3", "pan", "tilt"}));
   EXPECT_EQ(rev.outputs, (std::vector<std::string>{"x", "y", "z"}));
   EXPECT_TRUE(rev.params.has("init_D") && rev.params.has("w_gen") && rev.params.has("norm_in"));
-  // The behaviours: babble, reach and the stop_to_fixate reflex.
-  for (std::size_t i = 4; i < 7; ++i) EXPECT_EQ(c.value().components[i].kind, PluginKind::behaviour);
-  EXPECT_EQ(c.value().components[4].plugin, "babble");
-  EXPECT_EQ(c.value().components[5].plugin, "reach");
-  EXPECT_EQ(c.value().components[6].plugin, "stop_to_fixate");
+  // The behaviours: babble, reach, gaze, explore, grasp and the
+  // stop_to_fixate reflex.
+  const char* behaviours[] = {"babble", "reach", "gaze", "explore", "grasp", "stop_to_fixate"};
+  for (std::size_t i = 4; i < 10; ++i) {
+    EXPECT_EQ(c.value().components[i].kind, PluginKind::behaviour);
+    EXPECT_EQ(c.value().components[i].plugin, behaviours[i - 4]);
+  }
   EXPECT_DOUBLE_EQ(c.value().time_scale, 1.0);
 }
 

@@ -203,14 +203,30 @@ inline bool predict_arm(const LearnedMap* forward, const Eigen::Vector3d& gaze, 
   return covered && std::isfinite(arm[0]) && std::isfinite(arm[1]) && std::isfinite(arm[2]);
 }
 
-/// The percept nearest to the image point (u, v), or -1 when there is none
-/// within max_px.
-inline int nearest_percept(const PerceptSet& p, double u, double v, double max_px) noexcept {
+/// The percept that is the hand: the one nearest to where the reverse
+/// network puts it (`predicted`, gaze space). A percept with a 3-D position
+/// is compared in 3-D (within radius_m); one without, in the image (within
+/// radius_px, taken to metres at the predicted depth). In 3-D an object the
+/// hand is above or beside is told apart from the hand even where the two
+/// are near in the image. -1 when none is near enough.
+inline int find_hand(const PerceptSet& p, const StereoModel& m, const Eigen::Vector3d& predicted,
+                     double radius_px, double radius_m) noexcept {
+  double u = 0, v = 0;
+  if (!project(m.intrinsics, predicted, u, v)) return -1;
+  const double metres_per_px = predicted.z() / m.intrinsics.fx;
   int best = -1;
-  double best_d = max_px;
+  double best_d = 1e300;
   for (int i = 0; i < p.count && i < PerceptSet::kMax; ++i) {
     const Percept& q = p.items[static_cast<std::size_t>(i)];
-    const double d = std::hypot(q.u - u, q.v - v);
+    double d = 0;
+    if (q.has_position) {
+      d = (Eigen::Vector3d(q.position[0], q.position[1], q.position[2]) - predicted).norm();
+      if (d > radius_m) continue;
+    } else {
+      const double px = std::hypot(q.u - u, q.v - v);
+      if (px > radius_px) continue;
+      d = px * metres_per_px;
+    }
     if (d < best_d) {
       best_d = d;
       best = i;

@@ -6,8 +6,8 @@
 // (it is seen in both images). Explore then asks for confirmation: a
 // progress event on the explore goal with the object's position.
 //   confirm: the explore goal is done, and the confirm goal is handed on as
-//     a reach to the object (its reach behaviour fixates, then reaches). The
-//     confirm's client gets the reach's replies.
+//     a reach to the object (to reach_offset_m from it; the reach behaviour
+//     fixates, then reaches). The confirm's client gets the reach's replies.
 //   reject: the object is remembered and never stopped at again, and the
 //     scan goes on.
 // The hand is the salience nearest to where the reverse network puts it
@@ -22,7 +22,14 @@
 //   sweep_s: 4.0           one sweep from one end to the other
 //   sweeps: 3
 //   saccade_s: 0.3, settle_s: 0.1
-//   hand_radius_px: 80     a salience this near the hand's prediction is the hand
+//   hand_radius_px: 80, hand_radius_m: 0.04
+//                          the hand: the salience nearest to its prediction,
+//                          within these (coordination.hpp's find_hand)
+//   reach_offset_m: [0, -0.05, 0.08]
+//                          the handed-on reach goes this far from the object
+//                          (root frame): thesis B's pre-grasp waypoint,
+//                          beside and above it, which keeps the hand off the
+//                          object and the table, and the two apart in the image
 //   reject_radius_px: 40   a salience this near a rejected object is that object
 //   confirm_timeout_s: 60
 //   reach_tolerance_m: 0   the handed-on reach's tolerance (0: reach's own)
@@ -69,6 +76,10 @@ class Explore final : public Behaviour {
     saccade_s_ = p.number("saccade_s", 0.3, 0.02, 10);
     settle_s_ = p.number("settle_s", 0.1, 0, 10);
     hand_radius_px_ = p.number("hand_radius_px", 80, 1, 10000);
+    hand_radius_m_ = p.number("hand_radius_m", 0.04, 1e-3, 1);
+    const auto offset = p.numbers("reach_offset_m", {0, -0.05, 0.08}, -1, 1);
+    if (offset.size() != 3) p.fail("reach_offset_m", "needs [x, y, z]");
+    for (std::size_t i = 0; i < 3 && i < offset.size(); ++i) reach_offset_[i] = offset[i];
     reject_radius_px_ = p.number("reject_radius_px", 40, 1, 10000);
     confirm_timeout_s_ = p.number("confirm_timeout_s", 60, 0.1, 86400);
     reach_tolerance_ = p.number("reach_tolerance_m", 0, 0, 1);
@@ -116,7 +127,7 @@ class Explore final : public Behaviour {
         Goal reach;
         reach.kind = GoalKind::reach;
         reach.ticket = g.ticket;
-        for (int i = 0; i < 3; ++i) reach.target[i] = object_(i);
+        for (int i = 0; i < 3; ++i) reach.target[i] = object_(i) + reach_offset_[static_cast<std::size_t>(i)];
         reach.tolerance = g.tolerance > 0 ? g.tolerance : reach_tolerance_;
         reach.timeout_s = g.timeout_s;
         if (!host_->request(reach)) return "too many goals waiting; try again";
@@ -228,8 +239,8 @@ class Explore final : public Behaviour {
     joints_.arm_now(state, arm);
     Eigen::Vector3d g;
     if (!predict_hand(host_->map(reverse_), arm, seen.head_pan, seen.head_tilt, g)) return false;
-    double u = 0, v = 0;
-    return project(model_.intrinsics, g, u, v) && std::hypot(s.u - u, s.v - v) <= hand_radius_px_;
+    const int hand = find_hand(seen, model_, g, hand_radius_px_, hand_radius_m_);
+    return hand >= 0 && &seen.items[static_cast<std::size_t>(hand)] == &s;
   }
   /// Whether percept `s` is an object rejected before (its projection).
   bool is_rejected(const PerceptSet& seen, const Percept& s) const noexcept {
@@ -311,9 +322,10 @@ class Explore final : public Behaviour {
   std::string reverse_name_;
   bool scan_given_ = false, tilt_given_ = false;
   double scan_lo_ = 0, scan_hi_ = 0, scan_tilt_ = 0, sweep_s_ = 4, saccade_s_ = 0.3,
-         settle_s_ = 0.1, hand_radius_px_ = 80, reject_radius_px_ = 40, confirm_timeout_s_ = 60,
+         settle_s_ = 0.1, hand_radius_px_ = 80, hand_radius_m_ = 0.04, reject_radius_px_ = 40, confirm_timeout_s_ = 60,
          reach_tolerance_ = 0;
   int sweeps_ = 3;
+  std::array<double, 3> reach_offset_{0, -0.05, 0.08};
   ArmHead joints_;
   BehaviourHost* host_ = nullptr;
   StereoModel model_;

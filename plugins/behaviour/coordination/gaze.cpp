@@ -2,7 +2,9 @@
 // `track` goals.
 //   look: fixate a point of the root frame. The head kinematics give the
 //     pan and tilt that bring it to the left image's centre, reached by a
-//     minimum-jerk move in saccade_s. Done on arrival.
+//     minimum-jerk move in saccade_s. Done on arrival. A point beyond the
+//     head's range: the head goes to its limit, and the goal fails saying
+//     how far from the centre the point is there.
 //   track: the innate saccade and fixation holding. The largest salience is
 //     followed frame by frame. In an inner or outer cell the cell's saccade
 //     brings it in; in the central area its 3-D position is fixated again
@@ -114,15 +116,36 @@ class Gaze final : public Behaviour {
             finish(EventKind::goal_failed, "the point cannot be fixated");
             return ReturnType::ok;
           }
-          if (p < joints_.pan_min || p > joints_.pan_max || q < joints_.tilt_min ||
-              q > joints_.tilt_max) {
-            finish(EventKind::goal_failed, "the point is beyond the head's pan/tilt range");
-            return ReturnType::ok;
-          }
+          // Beyond the head's range it goes as far as it can, and says so.
+          beyond_ = p < joints_.pan_min || p > joints_.pan_max || q < joints_.tilt_min ||
+                    q > joints_.tilt_max;
           joints_.move_head(motion_, state, p, q, saccade_s_);
           start_ = false;
         }
-        if (joints_.step_head(motion_, dt, target)) finish(EventKind::goal_done, "fixated");
+        if (joints_.step_head(motion_, dt, target)) {
+          if (!beyond_) {
+            finish(EventKind::goal_done, "fixated");
+            break;
+          }
+          const CameraIntrinsics& k = model_.intrinsics;
+          double u = 0, v = 0;
+          const bool seen = project(
+              k, to_gaze(model_, target[joints_.pan], target[joints_.tilt], target_root_), u, v);
+          Event e;
+          e.kind = EventKind::goal_failed;
+          e.ticket = ticket_;
+          for (int i = 0; i < 3; ++i) e.position[i] = target_root_(i);
+          e.set_text("look: beyond the head's pan/tilt range; at the limit it is ");
+          if (seen) {
+            append_number(e, std::hypot(u - k.cx, v - k.cy), 0);
+            e.add_text(" px from the image centre");
+          } else {
+            e.add_text("behind the camera");
+          }
+          (void)host_->emit(e);
+          phase_ = Phase::idle;
+          progress_ = 0;
+        }
         break;
       case Phase::saccading:
         if (joints_.step_head(motion_, dt, target)) {
@@ -172,8 +195,14 @@ class Gaze final : public Behaviour {
     double pan = state[joints_.pan].position + s.saccade_pan;
     double tilt = state[joints_.tilt].position + s.saccade_tilt;
     if (s.area == RetinaArea::central) {
+      // The deadband is on the 3-D centre's projection, which is what a
+      // fixation brings to the image centre (a partly hidden ball's
+      // centroid is not).
+      if (!s.has_position) return;
       const CameraIntrinsics& k = model_.intrinsics;
-      if (std::hypot(s.u - k.cx, s.v - k.cy) <= deadband_px_ || !s.has_position) return;
+      double u = 0, v = 0;
+      const Eigen::Vector3d gaze(s.position[0], s.position[1], s.position[2]);
+      if (!project(k, gaze, u, v) || std::hypot(u - k.cx, v - k.cy) <= deadband_px_) return;
       const Eigen::Vector3d root(s.position_root[0], s.position_root[1], s.position_root[2]);
       double p = pan, q = tilt;
       if (!fixation(model_, root, seen.head_pan, seen.head_tilt, p, q)) return;
@@ -209,7 +238,7 @@ class Gaze final : public Behaviour {
   GoalTicket ticket_;
   Eigen::Vector3d target_root_ = Eigen::Vector3d::Zero();
   double timeout_goal_ = 0, progress_ = 0;
-  bool start_ = false;
+  bool start_ = false, beyond_ = false;
   int fixations_ = 0;
   std::uint64_t last_sequence_ = 0;
   std::int64_t now_ = 0, goal_start_ns_ = -1, last_seen_ns_ = 0, last_progress_ns_ = 0,

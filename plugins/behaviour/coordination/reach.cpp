@@ -21,7 +21,8 @@
 //   gain: 0.8, damping: 0.01, max_step_rad: 0.15, max_corrections: 12
 //   home: [j1, j2, j3]   rad (default: the middle of each joint's range)
 //   hand_radius_px: 80   how far from the reverse network's prediction a
-//                        salience may be to count as the hand
+//   hand_radius_m: 0.04  salience may be to count as the hand: in the image
+//                        without a 3-D position, in 3-D with one
 #include <cmath>
 
 #include "coordination.hpp"
@@ -63,6 +64,7 @@ class Reach final : public Behaviour {
     max_step_ = p.number("max_step_rad", 0.15, 1e-3, 3);
     max_corrections_ = static_cast<int>(p.integer("max_corrections", 12, 0, 1000));
     hand_radius_px_ = p.number("hand_radius_px", 80, 1, 10000);
+    hand_radius_m_ = p.number("hand_radius_m", 0.04, 1e-3, 1);
     home_given_ = p.has("home");
     const auto home = p.numbers("home", {0, 0, 0}, -10, 10);
     if (home.size() != 3) p.fail("home", "needs [j1, j2, j3]");
@@ -228,9 +230,7 @@ class Reach final : public Behaviour {
     if (!predict_hand(host_->map(reverse_), arm, seen.head_pan, seen.head_tilt, predicted,
                       jacobian))
       return -1;
-    double u = 0, v = 0;
-    if (!project(model_.intrinsics, predicted, u, v)) return -1;
-    return nearest_percept(seen, u, v, hand_radius_px_);
+    return coordination::find_hand(seen, model_, predicted, hand_radius_px_, hand_radius_m_);
   }
 
   void locate(const PerceptSet& seen, std::span<const JointState> state) noexcept {
@@ -359,7 +359,8 @@ class Reach final : public Behaviour {
 
   std::string forward_name_, reverse_name_;
   double move_s_ = 2, saccade_s_ = 0.4, correct_s_ = 0.4, settle_s_ = 0.25, tolerance_ = 0.005;
-  double timeout_s_ = 20, gain_ = 0.8, damping_ = 0.01, max_step_ = 0.15, hand_radius_px_ = 80;
+  double timeout_s_ = 20, gain_ = 0.8, damping_ = 0.01, max_step_ = 0.15, hand_radius_px_ = 80,
+         hand_radius_m_ = 0.04;
   int max_corrections_ = 12;
   bool home_given_ = false;
   std::array<double, kArm> home_{};

@@ -313,6 +313,24 @@ TEST(Reach, ClosedLoopCorrectsAForwardNetworkThatIsOff) {
   EXPECT_EQ(text.find(" 0 corrections"), std::string::npos) << text;
 }
 
+TEST(Reach, TellsTheHandFromAnObjectJustBelowItIn3D) {
+  // A ball 4 cm under the target is within the image radius of the hand's
+  // prediction; only its 3-D position says it is not the hand.
+  Rig r("reach", {{"move_s", "0.5"}, {"saccade_s", "0.2"}, {"correct_s", "0.2"}});
+  ExactReverse rev;
+  Forward fwd(0.05);
+  r.host.forward = &fwd;
+  r.host.reverse = &rev;
+  ASSERT_TRUE(r.attach().ok());
+  const Eigen::Vector3d t = reachable_target();
+  r.objects = {t - Eigen::Vector3d(0, 0, 0.04)};
+  ASSERT_EQ(r.b->on_goal(reach_goal(t)), nullptr);
+  r.run(20, [&] { return !r.b->status().busy; });
+  const Event* done = r.host.last(EventKind::goal_done);
+  ASSERT_NE(done, nullptr) << (r.host.events.empty() ? "" : r.host.events.back().text);
+  EXPECT_LT((r.hand() - t).norm(), 0.003) << done->text;
+}
+
 TEST(Reach, RefusesWithoutAForwardModelAndFailsOnCancel) {
   Rig r("reach");
   ExactReverse rev;
@@ -494,13 +512,16 @@ TEST(Gaze, LookFixatesThePointAndRefusesOneBeyondTheHeadsRange) {
   EXPECT_LT(off_centre_px(r, p), 1.0);
   for (int j = 0; j < 3; ++j) EXPECT_DOUBLE_EQ(r.state[static_cast<std::size_t>(j)].position, arm[j]) << "the arm is left alone";
 
-  // Straight behind the head: beyond its pan range.
-  ASSERT_EQ(r.b->on_goal(simple_goal(GoalKind::look, 5, Eigen::Vector3d(-0.5, 0.0, 0.3))), nullptr);
+  // The table just in front of the arm: more tilt than the head has.
+  ASSERT_EQ(r.b->on_goal(simple_goal(GoalKind::look, 5, Eigen::Vector3d(0.32, 0.05, 0.02))), nullptr);
   r.run(1, [&] { return !r.b->status().busy; });
   const Event* failed = r.host.last(EventKind::goal_failed);
   ASSERT_NE(failed, nullptr);
   EXPECT_EQ(failed->ticket.request_id, 5u);
-  EXPECT_NE(std::string(failed->text).find("look: "), std::string::npos) << failed->text;
+  EXPECT_NE(std::string(failed->text).find("look: beyond the head's pan/tilt range"), std::string::npos)
+      << failed->text;
+  EXPECT_NE(std::string(failed->text).find("px from the image centre"), std::string::npos) << failed->text;
+  EXPECT_DOUBLE_EQ(r.state[4].position, platform_layout().joints()[4].max_position) << "at the limit";
 }
 
 TEST(Gaze, TrackSaccadesToTheSalienceAndHoldsItAsItMovesUntilStopped) {
@@ -550,7 +571,7 @@ TEST(Gaze, TrackFailsWhenNothingIsSalientAndEndsAtItsTimeout) {
 
 // ---- explore ----------------------------------------------------------------
 
-const Eigen::Vector3d kTableBall(0.34, 0.10, 0.02);  // the default world's target ball
+const Eigen::Vector3d kTableBall(0.32, 0.05, 0.02);  // the default world's target ball
 
 TEST(Explore, ScansFindsTheObjectNotTheHandAsksAndConfirmHandsOnAReach) {
   Rig r("explore", {{"sweep_s", "2"}, {"saccade_s", "0.15"}});
@@ -579,7 +600,8 @@ TEST(Explore, ScansFindsTheObjectNotTheHandAsksAndConfirmHandsOnAReach) {
   const Goal& reach = r.host.requested[0];
   EXPECT_EQ(reach.kind, GoalKind::reach);
   EXPECT_EQ(reach.ticket.request_id, 3u) << "the confirm's client gets the reach's replies";
-  for (int i = 0; i < 3; ++i) EXPECT_DOUBLE_EQ(reach.target[i], kTableBall(i));
+  const Eigen::Vector3d pre_grasp = kTableBall + Eigen::Vector3d(0, -0.05, 0.08);  // reach_offset_m
+  for (int i = 0; i < 3; ++i) EXPECT_DOUBLE_EQ(reach.target[i], pre_grasp(i));
   const Event* done = r.host.last(EventKind::goal_done);
   ASSERT_NE(done, nullptr);
   EXPECT_EQ(done->ticket.request_id, 2u);

@@ -219,9 +219,12 @@ TEST(SimRenderer, TargetCentroidAndThreeDPointMatchThePinholeModel) {
 }
 
 TEST(SimRenderer, InvisibleObjectsAreNotDrawnAndNoDepthOnBackground) {
-  World plain = load("default.yaml"), bottle = load("bottle.yaml");
+  // The bottle world, and the same world without its bottle.
+  World bottle = load("bottle.yaml"), plain = bottle;
   ASSERT_NE(bottle.find("bottle"), nullptr);
   EXPECT_FALSE(bottle.find("bottle")->visible);
+  std::erase_if(plain.objects, [](const Object& o) { return o.name == "bottle"; });
+  ASSERT_EQ(plain.objects.size() + 1, bottle.objects.size());
   SimConfig c = default_config();
   c.render.disparity_noise_px = 0;
   Renderer a(c.stereo, c.arm, plain, c.render), b(c.stereo, c.arm, bottle, c.render);
