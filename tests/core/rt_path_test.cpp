@@ -3,10 +3,15 @@
 // the real RT thread.
 #include <dirent.h>
 #include <signal.h>
+#include <unistd.h>
 
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <functional>
+#include <memory>
 #include <fstream>
 #include <sstream>
 #include <thread>
@@ -109,6 +114,112 @@ TEST(RtPath, SimulatedRobotStepsWithoutAllocating) {
   EXPECT_EQ(test::alloc_count(), 0);
 }
 
+// The shipped configuration's behaviours, running goals on the simulated
+// robot with its eye and networks: babbling (samples to the trainers),
+// tracking, exploring until it asks, a confirm handed on as a reach (which
+// refuses: nothing is learned), grasp and release. Goals are pushed and
+// events read here, as the DDS bridge would.
+std::string shipped_config_text(const std::string& state_dir) {
+  std::ifstream in(test::source_dir() + "/etc/experiment.yaml");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string s = ss.str();
+  auto replace = [&s](const std::string& a, const std::string& b) {
+    const auto at = s.find(a);
+    EXPECT_NE(at, std::string::npos) << a;
+    if (at != std::string::npos) s.replace(at, a.size(), b);
+  };
+  replace("plugin_path: []", "plugin_path: [" + test::plugin_dir() + "]");
+  replace("state_dir: /var/lib/handeye", "state_dir: " + state_dir);
+  replace("world: worlds/babble.yaml", "world: " + test::source_dir() + "/etc/worlds/default.yaml");
+  replace("  enabled: true\n", "  enabled: false\n");
+  return s;
+}
+
+TEST(RtPath, HandEyeBehavioursRunTheirGoalsWithoutAllocating) {
+  const std::string dir = test::temp_dir("rt-behaviours");
+  auto cfg = parse_config(shipped_config_text(dir), test::source_dir() + "/etc/experiment.yaml");
+  ASSERT_TRUE(cfg.ok()) << cfg.error();
+  Daemon d(cfg.value(), cfg.value().plugin_path);
+  d.set_rt_thread_hooks([] { test::track_this_thread(true); },
+                        [] { test::track_this_thread(false); });
+  ASSERT_TRUE(d.start().ok());
+  ControlLoop* loop = d.loop();
+  ASSERT_NE(loop, nullptr);
+  std::vector<Event> events;
+  auto pump = [&](double seconds, const std::function<bool()>& until) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    while (std::chrono::steady_clock::now() < end) {
+      Event e;
+      while (loop->pop_event(e)) events.push_back(e);
+      if (until()) return true;
+      d.poll();
+      std::this_thread::sleep_for(5ms);
+    }
+    return false;
+  };
+  auto ended = [&](std::uint64_t id) {
+    return [&events, id] {
+      for (const Event& e : events) {
+        if (e.ticket.request_id == id &&
+            (e.kind == EventKind::goal_done || e.kind == EventKind::goal_failed ||
+             e.kind == EventKind::goal_rejected))
+          return true;
+      }
+      return false;
+    };
+  };
+  auto goal = [](GoalKind kind, std::uint64_t id) {
+    handeye::Goal g;
+    g.kind = kind;
+    std::snprintf(g.ticket.client, sizeof g.ticket.client, "%s", "rt-test");
+    g.ticket.request_id = id;
+    return g;
+  };
+  pump(1.0, [] { return false; });  // the first frames
+  test::reset_alloc_count();
+  test::arm_alloc_counter(true);
+
+  handeye::Goal babble = goal(GoalKind::babble, 1);
+  babble.count = 2;
+  ASSERT_TRUE(loop->push_goal(babble));
+  EXPECT_TRUE(pump(30, ended(1))) << "babbling ends";
+  handeye::Goal track = goal(GoalKind::track, 2);
+  track.timeout_s = 1.0;
+  ASSERT_TRUE(loop->push_goal(track));
+  EXPECT_TRUE(pump(10, ended(2)));
+  ASSERT_TRUE(loop->push_goal(goal(GoalKind::explore, 3)));
+  const bool asked = pump(30, [&] {
+    for (const Event& e : events)
+      if (e.ticket.request_id == 3 && std::strstr(e.text, "confirm or reject") != nullptr) return true;
+    return false;
+  });
+  EXPECT_TRUE(asked) << "explore finds the table's ball";
+  ASSERT_TRUE(loop->push_goal(goal(GoalKind::confirm, 4)));
+  EXPECT_TRUE(pump(5, ended(4)));
+  ASSERT_TRUE(loop->push_goal(goal(GoalKind::grasp, 5)));
+  EXPECT_TRUE(pump(10, ended(5)));
+  ASSERT_TRUE(loop->push_goal(goal(GoalKind::release, 6)));
+  EXPECT_TRUE(pump(10, ended(6)));
+  test::arm_alloc_counter(false);
+  d.stop();
+
+  std::string said;
+  int samples = 0;
+  for (const Event& e : events) {
+    said += std::string(e.text) + "\n";
+    samples += e.kind == EventKind::sample ? 1 : 0;
+  }
+  EXPECT_EQ(test::alloc_count(), 0) << said;
+  EXPECT_NE(said.find("babble: babbling done"), std::string::npos) << said;
+  EXPECT_NE(said.find("track: tracked for the time asked"), std::string::npos) << said;
+  EXPECT_NE(said.find("reach: accepted by reach"), std::string::npos)
+      << "the confirm was handed on as a reach\n" << said;
+  EXPECT_NE(said.find("grasp: grasped and lifted"), std::string::npos) << said;
+  EXPECT_NE(said.find("release: released"), std::string::npos) << said;
+  std::filesystem::remove_all(dir);
+}
+
 TEST(RtPath, GuardCatchesAnAllocatingBehaviour) {
   const long n = allocations_while_running(
       "", "  - name: greedy\n    plugin: test_behaviour\n    kind: behaviour\n"
@@ -134,7 +245,10 @@ int find_thread(pid_t pid, const std::string& name) {
   return found;
 }
 
-void only_sleeps(const std::string& config, const std::string& name) {
+// `client`: a command-line client's arguments, started just before the
+// trace (a goal for the behaviours to run through it).
+void only_sleeps(const std::string& config, const std::string& name,
+                 const std::vector<std::string>& client = {}) {
   const std::string strace = "/usr/bin/strace";
   ASSERT_EQ(access(strace.c_str(), X_OK), 0) << "strace is installed by tools/setup";
   const std::string dir = test::temp_dir("syscalls-" + name);
@@ -145,6 +259,16 @@ void only_sleeps(const std::string& config, const std::string& name) {
   ASSERT_TRUE(notify.wait_for("READY=1", 10s)) << test::read_file(dir + "/log");
   const int tid = find_thread(daemon.pid(), "handeye-rt");
   ASSERT_GT(tid, 0);
+  std::unique_ptr<test::ChildProcess> cli;
+  if (!client.empty()) {
+    std::vector<std::string> argv = {test::bin_dir() + "/handeye"};
+    argv.insert(argv.end(), client.begin(), client.end());
+    const std::string xml = test::source_dir() + "/etc/cyclonedds.xml";
+    cli = std::make_unique<test::ChildProcess>(
+        argv, std::vector<std::string>{"HANDEYE_DDS_CONFIG=" + xml, "CYCLONEDDS_URI=file://" + xml},
+        dir + "/client.log");
+    std::this_thread::sleep_for(500ms);  // discovery; the goal is under way
+  }
   std::string out;
   // Trace the RT thread alone for a second.
   test::run_command({"/usr/bin/timeout", "-s", "INT", "1", strace, "-qq", "-p",
@@ -166,6 +290,10 @@ void only_sleeps(const std::string& config, const std::string& name) {
   }
   EXPECT_GT(sleeps, 300) << "the trace must have seen the loop: " << out;
   EXPECT_TRUE(others.empty()) << "RT thread made other system calls, first: " << others.front();
+  if (cli) {
+    const auto rc = cli->wait(30s);
+    EXPECT_TRUE(rc.has_value() && *rc == 0) << test::read_file(dir + "/client.log");
+  }
   daemon.signal(SIGTERM);
   auto rc = daemon.wait(10s);
   ASSERT_TRUE(rc.has_value());
@@ -175,6 +303,25 @@ void only_sleeps(const std::string& config, const std::string& name) {
 TEST(RtPath, OnlySystemCallIsTheSleep) { only_sleeps(config_text("", ""), "mock"); }
 
 TEST(RtPath, OnlySystemCallIsTheSleepWithTheSimulator) { only_sleeps(sim_config_text(), "sim"); }
+
+TEST(RtPath, OnlySystemCallIsTheSleepWhileTheShippedBehavioursBabble) {
+  // DDS on a domain of this test's own (loopback), and a babble goal from
+  // the client: moves, saccades, samples to the trainers, events.
+  const std::string dir = test::temp_dir("syscalls-babble-state");
+  std::string config = shipped_config_text(dir);
+  const std::string domain = std::to_string(100 + getpid() % 50);
+  const auto at = config.find("  enabled: false\n");
+  ASSERT_NE(at, std::string::npos);
+  config.replace(at, 17, "  enabled: true\n");
+  const auto cfg_at = config.find("config: cyclonedds.xml");
+  ASSERT_NE(cfg_at, std::string::npos);
+  config.replace(cfg_at, 22, "config: " + test::source_dir() + "/etc/cyclonedds.xml");
+  const auto dom_at = config.find("  domain: 0\n");
+  ASSERT_NE(dom_at, std::string::npos);
+  config.replace(dom_at, 12, "  domain: " + domain + "\n");
+  only_sleeps(config, "babble", {"--domain", domain, "--timeout", "30", "babble", "8"});
+  std::filesystem::remove_all(dir);
+}
 
 }  // namespace
 }  // namespace handeye

@@ -8,7 +8,10 @@ this test's own), with the real handeyed and the real clients:
 - a conflicting reach during babbling is rejected, naming the owner, and
   stop cancels the babbling; every sample is on disk, whole;
 - e-stop during a reach stops the arm at once, the reach fails, and
-  nothing moves after the release."""
+  nothing moves after the release;
+- a learner swapped at run time and trained again;
+- explore finds the table's ball and asks; confirm hands it on as a reach;
+  grasp and release; look and track."""
 import json
 import re
 import os
@@ -152,9 +155,66 @@ try:
     assert "reverse learner issgpr" in json.loads(r.stdout)["components"], r.stdout
     r = cli("train", "reverse", "--iterations", "2000", "--test", "20", timeout=120)
     assert r.returncode == 0 and "reverse: 2000 iterations" in replies(r)[-1]["reason"], r
+    r = cli("learner", "set", "reverse", "lwpr", timeout=30)
+    assert r.returncode == 0, r
+    r = cli("train", "reverse", "--iterations", "6000", "--test", "20", timeout=120)
+    assert r.returncode == 0, r
+
+    # Thesis B's pipeline on the default world (the orange ball on the
+    # table): explore finds it, confirm hands it on as a reach, then grasp
+    # and release. And the gaze on its own: look and track.
+    daemon.send_signal(signal.SIGTERM)
+    daemon.wait(timeout=60)
+    assert daemon.returncode == 0, "".join(log)
+    with open(f"{work}/handeyed.yaml", "w") as f:
+        f.write(re.sub(r"time_scale: [0-9.]+", "time_scale: 2.0", config)
+                .replace(f"{source}/etc/worlds/babble.yaml", f"{source}/etc/worlds/default.yaml"))
+    log.clear()
+    daemon = subprocess.Popen([handeyed, "--config", f"{work}/handeyed.yaml", "--domain", domain,
+                               "--state-dir", f"{work}/state"],
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+    threading.Thread(target=lambda: log.extend(daemon.stdout), daemon=True).start()
+    time.sleep(1.5)
+    r = cli("confirm")
+    assert r.returncode == 1 and "nothing to confirm" in replies(r)[-1]["reason"], r
+    explore = subprocess.Popen([handeye, "--domain", domain, "--timeout", "60", "--json", "explore"],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    question = None
+    for line in explore.stdout:
+        reply = json.loads(line)
+        if "confirm or reject" in reply["reason"]:
+            question = reply["reason"]
+            break
+    assert question is not None, "explore never asked"
+    found = [float(v) for v in re.search(r"\(([-0-9.]+), ([-0-9.]+), ([-0-9.]+)\)", question).groups()]
+    ball = (0.32, 0.05, 0.02)  # etc/worlds/default.yaml's target_ball
+    assert sum((a - b) ** 2 for a, b in zip(found, ball)) ** 0.5 < 0.01, question
+    r = cli("reach", *target)
+    assert r.returncode == 1 and "explore owns the arm" in replies(r)[-1]["reason"], r
+    r = cli("confirm", timeout=60)
+    rs = replies(r)
+    print("confirm:", [x["reason"] for x in rs])
+    assert rs[0]["reason"] == "confirm: accepted by explore", rs
+    assert any(x["reason"] == "reach: accepted by reach" for x in rs), rs
+    assert rs[-1]["reason"].startswith("reach: ") and rs[-1]["reply"] in ("done", "failed"), rs
+    out, _ = explore.communicate(timeout=30)
+    assert explore.returncode == 0 and "confirmed" in out.splitlines()[-1], out
+    before = joints(0.2)[-1]["command"]
+    r = cli("grasp", timeout=30)
+    assert r.returncode == 0 and replies(r)[-1]["reason"] == "grasp: grasped and lifted", r
+    after = joints(0.2)[-1]["command"]
+    assert abs(after[1] - before[1] - 0.2) < 1e-6 and after[0] == before[0], (before, after)
+    r = cli("release", timeout=30)
+    assert r.returncode == 0 and replies(r)[-1]["reason"] == "release: released", r
+    r = cli("look", *[str(v) for v in ball], timeout=30)
+    assert r.returncode == 1 and "beyond the head's pan/tilt range" in replies(r)[-1]["reason"], r
+    r = cli("look", *target, timeout=30)
+    assert r.returncode == 0 and replies(r)[-1]["reason"] == "look: fixated", r
+    r = cli("track", "--for", "1.5", timeout=30)
+    assert r.returncode == 0 and replies(r)[-1]["reason"] == "track: tracked for the time asked", r
 finally:
     daemon.send_signal(signal.SIGTERM)
     daemon.wait(timeout=60)
 assert daemon.returncode == 0, "".join(log)
 shutil.rmtree(work)
-print("behaviours: experiment, conflicts, stop and e-stop hold")
+print("behaviours: experiment, conflicts, stop and e-stop, explore-confirm-reach-grasp, gaze")

@@ -6,8 +6,8 @@
 //     then lift (the joints move on by `lift`). Done when lifted; failed
 //     when the gripper does not close.
 //   release: open the gripper, wait open_s, done.
-// The offsets are joint-space, relative to the pose the goal starts from:
-// after a reach, the hand is at the object.
+// The offsets are joint-space, relative to the commanded pose the goal
+// starts from: after a reach, the hand is at the object.
 //
 // params:
 //   approach: [dj1, dj2, dj3]   rad (default [0, 0, 0]: the reach ends at the object)
@@ -80,7 +80,7 @@ class Grasp final : public Behaviour {
     if (phase_ == Phase::approaching || phase_ == Phase::lifting) start_ = true;
   }
 
-  ReturnType update(const CycleContext& ctx, std::span<const JointState> state,
+  ReturnType update(const CycleContext& ctx, std::span<const JointState>,
                     std::span<double> target) noexcept override {
     if (phase_ == Phase::idle) return ReturnType::ok;
     now_ = ctx.now_ns;
@@ -99,7 +99,9 @@ class Grasp final : public Behaviour {
           if (phase_ == Phase::releasing) {
             finish(EventKind::goal_done, "released");
           } else {
-            joints_.arm_now(state, from_);
+            // The offsets are from the commanded pose (the targets persist),
+            // so that nothing jumps by the servos' own error.
+            for (int i = 0; i < kArm; ++i) from_[i] = target[joints_.arm[static_cast<std::size_t>(i)]];
             enter(Phase::approaching);
           }
         }
@@ -108,7 +110,7 @@ class Grasp final : public Behaviour {
       case Phase::lifting: {
         if (start_) {
           double from[kArm] = {0, 0, 0}, to[kArm] = {0, 0, 0};
-          joints_.arm_now(state, from);
+          for (int i = 0; i < kArm; ++i) from[i] = target[joints_.arm[static_cast<std::size_t>(i)]];
           const double* by = phase_ == Phase::approaching ? approach_.data() : lift_.data();
           for (int i = 0; i < kArm; ++i) to[i] = from_[i] + by[i];
           joints_.clamp_arm(to);
