@@ -55,6 +55,7 @@ add_dependencies(sim_test sim)
 # sanitizer build does itself.
 if(NOT HANDEYE_SANITIZE)
   handeye_add_test(rt_path_test core/rt_path_test.cpp support/alloc_counter.cpp)
+  target_include_directories(rt_path_test PRIVATE ${PROJECT_SOURCE_DIR}/tools)
   handeye_add_test(learner_rt_alloc_test core/learner_rt_alloc_test.cpp support/alloc_counter.cpp)
   handeye_add_test(eye_alloc_test plugins/vision/eye/eye_alloc_test.cpp support/alloc_counter.cpp
     LIBS handeye_vision handeye_sim)
@@ -105,6 +106,10 @@ add_test(NAME handeye_map_data
 add_test(NAME bench_vision_json
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/bench_vision_test.py
           ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/handeye-bench)
+add_test(NAME bench_behaviours_json
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/bench_behaviours_test.py
+          ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/handeye-bench)
+set_tests_properties(bench_behaviours_json PROPERTIES TIMEOUT 300)
 
 # DDS end to end: the real daemon (sim) and the real client, on loopback, on
 # a domain of the test's own.

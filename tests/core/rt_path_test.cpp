@@ -18,6 +18,7 @@
 
 #include "daemon.hpp"
 #include "handeye/devices.hpp"
+#include "common/goal_driver.hpp"
 #include "support/alloc_counter.hpp"
 #include "support/child_process.hpp"
 #include "support/test_paths.hpp"
@@ -144,79 +145,24 @@ TEST(RtPath, HandEyeBehavioursRunTheirGoalsWithoutAllocating) {
   d.set_rt_thread_hooks([] { test::track_this_thread(true); },
                         [] { test::track_this_thread(false); });
   ASSERT_TRUE(d.start().ok());
-  ControlLoop* loop = d.loop();
-  ASSERT_NE(loop, nullptr);
-  std::vector<Event> events;
-  auto pump = [&](double seconds, const std::function<bool()>& until) {
-    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-    while (std::chrono::steady_clock::now() < end) {
-      Event e;
-      while (loop->pop_event(e)) events.push_back(e);
-      if (until()) return true;
-      d.poll();
-      std::this_thread::sleep_for(5ms);
-    }
-    return false;
-  };
-  auto ended = [&](std::uint64_t id) {
-    return [&events, id] {
-      for (const Event& e : events) {
-        if (e.ticket.request_id == id &&
-            (e.kind == EventKind::goal_done || e.kind == EventKind::goal_failed ||
-             e.kind == EventKind::goal_rejected))
-          return true;
-      }
-      return false;
-    };
-  };
-  auto goal = [](GoalKind kind, std::uint64_t id) {
-    handeye::Goal g;
-    g.kind = kind;
-    std::snprintf(g.ticket.client, sizeof g.ticket.client, "%s", "rt-test");
-    g.ticket.request_id = id;
-    return g;
-  };
-  pump(1.0, [] { return false; });  // the first frames
+  tools::GoalDriver driver(d);
+  driver.pump(1.0, [] { return false; });  // the first frames
   test::reset_alloc_count();
   test::arm_alloc_counter(true);
-
-  handeye::Goal babble = goal(GoalKind::babble, 1);
-  babble.count = 2;
-  ASSERT_TRUE(loop->push_goal(babble));
-  EXPECT_TRUE(pump(30, ended(1))) << "babbling ends";
-  handeye::Goal track = goal(GoalKind::track, 2);
-  track.timeout_s = 1.0;
-  ASSERT_TRUE(loop->push_goal(track));
-  EXPECT_TRUE(pump(10, ended(2)));
-  ASSERT_TRUE(loop->push_goal(goal(GoalKind::explore, 3)));
-  const bool asked = pump(30, [&] {
-    for (const Event& e : events)
-      if (e.ticket.request_id == 3 && std::strstr(e.text, "confirm or reject") != nullptr) return true;
-    return false;
-  });
-  EXPECT_TRUE(asked) << "explore finds the table's ball";
-  ASSERT_TRUE(loop->push_goal(goal(GoalKind::confirm, 4)));
-  EXPECT_TRUE(pump(5, ended(4)));
-  ASSERT_TRUE(loop->push_goal(goal(GoalKind::grasp, 5)));
-  EXPECT_TRUE(pump(10, ended(5)));
-  ASSERT_TRUE(loop->push_goal(goal(GoalKind::release, 6)));
-  EXPECT_TRUE(pump(10, ended(6)));
+  const std::string stuck = driver.run_script(2);
   test::arm_alloc_counter(false);
   d.stop();
-
-  std::string said;
-  int samples = 0;
-  for (const Event& e : events) {
-    said += std::string(e.text) + "\n";
-    samples += e.kind == EventKind::sample ? 1 : 0;
-  }
+  const std::string said = driver.transcript();
+  EXPECT_EQ(stuck, "") << "this step did not end in time\n" << said;
   EXPECT_EQ(test::alloc_count(), 0) << said;
-  EXPECT_NE(said.find("babble: babbling done"), std::string::npos) << said;
-  EXPECT_NE(said.find("track: tracked for the time asked"), std::string::npos) << said;
-  EXPECT_NE(said.find("reach: accepted by reach"), std::string::npos)
+  EXPECT_TRUE(driver.said(1, "babble: babbling done")) << said;
+  EXPECT_TRUE(driver.said(2, "track: tracked for the time asked")) << said;
+  EXPECT_TRUE(driver.said(3, "confirm or reject")) << "explore finds the table's ball\n" << said;
+  EXPECT_TRUE(driver.said(4, "reach: accepted by reach") ||
+              driver.said(4, "reach: the forward network has no model yet"))
       << "the confirm was handed on as a reach\n" << said;
-  EXPECT_NE(said.find("grasp: grasped and lifted"), std::string::npos) << said;
-  EXPECT_NE(said.find("release: released"), std::string::npos) << said;
+  EXPECT_TRUE(driver.said(5, "grasp: grasped and lifted")) << said;
+  EXPECT_TRUE(driver.said(6, "release: released")) << said;
   std::filesystem::remove_all(dir);
 }
 

@@ -56,13 +56,32 @@ def joints(seconds=0.3):
     return [json.loads(line) for line in r.stdout.splitlines()]
 
 
-daemon = subprocess.Popen([handeyed, "--config", f"{work}/handeyed.yaml", "--domain", domain,
-                           "--state-dir", f"{work}/state"],
-                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
 log = []
-threading.Thread(target=lambda: log.extend(daemon.stdout), daemon=True).start()
-try:
+
+
+def start():
+    """A daemon on the configuration in work/handeyed.yaml, its output kept in log."""
+    log.clear()
+    d = subprocess.Popen([handeyed, "--config", f"{work}/handeyed.yaml", "--domain", domain,
+                          "--state-dir", f"{work}/state"],
+                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+    threading.Thread(target=lambda: log.extend(d.stdout), daemon=True).start()
     time.sleep(1.5)
+    return d
+
+
+def restart(d, text):
+    """Stops the daemon (it must exit 0, saving its models) and starts one on `text`."""
+    d.send_signal(signal.SIGTERM)
+    d.wait(timeout=60)
+    assert d.returncode == 0, "".join(log)
+    with open(f"{work}/handeyed.yaml", "w") as f:
+        f.write(text)
+    return start()
+
+
+daemon = start()
+try:
     # Nothing learned yet: the reach fails, saying why.
     r = cli("reach", "0.3", "0.05", "0.12")
     assert r.returncode == 1 and "forward network does not cover" in replies(r)[-1]["reason"], r
@@ -94,17 +113,7 @@ try:
 
     # The rest in real time, on a daemon that starts from the models the
     # first one saved when it stopped.
-    daemon.send_signal(signal.SIGTERM)
-    daemon.wait(timeout=60)
-    assert daemon.returncode == 0, "".join(log)
-    with open(f"{work}/handeyed.yaml", "w") as f:
-        f.write(re.sub(r"time_scale: [0-9.]+", "time_scale: 1.0", config))
-    log.clear()
-    daemon = subprocess.Popen([handeyed, "--config", f"{work}/handeyed.yaml", "--domain", domain,
-                               "--state-dir", f"{work}/state"],
-                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
-    threading.Thread(target=lambda: log.extend(daemon.stdout), daemon=True).start()
-    time.sleep(1.5)
+    daemon = restart(daemon, re.sub(r"time_scale: [0-9.]+", "time_scale: 1.0", config))
 
     # Babbling owns the arm: a reach meanwhile is rejected with why; stop
     # ends the babbling.
@@ -163,18 +172,8 @@ try:
     # Thesis B's pipeline on the default world (the orange ball on the
     # table): explore finds it, confirm hands it on as a reach, then grasp
     # and release. And the gaze on its own: look and track.
-    daemon.send_signal(signal.SIGTERM)
-    daemon.wait(timeout=60)
-    assert daemon.returncode == 0, "".join(log)
-    with open(f"{work}/handeyed.yaml", "w") as f:
-        f.write(re.sub(r"time_scale: [0-9.]+", "time_scale: 2.0", config)
-                .replace(f"{source}/etc/worlds/babble.yaml", f"{source}/etc/worlds/default.yaml"))
-    log.clear()
-    daemon = subprocess.Popen([handeyed, "--config", f"{work}/handeyed.yaml", "--domain", domain,
-                               "--state-dir", f"{work}/state"],
-                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
-    threading.Thread(target=lambda: log.extend(daemon.stdout), daemon=True).start()
-    time.sleep(1.5)
+    daemon = restart(daemon, re.sub(r"time_scale: [0-9.]+", "time_scale: 2.0", config)
+                     .replace(f"{source}/etc/worlds/babble.yaml", f"{source}/etc/worlds/default.yaml"))
     r = cli("confirm")
     assert r.returncode == 1 and "nothing to confirm" in replies(r)[-1]["reason"], r
     explore = subprocess.Popen([handeye, "--domain", domain, "--timeout", "60", "--json", "explore"],

@@ -39,6 +39,10 @@ int vision(const std::vector<std::string>& args);
 /// ping-pong, and the RT thread's share of publishing joint states.
 int dds(const std::vector<std::string>& args);
 
+/// `handeye-bench behaviours [--json] [--babble N] [--time-scale S]`: the
+/// RT tasks' execution times while the shipped behaviours run their goals
+/// (babble, track, explore, confirm, grasp, release) on the simulated robot.
+int behaviours(const std::vector<std::string>& args);
 
 /// `handeye-bench executive [--seconds N] [--period-us P] [--priority P]
 /// [--cpu C] [--json] [--histogram]`: the executive with a trivial task; its wake-up

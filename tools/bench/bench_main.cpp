@@ -13,7 +13,8 @@ int main(int argc, char** argv) {
       "  sim [--json] [--frames N] [--world FILE] [--png DIR]\n"
       "  learner [--json] [--rounds N] [--data DIR] [--learner NAME] [--plugin-path DIR] [--dataset NAME]\n"
       "  vision [--json] [--frames N] [--png DIR]\n"
-      "  dds [--json] [--count N] [--domain N]\n";
+      "  dds [--json] [--count N] [--domain N]\n"
+      "  behaviours [--json] [--babble N] [--time-scale S]\n";
   if (argc < 2) {
     std::fputs(usage, stderr);
     return 2;
@@ -25,6 +26,7 @@ int main(int argc, char** argv) {
   if (sub == "learner") return handeye::bench::learner(args);
   if (sub == "vision") return handeye::bench::vision(args);
   if (sub == "dds") return handeye::bench::dds(args);
+  if (sub == "behaviours") return handeye::bench::behaviours(args);
   if (sub == "--help" || sub == "-h") {
     std::fputs(usage, stdout);
     return 0;

@@ -235,6 +235,22 @@ inline int find_hand(const PerceptSet& p, const StereoModel& m, const Eigen::Vec
   return best;
 }
 
+/// An event about a goal, for its ticket: text "<goal>: <why>", and the
+/// position when given (RT-safe).
+inline Event goal_event(EventKind kind, const GoalTicket& ticket, GoalKind goal, const char* why,
+                        const double* position = nullptr) noexcept {
+  Event e;
+  e.kind = kind;
+  e.ticket = ticket;
+  e.set_text(goal_name(goal));
+  e.add_text(": ");
+  e.add_text(why);
+  if (position != nullptr) {
+    for (int i = 0; i < 3; ++i) e.position[i] = position[i];
+  }
+  return e;
+}
+
 /// Copies a literal into an event's text and emits it.
 inline void emit(BehaviourHost& host, EventKind kind, const GoalTicket& ticket,
                  const char* text, double value = 0, const double* position = nullptr) noexcept {

@@ -307,12 +307,7 @@ class Explore final : public Behaviour {
   }
 
   void finish(EventKind kind, const char* why) noexcept {
-    Event e;
-    e.kind = kind;
-    e.ticket = ticket_;
-    for (int i = 0; i < 3; ++i) e.position[i] = object_(i);
-    e.set_text("explore: ");
-    e.add_text(why);
+    Event e = goal_event(kind, ticket_, GoalKind::explore, why, object_.data());
     (void)host_->emit(e);
     phase_ = Phase::idle;
     progress_ = 0;

@@ -131,11 +131,9 @@ class Gaze final : public Behaviour {
           double u = 0, v = 0;
           const bool seen = project(
               k, to_gaze(model_, target[joints_.pan], target[joints_.tilt], target_root_), u, v);
-          Event e;
-          e.kind = EventKind::goal_failed;
-          e.ticket = ticket_;
-          for (int i = 0; i < 3; ++i) e.position[i] = target_root_(i);
-          e.set_text("look: beyond the head's pan/tilt range; at the limit it is ");
+          Event e = goal_event(EventKind::goal_failed, ticket_, kind_,
+                               "beyond the head's pan/tilt range; at the limit it is ",
+                               target_root_.data());
           if (seen) {
             append_number(e, std::hypot(u - k.cx, v - k.cy), 0);
             e.add_text(" px from the image centre");
@@ -215,14 +213,8 @@ class Gaze final : public Behaviour {
   }
 
   void finish(EventKind kind, const char* why) noexcept {
-    Event e;
-    e.kind = kind;
-    e.ticket = ticket_;
+    Event e = goal_event(kind, ticket_, kind_, why, target_root_.data());
     e.value = fixations_;
-    for (int i = 0; i < 3; ++i) e.position[i] = target_root_(i);
-    e.set_text(goal_name(kind_));
-    e.add_text(": ");
-    e.add_text(why);
     (void)host_->emit(e);
     phase_ = Phase::idle;
     progress_ = 0;

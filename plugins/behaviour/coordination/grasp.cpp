@@ -156,12 +156,7 @@ class Grasp final : public Behaviour {
     start_ = true;
   }
   void finish(EventKind kind, const char* why) noexcept {
-    Event e;
-    e.kind = kind;
-    e.ticket = ticket_;
-    e.set_text(goal_name(kind_));
-    e.add_text(": ");
-    e.add_text(why);
+    Event e = goal_event(kind, ticket_, kind_, why);
     (void)host_->emit(e);
     phase_ = Phase::idle;
     progress_ = 0;

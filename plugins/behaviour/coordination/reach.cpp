@@ -330,14 +330,8 @@ class Reach final : public Behaviour {
   }
 
   void finish(EventKind kind, const char* why, double error) noexcept {
-    Event e;
-    e.kind = kind;
-    e.ticket = ticket_;
+    Event e = goal_event(kind, ticket_, kind_, why, hand_root_.data());
     e.value = error;
-    for (int i = 0; i < 3; ++i) e.position[i] = hand_root_(i);
-    e.set_text(goal_name(kind_));
-    e.add_text(": ");
-    e.add_text(why);
     if (error >= 0) {
       e.add_text(": error ");
       append_number(e, error * 1000, 2);
