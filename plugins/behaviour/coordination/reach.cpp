@@ -10,7 +10,9 @@
 //      error (target - hand, gaze space) is mapped to a joint correction
 //      through the reverse network's Jacobian (damped least squares, gain,
 //      at most max_step_rad per joint), moved in correct_s; repeated until
-//      the error is within the tolerance or the goal times out.
+//      the error is within the tolerance or the goal times out. A step that
+//      makes the error worse is taken back: the next one starts from the
+//      best pose seen, half as long.
 // The goal's reply says the final and the open-loop error (value: the
 // final error in metres; position: the hand, root frame).
 //
@@ -101,6 +103,8 @@ class Reach final : public Behaviour {
     tolerance_goal_ = g.tolerance > 0 ? g.tolerance : tolerance_;
     timeout_goal_ = g.timeout_s > 0 ? g.timeout_s : timeout_s_;
     corrections_ = 0;
+    best_error_ = -1;
+    step_scale_ = 1;
     locate_tries_ = 0;
     open_loop_error_ = -1;
     last_error_ = -1;
@@ -307,13 +311,35 @@ class Reach final : public Behaviour {
       finish(EventKind::goal_failed, "not within tolerance after the corrections", last_error_);
       return;
     }
+    // A correction that made the error worse was too long a step (the
+    // learned Jacobian is off there): go back to the best pose seen and
+    // take half the step from it.
+    const Eigen::Vector3d e_root = target_root_ - hand_root_;
+    const double* base = arm;
+    Eigen::Vector3d e_step = e;
+    if (best_error_ >= 0 && last_error_ >= best_error_) {
+      step_scale_ *= 0.5;
+      base = best_arm_.data();
+      const Eigen::Matrix3d to_gaze_rotation =
+          left_camera_in_root(model_, seen.head_pan, seen.head_tilt).linear().transpose();
+      e_step = to_gaze_rotation * best_error_root_;
+      Eigen::Vector3d at_best;
+      if (!predict_hand(host_->map(reverse_), base, seen.head_pan, seen.head_tilt, at_best, jac)) {
+        finish(EventKind::goal_failed, "the reverse network does not cover the best pose", best_error_);
+        return;
+      }
+    } else {
+      best_error_ = last_error_;
+      best_error_root_ = e_root;
+      for (int i = 0; i < kArm; ++i) best_arm_[static_cast<std::size_t>(i)] = arm[i];
+    }
     // Damped least squares on the arm columns of d(hand)/d(j1 j2 j3 pan tilt).
     Eigen::Matrix3d jacobian;
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) jacobian(r, c) = jac[r + c * 3];
     const Eigen::Matrix3d normal =
         jacobian.transpose() * jacobian + damping_ * damping_ * Eigen::Matrix3d::Identity();
-    Eigen::Vector3d dq = normal.ldlt().solve(jacobian.transpose() * e) * gain_;
+    Eigen::Vector3d dq = normal.ldlt().solve(jacobian.transpose() * e_step) * (gain_ * step_scale_);
     if (!dq.allFinite()) {
       finish(EventKind::goal_failed, "the reverse network's Jacobian is singular", last_error_);
       return;
@@ -321,7 +347,7 @@ class Reach final : public Behaviour {
     const double biggest = dq.cwiseAbs().maxCoeff();
     if (biggest > max_step_) dq *= max_step_ / biggest;
     double q[kArm] = {0, 0, 0};
-    for (int i = 0; i < kArm; ++i) q[i] = arm[i] + dq(i);
+    for (int i = 0; i < kArm; ++i) q[i] = base[i] + dq(i);
     joints_.clamp_arm(q);
     arm_motion_.start(arm, q, kArm, correct_s_);
     ++corrections_;
@@ -366,7 +392,9 @@ class Reach final : public Behaviour {
   GoalKind kind_ = GoalKind::reach;
   GoalTicket ticket_;
   double tolerance_goal_ = 0.005, timeout_goal_ = 20, progress_ = 0;
-  double open_loop_error_ = -1, last_error_ = -1;
+  double open_loop_error_ = -1, last_error_ = -1, best_error_ = -1, step_scale_ = 1;
+  std::array<double, kArm> best_arm_{};
+  Eigen::Vector3d best_error_root_ = Eigen::Vector3d::Zero();
   int corrections_ = 0, locate_tries_ = 0, look_tries_ = 0;
   bool start_ = false;
   std::int64_t now_ = 0, phase_start_ns_ = 0, goal_start_ns_ = -1;

@@ -57,6 +57,26 @@ class ExactReverse final : public LearnedMap {
   MapShape shape_{{"j1", "j2", "j3", "pan", "tilt"}, {"x", "y", "z"}};
 };
 
+// The reverse network with its Jacobian scaled by `scale`: predictions
+// exact, corrections through it too long (scale < 1) by 1/scale.
+class ScaledJacobianReverse final : public LearnedMap {
+ public:
+  explicit ScaledJacobianReverse(double scale) : scale_(scale) {}
+  const MapShape& shape() const noexcept override { return exact_.shape(); }
+  bool has_jacobian() const noexcept override { return true; }
+  bool predict(const double* x, double* y, double* conf, double* jac) const noexcept override {
+    const bool ok = exact_.predict(x, y, conf, jac);
+    if (jac != nullptr)
+      for (int i = 0; i < 15; ++i) jac[i] *= scale_;
+    return ok;
+  }
+  LearnerStats stats() const override { return {}; }
+
+ private:
+  ExactReverse exact_;
+  double scale_;
+};
+
 // The forward network: inverse kinematics, plus an offset per joint (a
 // network that is off by that much).
 class Forward final : public LearnedMap {
@@ -311,6 +331,23 @@ TEST(Reach, ClosedLoopCorrectsAForwardNetworkThatIsOff) {
   const double open_loop_mm = std::atof(text.c_str() + text.find("open loop ") + 10);
   EXPECT_GT(open_loop_mm, 5.0) << "the open loop alone is off: " << text;
   EXPECT_EQ(text.find(" 0 corrections"), std::string::npos) << text;
+}
+
+TEST(Reach, ACorrectionThatMakesItWorseIsTakenBackAndHalved) {
+  // The learned Jacobian a third of the true one: every correction is three
+  // times too long, and without the step control the error grows.
+  Rig r("reach", {{"move_s", "0.5"}, {"saccade_s", "0.2"}, {"correct_s", "0.2"}, {"gain", "1.0"}});
+  ScaledJacobianReverse rev(0.3);
+  Forward fwd(0.05);
+  r.host.forward = &fwd;
+  r.host.reverse = &rev;
+  ASSERT_TRUE(r.attach().ok());
+  const Eigen::Vector3d t = reachable_target();
+  ASSERT_EQ(r.b->on_goal(reach_goal(t)), nullptr);
+  r.run(30, [&] { return !r.b->status().busy; });
+  const Event* done = r.host.last(EventKind::goal_done);
+  ASSERT_NE(done, nullptr) << (r.host.events.empty() ? "" : r.host.events.back().text);
+  EXPECT_LT((r.hand() - t).norm(), 0.003) << done->text;
 }
 
 TEST(Reach, TellsTheHandFromAnObjectJustBelowItIn3D) {
