@@ -77,6 +77,24 @@ class ScaledJacobianReverse final : public LearnedMap {
   double scale_;
 };
 
+// The reverse network with its predictions shifted by `bias` (gaze space).
+class BiasedReverse final : public LearnedMap {
+ public:
+  explicit BiasedReverse(const Eigen::Vector3d& bias) : bias_(bias) {}
+  const MapShape& shape() const noexcept override { return exact_.shape(); }
+  bool has_jacobian() const noexcept override { return true; }
+  bool predict(const double* x, double* y, double* conf, double* jac) const noexcept override {
+    const bool ok = exact_.predict(x, y, conf, jac);
+    for (int i = 0; i < 3; ++i) y[i] += bias_(i);
+    return ok;
+  }
+  LearnerStats stats() const override { return {}; }
+
+ private:
+  ExactReverse exact_;
+  Eigen::Vector3d bias_;
+};
+
 // The forward network: inverse kinematics, plus an offset per joint (a
 // network that is off by that much).
 class Forward final : public LearnedMap {
@@ -350,17 +368,27 @@ TEST(Reach, ACorrectionThatMakesItWorseIsTakenBackAndHalved) {
   EXPECT_LT((r.hand() - t).norm(), 0.003) << done->text;
 }
 
-TEST(Reach, TellsTheHandFromAnObjectJustBelowItIn3D) {
-  // A ball 4 cm under the target is within the image radius of the hand's
-  // prediction; only its 3-D position says it is not the hand.
+TEST(Reach, TellsTheHandFromAnObjectBehindItIn3D) {
+  // The reverse network puts the hand 12 mm to the side of where it is,
+  // and a ball lies 8 cm deeper on just that line of sight. In the image
+  // the ball is where the hand is predicted and the hand 20 px away; in 3-D
+  // the hand is 12 mm from the prediction and the ball 8 cm.
   Rig r("reach", {{"move_s", "0.5"}, {"saccade_s", "0.2"}, {"correct_s", "0.2"}});
-  ExactReverse rev;
+  const Eigen::Vector3d bias(0.012, 0, 0);
+  BiasedReverse rev(bias);
   Forward fwd(0.05);
   r.host.forward = &fwd;
   r.host.reverse = &rev;
   ASSERT_TRUE(r.attach().ok());
   const Eigen::Vector3d t = reachable_target();
-  r.objects = {t - Eigen::Vector3d(0, 0, 0.04)};
+  // The head as reach's fixation leaves it, and the ball on the line of
+  // sight through the biased prediction of a hand at the target.
+  double pan = 0, tilt = 0;
+  ASSERT_TRUE(fixation(kSim.stereo, t, r.state[3].position, r.state[4].position, pan, tilt));
+  const Eigen::Isometry3d camera = left_camera_in_root(kSim.stereo, pan, tilt);
+  const Eigen::Vector3d seen = camera.inverse() * t + bias;
+  const Eigen::Vector3d ball = camera * (seen * ((seen.z() + 0.08) / seen.z()));
+  r.objects = {ball};
   ASSERT_EQ(r.b->on_goal(reach_goal(t)), nullptr);
   r.run(20, [&] { return !r.b->status().busy; });
   const Event* done = r.host.last(EventKind::goal_done);
