@@ -517,7 +517,7 @@ void ControlLoop::serve(const Goal& g, bool estop) noexcept {
     return;
   }
   if (g.kind == GoalKind::stop) {
-    cancel_all("stopped");
+    cancel_all(kStoppedReason);
     answer(g, EventKind::goal_done, "every behaviour is idle");
     return;
   }

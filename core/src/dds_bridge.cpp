@@ -421,7 +421,7 @@ void DdsBridge::on_commands() noexcept {
              "unknown command " + std::to_string(static_cast<int>(cmd.kind)));
       continue;
     }
-    bool target_valid = false;
+    bool refused = false;  // a goal's arguments are wrong: answered, not routed
     ControlLoop* loop = daemon_.loop();
     switch (cmd.kind) {
       case handeye_CMD_STATUS: {
@@ -445,35 +445,33 @@ void DdsBridge::on_commands() noexcept {
         if (loop != nullptr) loop->estop(false);
         answer(cmd, handeye_REPLY_DONE, "estop released");
         break;
-      case handeye_CMD_REACH: {
+      case handeye_CMD_REACH:
+      case handeye_CMD_LOOK:
+      case handeye_CMD_TRACK: {
+        // A goal with bad arguments is answered here and goes no further.
         const double* t = cmd.target;
+        refused = true;
         if (!(std::isfinite(t[0]) && std::isfinite(t[1]) && std::isfinite(t[2]))) {
-          answer(cmd, handeye_REPLY_REJECTED, "reach: the target is not finite");
-        } else if (std::sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]) >
-                   options_.workspace_radius_m) {
+          answer(cmd, handeye_REPLY_REJECTED, std::string(what) + ": the target is not finite");
+        } else if (cmd.kind == handeye_CMD_REACH &&
+                   std::sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]) >
+                       options_.workspace_radius_m) {
           answer(cmd, handeye_REPLY_REJECTED,
                  "reach: the target is outside the workspace (more than " +
                      std::to_string(options_.workspace_radius_m) + " m from the root)");
-        } else if (!(std::isfinite(cmd.tolerance) && cmd.tolerance >= 0 &&
+        } else if (cmd.kind == handeye_CMD_REACH &&
+                   !(std::isfinite(cmd.tolerance) && cmd.tolerance >= 0 &&
                      std::isfinite(cmd.timeout_s) && cmd.timeout_s >= 0)) {
           answer(cmd, handeye_REPLY_REJECTED,
                  "reach: tolerance and timeout must be finite and >= 0");
+        } else if (!(std::isfinite(cmd.timeout_s) && cmd.timeout_s >= 0)) {
+          answer(cmd, handeye_REPLY_REJECTED,
+                 std::string(what) + ": the timeout must be finite and >= 0");
         } else {
-          target_valid = true;
+          refused = false;
         }
         break;
       }
-      case handeye_CMD_LOOK:
-      case handeye_CMD_TRACK:
-        if (!(std::isfinite(cmd.target[0]) && std::isfinite(cmd.target[1]) &&
-              std::isfinite(cmd.target[2]))) {
-          answer(cmd, handeye_REPLY_REJECTED, std::string(what) + ": the target is not finite");
-        } else if (!(std::isfinite(cmd.timeout_s) && cmd.timeout_s >= 0)) {
-          answer(cmd, handeye_REPLY_REJECTED, std::string(what) + ": the timeout must be finite and >= 0");
-        } else {
-          target_valid = true;
-        }
-        break;
       case handeye_CMD_RELOAD:
       case handeye_CMD_SAVE:
       case handeye_CMD_LOAD:
@@ -492,9 +490,7 @@ void DdsBridge::on_commands() noexcept {
       default:
         break;
     }
-    const bool checked = cmd.kind == handeye_CMD_REACH || cmd.kind == handeye_CMD_LOOK ||
-                         cmd.kind == handeye_CMD_TRACK;
-    if (goal_kind(cmd.kind).has_value() && (!checked || target_valid)) {
+    if (!refused && goal_kind(cmd.kind).has_value()) {
       route_goal(cmd, *goal_kind(cmd.kind));
     }
   }

@@ -121,19 +121,10 @@ TEST(RtPath, SimulatedRobotStepsWithoutAllocating) {
 // refuses: nothing is learned), grasp and release. Goals are pushed and
 // events read here, as the DDS bridge would.
 std::string shipped_config_text(const std::string& state_dir) {
-  std::ifstream in(test::source_dir() + "/etc/experiment.yaml");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::string s = ss.str();
-  auto replace = [&s](const std::string& a, const std::string& b) {
-    const auto at = s.find(a);
-    EXPECT_NE(at, std::string::npos) << a;
-    if (at != std::string::npos) s.replace(at, a.size(), b);
-  };
-  replace("plugin_path: []", "plugin_path: [" + test::plugin_dir() + "]");
-  replace("state_dir: /var/lib/handeye", "state_dir: " + state_dir);
-  replace("world: worlds/babble.yaml", "world: " + test::source_dir() + "/etc/worlds/default.yaml");
-  replace("  enabled: true\n", "  enabled: false\n");
+  std::string error;
+  const std::string s =
+      tools::in_process_config(test::source_dir(), test::plugin_dir(), state_dir, error);
+  EXPECT_FALSE(s.empty()) << error;
   return s;
 }
 
@@ -254,17 +245,14 @@ TEST(RtPath, OnlySystemCallIsTheSleepWhileTheShippedBehavioursBabble) {
   // DDS on a domain of this test's own (loopback), and a babble goal from
   // the client: moves, saccades, samples to the trainers, events.
   const std::string dir = test::temp_dir("syscalls-babble-state");
-  std::string config = shipped_config_text(dir);
   const std::string domain = std::to_string(100 + getpid() % 50);
-  const auto at = config.find("  enabled: false\n");
-  ASSERT_NE(at, std::string::npos);
-  config.replace(at, 17, "  enabled: true\n");
-  const auto cfg_at = config.find("config: cyclonedds.xml");
-  ASSERT_NE(cfg_at, std::string::npos);
-  config.replace(cfg_at, 22, "config: " + test::source_dir() + "/etc/cyclonedds.xml");
-  const auto dom_at = config.find("  domain: 0\n");
-  ASSERT_NE(dom_at, std::string::npos);
-  config.replace(dom_at, 12, "  domain: " + domain + "\n");
+  std::string error;
+  const std::string config = tools::in_process_config(
+      test::source_dir(), test::plugin_dir(), dir, error,
+      {{"  enabled: false\n", "  enabled: true\n"},
+       {"config: cyclonedds.xml", "config: " + test::source_dir() + "/etc/cyclonedds.xml"},
+       {"  domain: 0\n", "  domain: " + domain + "\n"}});
+  ASSERT_FALSE(config.empty()) << error;
   only_sleeps(config, "babble", {"--domain", domain, "--timeout", "30", "babble", "8"});
   std::filesystem::remove_all(dir);
 }

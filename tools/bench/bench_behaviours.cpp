@@ -9,8 +9,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -39,29 +37,18 @@ int behaviours(const std::vector<std::string>& args) {
     }
   }
   const std::string src = HANDEYE_SOURCE_DIR;
-  std::ifstream in(src + "/etc/experiment.yaml");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::string text = ss.str();
   const std::string state =
       (std::filesystem::temp_directory_path() / "handeye-bench-behaviours").string();
   std::filesystem::remove_all(state);
   const std::filesystem::path plugins = std::filesystem::read_symlink("/proc/self/exe").parent_path().parent_path() /
                                "lib/handeye/plugins";
-  const std::vector<std::pair<std::string, std::string>> edits = {
-      {"plugin_path: []", "plugin_path: [" + plugins.string() + "]"},
-      {"state_dir: /var/lib/handeye", "state_dir: " + state},
-      {"world: worlds/babble.yaml", "world: " + src + "/etc/worlds/default.yaml"},
-      {"time_scale: 5.0", "time_scale: " + std::to_string(time_scale)},
-      {"  enabled: true\n", "  enabled: false\n"},
-  };
-  for (const auto& [from, to] : edits) {
-    const auto at = text.find(from);
-    if (at == std::string::npos) {
-      std::fprintf(stderr, "handeye-bench behaviours: etc/experiment.yaml has no '%s'\n", from.c_str());
-      return 1;
-    }
-    text.replace(at, from.size(), to);
+  std::string error;
+  const std::string text = tools::in_process_config(
+      src, plugins.string(), state, error,
+      {{"time_scale: 5.0", "time_scale: " + std::to_string(time_scale)}});
+  if (text.empty()) {
+    std::fprintf(stderr, "handeye-bench behaviours: %s\n", error.c_str());
+    return 1;
   }
   auto cfg = parse_config(text, src + "/etc/experiment.yaml");
   if (!cfg.ok()) {

@@ -6,15 +6,48 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <functional>
+#include <sstream>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "daemon.hpp"
 #include "handeye/behaviour.hpp"
 
 namespace handeye::tools {
+
+/// The shipped etc/experiment.yaml (under `source_dir`) made to run from a
+/// build tree (in-process or as a child daemon): plugins from `plugin_dir`, state in `state_dir`, the default
+/// world (explore has the ball on the table to find) and DDS off, then
+/// `more` edits (each a line's text and its replacement). Empty, with
+/// `error` saying which text is missing, when a line to rewrite is not there.
+inline std::string in_process_config(const std::string& source_dir, const std::string& plugin_dir,
+                                     const std::string& state_dir, std::string& error,
+                                     const std::vector<std::pair<std::string, std::string>>& more = {}) {
+  std::ifstream in(source_dir + "/etc/experiment.yaml");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  std::vector<std::pair<std::string, std::string>> edits = {
+      {"plugin_path: []", "plugin_path: [" + plugin_dir + "]"},
+      {"state_dir: /var/lib/handeye", "state_dir: " + state_dir},
+      {"world: worlds/babble.yaml", "world: " + source_dir + "/etc/worlds/default.yaml"},
+      {"  enabled: true\n", "  enabled: false\n"},
+  };
+  edits.insert(edits.end(), more.begin(), more.end());
+  for (const auto& [from, to] : edits) {
+    const auto at = text.find(from);
+    if (at == std::string::npos) {
+      error = source_dir + "/etc/experiment.yaml has no '" + from + "'";
+      return {};
+    }
+    text.replace(at, from.size(), to);
+  }
+  return text;
+}
 
 class GoalDriver {
  public:

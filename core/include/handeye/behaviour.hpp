@@ -42,6 +42,10 @@ enum class GoalKind : int {
 };
 inline constexpr int kGoalKinds = 12;
 
+/// The reason Behaviour::cancel is given when a stop goal ends what runs
+/// (a goal with no end of its own, such as track, ends normally by it).
+inline constexpr const char* kStoppedReason = "stopped";
+
 inline const char* goal_name(GoalKind k) noexcept {
   switch (k) {
     case GoalKind::reach: return "reach";

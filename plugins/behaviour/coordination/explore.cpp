@@ -232,15 +232,14 @@ class Explore final : public Behaviour {
     phase_ = Phase::starting;
   }
 
-  /// Whether percept `s` is the hand (where the reverse network puts it).
-  bool is_hand(const PerceptSet& seen, const Percept& s, std::span<const JointState> state) const noexcept {
-    if (reverse_ < 0) return false;
+  /// Which percept is the hand (where the reverse network puts it), or -1.
+  int hand_in(const PerceptSet& seen, std::span<const JointState> state) const noexcept {
+    if (reverse_ < 0) return -1;
     double arm[kArm] = {0, 0, 0};
     joints_.arm_now(state, arm);
     Eigen::Vector3d g;
-    if (!predict_hand(host_->map(reverse_), arm, seen.head_pan, seen.head_tilt, g)) return false;
-    const int hand = find_hand(seen, model_, g, hand_radius_px_, hand_radius_m_);
-    return hand >= 0 && &seen.items[static_cast<std::size_t>(hand)] == &s;
+    if (!predict_hand(host_->map(reverse_), arm, seen.head_pan, seen.head_tilt, g)) return -1;
+    return find_hand(seen, model_, g, hand_radius_px_, hand_radius_m_);
   }
   /// Whether percept `s` is an object rejected before (its projection).
   bool is_rejected(const PerceptSet& seen, const Percept& s) const noexcept {
@@ -262,9 +261,10 @@ class Explore final : public Behaviour {
       return false;
     last_sequence_ = seen.sequence;
     const Percept* found = nullptr;
+    const int hand = hand_in(seen, state);
     for (int i = 0; i < seen.count && i < PerceptSet::kMax; ++i) {
       const Percept& s = seen.items[static_cast<std::size_t>(i)];
-      if (is_hand(seen, s, state) || is_rejected(seen, s)) continue;
+      if (i == hand || is_rejected(seen, s)) continue;
       found = &s;
       break;
     }
@@ -276,12 +276,9 @@ class Explore final : public Behaviour {
       // Seen in both images: its 3-D position, and the question.
       object_ = Eigen::Vector3d(found->position_root[0], found->position_root[1],
                                 found->position_root[2]);
-      Event e;
-      e.kind = EventKind::progress;
-      e.ticket = ticket_;
+      Event e = goal_event(EventKind::progress, ticket_, GoalKind::explore, "an object at (",
+                           object_.data());
       e.value = progress_;
-      for (int i = 0; i < 3; ++i) e.position[i] = object_(i);
-      e.set_text("explore: an object at (");
       for (int i = 0; i < 3; ++i) {
         append_number(e, object_(i), 3);
         e.add_text(i < 2 ? ", " : ") m; confirm or reject");
@@ -291,10 +288,10 @@ class Explore final : public Behaviour {
       enter(Phase::asking);
       return true;
     }
-    if (++looks_ > 3) {  // it never comes into the central area: leave it
-      if (rejected_count_ < kRejected && found->has_position)
-        rejected_[static_cast<std::size_t>(rejected_count_++)] = Eigen::Vector3d(
-            found->position_root[0], found->position_root[1], found->position_root[2]);
+    if (++looks_ > 3) {
+      // It never comes into the central area: scan on. Without a 3-D
+      // position it cannot be remembered, so a later sweep may stop at it
+      // again (until the goal's timeout).
       resume_scan();
       return true;
     }

@@ -75,7 +75,7 @@ class Gaze final : public Behaviour {
   void cancel(const char* why) noexcept override {
     if (phase_ == Phase::idle) return;
     // Tracking has no end of its own: stop is its normal end.
-    const bool normal = kind_ == GoalKind::track && std::strcmp(why, "stopped") == 0;
+    const bool normal = kind_ == GoalKind::track && std::strcmp(why, kStoppedReason) == 0;
     finish(normal ? EventKind::goal_done : EventKind::goal_failed, why);
   }
   BehaviourStatus status() const noexcept override {
@@ -140,9 +140,7 @@ class Gaze final : public Behaviour {
           } else {
             e.add_text("behind the camera");
           }
-          (void)host_->emit(e);
-          phase_ = Phase::idle;
-          progress_ = 0;
+          finish(e);
         }
         break;
       case Phase::saccading:
@@ -178,13 +176,9 @@ class Gaze final : public Behaviour {
     const Percept& s = seen.items[0];  // the largest
     if (seconds(now_ - last_progress_ns_) >= progress_s_) {
       last_progress_ns_ = now_;
-      Event e;
-      e.kind = EventKind::progress;
-      e.ticket = ticket_;
+      Event e = goal_event(EventKind::progress, ticket_, kind_,
+                           s.area == RetinaArea::central ? "fixated" : "saccading", s.position_root);
       e.value = progress_;
-      for (int i = 0; i < 3; ++i) e.position[i] = s.position_root[i];
-      e.set_text("track: ");
-      e.add_text(s.area == RetinaArea::central ? "fixated" : "saccading");
       e.add_text(", ");
       append_number(e, fixations_, 0);
       e.add_text(" fixations");
@@ -214,6 +208,10 @@ class Gaze final : public Behaviour {
 
   void finish(EventKind kind, const char* why) noexcept {
     Event e = goal_event(kind, ticket_, kind_, why, target_root_.data());
+    finish(e);
+  }
+  /// Sends the goal's last event and lets go.
+  void finish(Event& e) noexcept {
     e.value = fixations_;
     (void)host_->emit(e);
     phase_ = Phase::idle;

@@ -314,7 +314,6 @@ class Reach final : public Behaviour {
     // A correction that made the error worse was too long a step (the
     // learned Jacobian is off there): go back to the best pose seen and
     // take half the step from it.
-    const Eigen::Vector3d e_root = target_root_ - hand_root_;
     const double* base = arm;
     Eigen::Vector3d e_step = e;
     if (best_error_ >= 0 && last_error_ >= best_error_) {
@@ -330,7 +329,7 @@ class Reach final : public Behaviour {
       }
     } else {
       best_error_ = last_error_;
-      best_error_root_ = e_root;
+      best_error_root_ = target_root_ - hand_root_;
       for (int i = 0; i < kArm; ++i) best_arm_[static_cast<std::size_t>(i)] = arm[i];
     }
     // Damped least squares on the arm columns of d(hand)/d(j1 j2 j3 pan tilt).

@@ -128,11 +128,7 @@ class StopToFixate final : public Behaviour {
               const TouchState& touch) noexcept {
     armed_ = false;
     contact_ns_ = ctx.now_ns;
-    double arm[kArm] = {0, 0, 0};
-    for (int i = 0; i < kArm; ++i) {
-      arm[i] = state[joints_.arm[static_cast<std::size_t>(i)]].position;
-      hold_[i] = arm[i];  // stop here, this cycle
-    }
+    joints_.arm_now(state, hold_);  // stop here, this cycle
     const double pan = state[joints_.pan].position, tilt = state[joints_.tilt].position;
     Event t;
     t.kind = EventKind::touch;
@@ -143,14 +139,14 @@ class StopToFixate final : public Behaviour {
     (void)host_->emit(t);
     // Where the hand is, in visual space, by the reverse network.
     Eigen::Vector3d hand_gaze;
-    double to[2] = {pan, tilt};
-    if (predict_hand(host_->map(reverse_), arm, pan, tilt, hand_gaze)) {
+    double to_pan = pan, to_tilt = tilt;
+    if (predict_hand(host_->map(reverse_), hold_, pan, tilt, hand_gaze)) {
       const Eigen::Vector3d hand_root = to_root(model_, pan, tilt, hand_gaze);
       for (int i = 0; i < 3; ++i) obstacle_[i] = hand_root(i);
       double p = pan, q = tilt;
       if (fixation(model_, hand_root, pan, tilt, p, q)) {
-        to[0] = std::clamp(p, joints_.pan_min, joints_.pan_max);
-        to[1] = std::clamp(q, joints_.tilt_min, joints_.tilt_max);
+        to_pan = p;
+        to_tilt = q;
       }
     } else {
       Event f;
@@ -161,8 +157,7 @@ class StopToFixate final : public Behaviour {
     if (touch.point_known) {
       for (int i = 0; i < 3; ++i) obstacle_[i] = touch.point[i];
     }
-    const double from[2] = {pan, tilt};
-    head_motion_.start(from, to, 2, saccade_s_);
+    joints_.move_head(head_motion_, state, to_pan, to_tilt, saccade_s_);  // clamped to the limits
     phase_ = Phase::fixating;
   }
 
