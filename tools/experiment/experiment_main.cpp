@@ -1,9 +1,12 @@
 // handeye-experiment (also `handeye experiment`): paper A's experiment
 // against a running handeyed on the simulated robot, over DDS.
-//   1. motor babbling until `--samples` (350) samples are stored;
-//   2. offline training of both networks on them, the last `--test` (50)
-//      held out, for `--iterations` (44,800) iterations (the daemon writes
-//      the learning curves into its state directory);
+//   1. motor babbling until `--samples` (350) movements have stored a
+//      fixated sample (each with one more sample per head the hand was seen
+//      from on the way to fixation);
+//   2. offline training of both networks on them, the samples of the last
+//      `--test` (50) fixations held out, for `--iterations` (44,800)
+//      iterations (the daemon writes the learning curves into its state
+//      directory);
 //   3. self-recognition: babbling again, the fraction of views of the hand
 //      that eq. 8 recognises as the hand;
 //   4. reach trials to random visible, reachable targets;
@@ -73,8 +76,11 @@ constexpr const char* kUsage =
     "                          [--skip-babble] [--skip-training]\n"
     "Runs paper A's experiment against the handeyed on --domain (else HANDEYE_DDS_DOMAIN,\n"
     "else 0) on the simulated robot. --trials N: N reach trials and N Stop-to-Fixate\n"
-    "placements (default 50 and 20). --skip-babble trains on the newest --samples samples\n"
-    "the daemon has stored already; --skip-training also keeps its models and curves.\n";
+    "placements (default 50 and 20). --samples: babbling movements that fixate the hand\n"
+    "(each stores its fixated sample and the hand as seen before the saccades); the\n"
+    "samples of the last --test of them are held out. --skip-babble trains on the newest\n"
+    "--samples samples the daemon has stored already, the last --test held out;\n"
+    "--skip-training also keeps its models and curves.\n";
 
 int usage(const std::string& why) {
   std::fprintf(stderr, "handeye-experiment: %s\n%s", why.c_str(), kUsage);
@@ -207,40 +213,70 @@ int run(const Options& o) {
             "over the test set, capped at 1; a sample's error is the mean over its outputs; a "
             "curve's error is the mean over the test samples\",\n";
 
-  // 1. Babbling until enough samples are stored.
-  std::uint32_t stored = 0, movements = 0, rounds = 0;
-  if (o.skip_babble) {
-    stored = o.samples;
-    std::printf("babbling skipped: training on the newest %u stored samples\n", o.samples);
-  }
-  while (stored < o.samples && rounds < 20) {
-    // About half the movements give a sample (the hand out of view, or not
-    // brought into the central area in time): ask for twice what is missing.
-    const std::uint32_t want = 2 * (o.samples - stored);
-    const Reply r = client.send(
-        [&](handeye_Command& c) {
-          c.kind = handeye_CMD_BABBLE;
-          c.count = want;
-        },
-        120, progress);
-    ++rounds;
-    if (!r.answered || r.kind != handeye_REPLY_DONE) {
-      std::fprintf(stderr, "\nhandeye-experiment: babble: %s\n", r.reason.c_str());
-      return 1;
+  // 1. Babbling. A movement whose salience is fixated stores one sample at
+  // fixation and one for each head the hand was seen from before it. The
+  // split is by movement: the samples of the first --samples minus --test
+  // fixations train, those of the last --test fixations test (a sample's
+  // companions never straddle the split). Each movement fixates at most
+  // once, so asking for as many movements as fixations are missing never
+  // overshoots.
+  struct Babbled {
+    std::uint32_t movements = 0, fixations = 0, samples = 0;
+  };
+  Babbled train_part, test_part;
+  std::uint32_t rounds = 0;
+  auto babble_until = [&](std::uint32_t fixations, Babbled& b) {
+    for (int fruitless = 0; b.fixations < fixations; ++rounds) {
+      if (fruitless == 10) {
+        std::fprintf(stderr,
+                     "handeye-experiment: no fixation in 10 rounds: %u of %u after %u movements\n",
+                     b.fixations, fixations, b.movements);
+        return false;
+      }
+      const std::uint32_t want = fixations - b.fixations;
+      const Reply r = client.send(
+          [&](handeye_Command& c) {
+            c.kind = handeye_CMD_BABBLE;
+            c.count = want;
+          },
+          120, progress);
+      if (!r.answered || r.kind != handeye_REPLY_DONE) {
+        std::fprintf(stderr, "\nhandeye-experiment: babble: %s\n", r.reason.c_str());
+        return false;
+      }
+      const double s = number_before(r.reason, "samples stored");
+      const double f = number_before(r.reason, "fixations");
+      if (!std::isfinite(s) || !std::isfinite(f)) {
+        std::fprintf(stderr, "\nhandeye-experiment: babble's reply has no counts: %s\n",
+                     r.reason.c_str());
+        return false;
+      }
+      b.movements += want;
+      b.samples += static_cast<std::uint32_t>(s);
+      b.fixations += static_cast<std::uint32_t>(f);
+      fruitless = f > 0 ? 0 : fruitless + 1;
+      std::printf("\nbabble round %u: %s\n", rounds + 1, r.reason.c_str());
     }
-    const double s = number_before(r.reason, "samples stored");
-    movements += want;
-    stored += std::isfinite(s) ? static_cast<std::uint32_t>(s) : 0;
-    std::printf("\nbabble round %u: %s\n", rounds, r.reason.c_str());
-  }
-  if (stored < o.samples) {
-    std::fprintf(stderr, "handeye-experiment: only %u samples after %u movements\n", stored,
-                 movements);
-    return 1;
+    return true;
+  };
+  std::uint32_t train_samples = o.samples - o.test, test_samples = o.test;
+  if (o.skip_babble) {
+    std::printf("babbling skipped: training on the newest %u stored samples\n", o.samples);
+  } else {
+    if (!babble_until(o.samples - o.test, train_part) || !babble_until(o.test, test_part))
+      return 1;
+    train_samples = train_part.samples;
+    test_samples = test_part.samples;
   }
   report << "  \"babble\": {\"skipped\": " << (o.skip_babble ? "true" : "false")
-         << ", \"movements\": " << movements << ", \"samples\": " << stored
-         << ", \"paper\": \"[350 movements, 300 training and 50 test samples]\"},\n";
+         << ", \"movements\": " << train_part.movements + test_part.movements
+         << ", \"fixations\": " << train_part.fixations + test_part.fixations
+         << ", \"samples\": " << train_samples + test_samples
+         << ", \"split\": " << json_string(o.skip_babble
+                                                ? "the newest samples, the last held out"
+                                                : "by movement: the samples of the last fixations "
+                                                  "held out, with the heads they were seen from")
+         << ", \"paper\": \"[350 movements, 300 training and 50 test samples, all fixated]\"},\n";
 
   // 2. Offline training.
   Reply t;
@@ -253,8 +289,8 @@ int run(const Options& o) {
       [&](handeye_Command& c) {
         c.kind = handeye_CMD_TRAIN;
         c.count = o.iterations;
-        c.test = o.test;
-        c.samples = o.samples;
+        c.test = test_samples;
+        c.samples = train_samples + test_samples;
       },
       900, progress);
   }
@@ -293,7 +329,7 @@ int run(const Options& o) {
   const double rev_frac = rev.rows.back()[static_cast<std::size_t>(rev.column("fraction_below_0_05"))];
   const double fwd_final = fwd.rows.back()[static_cast<std::size_t>(fwd.column("error_mean"))];
   report << "  \"training\": {\"iterations\": " << o.iterations << ", \"train_samples\": "
-         << o.samples - o.test << ", \"test_samples\": " << o.test
+         << train_samples << ", \"test_samples\": " << test_samples
          << ", \"daemon_says\": " << json_string(t.reason) << "},\n";
   report << "  \"reverse\": {\"fraction_error_below_0_05\": " << rev_frac
          << ", \"target\": 0.96, \"met\": " << (rev_frac >= 0.96 ? "true" : "false")

@@ -11,11 +11,12 @@
 //   5. store the sample: forward (x y z pan tilt -> j1 j2 j3) and reverse
 //      (j1 j2 j3 pan tilt -> x y z), which their trainers keep on disk and
 //      learn from at once (online, beyond the paper's offline training).
-//      After a saccade, a second sample pairs the head as it was before it
-//      with the same point carried back through the head's motion: samples
-//      taken only at fixation put every hand at the image centre, and the
-//      reverse network would never learn where a hand off-centre is (which
-//      eq. 8 and Stop-to-Fixate ask of it).
+//      After saccades, more samples pair each head the hand was seen from
+//      on the way (before the first saccade and after each one that did not
+//      bring it in) with the same point carried back through the head's
+//      motion: samples taken only at fixation put every hand at the image
+//      centre, and the reverse network would never learn where a hand
+//      off-centre is (which eq. 8 and Stop-to-Fixate ask of it).
 // Repeat for N movements. The paper's threshold is 20 in its visual units,
 // millimetres of depth-camera space; here gaze space is in metres, so
 // 0.020 m.
@@ -34,6 +35,7 @@
 //   margin: 0.1         fraction of each joint's range kept clear of its limits
 //   head_home: [pan, tilt]   where the head looks when the hand is lost (rad)
 //   seed: 1
+#include <array>
 #include <cmath>
 #include <vector>
 
@@ -90,7 +92,7 @@ class Babble final : public Behaviour {
     if (g.count == 0) return "no movements asked for";
     ticket_ = g.ticket;
     total_ = g.count;
-    done_ = stored_ = seen_ = recognised_ = 0;
+    done_ = stored_ = fixations_ = seen_ = recognised_ = 0;
     next_movement_ = true;
     phase_ = Phase::moving;
     return nullptr;
@@ -219,8 +221,7 @@ class Babble final : public Behaviour {
     if (saccades_ == 0) {
       // Step 2, once per movement (before any saccade of ours): is it the hand?
       ++seen_;
-      first_head_[0] = pan;
-      first_head_[1] = tilt;
+      views_ = 0;
       Eigen::Vector3d predicted;
       if (predict_hand(host_->map(reverse_), arm, pan, tilt, predicted)) {
         double xi = 1e9;
@@ -243,6 +244,7 @@ class Babble final : public Behaviour {
         return;
       }
       ++saccades_;
+      remember_view(pan, tilt);
       move_head(state, state[joints_.pan].position + s.saccade_pan,
                 state[joints_.tilt].position + s.saccade_tilt, Phase::saccading);
       return;
@@ -252,22 +254,27 @@ class Babble final : public Behaviour {
     const double rx[5] = {arm[0], arm[1], arm[2], pan, tilt};
     const bool a = host_->submit(forward_, fx, std::span<const double>(arm, kArm));
     const bool b = host_->submit(reverse_, rx, std::span<const double>(s.position, 3));
-    if (a && b && saccades_ > 0) {
-      // The same hand as it was seen before the saccades: its position
-      // carried back through the head's motion, so that the networks also
-      // learn the hand away from the image centre (the eye knows its own
-      // head, as its innate saccade map does).
+    if (a && b) {
+      // The same hand as it was seen on the way: its position carried back
+      // through the head's motion to each head it was seen from, so that
+      // the networks also learn the hand away from the image centre (the
+      // eye knows its own head, as its innate saccade map does).
       const Eigen::Vector3d root(s.position_root[0], s.position_root[1], s.position_root[2]);
-      const Eigen::Vector3d before = to_gaze(model_, first_head_[0], first_head_[1], root);
-      const double bf[5] = {before.x(), before.y(), before.z(), first_head_[0], first_head_[1]};
-      const double br[5] = {arm[0], arm[1], arm[2], first_head_[0], first_head_[1]};
-      const double bp[3] = {before.x(), before.y(), before.z()};
-      if (host_->submit(forward_, bf, std::span<const double>(arm, kArm)) &&
-          host_->submit(reverse_, br, std::span<const double>(bp, 3)))
-        ++stored_;
+      for (int k = 0; k < views_; ++k) {
+        const auto& [vp, vt] = view_head_[static_cast<std::size_t>(k)];
+        if (std::abs(vp - pan) < kSameHead && std::abs(vt - tilt) < kSameHead) continue;
+        const Eigen::Vector3d before = to_gaze(model_, vp, vt, root);
+        const double bf[5] = {before.x(), before.y(), before.z(), vp, vt};
+        const double br[5] = {arm[0], arm[1], arm[2], vp, vt};
+        const double bp[3] = {before.x(), before.y(), before.z()};
+        if (host_->submit(forward_, bf, std::span<const double>(arm, kArm)) &&
+            host_->submit(reverse_, br, std::span<const double>(bp, 3)))
+          ++stored_;
+      }
     }
     if (a && b) {
       ++stored_;
+      ++fixations_;
       Event e;
       e.kind = EventKind::sample;
       e.value = static_cast<double>(stored_);
@@ -276,6 +283,16 @@ class Babble final : public Behaviour {
       (void)host_->emit(e);
     }
     next();
+  }
+
+  /// A head the salience was seen from before fixation; a head that did
+  /// not move since (a saccade stopped at a limit) is not kept twice.
+  void remember_view(double pan, double tilt) noexcept {
+    for (int k = 0; k < views_; ++k) {
+      const auto& [vp, vt] = view_head_[static_cast<std::size_t>(k)];
+      if (std::abs(vp - pan) < kSameHead && std::abs(vt - tilt) < kSameHead) return;
+    }
+    if (views_ < kMaxViews) view_head_[static_cast<std::size_t>(views_++)] = {pan, tilt};
   }
 
   void finish(EventKind kind, const char* why) noexcept {
@@ -289,7 +306,9 @@ class Babble final : public Behaviour {
     append_number(e, static_cast<double>(done_), 0);
     e.add_text(" movements, ");
     append_number(e, static_cast<double>(stored_), 0);
-    e.add_text(" samples stored, hand seen ");
+    e.add_text(" samples stored from ");
+    append_number(e, static_cast<double>(fixations_), 0);
+    e.add_text(" fixations, hand seen ");
     append_number(e, static_cast<double>(seen_), 0);
     e.add_text(" times, recognised ");
     append_number(e, static_cast<double>(recognised_), 0);
@@ -311,9 +330,11 @@ class Babble final : public Behaviour {
   Rng rng_;
   Phase phase_ = Phase::idle;
   GoalTicket ticket_;
-  std::uint32_t total_ = 0, done_ = 0, stored_ = 0, seen_ = 0, recognised_ = 0;
-  int saccades_ = 0;
-  double first_head_[2] = {0, 0};
+  std::uint32_t total_ = 0, done_ = 0, stored_ = 0, fixations_ = 0, seen_ = 0, recognised_ = 0;
+  static constexpr int kMaxViews = 21;        // max_saccades' limit + 1
+  static constexpr double kSameHead = 1e-3;  // rad
+  int saccades_ = 0, views_ = 0;
+  std::array<std::array<double, 2>, kMaxViews> view_head_{};
   bool next_movement_ = false, homed_ = false;
   std::int64_t now_ = 0, phase_start_ns_ = 0;
   MinJerk arm_motion_, head_motion_;

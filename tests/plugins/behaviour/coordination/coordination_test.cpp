@@ -209,6 +209,7 @@ struct Rig {
   std::int64_t now = 0;
   std::uint64_t cycle = 0;
   bool see_hand = true;
+  double saccade_gain = 1.0;  // the inner cells' saccade against the exact one
 
   explicit Rig(const std::string& plugin, const std::vector<std::pair<std::string, std::string>>& params = {}) {
     component = test::make_component(plugin);
@@ -261,8 +262,8 @@ struct Rig {
       s.cell = 0;
       double pan = 0, tilt = 0;
       if (fixation(kSim.stereo, root, p.head_pan, p.head_tilt, pan, tilt)) {
-        s.saccade_pan = pan - p.head_pan;
-        s.saccade_tilt = tilt - p.head_tilt;
+        s.saccade_pan = saccade_gain * (pan - p.head_pan);
+        s.saccade_tilt = saccade_gain * (tilt - p.head_tilt);
       }
     }
     p.count += 1;
@@ -450,6 +451,48 @@ TEST(Babble, StoresASamplePerMovementWhileTheHandIsNotRecognised) {
       EXPECT_DOUBLE_EQ(f.y[static_cast<std::size_t>(k)], v.x[static_cast<std::size_t>(k)]);
     }
   }
+}
+
+TEST(Babble, EachHeadTheHandWasSeenFromOnTheWayToFixationIsASample) {
+  // Saccades of half the length they need: the hand comes into the central
+  // area after several, and each head on the way gives a sample.
+  Rig r("babble", {{"move_s", "0.3"}, {"saccade_s", "0.1"}, {"settle_s", "0.05"}, {"seed", "5"}});
+  r.saccade_gain = 0.5;
+  ASSERT_TRUE(r.attach().ok());
+  ASSERT_EQ(r.b->on_goal(babble_goal(8)), nullptr);
+  r.run(60, [&] { return !r.b->status().busy; });
+  const Event* done = r.host.last(EventKind::goal_done);
+  ASSERT_NE(done, nullptr);
+  // The reverse samples, grouped by movement (the same arm joints).
+  std::vector<std::vector<const Submitted*>> moves;
+  for (const Submitted& v : r.host.submitted) {
+    if (v.network != 1) continue;
+    if (moves.empty() || moves.back().front()->x[0] != v.x[0]) moves.emplace_back();
+    moves.back().push_back(&v);
+  }
+  ASSERT_FALSE(moves.empty());
+  std::size_t samples = 0, most = 0;
+  const CameraIntrinsics& k = kSim.stereo.intrinsics;
+  for (const auto& m : moves) {
+    samples += m.size();
+    most = std::max(most, m.size());
+    for (std::size_t i = 0; i < m.size(); ++i) {
+      double u = 0, v = 0;
+      ASSERT_TRUE(project(k, Eigen::Vector3d(m[i]->y[0], m[i]->y[1], m[i]->y[2]), u, v));
+      // First the fixated sample, then the hand off-centre from each head
+      // it was seen from, no head twice.
+      if (i == 0) EXPECT_LT(std::hypot(u - k.cx, v - k.cy), 60);
+      else EXPECT_GE(std::hypot(u - k.cx, v - k.cy), 60);
+      for (std::size_t j = 0; j < i; ++j)
+        EXPECT_FALSE(m[i]->x[3] == m[j]->x[3] && m[i]->x[4] == m[j]->x[4]);
+    }
+  }
+  EXPECT_GE(most, 3u) << "a movement with two saccades or more";
+  const std::string text = done->text;
+  EXPECT_NE(text.find(std::to_string(samples) + " samples stored from " +
+                      std::to_string(moves.size()) + " fixations"),
+            std::string::npos)
+      << text;
 }
 
 TEST(Babble, AHandTheReverseNetworkPredictsIsRecognisedAndNotStored) {
