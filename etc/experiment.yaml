@@ -47,6 +47,10 @@ components:
     kind: learner
     inputs: [x, y, z, pan, tilt]   # the target in gaze space and the head
     outputs: [j1, j2, j3]          # the arm joints
+    # Paper A's protocol: babbling collects with the networks untrained, and
+    # the offline run learns it all. Learned online, the reverse network
+    # soon knows the hand (eq. 8), and babbling stores next to nothing.
+    online: false
     # Table II, except the normalisation: Table II's 1 is for the paper's
     # units (mm, pulse widths); in SI units init_D 50 would make one field
     # span all of gaze space. Each input is divided by its range over
@@ -75,6 +79,7 @@ components:
     kind: learner
     inputs: [j1, j2, j3, pan, tilt]  # the arm and the head
     outputs: [x, y, z]               # the hand in visual space
+    online: false
     params:
       diag_only: true
       meta: false

@@ -39,7 +39,9 @@ components:
 
   # Paper A's two networks (Fig. 3), both LWPR with Table II's parameters.
   # Swap a learner by changing `plugin` (and its params), e.g. to issgpr.
-  # Models live in daemon.state_dir as <name>.model (or `model:`).
+  # Models live in daemon.state_dir as <name>.model (or `model:`). Each
+  # sample is learned as it comes, beyond the paper (`online: false` only
+  # stores it, for `handeye train`).
   - name: forward
     plugin: lwpr
     kind: learner

@@ -190,7 +190,7 @@ void check_components(Checker& c, const YAML::Node& list, const std::string& bas
     const std::string path = "components[" + std::to_string(i) + "]";
     if (!c.map(n, path,
                {"name", "plugin", "kind", "required", "every", "depends_on", "params", "inputs",
-                "outputs", "model"})) {
+                "outputs", "model", "online"})) {
       continue;
     }
     ComponentSpec spec;
@@ -235,6 +235,7 @@ void check_components(Checker& c, const YAML::Node& list, const std::string& bas
     const bool has_in = c.strings(n, cpath, "inputs", spec.inputs);
     const bool has_out = c.strings(n, cpath, "outputs", spec.outputs);
     const bool has_model = c.string(n, cpath, "model", spec.model);
+    c.boolean(n, cpath, "online", spec.online);
     if (spec.kind == PluginKind::learner) {
       if (!has_in || spec.inputs.empty())
         c.error(n, cpath + ".inputs", "a learner needs its network's inputs");
@@ -249,7 +250,7 @@ void check_components(Checker& c, const YAML::Node& list, const std::string& bas
                 "'" + spec.model + "' is not a file name in state_dir");
       }
     } else {
-      for (const char* k : {"inputs", "outputs", "model"}) {
+      for (const char* k : {"inputs", "outputs", "model", "online"}) {
         if (n[k]) c.error(n[k], cpath + "." + k, "only learners have " + std::string(k));
       }
     }

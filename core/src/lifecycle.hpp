@@ -51,6 +51,9 @@ struct ComponentSpec {
   /// its model file, relative to the daemon's state_dir.
   std::vector<std::string> inputs, outputs;
   std::string model;
+  /// Learners: each sample is learned as it comes (and stored); false:
+  /// only stored, for offline training to learn (paper A's protocol).
+  bool online = true;
 };
 
 class ManagedComponent {

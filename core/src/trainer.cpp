@@ -132,6 +132,7 @@ void Trainer::learn(const Sample& s) {
   if (store_.is_open()) {
     if (Result r = store_.append(x, y); r) stored_.store(store_.count(), std::memory_order_relaxed);
   }
+  if (!options_.online) return;
   const Result r = learner_.update(x, y);
   (r ? updated_ : rejected_).fetch_add(1, std::memory_order_relaxed);
 }

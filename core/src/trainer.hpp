@@ -46,6 +46,9 @@ struct TrainerOptions {
   /// Where an offline training run writes its learning curve (CSV); empty:
   /// nowhere.
   std::string curve_file;
+  /// Learn each submitted sample at once; false: only store it (and count
+  /// it), for offline training to learn.
+  bool online = true;
 };
 
 /// An offline training run (paper A IV): the stored samples, the first

@@ -107,6 +107,18 @@ TEST_F(DaemonNetwork, ModelPersistsAcrossRestarts) {
   d.stop();
 }
 
+TEST_F(DaemonNetwork, AnOfflineNetworkStoresItsSamplesWithoutLearningThem) {
+  const std::string offline = learner("lwpr", kLwpr) + "    online: false\n";
+  train(offline, 300);
+  auto cfg = parse(offline);
+  ASSERT_TRUE(cfg.ok()) << cfg.error();
+  Daemon d(cfg.value(), cfg.value().plugin_path);
+  ASSERT_TRUE(d.start().ok());
+  EXPECT_EQ(d.trainer("forward")->stored(), 300u);
+  EXPECT_EQ(d.trainer("forward")->latest()->stats().samples, 0u);
+  d.stop();
+}
+
 TEST_F(DaemonNetwork, LearnersSwapByConfiguration) {
   train(learner("lwpr", kLwpr), 300);
   // Another learner for the same network, with its own model file.
@@ -165,6 +177,13 @@ TEST_F(DaemonNetwork, NetworkEntriesAreValidatedByName) {
   ASSERT_FALSE(c.ok());
   EXPECT_NE(c.error().find("components.hold.inputs: only learners have inputs"), std::string::npos)
       << c.error();
+  c = parse("\n  - name: hold\n    plugin: hold\n    kind: behaviour\n    online: false\n");
+  ASSERT_FALSE(c.ok());
+  EXPECT_NE(c.error().find("components.hold.online: only learners have online"), std::string::npos)
+      << c.error();
+  c = parse(learner("lwpr", kLwpr) + "    online: sometimes\n");
+  ASSERT_FALSE(c.ok());
+  EXPECT_NE(c.error().find("components.forward.online"), std::string::npos) << c.error();
   c = parse(learner("lwpr", kLwpr, "../escape.model"));
   ASSERT_FALSE(c.ok());
   EXPECT_NE(

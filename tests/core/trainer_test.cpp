@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <thread>
 #include <vector>
@@ -187,6 +188,42 @@ TEST(Trainer, RefusedSamplesAreCountedAndChangeNothing) {
   EXPECT_EQ(trainer.counters().updated, 1u);
   EXPECT_EQ(trainer.counters().rejected, 1u);
   EXPECT_EQ(trainer.latest()->stats().samples, 1u);
+}
+
+TEST(Trainer, OfflineOnlyStoresTheSamplesAndTrainingLearnsThem) {
+  // online: false (paper A's protocol): babbling only collects; the model
+  // learns nothing until an offline run.
+  LoadedLearner l = learner("lwpr", 2, 1);
+  TrainerOptions options;
+  options.online = false;
+  options.sample_file = test::temp_dir("trainer-offline") + "/forward.samples";
+  Trainer trainer(*l.learner, options);
+  trainer.start();
+  constexpr int kSamples = 60;
+  for (int k = 0; k < kSamples;) {
+    const double x[2] = {std::sin(k * 0.37), std::cos(k * 0.91)};
+    const double y[1] = {x[0] * x[1]};
+    if (trainer.submit(x, y))
+      ++k;
+    else
+      std::this_thread::yield();
+  }
+  for (int i = 0; i < 5000 && trainer.stored() < kSamples; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  EXPECT_EQ(trainer.stored(), static_cast<std::uint64_t>(kSamples));
+  EXPECT_EQ(trainer.counters().updated, 0u);
+  EXPECT_EQ(trainer.latest()->stats().samples, 0u);
+  TrainingJob job;
+  job.iterations = 600;
+  job.test = 10;
+  ASSERT_TRUE(trainer.train(job));
+  std::string message;
+  bool ok = false;
+  for (int i = 0; i < 20000 && !trainer.training_finished(message, ok); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  EXPECT_TRUE(ok) << message;
+  trainer.stop();
+  EXPECT_EQ(trainer.latest()->stats().samples, 600u) << message;
 }
 
 }  // namespace

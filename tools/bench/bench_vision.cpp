@@ -69,14 +69,23 @@ int vision(const std::vector<std::string>& args) {
   frame.head_pan = pan;
   frame.head_tilt = tilt;
 
+  // The shipped eye, and beside it in the same run the eye without the
+  // outline's circle fit (the centroid alone), for what the fit costs.
   vision::Eye eye(c.stereo, vision::EyeParams{});
-  PerceptSet out;
+  vision::EyeParams centroid_only;
+  centroid_only.fit_circles = false;
+  vision::Eye plain(c.stereo, centroid_only);
+  PerceptSet out, plain_out;
   eye.process(frame, out);  // the first frame sizes what it needs
-  std::vector<double> frame_ms;
+  plain.process(frame, plain_out);
+  std::vector<double> frame_ms, plain_ms;
   for (int k = 0; k < frames; ++k) {
-    const double t0 = now_ms();
+    double t0 = now_ms();
     eye.process(frame, out);
     frame_ms.push_back(now_ms() - t0);
+    t0 = now_ms();
+    plain.process(frame, plain_out);
+    plain_ms.push_back(now_ms() - t0);
   }
   if (!png.empty() &&
       !cv::imwrite(png + "/eye_overlay.png", vision::overlay(frame, eye.retina(), out))) {
@@ -106,17 +115,18 @@ int vision(const std::vector<std::string>& args) {
       track_ms.push_back(now_ms() - t0);
     }
   }
-  const Percentiles f = percentiles(frame_ms), h = percentiles(track_ms);
+  const Percentiles f = percentiles(frame_ms), h = percentiles(track_ms), n = percentiles(plain_ms);
   if (json) {
     std::printf(
-        "{\"frame_ms\": {\"p50\": %.3f, \"p99\": %.3f}, \"hand_track_ms\": {\"p50\": %.3f, "
-        "\"p99\": %.3f}, "
+        "{\"frame_ms\": {\"p50\": %.3f, \"p99\": %.3f}, \"frame_without_circle_fit_ms\": "
+        "{\"p50\": %.3f, \"p99\": %.3f}, \"hand_track_ms\": {\"p50\": %.3f, \"p99\": %.3f}, "
         "\"width\": %d, \"height\": %d, \"percepts\": %d}\n",
-        f.p50, f.p99, h.p50, h.p99, c.stereo.intrinsics.width, c.stereo.intrinsics.height,
-        out.count);
+        f.p50, f.p99, n.p50, n.p99, h.p50, h.p99, c.stereo.intrinsics.width,
+        c.stereo.intrinsics.height, out.count);
   } else {
     std::printf("eye, %dx%d, %d percept(s): p50 %.2f ms  p99 %.2f ms\n", c.stereo.intrinsics.width,
                 c.stereo.intrinsics.height, out.count, f.p50, f.p99);
+    std::printf("  without the circle fit:      p50 %.2f ms  p99 %.2f ms\n", n.p50, n.p99);
     std::printf("hand tracking step:            p50 %.2f ms  p99 %.2f ms\n", h.p50, h.p99);
   }
   return 0;

@@ -93,6 +93,7 @@ class Babble final : public Behaviour {
     ticket_ = g.ticket;
     total_ = g.count;
     done_ = stored_ = fixations_ = seen_ = recognised_ = 0;
+    out_of_view_ = unfixated_ = beyond_head_ = 0;
     next_movement_ = true;
     phase_ = Phase::moving;
     return nullptr;
@@ -195,7 +196,17 @@ class Babble final : public Behaviour {
     e.add_text(" samples, ");
     append_number(e, static_cast<double>(recognised_), 0);
     e.add_text(" recognised as the hand");
+    if (last_xi_ < 1e9) {
+      // This movement's eq. 8: how far the salience was from where the
+      // reverse network put the hand.
+      e.add_text(" (xi ");
+      append_number(e, last_xi_ * 1e3, 1);
+      e.add_text(" mm ");
+      e.add_text(xi_in_);
+      e.add_text(")");
+    }
     (void)host_->emit(e);
+    last_xi_ = 1e9;
     next_movement_ = true;
     enter(Phase::moving);
   }
@@ -211,6 +222,7 @@ class Babble final : public Behaviour {
         homed_ = true;
         move_head(state, head_home_[0], head_home_[1], Phase::homing);
       } else {
+        ++out_of_view_;
         next();
       }
       return;
@@ -227,9 +239,12 @@ class Babble final : public Behaviour {
         double xi = 1e9;
         if (s.has_position) {
           xi = (Eigen::Vector3d(s.position[0], s.position[1], s.position[2]) - predicted).norm();
+          xi_in_ = "in 3-D";
         } else if (double u = 0, v = 0; project(model_.intrinsics, predicted, u, v)) {
           xi = std::hypot(u - s.u, v - s.v) * predicted.z() / model_.intrinsics.fx;
+          xi_in_ = "in the image";
         }
+        last_xi_ = xi;
         if (xi < xi_) {
           ++recognised_;
           next();
@@ -239,14 +254,19 @@ class Babble final : public Behaviour {
     }
     if (!s.has_position || s.area != RetinaArea::central) {
       // Step 3: saccade to it.
+      const double to_pan = state[joints_.pan].position + s.saccade_pan;
+      const double to_tilt = state[joints_.tilt].position + s.saccade_tilt;
       if (saccades_ >= max_saccades_) {
+        ++unfixated_;
+        if (to_pan < joints_.pan_min || to_pan > joints_.pan_max || to_tilt < joints_.tilt_min ||
+            to_tilt > joints_.tilt_max)
+          ++beyond_head_;
         next();
         return;
       }
       ++saccades_;
       remember_view(pan, tilt);
-      move_head(state, state[joints_.pan].position + s.saccade_pan,
-                state[joints_.tilt].position + s.saccade_tilt, Phase::saccading);
+      move_head(state, to_pan, to_tilt, Phase::saccading);
       return;
     }
     // Steps 4 and 5: the central area's 3-D position, and the sample.
@@ -312,6 +332,16 @@ class Babble final : public Behaviour {
     append_number(e, static_cast<double>(seen_), 0);
     e.add_text(" times, recognised ");
     append_number(e, static_cast<double>(recognised_), 0);
+    // The movements that gave nothing else: lost (the hand out of view
+    // even from the home pose), or unfixated (not in the central area after
+    // max_saccades; so many with the next saccade beyond the head's range).
+    e.add_text("; lost ");
+    append_number(e, static_cast<double>(out_of_view_), 0);
+    e.add_text(", unfixated ");
+    append_number(e, static_cast<double>(unfixated_), 0);
+    e.add_text(" (");
+    append_number(e, static_cast<double>(beyond_head_), 0);
+    e.add_text(" at a head limit)");
     (void)host_->emit(e);
     phase_ = Phase::idle;
     arm_motion_.stop();
@@ -331,9 +361,12 @@ class Babble final : public Behaviour {
   Phase phase_ = Phase::idle;
   GoalTicket ticket_;
   std::uint32_t total_ = 0, done_ = 0, stored_ = 0, fixations_ = 0, seen_ = 0, recognised_ = 0;
+  std::uint32_t out_of_view_ = 0, unfixated_ = 0, beyond_head_ = 0;
   static constexpr int kMaxViews = 21;        // max_saccades' limit + 1
   static constexpr double kSameHead = 1e-3;  // rad
   int saccades_ = 0, views_ = 0;
+  double last_xi_ = 1e9;  // this movement's eq. 8 distance (m), 1e9 before it is taken
+  const char* xi_in_ = "";
   std::array<std::array<double, 2>, kMaxViews> view_head_{};
   bool next_movement_ = false, homed_ = false;
   std::int64_t now_ = 0, phase_start_ns_ = 0;

@@ -221,7 +221,13 @@ void Eye::process(const StereoFrame& frame, PerceptSet& out) noexcept {
     Salience& s = salience_[c];
     const int found = s.detect(frame.left, blobs_);
     for (int i = 0; i < found && out.count < PerceptSet::kMax; ++i) {
-      const Blob& b = blobs_[static_cast<std::size_t>(i)];
+      Blob& b = blobs_[static_cast<std::size_t>(i)];
+      // A round blob's centre is its outline's circle's, where a nearer
+      // object or the image's edge hides part of it.
+      if (double cu = 0, cv = 0, r = 0; p_.fit_circles && s.fit_circle(b, cu, cv, r)) {
+        b.u = cu;
+        b.v = cv;
+      }
       Percept p;
       p.u = b.u;
       p.v = b.v;

@@ -46,6 +46,11 @@ struct EyeParams {
   /// which the arm hides: the visible part's centroid and extent would be
   /// off by up to its radius). Else the centroid-and-extent estimate.
   bool fit_spheres = true;
+  /// In the image: a blob's position is the centre of the circle its
+  /// outline follows when it follows one (Salience::fit_circle), else its
+  /// centroid. The retina's area, the saccade and eq. 8 outside the
+  /// central area all go by it.
+  bool fit_circles = true;
 };
 
 class Eye {

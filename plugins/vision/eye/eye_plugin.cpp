@@ -13,6 +13,9 @@
 //                             (StereoBM) or sgbm (StereoSGBM)
 //   min_depth: 0.25           m, bounds the disparity search
 //   block_size: 11            px, bm and sgbm
+//   fit_circles: true         a round blob's image position is its outline's
+//                             circle's centre (part of it hidden), else the
+//                             centroid
 //   track_hand: false         also track the moving hand (optical flow; the
 //                             tracker allocates inside OpenCV each frame)
 #include <memory>
@@ -62,6 +65,7 @@ class EyePlugin final : public handeye::Vision {
       p.fail("stereo", "'" + stereo + "' is not sad, bm or sgbm");
     params_.min_depth = p.number("min_depth", params_.min_depth, 0.05, 10.0);
     params_.block_size = static_cast<int>(p.integer("block_size", params_.block_size, 5, 51));
+    params_.fit_circles = p.boolean("fit_circles", true);
     track_hand_ = p.boolean("track_hand", false);
     return p.finish();
   }

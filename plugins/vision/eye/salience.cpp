@@ -1,8 +1,18 @@
 #include "salience.hpp"
 
+#include <Eigen/Dense>
 #include <algorithm>
+#include <cmath>
 
 namespace handeye::vision {
+
+namespace {
+constexpr std::size_t kMaxOutline = 4096;  // outline points fit_circle keeps (evenly spaced)
+constexpr int kTrials = 64;                // circles tried through triples of them
+constexpr double kInlierPx = 1.0;          // |distance - radius| of a point on the circle
+constexpr double kMinInliers = 0.5;        // fraction of the outline on the circle
+constexpr double kMinFill = 0.2;           // blob area against the circle's
+}  // namespace
 
 Salience::Salience(const SalienceParams& p, int width, int height) : p_(p), w_(width), h_(height) {
   const auto n = static_cast<std::size_t>(w_) * static_cast<std::size_t>(h_);
@@ -10,6 +20,7 @@ Salience::Salience(const SalienceParams& p, int width, int height) : p_(p), w_(w
   // 4-connected provisional labels: at most one per two pixels, plus 0.
   parent_.assign(n / 2 + 2, 0);
   acc_.assign(n / 2 + 2, Acc{});
+  outline_.assign(2 * kMaxOutline, 0.0f);
 }
 
 std::int32_t Salience::find(std::int32_t x) noexcept {
@@ -131,6 +142,92 @@ void Salience::grey(const Image& bgr, std::uint8_t* out) const noexcept {
           static_cast<std::uint8_t>(std::clamp((value + 0.5f) / 1.5f * 255.0f, 0.0f, 255.0f));
     }
   }
+}
+
+bool Salience::fit_circle(const Blob& b, double& cu, double& cv, double& radius) noexcept {
+  auto in_blob = [&](int u, int v) {
+    return label_[static_cast<std::size_t>(v) * static_cast<std::size_t>(w_) +
+                  static_cast<std::size_t>(u)] == b.label;
+  };
+  // A neighbour in the image and not in the blob; the image's edge is not
+  // the object's.
+  auto outline = [&](int u, int v) {
+    return (u > 0 && !in_blob(u - 1, v)) || (u + 1 < w_ && !in_blob(u + 1, v)) ||
+           (v > 0 && !in_blob(u, v - 1)) || (v + 1 < h_ && !in_blob(u, v + 1));
+  };
+  std::size_t total = 0;
+  for (int v = b.top; v <= b.bottom; ++v)
+    for (int u = b.left; u <= b.right; ++u) total += in_blob(u, v) && outline(u, v) ? 1 : 0;
+  if (total < 12) return false;
+  const std::size_t stride = (total + kMaxOutline - 1) / kMaxOutline;
+  std::size_t n = 0, k = 0;
+  for (int v = b.top; v <= b.bottom; ++v)
+    for (int u = b.left; u <= b.right; ++u) {
+      if (!in_blob(u, v) || !outline(u, v) || k++ % stride != 0 || n == kMaxOutline) continue;
+      outline_[2 * n] = static_cast<float>(u) + 0.5f;
+      outline_[2 * n + 1] = static_cast<float>(v) + 0.5f;
+      ++n;
+    }
+  const double extent = std::max(b.right - b.left + 1, b.bottom - b.top + 1);
+  auto pt = [&](std::size_t i) {
+    return Eigen::Vector2d(outline_[2 * i], outline_[2 * i + 1]);
+  };
+  auto inliers = [&](const Eigen::Vector2d& c, double r) {
+    std::size_t m = 0;
+    for (std::size_t i = 0; i < n; ++i) m += std::abs((pt(i) - c).norm() - r) < kInlierPx ? 1 : 0;
+    return m;
+  };
+  std::uint64_t seed = 0x9E3779B97F4A7C15ull;
+  auto pick = [&] {
+    seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<std::size_t>((seed >> 33) % n);
+  };
+  Eigen::Vector2d best_c(0, 0);
+  double best_r = 0;
+  std::size_t best = 0;
+  for (int t = 0; t < kTrials; ++t) {
+    const Eigen::Vector2d a = pt(pick()), p = pt(pick()), q = pt(pick());
+    // The circumcircle of a, p, q.
+    const Eigen::Vector2d ab = p - a, ac = q - a;
+    const double d = 2.0 * (ab.x() * ac.y() - ab.y() * ac.x());
+    if (std::abs(d) < 1e-6) continue;
+    const Eigen::Vector2d o(
+        (ac.y() * ab.squaredNorm() - ab.y() * ac.squaredNorm()) / d,
+        (ab.x() * ac.squaredNorm() - ac.x() * ab.squaredNorm()) / d);
+    const double r = o.norm();
+    if (r < 2.0 || r > extent) continue;
+    if (const std::size_t m = inliers(a + o, r); m > best) {
+      best = m;
+      best_c = a + o;
+      best_r = r;
+    }
+  }
+  if (static_cast<double>(best) < kMinInliers * static_cast<double>(n)) return false;
+  // Least squares on the inliers: u^2 + v^2 + D u + E v + F = 0.
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d y = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector2d x = pt(i);
+    if (std::abs((x - best_c).norm() - best_r) >= kInlierPx) continue;
+    const Eigen::Vector3d row(x.x(), x.y(), 1.0);
+    A += row * row.transpose();
+    y -= row * x.squaredNorm();
+  }
+  const Eigen::Vector3d s = A.ldlt().solve(y);
+  const Eigen::Vector2d c(-0.5 * s(0), -0.5 * s(1));
+  const double r2 = c.squaredNorm() - s(2);
+  if (!c.allFinite() || !(r2 > 4.0)) return false;
+  const double r = std::sqrt(r2);
+  // The blob must fill enough of the circle, and the circle not stray far
+  // from the blob.
+  if (static_cast<double>(b.area) < kMinFill * M_PI * r2 || r > extent) return false;
+  if (c.x() < b.left - r || c.x() > b.right + 1 + r || c.y() < b.top - r ||
+      c.y() > b.bottom + 1 + r)
+    return false;
+  cu = c.x();
+  cv = c.y();
+  radius = r;
+  return true;
 }
 
 }  // namespace handeye::vision

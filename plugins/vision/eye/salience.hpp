@@ -45,6 +45,17 @@ class Salience {
   /// returns how many.
   int detect(const Image& bgr, std::span<Blob> out) noexcept;
 
+  /// The circle that the blob's outline follows, from the last detect():
+  /// true with its centre (continuous pixel coordinates) and radius when
+  /// most of the outline lies on one circle and the blob fills enough of
+  /// it. A round object part of which something nearer hides (the hand's
+  /// ball behind the arm), or that the image's edge cuts, keeps its centre
+  /// this way, where the visible part's centroid is off by up to its
+  /// radius. Outline pixels are those with a neighbour in the image that is
+  /// not in the blob; a circle is found by sampling triples of them
+  /// (deterministically) and refined by least squares on its inliers.
+  bool fit_circle(const Blob& b, double& u, double& v, double& radius) noexcept;
+
   /// Per pixel: the blob label of the last detect() (0: not salient).
   const std::vector<std::int32_t>& labels() const noexcept { return label_; }
   int width() const noexcept { return w_; }
@@ -66,6 +77,7 @@ class Salience {
     std::int32_t left, right, top, bottom;
   };
   std::vector<Acc> acc_;
+  std::vector<float> outline_;  // fit_circle's points, u v interleaved
 };
 
 }  // namespace handeye::vision

@@ -189,6 +189,7 @@ TEST(Eye, TheHandsBallPartlyHiddenByTheArmIsLocatedByItsSphere) {
     for (bool fit : {true, false}) {
       EyeParams ep;
       ep.fit_spheres = fit;
+      ep.fit_circles = fit;
       Eye eye(rig.c.stereo, ep);
       PerceptSet out;
       eye.process(rig.frame, out);
@@ -208,6 +209,47 @@ TEST(Eye, TheHandsBallPartlyHiddenByTheArmIsLocatedByItsSphere) {
   }
   EXPECT_LT(worst_fit, 0.001);
   EXPECT_GT(worst_plain, 0.004) << "the arm hides enough of the ball to matter";
+}
+
+// The same ball seen off-centre, where the eye gives no 3-D: its image
+// position is its outline's circle's centre, on the ball centre's
+// projection, where the visible part's centroid is pixels off.
+TEST(Eye, TheHandsBallPartlyHiddenByTheArmIsPlacedInTheImageByItsOutline) {
+  Rig rig(world(kTable));
+  const double poses[][3] = {{0.1, 0.4, -1.2}, {-0.1, 0.6, -1.5}, {0.2, 0.3, -0.9}, {0.0, 0.8, -1.8}};
+  double worst_circle = 0, worst_centroid = 0;
+  int seen = 0;
+  for (const auto& q : poses) {
+    const Eigen::Vector3d hand = sim::arm_forward_kinematics(rig.c.arm, q[0], q[1], q[2]).hand;
+    double pan = 0, tilt = 0;
+    ASSERT_TRUE(fixation(rig.c.stereo, hand, 0, 0.8, pan, tilt));
+    for (const auto& [dp, dt] : {std::pair{0.0, 0.0}, {0.2, 0.0}, {-0.2, 0.1}, {0.1, -0.15}}) {
+      SceneState st;
+      for (int i = 0; i < 3; ++i) st.arm[i] = q[i];
+      st.pan = st.measured_pan = pan + dp;
+      st.tilt = st.measured_tilt = tilt + dt;
+      rig.renderer.render(st, rig.frame);
+      rig.frame.head_pan = st.pan;
+      rig.frame.head_tilt = st.tilt;
+      const Eigen::Vector2d truth = rig.pixel(hand, st.pan, st.tilt);
+      if (truth.x() < 40 || truth.x() > 984 || truth.y() < 40 || truth.y() > 728) continue;
+      ++seen;
+      for (bool circle : {true, false}) {
+        EyeParams ep;
+        ep.fit_circles = circle;
+        Eye eye(rig.c.stereo, ep);
+        PerceptSet out;
+        eye.process(rig.frame, out);
+        ASSERT_GE(out.count, 1);
+        const double e = std::hypot(out.items[0].u - truth.x(), out.items[0].v - truth.y());
+        double& worst = circle ? worst_circle : worst_centroid;
+        worst = std::max(worst, e);
+      }
+    }
+  }
+  EXPECT_GE(seen, 10);
+  EXPECT_LT(worst_circle, 1.5) << "px";
+  EXPECT_GT(worst_centroid, 6.0) << "px: the arm hides enough of the ball to matter";
 }
 
 TEST(Eye, TwoColoursGiveTwoPerceptsAndNothingSalientGivesNone) {
