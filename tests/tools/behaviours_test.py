@@ -87,7 +87,7 @@ try:
     assert r.returncode == 1 and "forward network does not cover" in replies(r)[-1]["reason"], r
 
     # A small experiment: babbling, training, reaching, Stop-to-Fixate.
-    r = subprocess.run([handeye, "--domain", domain, "experiment", "--out", f"{work}/exp", "--samples", "120",
+    r = subprocess.run([handeye, "--domain", domain, "experiment", "--out", f"{work}/exp", "--samples", "120", "--recognition", "20",
                         "--test", "20", "--iterations", "6000", "--trials", "3"],
                        capture_output=True, text=True, env=env, timeout=1500)
     assert r.returncode == 0, (r.stdout[-3000:], r.stderr)

@@ -61,7 +61,7 @@ using tools::stop;
 struct Options {
   std::string out;
   int reach_trials = 50, placements = 20;
-  std::uint32_t samples = 350, test = 50, iterations = 44'800, recognition_moves = 50;
+  std::uint32_t samples = 350, test = 50, iterations = 44'800, recognition_moves = 150;
   std::uint32_t domain = 0;
   std::string dds_config;
   double time_scale = 3.0;  // for the Stop-to-Fixate daemons
@@ -73,14 +73,15 @@ struct Options {
 constexpr const char* kUsage =
     "usage: handeye-experiment --out DIR [--trials N] [--domain N] [--dds-config FILE]\n"
     "                          [--samples 350] [--test 50] [--iterations 44800] [--seed S]\n"
-    "                          [--skip-babble] [--skip-training]\n"
+    "                          [--recognition 150] [--skip-babble] [--skip-training]\n"
     "Runs paper A's experiment against the handeyed on --domain (else HANDEYE_DDS_DOMAIN,\n"
     "else 0) on the simulated robot. --trials N: N reach trials and N Stop-to-Fixate\n"
     "placements (default 50 and 20). --samples: babbling movements that fixate the hand\n"
     "(each stores its fixated sample and the hand as seen before the saccades); the\n"
     "samples of the last --test of them are held out. --skip-babble trains on the newest\n"
     "--samples samples the daemon has stored already, the last --test held out;\n"
-    "--skip-training also keeps its models and curves.\n";
+    "--skip-training also keeps its models and curves. --recognition: babbling movements\n"
+    "after training over which self-recognition is measured.\n";
 
 int usage(const std::string& why) {
   std::fprintf(stderr, "handeye-experiment: %s\n%s", why.c_str(), kUsage);
@@ -355,7 +356,11 @@ int run(const Options& o) {
   report << "  \"self_recognition\": {\"fraction\": " << sr_frac << ", \"target\": 0.95, \"met\": "
          << (sr_frac >= 0.95 ? "true" : "false") << ", \"hand_seen\": " << (std::isfinite(seen) ? seen : 0)
          << ", \"recognised\": " << (std::isfinite(recognised) ? recognised : 0)
-         << ", \"threshold_m\": 0.02, \"paper\": \"[eq. 8, threshold 20 (mm)]\"},\n";
+         << ", \"movements\": " << o.recognition_moves << ", \"threshold_m\": 0.02"
+         << ", \"measured\": \"babbling after training, eq. 8 once per movement on the first view "
+            "where the image's edge does not cut the hand: in 3-D in the central area, else in the "
+            "image (the pixel distance at the predicted depth)\""
+         << ", \"paper\": \"[eq. 8, threshold 20 (mm)]\"},\n";
 
   // 4. Reach trials.
   Platform plat;
@@ -676,6 +681,8 @@ int main(int argc, char** argv) {
       if (!value(o.dds_config)) return usage("--dds-config needs a file");
     } else if (a == "--samples") {
       if (!count(o.samples, 10, 100000)) return usage("--samples needs a number in [10, 100000]");
+    } else if (a == "--recognition") {
+      if (!count(o.recognition_moves, 1, 100000)) return usage("--recognition needs a number");
     } else if (a == "--test") {
       if (!count(o.test, 1, 100000)) return usage("--test needs a number");
     } else if (a == "--iterations") {

@@ -16,12 +16,18 @@ namespace handeye {
 enum class RetinaArea : int { central = 0, inner = 1, outer = 2, outside = 3 };
 
 struct Percept {
-  double u = 0, v = 0;  ///< centroid, left image, continuous pixels (pixel u spans [u, u + 1))
+  /// Left image, continuous pixels (pixel u spans [u, u + 1)): the centre
+  /// of the circle the blob's outline follows when it follows one (a round
+  /// object part of which is hidden), else the blob's centroid.
+  double u = 0, v = 0;
   double size_px = 0;   ///< extent from leftmost to rightmost pixel
   std::int32_t area_px = 0;
   std::int32_t colour = 0;  ///< index of the colour rule that found it
   RetinaArea area = RetinaArea::outside;
   std::int32_t cell = -1;  ///< 0..11 in the inner or outer area, else -1
+  /// The blob touches the image's edge: part of it may be out of view, and
+  /// its position in the image is uncertain by up to its size.
+  bool clipped = false;
   /// Head displacement that foveates it (rad): the cell's saccade, or for
   /// the central area none.
   double saccade_pan = 0, saccade_tilt = 0;

@@ -2,7 +2,8 @@
 //   1. move the arm to random joint targets within its limits
 //      (minimum-jerk, move_s) and find the salience once it has settled;
 //   2. ask the reverse network where the hand should be and compare
-//      (eq. 8): xi = |S_t - S^_t|, in metres of gaze space. Below
+//      (eq. 8, on the first view where the image's edge does not cut the
+//      salience): xi = |S_t - S^_t|, in metres of gaze space. Below
 //      xi_threshold_m the salience is the hand as the robot knows it, and
 //      it is ignored (self-recognition);
 //   3. otherwise saccade to it (the eye's innate saccade map, up to
@@ -150,8 +151,8 @@ class Babble final : public Behaviour {
       }
       case Phase::settling:
         if (elapsed() >= settle_s_) {
-          saccades_ = 0;
-          homed_ = false;
+          saccades_ = views_ = 0;
+          homed_ = judged_ = false;
           enter(Phase::looking);
         }
         break;
@@ -230,10 +231,13 @@ class Babble final : public Behaviour {
     double arm[kArm] = {0, 0, 0};
     joints_.arm_now(state, arm);
     const Percept& s = seen.items[0];
-    if (saccades_ == 0) {
-      // Step 2, once per movement (before any saccade of ours): is it the hand?
+    // Step 2, once per movement, on the first view that shows the salience
+    // whole: is it the hand? One the image's edge cuts has no position to
+    // compare (its image position is off by up to its size): it is judged
+    // after the saccade towards it.
+    if (!judged_ && !(s.clipped && !s.has_position && saccades_ < max_saccades_)) {
+      judged_ = true;
       ++seen_;
-      views_ = 0;
       Eigen::Vector3d predicted;
       if (predict_hand(host_->map(reverse_), arm, pan, tilt, predicted)) {
         double xi = 1e9;
@@ -365,6 +369,7 @@ class Babble final : public Behaviour {
   static constexpr int kMaxViews = 21;        // max_saccades' limit + 1
   static constexpr double kSameHead = 1e-3;  // rad
   int saccades_ = 0, views_ = 0;
+  bool judged_ = false;  // step 2 taken for this movement
   double last_xi_ = 1e9;  // this movement's eq. 8 distance (m), 1e9 before it is taken
   const char* xi_in_ = "";
   std::array<std::array<double, 2>, kMaxViews> view_head_{};

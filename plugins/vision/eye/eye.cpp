@@ -232,6 +232,7 @@ void Eye::process(const StereoFrame& frame, PerceptSet& out) noexcept {
       p.u = b.u;
       p.v = b.v;
       p.size_px = b.size_px();
+      p.clipped = b.left == 0 || b.top == 0 || b.right == s.width() - 1 || b.bottom == s.height() - 1;
       p.area_px = b.area;
       p.colour = static_cast<std::int32_t>(c);
       const Retina::Where where = retina_.classify(b.u, b.v);

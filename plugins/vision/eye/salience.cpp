@@ -8,10 +8,11 @@ namespace handeye::vision {
 
 namespace {
 constexpr std::size_t kMaxOutline = 4096;  // outline points fit_circle keeps (evenly spaced)
-constexpr int kTrials = 64;                // circles tried through triples of them
+constexpr int kTrials = 200;               // circles tried through triples of them
 constexpr double kInlierPx = 1.0;          // |distance - radius| of a point on the circle
-constexpr double kMinInliers = 0.5;        // fraction of the outline on the circle
-constexpr double kMinFill = 0.2;           // blob area against the circle's
+constexpr double kMinInliers = 0.25;       // fraction of the outline on the circle
+constexpr double kMinArc = 0.25;           // inliers against the circle's circumference (px)
+constexpr double kMinFill = 0.1;           // blob area against the circle's
 }  // namespace
 
 Salience::Salience(const SalienceParams& p, int width, int height) : p_(p), w_(width), h_(height) {
@@ -202,7 +203,9 @@ bool Salience::fit_circle(const Blob& b, double& cu, double& cv, double& radius)
       best_r = r;
     }
   }
-  if (static_cast<double>(best) < kMinInliers * static_cast<double>(n)) return false;
+  if (static_cast<double>(best) < kMinInliers * static_cast<double>(n) ||
+      static_cast<double>(best) < kMinArc * 2.0 * M_PI * best_r)
+    return false;
   // Least squares on the inliers: u^2 + v^2 + D u + E v + F = 0.
   Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
   Eigen::Vector3d y = Eigen::Vector3d::Zero();

@@ -5,6 +5,7 @@
 // networks that are either exact or deliberately off.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
 #include <functional>
 #include <string>
@@ -210,6 +211,10 @@ struct Rig {
   std::uint64_t cycle = 0;
   bool see_hand = true;
   double saccade_gain = 1.0;  // the inner cells' saccade against the exact one
+  // Within clip_px of the image's edge a percept is clipped, and its image
+  // position is clip_bias_px off towards the image's centre (the visible
+  // part's centroid).
+  double clip_px = 0, clip_bias_px = 0;
 
   explicit Rig(const std::string& plugin, const std::vector<std::pair<std::string, std::string>>& params = {}) {
     component = test::make_component(plugin);
@@ -249,6 +254,12 @@ struct Rig {
     s = Percept{};
     s.u = u;
     s.v = v;
+    if (std::min({u, v, k.width - u, k.height - v}) < clip_px) {
+      s.clipped = true;
+      const double d = std::hypot(k.cx - u, k.cy - v);
+      s.u += clip_bias_px * (k.cx - u) / d;
+      s.v += clip_bias_px * (k.cy - v) / d;
+    }
     s.size_px = 20;
     if (std::hypot(u - k.cx, v - k.cy) < 60) {
       s.area = RetinaArea::central;
@@ -493,6 +504,25 @@ TEST(Babble, EachHeadTheHandWasSeenFromOnTheWayToFixationIsASample) {
                       std::to_string(moves.size()) + " fixations"),
             std::string::npos)
       << text;
+}
+
+TEST(Babble, AHandTheImagesEdgeCutsIsJudgedAfterTheSaccadeTowardsIt) {
+  // The reverse network is exact, but a hand near the image's edge is seen
+  // 80 px off: judged there it would not be recognised.
+  Rig r("babble", {{"move_s", "0.3"}, {"saccade_s", "0.1"}, {"settle_s", "0.05"}, {"seed", "3"}});
+  ExactReverse rev;
+  r.host.reverse = &rev;
+  r.clip_px = 200;
+  r.clip_bias_px = 80;
+  ASSERT_TRUE(r.attach().ok());
+  ASSERT_EQ(r.b->on_goal(babble_goal(10)), nullptr);
+  r.run(60, [&] { return !r.b->status().busy; });
+  const Event* done = r.host.last(EventKind::goal_done);
+  ASSERT_NE(done, nullptr);
+  EXPECT_TRUE(r.host.submitted.empty()) << done->text;
+  EXPECT_NE(std::string(done->text).find("recognised 10"), std::string::npos) << done->text;
+  EXPECT_FALSE(r.state[3].position == 0.0 && r.state[4].position == 0.75)
+      << "a clipped first view is followed by a saccade";
 }
 
 TEST(Babble, AHandTheReverseNetworkPredictsIsRecognisedAndNotStored) {

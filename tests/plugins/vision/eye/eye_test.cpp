@@ -252,6 +252,27 @@ TEST(Eye, TheHandsBallPartlyHiddenByTheArmIsPlacedInTheImageByItsOutline) {
   EXPECT_GT(worst_centroid, 6.0) << "px: the arm hides enough of the ball to matter";
 }
 
+TEST(Eye, ABallTheImagesEdgeCutsIsClipped) {
+  const SimConfig c = default_config();
+  const double pan = 0.1, tilt = 0.75;
+  const Eigen::Vector3d truth = left_camera_in_root(c.stereo, pan, tilt) * Eigen::Vector3d(0, 0, 0.5);
+  Rig rig(world(std::string(kTable) + ball(truth.x(), truth.y(), truth.z())));
+  Eye eye(rig.c.stereo, EyeParams{});
+  PerceptSet out;
+  eye.process(rig.look(pan, tilt), out);
+  ASSERT_EQ(out.count, 1);
+  EXPECT_FALSE(out.items[0].clipped);
+  // Tilted until the ball's centre is 5 px inside the top edge: half of it
+  // is out of view.
+  double t = tilt;
+  while (rig.pixel(truth, pan, t).y() > 5 && t < tilt + 1) t += 0.001;
+  ASSERT_LT(rig.pixel(truth, pan, t).y(), 6);
+  eye.process(rig.look(pan, t), out);
+  ASSERT_EQ(out.count, 1);
+  EXPECT_TRUE(out.items[0].clipped);
+  EXPECT_FALSE(out.items[0].has_position);
+}
+
 TEST(Eye, TwoColoursGiveTwoPerceptsAndNothingSalientGivesNone) {
   const std::string blue_box =
       "  - {name: box, shape: box, size: [0.05, 0.05, 0.05], position: [0.30, -0.08, 0.025], "
