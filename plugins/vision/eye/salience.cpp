@@ -207,16 +207,16 @@ bool Salience::fit_circle(const Blob& b, double& cu, double& cv, double& radius)
       static_cast<double>(best) < kMinArc * 2.0 * M_PI * best_r)
     return false;
   // Least squares on the inliers: u^2 + v^2 + D u + E v + F = 0.
-  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d y = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Vector2d x = pt(i);
     if (std::abs((x - best_c).norm() - best_r) >= kInlierPx) continue;
     const Eigen::Vector3d row(x.x(), x.y(), 1.0);
-    A += row * row.transpose();
-    y -= row * x.squaredNorm();
+    normal += row * row.transpose();
+    rhs -= row * x.squaredNorm();
   }
-  const Eigen::Vector3d s = A.ldlt().solve(y);
+  const Eigen::Vector3d s = normal.ldlt().solve(rhs);
   const Eigen::Vector2d c(-0.5 * s(0), -0.5 * s(1));
   const double r2 = c.squaredNorm() - s(2);
   if (!c.allFinite() || !(r2 > 4.0)) return false;
