@@ -188,14 +188,11 @@ class Babble final : public Behaviour {
     e.kind = EventKind::progress;
     e.ticket = ticket_;
     e.value = static_cast<double>(done_) / static_cast<double>(total_);
-    e.set_text("babble: ");
-    append_number(e, static_cast<double>(done_), 0);
-    e.add_text("/");
-    append_number(e, static_cast<double>(total_), 0);
-    e.add_text(" movements, ");
-    append_number(e, static_cast<double>(stored_), 0);
-    e.add_text(" samples, ");
-    append_number(e, static_cast<double>(recognised_), 0);
+    e.set_text("");
+    add_count(e, "babble: ", done_);
+    add_count(e, "/", total_);
+    add_count(e, " movements, ", stored_);
+    add_count(e, " samples, ", recognised_);
     e.add_text(" recognised as the hand");
     if (last_xi_ < 1e9) {
       // This movement's eq. 8: how far the salience was from where the
@@ -326,25 +323,17 @@ class Babble final : public Behaviour {
     e.value = seen_ > 0 ? static_cast<double>(recognised_) / static_cast<double>(seen_) : 0.0;
     e.set_text("babble: ");
     e.add_text(why);
-    e.add_text(": ");
-    append_number(e, static_cast<double>(done_), 0);
-    e.add_text(" movements, ");
-    append_number(e, static_cast<double>(stored_), 0);
-    e.add_text(" samples stored from ");
-    append_number(e, static_cast<double>(fixations_), 0);
-    e.add_text(" fixations, hand seen ");
-    append_number(e, static_cast<double>(seen_), 0);
-    e.add_text(" times, recognised ");
-    append_number(e, static_cast<double>(recognised_), 0);
+    add_count(e, ": ", done_);
+    add_count(e, " movements, ", stored_);
+    add_count(e, " samples stored from ", fixations_);
+    add_count(e, " fixations, hand seen ", seen_);
+    add_count(e, " times, recognised ", recognised_);
     // The movements that gave nothing else: lost (the hand out of view
     // even from the home pose), or unfixated (not in the central area after
     // max_saccades; so many with the next saccade beyond the head's range).
-    e.add_text("; lost ");
-    append_number(e, static_cast<double>(out_of_view_), 0);
-    e.add_text(", unfixated ");
-    append_number(e, static_cast<double>(unfixated_), 0);
-    e.add_text(" (");
-    append_number(e, static_cast<double>(beyond_head_), 0);
+    add_count(e, "; lost ", out_of_view_);
+    add_count(e, ", unfixated ", unfixated_);
+    add_count(e, " (", beyond_head_);
     e.add_text(" at a head limit)");
     (void)host_->emit(e);
     phase_ = Phase::idle;

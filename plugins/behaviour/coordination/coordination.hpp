@@ -302,4 +302,10 @@ inline void append_number(Event& e, double v, int decimals) noexcept {
   e.add_text(buf);
 }
 
+/// RT: appends `text`, then the count `n`.
+inline void add_count(Event& e, const char* text, std::uint32_t n) noexcept {
+  e.add_text(text);
+  append_number(e, static_cast<double>(n), 0);
+}
+
 }  // namespace handeye::coordination
