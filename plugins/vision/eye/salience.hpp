@@ -46,9 +46,9 @@ class Salience {
   int detect(const Image& bgr, std::span<Blob> out) noexcept;
 
   /// The circle that the blob's outline follows, from the last detect():
-  /// true with its centre (continuous pixel coordinates) and radius when
-  /// most of the outline lies on one circle and the blob fills enough of
-  /// it. A round object part of which something nearer hides (the hand's
+  /// true with its centre (continuous pixel coordinates) and radius when a
+  /// quarter of the outline lies on one circle, covering a quarter of its
+  /// circumference, and the blob fills a tenth of it. A round object part of which something nearer hides (the hand's
   /// ball behind the arm), or that the image's edge cuts, keeps its centre
   /// this way, where the visible part's centroid is off by up to its
   /// radius. Outline pixels are those with a neighbour in the image that is
