@@ -259,9 +259,7 @@ class Babble final : public Behaviour {
       const double to_tilt = state[joints_.tilt].position + s.saccade_tilt;
       if (saccades_ >= max_saccades_) {
         ++unfixated_;
-        if (to_pan < joints_.pan_min || to_pan > joints_.pan_max || to_tilt < joints_.tilt_min ||
-            to_tilt > joints_.tilt_max)
-          ++beyond_head_;
+        if (!joints_.head_reaches(to_pan, to_tilt)) ++beyond_head_;
         next();
         return;
       }
@@ -283,7 +281,7 @@ class Babble final : public Behaviour {
       const Eigen::Vector3d root(s.position_root[0], s.position_root[1], s.position_root[2]);
       for (int k = 0; k < views_; ++k) {
         const auto& [vp, vt] = view_head_[static_cast<std::size_t>(k)];
-        if (std::abs(vp - pan) < kSameHead && std::abs(vt - tilt) < kSameHead) continue;
+        if (same_head(view_head_[static_cast<std::size_t>(k)], pan, tilt)) continue;
         const Eigen::Vector3d before = to_gaze(model_, vp, vt, root);
         const double bf[5] = {before.x(), before.y(), before.z(), vp, vt};
         const double br[5] = {arm[0], arm[1], arm[2], vp, vt};
@@ -292,8 +290,6 @@ class Babble final : public Behaviour {
             host_->submit(reverse_, br, std::span<const double>(bp, 3)))
           ++stored_;
       }
-    }
-    if (a && b) {
       ++stored_;
       ++fixations_;
       Event e;
@@ -306,13 +302,14 @@ class Babble final : public Behaviour {
     next();
   }
 
+  static bool same_head(const std::array<double, 2>& head, double pan, double tilt) noexcept {
+    return std::abs(head[0] - pan) < kSameHead && std::abs(head[1] - tilt) < kSameHead;
+  }
   /// A head the salience was seen from before fixation; a head that did
   /// not move since (a saccade stopped at a limit) is not kept twice.
   void remember_view(double pan, double tilt) noexcept {
-    for (int k = 0; k < views_; ++k) {
-      const auto& [vp, vt] = view_head_[static_cast<std::size_t>(k)];
-      if (std::abs(vp - pan) < kSameHead && std::abs(vt - tilt) < kSameHead) return;
-    }
+    for (int k = 0; k < views_; ++k)
+      if (same_head(view_head_[static_cast<std::size_t>(k)], pan, tilt)) return;
     if (views_ < kMaxViews) view_head_[static_cast<std::size_t>(views_++)] = {pan, tilt};
   }
 

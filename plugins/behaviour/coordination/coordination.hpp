@@ -118,6 +118,10 @@ struct ArmHead {
       q[i] = std::clamp(q[i], arm_min[k], arm_max[k]);
     }
   }
+  /// RT: whether (pan, tilt) is within the head's limits.
+  bool head_reaches(double to_pan, double to_tilt) const noexcept {
+    return to_pan >= pan_min && to_pan <= pan_max && to_tilt >= tilt_min && to_tilt <= tilt_max;
+  }
   /// RT: starts a minimum-jerk head move from the measured head to (pan,
   /// tilt), clamped to the head's limits.
   void move_head(MinJerk& motion, std::span<const JointState> state, double to_pan,

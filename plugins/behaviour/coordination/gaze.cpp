@@ -117,8 +117,7 @@ class Gaze final : public Behaviour {
             return ReturnType::ok;
           }
           // Beyond the head's range it goes as far as it can, and says so.
-          beyond_ = p < joints_.pan_min || p > joints_.pan_max || q < joints_.tilt_min ||
-                    q > joints_.tilt_max;
+          beyond_ = !joints_.head_reaches(p, q);
           joints_.move_head(motion_, state, p, q, saccade_s_);
           start_ = false;
         }
