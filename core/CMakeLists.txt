@@ -25,6 +25,7 @@ set_target_properties(handeye_sdk PROPERTIES EXPORT_NAME sdk)
 
 # --- The host ---------------------------------------------------------------
 add_library(handeye_core STATIC
+  src/command_router.cpp
   src/config.cpp
   src/control_loop.cpp
   src/csv.cpp

@@ -15,6 +15,8 @@
 namespace handeye::ddsmodel {
 
 inline constexpr const char* kPartition = "handeye";
+/// Untaken commands a reader (or unacknowledged ones a writer) holds.
+inline constexpr int kCommandBacklog = 1024;
 
 enum class Topic { status, joints, command, reply, events, behaviours, percepts, learners, executive };
 
@@ -69,8 +71,14 @@ inline dds_qos_t* qos(Topic t) {
       dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
       dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
       break;
-    case Topic::events:
     case Topic::command:
+      // Keep-all: commands are throttled at the sender when the daemon is
+      // behind, never dropped (the topic is keyless: one history for all).
+      dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+      dds_qset_history(q, DDS_HISTORY_KEEP_ALL, 0);
+      dds_qset_resource_limits(q, kCommandBacklog, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
+      break;
+    case Topic::events:
     case Topic::reply:
       dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
       dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 256);

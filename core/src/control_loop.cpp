@@ -285,6 +285,19 @@ void ControlLoop::read(const CycleContext& ctx) noexcept {
     n->current = t != nullptr ? t->channel().acquire() : nullptr;
   }
   serve_goals(ctx);
+  // Derived every cycle from what is enabled: a reflex that was disabled
+  // while engaged (by the manager, or by a fault) no longer holds the
+  // others.
+  reflex_engaged_ = reflex_engaged();
+}
+
+bool ControlLoop::reflex_engaged() const noexcept {
+  for (std::size_t b : behaviour_slots_) {
+    const Slot& r = *slots_[b];
+    // acquire: the status read below is the one enable() reset, or newer.
+    if (r.reflex && r.enabled.load(std::memory_order_acquire) && r.status.busy) return true;
+  }
+  return false;
 }
 
 void ControlLoop::update(std::size_t si, const CycleContext& ctx) noexcept {
@@ -311,15 +324,6 @@ void ControlLoop::update(std::size_t si, const CycleContext& ctx) noexcept {
                rc == ReturnType::error ? FaultReason::failed : FaultReason::requested_deactivate);
   } else {
     s.status = s.beh->status();
-  }
-  if (s.reflex) {
-    // Reflexes run last; this decides whether the others run next cycle.
-    bool engaged = false;
-    for (std::size_t b : behaviour_slots_) {
-      const Slot& r = *slots_[b];
-      if (r.reflex && r.enabled.load(std::memory_order_relaxed) && r.status.busy) engaged = true;
-    }
-    reflex_engaged_ = engaged;
   }
 }
 
@@ -517,8 +521,22 @@ void ControlLoop::serve(const Goal& g, bool estop) noexcept {
     return;
   }
   if (g.kind == GoalKind::stop) {
+    // The reply names what it stopped (fixed buffer: no allocation).
+    char stopped[64] = {};
+    std::size_t len = 0;
+    for (std::size_t si : behaviour_slots_) {
+      const Slot& s = *slots_[si];
+      if (!s.enabled.load(std::memory_order_acquire) || !s.status.busy) continue;
+      const std::string& name = s.mc->name();
+      const std::size_t room = sizeof stopped - 1 - len;
+      const std::size_t sep = len > 0 ? 2 : 0;
+      if (name.size() + sep > room) break;
+      if (sep != 0) std::memcpy(stopped + len, ", ", 2);
+      std::memcpy(stopped + len + sep, name.data(), name.size());
+      len += sep + name.size();
+    }
     cancel_all(kStoppedReason);
-    answer(g, EventKind::goal_done, "every behaviour is idle");
+    answer(g, EventKind::goal_done, len == 0 ? "nothing was running" : "stopped ", stopped);
     return;
   }
   const std::uint32_t bit = 1u << static_cast<int>(g.kind);
@@ -555,6 +573,7 @@ void ControlLoop::serve(const Goal& g, bool estop) noexcept {
 
 void ControlLoop::report(const CycleContext& ctx) noexcept {
   BehaviourReport& r = report_scratch_;
+  const bool engaged = reflex_engaged();  // as the next cycle will see it
   r.cycle = ctx.cycle;
   r.count = 0;
   for (std::size_t si : behaviour_slots_) {
@@ -565,10 +584,12 @@ void ControlLoop::report(const CycleContext& ctx) noexcept {
     const std::size_t n = std::min(name.size(), sizeof e.name - 1);
     std::memcpy(e.name, name.data(), n);
     e.name[n] = '\0';
-    e.enabled = s.enabled.load(std::memory_order_relaxed);
+    // acquire: pairs with enable()'s release, after which the status is the
+    // RT thread's.
+    e.enabled = s.enabled.load(std::memory_order_acquire);
     e.busy = e.enabled && s.status.busy;
     e.reflex = s.reflex;
-    e.suspended = e.enabled && !s.reflex && reflex_engaged_;
+    e.suspended = e.enabled && !s.reflex && engaged;
     e.progress = e.enabled ? s.status.progress : 0.0;  // a disabled slot's status is the manager's
     const char* phase = e.enabled ? (s.status.phase != nullptr ? s.status.phase : "") : "inactive";
     std::strncpy(e.phase, phase, sizeof e.phase - 1);

@@ -198,6 +198,8 @@ class ControlLoop final : public BehaviourHost {
               std::string_view more = {}, std::string_view more2 = {},
               std::string_view more3 = {}) noexcept;
   void report(const CycleContext& ctx) noexcept;
+  /// Whether an enabled reflex is busy (RT thread).
+  bool reflex_engaged() const noexcept;
 
   std::unique_ptr<JointLayout> layout_;
   std::vector<std::unique_ptr<Slot>> slots_;

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <sstream>
 
+#include "command_router.hpp"
 #include "log.hpp"
 #include "rt_setup.hpp"
 
@@ -178,9 +179,9 @@ Result Daemon::load_model(const std::string& name, const std::string& file) {
   if (n == nullptr || mc == nullptr) return Result::failure("no network named '" + name + "'");
   Learner* l = mc->component() != nullptr ? mc->component()->as_learner() : nullptr;
   if (l == nullptr) return Result::failure(name + ": not loaded");
-  const std::string path = file.empty() ? n->path
-                           : file.front() == '/' ? file
-                                                 : config_.state_dir + "/" + file;
+  auto where = state_file(n->path, file);
+  if (!where) return Result::failure(name + ": " + where.error());
+  const std::string& path = where.value();
   const bool was_running = static_cast<bool>(n->trainer);
   if (was_running) {
     loop_->set_network(name, nullptr);
@@ -221,21 +222,95 @@ std::vector<std::string> Daemon::network_names() const {
   return out;
 }
 
-Result Daemon::save_model(const std::string& name) {
+Result Daemon::save_model(const std::string& name, const std::string& file) {
   Network* n = network(name);
   ManagedComponent* mc = component(name);
   Learner* l =
       mc != nullptr && mc->component() != nullptr ? mc->component()->as_learner() : nullptr;
   if (n == nullptr || l == nullptr) return Result::failure("no network named '" + name + "'");
-  if (!n->may_save) {
+  auto where = state_file(n->path, file);
+  if (!where) return Result::failure(name + ": " + where.error());
+  const std::string& path = where.value();
+  if (!n->may_save && path == n->path) {
     return Result::failure(name + ": not saving over " + n->path + ", which could not be loaded");
   }
-  if (l->stats().samples == 0) return Result::success();  // nothing learned: keep what is there
   std::error_code ec;
   std::filesystem::create_directories(config_.state_dir, ec);
-  if (Result r = l->save(n->path); !r) return Result::failure(name + ": " + r.message());
-  log::info(name, ": model saved to ", n->path);
+  // While the network learns, its learner belongs to the trainer thread:
+  // the save is a job there (Trainer::save). Otherwise the learner is ours.
+  bool saved = false;
+  const Result r = n->trainer ? n->trainer->save(path, timeout(), &saved)
+                              : Trainer::save_learner(*l, path, saved);
+  if (!r) return Result::failure(name + ": " + r.message());
+  if (saved) log::info(name, ": model saved to ", path);
   return Result::success();
+}
+
+Expected<std::string> Daemon::state_file(const std::string& own, const std::string& file) const {
+  if (file.empty()) return own;
+  if (!is_state_file_name(file)) {
+    return Error{"'" + file + "' is not a file name in the state directory (never a path)"};
+  }
+  return config_.state_dir + "/" + file;
+}
+
+namespace {
+
+// "a; b; " for the reasons of several networks, from their results.
+struct Outcomes {
+  std::string done, failed;
+  void add(const std::string& network, const Result& r) {
+    (r ? done : failed) += (r ? network : r.message()) + "; ";
+  }
+};
+
+}  // namespace
+
+std::vector<std::string> Daemon::networks_named(const std::string& name) const {
+  if (!name.empty()) return {name};
+  return network_names();
+}
+
+Expected<std::string> Daemon::save_networks(const std::string& name, const std::string& file) {
+  const std::vector<std::string> names = networks_named(name);
+  if (names.empty()) return std::string("no networks to save");
+  Outcomes o;
+  for (const std::string& n : names) o.add(n, save_model(n, file));
+  if (!o.failed.empty()) return Error{o.failed};
+  return o.done;
+}
+
+Expected<std::string> Daemon::load_networks(const std::string& name, const std::string& file) {
+  const std::vector<std::string> names = networks_named(name);
+  if (names.empty()) return Error{"no networks"};
+  Outcomes o;
+  for (const std::string& n : names) o.add(n, load_model(n, file));
+  if (!o.failed.empty()) return Error{o.failed};
+  return o.done;
+}
+
+Expected<std::vector<std::string>> Daemon::train_networks(const std::string& name,
+                                                          const TrainingJob& job,
+                                                          std::string& refused) {
+  std::vector<std::string> started;
+  for (const std::string& n : networks_named(name)) {
+    if (Result r = train(n, job); r) {
+      started.push_back(n);
+    } else {
+      refused += r.message() + "; ";
+    }
+  }
+  if (started.empty()) return Error{refused.empty() ? std::string("no networks") : refused};
+  return started;
+}
+
+std::vector<std::string> Daemon::cancel_training(const std::string& name) {
+  std::vector<std::string> cancelled;
+  for (const std::string& n : networks_named(name)) {
+    Network* net = network(n);
+    if (net != nullptr && net->trainer && net->trainer->cancel_training()) cancelled.push_back(n);
+  }
+  return cancelled;
 }
 
 Daemon::Eye* Daemon::eye(const std::string& name) noexcept {

@@ -63,8 +63,10 @@ class Daemon {
   /// The trainer of the network learner `name` learns while it is active,
   /// else null.
   Trainer* trainer(const std::string& name) noexcept;
-  /// Saves the model of learner `name` to its file in state_dir, atomically.
-  Result save_model(const std::string& name);
+  /// Saves the model of learner `name` to its file in state_dir (or to
+  /// `file`, a file name in state_dir), atomically; while it learns, on its
+  /// trainer's thread. A model that has learned nothing is not written.
+  Result save_model(const std::string& name, const std::string& file = {});
   /// Starts an offline training run of network `name` on its stored
   /// samples (on its trainer thread; finished_training() tells the end).
   Result train(const std::string& name, const TrainingJob& job);
@@ -74,10 +76,22 @@ class Daemon {
   };
   /// The runs that have finished since the last call.
   std::vector<TrainingOutcome> finished_training();
-  /// Replaces network `name`'s model by the one in `file` (in state_dir
-  /// unless absolute; empty: its own model file). On failure it keeps its
-  /// model and the error names the file.
+  /// Replaces network `name`'s model by the one in `file`, a file name in
+  /// state_dir (empty: its own model file; never a path). On failure it
+  /// keeps its model and the error names the file.
   Result load_model(const std::string& name, const std::string& file);
+
+  // The networks' commands, on one network (`name`) or, with `name` empty,
+  // on every one; what was done, or an error with each network's reason.
+  Expected<std::string> save_networks(const std::string& name, const std::string& file);
+  Expected<std::string> load_networks(const std::string& name, const std::string& file);
+  /// Starts training runs: the networks that started; `refused` says why
+  /// others did not. An error when none started.
+  Expected<std::vector<std::string>> train_networks(const std::string& name,
+                                                    const TrainingJob& job, std::string& refused);
+  /// Ends the training runs going on (they finish as failed, "cancelled"):
+  /// the networks whose run was cancelled.
+  std::vector<std::string> cancel_training(const std::string& name);
   /// The names of the networks (learner components), in configuration order.
   std::vector<std::string> network_names() const;
   /// The vision thread of vision component `name` while it is active, else
@@ -103,6 +117,10 @@ class Daemon {
     std::unique_ptr<Trainer> trainer;
   };
   Network* network(const std::string& name) noexcept;
+  /// `name` alone, or with `name` empty every network.
+  std::vector<std::string> networks_named(const std::string& name) const;
+  /// `file` (a file name) in state_dir, or `own` when it is empty.
+  Expected<std::string> state_file(const std::string& own, const std::string& file) const;
   Result prepare_network(ManagedComponent& mc);
   void start_network(ManagedComponent& mc);
   void stop_network(const std::string& name);

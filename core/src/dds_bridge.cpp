@@ -38,32 +38,6 @@ std::string error_of(const char* what, dds_return_t rc) {
   return std::string("dds: ") + what + ": " + dds_strretcode(rc);
 }
 
-const char* kind_name(handeye_CommandKind k) {
-  switch (k) {
-    case handeye_CMD_STATUS: return "status";
-    case handeye_CMD_REACH: return "reach";
-    case handeye_CMD_REACH_OBJECT: return "reach the salient object";
-    case handeye_CMD_BABBLE: return "babble";
-    case handeye_CMD_TRAIN: return "train";
-    case handeye_CMD_SAVE: return "save";
-    case handeye_CMD_LOAD: return "load";
-    case handeye_CMD_EXPLORE: return "explore";
-    case handeye_CMD_CONFIRM: return "confirm";
-    case handeye_CMD_REJECT: return "reject";
-    case handeye_CMD_GRASP: return "grasp";
-    case handeye_CMD_RELEASE: return "release";
-    case handeye_CMD_HOME: return "home";
-    case handeye_CMD_STOP: return "stop";
-    case handeye_CMD_ESTOP: return "estop";
-    case handeye_CMD_ESTOP_RELEASE: return "estop release";
-    case handeye_CMD_RELOAD: return "reload";
-    case handeye_CMD_SET_LEARNER: return "learner set";
-    case handeye_CMD_LOOK: return "look";
-    case handeye_CMD_TRACK: return "track";
-  }
-  return nullptr;
-}
-
 }  // namespace
 
 DdsBridge::DdsBridge(Daemon& daemon, DdsOptions options, std::string status_components,
@@ -71,7 +45,27 @@ DdsBridge::DdsBridge(Daemon& daemon, DdsOptions options, std::string status_comp
     : daemon_(daemon),
       options_(std::move(options)),
       components_(std::move(status_components)),
-      digest_(std::move(config_digest)) {}
+      digest_(std::move(config_digest)) {
+  limits_.workspace_radius_m = options_.workspace_radius_m;
+}
+
+// What the router asks of the daemon, answered on the listener thread.
+class DdsBridge::View final : public RouterView {
+ public:
+  explicit View(DdsBridge& b) : b_(b) {}
+  bool has_loop() const noexcept override { return b_.daemon_.loop() != nullptr; }
+  bool handles(GoalKind kind) const noexcept override {
+    ControlLoop* loop = b_.daemon_.loop();
+    return loop != nullptr && loop->handles(kind);
+  }
+  std::string status_text() const override {
+    const std::lock_guard<std::mutex> lock(b_.components_mutex_);
+    return b_.components_;
+  }
+
+ private:
+  DdsBridge& b_;
+};
 
 DdsBridge::~DdsBridge() {
   stop();
@@ -156,6 +150,7 @@ void DdsBridge::stop() {
 }
 
 dds_return_t DdsBridge::write_status(const char* state) {
+  const std::lock_guard<std::mutex> serial(status_mutex_);
   handeye_DaemonStatus st{};
   st.data_model_version = handeye_DATA_MODEL_VERSION;
   ddsmodel::copy(st.version, HANDEYE_VERSION);
@@ -167,6 +162,8 @@ dds_return_t DdsBridge::write_status(const char* state) {
   ddsmodel::copy(st.config_digest, digest_);
   ddsmodel::copy(st.state_dir, options_.state_dir);
   st.started_ns = started_ns_;
+  ControlLoop* loop = daemon_.loop();
+  st.estopped = loop != nullptr && loop->estopped();
   return dds_write(e_->status_writer, &st);
 }
 
@@ -200,6 +197,7 @@ dds_guid_t DdsBridge::sender_of(dds_instance_handle_t publication) noexcept {
 }
 
 bool DdsBridge::known_reply_reader(const dds_guid_t& participant) noexcept {
+  const std::lock_guard<std::mutex> lock(matched_mutex_);
   for (std::size_t i = 0; i < matched_count_; ++i) {
     if (std::memcmp(&matched_[i], &participant, sizeof participant) == 0) return true;
   }
@@ -214,7 +212,7 @@ void DdsBridge::send_pending() {
   const std::lock_guard<std::mutex> lock(pending_mutex_);
   const auto now = std::chrono::steady_clock::now();
   for (auto it = pending_.begin(); it != pending_.end();) {
-    if (reply_reader_of(it->participant)) {
+    if (known_reply_reader(it->participant)) {
       if (dds_write(e_->reply_writer, &it->reply) >= 0)
         replies_.fetch_add(1, std::memory_order_relaxed);
       it = pending_.erase(it);
@@ -230,17 +228,25 @@ void DdsBridge::send_pending() {
 }
 
 void DdsBridge::reply_to(const handeye_Command& c, const dds_guid_t& sender, handeye_ReplyKind kind,
-                         const std::string& reason, bool in_listener) {
+                         const std::string& reason) {
   handeye_Reply reply{};
-  ddsmodel::copy(reply.client, c.client);
+  // A client name the router refused (not text: an embedded NUL) is not
+  // echoed: cut at its NUL it would be another client's name.
+  if (!text_problem(c.client, sizeof c.client)) ddsmodel::copy(reply.client, c.client);
   reply.request_id = c.request_id;
   reply.kind = kind;
   ddsmodel::copy(reply.reason, reason);
-  if (in_listener ? known_reply_reader(sender) : reply_reader_of(sender)) {
+  if (known_reply_reader(sender)) {
     if (dds_write(e_->reply_writer, &reply) >= 0) replies_.fetch_add(1, std::memory_order_relaxed);
     return;
   }
   const std::lock_guard<std::mutex> lock(pending_mutex_);
+  if (pending_.size() >= kPendingMax) {
+    log::warning("dds: ", pending_.size(), " replies wait for their clients' readers; reply ",
+                 pending_.front().reply.request_id, " to ", pending_.front().reply.client,
+                 " dropped");
+    pending_.erase(pending_.begin());
+  }
   pending_.push_back({reply, sender, std::chrono::steady_clock::now() + std::chrono::seconds(10)});
   have_pending_.store(true, std::memory_order_release);
 }
@@ -252,12 +258,7 @@ bool DdsBridge::push_to_manager(const ManagerCommand& m) noexcept {
   return to_manager_.try_push(m);
 }
 
-void DdsBridge::serve_manager() {
-  if (e_ != nullptr && std::chrono::steady_clock::now() >= next_slow_) {
-    next_slow_ = std::chrono::steady_clock::now() + std::chrono::seconds(1);
-    write_learners();
-    write_executive();
-  }
+void DdsBridge::serve_training() {
   for (const Daemon::TrainingOutcome& o : daemon_.finished_training()) {
     for (auto it = training_.begin(); it != training_.end();) {
       auto& names = it->waiting;
@@ -269,6 +270,7 @@ void DdsBridge::serve_manager() {
       names.erase(n);
       (o.ok ? it->done : it->failed) += o.network + ": " + o.message + "; ";
       if (names.empty()) {
+        (void)in_flight_.sender(it->cmd.client, it->cmd.request_id, true);
         reply_to(it->cmd, it->sender, it->failed.empty() ? handeye_REPLY_DONE : handeye_REPLY_FAILED,
                  "train: " + (it->failed.empty() ? it->done : it->failed));
         it = training_.erase(it);
@@ -278,83 +280,85 @@ void DdsBridge::serve_manager() {
       }
     }
   }
+}
+
+void DdsBridge::serve_manager() {
+  if (e_ != nullptr && std::chrono::steady_clock::now() >= next_slow_) {
+    next_slow_ = std::chrono::steady_clock::now() + std::chrono::seconds(1);
+    write_learners();
+    write_executive();
+  }
+  serve_training();
   ManagerCommand m;
   while (e_ != nullptr && to_manager_.try_pop(m)) {
     const handeye_Command& c = m.cmd;
-    if (c.kind == handeye_CMD_TRAIN) {
-      std::vector<std::string> names = daemon_.network_names();
-      if (c.name[0] != '\0') names = {c.name};
-      TrainingJob job;
-      if (c.count > 0) job.iterations = c.count;
-      job.test = c.test;
-      job.newest = c.samples;
-      std::string failed;
-      std::vector<std::string> started;
-      for (const std::string& n : names) {
-        if (Result r = daemon_.train(n, job); r) {
-          started.push_back(n);
-        } else {
-          failed += r.message() + "; ";
+    auto reply = [&](handeye_ReplyKind kind, const std::string& reason) {
+      (void)in_flight_.sender(c.client, c.request_id, true);
+      if (m.reply) reply_to(c, m.sender, kind, reason);
+    };
+    switch (c.kind) {
+      case handeye_CMD_TRAIN: {
+        TrainingJob job;
+        if (c.count > 0) job.iterations = c.count;
+        job.test = c.test;
+        job.newest = c.samples;
+        std::string refused;
+        auto started = daemon_.train_networks(c.name, job, refused);
+        if (!started) {
+          reply(handeye_REPLY_FAILED, "train: " + started.error());
+          break;
         }
+        reply_to(c, m.sender, handeye_REPLY_ACCEPTED,
+                 "train: " + std::to_string(job.iterations) + " iterations started on " +
+                     std::to_string(started.value().size()) + " network(s)");
+        training_.push_back({c, m.sender, started.value(), "", refused});
+        break;
       }
-      if (started.empty()) {
-        reply_to(c, m.sender, handeye_REPLY_FAILED,
-                 names.empty() ? "train: no networks" : "train: " + failed);
-        continue;
+      case handeye_CMD_TRAIN_CANCEL: {
+        const std::vector<std::string> cancelled = daemon_.cancel_training(c.name);
+        std::string names;
+        for (const std::string& n : cancelled) names += (names.empty() ? "" : ", ") + n;
+        reply(handeye_REPLY_DONE, cancelled.empty() ? "train cancel: no training run is going on"
+                                                    : "train cancel: cancelled on " + names);
+        break;
       }
-      reply_to(c, m.sender, handeye_REPLY_ACCEPTED,
-               "train: " + std::to_string(job.iterations) + " iterations started on " +
-                   std::to_string(started.size()) + " network(s)");
-      training_.push_back({c, m.sender, started, "", failed});
-      continue;
-    }
-    if (c.kind == handeye_CMD_LOAD) {
-      std::vector<std::string> names = daemon_.network_names();
-      if (c.name[0] != '\0') names = {c.name};
-      std::string done, failed;
-      for (const std::string& n : names) {
-        const Result r = daemon_.load_model(n, names.size() == 1 ? c.value : "");
-        (r ? done : failed) += (r ? n : r.message()) + "; ";
+      case handeye_CMD_LOAD: {
+        auto r = daemon_.load_networks(c.name, c.value);
+        reply(r ? handeye_REPLY_DONE : handeye_REPLY_FAILED,
+              "load: " + (r ? r.value() : r.error()));
+        break;
       }
-      reply_to(c, m.sender, failed.empty() && !names.empty() ? handeye_REPLY_DONE : handeye_REPLY_FAILED,
-               names.empty() ? "load: no networks" : "load: " + (failed.empty() ? done : failed));
-      continue;
-    }
-    if (c.kind == handeye_CMD_SET_LEARNER || c.kind == handeye_CMD_RELOAD) {
-      // The components changed: the latched status says so.
-      const Result r = c.kind == handeye_CMD_RELOAD ? daemon_.reload(c.name)
-                                                    : daemon_.set_learner(c.name, c.value);
-      {
-        const std::lock_guard<std::mutex> lock(components_mutex_);
-        components_ = daemon_.components_summary();
+      case handeye_CMD_SAVE: {
+        auto r = daemon_.save_networks(c.name, c.value);
+        reply(r ? handeye_REPLY_DONE : handeye_REPLY_FAILED,
+              "save: " + (r ? r.value() : r.error()));
+        break;
       }
-      (void)write_status("running");
-      if (c.kind == handeye_CMD_RELOAD) {
-        reply_to(c, m.sender, r ? handeye_REPLY_DONE : handeye_REPLY_FAILED,
-                 r ? std::string("reload: ") + c.name + " reloaded" : "reload: " + r.message());
-        continue;
+      case handeye_CMD_SET_LEARNER:
+      case handeye_CMD_RELOAD: {
+        const Result r = c.kind == handeye_CMD_RELOAD ? daemon_.reload(c.name)
+                                                      : daemon_.set_learner(c.name, c.value);
+        // The components changed: the latched status says so.
+        {
+          const std::lock_guard<std::mutex> lock(components_mutex_);
+          components_ = daemon_.components_summary();
+        }
+        (void)write_status("running");
+        if (c.kind == handeye_CMD_RELOAD) {
+          reply(r ? handeye_REPLY_DONE : handeye_REPLY_FAILED,
+                r ? std::string("reload: ") + c.name + " reloaded" : "reload: " + r.message());
+        } else {
+          reply(r ? handeye_REPLY_DONE : handeye_REPLY_FAILED,
+                r ? std::string("learner set: ") + c.name + " learns with " + c.value +
+                        " (default parameters), from an empty model; train learns the stored "
+                        "samples"
+                  : "learner set: " + r.message());
+        }
+        break;
       }
-      reply_to(c, m.sender, r ? handeye_REPLY_DONE : handeye_REPLY_FAILED,
-               r ? std::string("learner set: ") + c.name + " learns with " + c.value +
-                       " (default parameters), from an empty model; train learns the stored "
-                       "samples"
-                 : "learner set: " + r.message());
-      continue;
-    }
-    if (c.kind == handeye_CMD_SAVE) {
-      std::vector<std::string> names = daemon_.network_names();
-      if (c.value[0] != '\0') names = {c.value};
-      if (names.empty()) {
-        reply_to(c, m.sender, handeye_REPLY_DONE, "save: no networks to save");
-        continue;
-      }
-      std::string done, failed;
-      for (const std::string& n : names) {
-        const Result r = daemon_.save_model(n);
-        (r ? done : failed) += (r ? n : r.message()) + "; ";
-      }
-      reply_to(c, m.sender, failed.empty() ? handeye_REPLY_DONE : handeye_REPLY_FAILED,
-               failed.empty() ? "save: " + done : "save: " + failed);
+      default:
+        reply(handeye_REPLY_FAILED, "not a manager command");
+        break;
     }
   }
 }
@@ -362,37 +366,9 @@ void DdsBridge::serve_manager() {
 void DdsBridge::answer_now(const handeye_Command& c, handeye_ReplyKind kind,
                            const std::string& reason) noexcept {
   try {
-    reply_to(c, current_sender_, kind, reason, true);
+    reply_to(c, sender_of_current_, kind, reason);
   } catch (...) {
     log::error("dds: out of memory for a reply to ", c.client);
-  }
-}
-
-void DdsBridge::remember_sender(const handeye_Command& c, const dds_guid_t& sender) noexcept {
-  try {
-    const std::lock_guard<std::mutex> lock(in_flight_mutex_);
-    if (in_flight_.size() >= 4096) in_flight_.erase(in_flight_.begin());  // never answered
-    in_flight_.push_back({std::string(c.client), c.request_id, sender});
-  } catch (...) {
-    log::error("dds: out of memory for a goal of ", c.client);
-  }
-}
-
-std::optional<GoalKind> DdsBridge::goal_kind(int kind) noexcept {
-  switch (kind) {
-    case handeye_CMD_REACH: return GoalKind::reach;
-    case handeye_CMD_REACH_OBJECT: return GoalKind::reach_object;
-    case handeye_CMD_BABBLE: return GoalKind::babble;
-    case handeye_CMD_EXPLORE: return GoalKind::explore;
-    case handeye_CMD_CONFIRM: return GoalKind::confirm;
-    case handeye_CMD_REJECT: return GoalKind::reject;
-    case handeye_CMD_GRASP: return GoalKind::grasp;
-    case handeye_CMD_RELEASE: return GoalKind::release;
-    case handeye_CMD_HOME: return GoalKind::home;
-    case handeye_CMD_STOP: return GoalKind::stop;
-    case handeye_CMD_LOOK: return GoalKind::look;
-    case handeye_CMD_TRACK: return GoalKind::track;
-    default: return std::nullopt;
   }
 }
 
@@ -401,135 +377,83 @@ void DdsBridge::on_commands() noexcept {
   // without blocking. What acts on the robot goes to the RT thread as a
   // goal (answered through its events) or sets atomics it reads; what
   // changes components goes to the manager thread.
-  handeye_Command cmd{};
+  handeye_Command cmd;
   void* samples[1] = {&cmd};
   dds_sample_info_t info[1];
-  // A client's reply reader may not be matched by our reply writer yet when
-  // its command arrives (discovery runs both ways): such a reply waits on
-  // the bridge's thread until it is, so that every command gets its reply.
-  auto answer = [&](const handeye_Command& c, handeye_ReplyKind kind, const std::string& reason) {
-    answer_now(c, kind, reason);
-  };
-  while (dds_take(e_->command_reader, samples, info, 1, 1) > 0) {
+  for (;;) {
+    // Zeroed before each take: a bounded string is copied with its wire
+    // length, so a byte after its first NUL came from the client (an
+    // embedded NUL, which the router refuses).
+    std::memset(&cmd, 0, sizeof cmd);
+    if (dds_take(e_->command_reader, samples, info, 1, 1) <= 0) break;
     if (!info[0].valid_data) continue;
-    current_sender_ = sender_of(info[0].publication_handle);
-    const dds_guid_t& sender = current_sender_;
     commands_.fetch_add(1, std::memory_order_relaxed);
-    const char* what = kind_name(cmd.kind);
-    if (what == nullptr) {
-      answer(cmd, handeye_REPLY_REJECTED,
-             "unknown command " + std::to_string(static_cast<int>(cmd.kind)));
-      continue;
-    }
-    bool refused = false;  // a goal's arguments are wrong: answered, not routed
-    ControlLoop* loop = daemon_.loop();
-    switch (cmd.kind) {
-      case handeye_CMD_STATUS: {
-        std::string components;
-        {
-          const std::lock_guard<std::mutex> lock(components_mutex_);
-          components = components_;
-        }
-        answer(cmd, handeye_REPLY_DONE, components);
-        break;
-      }
-      case handeye_CMD_ESTOP:
-        if (loop == nullptr) {
-          answer(cmd, handeye_REPLY_FAILED, "estop: no control loop");
-        } else {
-          loop->estop(true);
-          answer(cmd, handeye_REPLY_DONE, "estop: every joint holds; estop release ends it");
-        }
-        break;
-      case handeye_CMD_ESTOP_RELEASE:
-        if (loop != nullptr) loop->estop(false);
-        answer(cmd, handeye_REPLY_DONE, "estop released");
-        break;
-      case handeye_CMD_REACH:
-      case handeye_CMD_LOOK:
-      case handeye_CMD_TRACK: {
-        // A goal with bad arguments is answered here and goes no further.
-        const double* t = cmd.target;
-        refused = true;
-        if (!(std::isfinite(t[0]) && std::isfinite(t[1]) && std::isfinite(t[2]))) {
-          answer(cmd, handeye_REPLY_REJECTED, std::string(what) + ": the target is not finite");
-        } else if (cmd.kind == handeye_CMD_REACH &&
-                   std::sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]) >
-                       options_.workspace_radius_m) {
-          answer(cmd, handeye_REPLY_REJECTED,
-                 "reach: the target is outside the workspace (more than " +
-                     std::to_string(options_.workspace_radius_m) + " m from the root)");
-        } else if (cmd.kind == handeye_CMD_REACH &&
-                   !(std::isfinite(cmd.tolerance) && cmd.tolerance >= 0 &&
-                     std::isfinite(cmd.timeout_s) && cmd.timeout_s >= 0)) {
-          answer(cmd, handeye_REPLY_REJECTED,
-                 "reach: tolerance and timeout must be finite and >= 0");
-        } else if (!(std::isfinite(cmd.timeout_s) && cmd.timeout_s >= 0)) {
-          answer(cmd, handeye_REPLY_REJECTED,
-                 std::string(what) + ": the timeout must be finite and >= 0");
-        } else {
-          refused = false;
-        }
-        break;
-      }
-      case handeye_CMD_RELOAD:
-      case handeye_CMD_SAVE:
-      case handeye_CMD_LOAD:
-      case handeye_CMD_TRAIN:
-      case handeye_CMD_SET_LEARNER:
-        // Component and model changes belong to the manager thread.
-        if (cmd.kind == handeye_CMD_RELOAD && cmd.name[0] == '\0') {
-          answer(cmd, handeye_REPLY_REJECTED, "reload: which component?");
-        } else if (cmd.kind == handeye_CMD_SET_LEARNER &&
-                   (cmd.name[0] == '\0' || cmd.value[0] == '\0')) {
-          answer(cmd, handeye_REPLY_REJECTED, "learner set: which network and which plugin?");
-        } else if (!push_to_manager({cmd, sender})) {
-          answer(cmd, handeye_REPLY_REJECTED, std::string(what) + ": busy, try again");
-        }
-        break;
-      default:
-        break;
-    }
-    if (!refused && goal_kind(cmd.kind).has_value()) {
-      route_goal(cmd, *goal_kind(cmd.kind));
+    try {
+      handle(cmd, sender_of(info[0].publication_handle));
+    } catch (...) {
+      log::error("dds: out of memory for a command of ", cmd.client);
     }
   }
 }
 
-void DdsBridge::route_goal(const handeye_Command& cmd, GoalKind kind) noexcept {
+void DdsBridge::handle(const handeye_Command& cmd, const dds_guid_t& sender) {
+  sender_of_current_ = sender;
+  const char* what = command_name(static_cast<int>(cmd.kind));
+  // A request id in flight is refused, whatever the new command is: its
+  // reply would be taken for the first one's.
+  if (what != nullptr && !text_problem(cmd.client, sizeof cmd.client)) {
+    const std::string busy = in_flight_.in_flight_as(cmd.client, cmd.request_id);
+    if (!busy.empty()) {
+      answer_now(cmd, handeye_REPLY_REJECTED,
+                 std::string(what) + ": request id " + std::to_string(cmd.request_id) +
+                     " is still in flight (" + busy + "); this one was not carried out");
+      return;
+    }
+  }
+  Routed r = route(cmd, limits_, View(*this));
   ControlLoop* loop = daemon_.loop();
-  const std::string what = goal_name(kind);
-  if (loop == nullptr) {
-    answer_now(cmd, handeye_REPLY_FAILED, what + ": no control loop");
-    return;
+  SenderId id;
+  std::memcpy(id.bytes.data(), &sender, id.bytes.size());
+  switch (r.route) {
+    case Route::reply: answer_now(cmd, r.reply, r.reason); return;
+    case Route::estop:
+    case Route::estop_release:
+      if (loop != nullptr) loop->estop(r.route == Route::estop);
+      (void)write_status("running");  // the latched status shows the e-stop
+      answer_now(cmd, r.reply, r.reason);
+      return;
+    case Route::manager:
+      (void)in_flight_.begin(cmd.client, cmd.request_id, id, what);
+      if (!push_to_manager({cmd, sender, true})) {
+        (void)in_flight_.sender(cmd.client, cmd.request_id, true);
+        answer_now(cmd, handeye_REPLY_REJECTED, std::string(what) + ": busy, try again");
+      }
+      return;
+    case Route::goal:
+      if (in_flight_.begin(cmd.client, cmd.request_id, id, what) == RequestTracker::Begin::evicted)
+        log::warning("dds: more than 4096 requests in flight; the oldest is forgotten");
+      if (loop == nullptr || !loop->push_goal(r.goal)) {
+        (void)in_flight_.sender(cmd.client, cmd.request_id, true);
+        answer_now(cmd, handeye_REPLY_REJECTED, std::string(what) + ": busy, try again");
+        return;
+      }
+      if (r.goal.kind == GoalKind::stop) {
+        // stop ends training runs too; the runs' own replies say so.
+        handeye_Command cancel = cmd;
+        cancel.kind = handeye_CMD_TRAIN_CANCEL;
+        cancel.name[0] = '\0';
+        (void)push_to_manager({cancel, sender, false});
+      }
+      return;
   }
-  if (cmd.kind == handeye_CMD_BABBLE && cmd.count == 0) {
-    answer_now(cmd, handeye_REPLY_REJECTED, "babble: how many movements? (count 0)");
-    return;
-  }
-  if (!loop->handles(kind)) {
-    answer_now(cmd, handeye_REPLY_REJECTED, what + ": no active behaviour takes it");
-    return;
-  }
-  Goal g;
-  g.kind = kind;
-  ddsmodel::copy(g.ticket.client, std::string(cmd.client));
-  g.ticket.request_id = cmd.request_id;
-  for (int i = 0; i < 3; ++i) g.target[i] = cmd.target[i];
-  g.tolerance = cmd.tolerance;
-  g.timeout_s = cmd.timeout_s;
-  g.count = cmd.count;
-  // The RT thread answers (accepted or rejected, then done or failed)
-  // through the events; the senders of goals in flight are kept for it.
-  remember_sender(cmd, current_sender_);
-  if (!loop->push_goal(g)) answer_now(cmd, handeye_REPLY_REJECTED, what + ": busy, try again");
 }
 
-void DdsBridge::drain_events() {
+bool DdsBridge::drain_events(int max) {
   ControlLoop* loop = daemon_.loop();
-  if (loop == nullptr) return;
+  if (loop == nullptr) return false;
   Event ev;
-  while (loop->pop_event(ev)) {
+  for (int taken = 0; taken < max; ++taken) {
+    if (!loop->pop_event(ev)) return false;
     handeye_Event out{};
     ddsmodel::copy(out.client, std::string(ev.ticket.client));
     out.request_id = ev.ticket.request_id;
@@ -552,25 +476,33 @@ void DdsBridge::drain_events() {
       case EventKind::goal_failed: kind = handeye_REPLY_FAILED; break;
       default: continue;
     }
-    dds_guid_t sender{};
-    bool known = false;
-    {
-      const std::lock_guard<std::mutex> lock(in_flight_mutex_);
-      for (auto it = in_flight_.begin(); it != in_flight_.end(); ++it) {
-        if (it->request_id == ev.ticket.request_id && it->client == ev.ticket.client) {
-          sender = it->sender;
-          known = true;
-          if (final) in_flight_.erase(it);
-          break;
-        }
-      }
-    }
-    if (!known) continue;  // not sent over DDS
+    const auto sender = in_flight_.sender(ev.ticket.client, ev.ticket.request_id, final);
+    if (!sender) continue;  // not sent over DDS
+    dds_guid_t guid;
+    std::memcpy(&guid, sender->bytes.data(), sizeof guid);
     handeye_Command c{};
-    ddsmodel::copy(c.client, std::string(ev.ticket.client));
+    std::memcpy(c.client, ev.ticket.client, sizeof c.client);
     c.request_id = ev.ticket.request_id;
-    reply_to(c, sender, kind, ev.text);
+    reply_to(c, guid, kind, ev.text);
   }
+  return true;
+}
+
+void DdsBridge::write_joints() {
+  ControlLoop* loop = daemon_.loop();
+  JointSnapshot snap;
+  if (loop == nullptr || !loop->joint_states().try_read(snap)) return;
+  handeye_JointStates js{};
+  js.cycle = snap.cycle;
+  js.stamp_ns = snap.stamp_ns;
+  js.count = std::min<std::uint32_t>(snap.count, std::size(js.position));
+  for (std::uint32_t j = 0; j < js.count; ++j) {
+    js.position[j] = snap.position[j];
+    js.velocity[j] = snap.velocity[j];
+    js.command[j] = snap.command[j];
+  }
+  js.estopped = snap.estopped;
+  (void)dds_write(e_->joints_writer, &js);
 }
 
 void DdsBridge::write_behaviours() {
@@ -699,42 +631,34 @@ void DdsBridge::run() {
           : std::chrono::nanoseconds(0);
   auto next_joints = clock::now();
   auto next_behaviours = clock::now();
+  bool backlog = false;
   while (running_.load(std::memory_order_acquire)) {
-    const dds_duration_t wait =
-        joint_period.count() > 0
-            ? std::max<dds_duration_t>(0, std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                              next_joints - clock::now())
-                                              .count())
-            : DDS_MSECS(100);
-    dds_attach_t fired[1];
-    (void)dds_waitset_wait(e_->waitset, fired, 1, std::min<dds_duration_t>(wait, DDS_MSECS(10)));
-    // Replies whose client's reader had not been matched yet.
-    if (have_pending_.load(std::memory_order_acquire)) send_pending();
-    drain_events();
-    write_percepts();
-    if (clock::now() >= next_behaviours) {
-      next_behaviours = clock::now() + std::chrono::milliseconds(100);
-      write_behaviours();
+    // With events left over, no wait: only as long as the joint states allow.
+    dds_duration_t wait = DDS_MSECS(10);
+    if (backlog) wait = 0;
+    if (joint_period.count() > 0) {
+      wait = std::min<dds_duration_t>(
+          wait, std::max<dds_duration_t>(
+                    0, std::chrono::duration_cast<std::chrono::nanoseconds>(next_joints - clock::now())
+                           .count()));
     }
+    dds_attach_t fired[1];
+    if (wait > 0) (void)dds_waitset_wait(e_->waitset, fired, 1, wait);
+    // The state topics first, at their rates, whatever the commands do: a
+    // burst of goals is answered in batches between them.
     if (joint_period.count() > 0 && clock::now() >= next_joints) {
       next_joints += joint_period;
       if (clock::now() > next_joints)
         next_joints = clock::now() + joint_period;  // no bursts after a stall
-      ControlLoop* loop = daemon_.loop();
-      JointSnapshot snap;
-      if (loop != nullptr && loop->joint_states().try_read(snap)) {
-        handeye_JointStates js{};
-        js.cycle = snap.cycle;
-        js.stamp_ns = snap.stamp_ns;
-        js.count = snap.count;
-        for (std::uint32_t j = 0; j < snap.count && j < 16; ++j) {
-          js.position[j] = snap.position[j];
-          js.velocity[j] = snap.velocity[j];
-          js.command[j] = snap.command[j];
-        }
-        js.estopped = snap.estopped;
-        (void)dds_write(e_->joints_writer, &js);
-      }
+      write_joints();
+    }
+    // Replies whose client's reader had not been matched yet.
+    if (have_pending_.load(std::memory_order_acquire)) send_pending();
+    backlog = drain_events(64);
+    write_percepts();
+    if (clock::now() >= next_behaviours) {
+      next_behaviours = clock::now() + std::chrono::milliseconds(100);
+      write_behaviours();
     }
   }
 }

@@ -6,14 +6,13 @@
 // and never waits for the bridge: joint states come from the control loop's
 // Latest, commands that act (e-stop) set atomics the RT thread reads.
 //
-// Commands are validated before anything reaches the RT side: non-finite or
-// out-of-workspace targets, unknown kinds, and commands no loaded component
-// can carry out (the behaviours that reach, babble, explore, grasp) are
-// rejected with the reason.
+// Commands are checked by the command router (command_router.hpp) before
+// anything reaches the RT side; a request id still in flight is refused.
 //
 // Thread contract: start()/stop() and serve_manager() from the manager
-// thread; the joint states on the bridge's thread; commands on Cyclone's
-// receive thread, except reload and save, which it queues for the manager.
+// thread; the state topics and the goals' replies on the bridge's thread;
+// commands on Cyclone's receive thread, except those that change components
+// or models, which it queues for the manager.
 #pragma once
 
 #include <dds/dds.h>
@@ -27,6 +26,7 @@
 #include <thread>
 #include <vector>
 
+#include "command_router.hpp"
 #include "expected.hpp"
 #include "handeye.h"
 #include "handeye/behaviour.hpp"
@@ -62,36 +62,29 @@ class DdsBridge {
   Result start();
   void stop();
 
-  /// Manager thread: carries out the commands that change components
-  /// (reload, save), which only that thread may do, and replies. Call it
-  /// regularly (the main loop does).
+  /// Manager thread: carries out the commands that change components or
+  /// models (reload, learner set, save, load, train), which only that
+  /// thread may do, and replies. Call it regularly (the main loop does).
   void serve_manager();
 
   std::uint64_t commands() const noexcept { return commands_.load(std::memory_order_relaxed); }
   std::uint64_t replies() const noexcept { return replies_.load(std::memory_order_relaxed); }
 
  private:
+  class View;
   void run();
+  // Listener (Cyclone's receive thread): takes every command, routes it
+  // (command_router.hpp) and answers or hands it on.
   void on_commands() noexcept;
-  // Listener: answers the command being handled.
+  void handle(const handeye_Command& c, const dds_guid_t& sender);
+  dds_guid_t sender_of_current_{};  // listener: the command being handled's
   void answer_now(const handeye_Command& c, handeye_ReplyKind kind,
                   const std::string& reason) noexcept;
-  static std::optional<GoalKind> goal_kind(int kind) noexcept;
-  void route_goal(const handeye_Command& cmd, GoalKind kind) noexcept;
-  // Goals in flight: who sent them, for the replies the RT thread's events
-  // bring (bridge thread) after the listener queued them.
-  struct InFlight {
-    std::string client;
-    std::uint64_t request_id;
-    dds_guid_t sender;
-  };
-  void remember_sender(const handeye_Command& c, const dds_guid_t& sender) noexcept;
-  std::mutex in_flight_mutex_;
-  std::vector<InFlight> in_flight_;
-  dds_guid_t current_sender_{};
-  // Bridge thread: the RT thread's events to the events topic and replies;
-  // the behaviours and percepts at their rates.
-  void drain_events();
+  // Bridge thread: the RT thread's events to the events topic and replies
+  // (at most `max` per call, so that the state topics keep their rates);
+  // the behaviours and percepts at their rates. True when events are left.
+  bool drain_events(int max);
+  void write_joints();
   void write_behaviours();
   void write_percepts();
   // Manager thread, 1 Hz: learner status and executive statistics.
@@ -106,10 +99,11 @@ class DdsBridge {
     std::string done, failed;
   };
   std::vector<TrainingWait> training_;
+  void serve_training();
   bool reply_reader_of(const dds_guid_t& participant) noexcept;
-  // Listener-only caches, so that a command from a known client costs no
-  // built-in topic lookups (each allocates and copies QoS): which
-  // participant wrote through a publication handle, and which participants'
+  // Caches, so that a command from a known client costs no built-in topic
+  // lookups (each allocates and copies QoS): which participant wrote
+  // through a publication handle (listener only), and which participants'
   // reply readers our writer has matched (a participant's GUID is never
   // reused, so a match once seen stays true for as long as it matters).
   dds_guid_t sender_of(dds_instance_handle_t publication) noexcept;
@@ -121,25 +115,31 @@ class DdsBridge {
   };
   SenderEntry senders_[kCache]{};
   std::size_t senders_next_ = 0;
+  std::mutex matched_mutex_;
   dds_guid_t matched_[kCache]{};
   std::size_t matched_count_ = 0, matched_next_ = 0;
   void send_pending();
-  /// Publishes the latched status in this state.
+  /// Publishes the latched status in this state (any thread).
   dds_return_t write_status(const char* state);
-  /// `in_listener`: called from the command listener, which may use the
-  /// listener-only caches.
   void reply_to(const handeye_Command& c, const dds_guid_t& sender, handeye_ReplyKind kind,
-                const std::string& reason, bool in_listener = false);
+                const std::string& reason);
   struct Entities;
   Daemon& daemon_;
   DdsOptions options_;
+  RouterLimits limits_;
   std::string components_, digest_;
   std::mutex components_mutex_;  // components_: the manager writes, the listener reads
+  std::mutex status_mutex_;      // one status write at a time (listener, manager)
   Entities* e_ = nullptr;
   std::int64_t started_ns_ = 0;  // CLOCK_REALTIME at start()
   std::atomic<bool> running_{false};
   std::atomic<std::uint64_t> commands_{0}, replies_{0};
-  // Replies whose client's reader our writer has not matched yet.
+  // Requests accepted and not finally answered: goals until their final
+  // event, manager jobs until served.
+  RequestTracker in_flight_;
+  // Replies whose client's reader our writer has not matched yet (at most
+  // kPendingMax; the oldest goes first).
+  static constexpr std::size_t kPendingMax = 1024;
   struct Pending {
     handeye_Reply reply;
     dds_guid_t participant;
@@ -149,9 +149,11 @@ class DdsBridge {
   std::vector<Pending> pending_;
   std::atomic<bool> have_pending_{false};
   // Commands for the manager thread (from the listener: one producer).
+  // `reply` false: a stop's cancellation of training, answered by the stop.
   struct ManagerCommand {
     handeye_Command cmd;
     dds_guid_t sender;
+    bool reply = true;
   };
   SpscQueue<ManagerCommand, 64> to_manager_;
   std::mutex manager_push_mutex_;

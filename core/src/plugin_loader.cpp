@@ -145,8 +145,25 @@ std::vector<std::string> split_search_path(const std::string& path) {
   return out;
 }
 
+bool is_plugin_name(std::string_view name) noexcept {
+  if (name.empty() || name.size() > 64) return false;
+  for (const char c : name) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                    c == '_' || c == '-';
+    if (!ok) return false;
+  }
+  return true;
+}
+
 Expected<std::string> find_plugin_file(const std::string& name,
                                        const std::vector<std::string>& search_path) {
+  // A name, never a path: whatever names a plugin (a configuration, a remote
+  // command) can only pick one of the .so files on the search path.
+  if (!is_plugin_name(name)) {
+    return Error{"'" + name +
+                 "' is not a plugin name (letters, digits, '_' and '-', at most 64; a plugin "
+                 "is found by name on the plugin path, never by a path)"};
+  }
   std::string dirs;
   for (const std::string& dir : search_path) {
     const std::filesystem::path p = std::filesystem::path(dir) / (name + ".so");

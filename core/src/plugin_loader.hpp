@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "expected.hpp"
@@ -71,7 +72,10 @@ std::string default_plugin_dir();
 /// Splits "a:b:c" into directories.
 std::vector<std::string> split_search_path(const std::string& path);
 
+/// Whether `name` can name a plugin: 1 to 64 of [A-Za-z0-9_-], so never a path.
+bool is_plugin_name(std::string_view name) noexcept;
 /// The file for plugin `name`: the first <dir>/<name>.so on the search path.
+/// A `name` that is not a plugin name (a path, `..`) is refused.
 Expected<std::string> find_plugin_file(const std::string& name,
                                        const std::vector<std::string>& search_path);
 

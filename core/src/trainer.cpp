@@ -38,8 +38,23 @@ bool Trainer::train(const TrainingJob& job) {
   if (job_pending_ || job_running_) return false;
   job_ = job;
   job_pending_ = true;
+  cancel_.store(false, std::memory_order_release);
   job_finished_ = false;
   training_progress_.store(0, std::memory_order_relaxed);
+  return true;
+}
+
+bool Trainer::cancel_training() {
+  const std::lock_guard<std::mutex> lock(job_mutex_);
+  if (!job_pending_ && !job_running_) return false;
+  if (job_pending_) {
+    job_pending_ = false;
+    job_finished_ = true;
+    job_ok_ = false;
+    job_message_ = "cancelled before it started";
+    return true;
+  }
+  cancel_.store(true, std::memory_order_release);
   return true;
 }
 
@@ -59,6 +74,10 @@ Trainer::~Trainer() {
 void Trainer::start() {
   if (running_.exchange(true)) return;
   publish();
+  {
+    const std::lock_guard<std::mutex> lock(save_mutex_);
+    thread_live_ = true;
+  }
   thread_ = std::thread([this] { run(); });
 }
 
@@ -145,6 +164,7 @@ void Trainer::run() {
     while (queue_.try_pop(s)) {
       any = true;
       learn(s);
+      serve_save();
       if (++since_publish >= options_.publish_every) {
         publish();
         since_publish = 0;
@@ -171,6 +191,7 @@ void Trainer::run() {
       since_publish = 0;
       continue;
     }
+    serve_save();
     if (!drain()) {
       if (since_publish > 0) {
         publish();
@@ -185,6 +206,14 @@ void Trainer::run() {
   drain();
   (void)store_.sync();
   if (since_publish > 0) publish();
+  serve_save();
+  {
+    // From here on the learner is its owner's again; a caller still waiting
+    // carries out its save itself.
+    const std::lock_guard<std::mutex> lock(save_mutex_);
+    thread_live_ = false;
+  }
+  save_done_.notify_all();
 }
 
 void Trainer::run_training(const TrainingJob& job) {
@@ -294,6 +323,14 @@ void Trainer::run_training(const TrainingJob& job) {
       publish();
       return;
     }
+    if (cancel_.load(std::memory_order_acquire)) {
+      publish();
+      finish(false, "cancelled after " + std::to_string(it) + " of " +
+                        std::to_string(job.iterations) +
+                        " iterations; the model is what the run learned until then");
+      return;
+    }
+    serve_save();
     const std::size_t pos = it % n_train;
     if (pos == 0) std::shuffle(order.begin(), order.end(), rng);
     const std::vector<double>& row = all[order[pos]];
@@ -330,6 +367,67 @@ void Trainer::run_training(const TrainingJob& job) {
       << "% below 0.05, local models";
   for (std::size_t m : st.local_models) msg << " " << m;
   finish(true, msg.str() + note);
+}
+
+Result Trainer::save_learner(const Learner& learner, const std::string& path, bool& saved) {
+  saved = false;
+  if (learner.stats().samples == 0) return Result::success();  // nothing learned: keep the file
+  if (Result r = learner.save(path); !r) return r;
+  saved = true;
+  return Result::success();
+}
+
+Result Trainer::save(const std::string& path, std::chrono::milliseconds timeout, bool* saved) {
+  const std::lock_guard<std::mutex> call(save_call_mutex_);
+  bool done_saved = false;
+  std::unique_lock<std::mutex> lock(save_mutex_);
+  if (save_pending_.load(std::memory_order_acquire)) {
+    if (thread_live_) {
+      return Result::failure("a save that timed out earlier is still waiting for the trainer");
+    }
+    save_pending_.store(false, std::memory_order_release);  // its thread is gone
+  }
+  if (thread_live_) {
+    const std::uint64_t serial = ++save_serial_;
+    save_path_ = path;
+    save_pending_.store(true, std::memory_order_release);
+    (void)save_done_.wait_for(lock, timeout,
+                              [&] { return save_finished_ >= serial || !thread_live_; });
+    if (save_finished_ >= serial) {
+      if (saved != nullptr) *saved = save_saved_;
+      return save_result_;
+    }
+    if (thread_live_) {
+      return Result::failure("the trainer did not take the save within " +
+                             std::to_string(timeout.count()) + " ms");
+    }
+    // The thread ended before it took the job: the learner is the caller's.
+    save_pending_.store(false, std::memory_order_release);
+  }
+  // No trainer thread: the caller owns the learner (the contract above).
+  // The lock stays held, so that start() cannot begin a thread meanwhile.
+  Result r = save_learner(learner_, path, done_saved);
+  if (saved != nullptr) *saved = done_saved;
+  return r;
+}
+
+void Trainer::serve_save() {
+  if (!save_pending_.load(std::memory_order_acquire)) return;
+  std::string path;
+  {
+    const std::lock_guard<std::mutex> lock(save_mutex_);
+    path = save_path_;
+  }
+  bool saved = false;
+  Result r = save_learner(learner_, path, saved);
+  {
+    const std::lock_guard<std::mutex> lock(save_mutex_);
+    save_result_ = std::move(r);
+    save_saved_ = saved;
+    save_finished_ = save_serial_;
+    save_pending_.store(false, std::memory_order_release);
+  }
+  save_done_.notify_all();
 }
 
 bool Trainer::flush() {

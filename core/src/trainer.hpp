@@ -7,6 +7,7 @@
 // - submit(): one producer thread at a time (the RT thread); RT-safe.
 // - channel().acquire(): one reader thread (the RT thread); RT-safe.
 // - latest(): any thread; takes a mutex, so not from the RT thread.
+// - save(): any one thread; while the thread runs, the save is a job on it.
 // - start()/stop(), and with the thread stopped, everything else: the
 //   owner's (lifecycle) thread. While the thread runs, only it touches the
 //   learner.
@@ -14,6 +15,8 @@
 
 #include <array>
 #include <atomic>
+#include <chrono>
+#include <condition_variable>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -106,6 +109,11 @@ class Trainer {
   /// Any thread: starts an offline run on the trainer thread. False when
   /// one is running.
   bool train(const TrainingJob& job);
+  /// Any thread: ends the run going on (or waiting) after its current
+  /// iteration; it finishes as failed, with the iterations done. The model
+  /// is then what the run learned so far (the run started it anew). False
+  /// when no run is going on.
+  bool cancel_training();
   /// Progress of the current or last run in [0, 1].
   double training_progress() const noexcept {
     return training_progress_.load(std::memory_order_relaxed);
@@ -117,6 +125,18 @@ class Trainer {
   /// could not be opened); empty when nothing.
   std::string storage_note() const;
 
+  /// Writes the learner's model to `path` (Learner::save: atomically) on
+  /// the thread that owns the learner: as a job on the trainer thread while
+  /// it runs (between two updates, also during an offline run), else on the
+  /// caller's. A model that has learned nothing is not written (the file
+  /// stays as it is) and `saved` says so. Waits at most `timeout` for the
+  /// trainer thread; the job is then still carried out, but the caller is
+  /// told it timed out.
+  Result save(const std::string& path, std::chrono::milliseconds timeout, bool* saved = nullptr);
+  /// The save itself, by the learner's owner: nothing when it has learned
+  /// nothing (`saved` false), else Learner::save.
+  static Result save_learner(const Learner& learner, const std::string& path, bool& saved);
+
   /// With the thread stopped: hands a snapshot the reader was too far
   /// behind to take over to the channel. True when none is left waiting.
   bool flush();
@@ -126,6 +146,8 @@ class Trainer {
   void publish();
   void learn(const Sample& s);
   void run_training(const TrainingJob& job);
+  // Trainer thread: carries out a save job when one waits.
+  void serve_save();
 
   Learner& learner_;
   TrainerOptions options_;
@@ -142,10 +164,21 @@ class Trainer {
   std::atomic<double> recent_error_{0};
   bool have_error_ = false;
   std::atomic<double> training_progress_{0};
+  std::atomic<bool> cancel_{false};
   mutable std::mutex job_mutex_;  // the job and its outcome
   bool job_pending_ = false, job_running_ = false, job_finished_ = false, job_ok_ = false;
   TrainingJob job_;
   std::string job_message_, storage_note_;
+  // The save job (save()): one at a time; the caller waits on save_done_.
+  std::mutex save_call_mutex_;  // serialises callers of save()
+  std::mutex save_mutex_;
+  std::condition_variable save_done_;
+  std::atomic<bool> save_pending_{false};
+  bool thread_live_ = false;  // the trainer thread owns the learner
+  std::uint64_t save_serial_ = 0, save_finished_ = 0;
+  std::string save_path_;
+  Result save_result_ = Result::success();
+  bool save_saved_ = false;
 };
 
 }  // namespace handeye

@@ -97,6 +97,8 @@ class Aim final : public Behaviour {
     busy = false;
   }
   BehaviourStatus status() const noexcept override { return {busy, "working", 0.5}; }
+  bool reflex() const noexcept override { return is_reflex; }
+  bool is_reflex = false;  // read at build
   BehaviourHost* host = nullptr;
   std::uint32_t takes = 0;
   bool busy = false, hand_on_next = false, handed_on = false;
@@ -134,7 +136,8 @@ struct Rig {
     return mcs.back().get();
   }
 
-  explicit Rig(std::uint32_t goal_every = 1) {
+  explicit Rig(std::uint32_t goal_every = 1, bool head_goal_reflex = false) {
+    head_goal->is_reflex = head_goal_reflex;
     auto* a = add("arm", arm, PluginKind::hardware);
     auto* h = add("head", head, PluginKind::hardware);
     auto* g = add("goal", goal, PluginKind::behaviour, {}, false, goal_every);
@@ -338,6 +341,31 @@ TEST(ControlLoop, EstopHoldsAndCancelsTargets) {
       << "the target from before the e-stop is cancelled, not resumed";
 }
 
+TEST(ControlLoop, AReflexDisabledWhileEngagedNoLongerSuspendsTheOthers) {
+  Rig r(1, /*head_goal_reflex=*/true);
+  r.activate_all();
+  r.exec.run_cycles(3);
+  const int before = r.goal->updates;
+  EXPECT_EQ(before, 3);
+  r.head_goal->busy = true;  // the reflex engages (stop_to_fixate on a touch)
+  r.exec.run_cycles(10);     // the report is written every 10 cycles
+  EXPECT_LE(r.goal->updates, before + 1) << "suspended while the reflex is engaged";
+  const int suspended_at = r.goal->updates;
+  BehaviourReport report;
+  ASSERT_TRUE(r.loop->behaviour_report().try_read(report));
+  ASSERT_EQ(report.count, 2u);
+  EXPECT_TRUE(report.entries[0].suspended);
+  // The manager switches the reflex off while it is engaged (its hardware
+  // failed, or a reload): the others run again from the next cycle.
+  r.loop->disable(*r.loop->slot_of("head_goal"));
+  r.exec.run_cycles(10);
+  EXPECT_EQ(r.goal->updates, suspended_at + 10);
+  EXPECT_GE(r.goal->reseeds, 2) << "reseeded from the measured state when it resumes";
+  ASSERT_TRUE(r.loop->behaviour_report().try_read(report));
+  EXPECT_FALSE(report.entries[0].suspended);
+  EXPECT_FALSE(report.entries[1].busy);
+}
+
 handeye::Goal make_goal(GoalKind kind, std::uint64_t id) {
   handeye::Goal g;
   g.kind = kind;
@@ -390,6 +418,7 @@ TEST(ControlLoop, GoalsGoToTheBehaviourThatTakesThemAndConflictsAreRefused) {
   ev = drain(*r.loop);
   ASSERT_EQ(ev.size(), 2u);
   EXPECT_EQ(ev[0].kind, EventKind::goal_done);
+  EXPECT_STREQ(ev[0].text, "stop: stopped goal") << "the reply names what it stopped";
   EXPECT_EQ(r.goal->cancelled, "stopped");
   EXPECT_EQ(ev[1].kind, EventKind::goal_accepted);
   EXPECT_STREQ(ev[1].text, "look: accepted by head_goal");

@@ -226,5 +226,60 @@ TEST(Trainer, OfflineOnlyStoresTheSamplesAndTrainingLearnsThem) {
   EXPECT_EQ(trainer.latest()->stats().samples, 600u) << message;
 }
 
+// A save asked for while the network learns online (handeye save during
+// babbling) is carried out by the trainer thread, between two updates: the
+// file on disk is always a whole model, and nothing else touches the learner
+// (ThreadSanitizer runs this).
+void saves_while_learning(const std::string& name) {
+  LoadedLearner l = learner(name, 2, 1);
+  TrainerOptions o;
+  o.idle_sleep_ns = 100'000;
+  Trainer trainer(*l.learner, o);
+  const std::string path = test::temp_dir("trainer-save-" + name) + "/model";
+  bool saved = true;
+  ASSERT_TRUE(trainer.save(path, std::chrono::seconds(5), &saved).ok());
+  EXPECT_FALSE(saved) << "an empty model is not written";
+  trainer.start();
+  std::atomic<bool> done{false};
+  std::thread producer([&] {
+    std::uint32_t seed = 11;
+    while (!done.load(std::memory_order_acquire)) {
+      seed = seed * 1664525u + 1013904223u;
+      const double x[2] = {static_cast<double>(seed >> 8) / (1u << 24) - 0.5,
+                           static_cast<double>(seed & 0xffff) / 65536.0 - 0.5};
+      const double y[1] = {target(x[0], x[1])};
+      if (!trainer.submit(x, y)) std::this_thread::yield();
+    }
+  });
+  while (trainer.counters().updated < 50) std::this_thread::yield();
+  std::uint64_t last = 0;
+  for (int i = 0; i < 30; ++i) {
+    const Result r = trainer.save(path, std::chrono::seconds(10), &saved);
+    ASSERT_TRUE(r.ok()) << r.message();
+    EXPECT_TRUE(saved);
+    LoadedLearner check = learner(name, 2, 1);
+    const Result loaded = check.learner->load(path);
+    ASSERT_TRUE(loaded.ok()) << loaded.message();
+    const std::uint64_t n = check.learner->stats().samples;
+    EXPECT_GE(n, last) << "each save is of the model as it is then";
+    last = n;
+  }
+  done.store(true, std::memory_order_release);
+  producer.join();
+  trainer.stop();
+  EXPECT_GT(last, 0u);
+  // Stopped: the caller owns the learner and saves it itself.
+  ASSERT_TRUE(trainer.save(path, std::chrono::milliseconds(1), &saved).ok());
+  EXPECT_TRUE(saved);
+}
+
+TEST(Trainer, LwprSavesWhileLearningOnItsOwnThread) {
+  saves_while_learning("lwpr");
+}
+
+TEST(Trainer, IssgprSavesWhileLearningOnItsOwnThread) {
+  saves_while_learning("issgpr");
+}
+
 }  // namespace
 }  // namespace handeye

@@ -34,14 +34,17 @@ const char* const kUsageText =
     "  babble N                    N babbling movements (paper A Fig. 5); samples are stored\n"
     "  train [NETWORK] [--iterations N] [--test N] [--samples N]\n"
     "                              offline training on the (newest N) stored samples, the last\n"
-    "                              --test of them held out\n"
-    "  save [NETWORK] | load [NETWORK [FILE]] | explore | confirm | reject\n"
+    "                              --test of them held out (at most 10,000,000 iterations)\n"
+    "  train [NETWORK] --cancel    end the training runs going on (stop ends them too)\n"
+    "  save [NETWORK [FILE]] | load [NETWORK [FILE]]   FILE: a file name in the state directory\n"
+    "  explore | confirm | reject\n"
     "  grasp | release | home | stop | estop [--release] | plugins\n"
     "  reload COMPONENT | learner set NETWORK PLUGIN\n"
     "  experiment --out DIR [--trials N]   paper A's experiment (handeye-experiment --help)\n"
     "The domain is --domain, else HANDEYE_DDS_DOMAIN, else 0. Exit status: 0 done, 1 rejected or\n"
-    "failed, 2 bad usage, 3 no daemon answered. --timeout is how long to wait for each reply;\n"
-    "a long command's progress replies restart it.\n";
+    "failed, 2 bad usage, 3 no daemon answered. --timeout is how long to wait for the first\n"
+    "reply; once the daemon has accepted a command, the client waits for its end for as long as\n"
+    "the daemon is there (the goal's own timeout applies in the daemon).\n";
 
 int usage(const std::string& why) {
   std::fprintf(stderr, "handeye: %s\n%s", why.c_str(), kUsageText);
@@ -218,9 +221,10 @@ int main(int argc, char** argv) {
       cmd.kind = handeye_CMD_ESTOP;
     else
       return usage("estop [--release]");
-  } else if (verb == "save" && rest.size() <= 2) {
+  } else if (verb == "save" && rest.size() <= 3) {
     cmd.kind = handeye_CMD_SAVE;
-    if (rest.size() == 2) handeye::ddsmodel::copy(cmd.value, rest[1]);
+    if (rest.size() >= 2) handeye::ddsmodel::copy(cmd.name, rest[1]);
+    if (rest.size() == 3) handeye::ddsmodel::copy(cmd.value, rest[2]);
   } else if (verb == "load" && rest.size() <= 3) {
     cmd.kind = handeye_CMD_LOAD;
     if (rest.size() >= 2) handeye::ddsmodel::copy(cmd.name, rest[1]);
@@ -229,6 +233,10 @@ int main(int argc, char** argv) {
     cmd.kind = handeye_CMD_TRAIN;
     std::size_t i = 1;
     if (i < rest.size() && rest[i].rfind("--", 0) != 0) handeye::ddsmodel::copy(cmd.name, rest[i++]);
+    if (i + 1 == rest.size() && rest[i] == "--cancel") {
+      cmd.kind = handeye_CMD_TRAIN_CANCEL;
+      ++i;
+    }
     for (; i < rest.size(); i += 2) {
       double v = 0;
       if (i + 1 >= rest.size() || !number(rest[i + 1], v) || v < 0 || v != std::floor(v) || v > 4e9)
@@ -388,8 +396,18 @@ int main(int argc, char** argv) {
   handeye_Reply reply{};
   void* samples[1] = {&reply};
   dds_sample_info_t info[1];
+  // The first reply must come within --timeout. Once the daemon has
+  // accepted, the goal has its own timeout there: the client waits for the
+  // final reply for as long as the daemon is present (its command reader
+  // stays matched; a daemon that dies is unmatched when its lease ends).
+  bool accepted = false;
   auto reply_end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-  while (std::chrono::steady_clock::now() < reply_end) {
+  auto daemon_present = [&] {
+    dds_publication_matched_status_t st{};
+    return dds_get_publication_matched_status(c.command_writer, &st) == DDS_RETCODE_OK &&
+           st.current_count > 0;
+  };
+  while (accepted ? daemon_present() : std::chrono::steady_clock::now() < reply_end) {
     if (dds_take(c.reply_reader, samples, info, 1, 1) > 0 && info[0].valid_data) {
       if (client != reply.client || reply.request_id != cmd.request_id) continue;
       const char* kind = reply.kind == handeye_REPLY_DONE       ? "done"
@@ -403,14 +421,16 @@ int main(int argc, char** argv) {
         std::printf("%s: %s\n", kind, reply.reason);
       std::fflush(stdout);
       if (reply.kind == handeye_REPLY_ACCEPTED) {
-        // Accepted or progress: the final reply follows; each one shows the
-        // daemon is still at it.
-        reply_end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+        accepted = true;  // accepted or progress: the final reply follows
         continue;
       }
       return reply.kind == handeye_REPLY_DONE ? kDone : kFailed;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  if (accepted) {
+    std::fprintf(stderr, "handeye: the daemon went away before the command finished\n");
+    return kFailed;
   }
   std::fprintf(stderr, "handeye: no reply from the daemon within %.1f s\n", timeout_s);
   return kNoDaemon;

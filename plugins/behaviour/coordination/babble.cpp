@@ -93,6 +93,8 @@ class Babble final : public Behaviour {
     if (g.count == 0) return "no movements asked for";
     ticket_ = g.ticket;
     total_ = g.count;
+    timeout_ns_ = g.timeout_s > 0 ? static_cast<std::int64_t>(g.timeout_s * 1e9) : 0;
+    started_ns_ = -1;  // set at the first update (the executive's clock)
     done_ = stored_ = fixations_ = seen_ = recognised_ = 0;
     out_of_view_ = unfixated_ = beyond_head_ = 0;
     next_movement_ = true;
@@ -124,6 +126,12 @@ class Babble final : public Behaviour {
     const double dt = static_cast<double>(ctx.period_ns) * 1e-9;
     now_ = ctx.now_ns;
     if (phase_ == Phase::idle) return ReturnType::ok;
+    if (started_ns_ < 0) started_ns_ = now_;
+    if (timeout_ns_ > 0 && now_ - started_ns_ > timeout_ns_) {
+      // The goal's timeout_s: what was stored so far stays stored.
+      finish(EventKind::goal_failed, "timed out");
+      return ReturnType::ok;
+    }
     const PerceptSet& seen = host_->percepts();
     switch (phase_) {
       case Phase::moving: {
@@ -343,6 +351,7 @@ class Babble final : public Behaviour {
   int max_saccades_ = 4;
   std::array<double, 2> head_home_{0, 0};
   std::uint64_t seed_ = 1;
+  std::int64_t timeout_ns_ = 0, started_ns_ = -1;  // the goal's timeout_s (0: none)
   ArmHead joints_;
   BehaviourHost* host_ = nullptr;
   StereoModel model_;

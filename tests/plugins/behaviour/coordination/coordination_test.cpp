@@ -539,6 +539,24 @@ TEST(Babble, AHandTheReverseNetworkPredictsIsRecognisedAndNotStored) {
   EXPECT_DOUBLE_EQ(done->value, 1.0) << "the fraction recognised";
 }
 
+TEST(Babble, TheGoalsTimeoutEndsItWithWhatWasStored) {
+  Rig r("babble", {{"move_s", "0.3"}, {"saccade_s", "0.1"}, {"settle_s", "0.05"}, {"seed", "3"}});
+  ASSERT_TRUE(r.attach().ok());
+  Goal g = babble_goal(1000);
+  g.timeout_s = 2.0;
+  ASSERT_EQ(r.b->on_goal(g), nullptr);
+  r.run(60, [&] { return !r.b->status().busy; });
+  EXPECT_FALSE(r.b->status().busy) << "1000 movements of 0.3 s do not fit in 2 s";
+  EXPECT_EQ(r.host.last(EventKind::goal_done), nullptr);
+  const Event* failed = r.host.last(EventKind::goal_failed);
+  ASSERT_NE(failed, nullptr);
+  const std::string text = failed->text;
+  EXPECT_EQ(text.rfind("babble: timed out: ", 0), 0u) << text;
+  const int progress = r.host.count(EventKind::progress);
+  EXPECT_GE(progress, 2) << text;
+  EXPECT_LE(progress, 7) << "about 2 s of movements, no more: " << text;
+}
+
 // ---- stop_to_fixate ----------------------------------------------------------
 
 TEST(StopToFixate, StopsTheArmInTheCycleOfContactAndFixatesTheHand) {
