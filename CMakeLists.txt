@@ -15,6 +15,7 @@ include(GNUInstallDirs)
 option(HANDEYE_BUILD_TESTS "Build the test suite" ON)
 option(HANDEYE_WERROR "Treat warnings as errors" ON)
 set(HANDEYE_SANITIZE "" CACHE STRING "Sanitizer build: address, undefined, thread or empty")
+option(HANDEYE_FUZZ "Build the libFuzzer targets (clang; tools/fuzz)" OFF)
 # FHS places, whatever the prefix: the service reads /etc/handeye and keeps
 # its models and samples in /var/lib/handeye.
 set(HANDEYE_CONFIG_DIR "/etc/handeye" CACHE PATH "Where the daemon's configuration is installed")
@@ -36,6 +37,20 @@ endif()
 if(HANDEYE_SANITIZE)
   add_compile_options(-fsanitize=${HANDEYE_SANITIZE} -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=${HANDEYE_SANITIZE})
+  if(HANDEYE_SANITIZE MATCHES "undefined")
+    # A report is a failure, not a line in the log.
+    add_compile_options(-fno-sanitize-recover=undefined)
+  endif()
+endif()
+if(HANDEYE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "HANDEYE_FUZZ needs clang (CXX=clang++)")
+  endif()
+  # Coverage for libFuzzer everywhere, with ASan and UBSan; the targets link
+  # the fuzzer's main (tests/fuzz).
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
 endif()
 
 find_program(CCACHE_PROGRAM ccache)
@@ -59,7 +74,9 @@ add_subdirectory(core)
 add_subdirectory(plugins)
 add_subdirectory(tools)
 
-if(HANDEYE_BUILD_TESTS)
+if(HANDEYE_FUZZ)
+  add_subdirectory(tests/fuzz)
+elseif(HANDEYE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()

@@ -113,7 +113,11 @@ add_test(NAME bench_behaviours_json
 set_tests_properties(bench_behaviours_json PROPERTIES TIMEOUT 300)
 
 # DDS end to end: the real daemon (sim) and the real client, on loopback, on
-# a domain of the test's own.
+# a domain of the test's own. Each suite draws from a range of its own, so
+# that none collide under ctest -j (the offset in the range is from the pid):
+#   behaviours 10-49, handeye_cli 50-89, bench_dds_json 90-129 (each d, d+1),
+#   rt_path_test 130-149, fault_injection 150-169, soak 170-189,
+#   handeye-bench dds by default 190-209.
 add_executable(dds_flood support/dds_flood.cpp)
 target_link_libraries(dds_flood PRIVATE handeye::sdk handeye_idl CycloneDDS::ddsc)
 add_test(NAME handeye_cli

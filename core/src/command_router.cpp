@@ -101,18 +101,23 @@ std::string number(double v) {
 
 }  // namespace
 
+int kind_of(const handeye_Command& c) noexcept {
+  int kind = 0;
+  static_assert(sizeof kind == sizeof c.kind);
+  std::memcpy(&kind, &c.kind, sizeof kind);
+  return kind;
+}
+
 Routed route(const handeye_Command& c, const RouterLimits& limits, const RouterView& view) {
-  const char* what = command_name(static_cast<int>(c.kind));
-  if (what == nullptr) {
-    return answer(handeye_REPLY_REJECTED,
-                  "unknown command " + std::to_string(static_cast<long long>(c.kind)));
-  }
+  const int kind_value = kind_of(c);
+  const char* what = command_name(kind_value);
+  if (what == nullptr) return answer(handeye_REPLY_REJECTED, "unknown command " + std::to_string(kind_value));
   if (c.client[0] == '\0') return refuse(what, "the client name is empty");
   if (auto p = text_problem(c.client, sizeof c.client)) return refuse(what, "the client name " + *p);
   if (auto p = text_problem(c.name, sizeof c.name)) return refuse(what, "the name " + *p);
   if (auto p = text_problem(c.value, sizeof c.value)) return refuse(what, "the value " + *p);
 
-  switch (c.kind) {
+  switch (kind_value) {
     case handeye_CMD_STATUS: return answer(handeye_REPLY_DONE, view.status_text());
     case handeye_CMD_ESTOP: {
       if (!view.has_loop()) return answer(handeye_REPLY_FAILED, "estop: no control loop");
@@ -160,7 +165,7 @@ Routed route(const handeye_Command& c, const RouterLimits& limits, const RouterV
     case handeye_CMD_TRAIN_CANCEL: break;
     default: {
       // A goal.
-      const GoalKind kind = *goal_kind_of(static_cast<int>(c.kind));
+      const GoalKind kind = *goal_kind_of(kind_value);
       const double* t = c.target;
       if (kind == GoalKind::reach || kind == GoalKind::look) {
         if (!(std::isfinite(t[0]) && std::isfinite(t[1]) && std::isfinite(t[2])))

@@ -74,6 +74,9 @@ struct Routed {
 /// The command's kind as a word ("reach", "learner set"), or null when the
 /// kind is not one of the IDL's.
 const char* command_name(int kind) noexcept;
+/// The command's kind as sent: any int (a value outside the enum is not
+/// loaded as the enum, which would be undefined).
+int kind_of(const handeye_Command& c) noexcept;
 /// The goal kind a command kind is, if it is a goal.
 std::optional<GoalKind> goal_kind_of(int kind) noexcept;
 /// A file a command may name: 1-64 of [A-Za-z0-9._-], not starting with '.'

@@ -398,7 +398,7 @@ void DdsBridge::on_commands() noexcept {
 
 void DdsBridge::handle(const handeye_Command& cmd, const dds_guid_t& sender) {
   sender_of_current_ = sender;
-  const char* what = command_name(static_cast<int>(cmd.kind));
+  const char* what = command_name(kind_of(cmd));
   // A request id in flight is refused, whatever the new command is: its
   // reply would be taken for the first one's.
   if (what != nullptr && !text_problem(cmd.client, sizeof cmd.client)) {

@@ -245,7 +245,7 @@ TEST(RtPath, OnlySystemCallIsTheSleepWhileTheShippedBehavioursBabble) {
   // DDS on a domain of this test's own (loopback), and a babble goal from
   // the client: moves, saccades, samples to the trainers, events.
   const std::string dir = test::temp_dir("syscalls-babble-state");
-  const std::string domain = std::to_string(100 + getpid() % 50);
+  const std::string domain = std::to_string(130 + getpid() % 20);  // 130-149 (tests/CMakeLists.txt)
   std::string error;
   const std::string config = tools::in_process_config(
       test::source_dir(), test::plugin_dir(), dir, error,

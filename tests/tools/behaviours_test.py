@@ -25,7 +25,7 @@ import time
 
 bin_dir, source = sys.argv[1], sys.argv[2]
 handeyed, handeye = f"{bin_dir}/handeyed", f"{bin_dir}/handeye"
-domain = str(20 + (os.getpid() % 39) * 2)  # the experiment's own daemons use domain + 1
+domain = str(10 + (os.getpid() % 20) * 2)  # 10-49 (tests/CMakeLists.txt); the experiment's daemons use domain + 1
 work = tempfile.mkdtemp(prefix="handeye-behaviours-test.")
 xml = f"{source}/etc/cyclonedds.xml"
 env = dict(os.environ, HANDEYE_DDS_CONFIG=xml, CYCLONEDDS_URI=f"file://{xml}")

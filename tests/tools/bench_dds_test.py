@@ -7,7 +7,7 @@ import subprocess
 import sys
 
 bench = sys.argv[1]
-domain = str(40 + os.getpid() % 50)
+domain = str(90 + (os.getpid() % 20) * 2)  # 90-129 (tests/CMakeLists.txt): the bench uses domain + 1 too
 out = subprocess.run([bench, "dds", "--json", "--count", "200", "--domain", domain], check=True,
                      capture_output=True, text=True, timeout=120).stdout
 r = json.loads(out)

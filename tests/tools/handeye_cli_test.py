@@ -13,7 +13,7 @@ import time
 
 bin_dir, source = sys.argv[1], sys.argv[2]
 handeyed, handeye = f"{bin_dir}/handeyed", f"{bin_dir}/handeye"
-domain = str(100 + os.getpid() % 120)
+domain = str(50 + (os.getpid() % 20) * 2)  # 50-89 (tests/CMakeLists.txt)
 other_domain = str(int(domain) + 1)
 work = tempfile.mkdtemp(prefix="handeye-cli-test.")
 xml = f"{source}/etc/cyclonedds.xml"

@@ -51,7 +51,7 @@ bool ddsperf_percentiles(const std::string& log, double& p50, double& p99) {
 int dds(const std::vector<std::string>& args) {
   bool json = false;
   int count = 2000;
-  long domain = 150 + getpid() % 60;
+  long domain = 190 + (getpid() % 10) * 2;  // apart from the tests' domains (tests/CMakeLists.txt)
   for (std::size_t i = 0; i < args.size(); ++i) {
     if (args[i] == "--json")
       json = true;
