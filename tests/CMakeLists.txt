@@ -131,3 +131,10 @@ set_tests_properties(behaviours PROPERTIES TIMEOUT 1500)
 add_test(NAME bench_dds_json
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/bench_dds_test.py ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/handeye-bench)
 set_tests_properties(bench_dds_json PROPERTIES TIMEOUT 180)
+# Faults against the real daemon: misbehaving plugins, hardware failing
+# mid-motion, kill -9 during saves and sample appends, a full disk, a
+# read-only state directory (needs root for its tmpfs mounts).
+add_test(NAME fault_injection
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/fault_injection_test.py
+          ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${CMAKE_SOURCE_DIR})
+set_tests_properties(fault_injection PROPERTIES TIMEOUT 900)

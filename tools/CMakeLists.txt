@@ -28,3 +28,10 @@ target_include_directories(handeye-experiment PRIVATE ${PROJECT_SOURCE_DIR}/idl 
 target_compile_definitions(handeye-experiment PRIVATE HANDEYE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_compile_options(handeye-experiment PRIVATE ${HANDEYE_WARNINGS})
 install(TARGETS handeye-experiment RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
+
+# The soak: random valid and invalid commands at a daemon of its own (tools/soak).
+add_executable(handeye-soak stress/soak_main.cpp)
+target_link_libraries(handeye-soak PRIVATE handeye::sdk handeye_idl CycloneDDS::ddsc handeye_sim)
+target_include_directories(handeye-soak PRIVATE ${PROJECT_SOURCE_DIR}/idl ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(handeye-soak PRIVATE HANDEYE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_options(handeye-soak PRIVATE ${HANDEYE_WARNINGS})

@@ -177,6 +177,7 @@ void ControlLoop::enable(std::size_t slot) noexcept {
   // The status may point into a plugin since reloaded: cleared before the
   // RT thread sees the slot again.
   slots_[slot]->status = {};
+  slots_[slot]->live = false;
   slots_[slot]->fault.store(0, std::memory_order_relaxed);
   slots_[slot]->enabled.store(true, std::memory_order_release);
 }
@@ -232,6 +233,7 @@ void ControlLoop::rt_disable(std::size_t slot, FaultReason reason) noexcept {
   // pushed while still enabled, and disabled as it is pushed).
   cascade_.clear();
   Slot& first = *slots_[slot];
+  end_goal(slot, "it failed");
   first.cause.store(slot, std::memory_order_relaxed);
   first.fault.store(static_cast<int>(reason), std::memory_order_release);
   first.enabled.store(false, std::memory_order_release);
@@ -243,6 +245,7 @@ void ControlLoop::rt_disable(std::size_t slot, FaultReason reason) noexcept {
     for (std::size_t d : slots_[s]->dependents) {
       Slot& dep = *slots_[d];
       if (!dep.enabled.load(std::memory_order_acquire)) continue;
+      end_goal(d, "a component it depends on failed");
       dep.cause.store(slot, std::memory_order_relaxed);
       dep.fault.store(static_cast<int>(FaultReason::dependency), std::memory_order_release);
       dep.enabled.store(false, std::memory_order_release);
@@ -300,12 +303,31 @@ bool ControlLoop::reflex_engaged() const noexcept {
   return false;
 }
 
+void ControlLoop::end_goal(std::size_t si, const char* why) noexcept {
+  // A behaviour that leaves the RT path with a goal ends it, so that its
+  // client hears how it ended (cancel() answers the goal's ticket). On the
+  // RT thread, before the slot's release to the manager.
+  Slot& s = *slots_[si];
+  if (s.beh != nullptr && s.live && s.status.busy) {
+    const std::size_t caller = current_slot_;
+    current_slot_ = si;
+    s.beh->cancel(why);
+    current_slot_ = caller;
+  }
+  s.live = false;
+  s.status = {};
+}
+
 void ControlLoop::update(std::size_t si, const CycleContext& ctx) noexcept {
   Slot& s = *slots_[si];
   if (!s.enabled.load(std::memory_order_acquire)) {
+    // The first cycle after the manager disabled it (deactivation, a
+    // reload): quiesce() waits for this cycle before on_deactivate.
+    if (s.live) end_goal(si, "deactivated");
     s.seeded = false;
     return;
   }
+  s.live = true;
   if (!s.reflex && reflex_engaged_) {
     // Suspended by a reflex: reseeded from where the joints are when it
     // lets go.
@@ -319,7 +341,7 @@ void ControlLoop::update(std::size_t si, const CycleContext& ctx) noexcept {
   }
   const ReturnType rc = s.beh->update(ctx, state_, target_);
   if (rc != ReturnType::ok) {
-    s.status = {};  // before the release in rt_disable: the manager's from then on
+    s.status = s.beh->status();  // rt_disable ends its goal, and clears this before the release
     rt_disable(si,
                rc == ReturnType::error ? FaultReason::failed : FaultReason::requested_deactivate);
   } else {

@@ -172,6 +172,7 @@ class ControlLoop final : public BehaviourHost {
     std::atomic<int> fault{0};  // FaultReason, set by RT, cleared by take_faults
     std::atomic<std::size_t> cause{0};
     bool seeded = false;  // RT-private: enabled and re-seeded
+    bool live = false;    // RT-private: a behaviour updated since it was enabled
     bool reflex = false;  // runs last; suspends the others while busy
     std::atomic<std::uint32_t> accepts{0};  // GoalKind bits, set at enable()
     BehaviourStatus status;                 // RT-private, this cycle's
@@ -191,6 +192,9 @@ class ControlLoop final : public BehaviourHost {
   void update(std::size_t slot, const CycleContext& ctx) noexcept;
   void write(const CycleContext& ctx) noexcept;
   void rt_disable(std::size_t slot, FaultReason reason) noexcept;
+  /// Ends the goal of a behaviour leaving the RT path (cancel(why)) and
+  /// clears its status (RT thread).
+  void end_goal(std::size_t slot, const char* why) noexcept;
   void serve_goals(const CycleContext& ctx) noexcept;
   void serve(const Goal& g, bool estop) noexcept;
   void cancel_all(const char* why) noexcept;

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "command_router.hpp"
+#include "handeye/files.hpp"
 #include "log.hpp"
 #include "rt_setup.hpp"
 
@@ -427,15 +428,44 @@ Result Daemon::take_down(ManagedComponent& mc) {
   return mc.deactivate();
 }
 
+Result Daemon::prepare_state_dir() const {
+  // Models, samples and learning curves live in state_dir: a daemon with
+  // networks that could not keep them refuses to start, rather than learn
+  // what it would lose.
+  const bool networks = std::any_of(config_.components.begin(), config_.components.end(),
+                                    [](const ComponentSpec& c) { return c.kind == PluginKind::learner; });
+  if (config_.state_dir.empty() || !networks) return Result::success();
+  std::error_code ec;
+  std::filesystem::create_directories(config_.state_dir, ec);
+  if (ec) {
+    return Result::failure("state_dir " + config_.state_dir + ": " + ec.message() +
+                           " (daemon.state_dir or --state-dir): models and samples could not be kept");
+  }
+  const std::string probe = config_.state_dir + "/.handeyed-write-test";
+  if (Result r = write_file_atomically(probe, "handeyed\n"); !r) {
+    return Result::failure("state_dir " + config_.state_dir + " is not writable: " + r.message() +
+                           " (daemon.state_dir or --state-dir)");
+  }
+  std::filesystem::remove(probe, ec);
+  // What a save interrupted by a crash left: write_file_atomically's
+  // temporary files (the model itself is the old one or the new one).
+  int stale = 0;
+  for (const auto& e : std::filesystem::directory_iterator(config_.state_dir, ec)) {
+    const std::string name = e.path().filename().string();
+    const auto at = name.rfind(".tmp.");
+    if (at == std::string::npos || at + 5 >= name.size()) continue;
+    if (name.find_first_not_of("0123456789", at + 5) != std::string::npos) continue;
+    std::error_code rm;
+    if (std::filesystem::remove(e.path(), rm)) ++stale;
+  }
+  if (stale > 0) log::info("state_dir: removed ", stale, " temporary file(s) of an interrupted save");
+  return Result::success();
+}
+
 Result Daemon::start() {
   if (started_) return Result::failure("already started");
   std::vector<std::string> required_failures;
-  // Models, samples and learning curves live in state_dir.
-  if (std::error_code ec; !config_.state_dir.empty() &&
-                          !std::filesystem::create_directories(config_.state_dir, ec) && ec) {
-    log::warning("state_dir ", config_.state_dir, ": ", ec.message(),
-                 ": models and samples cannot be kept");
-  }
+  if (Result r = prepare_state_dir(); !r) return r;
   for (const ComponentSpec& spec : config_.components) {
     Result r = load(spec);
     if (!r) {

@@ -104,6 +104,9 @@ class Daemon {
   std::string stats_line() const;
 
  private:
+  /// Creates state_dir, checks it can be written (when there are networks)
+  /// and removes what an interrupted save left there.
+  Result prepare_state_dir() const;
   Result load(const ComponentSpec& spec);
   Result bring_up(ManagedComponent& mc);
   Result take_down(ManagedComponent& mc);

@@ -283,18 +283,32 @@ void DdsBridge::serve_training() {
 }
 
 void DdsBridge::serve_manager() {
-  if (e_ != nullptr && std::chrono::steady_clock::now() >= next_slow_) {
-    next_slow_ = std::chrono::steady_clock::now() + std::chrono::seconds(1);
+  const auto now = std::chrono::steady_clock::now();
+  if (e_ != nullptr && now >= next_slow_) {
+    next_slow_ = now + std::chrono::seconds(1);
     write_learners();
     write_executive();
+  }
+  if (e_ != nullptr && now >= next_components_) {
+    // The latched status follows the components' states (faults, recovery).
+    next_components_ = now + std::chrono::milliseconds(100);
+    std::string summary = daemon_.components_summary();
+    bool changed = false;
+    {
+      const std::lock_guard<std::mutex> lock(components_mutex_);
+      changed = summary != components_;
+      if (changed) components_ = std::move(summary);
+    }
+    if (changed) (void)write_status("running");
   }
   serve_training();
   ManagerCommand m;
   while (e_ != nullptr && to_manager_.try_pop(m)) {
     const handeye_Command& c = m.cmd;
     auto reply = [&](handeye_ReplyKind kind, const std::string& reason) {
+      if (!m.reply) return;  // a stop's cancellation: the stop is in flight, and answers
       (void)in_flight_.sender(c.client, c.request_id, true);
-      if (m.reply) reply_to(c, m.sender, kind, reason);
+      reply_to(c, m.sender, kind, reason);
     };
     switch (c.kind) {
       case handeye_CMD_TRAIN: {

@@ -90,7 +90,7 @@ class DdsBridge {
   // Manager thread, 1 Hz: learner status and executive statistics.
   void write_learners();
   void write_executive();
-  std::chrono::steady_clock::time_point next_slow_{};
+  std::chrono::steady_clock::time_point next_slow_{}, next_components_{};
   // Training runs being waited for (manager thread).
   struct TrainingWait {
     handeye_Command cmd;

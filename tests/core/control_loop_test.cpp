@@ -488,5 +488,35 @@ TEST(ControlLoop, DuplicateJointNamesAreRefused) {
   EXPECT_EQ(built.error(), "joint 'x0' of component 'b' is provided twice");
 }
 
+TEST(ControlLoop, ABehaviourLeavingTheRtPathEndsItsGoal) {
+  // Disabled by the manager (a deactivation, a reload): cancelled in the
+  // next cycle, before quiesce() lets on_deactivate run.
+  Rig r;
+  r.goal->takes = bit(GoalKind::reach);
+  r.activate_all();
+  ASSERT_TRUE(r.loop->push_goal(make_goal(GoalKind::reach, 1)));
+  r.exec.run_cycles(2);
+  ASSERT_TRUE(r.goal->busy);
+  r.loop->disable(*r.loop->slot_of("goal"));
+  r.exec.run_cycles(2);
+  EXPECT_EQ(r.goal->cancelled, "deactivated");
+  EXPECT_FALSE(r.goal->busy);
+
+  // Disabled with its hardware (the arm fails mid-motion): cancelled in the
+  // same cycle.
+  Rig f;
+  f.goal->takes = bit(GoalKind::reach);
+  f.activate_all();
+  ASSERT_TRUE(f.loop->push_goal(make_goal(GoalKind::reach, 2)));
+  f.exec.run_cycles(2);
+  ASSERT_TRUE(f.goal->busy);
+  f.arm->fail_read_at = f.arm->reads + 1;
+  f.exec.run_cycles(1);
+  EXPECT_EQ(f.goal->cancelled, "a component it depends on failed");
+  EXPECT_FALSE(f.loop->enabled(*f.loop->slot_of("goal")));
+  // An idle behaviour is not cancelled.
+  EXPECT_TRUE(f.head_goal->cancelled.empty());
+}
+
 }  // namespace
 }  // namespace handeye

@@ -13,6 +13,15 @@
 //   calibration.<joint>.{min_pw, max_pw, zero_pw, deg_per_unit}
 //   arm.{shoulder_height, upper_arm, forearm, touch_radius, touch_margin, ball_radius}
 //   camera.{width, height, fps, hfov_deg, baseline}
+//   fault_after_reads: N         read() reports an error on its N-th call after
+//                                activation (fault injection: hardware that
+//                                fails mid-motion); -1 never
+//
+// Joint velocities are the encoder's difference over the last 40 reads
+// (40 ms at 1 kHz): differenced over one cycle, one encoder unit (0.35 deg)
+// reads as 6 rad/s and the encoder's noise at rest as up to 12; over the
+// window a joint at rest reads at most 0.3 rad/s (two units), and a motion
+// shows 20 ms late.
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -68,6 +77,7 @@ class Sim final : public Hardware, public TouchSensor, public Gripper, public St
     c.arm.touch_radius = p.number("arm.touch_radius", c.arm.touch_radius, 1e-4, 1);
     c.arm.touch_margin = p.number("arm.touch_margin", c.arm.touch_margin, 0, 1);
     c.arm.ball_radius = p.number("arm.ball_radius", c.arm.ball_radius, 1e-4, 1);
+    fault_after_reads_ = p.integer("fault_after_reads", -1, -1);
     CameraIntrinsics& k = c.stereo.intrinsics;
     k.width = static_cast<int>(p.integer("camera.width", k.width, 16, 8192));
     k.height = static_cast<int>(p.integer("camera.height", k.height, 16, 8192));
@@ -107,15 +117,27 @@ class Sim final : public Hardware, public TouchSensor, public Gripper, public St
 
   std::span<const JointInfo> joints() const noexcept override { return joints_; }
 
+  Result on_activate() override {
+    reads_ = 0;
+    return Result::success();
+  }
+
   ReturnType read(const CycleContext& ctx, std::span<JointState> state) noexcept override {
+    ++reads_;
+    if (fault_after_reads_ >= 0 && reads_ == fault_after_reads_) return ReturnType::error;
     const double dt = static_cast<double>(ctx.period_ns) * 1e-9;
     robot_->step(ctx.now_ns, dt);
+    const std::size_t slot = static_cast<std::size_t>(reads_ % kVelocityWindow);
     for (std::size_t j = 0; j < state.size() && j < kJointCount; ++j) {
       const JointCalibration& cal = config_.calibration[j];
       const double q = cal.to_rad(robot_->encoder_pw(static_cast<int>(j)));
-      state[j].velocity = dt > 0 ? (q - previous_[j]) / dt : 0.0;
+      if (reads_ == 1) {
+        for (double& h : history_[j]) h = q;  // at rest until it has a window
+      }
+      // history_[j][slot] is the reading kVelocityWindow reads ago.
+      state[j].velocity = dt > 0 ? (q - history_[j][slot]) / (dt * kVelocityWindow) : 0.0;
       state[j].position = q;
-      previous_[j] = q;
+      history_[j][slot] = q;
     }
     return ReturnType::ok;
   }
@@ -157,7 +179,9 @@ class Sim final : public Hardware, public TouchSensor, public Gripper, public St
   std::unique_ptr<SimRobot> robot_;
   std::unique_ptr<Renderer> renderer_;
   std::vector<JointInfo> joints_;
-  double previous_[kJointCount] = {};
+  static constexpr std::int64_t kVelocityWindow = 40;
+  double history_[kJointCount][kVelocityWindow] = {};
+  std::int64_t reads_ = 0, fault_after_reads_ = -1;
 };
 
 }  // namespace

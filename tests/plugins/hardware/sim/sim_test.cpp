@@ -356,4 +356,48 @@ TEST(SimPlugin, ProvidesJointsTouchGripperAndCameraThroughTheSdk) {
 }
 
 }  // namespace
+TEST(SimPlugin, VelocitiesAreSmallAtRestAndFollowAMotion) {
+  // The encoder's one-unit steps (0.35 deg in 1 ms would be 6 rad/s) and
+  // its noise are differenced over 40 ms.
+  auto lib = PluginLibrary::open(test::plugin_dir() + "/sim.so");
+  ASSERT_TRUE(lib.ok()) << lib.error();
+  auto made = lib.value()->create();
+  ASSERT_TRUE(made.ok()) << made.error();
+  ComponentPtr c = made.value();
+  Params p("components.robot.params", "h.yaml:1");
+  p.set_base_dir(test::source_dir() + "/etc");
+  p.add_scalar("camera.width", "64", "h.yaml:2");
+  p.add_scalar("camera.height", "48", "h.yaml:3");
+  p.add_scalar("fault_after_reads", "1500", "h.yaml:4");
+  ASSERT_TRUE(c->on_configure(p).ok());
+  ASSERT_TRUE(c->on_activate().ok());
+  Hardware* hw = c->as_hardware();
+  JointState state[5];
+  double rest[5] = {};
+  std::int64_t t = 1'000'000'000;
+  double worst_at_rest = 0, peak_moving = 0;
+  for (int i = 0; i < 1499; ++i) {
+    ASSERT_EQ(hw->read({t, 1'000'000, static_cast<std::uint64_t>(i)}, state), ReturnType::ok) << i;
+    if (i == 0) {
+      for (int j = 0; j < 5; ++j) rest[j] = state[j].position;
+    }
+    // Held still for 0.5 s, then J1 moves.
+    double target[5];
+    for (int j = 0; j < 5; ++j) target[j] = rest[j];
+    if (i >= 500) target[0] = rest[0] + 0.5;
+    ASSERT_EQ(hw->write({t, 1'000'000, static_cast<std::uint64_t>(i)}, target), ReturnType::ok);
+    if (i < 500) {
+      for (int j = 0; j < 5; ++j) worst_at_rest = std::max(worst_at_rest, std::fabs(state[j].velocity));
+    } else {
+      peak_moving = std::max(peak_moving, state[0].velocity);
+    }
+    t += 1'000'000;
+  }
+  EXPECT_LT(worst_at_rest, 0.31) << "at rest: at most two encoder units over the window";
+  EXPECT_GT(peak_moving, 0.5 * hw->joints()[0].max_velocity) << "a moving joint's velocity shows";
+  EXPECT_LT(peak_moving, 1.2 * hw->joints()[0].max_velocity);
+  // Fault injection: the 1500th read fails.
+  EXPECT_EQ(hw->read({t, 1'000'000, 1499}, state), ReturnType::error);
+}
+
 }  // namespace handeye::sim
