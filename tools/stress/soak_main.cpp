@@ -26,7 +26,6 @@
 #include <fstream>
 #include <map>
 #include <random>
-#include <regex>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -464,13 +463,19 @@ int main(int argc, char** argv) {
   // The log: nothing but what was provoked.
   std::string log;
   (void)handeye::read_file(log_path, log);
-  const std::regex provoked(
-      // A learner swap: the network's model file is the other plugin's,
-      // left alone and not written over (Daemon::set_learner).
-      "(reverse: .*reverse.model: not a handeye .* model .*; starting from an empty model and "
-      "leaving the file alone|"
-      "reverse: not saving over .*reverse.model, which could not be loaded|"
-      "reverse: .*reverse.model: .*format version)");
+  // What the soak provokes: a learner swap leaves the network's model file
+  // (the other plugin's) alone and does not write over it
+  // (Daemon::set_learner). Each entry: all of its parts on one line.
+  const std::vector<std::vector<std::string>> provoked = {
+      {"reverse: ", "reverse.model: not a handeye ", "starting from an empty model and leaving the file alone"},
+      {"reverse: not saving over ", "reverse.model, which could not be loaded"},
+  };
+  auto is_provoked = [&](const std::string& line) {
+    return std::any_of(provoked.begin(), provoked.end(), [&](const std::vector<std::string>& parts) {
+      return std::all_of(parts.begin(), parts.end(),
+                         [&](const std::string& part) { return line.find(part) != std::string::npos; });
+    });
+  };
   std::istringstream lines(log);
   std::string line;
   int unexpected = 0;
@@ -479,7 +484,7 @@ int main(int argc, char** argv) {
     if (line.find("SCHED_FIFO") != std::string::npos || line.find("mlockall") != std::string::npos ||
         line.find("CPU") != std::string::npos)
       continue;  // RT privileges on this machine
-    if (std::regex_search(line, provoked)) continue;
+    if (is_provoked(line)) continue;
     if (++unexpected <= 10) fail("log: " + line);
   }
 

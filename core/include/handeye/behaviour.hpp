@@ -106,7 +106,7 @@ struct Event {
   /// Copies `s` into text, cut to fit (RT-safe).
   void set_text(std::string_view s) noexcept {
     const std::size_t n = s.size() < sizeof text - 1 ? s.size() : sizeof text - 1;
-    std::memcpy(text, s.data(), n);
+    if (n > 0) std::memcpy(text, s.data(), n);  // an empty view's data() may be null
     text[n] = '\0';
   }
   /// Appends `s` to text, cut to fit (RT-safe).
@@ -114,7 +114,7 @@ struct Event {
     const std::size_t used = std::strlen(text);
     const std::size_t room = sizeof text - 1 - used;
     const std::size_t n = s.size() < room ? s.size() : room;
-    std::memcpy(text + used, s.data(), n);
+    if (n > 0) std::memcpy(text + used, s.data(), n);
     text[used + n] = '\0';
   }
 };
