@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstring>
 #include <ctime>
+#include <iterator>
+#include <type_traits>
 
 #include "daemon.hpp"
 #include "handeye.h"
@@ -33,6 +35,19 @@ struct DdsBridge::Entities {
 };
 
 namespace {
+
+// What the RT side keeps in fixed sizes must fit the IDL's, and match where
+// it is copied whole.
+template <typename A>
+constexpr std::size_t count_of = std::extent_v<A>;
+static_assert(JointSnapshot::kMax == count_of<decltype(handeye_JointStates::position)>);
+static_assert(BehaviourReport::kMax == count_of<decltype(handeye_BehaviourStatus::entries)>);
+static_assert(sizeof(BehaviourReport::Entry::name) == sizeof(handeye_BehaviourEntry::name));
+static_assert(sizeof(BehaviourReport::Entry::phase) == sizeof(handeye_BehaviourEntry::phase));
+static_assert(PerceptSet::kMax == static_cast<int>(count_of<decltype(handeye_Percepts::items)>));
+static_assert(sizeof(Event::source) == sizeof(handeye_Event::source));
+static_assert(sizeof(Event::text) <= sizeof(handeye_Event::text));
+static_assert(sizeof(GoalTicket::client) == sizeof(handeye_Event::client));
 
 std::string error_of(const char* what, dds_return_t rc) {
   return std::string("dds: ") + what + ": " + dds_strretcode(rc);
@@ -525,7 +540,7 @@ void DdsBridge::write_behaviours() {
   if (loop == nullptr || !loop->behaviour_report().try_read(r)) return;
   handeye_BehaviourStatus out{};
   out.cycle = r.cycle;
-  out.count = std::min<std::uint32_t>(r.count, 16);
+  out.count = std::min<std::uint32_t>(r.count, std::size(out.entries));
   for (std::uint32_t i = 0; i < out.count; ++i) {
     const BehaviourReport::Entry& e = r.entries[i];
     handeye_BehaviourEntry& o = out.entries[i];
@@ -602,7 +617,8 @@ void DdsBridge::write_learners() {
       if (const auto map = t->latest()) {
         const LearnerStats st = map->stats();
         out.samples = st.samples;
-        out.outputs = static_cast<std::uint32_t>(std::min<std::size_t>(st.local_models.size(), 8));
+        out.outputs = static_cast<std::uint32_t>(
+            std::min<std::size_t>(st.local_models.size(), std::size(out.local_models)));
         for (std::uint32_t i = 0; i < out.outputs; ++i) out.local_models[i] =
             static_cast<std::uint32_t>(st.local_models[i]);
       }
@@ -627,7 +643,7 @@ void DdsBridge::write_executive() {
   three(x.period_seen(), out.period_seen_us);
   three(x.wake_latency(), out.wake_latency_us);
   three(x.cycle_time(), out.cycle_us);
-  out.count = static_cast<std::uint32_t>(std::min<std::size_t>(x.task_count(), 16));
+  out.count = static_cast<std::uint32_t>(std::min<std::size_t>(x.task_count(), std::size(out.tasks)));
   for (std::uint32_t i = 0; i < out.count; ++i) {
     ddsmodel::copy(out.tasks[i].name, x.task_name(i));
     out.tasks[i].every = x.task_every(i);

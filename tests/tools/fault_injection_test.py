@@ -12,7 +12,8 @@ test's own), each with the outcome the daemon must keep:
   message, the old model is intact, the daemon runs on;
 - an unwritable state directory at start: a clear error, exit status 1.
 
-  fault_injection_test.py BIN_DIR SOURCE_DIR [KILLS]   (KILLS: 100)"""
+  fault_injection_test.py BIN_DIR SOURCE_DIR [KILLS]
+  (KILLS: else HANDEYE_FAULT_KILLS, else 100)"""
 import json
 import os
 import random
@@ -26,7 +27,7 @@ import time
 import zlib
 
 bin_dir, source = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2])
-kills = int(sys.argv[3]) if len(sys.argv) > 3 else 100
+kills = int(sys.argv[3]) if len(sys.argv) > 3 else int(os.environ.get("HANDEYE_FAULT_KILLS", "100"))
 handeyed, handeye, learn = f"{bin_dir}/handeyed", f"{bin_dir}/handeye", f"{bin_dir}/handeye-learn"
 plugins = f"{bin_dir}/../lib/handeye/plugins"
 test_plugins = f"{bin_dir}/../tests/plugins"

@@ -35,8 +35,10 @@ class SpscQueue {
   bool try_push(const T& item) noexcept { return queue_.push(item); }
   /// Consumer: false when empty.
   bool try_pop(T& out) noexcept { return queue_.pop(out); }
-  /// Consumer side: items waiting.
+  /// Consumer only: items waiting.
   std::size_t size_approx() const noexcept { return queue_.read_available(); }
+  /// Producer only: room left.
+  std::size_t room_approx() const noexcept { return queue_.write_available(); }
   static constexpr std::size_t capacity() noexcept { return Capacity; }
 
  private:

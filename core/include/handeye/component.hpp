@@ -127,7 +127,10 @@ class Hardware : public Component {
   virtual ReturnType write(const CycleContext& ctx, std::span<const double> target) noexcept = 0;
 
   /// The other devices this component provides, or nullptr (see devices.hpp).
-  /// Valid from on_configure until on_cleanup.
+  /// Any thread, RT-safe: each returns a pointer fixed by on_configure and
+  /// valid until on_cleanup (the host asks on its lifecycle thread and on
+  /// the RT thread); what may be done with a device is said per function
+  /// there (touch and gripper: RT thread; camera frames: vision thread).
   virtual TouchSensor* touch_sensor() noexcept { return nullptr; }
   virtual Gripper* gripper() noexcept { return nullptr; }
   virtual StereoCamera* stereo_camera() noexcept { return nullptr; }

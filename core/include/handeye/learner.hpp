@@ -134,7 +134,9 @@ class MapChannel {
     Slot* s = nullptr;
     while (to_trainer_.try_pop(s)) delete s;
     if (!pending_) return true;
-    if (to_reader_.size_approx() >= kDepth - 1) return false;
+    // The producer's view of the room (the queue allows size_approx() only
+    // to the consumer): at most kDepth - 1 snapshots wait for the reader.
+    if (to_reader_.room_approx() <= 1) return false;
     auto* slot = new Slot{std::move(pending_)};
     pending_.reset();
     if (!to_reader_.try_push(slot)) {  // cannot happen: one producer, room checked

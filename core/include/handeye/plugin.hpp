@@ -67,8 +67,8 @@ extern "C" {
 typedef handeye::Component* (*handeye_create_fn)(char* error, std::size_t error_size);
 typedef void (*handeye_destroy_fn)(handeye::Component* component);
 
-/// ABI 1.0 descriptor. Later minors append fields; struct_size tells the host
-/// how much of it the plugin knows.
+/// The descriptor of ABI kAbiMajor.kAbiMinor (version.hpp). Later minors
+/// append fields; struct_size tells the host how much of it the plugin knows.
 struct handeye_plugin_descriptor {
   std::uint32_t magic;
   std::uint16_t abi_major;
