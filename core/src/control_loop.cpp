@@ -550,12 +550,14 @@ void ControlLoop::serve(const Goal& g, bool estop) noexcept {
       const Slot& s = *slots_[si];
       if (!s.enabled.load(std::memory_order_acquire) || !s.status.busy) continue;
       const std::string& name = s.mc->name();
-      const std::size_t room = sizeof stopped - 1 - len;
       const std::size_t sep = len > 0 ? 2 : 0;
-      if (name.size() + sep > room) break;
-      if (sep != 0) std::memcpy(stopped + len, ", ", 2);
-      std::memcpy(stopped + len + sep, name.data(), name.size());
-      len += sep + name.size();
+      if (len + sep + name.size() >= sizeof stopped) break;
+      if (sep != 0) {
+        stopped[len++] = ',';
+        stopped[len++] = ' ';
+      }
+      for (const char c : name) stopped[len++] = c;
+      stopped[len] = '\0';
     }
     cancel_all(kStoppedReason);
     answer(g, EventKind::goal_done, len == 0 ? "nothing was running" : "stopped ", stopped);

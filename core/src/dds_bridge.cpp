@@ -39,12 +39,12 @@ namespace {
 // What the RT side keeps in fixed sizes must fit the IDL's, and match where
 // it is copied whole.
 template <typename A>
-constexpr std::size_t count_of = std::extent_v<A>;
-static_assert(JointSnapshot::kMax == count_of<decltype(handeye_JointStates::position)>);
-static_assert(BehaviourReport::kMax == count_of<decltype(handeye_BehaviourStatus::entries)>);
+constexpr std::size_t kCount = std::extent_v<A>;
+static_assert(JointSnapshot::kMax == kCount<decltype(handeye_JointStates::position)>);
+static_assert(BehaviourReport::kMax == kCount<decltype(handeye_BehaviourStatus::entries)>);
 static_assert(sizeof(BehaviourReport::Entry::name) == sizeof(handeye_BehaviourEntry::name));
 static_assert(sizeof(BehaviourReport::Entry::phase) == sizeof(handeye_BehaviourEntry::phase));
-static_assert(PerceptSet::kMax == static_cast<int>(count_of<decltype(handeye_Percepts::items)>));
+static_assert(PerceptSet::kMax == static_cast<int>(kCount<decltype(handeye_Percepts::items)>));
 static_assert(sizeof(Event::source) == sizeof(handeye_Event::source));
 static_assert(sizeof(Event::text) <= sizeof(handeye_Event::text));
 static_assert(sizeof(GoalTicket::client) == sizeof(handeye_Event::client));
@@ -427,14 +427,15 @@ void DdsBridge::on_commands() noexcept {
 
 void DdsBridge::handle(const handeye_Command& cmd, const dds_guid_t& sender) {
   sender_of_current_ = sender;
-  const char* what = command_name(kind_of(cmd));
+  const char* name = command_name(kind_of(cmd));
+  const std::string what = name != nullptr ? name : "command";
   // A request id in flight is refused, whatever the new command is: its
   // reply would be taken for the first one's.
-  if (what != nullptr && !text_problem(cmd.client, sizeof cmd.client)) {
+  if (name != nullptr && !text_problem(cmd.client, sizeof cmd.client)) {
     const std::string busy = in_flight_.in_flight_as(cmd.client, cmd.request_id);
     if (!busy.empty()) {
       answer_now(cmd, handeye_REPLY_REJECTED,
-                 std::string(what) + ": request id " + std::to_string(cmd.request_id) +
+                 what + ": request id " + std::to_string(cmd.request_id) +
                      " is still in flight (" + busy + "); this one was not carried out");
       return;
     }
@@ -455,7 +456,7 @@ void DdsBridge::handle(const handeye_Command& cmd, const dds_guid_t& sender) {
       (void)in_flight_.begin(cmd.client, cmd.request_id, id, what);
       if (!push_to_manager({cmd, sender, true})) {
         (void)in_flight_.sender(cmd.client, cmd.request_id, true);
-        answer_now(cmd, handeye_REPLY_REJECTED, std::string(what) + ": busy, try again");
+        answer_now(cmd, handeye_REPLY_REJECTED, what + ": busy, try again");
       }
       return;
     case Route::goal:
@@ -463,7 +464,7 @@ void DdsBridge::handle(const handeye_Command& cmd, const dds_guid_t& sender) {
         log::warning("dds: more than 4096 requests in flight; the oldest is forgotten");
       if (loop == nullptr || !loop->push_goal(r.goal)) {
         (void)in_flight_.sender(cmd.client, cmd.request_id, true);
-        answer_now(cmd, handeye_REPLY_REJECTED, std::string(what) + ": busy, try again");
+        answer_now(cmd, handeye_REPLY_REJECTED, what + ": busy, try again");
         return;
       }
       if (r.goal.kind == GoalKind::stop) {
