@@ -78,8 +78,14 @@ inline dds_qos_t* qos(Topic t) {
       dds_qset_history(q, DDS_HISTORY_KEEP_ALL, 0);
       dds_qset_resource_limits(q, kCommandBacklog, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
       break;
-    case Topic::events:
     case Topic::reply:
+      // Keep-all as well: in a burst the daemon's writer waits (up to 1 s)
+      // for the readers to acknowledge, rather than dropping a reply.
+      dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+      dds_qset_history(q, DDS_HISTORY_KEEP_ALL, 0);
+      dds_qset_resource_limits(q, kCommandBacklog * 4, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
+      break;
+    case Topic::events:
       dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
       dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 256);
       break;

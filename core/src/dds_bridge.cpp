@@ -31,7 +31,7 @@ struct DdsBridge::Entities {
   dds_entity_t status_writer = 0, joints_writer = 0, reply_writer = 0, command_reader = 0;
   dds_entity_t events_writer = 0, behaviours_writer = 0, percepts_writer = 0,
                learners_writer = 0, executive_writer = 0;
-  dds_entity_t waitset = 0, command_ready = 0;
+  dds_entity_t waitset = 0, command_waitset = 0, command_ready = 0;
 };
 
 namespace {
@@ -64,7 +64,7 @@ DdsBridge::DdsBridge(Daemon& daemon, DdsOptions options, std::string status_comp
   limits_.workspace_radius_m = options_.workspace_radius_m;
 }
 
-// What the router asks of the daemon, answered on the listener thread.
+// What the router asks of the daemon, answered on the command thread.
 class DdsBridge::View final : public RouterView {
  public:
   explicit View(DdsBridge& b) : b_(b) {}
@@ -99,7 +99,7 @@ Result DdsBridge::start() {
   e->participant = dds_create_participant(options_.domain, nullptr, nullptr);
   if (e->participant < 0) return fail("create participant", e->participant);
   namespace m = ddsmodel;
-  e_ = e;  // the command listener uses it from the first sample
+  e_ = e;
   e->publisher = m::publisher(e->participant, options_.partition);
   e->subscriber = m::subscriber(e->participant, options_.partition);
   if (e->publisher < 0 || e->subscriber < 0)
@@ -124,11 +124,11 @@ Result DdsBridge::start() {
     *w = m::writer(e->publisher, topic, t);
     if (*w < 0) return fail("create writer", *w);
   }
-  dds_listener_t* listener = dds_create_listener(this);
-  dds_lset_data_available(
-      listener, [](dds_entity_t, void* self) { static_cast<DdsBridge*>(self)->on_commands(); });
-  e->command_reader = m::reader(e->subscriber, e->command_topic, m::Topic::command, listener);
-  dds_delete_listener(listener);
+  // Commands are taken on a thread of the bridge's own, not in a listener:
+  // a listener runs on Cyclone's receive thread, and a reply written there
+  // that has to wait for the readers' acknowledgements would wait for the
+  // very thread that receives them.
+  e->command_reader = m::reader(e->subscriber, e->command_topic, m::Topic::command);
   if (e->status_writer < 0 || e->joints_writer < 0 || e->reply_writer < 0 ||
       e->command_reader < 0) {
     return fail("create readers and writers",
@@ -140,6 +140,14 @@ Result DdsBridge::start() {
   if (e->waitset < 0) return fail("create waitset", e->waitset);
   if (const dds_return_t rc = dds_waitset_attach(e->waitset, e->waitset, 0); rc < 0)
     return fail("attach waitset", rc);
+  e->command_waitset = dds_create_waitset(e->participant);
+  e->command_ready = dds_create_readcondition(e->command_reader, DDS_ANY_STATE);
+  if (e->command_waitset < 0 || e->command_ready < 0)
+    return fail("create the command waitset", e->command_waitset < 0 ? e->command_waitset : e->command_ready);
+  for (dds_entity_t x : {e->command_ready, e->command_waitset}) {
+    if (const dds_return_t rc = dds_waitset_attach(e->command_waitset, x, 0); rc < 0)
+      return fail("attach the command waitset", rc);
+  }
 
   started_ns_ = static_cast<std::int64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
                                               std::chrono::system_clock::now().time_since_epoch())
@@ -147,14 +155,25 @@ Result DdsBridge::start() {
   if (const dds_return_t rc = write_status("running"); rc < 0) return fail("write status", rc);
   running_.store(true, std::memory_order_release);
   thread_ = std::thread([this] { run(); });
+  command_thread_ = std::thread([this] {
+    while (running_.load(std::memory_order_acquire)) {
+      dds_attach_t fired[2];
+      (void)dds_waitset_wait(e_->command_waitset, fired, 2, DDS_MSECS(100));
+      on_commands();
+    }
+  });
   log::info("dds: domain ", options_.domain, ", partition '", options_.partition, "'");
   return Result::success();
 }
 
 void DdsBridge::stop() {
   if (running_.exchange(false)) {
-    if (e_ != nullptr) dds_waitset_set_trigger(e_->waitset, true);
+    if (e_ != nullptr) {
+      dds_waitset_set_trigger(e_->waitset, true);
+      dds_waitset_set_trigger(e_->command_waitset, true);
+    }
     if (thread_.joinable()) thread_.join();
+    if (command_thread_.joinable()) command_thread_.join();
   }
   if (e_ != nullptr) {
     (void)write_status("stopping");
@@ -227,19 +246,31 @@ void DdsBridge::send_pending() {
   const std::lock_guard<std::mutex> lock(pending_mutex_);
   const auto now = std::chrono::steady_clock::now();
   for (auto it = pending_.begin(); it != pending_.end();) {
-    if (known_reply_reader(it->participant)) {
-      if (dds_write(e_->reply_writer, &it->reply) >= 0)
-        replies_.fetch_add(1, std::memory_order_relaxed);
+    if (known_reply_reader(it->participant) && write_reply(it->reply)) {
       it = pending_.erase(it);
     } else if (now > it->deadline) {
-      log::warning("dds: client ", it->reply.client, " never matched the reply topic; reply ",
-                   it->reply.request_id, " dropped");
+      log::warning("dds: the reply to ", it->reply.client, " request ", it->reply.request_id,
+                   " dropped after 10 s: its reader was not matched, or did not acknowledge");
       it = pending_.erase(it);
     } else {
       ++it;
     }
   }
   have_pending_.store(!pending_.empty(), std::memory_order_release);
+}
+
+bool DdsBridge::write_reply(const handeye_Reply& reply) {
+  const dds_return_t rc = dds_write(e_->reply_writer, &reply);
+  if (rc >= 0) {
+    replies_.fetch_add(1, std::memory_order_relaxed);
+    return true;
+  }
+  // The readers did not acknowledge in time (a burst, a slow client): the
+  // reply waits with those whose reader is not matched yet, and is sent again.
+  if (rc == DDS_RETCODE_TIMEOUT) return false;
+  log::warning("dds: the reply to ", reply.client, " request ", reply.request_id,
+               " was not sent: ", dds_strretcode(rc));
+  return true;
 }
 
 void DdsBridge::reply_to(const handeye_Command& c, const dds_guid_t& sender, handeye_ReplyKind kind,
@@ -251,10 +282,7 @@ void DdsBridge::reply_to(const handeye_Command& c, const dds_guid_t& sender, han
   reply.request_id = c.request_id;
   reply.kind = kind;
   ddsmodel::copy(reply.reason, reason);
-  if (known_reply_reader(sender)) {
-    if (dds_write(e_->reply_writer, &reply) >= 0) replies_.fetch_add(1, std::memory_order_relaxed);
-    return;
-  }
+  if (known_reply_reader(sender) && write_reply(reply)) return;
   const std::lock_guard<std::mutex> lock(pending_mutex_);
   if (pending_.size() >= kPendingMax) {
     log::warning("dds: ", pending_.size(), " replies wait for their clients' readers; reply ",
@@ -267,8 +295,8 @@ void DdsBridge::reply_to(const handeye_Command& c, const dds_guid_t& sender, han
 }
 
 bool DdsBridge::push_to_manager(const ManagerCommand& m) noexcept {
-  // Listener calls are the only producers; the lock keeps the queue
-  // single-producer even if Cyclone ever called them concurrently.
+  // The command thread is the only producer; the lock keeps the queue
+  // single-producer whatever calls it.
   const std::lock_guard<std::mutex> lock(manager_push_mutex_);
   return to_manager_.try_push(m);
 }
@@ -402,8 +430,7 @@ void DdsBridge::answer_now(const handeye_Command& c, handeye_ReplyKind kind,
 }
 
 void DdsBridge::on_commands() noexcept {
-  // On Cyclone's receive thread: every command is checked here at once,
-  // without blocking. What acts on the robot goes to the RT thread as a
+  // On the command thread: every command is checked here at once. What acts on the robot goes to the RT thread as a
   // goal (answered through its events) or sets atomics it reads; what
   // changes components goes to the manager thread.
   handeye_Command cmd;

@@ -1,8 +1,7 @@
 // The daemon's DDS side (Eclipse Cyclone DDS, in-process): publishes the
 // latched daemon status and the joint states (on the bridge's own thread, at
 // the configured rate), takes commands and answers each with exactly one
-// final reply (in the command reader's listener, on Cyclone's receive
-// thread: checking and answering never block). The RT thread never calls DDS
+// final reply (on the bridge's command thread). The RT thread never calls DDS
 // and never waits for the bridge: joint states come from the control loop's
 // Latest, commands that act (e-stop) set atomics the RT thread reads.
 //
@@ -11,8 +10,10 @@
 //
 // Thread contract: start()/stop() and serve_manager() from the manager
 // thread; the state topics and the goals' replies on the bridge's thread;
-// commands on Cyclone's receive thread, except those that change components
-// or models, which it queues for the manager.
+// commands on the bridge's command thread, except those that change
+// components or models, which it queues for the manager. Replies are
+// keep-all: a write waits (up to 1 s) for slow readers rather than drop a
+// reply, which is why no reply is written on Cyclone's receive thread.
 #pragma once
 
 #include <dds/dds.h>
@@ -73,11 +74,11 @@ class DdsBridge {
  private:
   class View;
   void run();
-  // Listener (Cyclone's receive thread): takes every command, routes it
-  // (command_router.hpp) and answers or hands it on.
+  // Command thread: takes every command, routes it (command_router.hpp)
+  // and answers or hands it on.
   void on_commands() noexcept;
   void handle(const handeye_Command& c, const dds_guid_t& sender);
-  dds_guid_t sender_of_current_{};  // listener: the command being handled's
+  dds_guid_t sender_of_current_{};  // command thread: the command being handled's
   void answer_now(const handeye_Command& c, handeye_ReplyKind kind,
                   const std::string& reason) noexcept;
   // Bridge thread: the RT thread's events to the events topic and replies
@@ -103,7 +104,7 @@ class DdsBridge {
   bool reply_reader_of(const dds_guid_t& participant) noexcept;
   // Caches, so that a command from a known client costs no built-in topic
   // lookups (each allocates and copies QoS): which participant wrote
-  // through a publication handle (listener only), and which participants'
+  // through a publication handle (command thread only), and which participants'
   // reply readers our writer has matched (a participant's GUID is never
   // reused, so a match once seen stays true for as long as it matters).
   dds_guid_t sender_of(dds_instance_handle_t publication) noexcept;
@@ -123,13 +124,16 @@ class DdsBridge {
   dds_return_t write_status(const char* state);
   void reply_to(const handeye_Command& c, const dds_guid_t& sender, handeye_ReplyKind kind,
                 const std::string& reason);
+  /// Writes a reply: false when the write timed out (the readers' backlog),
+  /// and the reply is to be sent again.
+  bool write_reply(const handeye_Reply& reply);
   struct Entities;
   Daemon& daemon_;
   DdsOptions options_;
   RouterLimits limits_;
   std::string components_, digest_;
-  std::mutex components_mutex_;  // components_: the manager writes, the listener reads
-  std::mutex status_mutex_;      // one status write at a time (listener, manager)
+  std::mutex components_mutex_;  // components_: the manager writes, the command thread reads
+  std::mutex status_mutex_;      // one status write at a time (command thread, manager)
   Entities* e_ = nullptr;
   std::int64_t started_ns_ = 0;  // CLOCK_REALTIME at start()
   std::atomic<bool> running_{false};
@@ -148,7 +152,7 @@ class DdsBridge {
   std::mutex pending_mutex_;
   std::vector<Pending> pending_;
   std::atomic<bool> have_pending_{false};
-  // Commands for the manager thread (from the listener: one producer).
+  // Commands for the manager thread (from the command thread: one producer).
   // `reply` false: a stop's cancellation of training, answered by the stop.
   struct ManagerCommand {
     handeye_Command cmd;
@@ -158,7 +162,7 @@ class DdsBridge {
   SpscQueue<ManagerCommand, 64> to_manager_;
   std::mutex manager_push_mutex_;
   bool push_to_manager(const ManagerCommand& m) noexcept;
-  std::thread thread_;
+  std::thread thread_, command_thread_;
 };
 
 }  // namespace handeye

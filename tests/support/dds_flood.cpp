@@ -1,7 +1,9 @@
 // Sends N commands to handeyed in one burst over DDS and counts the replies:
 // every command must get exactly one. Prints "sent N replies M duplicates D".
+// The commands are status and malformed reaches in turn, or with `stop`,
+// stop goals (each goes through the RT thread and back as an event).
 //
-//   dds_flood DOMAIN CONFIG.xml N
+//   dds_flood DOMAIN CONFIG.xml N [stop]
 #include <dds/dds.h>
 #include <unistd.h>
 
@@ -19,10 +21,11 @@
 #include "handeye_dds.hpp"
 
 int main(int argc, char** argv) {
-  if (argc != 4) {
-    std::fprintf(stderr, "usage: dds_flood DOMAIN CONFIG.xml N\n");
+  if (argc != 4 && !(argc == 5 && std::strcmp(argv[4], "stop") == 0)) {
+    std::fprintf(stderr, "usage: dds_flood DOMAIN CONFIG.xml N [stop]\n");
     return 2;
   }
+  const bool stops = argc == 5;
   const auto domain = static_cast<std::uint32_t>(std::atoi(argv[1]));
   const long n = std::atol(argv[3]);
   std::string xml;
@@ -72,7 +75,7 @@ int main(int argc, char** argv) {
     handeye_Command c{};
     m::copy(c.client, client);
     c.request_id = static_cast<std::uint64_t>(i);
-    c.kind = (i % 2 == 0) ? handeye_CMD_STATUS : handeye_CMD_REACH;
+    c.kind = stops ? handeye_CMD_STOP : (i % 2 == 0) ? handeye_CMD_STATUS : handeye_CMD_REACH;
     c.target[0] = 0.3;
     c.target[1] = (i % 3 == 0) ? NAN : 0.0;
     if (dds_write(w, &c) < 0) {
@@ -87,6 +90,13 @@ int main(int argc, char** argv) {
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
   std::printf("sent %ld replies %ld duplicates %ld\n", n, replies, duplicates);
+  int shown = 0;
+  for (long i = 0; i < n && shown < 10; ++i) {
+    if (seen[static_cast<std::size_t>(i)] == 0) {
+      std::printf("no reply to %ld\n", i);
+      ++shown;
+    }
+  }
   dds_delete(d);
   return replies == n && duplicates == 0 ? 0 : 1;
 }

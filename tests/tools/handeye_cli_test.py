@@ -103,13 +103,29 @@ try:
         assert r.returncode == 2 and "usage:" in r.stderr, (args, r)
 
     # A burst of commands: every one gets exactly one reply, and the RT
-    # thread goes on (the joint states' cycle counter keeps its pace).
+    # thread goes on (the joint states' cycle counter keeps its pace). The
+    # daemon keeps nothing per request: its memory is what it was (a request
+    # used to cost ~3 KB for the daemon's lifetime, +30 MB here).
+    def rss_kb():
+        with open(f"/proc/{daemon.pid}/status") as f:
+            return int(next(l for l in f if l.startswith("VmRSS:")).split()[1])
+    r = subprocess.run([f"{bin_dir}/dds_flood", domain, xml, "2000"], capture_output=True, text=True,
+                       timeout=120, env=env)  # warm-up: Cyclone's own buffers
+    assert "sent 2000 replies" in r.stdout, r
+    rss_before = rss_kb()
     r = subprocess.run([f"{bin_dir}/dds_flood", domain, xml, "10000"], capture_output=True, text=True,
                        timeout=120, env=env)
     assert r.returncode == 0 and "sent 10000 replies 10000 duplicates 0" in r.stdout, r
+    rss_after = rss_kb()
+    assert rss_after - rss_before < 8 * 1024, (rss_before, rss_after)
     a = joints(0.5)
     span = a[-1]["cycle"] - a[0]["cycle"]
     assert span > 300, a  # about 500 cycles of 1 ms in 0.5 s
+    # Goals through the RT thread (stop), 2000 at once: every one answered.
+    r = subprocess.run([f"{bin_dir}/dds_flood", domain, xml, "2000", "stop"], capture_output=True,
+                       text=True, timeout=120, env=env)
+    assert r.returncode == 0 and "sent 2000 replies 2000 duplicates 0" in r.stdout, r
+    print(f"memory over 10,000 requests: {rss_before} kB -> {rss_after} kB")
 
     # Component changes go to the manager thread: reload a plugin from disk,
     # save the networks' models; failures say why.
