@@ -129,6 +129,13 @@ inline dds_entity_t writer(dds_entity_t pub, dds_entity_t topic, Topic t) {
 inline dds_entity_t reader(dds_entity_t sub, dds_entity_t topic, Topic t,
                            const dds_listener_t* listener = nullptr) {
   dds_qos_t* q = qos(t);
+  if (t == Topic::reply) {
+    // A client's reply reader is keep-last: it always acknowledges (and
+    // drops its own oldest), so a stopped or slow client never holds the
+    // daemon's keep-all writer up. It sees every client's replies.
+    dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 256);
+    dds_qset_resource_limits(q, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
+  }
   const dds_entity_t e = dds_create_reader(sub, topic, q, listener);
   dds_delete_qos(q);
   return e;
