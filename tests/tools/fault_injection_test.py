@@ -210,6 +210,13 @@ components:
              "the robot and babble back after SIGHUP")
     r = cli("babble", "1", timeout=10)
     assert r.returncode == 0, r
+    # The client follows a goal that runs longer than --timeout between
+    # replies (it used to give up with exit 3, "no daemon", while the goal ran).
+    # (track: a progress reply every 1 s of executive time, 0.2 s here.)
+    t0 = time.monotonic()
+    r = cli("track", "--for", "10", timeout=0.1)
+    assert r.returncode in (0, 1) and reply(r)["reply"] in ("done", "failed"), r
+    assert time.monotonic() - t0 > 1.0, r
     assert d.stop() == 0
     results["mid-motion"] = "goal failed with the reason, arm held, recovered by SIGHUP"
 
