@@ -200,7 +200,8 @@ components:
     assert babble.returncode == 1, (babble.returncode, out, err)
     last = json.loads(out.splitlines()[-1])
     assert last["reply"] == "failed" and "a component it depends on failed" in last["reason"], last
-    assert states()["robot"] == "error", states()
+    # The goal ends in the cycle of the fault; the manager's side follows.
+    wait_for(lambda: states()["robot"] == "error", 10, "the robot in error in the latched status")
     held = joints(0.5)
     assert held and all(j["command"] == held[0]["command"] for j in held), "the arm holds"
     r = cli("babble", "2")
