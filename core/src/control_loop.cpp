@@ -176,8 +176,7 @@ void ControlLoop::enable(std::size_t slot) noexcept {
   }
   // The status may point into a plugin since reloaded: cleared before the
   // RT thread sees the slot again.
-  slots_[slot]->status = {};
-  slots_[slot]->live = false;
+  slots_[slot]->status = {};  // (`live` is the RT thread's alone: it clears it itself)
   slots_[slot]->fault.store(0, std::memory_order_relaxed);
   slots_[slot]->enabled.store(true, std::memory_order_release);
 }
