@@ -487,6 +487,15 @@ void DdsBridge::handle(const handeye_Command& cmd, const dds_guid_t& sender) {
       }
       return;
     case Route::goal:
+      // Every goal in flight will put events on the RT thread's queue (512):
+      // past kMaxGoalsInFlight a burst is refused, so that no final event
+      // (and so no reply) can be lost to a full queue.
+      if (in_flight_.size() >= kMaxGoalsInFlight) {
+        answer_now(cmd, handeye_REPLY_REJECTED,
+                   what + ": busy (" + std::to_string(kMaxGoalsInFlight) +
+                       " requests in flight), try again");
+        return;
+      }
       if (in_flight_.begin(cmd.client, cmd.request_id, id, what) == RequestTracker::Begin::evicted)
         log::warning("dds: more than 4096 requests in flight; the oldest is forgotten");
       if (loop == nullptr || !loop->push_goal(r.goal)) {

@@ -141,6 +141,7 @@ class DdsBridge {
   // Requests accepted and not finally answered: goals until their final
   // event, manager jobs until served.
   RequestTracker in_flight_;
+  static constexpr std::size_t kMaxGoalsInFlight = 128;
   // Replies whose client's reader our writer has not matched yet (at most
   // kPendingMax; the oldest goes first).
   static constexpr std::size_t kPendingMax = 1024;
