@@ -17,6 +17,7 @@ class Checker {
   explicit Checker(std::string file) : file_(std::move(file)) {}
 
   std::string where(const YAML::Node& n) const {
+    if (!n.IsDefined()) return file_;  // an absent key has no line (Mark() would throw)
     const YAML::Mark m = n.Mark();
     return file_ + ":" + std::to_string(m.line >= 0 ? m.line + 1 : 0);
   }
@@ -36,7 +37,11 @@ class Checker {
       return false;
     }
     for (const auto& kv : n) {
-      const std::string k = kv.first.as<std::string>();
+      if (!kv.first.IsScalar()) {
+        error(kv.first, key, "a key must be a plain name, got a " + kind(kv.first));
+        continue;
+      }
+      const std::string k = kv.first.Scalar();
       bool known = false;
       for (const char* a : allowed) known = known || k == a;
       if (!known) error(kv.first, join(key, k), "unknown key");
@@ -136,7 +141,12 @@ class Checker {
   void flatten(const YAML::Node& n, const std::string& prefix, const std::string& path,
                Params& out) {
     for (const auto& kv : n) {
-      const std::string k = kv.first.as<std::string>();
+      if (!kv.first.IsScalar()) {
+        error(kv.first, prefix.empty() ? path : path + "." + prefix,
+              "a key must be a plain name, got a " + kind(kv.first));
+        continue;
+      }
+      const std::string k = kv.first.Scalar();
       const std::string key = prefix.empty() ? k : prefix + "." + k;
       const YAML::Node& v = kv.second;
       if (v.IsScalar()) {
@@ -246,7 +256,7 @@ void check_components(Checker& c, const YAML::Node& list, const std::string& bas
       }
       if (!has_model) spec.model = spec.name + ".model";
       if (spec.model.empty() || spec.model.find('/') != std::string::npos) {
-        c.error(n["model"], cpath + ".model",
+        c.error(has_model ? n["model"] : n, cpath + ".model",
                 "'" + spec.model + "' is not a file name in state_dir");
       }
     } else {

@@ -93,6 +93,24 @@ TEST(Config, UnknownKeyWithLine) {
             "h.yaml:3: executive.prioritee: unknown key");
 }
 
+TEST(Config, AKeyThatIsNotAPlainNameIsAnErrorNotACrash) {
+  // YAML allows a map or a sequence as a key ('? ...'); a configuration's
+  // keys are names. (Found by fuzzing: it threw out of parse_config.)
+  EXPECT_EQ(errors_of("executive:\n  ? [a, b]\n  : 1\n"),
+            "h.yaml:2: executive: a key must be a plain name, got a sequence");
+  EXPECT_EQ(errors_of("components:\n  - name: r\n    plugin: sim\n    kind: hardware\n"
+                      "    params:\n      world: w.yaml\n      ? seed: 2\n        x: 1\n"),
+            "h.yaml:7: components.r.params: a key must be a plain name, got a map");
+  // A learner whose name is no file name, with no model given: the error is
+  // on the component (Mark() of the absent 'model' key threw).
+  const std::string e = errors_of(
+      "components:\n  - name: a/b\n    plugin: lwpr\n    kind: learner\n"
+      "    inputs: [x]\n    outputs: [y]\n");
+  EXPECT_NE(e.find("h.yaml:2: components.a/b.model: 'a/b.model' is not a file name in state_dir"),
+            std::string::npos)
+      << e;
+}
+
 TEST(Config, WrongTypeWithLine) {
   EXPECT_EQ(errors_of("executive:\n  priority: high\n"),
             "h.yaml:2: executive.priority: expected a whole number, got 'high'");

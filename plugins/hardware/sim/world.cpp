@@ -33,15 +33,20 @@ class Reader {
  public:
   explicit Reader(std::string file) : file_(std::move(file)) {}
   void error(const YAML::Node& n, const std::string& key, const std::string& what) {
-    errors_ += (errors_.empty() ? "" : "\n") + file_ + ":" + std::to_string(n.Mark().line + 1) +
-               ": " + key + ": " + what;
+    // An absent key has no line (Mark() would throw): the file alone.
+    const std::string line = n.IsDefined() ? ":" + std::to_string(n.Mark().line + 1) : "";
+    errors_ += (errors_.empty() ? "" : "\n") + file_ + line + ": " + key + ": " + what;
   }
   bool ok() const { return errors_.empty(); }
   const std::string& errors() const { return errors_; }
 
   void keys(const YAML::Node& n, const std::string& path, std::initializer_list<const char*> allowed) {
     for (const auto& kv : n) {
-      const std::string k = kv.first.as<std::string>();
+      if (!kv.first.IsScalar()) {
+        error(kv.first, path, "a key must be a plain name");
+        continue;
+      }
+      const std::string k = kv.first.Scalar();
       bool known = false;
       for (const char* a : allowed) known = known || k == a;
       if (!known) error(kv.first, path + "." + k, "unknown key");

@@ -294,6 +294,9 @@ TEST(SimWorld, ErrorsNameFileLineAndKey) {
   EXPECT_NE(error.find("w.yaml:8: objects.b.colour[0]: must be in [0, 255], got 300"), std::string::npos) << error;
   EXPECT_NE(error.find("w.yaml:9: objects.b.glass: unknown key"), std::string::npos) << error;
   EXPECT_TRUE(w.objects.empty());
+  error.clear();
+  EXPECT_FALSE(parse_world("objects:\n  - name: a\n    ? [shape]\n    : sphere\n", "w.yaml", w, error));
+  EXPECT_NE(error.find("w.yaml:3: objects.a: a key must be a plain name"), std::string::npos) << error;
 }
 
 TEST(SimPlugin, ProvidesJointsTouchGripperAndCameraThroughTheSdk) {

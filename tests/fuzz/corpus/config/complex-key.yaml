@@ -1,0 +1,7 @@
+components:
+  - name: r
+    plugin: sim
+    kind: hardware
+    params:
+      ? seed: 2
+        x: 1
