@@ -4,14 +4,56 @@
 #include <cstring>
 #include <thread>
 
+#include "limiter.hpp"
 #include "trainer.hpp"
 
 namespace handeye {
+
+namespace {
+constexpr std::string_view kLoopSource = "control_loop";  // the loop's own answers
+}  // namespace
+
+/// One behaviour's view of the loop: its calls are the loop's services, and
+/// what it emits carries its name (no shared "whose call is running" state).
+class ControlLoop::SlotHost final : public BehaviourHost {
+ public:
+  SlotHost(ControlLoop& loop, std::string name) : loop_(loop), name_(std::move(name)) {}
+  int find_network(std::string_view name) const override { return loop_.find_network(name); }
+  const StereoModel* stereo_model() const override { return loop_.stereo_model_; }
+  const PerceptSet& percepts() const noexcept override { return loop_.percepts_; }
+  const TouchState& touch() const noexcept override { return loop_.touch_; }
+  const LearnedMap* map(int network) const noexcept override { return loop_.map(network); }
+  bool submit(int network, std::span<const double> x, std::span<const double> y) noexcept override {
+    return loop_.submit(network, x, y);
+  }
+  bool emit(Event& event) noexcept override { return loop_.push_event(name_, event); }
+  void cancel_others(const char* why) noexcept override { loop_.cancel_others(why); }
+  void gripper(bool close) noexcept override { loop_.gripper(close); }
+  bool gripper_closed() const noexcept override { return loop_.gripper_closed(); }
+  bool request(const Goal& goal) noexcept override { return loop_.request(goal); }
+
+ private:
+  ControlLoop& loop_;
+  const std::string name_;  // fixed at build: the slot's component name
+};
+
+ControlLoop::~ControlLoop() = default;
+
+BehaviourHost& ControlLoop::host(std::size_t slot) noexcept { return *slots_[slot]->host; }
 
 class ControlLoop::ReadTask final : public RtTask {
  public:
   explicit ReadTask(ControlLoop& l) : loop_(l) {}
   void run(const CycleContext& ctx) noexcept override { loop_.read(ctx); }
+
+ private:
+  ControlLoop& loop_;
+};
+
+class ControlLoop::GoalTask final : public RtTask {
+ public:
+  explicit GoalTask(ControlLoop& l) : loop_(l) {}
+  void run(const CycleContext& ctx) noexcept override { loop_.arbitrate(ctx); }
 
  private:
   ControlLoop& loop_;
@@ -77,6 +119,7 @@ Expected<std::unique_ptr<ControlLoop>> ControlLoop::build(
     }
     slot->every = mc->spec().every;
     slot->reflex = slot->beh->reflex();
+    slot->host = std::make_unique<SlotHost>(*loop, mc->name());
     loop->behaviour_slots_.push_back(loop->slots_.size());
     loop->slots_.push_back(std::move(slot));
   }
@@ -122,6 +165,8 @@ Expected<std::unique_ptr<ControlLoop>> ControlLoop::build(
 void ControlLoop::attach(Executive& executive) {
   tasks_.push_back(std::make_unique<ReadTask>(*this));
   executive.add_task("hardware_read", *tasks_.back(), 1);
+  tasks_.push_back(std::make_unique<GoalTask>(*this));
+  executive.add_task("goals", *tasks_.back(), 1);
   for (std::size_t s : behaviour_slots_) {
     tasks_.push_back(std::make_unique<BehaviourTask>(*this, s));
     executive.add_task(slots_[s]->mc->name(), *tasks_.back(), slots_[s]->every);
@@ -286,7 +331,22 @@ void ControlLoop::read(const CycleContext& ctx) noexcept {
     Trainer* t = n->trainer.load(std::memory_order_acquire);
     n->current = t != nullptr ? t->channel().acquire() : nullptr;
   }
-  serve_goals(ctx);
+}
+
+void ControlLoop::arbitrate(const CycleContext& ctx) noexcept {
+  last_now_ns_ = ctx.now_ns;
+  const bool estop = estop_.load(std::memory_order_acquire);
+  if (estop && !estop_seen_) cancel_all("e-stop");
+  estop_seen_ = estop;
+  // Goals the behaviours handed on last cycle first: their requester has
+  // let go of the arm since.
+  // (Copied out first: serving one may hand on another, for next cycle.)
+  const int handed_on = request_count_;
+  const std::array<Goal, kRequests> waiting = requests_;
+  request_count_ = 0;
+  for (int i = 0; i < handed_on; ++i) serve(waiting[static_cast<std::size_t>(i)], estop);
+  Goal g;
+  while (goals_.try_pop(g)) serve(g, estop);
   // Derived every cycle from what is enabled: a reflex that was disabled
   // while engaged (by the manager, or by a fault) no longer holds the
   // others.
@@ -307,12 +367,7 @@ void ControlLoop::end_goal(std::size_t si, const char* why) noexcept {
   // client hears how it ended (cancel() answers the goal's ticket). On the
   // RT thread, before the slot's release to the manager.
   Slot& s = *slots_[si];
-  if (s.beh != nullptr && s.live && s.status.busy) {
-    const std::size_t caller = current_slot_;
-    current_slot_ = si;
-    s.beh->cancel(why);
-    current_slot_ = caller;
-  }
+  if (s.beh != nullptr && s.live && s.status.busy) s.beh->cancel(why);
   s.live = false;
   s.status = {};
 }
@@ -333,7 +388,6 @@ void ControlLoop::update(std::size_t si, const CycleContext& ctx) noexcept {
     s.seeded = false;
     return;
   }
-  current_slot_ = si;
   if (!s.seeded) {
     s.beh->reseed(state_);
     s.seeded = true;
@@ -357,20 +411,13 @@ void ControlLoop::write(const CycleContext& ctx) noexcept {
     for (std::size_t j = 0; j < target_.size(); ++j) target_[j] = command_[j];
   }
   const double dt = static_cast<double>(ctx.period_ns) * 1e-9;
-  std::uint64_t pos_clamps = 0, vel_clamps = 0;
+  LimitCounts clamps;
   for (std::size_t si : hardware_slots_) {
     Slot& s = *slots_[si];
     if (!s.seeded || !s.enabled.load(std::memory_order_acquire)) continue;
-    for (std::size_t j = s.first; j < s.first + s.count; ++j) {
-      double t = estop ? command_[j] : target_[j];
-      if (!(t == t)) t = command_[j];  // NaN from a behaviour: hold
-      const double clamped = std::clamp(t, min_[j], max_[j]);
-      if (clamped != t) ++pos_clamps;
-      const double step = max_velocity_[j] * dt;
-      const double limited = std::clamp(clamped, command_[j] - step, command_[j] + step);
-      if (limited != clamped) ++vel_clamps;
-      command_[j] = limited;
-    }
+    clamps += limit({target_.data() + s.first, s.count}, {min_.data() + s.first, s.count},
+                    {max_.data() + s.first, s.count}, {max_velocity_.data() + s.first, s.count},
+                    dt, {command_.data() + s.first, s.count});
     const std::span<const double> command(command_.data() + s.first, s.count);
     const ReturnType rc = s.hw->write(ctx, command);
     if (rc != ReturnType::ok) {
@@ -378,8 +425,8 @@ void ControlLoop::write(const CycleContext& ctx) noexcept {
                  rc == ReturnType::error ? FaultReason::failed : FaultReason::requested_deactivate);
     }
   }
-  if (pos_clamps != 0) position_clamps_.fetch_add(pos_clamps, std::memory_order_relaxed);
-  if (vel_clamps != 0) velocity_clamps_.fetch_add(vel_clamps, std::memory_order_relaxed);
+  if (clamps.position != 0) position_clamps_.fetch_add(clamps.position, std::memory_order_relaxed);
+  if (clamps.velocity != 0) velocity_clamps_.fetch_add(clamps.velocity, std::memory_order_relaxed);
   // The joint states for whoever reads them (the DDS bridge): a copy into a
   // triple buffer, never waiting.
   JointSnapshot& snap = snapshot_;
@@ -397,7 +444,7 @@ void ControlLoop::write(const CycleContext& ctx) noexcept {
   if (ctx.cycle % 10 == 0) report(ctx);
 }
 
-// ---- The behaviours' host ---------------------------------------------------
+// ---- What the behaviours' hosts serve ----------------------------------------
 
 void ControlLoop::set_network(const std::string& name, Trainer* trainer) noexcept {
   for (auto& n : networks_) {
@@ -428,10 +475,9 @@ bool ControlLoop::submit(int network, std::span<const double> x,
   return t->submit(x.data(), y.data());
 }
 
-bool ControlLoop::emit(Event& event) noexcept {
-  const std::string& name = slots_[current_slot_]->mc->name();
-  const std::size_t n = std::min(name.size(), sizeof event.source - 1);
-  std::memcpy(event.source, name.data(), n);
+bool ControlLoop::push_event(std::string_view source, Event& event) noexcept {
+  const std::size_t n = std::min(source.size(), sizeof event.source - 1);
+  if (n != 0) std::memcpy(event.source, source.data(), n);
   event.source[n] = '\0';
   if (event.stamp_ns == 0) event.stamp_ns = last_now_ns_;
   if (!events_.try_push(event)) {
@@ -481,8 +527,8 @@ bool ControlLoop::handles(GoalKind kind) const noexcept {
   return false;
 }
 
-void ControlLoop::answer(const Goal& goal, EventKind kind, std::string_view text,
-                         std::string_view more, std::string_view more2,
+void ControlLoop::answer(std::string_view source, const Goal& goal, EventKind kind,
+                         std::string_view text, std::string_view more, std::string_view more2,
                          std::string_view more3) noexcept {
   Event e;
   e.kind = kind;
@@ -493,52 +539,31 @@ void ControlLoop::answer(const Goal& goal, EventKind kind, std::string_view text
   e.add_text(more);
   e.add_text(more2);
   e.add_text(more3);
-  (void)emit(e);
+  (void)push_event(source, e);
 }
 
 void ControlLoop::cancel_others(const char* why) noexcept {
-  const std::size_t caller = current_slot_;
   for (std::size_t si : behaviour_slots_) {
     Slot& s = *slots_[si];
     if (s.reflex || !s.enabled.load(std::memory_order_acquire) || !s.status.busy) continue;
-    current_slot_ = si;
     s.beh->cancel(why);
     s.status = s.beh->status();
   }
-  current_slot_ = caller;
 }
 
 void ControlLoop::cancel_all(const char* why) noexcept {
   for (std::size_t si : behaviour_slots_) {
     Slot& s = *slots_[si];
     if (!s.enabled.load(std::memory_order_acquire) || !s.status.busy) continue;
-    current_slot_ = si;
     s.beh->cancel(why);
     s.status = s.beh->status();
   }
   reflex_engaged_ = false;
 }
 
-void ControlLoop::serve_goals(const CycleContext& ctx) noexcept {
-  last_now_ns_ = ctx.now_ns;
-  const bool estop = estop_.load(std::memory_order_acquire);
-  if (estop && !estop_seen_) cancel_all("e-stop");
-  estop_seen_ = estop;
-  // Goals the behaviours handed on last cycle first: their requester has
-  // let go of the arm since.
-  // (Copied out first: serving one may hand on another, for next cycle.)
-  const int handed_on = request_count_;
-  const std::array<Goal, kRequests> waiting = requests_;
-  request_count_ = 0;
-  for (int i = 0; i < handed_on; ++i) serve(waiting[static_cast<std::size_t>(i)], estop);
-  Goal g;
-  while (goals_.try_pop(g)) serve(g, estop);
-}
-
 void ControlLoop::serve(const Goal& g, bool estop) noexcept {
-  current_slot_ = behaviour_slots_.empty() ? 0 : behaviour_slots_.front();
   if (estop) {
-    answer(g, EventKind::goal_rejected, "the e-stop is on (estop release ends it)");
+    answer(kLoopSource, g, EventKind::goal_rejected, "the e-stop is on (estop release ends it)");
     return;
   }
   if (g.kind == GoalKind::stop) {
@@ -559,7 +584,7 @@ void ControlLoop::serve(const Goal& g, bool estop) noexcept {
       stopped[len] = '\0';
     }
     cancel_all(kStoppedReason);
-    answer(g, EventKind::goal_done, len == 0 ? "nothing was running" : "stopped ", stopped);
+    answer(kLoopSource, g, EventKind::goal_done, len == 0 ? "nothing was running" : "stopped ", stopped);
     return;
   }
   const std::uint32_t bit = 1u << static_cast<int>(g.kind);
@@ -576,20 +601,19 @@ void ControlLoop::serve(const Goal& g, bool estop) noexcept {
     if (s.enabled.load(std::memory_order_acquire) && s.status.busy && si != taker) owner = si;
   }
   if (taker == slots_.size()) {
-    answer(g, EventKind::goal_rejected, "no active behaviour takes it");
+    answer(kLoopSource, g, EventKind::goal_rejected, "no active behaviour takes it");
   } else if (owner != slots_.size()) {
     const Slot& o = *slots_[owner];
-    answer(g, EventKind::goal_rejected, o.mc->name(),
+    answer(kLoopSource, g, EventKind::goal_rejected, o.mc->name(),
            o.reflex ? " is engaged (" : " owns the arm (",
            o.status.phase != nullptr ? o.status.phase : "", ")");
   } else {
-    current_slot_ = taker;
     Slot& t = *slots_[taker];
     if (const char* why = t.beh->on_goal(g)) {
-      answer(g, EventKind::goal_rejected, why);
+      answer(t.mc->name(), g, EventKind::goal_rejected, why);
     } else {
       t.status = t.beh->status();
-      answer(g, EventKind::goal_accepted, "accepted by ", t.mc->name());
+      answer(t.mc->name(), g, EventKind::goal_accepted, "accepted by ", t.mc->name());
     }
   }
 }

@@ -1,5 +1,14 @@
-// The RT control path: hardware read -> behaviours -> safety limiter ->
-// hardware write, as executive tasks.
+// The RT control path as executive tasks, in this order every cycle:
+//   hardware_read  the hardware's measured joints and touch, the newest
+//                  percepts and network snapshots;
+//   goals          goal arbitration: the e-stop's edge, then each queued goal
+//                  to the one behaviour that takes it (or an answer why not),
+//                  and which reflex is engaged;
+//   behaviours     each at its `every`, a reflex last;
+//   limiter_write  the safety limiter (limiter.hpp, a pure function) and the
+//                  hardware write, then the joint states for readers.
+// Each behaviour gets its own host handle (host()): what it emits carries its
+// name, whoever's call is running.
 //
 // Components take part in the RT path only while their `enabled` flag is set:
 // the manager sets it after on_activate succeeded and clears it (then waits
@@ -71,8 +80,12 @@ struct BehaviourReport {
   Entry entries[kMax];
 };
 
-class ControlLoop final : public BehaviourHost {
+class ControlLoop final {
  public:
+  ~ControlLoop();
+  ControlLoop(const ControlLoop&) = delete;
+  ControlLoop& operator=(const ControlLoop&) = delete;
+
   /// Builds the joint layout from the configured hardware components and
   /// the slots for hardware and behaviours, in configuration order.
   /// Dependencies: a component's depends_on names; a behaviour with none
@@ -87,9 +100,14 @@ class ControlLoop final : public BehaviourHost {
   /// Joint table of the hardware given to build(); behaviours bind to it.
   const JointLayout& layout() const noexcept { return *layout_; }
 
-  /// Registers the RT tasks with the executive (read, each behaviour at its
-  /// `every`, write).
+  /// Registers the RT tasks with the executive (hardware_read, goals, each
+  /// behaviour at its `every`, limiter_write).
   void attach(Executive& executive);
+
+  /// The host handle of a behaviour slot, which its component is given
+  /// (ManagedComponent::set_host): the behaviour's calls, and the events it
+  /// emits carry its name. @pre `slot` is a behaviour's.
+  BehaviourHost& host(std::size_t slot) noexcept;
 
   std::size_t slot_count() const noexcept { return slots_.size(); }
   std::optional<std::size_t> slot_of(const std::string& component_name) const;
@@ -118,7 +136,8 @@ class ControlLoop final : public BehaviourHost {
   /// The newest joint states, written every cycle; one reader.
   Latest<JointSnapshot>& joint_states() noexcept { return joints_; }
 
-  // The behaviours' host (behaviour.hpp). Manager thread: the sources.
+  // What the behaviours' hosts serve (behaviour.hpp). Manager thread: the
+  // sources.
   /// The trainer of network `name` while it runs, or null before it goes.
   /// Call quiesce() after setting null and before destroying the trainer.
   void set_network(const std::string& name, Trainer* trainer) noexcept;
@@ -144,25 +163,15 @@ class ControlLoop final : public BehaviourHost {
   /// The behaviours' state, written every 10 cycles; one reader.
   Latest<BehaviourReport>& behaviour_report() noexcept { return report_; }
 
-  int find_network(std::string_view name) const override;
-  const StereoModel* stereo_model() const override { return stereo_model_; }
-  const PerceptSet& percepts() const noexcept override { return percepts_; }
-  const TouchState& touch() const noexcept override { return touch_; }
-  const LearnedMap* map(int network) const noexcept override;
-  bool submit(int network, std::span<const double> x, std::span<const double> y) noexcept override;
-  bool emit(Event& event) noexcept override;
-  void gripper(bool close) noexcept override;
-  bool gripper_closed() const noexcept override;
-  bool request(const Goal& goal) noexcept override;
-  void cancel_others(const char* why) noexcept override;
-
   /// Counts of targets the safety limiter changed (position, velocity).
   std::uint64_t position_clamps() const noexcept { return position_clamps_.load(); }
   std::uint64_t velocity_clamps() const noexcept { return velocity_clamps_.load(); }
 
  private:
+  class SlotHost;
   struct Slot {
     ManagedComponent* mc = nullptr;
+    std::unique_ptr<SlotHost> host;  // behaviours
     Hardware* hw = nullptr;
     Behaviour* beh = nullptr;
     std::size_t first = 0, count = 0;  // joints (hardware)
@@ -184,23 +193,36 @@ class ControlLoop final : public BehaviourHost {
   };
 
   class ReadTask;
+  class GoalTask;
   class BehaviourTask;
   class WriteTask;
 
   ControlLoop() = default;
   void read(const CycleContext& ctx) noexcept;
+  void arbitrate(const CycleContext& ctx) noexcept;
   void update(std::size_t slot, const CycleContext& ctx) noexcept;
   void write(const CycleContext& ctx) noexcept;
   void rt_disable(std::size_t slot, FaultReason reason) noexcept;
   /// Ends the goal of a behaviour leaving the RT path (cancel(why)) and
   /// clears its status (RT thread).
   void end_goal(std::size_t slot, const char* why) noexcept;
-  void serve_goals(const CycleContext& ctx) noexcept;
   void serve(const Goal& g, bool estop) noexcept;
   void cancel_all(const char* why) noexcept;
-  void answer(const Goal& goal, EventKind kind, std::string_view text,
+  /// The loop's own answer to a goal, from `source` (a behaviour's name, or
+  /// the loop's when no behaviour decided).
+  void answer(std::string_view source, const Goal& goal, EventKind kind, std::string_view text,
               std::string_view more = {}, std::string_view more2 = {},
               std::string_view more3 = {}) noexcept;
+  /// Stamps `event` from `source` and queues it for the bridge (RT thread).
+  bool push_event(std::string_view source, Event& event) noexcept;
+  // The host services, for SlotHost.
+  int find_network(std::string_view name) const;
+  const LearnedMap* map(int network) const noexcept;
+  bool submit(int network, std::span<const double> x, std::span<const double> y) noexcept;
+  void gripper(bool close) noexcept;
+  bool gripper_closed() const noexcept;
+  bool request(const Goal& goal) noexcept;
+  void cancel_others(const char* why) noexcept;
   void report(const CycleContext& ctx) noexcept;
   /// Whether an enabled reflex is busy (RT thread).
   bool reflex_engaged() const noexcept;
@@ -228,8 +250,7 @@ class ControlLoop final : public BehaviourHost {
   const StereoModel* stereo_model_ = nullptr;
   PerceptSet percepts_;
   TouchState touch_;
-  std::size_t current_slot_ = 0;
-  std::int64_t last_now_ns_ = 0;  // RT: whose call is running (event source)
+  std::int64_t last_now_ns_ = 0;  // RT: the cycle's time, for events
   bool reflex_engaged_ = false, estop_seen_ = false;
   std::mutex goal_push_mutex_;
   SpscQueue<Goal, 64> goals_;

@@ -502,7 +502,7 @@ Result Daemon::start() {
   loop_ = std::move(loop.value());
   for (ManagedComponent* b : behaviours) {
     b->set_layout(&loop_->layout());
-    b->set_host(loop_.get());
+    b->set_host(&loop_->host(*loop_->slot_of(b->name())));
   }
   bind_stereo_model();
   configure_kind(PluginKind::vision);

@@ -69,6 +69,10 @@ class Aim final : public Behaviour {
     if (!std::isnan(goal)) {
       for (double& t : target) t = goal;
     }
+    if (cancel_others_next && host != nullptr) {
+      cancel_others_next = false;
+      host->cancel_others("a reflex");
+    }
     if (hand_on_next && host != nullptr) {
       hand_on_next = false;
       handed_on = host->request(hand_on);
@@ -95,6 +99,12 @@ class Aim final : public Behaviour {
   void cancel(const char* why) noexcept override {
     cancelled = why;
     busy = false;
+    if (emit_on_cancel && host != nullptr) {
+      Event e;
+      e.kind = EventKind::goal_failed;
+      e.set_text(why);
+      (void)host->emit(e);
+    }
   }
   BehaviourStatus status() const noexcept override { return {busy, "working", 0.5}; }
   bool reflex() const noexcept override { return is_reflex; }
@@ -102,6 +112,7 @@ class Aim final : public Behaviour {
   BehaviourHost* host = nullptr;
   std::uint32_t takes = 0;
   bool busy = false, hand_on_next = false, handed_on = false;
+  bool cancel_others_next = false, emit_on_cancel = false;
   const char* refuse = nullptr;
   std::string cancelled;
   std::vector<handeye::Goal> got;
@@ -149,8 +160,8 @@ struct Rig {
     loop = std::move(built.value());
     g->set_layout(&loop->layout());
     hg->set_layout(&loop->layout());
-    g->set_host(loop.get());
-    hg->set_host(loop.get());
+    g->set_host(&loop->host(*loop->slot_of("goal")));
+    hg->set_host(&loop->host(*loop->slot_of("head_goal")));
     EXPECT_TRUE(g->configure().ok());
     EXPECT_TRUE(hg->configure().ok());
     loop->attach(exec);
@@ -398,6 +409,7 @@ TEST(ControlLoop, GoalsGoToTheBehaviourThatTakesThemAndConflictsAreRefused) {
   EXPECT_EQ(ev[0].kind, EventKind::goal_accepted);
   EXPECT_EQ(ev[0].ticket.request_id, 1u);
   EXPECT_STREQ(ev[0].text, "reach: accepted by goal");
+  EXPECT_STREQ(ev[0].source, "goal") << "the taker answers";
   ASSERT_EQ(r.goal->got.size(), 1u);
 
   // While it is busy, a goal for the other behaviour is refused by name.
@@ -409,6 +421,7 @@ TEST(ControlLoop, GoalsGoToTheBehaviourThatTakesThemAndConflictsAreRefused) {
   EXPECT_EQ(ev[0].kind, EventKind::goal_rejected);
   EXPECT_STREQ(ev[0].text, "look: goal owns the arm (working)");
   EXPECT_STREQ(ev[1].text, "grasp: no active behaviour takes it");
+  EXPECT_STREQ(ev[1].source, "control_loop") << "no behaviour decided: the loop answers";
   EXPECT_TRUE(r.head_goal->got.empty());
 
   // stop cancels it; then the other behaviour takes its goal.
@@ -422,6 +435,32 @@ TEST(ControlLoop, GoalsGoToTheBehaviourThatTakesThemAndConflictsAreRefused) {
   EXPECT_EQ(r.goal->cancelled, "stopped");
   EXPECT_EQ(ev[1].kind, EventKind::goal_accepted);
   EXPECT_STREQ(ev[1].text, "look: accepted by head_goal");
+}
+
+TEST(ControlLoop, EachBehavioursEventsCarryItsOwnNameWhoeverCalls) {
+  // The reflex cancels the other behaviour from its own update: the event
+  // the cancelled one emits is its own, not the caller's.
+  Rig r(1, /*head_goal_reflex=*/true);
+  r.goal->takes = bit(GoalKind::reach);
+  r.goal->emit_on_cancel = true;
+  r.activate_all();
+  ASSERT_TRUE(r.loop->push_goal(make_goal(GoalKind::reach, 1)));
+  r.exec.run_cycles(1);
+  ASSERT_EQ(drain(*r.loop).size(), 1u);
+  r.head_goal->cancel_others_next = true;
+  r.exec.run_cycles(1);
+  auto ev = drain(*r.loop);
+  ASSERT_EQ(ev.size(), 1u);
+  EXPECT_EQ(ev[0].kind, EventKind::goal_failed);
+  EXPECT_STREQ(ev[0].text, "a reflex");
+  EXPECT_STREQ(ev[0].source, "goal");
+  EXPECT_EQ(r.goal->cancelled, "a reflex");
+  // And a behaviour's host is its own: its emit names it from any context.
+  Event e;
+  ASSERT_TRUE(r.loop->host(*r.loop->slot_of("head_goal")).emit(e));
+  ev = drain(*r.loop);
+  ASSERT_EQ(ev.size(), 1u);
+  EXPECT_STREQ(ev[0].source, "head_goal");
 }
 
 TEST(ControlLoop, AHandedOnGoalIsServedNextCycleToItsTicket) {
@@ -453,7 +492,7 @@ TEST(ControlLoop, HandedOnGoalsAreBoundedAndRefusedDuringTheEstop) {
   r.head_goal->takes = bit(GoalKind::reach);
   r.activate_all();
   int accepted = 0;
-  for (int i = 0; i < 6; ++i) accepted += r.loop->request(make_goal(GoalKind::reach, 20)) ? 1 : 0;
+  for (int i = 0; i < 6; ++i) accepted += r.loop->host(*r.loop->slot_of("goal")).request(make_goal(GoalKind::reach, 20)) ? 1 : 0;
   EXPECT_EQ(accepted, 4) << "the host keeps four";
   r.loop->estop(true);
   r.exec.run_cycles(1);

@@ -15,7 +15,7 @@ assert set(r) == {"period_us", "babble_movements", "time_scale", "wall_s", "comp
                   "tasks"}, r
 assert r["completed"] is True and r["babble_movements"] == 2 and r["period_us"] == 200, r
 names = [t["name"] for t in r["tasks"]]
-assert names == ["hardware_read", "babble", "reach", "gaze", "explore", "grasp", "stop_to_fixate",
+assert names == ["hardware_read", "goals", "babble", "reach", "gaze", "explore", "grasp", "stop_to_fixate",
                  "limiter_write", "whole cycle"], names
 for t in r["tasks"]:
     assert t["runs"] > 1000, t
