@@ -132,20 +132,13 @@ Expected<std::unique_ptr<ControlLoop>> ControlLoop::build(
     loop->networks_.push_back(std::move(port));
   }
   // Dependencies: each slot lists its direct dependents.
+  std::vector<std::string> hardware_names;
+  for (ManagedComponent* mc : hardware) hardware_names.push_back(mc->name());
   for (std::size_t i = 0; i < loop->slots_.size(); ++i) {
-    const ComponentSpec& spec = loop->slots_[i]->mc->spec();
-    std::vector<std::size_t> needs;
-    if (spec.depends_on_given) {
-      for (const std::string& name : spec.depends_on) {
-        auto s = loop->slot_of(name);
-        if (!s) continue;  // vision/learner dependencies are not on the RT path
-        needs.push_back(*s);
-      }
-    } else if (loop->slots_[i]->beh != nullptr) {
-      needs = loop->hardware_slots_;
-    }
-    for (std::size_t n : needs) {
-      if (n != i) loop->slots_[n]->dependents.push_back(i);
+    for (const std::string& name : dependencies_of(loop->slots_[i]->mc->spec(), hardware_names)) {
+      auto n = loop->slot_of(name);
+      if (!n) continue;  // vision/learner dependencies are not on the RT path
+      if (*n != i) loop->slots_[*n]->dependents.push_back(i);
     }
   }
   loop->cascade_.reserve(loop->slots_.size());

@@ -62,14 +62,41 @@ Result Daemon::load(const ComponentSpec& spec) {
   return Result::success();
 }
 
-bool Daemon::dependencies_active(const ManagedComponent& mc, std::string& why) const {
-  std::vector<std::string> needs = mc.spec().depends_on;
-  if (!mc.spec().depends_on_given && mc.spec().kind == PluginKind::behaviour) {
-    for (const auto& c : components_) {
-      if (c->spec().kind == PluginKind::hardware) needs.push_back(c->name());
-    }
+std::vector<std::string> Daemon::hardware_names() const {
+  std::vector<std::string> out;
+  for (const auto& c : components_) {
+    if (c->spec().kind == PluginKind::hardware) out.push_back(c->name());
   }
-  for (const std::string& n : needs) {
+  return out;
+}
+
+// What the daemon runs beside a component of each kind. Hardware and
+// behaviours live in the RT path's slots alone; an eye has a vision thread
+// bound to a camera, a network a trainer and a model file.
+const Daemon::KindHooks& Daemon::hooks(PluginKind kind) {
+  static const KindHooks none{nullptr, nullptr, nullptr};
+  static const KindHooks vision{&Daemon::prepare_eye, &Daemon::start_eye, &Daemon::stop_eye};
+  static const KindHooks learner{&Daemon::prepare_network, &Daemon::start_network,
+                                 &Daemon::stop_network};
+  switch (kind) {
+    case PluginKind::vision: return vision;
+    case PluginKind::learner: return learner;
+    case PluginKind::hardware:
+    case PluginKind::behaviour: break;
+  }
+  return none;
+}
+
+Result Daemon::prepare(ManagedComponent& mc) {
+  const KindHooks& h = hooks(mc.spec().kind);
+  if (h.prepare == nullptr) return Result::success();
+  Result r = (this->*h.prepare)(mc);
+  if (!r) (void)mc.cleanup();
+  return r;
+}
+
+bool Daemon::dependencies_active(const ManagedComponent& mc, std::string& why) const {
+  for (const std::string& n : dependencies_of(mc.spec(), hardware_names())) {
     const ManagedComponent* d = nullptr;
     for (const auto& c : components_) {
       if (c->name() == n) d = c.get();
@@ -326,23 +353,27 @@ VisionRunner* Daemon::vision(const std::string& name) noexcept {
   return e != nullptr ? e->runner.get() : nullptr;
 }
 
+ManagedComponent* Daemon::camera_hardware(const ManagedComponent* eye) const {
+  for (const auto& c : components_) {
+    if (c->spec().kind != PluginKind::hardware || c->component() == nullptr) continue;
+    if (c->state() != LifecycleState::inactive && c->state() != LifecycleState::active) continue;
+    if (eye != nullptr && eye->spec().depends_on_given) {
+      const auto& deps = eye->spec().depends_on;
+      if (std::find(deps.begin(), deps.end(), c->name()) == deps.end()) continue;
+    }
+    if (Hardware* h = c->component()->as_hardware(); h != nullptr && h->stereo_camera() != nullptr) {
+      return c.get();
+    }
+  }
+  return nullptr;
+}
+
 Result Daemon::prepare_eye(ManagedComponent& mc) {
   Vision* v = mc.component() != nullptr ? mc.component()->as_vision() : nullptr;
   if (v == nullptr) return Result::failure("component '" + mc.name() + "': not a vision component");
-  // The camera: of the hardware it depends on, or of the first hardware
-  // that has one.
-  StereoCamera* camera = nullptr;
-  std::string from;
-  for (auto& c : components_) {
-    if (c->spec().kind != PluginKind::hardware || c->component() == nullptr) continue;
-    const auto& deps = mc.spec().depends_on;
-    if (mc.spec().depends_on_given && std::find(deps.begin(), deps.end(), c->name()) == deps.end()) continue;
-    if (Hardware* h = c->component()->as_hardware(); h != nullptr && h->stereo_camera() != nullptr) {
-      camera = h->stereo_camera();
-      from = c->name();
-      break;
-    }
-  }
+  ManagedComponent* source = camera_hardware(&mc);
+  StereoCamera* camera = source != nullptr ? source->component()->as_hardware()->stereo_camera() : nullptr;
+  const std::string from = source != nullptr ? source->name() : "";
   if (camera == nullptr) {
     return Result::failure(mc.spec().where + ": component '" + mc.name() + "': no hardware component" +
                            (mc.spec().depends_on_given ? " it depends on" : "") + " has a stereo camera");
@@ -367,15 +398,9 @@ void Daemon::start_eye(ManagedComponent& mc) {
 }
 
 void Daemon::bind_stereo_model() {
-  const StereoModel* model = nullptr;
-  for (auto& c : components_) {
-    if (c->spec().kind != PluginKind::hardware || c->component() == nullptr) continue;
-    if (c->state() != LifecycleState::inactive && c->state() != LifecycleState::active) continue;
-    if (Hardware* h = c->component()->as_hardware(); h != nullptr && h->stereo_camera() != nullptr) {
-      model = &h->stereo_camera()->stereo_model();
-      break;
-    }
-  }
+  const ManagedComponent* source = camera_hardware(nullptr);
+  const StereoModel* model =
+      source != nullptr ? &source->component()->as_hardware()->stereo_camera()->stereo_model() : nullptr;
   if (loop_) loop_->set_stereo_model(model);
 }
 
@@ -409,15 +434,13 @@ Result Daemon::bring_up(ManagedComponent& mc) {
   Result r = mc.activate();
   if (!r) return r;
   if (auto slot = loop_->slot_of(mc.name())) loop_->enable(*slot);
-  if (mc.spec().kind == PluginKind::learner) start_network(mc);
-  if (mc.spec().kind == PluginKind::vision) start_eye(mc);
+  if (const KindHooks& h = hooks(mc.spec().kind); h.start != nullptr) (this->*h.start)(mc);
   log::info(mc.name(), ": active");
   return r;
 }
 
 Result Daemon::take_down(ManagedComponent& mc) {
-  if (mc.spec().kind == PluginKind::learner) stop_network(mc.name());
-  if (mc.spec().kind == PluginKind::vision) stop_eye(mc.name());
+  if (const KindHooks& h = hooks(mc.spec().kind); h.stop != nullptr) (this->*h.stop)(mc.name());
   if (auto slot = loop_->slot_of(mc.name())) {
     loop_->disable(*slot);
     if (!loop_->quiesce(*executive_, timeout())) {
@@ -480,6 +503,11 @@ Result Daemon::start() {
       if (!r) {
         log::error(c->spec().where, ": ", r.message());
         if (c->spec().required) required_failures.push_back(r.message());
+        continue;
+      }
+      if (r = prepare(*c); !r) {  // its messages name where
+        log::error(r.message());
+        if (c->spec().required) required_failures.push_back(r.message());
       }
     }
   };
@@ -506,23 +534,7 @@ Result Daemon::start() {
   }
   bind_stereo_model();
   configure_kind(PluginKind::vision);
-  for (auto& c : components_) {
-    if (c->spec().kind != PluginKind::vision || c->state() != LifecycleState::inactive) continue;
-    if (Result r = prepare_eye(*c); !r) {
-      log::error(r.message());
-      (void)c->cleanup();
-      if (c->spec().required) required_failures.push_back(r.message());
-    }
-  }
   configure_kind(PluginKind::learner);
-  for (auto& c : components_) {
-    if (c->spec().kind != PluginKind::learner || c->state() != LifecycleState::inactive) continue;
-    if (Result r = prepare_network(*c); !r) {
-      log::error(r.message());
-      (void)c->cleanup();
-      if (c->spec().required) required_failures.push_back(r.message());
-    }
-  }
   configure_kind(PluginKind::behaviour);
   if (!required_failures.empty()) {
     stop();
@@ -596,8 +608,7 @@ Result Daemon::recover(const std::string& name) {
   if (mc == nullptr) return Result::failure("no component named '" + name + "'");
   poll();
   if (mc->state() != LifecycleState::active) {
-    stop_network(name);
-    stop_eye(name);
+    if (const KindHooks& h = hooks(mc->spec().kind); h.stop != nullptr) (this->*h.stop)(name);
   }
   // A hardware component's camera goes with its cleanup: the eyes stop
   // first and are bound again after.
@@ -612,20 +623,7 @@ Result Daemon::recover(const std::string& name) {
   if (mc->state() == LifecycleState::unconfigured) {
     Result r = mc->configure();
     if (!r) return r;
-    if (mc->spec().kind == PluginKind::vision) {
-      r = prepare_eye(*mc);
-      if (!r) {
-        (void)mc->cleanup();
-        return r;
-      }
-    }
-    if (mc->spec().kind == PluginKind::learner) {
-      r = prepare_network(*mc);
-      if (!r) {
-        (void)mc->cleanup();
-        return r;
-      }
-    }
+    if (r = prepare(*mc); !r) return r;
   }
   if (auto slot = loop_->slot_of(name)) {
     Result r = loop_->rebind(*slot);

@@ -111,6 +111,22 @@ class Daemon {
   Result bring_up(ManagedComponent& mc);
   Result take_down(ManagedComponent& mc);
   bool dependencies_active(const ManagedComponent& mc, std::string& why) const;
+  std::vector<std::string> hardware_names() const;
+  /// What the daemon runs beside a component, by its kind: after configure
+  /// (prepare), after activate (start), before deactivate (stop). Null where
+  /// a kind needs nothing (hardware and behaviours live in the RT path).
+  struct KindHooks {
+    Result (Daemon::*prepare)(ManagedComponent&);
+    void (Daemon::*start)(ManagedComponent&);
+    void (Daemon::*stop)(const std::string&);
+  };
+  static const KindHooks& hooks(PluginKind kind);
+  /// The kind's prepare after a configure; cleans up when it fails.
+  Result prepare(ManagedComponent& mc);
+  /// The hardware whose camera an eye sees through: of those it depends on,
+  /// or (no depends_on, or `eye` null: the behaviours' stereo model) the
+  /// first configured hardware with a stereo camera. Null if none.
+  ManagedComponent* camera_hardware(const ManagedComponent* eye) const;
   // Networks: after a learner's configure, an empty model of the network's
   // shape, or the one in its file; while it is active, its trainer.
   struct Network {

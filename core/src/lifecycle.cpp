@@ -25,6 +25,12 @@ ManagedComponent::ManagedComponent(ComponentSpec spec, ComponentPtr component,
 
 ManagedComponent::~ManagedComponent() { shutdown(); }
 
+std::vector<std::string> dependencies_of(const ComponentSpec& spec,
+                                         const std::vector<std::string>& hardware) {
+  if (spec.depends_on_given || spec.kind != PluginKind::behaviour) return spec.depends_on;
+  return hardware;
+}
+
 Result ManagedComponent::wrong_state(const char* transition) const {
   return Result::failure("component '" + spec_.name + "': cannot " + transition + " while " +
                          to_string(state()));

@@ -56,6 +56,13 @@ struct ComponentSpec {
   bool online = true;
 };
 
+/// The names of the components `spec` depends on: its depends_on, or, for a
+/// behaviour without one, every hardware component (`hardware`, in
+/// configuration order). The one place this rule lives: the daemon's
+/// activation order and the RT path's fault cascade both take it from here.
+std::vector<std::string> dependencies_of(const ComponentSpec& spec,
+                                         const std::vector<std::string>& hardware);
+
 class ManagedComponent {
  public:
   ManagedComponent(ComponentSpec spec, ComponentPtr component,
