@@ -1,3 +1,5 @@
+add_subdirectory(emulators)
+
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs)
 add_executable(handeye-bench bench/bench_main.cpp bench/bench_executive.cpp bench/bench_sim.cpp
   bench/bench_learner.cpp bench/bench_vision.cpp bench/bench_dds.cpp bench/bench_behaviours.cpp)

@@ -153,15 +153,22 @@ class Checker {
         out.add_scalar(key, v.Scalar(), where(v));
       } else if (v.IsSequence()) {
         std::vector<std::string> items;
-        bool flat = true;
+        std::size_t scalars = 0, maps = 0;
         for (const auto& item : v) {
-          if (!item.IsScalar())
-            flat = false;
-          else
+          if (item.IsScalar()) {
+            ++scalars;
             items.push_back(item.Scalar());
+          } else if (item.IsMap()) {
+            ++maps;
+          }
         }
-        if (!flat) {
-          error(v, path + "." + key, "a parameter sequence holds scalars only");
+        if (maps > 0 && maps == v.size()) {
+          // A list of maps (a servo controller's joints): key[0].name, ...
+          for (std::size_t i = 0; i < v.size(); ++i) {
+            flatten(v[i], key + "[" + std::to_string(i) + "]", path, out);
+          }
+        } else if (scalars != v.size()) {
+          error(v, path + "." + key, "a parameter sequence holds scalars only, or maps only");
         } else {
           out.add_sequence(key, std::move(items), where(v));
         }

@@ -1,2 +1,3 @@
 add_subdirectory(mock)
 add_subdirectory(sim)
+add_subdirectory(servo)

@@ -111,6 +111,25 @@ TEST(Config, AKeyThatIsNotAPlainNameIsAnErrorNotACrash) {
       << e;
 }
 
+TEST(Config, AListOfMapsInParamsIsFlattenedByIndex) {
+  auto c = parse_config("components:\n  - name: arm\n    plugin: ssc32\n    kind: hardware\n"
+                        "    params:\n      joints:\n        - name: J1\n          channel: 0\n"
+                        "        - name: J2\n          channel: 1\n", "h.yaml");
+  ASSERT_TRUE(c.ok()) << c.error();
+  Params& p = c.value().components[0].params;
+  EXPECT_EQ(p.items("joints"), 2u);
+  EXPECT_EQ(p.items("nothing"), 0u);
+  EXPECT_EQ(p.string("joints[1].name", ""), "J2");
+  EXPECT_EQ(p.integer("joints[0].channel", -1), 0);
+  p.fail("joints[1].channel", "is taken");
+  ASSERT_EQ(p.errors().size(), 1u);
+  EXPECT_EQ(p.errors()[0], "h.yaml:10: components.arm.params.joints[1].channel: is taken");
+  EXPECT_EQ(errors_of("components:\n  - name: arm\n    plugin: ssc32\n    kind: hardware\n"
+                      "    params:\n      joints:\n        - name: J1\n        - 3\n"),
+            "h.yaml:7: components.arm.params.joints: a parameter sequence holds scalars only, or "
+            "maps only");
+}
+
 TEST(Config, WrongTypeWithLine) {
   EXPECT_EQ(errors_of("executive:\n  priority: high\n"),
             "h.yaml:2: executive.priority: expected a whole number, got 'high'");

@@ -134,6 +134,25 @@ class Hardware : public Component {
   virtual TouchSensor* touch_sensor() noexcept { return nullptr; }
   virtual Gripper* gripper() noexcept { return nullptr; }
   virtual StereoCamera* stereo_camera() noexcept { return nullptr; }
+
+  /// Lifecycle thread, after read() or write() returned error (the RT path
+  /// no longer calls it): what went wrong, in words, naming the device
+  /// ("/dev/ttyUSB0: no answer to 3 position queries"); empty if it does
+  /// not say. The host logs it, puts it in the event and the status.
+  virtual std::string fault() const { return {}; }
+  /// Lifecycle thread: seconds after an error before the host tries to
+  /// recover it by itself (doubling on each failure, up to 8x); 0: only on
+  /// SIGHUP or a command.
+  virtual double reconnect_after_s() const noexcept { return 0; }
+  /// What a device driver counts, for the executive statistics.
+  struct Counters {
+    std::uint64_t clamps = 0;       ///< targets outside the device's range, never sent
+    std::uint64_t exchanges = 0;    ///< device cycles completed
+    std::uint64_t timeouts = 0;     ///< replies that did not come in time
+    std::uint64_t bad_replies = 0;  ///< malformed or short replies
+  };
+  /// Any thread (relaxed counters): zero for a component that counts nothing.
+  virtual Counters counters() const noexcept { return {}; }
 };
 
 /// Decides joint targets from the measured state each cycle it runs.

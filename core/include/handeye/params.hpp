@@ -46,6 +46,19 @@ class Params {
   }
 
   bool has(std::string_view key) const { return find(key) != nullptr; }
+  /// A list of maps (`joints:` with `- name: ...` items) is flattened as
+  /// key[0].name, key[1].name, ...: how many items it has (0 when absent).
+  std::size_t items(std::string_view key) const {
+    std::size_t n = 0;
+    for (;;) {
+      const std::string head = std::string(key) + "[" + std::to_string(n) + "].";
+      bool found = false;
+      for (const Entry& e : entries_) found = found || e.key.compare(0, head.size(), head) == 0;
+      if (!found) return n;
+      ++n;
+    }
+  }
+
 
   /// Host side: the directory relative file parameters are resolved against
   /// (the configuration file's).
