@@ -10,6 +10,10 @@ foreach(h IN LISTS HANDEYE_SDK_HEADERS)
 endforeach()
 string(SHA256 HANDEYE_SDK_HASH "${_sdk_text}")
 string(SUBSTRING "${HANDEYE_SDK_HASH}" 0 16 HANDEYE_SDK_HASH)
+# An edited SDK header re-runs the configuration, so the hash is never stale
+# (a host and a plugin built across the edit would otherwise both carry the
+# old one, and a changed vtable would go unnoticed).
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${HANDEYE_SDK_HEADERS})
 set(HANDEYE_GENERATED_INCLUDE "${CMAKE_BINARY_DIR}/generated/include")
 configure_file(sdk_fingerprint.hpp.in "${HANDEYE_GENERATED_INCLUDE}/handeye/sdk_fingerprint.hpp" @ONLY)
 

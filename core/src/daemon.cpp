@@ -1,6 +1,7 @@
 #include "daemon.hpp"
 
 #include <algorithm>
+#include <cstring>
 #include <cmath>
 #include <filesystem>
 #include <sstream>
@@ -577,10 +578,19 @@ void Daemon::poll() {
   for (const Fault& f : loop_->take_faults()) {
     ManagedComponent& mc = loop_->slot_component(f.slot);
     switch (f.reason) {
-      case FaultReason::failed:
-        log::error(mc.name(), ": RT call failed; deactivated with its dependents");
-        mc.fail("an RT call returned error");
+      case FaultReason::failed: {
+        // A driver says what went wrong (the port, the timeouts); the log,
+        // the latched status and an event carry it.
+        std::string why;
+        if (Component* c = mc.component(); c != nullptr && c->as_hardware() != nullptr) {
+          why = c->as_hardware()->fault();
+        }
+        if (why.empty()) why = "an RT call returned error";
+        log::error(mc.name(), ": ", why, "; deactivated with its dependents");
+        mc.fail(why);
+        notice(EventKind::fault, mc.name(), why);
         break;
+      }
       case FaultReason::requested_deactivate: {
         log::warning(mc.name(), ": asked to be deactivated");
         Result r = mc.deactivate();
@@ -600,6 +610,59 @@ void Daemon::poll() {
       }
       case FaultReason::none: break;
     }
+  }
+}
+
+void Daemon::notice(EventKind kind, const std::string& source, const std::string& text) {
+  Event e;
+  e.kind = kind;
+  e.set_text(text);
+  const std::size_t n = std::min(source.size(), sizeof e.source - 1);
+  std::memcpy(e.source, source.data(), n);
+  e.source[n] = '\0';
+  e.stamp_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                   std::chrono::steady_clock::now().time_since_epoch())
+                   .count();
+  const std::lock_guard<std::mutex> lock(notices_mutex_);
+  if (notices_.size() < 256) notices_.push_back(e);
+}
+
+std::vector<Event> Daemon::take_notices() {
+  const std::lock_guard<std::mutex> lock(notices_mutex_);
+  std::vector<Event> out;
+  out.swap(notices_);
+  return out;
+}
+
+void Daemon::retry_reconnects() {
+  const auto now = std::chrono::steady_clock::now();
+  for (auto& c : components_) {
+    Hardware* hw = c->component() != nullptr ? c->component()->as_hardware() : nullptr;
+    const double after = hw != nullptr ? hw->reconnect_after_s() : 0.0;
+    auto it = reconnects_.find(c->name());
+    if (c->state() != LifecycleState::error || after <= 0) {
+      if (it != reconnects_.end()) reconnects_.erase(it);
+      continue;
+    }
+    if (it == reconnects_.end()) {
+      // The first try `after` seconds after the fault, then doubling to 8x.
+      reconnects_[c->name()] = {now + std::chrono::milliseconds(static_cast<long>(after * 1000)), after};
+      continue;
+    }
+    if (now < it->second.next) continue;
+    const std::string name = c->name();
+    log::info(name, ": reconnecting (reconnect_s ", after, ")");
+    if (Result r = recover(name); r) {
+      log::info(name, ": reconnected");
+      notice(EventKind::fault, name, "reconnected");
+      reconnects_.erase(name);
+    } else {
+      Reconnect& rc = reconnects_[name];
+      rc.delay_s = std::min(rc.delay_s * 2, 8 * after);
+      rc.next = std::chrono::steady_clock::now() + std::chrono::milliseconds(static_cast<long>(rc.delay_s * 1000));
+      log::warning(name, ": reconnect failed (", r.message(), "); next try in ", rc.delay_s, " s");
+    }
+    return;  // one at a time: recover() changes components_
   }
 }
 
@@ -778,7 +841,14 @@ std::string Daemon::components_summary() const {
   std::string out;
   for (const auto& c : components_) {
     out += c->name() + " " + to_string(c->spec().kind) + " " + c->spec().plugin + " " +
-           c->plugin().version + " " + to_string(c->state()) + "\n";
+           c->plugin().version + " " + to_string(c->state());
+    if (c->state() == LifecycleState::error && !c->last_error().empty()) {
+      // Why, on the same line: its first line, at most 160 characters.
+      std::string why = c->last_error().substr(0, c->last_error().find('\n'));
+      if (why.size() > 160) why = why.substr(0, 157) + "...";
+      out += ": " + why;
+    }
+    out += "\n";
   }
   return out;
 }
@@ -790,6 +860,14 @@ std::string Daemon::stats_line() const {
   s << "cycles " << executive_->cycles() << ", overruns " << executive_->overruns()
     << ", wake latency us p50/p99/max " << w.p50_us << "/" << w.p99_us << "/" << w.max_us
     << ", cycle us p50/p99/max " << x.p50_us << "/" << x.p99_us << "/" << x.max_us;
+  for (const auto& c : components_) {
+    Hardware* hw = c->component() != nullptr ? c->component()->as_hardware() : nullptr;
+    if (hw == nullptr) continue;
+    const Hardware::Counters n = hw->counters();
+    if (n.exchanges == 0 && n.clamps == 0 && n.timeouts == 0 && n.bad_replies == 0) continue;
+    s << "; " << c->name() << ": " << n.exchanges << " device cycles, " << n.clamps
+      << " clamped targets, " << n.timeouts << " timeouts, " << n.bad_replies << " bad replies";
+  }
   for (const Eye& e : eyes_) {
     if (!e.runner) continue;
     s << "; " << e.name << ": " << e.runner->frames() << " frames, slowest "

@@ -7,7 +7,9 @@
 
 #include <chrono>
 #include <functional>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -102,6 +104,12 @@ class Daemon {
   std::string components_summary() const;
   /// One line of executive statistics for the log.
   std::string stats_line() const;
+  /// Manager thread: recovers hardware in error whose driver asks for it
+  /// (reconnect_after_s), with back-off; call after poll().
+  void retry_reconnects();
+  /// What the daemon itself has to say (a driver's fault, a reconnection)
+  /// since the last call, for the events topic; any thread.
+  std::vector<Event> take_notices();
 
  private:
   /// Creates state_dir, checks it can be written (when there are networks)
@@ -166,6 +174,14 @@ class Daemon {
   std::vector<std::unique_ptr<ManagedComponent>> components_;  // configuration order
   std::unique_ptr<ControlLoop> loop_;
   std::vector<std::string> deactivated_by_dependency_;
+  void notice(EventKind kind, const std::string& source, const std::string& text);
+  std::mutex notices_mutex_;
+  std::vector<Event> notices_;
+  struct Reconnect {
+    std::chrono::steady_clock::time_point next;
+    double delay_s = 0;
+  };
+  std::map<std::string, Reconnect> reconnects_;
   std::vector<Network> networks_;
   std::vector<Eye> eyes_;
   bool started_ = false;

@@ -515,6 +515,15 @@ void DdsBridge::handle(const handeye_Command& cmd, const dds_guid_t& sender) {
 }
 
 bool DdsBridge::drain_events(int max) {
+  // The daemon's own notices (a driver's fault, a reconnection) first.
+  for (const Event& n : daemon_.take_notices()) {
+    handeye_Event out{};
+    out.kind = static_cast<handeye_EventKind>(static_cast<int>(n.kind));
+    out.stamp_ns = n.stamp_ns;
+    ddsmodel::copy(out.source, std::string(n.source));
+    ddsmodel::copy(out.text, std::string(n.text));
+    (void)dds_write(e_->events_writer, &out);
+  }
   ControlLoop* loop = daemon_.loop();
   if (loop == nullptr) return false;
   Event ev;

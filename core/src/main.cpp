@@ -248,6 +248,7 @@ int run(const Options& o) {
       daemon.recover_all();
     }
     daemon.poll();
+    daemon.retry_reconnects();
     if (bridge) bridge->serve_manager();
     watchdog.tick(daemon.executive().cycles());
     if (stats_period > 0 && std::chrono::steady_clock::now() >= next_stats) {
@@ -286,7 +287,30 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "%s\n", cfg.error().c_str());
       return kExitUsage;
     }
-    std::printf("%s: ok (%zu components)\n", o.check_config.c_str(), cfg.value().components.size());
+    // Each component's parameters, by its plugin's own check (no device is
+    // opened): a plugin that cannot be loaded here is said, not fatal.
+    const auto path = search_path(o, &cfg.value());
+    int bad = 0, unchecked = 0;
+    for (const handeye::ComponentSpec& spec : cfg.value().components) {
+      auto file = handeye::find_plugin_file(spec.plugin, path);
+      auto lib = file ? handeye::PluginLibrary::open(file.value())
+                      : handeye::Expected<std::shared_ptr<handeye::PluginLibrary>>(handeye::Error{file.error()});
+      auto component = lib ? lib.value()->create() : handeye::Expected<handeye::ComponentPtr>(handeye::Error{lib.error()});
+      if (!component) {
+        ++unchecked;
+        std::fprintf(stderr, "%s: component '%s': parameters not checked: %s\n", spec.where.c_str(),
+                     spec.name.c_str(), component.error().c_str());
+        continue;
+      }
+      handeye::Params params = spec.params;
+      if (handeye::Result r = component.value()->check_params(params); !r) {
+        ++bad;
+        std::fprintf(stderr, "%s\n", r.message().c_str());
+      }
+    }
+    if (bad > 0) return kExitUsage;
+    std::printf("%s: ok (%zu components%s)\n", o.check_config.c_str(), cfg.value().components.size(),
+                unchecked > 0 ? ", some parameters not checked" : "");
     return kExitOk;
   }
   if (o.list_plugins) return list_plugins(o);

@@ -63,6 +63,34 @@ TEST(Handeyed, CheckConfigReportsFileLineKeyAndExits2) {
   EXPECT_EQ(test::run_command({daemon_path(), "--no-such-flag"}, out), 2);
 }
 
+TEST(Handeyed, CheckConfigChecksEachPluginsParametersWithoutItsDevice) {
+  // The shipped robot configurations name devices that are not here; their
+  // parameters are checked all the same, by the plugins' own check.
+  std::string out;
+  for (const char* f : {"/etc/robot-ssc32.yaml", "/etc/robot-maestro.yaml"}) {
+    EXPECT_EQ(test::run_command({daemon_path(), "--check-config", test::source_dir() + f,
+                                 "--plugin-path", test::plugin_dir()},
+                                out),
+              0)
+        << f << ": " << out;
+    EXPECT_NE(out.find("ok (2 components)"), std::string::npos) << out;
+  }
+  const std::string dir = test::temp_dir("check_servo");
+  const std::string bad = test::write_file(
+      dir, "arm.yaml",
+      "components:\n  - name: arm\n    plugin: ssc32\n    kind: hardware\n    params:\n"
+      "      device: /dev/nonexistent-controller\n      joints:\n"
+      "        - {name: J1, channel: 40, min_pw: 430, max_pw: 535, zero_pw: 482,\n"
+      "           us_per_unit: 2.5, rad_per_unit: 0.006, colour: red}\n");
+  EXPECT_EQ(test::run_command({daemon_path(), "--check-config", bad, "--plugin-path", test::plugin_dir()}, out), 2)
+      << out;
+  EXPECT_NE(out.find(bad + ":8: components.arm.params.joints[0].channel: must be in [0, 31], got 40"),
+            std::string::npos)
+      << out;
+  EXPECT_NE(out.find("joints[0].colour: unknown key"), std::string::npos) << out;
+  EXPECT_EQ(out.find("nonexistent-controller:"), std::string::npos) << "the device is not opened: " << out;
+}
+
 TEST(Handeyed, ListPluginsShowsAcceptedAndRefused) {
   std::string out;
   ASSERT_EQ(test::run_command({daemon_path(), "--list-plugins", "--plugin-path",

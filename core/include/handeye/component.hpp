@@ -99,6 +99,13 @@ class Component {
   /// Reads parameters and prepares every buffer the RT path will use.
   /// Call params.finish() last so that unknown keys are reported.
   virtual Result on_configure(Params& params) = 0;
+  /// Checks parameters as on_configure would, without touching any device
+  /// (`handeyed --check-config`); reports through `params` and returns
+  /// params.finish(). The default checks nothing and says so (success).
+  virtual Result check_params(Params& params) {
+    (void)params;
+    return Result::success();
+  }
   virtual Result on_activate() { return Result::success(); }
   virtual Result on_deactivate() { return Result::success(); }
   virtual Result on_cleanup() { return Result::success(); }

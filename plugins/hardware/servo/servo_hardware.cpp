@@ -22,6 +22,15 @@ ServoHardware::~ServoHardware() {
   if (thread_.joinable()) thread_.join();
 }
 
+Result ServoHardware::check_params(Params& p) {
+  const ServoConfig c = read_servo_config(family_, p);
+  if (Result r = p.finish(); !r) return r;
+  if (c.joints.size() > kMaxJoints) {
+    return Result::failure("at most " + std::to_string(kMaxJoints) + " joints on one controller");
+  }
+  return Result::success();
+}
+
 Result ServoHardware::on_configure(Params& p) {
   config_ = read_servo_config(family_, p);
   if (Result r = p.finish(); !r) return r;

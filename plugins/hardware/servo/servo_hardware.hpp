@@ -51,6 +51,7 @@ class ServoHardware : public Hardware, public TouchSensor, public Gripper {
   explicit ServoHardware(Family family) : family_(family) {}
   ~ServoHardware() override;
 
+  Result check_params(Params& p) override;
   Result on_configure(Params& p) override;
   Result on_activate() override;
   Result on_deactivate() override;
