@@ -586,7 +586,7 @@ void Daemon::poll() {
           why = c->as_hardware()->fault();
         }
         if (why.empty()) why = "an RT call returned error";
-        log::error(mc.name(), ": ", why, "; deactivated with its dependents");
+        log::error(mc.name(), ": RT call failed: ", why, "; deactivated with its dependents");
         mc.fail(why);
         notice(EventKind::fault, mc.name(), why);
         break;

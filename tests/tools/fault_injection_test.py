@@ -56,12 +56,13 @@ def status():
 
 
 def states():
-    """component name -> lifecycle state, from the latched status."""
+    """component name -> lifecycle state, from the latched status
+    ("name kind plugin version state[: why]")."""
     out = {}
     for line in status()["components"].splitlines():
         f = line.split()
         if len(f) >= 5:
-            out[f[0]] = f[-1]
+            out[f[0]] = f[4].rstrip(":")
     return out
 
 
