@@ -54,6 +54,7 @@ handeye_add_test(lwpr_xml_test plugins/learner/lwpr/lwpr_xml_test.cpp LIBS hande
 handeye_add_test(issgpr_test plugins/learner/issgpr/issgpr_test.cpp LIBS handeye_issgpr Eigen3::Eigen)
 handeye_add_test(eye_test plugins/vision/eye/eye_test.cpp LIBS handeye_vision handeye_sim)
 add_dependencies(sim_test sim)
+add_dependencies(servo_test ssc32 maestro handeye-servo-emulator handeye)
 # The allocation guard interposes malloc for the whole test binary, which a
 # sanitizer build does itself.
 if(NOT HANDEYE_SANITIZE)
@@ -119,7 +120,7 @@ set_tests_properties(bench_behaviours_json PROPERTIES TIMEOUT 300)
 # that none collide under ctest -j (the offset in the range is from the pid):
 #   behaviours 10-49, handeye_cli 50-89, bench_dds_json 90-129 (each d, d+1),
 #   rt_path_test 130-149, fault_injection 150-169, soak 170-189,
-#   handeye-bench dds by default 190-209.
+#   handeye-bench dds by default 190-209, servo_daemon 210-229.
 add_executable(dds_flood support/dds_flood.cpp)
 target_link_libraries(dds_flood PRIVATE handeye::sdk handeye_idl CycloneDDS::ddsc)
 add_test(NAME handeye_cli
@@ -140,3 +141,9 @@ add_test(NAME fault_injection
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/fault_injection_test.py
           ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${CMAKE_SOURCE_DIR})
 set_tests_properties(fault_injection PROPERTIES TIMEOUT 900)
+# handeyed with the shipped robot configurations on an emulated SSC-32 and
+# Maestro: unplug, SIGHUP and reconnect_s recovery, the fault in the status.
+add_test(NAME servo_daemon
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/servo_daemon_test.py
+          ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${CMAKE_SOURCE_DIR})
+set_tests_properties(servo_daemon PROPERTIES TIMEOUT 300)

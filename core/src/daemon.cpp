@@ -640,7 +640,10 @@ void Daemon::retry_reconnects() {
     Hardware* hw = c->component() != nullptr ? c->component()->as_hardware() : nullptr;
     const double after = hw != nullptr ? hw->reconnect_after_s() : 0.0;
     auto it = reconnects_.find(c->name());
-    if (c->state() != LifecycleState::error || after <= 0) {
+    // In error, or left unconfigured by a failed try: it is still away.
+    const bool away = c->state() == LifecycleState::error ||
+                      (it != reconnects_.end() && c->state() == LifecycleState::unconfigured);
+    if (!away || after <= 0) {
       if (it != reconnects_.end()) reconnects_.erase(it);
       continue;
     }

@@ -27,6 +27,7 @@ const char* const kUsageText =
     "commands:\n"
     "  status                      the daemon's latched status\n"
     "  watch [--seconds S]         stream joint states (measured and commanded)\n"
+    "  events [--seconds S]        stream events (goals, touches, faults, reconnections)\n"
     "  reach X Y Z [--tolerance M] [--goal-timeout S]   reach a point in the root frame (m)\n"
     "  reach --object              reach the salient object\n"
     "  look X Y Z                  fixate a point in the root frame (m)\n"
@@ -155,16 +156,16 @@ int main(int argc, char** argv) {
     out = std::strtod(s.c_str(), &end);
     return !s.empty() && *end == '\0';
   };
-  bool watch = false;
+  bool watch = false, events = false;
   double watch_s = 1e30;
   bool status = false;
   if (verb == "status" && rest.size() == 1) {
     status = true;
-  } else if (verb == "watch") {
-    watch = true;
+  } else if (verb == "watch" || verb == "events") {
+    (verb == "watch" ? watch : events) = true;
     if (rest.size() == 3 && rest[1] == "--seconds" && number(rest[2], watch_s) && watch_s > 0) {
     } else if (rest.size() != 1) {
-      return usage("watch [--seconds S]");
+      return usage(verb + " [--seconds S]");
     }
   } else if (verb == "reach") {
     if (rest.size() == 2 && rest[1] == "--object") {
@@ -364,6 +365,38 @@ int main(int argc, char** argv) {
       }
     }
     return seen > 0 ? kDone : kNoDaemon;
+  }
+
+  if (events) {
+    // Every event from now on, for --seconds (or until interrupted); the
+    // daemon's presence is its status, seen above.
+    const dds_entity_t reader =
+        m::reader(sub, m::create_topic(c.participant, m::Topic::events), m::Topic::events);
+    static const char* const kinds[] = {"accepted", "rejected", "done", "failed", "progress",
+                                        "obstacle", "touch", "fault", "sample"};
+    handeye_Event ev{};
+    void* samples[1] = {&ev};
+    dds_sample_info_t info[1];
+    const auto end =
+        std::chrono::steady_clock::now() + std::chrono::duration<double>(std::min(watch_s, 1e9));
+    while (std::chrono::steady_clock::now() < end) {
+      if (dds_take(reader, samples, info, 1, 1) > 0 && info[0].valid_data) {
+        const int k = static_cast<int>(ev.kind);
+        const char* kind = k >= 0 && k < 9 ? kinds[k] : "unknown";
+        if (json)
+          std::printf("{\"kind\": \"%s\", \"source\": %s, \"client\": %s, \"request_id\": %llu, "
+                      "\"text\": %s, \"value\": %g, \"position\": [%g, %g, %g]}\n",
+                      kind, json_string(ev.source).c_str(), json_string(ev.client).c_str(),
+                      static_cast<unsigned long long>(ev.request_id), json_string(ev.text).c_str(),
+                      ev.value, ev.position[0], ev.position[1], ev.position[2]);
+        else
+          std::printf("%s %s: %s\n", ev.source, kind, ev.text);
+        std::fflush(stdout);
+      } else {
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      }
+    }
+    return kDone;
   }
 
   // A command and its reply.
