@@ -34,6 +34,12 @@ inline double now_ms() {
 /// one hand-tracking step; with --png, the frame with the retina drawn on it.
 int vision(const std::vector<std::string>& args);
 
+/// `handeye-bench servo [--json] [--rounds N]`: the servo drivers' device
+/// cycle against the emulated controllers at 9600 and 115200 baud (bytes
+/// each way, line time, achievable rate, the host's cost of a write and of a
+/// position query) and the RT thread's share (the driver's read + write).
+int servo(const std::vector<std::string>& args);
+
 /// `handeye-bench dds [--json] [--count N] [--domain N]`: a command's round
 /// trip through a handeyed it starts (sim, loopback), beside ddsperf's
 /// ping-pong, and the RT thread's share of publishing joint states.

@@ -14,7 +14,8 @@ int main(int argc, char** argv) {
       "  learner [--json] [--rounds N] [--data DIR] [--learner NAME] [--plugin-path DIR] [--dataset NAME]\n"
       "  vision [--json] [--frames N] [--png DIR]\n"
       "  dds [--json] [--count N] [--domain N]\n"
-      "  behaviours [--json] [--babble N] [--time-scale S]\n";
+      "  behaviours [--json] [--babble N] [--time-scale S]\n"
+      "  servo [--json] [--rounds N]\n";
   if (argc < 2) {
     std::fputs(usage, stderr);
     return 2;
@@ -27,6 +28,7 @@ int main(int argc, char** argv) {
   if (sub == "vision") return handeye::bench::vision(args);
   if (sub == "dds") return handeye::bench::dds(args);
   if (sub == "behaviours") return handeye::bench::behaviours(args);
+  if (sub == "servo") return handeye::bench::servo(args);
   if (sub == "--help" || sub == "-h") {
     std::fputs(usage, stdout);
     return 0;
