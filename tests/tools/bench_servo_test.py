@@ -16,7 +16,7 @@ for (proto, baud), x in rows.items():
     line_ms = 1000.0 * (x["bytes_out"] + x["bytes_in"]) * 10 / baud
     assert abs(x["line_ms"] - line_ms) < 1e-2, x
     assert abs(x["max_rate_hz"] - 1000.0 / line_ms) < 0.2, x
-    assert 0 < x["default_rate_hz"] <= min(50.0, 0.8 * x["max_rate_hz"]) + 1e-6, x
+    assert 0 < x["default_rate_hz"] <= min(50.0, 0.8 * x["max_rate_hz"]) + 0.1, x  # printed to 0.1
     assert x["pty_write_us_p50"] > 0 and x["pty_query_us_p50"] > 0, x
 # The ASCII protocol spends more bytes than the binary one on the same move.
 assert rows[("ssc32", 9600)]["bytes_out"] > rows[("maestro", 9600)]["bytes_out"], rows
