@@ -31,6 +31,7 @@ const char* command_name(int kind) noexcept {
     case handeye_CMD_LOOK: return "look";
     case handeye_CMD_TRACK: return "track";
     case handeye_CMD_TRAIN_CANCEL: return "train cancel";
+    case handeye_CMD_MOVE: return "move";
     default: return nullptr;
   }
 }
@@ -49,6 +50,7 @@ std::optional<GoalKind> goal_kind_of(int kind) noexcept {
     case handeye_CMD_STOP: return GoalKind::stop;
     case handeye_CMD_LOOK: return GoalKind::look;
     case handeye_CMD_TRACK: return GoalKind::track;
+    case handeye_CMD_MOVE: return GoalKind::move;
     default: return std::nullopt;
   }
 }
@@ -188,6 +190,33 @@ Routed route(const handeye_Command& c, const RouterLimits& limits, const RouterV
       }
       if (!view.has_loop()) return answer(handeye_REPLY_FAILED, std::string(what) + ": no control loop");
       if (!view.handles(kind)) return refuse(what, "no active behaviour takes it");
+      Goal moves;
+      if (kind == GoalKind::move) {
+        // Joints by name, each once, to positions within their limits.
+        if (c.joint_count == 0 || c.joint_count > Goal::kMaxJoints) {
+          return refuse(what, "how many joints? (joint_count " + std::to_string(c.joint_count) +
+                                  ", 1.." + std::to_string(Goal::kMaxJoints) + ")");
+        }
+        for (std::uint32_t i = 0; i < c.joint_count; ++i) {
+          const char* name = c.joints[i];
+          if (auto bad = text_problem(name, sizeof c.joints[i])) {
+            return refuse(what, "joint " + std::to_string(i) + "'s name " + *bad);
+          }
+          const auto j = view.joint(name);
+          if (!j) return refuse(what, std::string("no joint named '") + name + "'");
+          for (std::uint32_t k = 0; k < i; ++k) {
+            if (moves.joint[k] == j->index) return refuse(what, std::string("joint '") + name + "' is given twice");
+          }
+          const double p = c.positions[i];
+          if (!std::isfinite(p) || p < j->min || p > j->max) {
+            return refuse(what, std::string(name) + "=" + number(p) + " rad is outside its limits [" +
+                                    number(j->min) + ", " + number(j->max) + "]");
+          }
+          moves.joint[i] = j->index;
+          moves.position[i] = p;
+        }
+        moves.joint_count = c.joint_count;
+      }
       Routed r;
       r.route = Route::goal;
       r.reply = handeye_REPLY_ACCEPTED;
@@ -199,6 +228,11 @@ Routed route(const handeye_Command& c, const RouterLimits& limits, const RouterV
       g.tolerance = c.tolerance;
       g.timeout_s = c.timeout_s;
       g.count = c.count;
+      g.joint_count = moves.joint_count;
+      for (std::uint32_t i = 0; i < moves.joint_count; ++i) {
+        g.joint[i] = moves.joint[i];
+        g.position[i] = moves.position[i];
+      }
       return r;
     }
   }

@@ -54,6 +54,12 @@ class RouterView {
   virtual bool handles(GoalKind kind) const noexcept = 0;
   /// The status reply's text (the components).
   virtual std::string status_text() const = 0;
+  /// A joint of the layout by name (move goals): its index and limits.
+  struct Joint {
+    std::uint32_t index = 0;
+    double min = 0, max = 0;
+  };
+  virtual std::optional<Joint> joint(std::string_view name) const = 0;
 };
 
 enum class Route {

@@ -77,6 +77,14 @@ class DdsBridge::View final : public RouterView {
     const std::lock_guard<std::mutex> lock(b_.components_mutex_);
     return b_.components_;
   }
+  std::optional<Joint> joint(std::string_view name) const override {
+    ControlLoop* loop = b_.daemon_.loop();
+    if (loop == nullptr) return std::nullopt;
+    const auto i = loop->layout().index_of(name);
+    if (!i) return std::nullopt;
+    const JointInfo& j = loop->layout().joints()[*i];
+    return Joint{static_cast<std::uint32_t>(*i), j.min_position, j.max_position};
+  }
 
  private:
   DdsBridge& b_;

@@ -20,6 +20,11 @@ class FakeView final : public RouterView {
     return kind == GoalKind::stop || (takes & (1u << static_cast<int>(kind))) != 0;
   }
   std::string status_text() const override { return "robot hardware sim 1 active\n"; }
+  std::optional<Joint> joint(std::string_view name) const override {
+    if (name == "J1") return Joint{0, -0.3, 0.32};
+    if (name == "pan") return Joint{3, -0.5, 0.5};
+    return std::nullopt;
+  }
   bool loop = true;
   std::uint32_t takes = ~0u;
 };
@@ -167,6 +172,43 @@ TEST(CommandRouter, UnknownKindsAndGoalsNobodyTakesAreRefused) {
   view.loop = false;
   r = route_of(command(handeye_CMD_ESTOP), view);
   EXPECT_EQ(r.reply, handeye_REPLY_FAILED);
+}
+
+TEST(CommandRouter, AMoveNamesJointsOnceWithinTheirLimits) {
+  handeye_Command c = command(handeye_CMD_MOVE);
+  c.joint_count = 2;
+  set(c.joints[0], "pan");
+  set(c.joints[1], "J1");
+  c.positions[0] = 0.25;
+  c.positions[1] = -0.3;
+  const Routed r = route_of(c);
+  ASSERT_EQ(r.route, Route::goal) << r.reason;
+  EXPECT_EQ(r.goal.kind, GoalKind::move);
+  ASSERT_EQ(r.goal.joint_count, 2u);
+  EXPECT_EQ(r.goal.joint[0], 3u);
+  EXPECT_EQ(r.goal.joint[1], 0u);
+  EXPECT_EQ(r.goal.position[0], 0.25);
+  EXPECT_EQ(r.goal.position[1], -0.3);
+
+  handeye_Command bad = c;
+  bad.joint_count = 0;
+  expect_rejected(bad, "move: how many joints? (joint_count 0, 1..8)");
+  bad.joint_count = 9;
+  expect_rejected(bad, "move: how many joints? (joint_count 9, 1..8)");
+  bad = c;
+  set(bad.joints[1], "elbow");
+  expect_rejected(bad, "move: no joint named 'elbow'");
+  bad = c;
+  set(bad.joints[1], "pan");
+  expect_rejected(bad, "move: joint 'pan' is given twice");
+  bad = c;
+  bad.positions[1] = 0.4;
+  expect_rejected(bad, "move: J1=0.4 rad is outside its limits [-0.3, 0.32]");
+  bad.positions[1] = std::numeric_limits<double>::quiet_NaN();
+  expect_rejected(bad, "move: J1=nan rad is outside its limits");
+  bad = c;
+  bad.joints[0][10] = 'x';  // past the terminating NUL
+  expect_rejected(bad, "move: joint 0's name has an embedded NUL at byte 3");
 }
 
 TEST(CommandRouter, StatusAndEstopAreAnsweredAtOnce) {

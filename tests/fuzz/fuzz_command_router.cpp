@@ -18,6 +18,11 @@ class View final : public handeye::RouterView {
   bool has_loop() const noexcept override { return true; }
   bool handles(handeye::GoalKind) const noexcept override { return true; }
   std::string status_text() const override { return "status"; }
+  std::optional<Joint> joint(std::string_view name) const override {
+    if (name == "J1") return Joint{0, -1.0, 1.0};
+    if (name == "pan") return Joint{3, -0.5, 0.5};
+    return std::nullopt;
+  }
 };
 
 }  // namespace

@@ -7,6 +7,7 @@ pseudo-terminal), with the shipped robot configurations, as a user runs it:
   the port and the reason in the latched status and in an event, the daemon
   and DDS run on; plugged back in, SIGHUP recovers it without a restart;
 - with reconnect_s, it comes back by itself;
+- `handeye move` moves joints through the hold behaviour and they arrive;
 - the touch input raised by the emulator reaches the daemon.
 
   servo_daemon_test.py BIN_DIR SOURCE_DIR"""
@@ -150,6 +151,19 @@ try:
     wait_for(lambda: state("robot") == "active", 10, "SIGHUP recovers the robot")
     wait_for(lambda: state("hold") == "active", 10, "and its dependents")
     assert joints(), "joint states again"
+
+    # Commissioning: move one joint, then another two, through hold.
+    r = cli("move", "J2=0.5", timeout=3)
+    assert r.returncode == 0, r
+    assert "move: arrived" in r.stdout, r.stdout
+    assert abs(joints()[-1]["position"][1] - 0.5) < 0.03, joints()[-1]
+    r = cli("move", "J1=0.1", "pan=-0.2", timeout=3)
+    assert r.returncode == 0, r
+    j = joints()[-1]
+    assert abs(j["position"][0] - 0.1) < 0.03 and abs(j["position"][3] + 0.2) < 0.03, j
+    assert abs(j["position"][1] - 0.5) < 0.03, "J2 is held where it was moved"
+    r = cli("move", "J1=1.5")
+    assert r.returncode == 1 and "J1=1.5 rad is outside its limits" in r.stdout, r
 
     # The touch input (A) pressed on the emulator.
     emu.send_signal(signal.SIGUSR2)

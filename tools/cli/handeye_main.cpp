@@ -31,6 +31,8 @@ const char* const kUsageText =
     "  reach X Y Z [--tolerance M] [--goal-timeout S]   reach a point in the root frame (m)\n"
     "  reach --object              reach the salient object\n"
     "  look X Y Z                  fixate a point in the root frame (m)\n"
+    "  move NAME=RAD [NAME=RAD ...] [--goal-timeout S]   move joints (minimum jerk, safe speed),\n"
+    "                              then hold them there (the hold behaviour)\n"
     "  track [--for S]             fixate the largest salience and hold it (until stop)\n"
     "  babble N                    N babbling movements (paper A Fig. 5); samples are stored\n"
     "  train [NETWORK] [--iterations N] [--test N] [--samples N]\n"
@@ -195,6 +197,25 @@ int main(int argc, char** argv) {
       }
       if (rest.size() % 2 != 0) return usage("reach: an option without its value");
     }
+  } else if (verb == "move") {
+    // move NAME=RAD [NAME=RAD ...] [--goal-timeout S]
+    cmd.kind = handeye_CMD_MOVE;
+    for (std::size_t i = 1; i < rest.size(); ++i) {
+      if (rest[i] == "--goal-timeout" && i + 1 < rest.size()) {
+        if (!number(rest[++i], cmd.timeout_s)) return usage("move: --goal-timeout needs seconds");
+        continue;
+      }
+      const auto eq = rest[i].find('=');
+      double v = 0;
+      if (eq == std::string::npos || eq == 0 || !number(rest[i].substr(eq + 1), v))
+        return usage("move: '" + rest[i] + "' is not NAME=RAD");
+      if (cmd.joint_count >= 8) return usage("move: at most 8 joints at once");
+      if (eq >= sizeof cmd.joints[0]) return usage("move: '" + rest[i].substr(0, eq) + "' is too long a name");
+      std::memcpy(cmd.joints[cmd.joint_count], rest[i].data(), eq);
+      cmd.joints[cmd.joint_count][eq] = '\0';
+      cmd.positions[cmd.joint_count++] = v;
+    }
+    if (cmd.joint_count == 0) return usage("move NAME=RAD [NAME=RAD ...] [--goal-timeout S]");
   } else if (verb == "look") {
     if (rest.size() != 4) return usage("look X Y Z");
     cmd.kind = handeye_CMD_LOOK;

@@ -39,8 +39,9 @@ enum class GoalKind : int {
   stop = 9,   ///< cancels whatever runs (handled by the host)
   look = 10,  ///< target: fixate this point (root frame)
   track = 11, ///< fixate the largest salience and hold it; timeout_s 0: until stop
+  move = 12,  ///< joint[], position[]: these joints to these positions, then hold them
 };
-inline constexpr int kGoalKinds = 12;
+inline constexpr int kGoalKinds = 13;
 
 /// The reason Behaviour::cancel is given when a stop goal ends what runs
 /// (a goal with no end of its own, such as track, ends normally by it).
@@ -60,6 +61,7 @@ inline const char* goal_name(GoalKind k) noexcept {
     case GoalKind::stop: return "stop";
     case GoalKind::look: return "look";
     case GoalKind::track: return "track";
+    case GoalKind::move: return "move";
   }
   return "?";
 }
@@ -72,12 +74,18 @@ struct GoalTicket {
 };
 
 struct Goal {
+  static constexpr std::uint32_t kMaxJoints = 8;  ///< of one move goal
   GoalKind kind = GoalKind::stop;
   GoalTicket ticket;
   double target[3] = {0, 0, 0};  ///< m, root frame
   double tolerance = 0;          ///< m; 0: the behaviour's default
   double timeout_s = 0;          ///< s; 0: the behaviour's default
   std::uint32_t count = 0;
+  /// move: joint_count joints (indices in the joint layout, each once) and
+  /// their positions (rad, within the joint's limits: the host checked).
+  std::uint32_t joint_count = 0;
+  std::uint32_t joint[kMaxJoints] = {};
+  double position[kMaxJoints] = {};
 };
 
 enum class EventKind : int {

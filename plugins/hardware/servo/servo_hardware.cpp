@@ -15,6 +15,19 @@ std::int64_t monotonic_ns() noexcept {
   return static_cast<std::int64_t>(t.tv_sec) * 1'000'000'000 + t.tv_nsec;
 }
 
+// The first bytes of a reply, for an error message: "3 bytes: 96 ff 00".
+std::string hex_bytes(const std::string& b) {
+  static const char* d = "0123456789abcdef";
+  std::string s = std::to_string(b.size()) + " bytes:";
+  for (std::size_t i = 0; i < b.size() && i < 16; ++i) {
+    const auto c = static_cast<unsigned char>(b[i]);
+    s += ' ';
+    s += d[c >> 4];
+    s += d[c & 15];
+  }
+  return s;
+}
+
 }  // namespace
 
 ServoHardware::~ServoHardware() {
@@ -193,7 +206,7 @@ ServoHardware::FaultCode ServoHardware::exchange(const Targets* move, Reading& o
   }
   double us[kMaxJoints];
   if (!protocol_->decode_positions(rx_, {us, channels_.size()})) {
-    exchange_error_ = config_.device + ": a malformed reply to the position query";
+    exchange_error_ = config_.device + ": a malformed reply to the position query (" + hex_bytes(rx_) + ")";
     return FaultCode::bad_reply;
   }
   const std::int64_t now = monotonic_ns();
@@ -267,7 +280,10 @@ void ServoHardware::device_loop() {
       exchanges_.fetch_add(1, std::memory_order_relaxed);
     } else if (f == FaultCode::timeout || f == FaultCode::bad_reply) {
       (f == FaultCode::timeout ? timeouts_ : bad_replies_).fetch_add(1, std::memory_order_relaxed);
-      // A late or garbled reply may leave bytes behind: start clean.
+      // A late or garbled reply may still be arriving: let it, then drop
+      // it, so that the next reply is not read out of step (a late touch
+      // input's '0' read as a position).
+      std::this_thread::sleep_for(std::chrono::milliseconds(std::min(50, config_.timeout_ms / 2 + 1)));
       port_.drain_input();
       if (++consecutive_timeouts_ >= config_.max_timeouts) {
         set_fault(f, config_.device + ": " + std::to_string(consecutive_timeouts_) +
