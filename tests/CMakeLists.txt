@@ -54,7 +54,7 @@ handeye_add_test(lwpr_xml_test plugins/learner/lwpr/lwpr_xml_test.cpp LIBS hande
 handeye_add_test(issgpr_test plugins/learner/issgpr/issgpr_test.cpp LIBS handeye_issgpr Eigen3::Eigen)
 handeye_add_test(eye_test plugins/vision/eye/eye_test.cpp LIBS handeye_vision handeye_sim)
 add_dependencies(sim_test sim)
-add_dependencies(servo_test ssc32 maestro handeye-servo-emulator handeye)
+add_dependencies(servo_test ssc32 maestro handeye-servo-emulator handeye-servo handeye)
 # The allocation guard interposes malloc for the whole test binary, which a
 # sanitizer build does itself.
 if(NOT HANDEYE_SANITIZE)

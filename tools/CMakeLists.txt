@@ -39,3 +39,9 @@ target_link_libraries(handeye-soak PRIVATE handeye::sdk handeye_idl CycloneDDS::
 target_include_directories(handeye-soak PRIVATE ${PROJECT_SOURCE_DIR}/idl ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(handeye-soak PRIVATE HANDEYE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_compile_options(handeye-soak PRIVATE ${HANDEYE_WARNINGS})
+
+# Commissioning a servo controller without the daemon (handeye-servo probe).
+add_executable(handeye-servo servo/servo_main.cpp)
+target_link_libraries(handeye-servo PRIVATE handeye_servo)
+target_compile_options(handeye-servo PRIVATE ${HANDEYE_WARNINGS})
+install(TARGETS handeye-servo RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)

@@ -177,6 +177,14 @@ try:
     # ---- Maestro: unplugged, back by itself (reconnect_s).
     link = f"{work}/maestro"
     emu = start_emulator("maestro", link, ["--input", "6"])
+    # handeye-servo probe: what it is and where every channel stands.
+    r = subprocess.run([f"{bin_dir}/handeye-servo", "probe", link, "--protocol", "maestro", "--channels", "6",
+                        "--json"], capture_output=True, text=True, timeout=30)
+    assert r.returncode == 0, r
+    p = json.loads(r.stdout)
+    assert p["identity"] == "Maestro, error flags 0x0000" and p["positions_us"][:6] == [1500.0] * 6, p
+    r = subprocess.run([f"{bin_dir}/handeye-servo", "probe", f"{work}/none"], capture_output=True, text=True)
+    assert r.returncode == 1 and f"{work}/none: No such file or directory" in r.stderr, r
     d, log = start_daemon("robot-maestro.yaml", link, "maestro", 0.5)
     emu.send_signal(signal.SIGUSR1)
     emulator_says(emu, "unplugged")
