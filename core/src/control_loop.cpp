@@ -133,6 +133,7 @@ Expected<std::unique_ptr<ControlLoop>> ControlLoop::build(
   }
   // Dependencies: each slot lists its direct dependents.
   std::vector<std::string> hardware_names;
+  hardware_names.reserve(hardware.size());
   for (ManagedComponent* mc : hardware) hardware_names.push_back(mc->name());
   for (std::size_t i = 0; i < loop->slots_.size(); ++i) {
     for (const std::string& name : dependencies_of(loop->slots_[i]->mc->spec(), hardware_names)) {
