@@ -8,7 +8,7 @@ pseudo-terminal), with the shipped robot configurations, as a user runs it:
   and DDS run on; plugged back in, SIGHUP recovers it without a restart;
 - with reconnect_s, it comes back by itself;
 - `handeye move` moves joints through the hold behaviour and they arrive;
-- the touch input raised by the emulator reaches the daemon.
+  the e-stop during a move holds them where they are, also after its release.
 
   servo_daemon_test.py BIN_DIR SOURCE_DIR"""
 import json
@@ -165,7 +165,25 @@ try:
     r = cli("move", "J1=1.5")
     assert r.returncode == 1 and "J1=1.5 rad is outside its limits" in r.stdout, r
 
-    # The touch input (A) pressed on the emulator.
+    # The e-stop during a move: the move ends, the joints hold where they
+    # were, and stay there after the release.
+    mover = subprocess.Popen([handeye, "--domain", domain, "--json", "move", "J2=-0.05"],
+                             stdout=subprocess.PIPE, text=True, env=env)
+    time.sleep(0.6)
+    assert cli("estop").returncode == 0
+    out, _ = mover.communicate(timeout=30)
+    assert mover.returncode == 1 and "e-stop" in out, out
+    held = joints()[-1]
+    assert held["estopped"] and -0.05 + 0.05 < held["position"][1] < 0.5 - 0.05, held
+    time.sleep(0.5)
+    j = joints()[-1]
+    assert abs(j["position"][1] - held["position"][1]) < 0.01, (held, j)
+    assert cli("estop", "--release").returncode == 0
+    time.sleep(0.5)
+    j = joints()[-1]
+    assert not j["estopped"] and abs(j["position"][1] - held["position"][1]) < 0.01, (held, j)
+
+    # The emulator's touch input (A) pressed (the driver reads it: servo_test).
     emu.send_signal(signal.SIGUSR2)
     emulator_says(emu, "input 0 high")
     assert stop(d) == 0
