@@ -7,6 +7,8 @@ pseudo-terminal), with the shipped robot configurations, as a user runs it:
   the port and the reason in the latched status and in an event, the daemon
   and DDS run on; plugged back in, SIGHUP recovers it without a restart;
 - with reconnect_s, it comes back by itself;
+- handeye-servo probe and sweep on the emulated Maestro, sweep never past
+  its range;
 - `handeye move` moves joints through the hold behaviour and they arrive;
   the e-stop during a move holds them where they are, also after its release.
 
@@ -201,6 +203,16 @@ try:
     assert r.returncode == 0, r
     p = json.loads(r.stdout)
     assert p["identity"] == "Maestro, error flags 0x0000" and p["positions_us"][:6] == [1500.0] * 6, p
+    # handeye-servo sweep: small steps by key, never past the range given.
+    r = subprocess.run([f"{bin_dir}/handeye-servo", "sweep", link, "--protocol", "maestro", "--channel", "2",
+                        "--min", "1400", "--max", "1550", "--step", "20"], input="+++-+++++q",
+                       capture_output=True, text=True, timeout=30)
+    assert r.returncode == 0, r
+    assert "1540.00 us is the end of [1400.00, 1550.00]: not sent" in r.stdout, r.stdout
+    assert "1560" not in r.stdout and r.stdout.rstrip().endswith("channel 2 ends at 1540.00 us"), r.stdout
+    r = subprocess.run([f"{bin_dir}/handeye-servo", "probe", link, "--protocol", "maestro", "--channels", "3",
+                        "--json"], capture_output=True, text=True, timeout=30)
+    assert json.loads(r.stdout)["positions_us"] == [1500.0, 1500.0, 1540.0], r.stdout
     r = subprocess.run([f"{bin_dir}/handeye-servo", "probe", f"{work}/none"], capture_output=True, text=True)
     assert r.returncode == 1 and f"{work}/none: No such file or directory" in r.stderr, r
     d, log = start_daemon("robot-maestro.yaml", link, "maestro", 0.5)

@@ -1,13 +1,25 @@
 // handeye-servo: commissioning a servo controller without the daemon.
 //
-//   handeye-servo probe DEVICE [--protocol ssc32|maestro] [--baud B] [--channels N]
-//                        [--pololu] [--crc] [--json]
+//   handeye-servo probe DEVICE [OPTIONS] [--channels N] [--json]
+//   handeye-servo sweep DEVICE --channel C --min US --max US [--step US] [OPTIONS]
+//   OPTIONS: --protocol ssc32|maestro, --baud B, --pololu, --crc
 //
-// Prints what the controller says it is (SSC-32: its VER line; Maestro: its
-// error flags) and every channel's position in microseconds (0: pulses
-// off). It sends nothing that moves a servo. (Moving a joint by small steps
-// to find its limits is `handeye move` against a running daemon, which holds
-// it to the configured range.)
+// probe prints what the controller says it is (SSC-32: its VER line;
+// Maestro: its error flags) and every channel's position in microseconds
+// (0: pulses off). It sends nothing that moves a servo.
+//
+// sweep finds a joint's limits by hand, without the daemon: it starts where
+// the channel stands (clamped into [--min, --max]), and reads keys from the
+// terminal (or a pipe): '+' or 'k' one step up, '-' or 'j' one step down,
+// 'p' print, 'q' quit. It never sends a pulse outside [--min, --max]: a step
+// past an end is refused and said. Each position is printed as it is sent,
+// so the ends the user stops at are the joint's min_pw and max_pw (divide by
+// us_per_unit).
+#include <termios.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -20,17 +32,45 @@ namespace {
 
 int usage() {
   std::fprintf(stderr,
-               "usage: handeye-servo probe DEVICE [--protocol ssc32|maestro] [--baud B] [--channels N]\n"
-               "                            [--pololu] [--crc] [--json]\n");
+               "usage: handeye-servo probe DEVICE [OPTIONS] [--channels N] [--json]\n"
+               "       handeye-servo sweep DEVICE --channel C --min US --max US [--step US] [OPTIONS]\n"
+               "       OPTIONS: --protocol ssc32|maestro, --baud B, --pololu, --crc\n");
   return 2;
 }
+
+// The terminal in raw mode while sweep reads keys, restored after.
+class RawTerminal {
+ public:
+  RawTerminal() {
+    if (isatty(STDIN_FILENO) && tcgetattr(STDIN_FILENO, &saved_) == 0) {
+      termios raw = saved_;
+      raw.c_lflag &= ~static_cast<tcflag_t>(ICANON | ECHO);
+      raw.c_cc[VMIN] = 1;
+      raw.c_cc[VTIME] = 0;
+      active_ = tcsetattr(STDIN_FILENO, TCSANOW, &raw) == 0;
+    }
+  }
+  ~RawTerminal() {
+    if (active_) tcsetattr(STDIN_FILENO, TCSANOW, &saved_);
+  }
+  RawTerminal(const RawTerminal&) = delete;
+  RawTerminal& operator=(const RawTerminal&) = delete;
+
+ private:
+  termios saved_{};
+  bool active_ = false;
+};
 
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace handeye::servo;
-  if (argc < 3 || std::string(argv[1]) != "probe") return usage();
+  if (argc < 3) return usage();
+  const std::string verb = argv[1];
+  if (verb != "probe" && verb != "sweep") return usage();
   const std::string device = argv[2];
+  int channel = -1;
+  double lo = -1, hi = -1, step = 10;
   std::string protocol = "ssc32";
   int baud = -1, channels = -1;
   bool json = false;
@@ -49,6 +89,14 @@ int main(int argc, char** argv) {
       mo.crc = true;
     } else if (a == "--json") {
       json = true;
+    } else if (a == "--channel" && i + 1 < argc) {
+      channel = std::atoi(argv[++i]);
+    } else if (a == "--min" && i + 1 < argc) {
+      lo = std::atof(argv[++i]);
+    } else if (a == "--max" && i + 1 < argc) {
+      hi = std::atof(argv[++i]);
+    } else if (a == "--step" && i + 1 < argc) {
+      step = std::atof(argv[++i]);
     } else {
       return usage();
     }
@@ -87,6 +135,65 @@ int main(int argc, char** argv) {
     return 1;
   }
   const std::string identity = p->describe_identity(rx);
+  if (verb == "sweep") {
+    if (channel < 0 || channel >= p->channels() || !(lo > 0) || !(hi > lo) || !(step > 0) || step > hi - lo) {
+      std::fprintf(stderr, "handeye-servo sweep: --channel 0..%d, 0 < --min < --max, 0 < --step <= max - min\n",
+                   p->channels() - 1);
+      return 2;
+    }
+    const int ch[] = {channel};
+    double at = 0;
+    tx.clear();
+    p->position_query(ch, tx);
+    if (port.write_all(tx, timeout_ms) != IoStatus::ok ||
+        port.read_exact(p->position_reply_size(1), rx, timeout_ms) != IoStatus::ok ||
+        !p->decode_positions(rx, {&at, 1})) {
+      std::fprintf(stderr, "handeye-servo: channel %d: %s\n", channel,
+                   port.last_error().empty() ? "a malformed reply" : port.last_error().c_str());
+      return 1;
+    }
+    const double start = at == 0 ? (lo + hi) / 2 : std::clamp(at, lo, hi);
+    auto send = [&](double v) {
+      tx.clear();
+      const ChannelTarget t[] = {{channel, v, 0}};
+      p->group_move(t, tx);
+      if (port.write_all(tx, timeout_ms) != IoStatus::ok) {
+        std::fprintf(stderr, "handeye-servo: %s\n", port.last_error().c_str());
+        return false;
+      }
+      std::printf("channel %d: %.2f us\n", channel, v);
+      std::fflush(stdout);
+      return true;
+    };
+    std::printf("%s: channel %d stands at %.2f us; sweeping in [%.2f, %.2f] by %.2f us "
+                "(+/k up, -/j down, p print, q quit)\n",
+                identity.c_str(), channel, at, lo, hi, step);
+    if (!send(start)) return 1;
+    at = start;
+    RawTerminal raw;
+    char key = 0;
+    while (::read(STDIN_FILENO, &key, 1) == 1 && key != 'q') {
+      double next = at;
+      if (key == '+' || key == 'k') next = at + step;
+      else if (key == '-' || key == 'j') next = at - step;
+      else if (key == 'p') {
+        std::printf("channel %d: %.2f us\n", channel, at);
+        std::fflush(stdout);
+        continue;
+      } else {
+        continue;
+      }
+      if (next > hi + 1e-9 || next < lo - 1e-9) {
+        std::printf("channel %d: %.2f us is the end of [%.2f, %.2f]: not sent\n", channel, at, lo, hi);
+        std::fflush(stdout);
+        continue;
+      }
+      if (!send(next)) return 1;
+      at = next;
+    }
+    std::printf("channel %d ends at %.2f us\n", channel, at);
+    return 0;
+  }
   std::vector<double> us(static_cast<std::size_t>(channels));
   // In groups of 8: short replies, and one bad channel does not hide the rest.
   for (int first = 0; first < channels; first += 8) {
