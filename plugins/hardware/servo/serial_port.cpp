@@ -122,6 +122,18 @@ IoStatus SerialPort::write_all(std::string_view bytes, int timeout_ms) noexcept 
   return IoStatus::ok;
 }
 
+IoStatus SerialPort::wait_readable(std::chrono::steady_clock::time_point deadline) noexcept {
+  pollfd p{fd_, POLLIN, 0};
+  const int ms = remaining_ms(deadline);
+  const int r = ms > 0 ? ::poll(&p, 1, ms) : 0;
+  if (r == 0) return IoStatus::timeout;
+  if (r < 0) return errno == EINTR ? IoStatus::ok : fail("poll", errno);
+  // The read before found nothing: a hangup now is the device gone (a
+  // closed pseudo-terminal reads as readable and empty), not data to come.
+  if ((p.revents & (POLLHUP | POLLERR | POLLNVAL)) != 0) return fail("hangup", EIO);
+  return IoStatus::ok;
+}
+
 IoStatus SerialPort::read_exact(std::size_t n, std::string& out, int timeout_ms) {
   out.clear();
   if (fd_ < 0) return fail("not open", EBADF);
@@ -135,20 +147,12 @@ IoStatus SerialPort::read_exact(std::size_t n, std::string& out, int timeout_ms)
       continue;
     }
     if (got < 0 && errno != EAGAIN && errno != EINTR) return fail("read", errno);
-    pollfd p{fd_, POLLIN, 0};
-    const int ms = remaining_ms(deadline);
-    const int r = ms > 0 ? ::poll(&p, 1, ms) : 0;
-    if (r == 0) {
+    const IoStatus w = wait_readable(deadline);
+    if (w == IoStatus::timeout) {
       error_ = device_ + ": " + std::to_string(out.size()) + " of " + std::to_string(n) +
                " bytes within " + std::to_string(timeout_ms) + " ms";
-      return IoStatus::timeout;
     }
-    if (r < 0 && errno != EINTR) return fail("poll", errno);
-    // The read above found nothing: a hangup now is the device gone (a
-    // closed pseudo-terminal reads as readable and empty), not data to come.
-    if (r > 0 && (p.revents & (POLLHUP | POLLERR | POLLNVAL)) != 0) {
-      return fail("hangup", EIO);
-    }
+    if (w != IoStatus::ok) return w;
   }
   return IoStatus::ok;
 }
@@ -166,19 +170,11 @@ IoStatus SerialPort::read_until(char end, std::size_t max, std::string& out, int
       continue;
     }
     if (got < 0 && errno != EAGAIN && errno != EINTR) return fail("read", errno);
-    pollfd p{fd_, POLLIN, 0};
-    const int ms = remaining_ms(deadline);
-    const int r = ms > 0 ? ::poll(&p, 1, ms) : 0;
-    if (r == 0) {
+    const IoStatus w = wait_readable(deadline);
+    if (w == IoStatus::timeout) {
       error_ = device_ + ": no complete line within " + std::to_string(timeout_ms) + " ms";
-      return IoStatus::timeout;
     }
-    if (r < 0 && errno != EINTR) return fail("poll", errno);
-    // The read above found nothing: a hangup now is the device gone (a
-    // closed pseudo-terminal reads as readable and empty), not data to come.
-    if (r > 0 && (p.revents & (POLLHUP | POLLERR | POLLNVAL)) != 0) {
-      return fail("hangup", EIO);
-    }
+    if (w != IoStatus::ok) return w;
   }
   error_ = device_ + ": a line longer than " + std::to_string(max) + " bytes";
   return IoStatus::error;

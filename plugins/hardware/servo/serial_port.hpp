@@ -7,6 +7,7 @@
 // thread: every call is a system call.
 #pragma once
 
+#include <chrono>
 #include <cstddef>
 #include <string>
 #include <string_view>
@@ -46,6 +47,8 @@ class SerialPort {
 
  private:
   IoStatus fail(const char* what, int err) noexcept;
+  /// Waits until the port is readable: ok, timeout, or gone on a hangup.
+  IoStatus wait_readable(std::chrono::steady_clock::time_point deadline) noexcept;
   int fd_ = -1;
   std::string device_;
   std::string error_;
