@@ -100,6 +100,8 @@ Result ServoHardware::on_configure(Params& p) {
 
 Result ServoHardware::on_activate() {
   if (!port_.is_open()) return Result::failure(config_.device + ": not open");
+  running_.store(false, std::memory_order_release);
+  if (thread_.joinable()) thread_.join();  // one that ended on a fault
   fault_.store(0, std::memory_order_relaxed);
   fault_text_.clear();
   consecutive_timeouts_ = 0;
