@@ -89,7 +89,11 @@ def start_daemon(shipped, link, name, reconnect_s):
          .replace("device: /dev/handeye-arm", f"device: {link}")
          .replace("reconnect_s: 2.0", f"reconnect_s: {reconnect_s}")
          .replace("priority: 80", "priority: 0").replace("cpu: 1", "cpu: -1")
-         .replace("lock_memory: true", "lock_memory: false"))
+         .replace("lock_memory: true", "lock_memory: false")
+         # A loaded test machine starves the emulator and the device thread
+         # at times: the stale and timeout checks are servo_test's.
+         .replace("      on_fault: hold", "      stale_s: 3.0\n      max_timeouts: 20\n      on_fault: hold"))
+    assert "stale_s: 3.0" in c
     c += f"\ndds:\n  config: {xml}\n"
     assert f"device: {link}" in c
     path = f"{work}/{name}.yaml"

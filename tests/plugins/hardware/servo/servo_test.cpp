@@ -208,7 +208,10 @@ struct Bench {
     emu = std::make_unique<emulator::ServoEmulator>(o);
     std::string error;
     EXPECT_TRUE(emu->start(error)) << error;
+    // A loaded test machine can starve the device thread for a while: the
+    // stale check is held to its own test.
     std::string yaml = "      device: " + link + "\n" + joints_yaml() + extra;
+    if (extra.find("stale_s") == std::string::npos) yaml += "      stale_s: 5.0\n";
     if (pololu_crc) yaml += "      protocol: pololu\n      crc: true\n";
     Params p = params_of(f == Family::ssc32 ? "ssc32" : "maestro", yaml);
     const Result r = hw.on_configure(p);
@@ -371,13 +374,13 @@ TEST(ServoDriver, TheTouchInputIsTheTouchSensor) {
 }
 
 TEST(ServoDriver, AStuckDeviceThreadIsSeenAsAStaleReading) {
-  Bench b(Family::ssc32, "      baud: 115200\n      stale_s: 0.05\n      max_timeouts: 1000\n      timeout_ms: 500\n");
+  Bench b(Family::ssc32, "      baud: 115200\n      stale_s: 0.5\n      max_timeouts: 1000\n      timeout_ms: 5000\n");
   ASSERT_TRUE(b.activate());
   std::vector<JointState> state(3);
   const std::vector<double> hold{0, 0, 0};
   ASSERT_EQ(b.run(0.2, hold, state, [] { return false; }), ReturnType::ok);
-  b.emu->set_silent(true);  // each query now waits 500 ms
-  EXPECT_EQ(b.run(2.0, hold, state, [] { return false; }), ReturnType::error);
+  b.emu->set_silent(true);  // each query now waits 5 s
+  EXPECT_EQ(b.run(3.0, hold, state, [] { return false; }), ReturnType::error);
   EXPECT_NE(b.hw.fault().find("no reading for over"), std::string::npos) << b.hw.fault();
 }
 
