@@ -38,25 +38,33 @@ ManagedComponent* Daemon::component(const std::string& name) noexcept {
   return nullptr;
 }
 
-Result Daemon::load(const ComponentSpec& spec) {
+Expected<Daemon::Created> Daemon::create_component(const ComponentSpec& spec,
+                                                   const std::vector<std::string>& search_path) {
   const std::string who = spec.where + ": component '" + spec.name + "': ";
-  auto file = find_plugin_file(spec.plugin, plugin_path_);
-  if (!file) return Result::failure(who + file.error());
+  auto file = find_plugin_file(spec.plugin, search_path);
+  if (!file) return Error{who + file.error()};
   auto lib = PluginLibrary::open(file.value());
-  if (!lib) return Result::failure(who + lib.error());
+  if (!lib) return Error{who + lib.error()};
   const PluginInfo& info = lib.value()->info();
   if (info.name != spec.plugin) {
-    return Result::failure(who + "plugin " + info.path + " declares name '" + info.name +
-                           "', expected '" + spec.plugin + "'");
+    return Error{who + "plugin " + info.path + " declares name '" + info.name + "', expected '" +
+                 spec.plugin + "'"};
   }
   if (info.kind != spec.kind) {
-    return Result::failure(who + "plugin " + info.path + " is a " + to_string(info.kind) +
-                           " plugin, configured as " + to_string(spec.kind));
+    return Error{who + "plugin " + info.path + " is a " + to_string(info.kind) +
+                 " plugin, configured as " + to_string(spec.kind)};
   }
   auto component = lib.value()->create();
-  if (!component) return Result::failure(who + component.error());
+  if (!component) return Error{who + component.error()};
+  return Created{std::move(component.value()), info};
+}
+
+Result Daemon::load(const ComponentSpec& spec) {
+  auto created = create_component(spec, plugin_path_);
+  if (!created) return Result::failure(created.error());
+  const PluginInfo info = created.value().info;
   components_.push_back(
-      std::make_unique<ManagedComponent>(spec, std::move(component.value()), timeout()));
+      std::make_unique<ManagedComponent>(spec, std::move(created.value().component), timeout()));
   components_.back()->set_plugin(info);
   log::info("loaded ", spec.name, ": ", to_string(info.kind), " plugin ", info.name, " ",
             info.version, " from ", info.path);

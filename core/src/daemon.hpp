@@ -102,6 +102,14 @@ class Daemon {
   /// One "name kind plugin version state" line per component, in
   /// configuration order (the latched DDS status).
   std::string components_summary() const;
+  /// A component of `spec`'s plugin, found on `search_path`, whose descriptor
+  /// has the configured name and kind (errors name the entry's file:line).
+  struct Created {
+    ComponentPtr component;
+    PluginInfo info;
+  };
+  static Expected<Created> create_component(const ComponentSpec& spec,
+                                            const std::vector<std::string>& search_path);
   /// One line of executive statistics for the log.
   std::string stats_line() const;
   /// Manager thread: recovers hardware in error whose driver asks for it

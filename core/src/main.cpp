@@ -292,18 +292,14 @@ int main(int argc, char** argv) {
     const auto path = search_path(o, &cfg.value());
     int bad = 0, unchecked = 0;
     for (const handeye::ComponentSpec& spec : cfg.value().components) {
-      auto file = handeye::find_plugin_file(spec.plugin, path);
-      auto lib = file ? handeye::PluginLibrary::open(file.value())
-                      : handeye::Expected<std::shared_ptr<handeye::PluginLibrary>>(handeye::Error{file.error()});
-      auto component = lib ? lib.value()->create() : handeye::Expected<handeye::ComponentPtr>(handeye::Error{lib.error()});
-      if (!component) {
+      auto created = handeye::Daemon::create_component(spec, path);
+      if (!created) {
         ++unchecked;
-        std::fprintf(stderr, "%s: component '%s': parameters not checked: %s\n", spec.where.c_str(),
-                     spec.name.c_str(), component.error().c_str());
+        std::fprintf(stderr, "parameters not checked: %s\n", created.error().c_str());
         continue;
       }
       handeye::Params params = spec.params;
-      if (handeye::Result r = component.value()->check_params(params); !r) {
+      if (handeye::Result r = created.value().component->check_params(params); !r) {
         ++bad;
         std::fprintf(stderr, "%s\n", r.message().c_str());
       }

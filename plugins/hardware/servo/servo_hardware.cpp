@@ -179,6 +179,16 @@ ReturnType ServoHardware::write(const CycleContext&, std::span<const double> tar
 
 // ---- Device thread ------------------------------------------------------------
 
+ServoHardware::FaultCode ServoHardware::fault_of(IoStatus status) noexcept {
+  switch (status) {
+    case IoStatus::ok: return FaultCode::none;
+    case IoStatus::timeout: return FaultCode::timeout;
+    case IoStatus::gone: return FaultCode::gone;
+    case IoStatus::error: break;
+  }
+  return FaultCode::io;
+}
+
 ServoHardware::FaultCode ServoHardware::exchange(const Targets* move, Reading& out) {
   tx_.clear();
   if (move != nullptr) {
@@ -199,12 +209,12 @@ ServoHardware::FaultCode ServoHardware::exchange(const Targets* move, Reading& o
   }
   protocol_->position_query(channels_, tx_);
   if (IoStatus st = port_.write_all(tx_, config_.timeout_ms); st != IoStatus::ok) {
-    return st == IoStatus::gone ? FaultCode::gone : st == IoStatus::timeout ? FaultCode::timeout : FaultCode::io;
+    return fault_of(st);
   }
   const IoStatus st = port_.read_exact(protocol_->position_reply_size(channels_.size()), rx_,
                                        config_.timeout_ms);
   if (st != IoStatus::ok) {
-    return st == IoStatus::gone ? FaultCode::gone : st == IoStatus::timeout ? FaultCode::timeout : FaultCode::io;
+    return fault_of(st);
   }
   double us[kMaxJoints];
   if (!protocol_->decode_positions(rx_, {us, channels_.size()})) {
@@ -227,7 +237,7 @@ ServoHardware::FaultCode ServoHardware::exchange(const Targets* move, Reading& o
     IoStatus s = port_.write_all(tx_, config_.timeout_ms);
     if (s == IoStatus::ok) s = port_.read_exact(protocol_->input_reply_size(), rx_, config_.timeout_ms);
     if (s != IoStatus::ok) {
-      return s == IoStatus::gone ? FaultCode::gone : s == IoStatus::timeout ? FaultCode::timeout : FaultCode::io;
+      return fault_of(s);
     }
     double v = 0;
     if (!protocol_->decode_input(rx_, v)) {

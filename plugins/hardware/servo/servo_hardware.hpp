@@ -82,6 +82,7 @@ class ServoHardware : public Hardware, public TouchSensor, public Gripper {
   /// the touch input; fills `out`. Device thread, or lifecycle thread while
   /// it is stopped.
   FaultCode exchange(const Targets* move, Reading& out);
+  static FaultCode fault_of(IoStatus status) noexcept;
   void device_loop();
   void set_fault(FaultCode code, const std::string& text);
   void pulses_off();
