@@ -35,8 +35,20 @@ if(HANDEYE_WERROR)
 endif()
 
 if(HANDEYE_SANITIZE)
-  add_compile_options(-fsanitize=${HANDEYE_SANITIZE} -fno-omit-frame-pointer -g)
+  # -O1 and line tables only: a report still names file and line, and the
+  # build takes a third of the time -O3 -g does (Eigen and OpenCV code under
+  # ASan + UBSan is slow to compile). These come after the build type's -O3.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    set(HANDEYE_SANITIZE_DEBUG -gline-tables-only)
+  else()
+    set(HANDEYE_SANITIZE_DEBUG -g1)
+  endif()
+  add_compile_options(-fsanitize=${HANDEYE_SANITIZE} -fno-omit-frame-pointer -O1 ${HANDEYE_SANITIZE_DEBUG})
   add_link_options(-fsanitize=${HANDEYE_SANITIZE})
+  if(HANDEYE_SANITIZE MATCHES "address")
+    # One name for gcc's __SANITIZE_ADDRESS__ and clang's __has_feature.
+    add_compile_definitions(HANDEYE_ADDRESS_SANITIZER=1)
+  endif()
   if(HANDEYE_SANITIZE MATCHES "undefined")
     # A report is a failure, not a line in the log.
     add_compile_options(-fno-sanitize-recover=undefined)

@@ -14,8 +14,12 @@ function(handeye_add_plugin target)
     CXX_VISIBILITY_PRESET hidden
     VISIBILITY_INLINES_HIDDEN ON
     LINK_DEPENDS "${HANDEYE_PLUGIN_VERSION_SCRIPT}")
-  target_link_options(${target} PRIVATE
-    "-Wl,--version-script=${HANDEYE_PLUGIN_VERSION_SCRIPT}" "-Wl,--no-undefined")
+  target_link_options(${target} PRIVATE "-Wl,--version-script=${HANDEYE_PLUGIN_VERSION_SCRIPT}")
+  # Every symbol resolved at link time, but in a clang sanitizer build, whose
+  # static runtime lives in the executable that loads the plugin.
+  if(NOT (HANDEYE_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang"))
+    target_link_options(${target} PRIVATE "-Wl,--no-undefined")
+  endif()
   if(ARG_OUTPUT_DIRECTORY)
     set_target_properties(${target} PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${ARG_OUTPUT_DIRECTORY}")
   elseif(DEFINED HANDEYE_PLUGIN_OUTPUT_DIRECTORY)

@@ -23,6 +23,7 @@ function(handeye_add_test name)
   add_dependencies(${name} handeye_test_plugins mock_hardware hold sim lwpr issgpr eye handeyed)
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 30
     PROPERTIES TIMEOUT 120)
+  set_property(GLOBAL APPEND PROPERTY HANDEYE_GTEST_SUITES ${name})
 endfunction()
 
 handeye_add_test(channel_test core/channel_test.cpp)
@@ -66,6 +67,14 @@ if(NOT HANDEYE_SANITIZE)
   handeye_add_test(lwpr_alloc_test plugins/learner/lwpr/lwpr_alloc_test.cpp support/alloc_counter.cpp
     LIBS handeye_lwpr)
 endif()
+
+# Every GoogleTest binary, built by one target and listed one per line in
+# gtest_suites.txt: what tools/test runs under AddressSanitizer + UBSan.
+get_property(handeye_gtest_suites GLOBAL PROPERTY HANDEYE_GTEST_SUITES)
+add_custom_target(gtest_suites)
+add_dependencies(gtest_suites ${handeye_gtest_suites})
+list(JOIN handeye_gtest_suites "\n" handeye_gtest_lines)
+file(WRITE "${CMAKE_BINARY_DIR}/gtest_suites.txt" "${handeye_gtest_lines}\n")
 
 # Out-of-tree plugin against the installed SDK.
 add_test(NAME sdk_out_of_tree

@@ -159,7 +159,7 @@ TEST(Handeyed, RunsWithoutRtPrivilegesWithAClearWarning) {
   EXPECT_EQ(*rc, 0);
   const std::string log = test::read_file(dir + "/log");
   EXPECT_NE(log.find("warning: SCHED_FIFO priority 80 not granted"), std::string::npos) << log;
-#if !defined(__SANITIZE_ADDRESS__)
+#if !defined(HANDEYE_ADDRESS_SANITIZER)
   // (AddressSanitizer intercepts mlockall and makes it succeed as a no-op.)
   EXPECT_NE(log.find("warning: mlockall not granted"), std::string::npos) << log;
 #endif

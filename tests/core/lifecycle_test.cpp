@@ -164,9 +164,9 @@ TEST(Lifecycle, ShutdownFromActiveDeactivatesAndCleansUp) {
 }
 
 TEST(Lifecycle, ReplaceOnlyWhenUnconfigured) {
+  Calls other;  // outlives the rig, whose shutdown cleans the replacement up
   Rig r;
   ASSERT_TRUE(r.mc->configure().ok());
-  Calls other;
   EXPECT_FALSE(r.mc->replace(std::make_shared<Fake>(other)).ok());
   ASSERT_TRUE(r.mc->cleanup().ok());
   ASSERT_TRUE(r.mc->replace(std::make_shared<Fake>(other)).ok());
