@@ -49,6 +49,7 @@ handeye_add_test(coordination_test plugins/behaviour/coordination/coordination_t
 add_dependencies(coordination_test babble reach stop_to_fixate gaze explore grasp)
 handeye_add_test(sim_test plugins/hardware/sim/sim_test.cpp LIBS handeye_sim)
 handeye_add_test(servo_test plugins/hardware/servo/servo_test.cpp LIBS handeye_servo handeye_emulators)
+handeye_add_test(uvc_stereo_test plugins/hardware/uvc_stereo/uvc_stereo_test.cpp LIBS handeye_camera)
 handeye_add_test(lwpr_model_test plugins/learner/lwpr/lwpr_model_test.cpp LIBS handeye_lwpr)
 handeye_add_test(lwpr_file_test plugins/learner/lwpr/lwpr_file_test.cpp LIBS handeye_lwpr)
 handeye_add_test(lwpr_xml_test plugins/learner/lwpr/lwpr_xml_test.cpp LIBS handeye_lwpr)

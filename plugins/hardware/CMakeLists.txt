@@ -1,3 +1,4 @@
 add_subdirectory(mock)
 add_subdirectory(sim)
 add_subdirectory(servo)
+add_subdirectory(uvc_stereo)

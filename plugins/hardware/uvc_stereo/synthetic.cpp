@@ -1,0 +1,100 @@
+#include "synthetic.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace handeye::camera {
+
+namespace {
+constexpr int kTexturePxPerSquare = 64;
+constexpr int kSupersample = 3;
+}
+
+std::vector<cv::Point3f> board_corners(const Board& b) {
+  std::vector<cv::Point3f> out;
+  out.reserve(static_cast<std::size_t>(b.cols * b.rows));
+  for (int j = 0; j < b.rows; ++j) {
+    for (int i = 0; i < b.cols; ++i) {
+      out.emplace_back(static_cast<float>(i * b.square), static_cast<float>(j * b.square), 0.0f);
+    }
+  }
+  return out;
+}
+
+SyntheticCamera::SyntheticCamera(const cv::Matx33d& k, const cv::Mat& distortion, cv::Size size)
+    : k_(k), d_(distortion.clone()), size_(size) {
+  std::vector<cv::Point2f> pixels;
+  pixels.reserve(static_cast<std::size_t>(size.area()));
+  for (int v = 0; v < size.height; ++v) {
+    for (int u = 0; u < size.width; ++u) pixels.emplace_back(static_cast<float>(u), static_cast<float>(v));
+  }
+  std::vector<cv::Point2f> ideal;
+  cv::undistortPoints(pixels, ideal, cv::Mat(k_), d_, cv::noArray(), cv::Mat(k_),
+                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 40, 1e-6));
+  // The ideal image is padded to hold every ideal position a distorted
+  // pixel maps to (beyond the frame for barrel distortion).
+  float over = 0;
+  for (const cv::Point2f& p : ideal) {
+    over = std::max({over, -p.x, -p.y, p.x - static_cast<float>(size.width), p.y - static_cast<float>(size.height)});
+  }
+  pad_ = static_cast<int>(std::ceil(over)) + 4;
+  map_x_.create(size, CV_32FC1);
+  map_y_.create(size, CV_32FC1);
+  for (int v = 0; v < size.height; ++v) {
+    for (int u = 0; u < size.width; ++u) {
+      const cv::Point2f& p = ideal[static_cast<std::size_t>(v * size.width + u)];
+      map_x_.at<float>(v, u) = p.x + static_cast<float>(pad_);
+      map_y_.at<float>(v, u) = p.y + static_cast<float>(pad_);
+    }
+  }
+}
+
+cv::Mat SyntheticCamera::view(const Board& b, const cv::Matx33d& r, const cv::Vec3d& t) const {
+  // The texture: a white margin of one square around (cols + 1) x (rows + 1)
+  // squares, black where (a + b) is even, so that corner (0, 0) is at
+  // texture pixel (2, 2) squares.
+  const int q = kTexturePxPerSquare;
+  const int tw = (b.cols + 3) * q, th = (b.rows + 3) * q;
+  cv::Mat texture(th, tw, CV_8UC3, cv::Scalar(255, 255, 255));
+  for (int y = 0; y <= b.rows; ++y) {
+    for (int x = 0; x <= b.cols; ++x) {
+      if ((x + y) % 2 == 0) {
+        cv::rectangle(texture, cv::Rect((x + 1) * q, (y + 1) * q, q, q), cv::Scalar(0, 0, 0), cv::FILLED);
+      }
+    }
+  }
+  // Texture pixel centre (x, y) is board point ((x + 0.5) / q - 2, (y + 0.5) / q - 2) squares.
+  const double s = b.square;
+  const cv::Matx33d a(s / q, 0, s * (0.5 / q - 2), 0, s / q, s * (0.5 / q - 2), 0, 0, 1);
+  const cv::Matx33d rt(r(0, 0), r(0, 1), t[0], r(1, 0), r(1, 1), t[1], r(2, 0), r(2, 1), t[2]);
+  cv::Matx33d kp = k_;
+  kp(0, 2) += pad_;
+  kp(1, 2) += pad_;
+  // Drawn at kSupersample times the resolution and averaged down, so that
+  // edges are area-sampled as a lens and sensor would: pixel centre u of
+  // the ideal image is centre k u + (k - 1) / 2 of the fine one.
+  constexpr int ks = kSupersample;
+  const cv::Matx33d fine(ks, 0, 0.5 * (ks - 1), 0, ks, 0.5 * (ks - 1), 0, 0, 1);
+  const cv::Matx33d h = fine * kp * rt * a;
+  const cv::Size ideal_size(size_.width + 2 * pad_, size_.height + 2 * pad_);
+  cv::Mat big, ideal;
+  cv::warpPerspective(texture, big, cv::Mat(h), ideal_size * ks, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+                      cv::Scalar(128, 128, 128));
+  cv::resize(big, ideal, ideal_size, 0, 0, cv::INTER_AREA);
+  cv::Mat out;
+  cv::remap(ideal, out, map_x_, map_y_, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(128, 128, 128));
+  return out;
+}
+
+std::vector<cv::Point2f> SyntheticCamera::corners(const Board& b, const cv::Matx33d& r,
+                                                  const cv::Vec3d& t) const {
+  cv::Vec3d rvec;
+  cv::Rodrigues(cv::Mat(r), rvec);
+  std::vector<cv::Point2f> out;
+  cv::projectPoints(board_corners(b), rvec, t, cv::Mat(k_), d_, out);
+  return out;
+}
+
+}  // namespace handeye::camera
