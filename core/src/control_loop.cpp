@@ -152,6 +152,17 @@ Expected<std::unique_ptr<ControlLoop>> ControlLoop::build(
   loop->state_.assign(n, JointState{});
   loop->target_.assign(n, 0.0);
   loop->command_.assign(n, 0.0);
+  std::optional<std::size_t> pan, tilt;
+  for (std::size_t j = 0; j < n; ++j) {
+    if (joints[j].role == JointRole::head_pan && !pan) pan = j;
+    if (joints[j].role == JointRole::head_tilt && !tilt) tilt = j;
+  }
+  if (pan || tilt) {
+    // A head with one of the two joints reads 0 for the other.
+    loop->head_ = std::make_unique<HeadHistory>();
+    loop->head_pan_ = pan.value_or(n);
+    loop->head_tilt_ = tilt.value_or(n);
+  }
   loop->layout_ = std::make_unique<JointLayout>(std::move(joints));
   return loop;
 }
@@ -316,6 +327,11 @@ void ControlLoop::read(const CycleContext& ctx) noexcept {
       s.seeded = true;
     }
     if (TouchSensor* t = s.hw->touch_sensor()) touch_ = t->touch();
+  }
+  if (head_) {
+    const std::size_t n = state_.size();
+    head_->record(ctx.now_ns, head_pan_ < n ? state_[head_pan_].position : 0.0,
+                  head_tilt_ < n ? state_[head_tilt_].position : 0.0);
   }
   // What behaviours see this cycle: the newest percepts and snapshots.
   if (Latest<PerceptSet>* p = percepts_source_.load(std::memory_order_acquire)) {

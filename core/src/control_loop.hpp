@@ -38,6 +38,7 @@
 #include "handeye/component.hpp"
 #include "handeye/devices.hpp"
 #include "handeye/percepts.hpp"
+#include "head_history.hpp"
 #include "lifecycle.hpp"
 
 #include <mutex>
@@ -135,6 +136,10 @@ class ControlLoop final {
 
   /// The newest joint states, written every cycle; one reader.
   Latest<JointSnapshot>& joint_states() noexcept { return joints_; }
+  /// The head's readings of the last cycles (the joints with roles
+  /// head_pan and head_tilt), or null when the layout has no head: a camera
+  /// on a fixed mount.
+  const HeadHistory* head_history() const noexcept { return head_ ? head_.get() : nullptr; }
 
   // What the behaviours' hosts serve (behaviour.hpp). Manager thread: the
   // sources.
@@ -240,6 +245,8 @@ class ControlLoop final {
   std::vector<double> min_, max_, max_velocity_;
 
   std::atomic<bool> estop_{false};
+  std::unique_ptr<HeadHistory> head_;  // with head_pan_ and head_tilt_, the joints' indices
+  std::size_t head_pan_ = 0, head_tilt_ = 0;
   JointSnapshot snapshot_;  // RT scratch
   Latest<JointSnapshot> joints_;
   std::atomic<std::uint64_t> position_clamps_{0}, velocity_clamps_{0};

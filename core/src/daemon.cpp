@@ -400,7 +400,7 @@ void Daemon::start_eye(ManagedComponent& mc) {
   Eye* e = eye(mc.name());
   Vision* v = mc.component() != nullptr ? mc.component()->as_vision() : nullptr;
   if (e == nullptr || v == nullptr || e->camera == nullptr || e->runner) return;
-  e->runner = std::make_unique<VisionRunner>(*v, *e->camera);
+  e->runner = std::make_unique<VisionRunner>(*v, *e->camera, loop_ ? loop_->head_history() : nullptr);
   e->runner->start();
   // The behaviours see the first eye that runs.
   if (!eyes_.empty() && &eyes_.front() == e) loop_->set_percepts(&e->runner->rt_percepts());

@@ -3,6 +3,8 @@
 #include <pthread.h>
 #include <time.h>
 
+#include <cmath>
+
 namespace handeye {
 
 namespace {
@@ -13,8 +15,8 @@ std::int64_t monotonic_ns() {
 }
 }  // namespace
 
-VisionRunner::VisionRunner(Vision& vision, StereoCamera& camera)
-    : vision_(vision), camera_(camera) {
+VisionRunner::VisionRunner(Vision& vision, StereoCamera& camera, const HeadHistory* head)
+    : vision_(vision), camera_(camera), head_(head) {
   camera_.prepare(frame_);
 }
 
@@ -39,6 +41,16 @@ void VisionRunner::run() {
   while (running_.load(std::memory_order_acquire)) {
     // A bounded wait, so that stop() is seen within it.
     if (!camera_.grab(frame_, 100'000'000)) continue;
+    if (std::isnan(frame_.head_pan) || std::isnan(frame_.head_tilt)) {
+      // Where the head was when the frame was captured.
+      double pan = 0, tilt = 0;
+      if (head_ != nullptr && !head_->at(frame_.stamp_ns, pan, tilt)) {
+        unplaced_.fetch_add(1, std::memory_order_relaxed);
+        continue;
+      }
+      frame_.head_pan = pan;
+      frame_.head_tilt = tilt;
+    }
     const std::int64_t t0 = monotonic_ns();
     vision_.process(frame_, out_);
     const std::int64_t dt = monotonic_ns() - t0;

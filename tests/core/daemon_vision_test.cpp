@@ -1,14 +1,22 @@
 // Vision in the daemon: the eye sees through the simulated robot's camera on
 // its own thread, percepts reach a reader without locks, and a hardware
-// recovery (which replaces the camera) brings the eye back.
+// recovery (which replaces the camera) brings the eye back. A stereo camera
+// of its own beside the head's driver (uvc_stereo replaying the sim's view)
+// sees what the sim's camera sees, placed by the head's readings.
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <functional>
+#include <opencv2/imgcodecs.hpp>
 #include <thread>
 
+#include "calibration.hpp"
 #include "daemon.hpp"
+#include "renderer.hpp"
+#include "sim_robot.hpp"
 #include "support/test_paths.hpp"
+#include "world.hpp"
 
 namespace handeye {
 namespace {
@@ -80,6 +88,84 @@ TEST(DaemonVision, AnEyeWithoutACameraIsRefusedByName) {
   Daemon d2(bad.value(), bad.value().plugin_path);
   EXPECT_FALSE(d2.start().ok());
   d2.stop();
+}
+
+TEST(DaemonVision, AStereoCameraBesideTheHeadsDriverSeesWhatTheSimsCameraSees) {
+  // The sim's first frame (arm and head at their initial pose), written as
+  // an image sequence with a calibration of the sim's ideal pair; the
+  // uvc_stereo component replays it beside the sim, which drives the head.
+  const std::string dir = test::temp_dir("uvc_beside_sim");
+  const std::string world_file = test::source_dir() + "/etc/worlds/default.yaml";
+  sim::SimConfig c = sim::default_config();
+  c.stereo.left_in_head.translation[1] = 0.5 * c.stereo.baseline;  // as the plugin places it
+  sim::World w;
+  std::string error;
+  ASSERT_TRUE(sim::load_world(world_file, w, error)) << error;
+  sim::Renderer renderer(c.stereo, c.arm, w, c.render);
+  StereoFrame f;
+  renderer.allocate(f);
+  sim::SceneState s;
+  for (int j = 0; j < 3; ++j) s.arm[j] = c.calibration[j].to_rad(c.initial_pw[j]);
+  s.pan = s.measured_pan = c.calibration[sim::kPan].to_rad(c.initial_pw[sim::kPan]);
+  s.tilt = s.measured_tilt = c.calibration[sim::kTilt].to_rad(c.initial_pw[sim::kTilt]);
+  s.ball_in_gripper = false;
+  renderer.render(s, f);
+  const CameraIntrinsics& k = c.stereo.intrinsics;
+  cv::imwrite(dir + "/left_0000.png", cv::Mat(k.height, k.width, CV_8UC3, f.left.data.data()));
+  cv::imwrite(dir + "/right_0000.png", cv::Mat(k.height, k.width, CV_8UC3, f.right.data.data()));
+  camera::StereoCalibration cal;
+  cal.image_size = cv::Size(k.width, k.height);
+  cal.left_k = (cv::Mat_<double>(3, 3) << k.fx, 0, k.cx - 0.5, 0, k.fy, k.cy - 0.5, 0, 0, 1);  // pixel centres
+  cal.right_k = cal.left_k.clone();
+  cal.left_d = cv::Mat::zeros(1, 5, CV_64F);
+  cal.right_d = cal.left_d.clone();
+  cal.rotation = cv::Mat::eye(3, 3, CV_64F);
+  cal.translation = (cv::Mat_<double>(3, 1) << -c.stereo.baseline, 0, 0);
+  ASSERT_TRUE(camera::write_calibration(dir + "/stereo.yaml", cal).ok());
+  const auto& base = c.stereo.head_base_in_root.translation;
+  const auto& left = c.stereo.left_in_head.translation;
+  auto num = [](double v) { return std::to_string(v); };
+  const std::string uvc =
+      "  - name: eyes\n    plugin: uvc_stereo\n    kind: hardware\n    params:\n"
+      "      left: " + dir + "/left_%04d.png\n      right: " + dir + "/right_%04d.png\n"
+      "      width: " + std::to_string(k.width) + "\n      height: " + std::to_string(k.height) + "\n"
+      "      fps: 20\n      loop: true\n      calibration: " + dir + "/stereo.yaml\n"
+      "      head_base_in_root: {xyz: [" + num(base[0]) + ", " + num(base[1]) + ", " + num(base[2]) + "], rpy: [0, 0, 0]}\n"
+      "      left_in_head: {xyz: [" + num(left[0]) + ", " + num(left[1]) + ", " + num(left[2]) + "], "
+      "rpy: [-1.5707963267948966, 0, -1.5707963267948966]}\n";
+  // Exact encoders: the head reads what the replayed image was drawn at.
+  const std::string text = "daemon:\n  plugin_path: [" + test::plugin_dir() +
+                           "]\n  stats_period_s: 0\nexecutive:\n  period_s: 0.001\ncomponents:\n" + sim() +
+                           "      encoder_noise_units: 0\n" + uvc +
+                           "  - name: eye\n    plugin: eye\n    kind: vision\n    depends_on: [robot]\n"
+                           "  - name: eye_uvc\n    plugin: eye\n    kind: vision\n    depends_on: [eyes]\n";
+  auto cfg = parse_config(text, "test.yaml");
+  ASSERT_TRUE(cfg.ok()) << cfg.error();
+  Daemon d(cfg.value(), cfg.value().plugin_path);
+  const Result started = d.start();
+  ASSERT_TRUE(started.ok()) << started.message();
+  PerceptSet sim_seen, uvc_seen;
+  ASSERT_TRUE(wait_for(d, [&] {
+    return (sim_seen.count > 0 || d.vision("eye")->percepts().try_read(sim_seen)) &&
+           d.vision("eye_uvc")->percepts().try_read(uvc_seen) && uvc_seen.count > 0;
+  }));
+  // The head's readings at the frame's time, from the sim's encoders.
+  EXPECT_NEAR(uvc_seen.head_pan, sim_seen.head_pan, 1e-9);
+  EXPECT_NEAR(uvc_seen.head_tilt, sim_seen.head_tilt, 1e-9);
+  ASSERT_EQ(uvc_seen.count, sim_seen.count);
+  const Percept& a = sim_seen.items[0];
+  const Percept& b = uvc_seen.items[0];
+  EXPECT_EQ(b.colour, a.colour);
+  // (The sim's eye also has the sim's per-pixel 3-D image, and places a
+  // ball by the sphere it fits there; the replay has no 3-D image.)
+  EXPECT_NEAR(b.u, a.u, 2.0) << "px";
+  EXPECT_NEAR(b.v, a.v, 2.0) << "px";
+  EXPECT_EQ(b.area, a.area);
+  EXPECT_EQ(b.cell, a.cell);
+  EXPECT_NEAR(b.saccade_pan, a.saccade_pan, 0.01);
+  EXPECT_NEAR(b.saccade_tilt, a.saccade_tilt, 0.01);
+  EXPECT_EQ(d.vision("eye_uvc")->unplaced(), 0u);
+  d.stop();
 }
 
 }  // namespace

@@ -91,8 +91,11 @@ struct Image {
 /// depth; it is empty when the device gives none (then: stereo matching).
 struct StereoFrame {
   std::uint64_t sequence = 0;
-  std::int64_t stamp_ns = 0;     ///< capture time, executive clock
-  double head_pan = 0;           ///< head joints at capture, rad
+  std::int64_t stamp_ns = 0;     ///< capture time, executive clock (CLOCK_MONOTONIC)
+  /// Head joints at capture, rad. A camera that does not read the head
+  /// (its own component beside the head's driver) leaves them NaN, and the
+  /// host fills in the head's readings at stamp_ns before vision sees it.
+  double head_pan = 0;
   double head_tilt = 0;
   Image left, right, points;
   bool has_points = false;

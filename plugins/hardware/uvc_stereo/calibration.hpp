@@ -3,7 +3,7 @@
 // mount on the pan/tilt head. `handeye-calibrate` writes it; the uvc_stereo
 // plugin's `calibration:` reads it. The file is OpenCV FileStorage YAML.
 //
-// Conventions (OpenCV's): a camera matrix K = [fx 0 cx; 0 fy cy; 0 0 1] in
+// Conventions (OpenCV's, pixel u's centre at u): a camera matrix K = [fx 0 cx; 0 fy cy; 0 0 1] in
 // pixels, distortion (k1, k2, p1, p2, k3[, ...]), and p_right = R * p_left + T
 // in metres. The mount is given for the rectified left optical frame (what
 // the eye sees): `left_in_head` places it in the tilted head frame and

@@ -24,8 +24,10 @@ Result Rectifier::build(const StereoCalibration& c) {
   intrinsics_.height = size_.height;
   intrinsics_.fx = p1.at<double>(0, 0);
   intrinsics_.fy = p1.at<double>(1, 1);
-  intrinsics_.cx = p1.at<double>(0, 2);
-  intrinsics_.cy = p1.at<double>(1, 2);
+  // OpenCV puts pixel u's centre at u; handeye's pixels are continuous
+  // (pixel u spans [u, u + 1), devices.hpp), its centre at u + 0.5.
+  intrinsics_.cx = p1.at<double>(0, 2) + 0.5;
+  intrinsics_.cy = p1.at<double>(1, 2) + 0.5;
   // P2 = [f 0 cx -f b; ...]: the right camera `b` along the left's x.
   baseline_ = -p2.at<double>(0, 3) / p2.at<double>(0, 0);
   r1_ = cv::Matx33d(r1);
@@ -84,8 +86,8 @@ void DepthMaker::compute(const cv::Mat& left, const cv::Mat& right, Image& point
     for (int u = 0; u < roi_.width; ++u) {
       if (d[u] <= 0) continue;  // no match (negative) or at infinity
       const double z = fb / (d[u] / 16.0);
-      const double x = (u + roi_.x - k_.cx) * z / k_.fx;
-      const double y = (v + roi_.y - k_.cy) * z / k_.fy;
+      const double x = (u + roi_.x + 0.5 - k_.cx) * z / k_.fx;  // pixel centres
+      const double y = (v + roi_.y + 0.5 - k_.cy) * z / k_.fy;
       out[u] = cv::Vec3f(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z));
     }
   }

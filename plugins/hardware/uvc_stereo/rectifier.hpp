@@ -28,6 +28,7 @@ class Rectifier {
   /// written into `left` and `right`, which must be of that size already.
   void rectify(const cv::Mat& left_raw, const cv::Mat& right_raw, cv::Mat& left, cv::Mat& right) const;
 
+  /// The rectified pair's, in handeye's continuous pixels (devices.hpp).
   const CameraIntrinsics& intrinsics() const noexcept { return intrinsics_; }
   double baseline() const noexcept { return baseline_; }
   /// p_rectified = rectification() * p_raw, for the left camera.
