@@ -109,6 +109,8 @@ add_test(NAME bench_sim_json
 add_test(NAME bench_learner_json
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/bench_learner_test.py
           ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/handeye-bench)
+add_test(NAME handeye_calibrate
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/calibrate_test.py $<TARGET_FILE:handeye-calibrate>)
 add_test(NAME handeye_learn
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/handeye_learn_test.py
           ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/handeye-learn ${HANDEYE_PLUGIN_OUTPUT_DIRECTORY}

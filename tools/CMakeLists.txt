@@ -45,3 +45,9 @@ add_executable(handeye-servo servo/servo_main.cpp)
 target_link_libraries(handeye-servo PRIVATE handeye_servo)
 target_compile_options(handeye-servo PRIVATE ${HANDEYE_WARNINGS})
 install(TARGETS handeye-servo RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
+
+# The stereo pair's calibration file (uvc_stereo's `calibration:`).
+add_executable(handeye-calibrate calibrate/calibrate_main.cpp)
+target_link_libraries(handeye-calibrate PRIVATE handeye_camera)
+target_compile_options(handeye-calibrate PRIVATE ${HANDEYE_WARNINGS})
+install(TARGETS handeye-calibrate RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)

@@ -97,4 +97,33 @@ std::vector<cv::Point2f> SyntheticCamera::corners(const Board& b, const cv::Matx
   return out;
 }
 
+std::vector<BoardPose> board_poses(const Board& b, int n, double baseline) {
+  std::vector<BoardPose> out;
+  const cv::Vec3d centre(0.5 * (b.cols - 1) * b.square, 0.5 * (b.rows - 1) * b.square, 0);
+  for (int k = 0; k < n; ++k) {
+    const double a = 0.45 * std::sin(1.7 * k + 0.3), c = 0.4 * std::cos(1.3 * k);
+    cv::Mat rm;
+    cv::Rodrigues(cv::Vec3d(a, c, 0.15 * std::sin(0.9 * k)), rm);
+    const cv::Matx33d r(rm);
+    const double z = 0.55 + 0.35 * (k % 5) / 4.0;
+    // Around the middle between the cameras, nearer the edges when further.
+    const double spread = 0.3 * z / 0.9;
+    const cv::Vec3d where(0.5 * baseline + spread * std::sin(2.3 * k) * z, spread * std::cos(1.9 * k) * z, z);
+    out.push_back({r, where - r * centre});
+  }
+  return out;
+}
+
+StereoCalibration example_pair() {
+  StereoCalibration c;
+  c.image_size = cv::Size(640, 480);
+  c.left_k = (cv::Mat_<double>(3, 3) << 610, 0, 322.5, 0, 606, 238.2, 0, 0, 1);
+  c.right_k = (cv::Mat_<double>(3, 3) << 604, 0, 317.1, 0, 601, 243.8, 0, 0, 1);
+  c.left_d = (cv::Mat_<double>(1, 5) << -0.21, 0.06, 0.0008, -0.0004, 0.0);
+  c.right_d = (cv::Mat_<double>(1, 5) << -0.19, 0.05, -0.0006, 0.0005, 0.0);
+  cv::Rodrigues(cv::Vec3d(0.005, 0.02, -0.003), c.rotation);
+  c.translation = (cv::Mat_<double>(3, 1) << -0.10, 0.001, 0.0005);
+  return c;
+}
+
 }  // namespace handeye::camera

@@ -16,6 +16,8 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
+#include "calibration.hpp"
+
 namespace handeye::camera {
 
 struct Board {
@@ -48,5 +50,20 @@ class SyntheticCamera {
   int pad_ = 0;
   cv::Mat map_x_, map_y_;  // distorted pixel -> padded ideal pixel
 };
+
+/// A board pose in the left camera's frame: p_camera = r * p_board + t.
+struct BoardPose {
+  cv::Matx33d r;
+  cv::Vec3d t;
+};
+
+/// `n` board poses that a pair `baseline` apart (the right camera along +x)
+/// both see whole: tilted up to about 25 degrees, 0.55 to 0.9 m away,
+/// spread over the view.
+std::vector<BoardPose> board_poses(const Board& b, int n, double baseline);
+
+/// A pair like a cheap UVC rig: 640 x 480, different lenses with barrel
+/// distortion, a 10 cm baseline, the right camera slightly turned.
+StereoCalibration example_pair();
 
 }  // namespace handeye::camera

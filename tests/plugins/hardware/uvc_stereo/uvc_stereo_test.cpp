@@ -27,58 +27,22 @@
 namespace handeye::camera {
 namespace {
 
-// A pair like a cheap UVC rig: different lenses with barrel distortion, a
-// 10 cm baseline, the right camera slightly turned.
+// The example pair (synthetic.hpp) as the truth.
 struct Truth {
-  cv::Size size{640, 480};
-  cv::Matx33d kl{610, 0, 322.5, 0, 606, 238.2, 0, 0, 1};
-  cv::Matx33d kr{604, 0, 317.1, 0, 601, 243.8, 0, 0, 1};
-  cv::Mat dl = (cv::Mat_<double>(1, 5) << -0.21, 0.06, 0.0008, -0.0004, 0.0);
-  cv::Mat dr = (cv::Mat_<double>(1, 5) << -0.19, 0.05, -0.0006, 0.0005, 0.0);
-  cv::Matx33d r;
-  cv::Vec3d t{-0.10, 0.001, 0.0005};
+  StereoCalibration cal = example_pair();
+  cv::Size size = cal.image_size;
+  cv::Matx33d kl{cal.left_k}, kr{cal.right_k};
+  cv::Mat dl = cal.left_d, dr = cal.right_d;
+  cv::Matx33d r{cal.rotation};
+  cv::Vec3d t{cal.translation};
   Board board{9, 6, 0.03};
-  Truth() {
-    cv::Mat rm;
-    cv::Rodrigues(cv::Vec3d(0.005, 0.02, -0.003), rm);
-    r = cv::Matx33d(rm);
-  }
-  StereoCalibration calibration() const {
-    StereoCalibration c;
-    c.image_size = size;
-    c.left_k = cv::Mat(kl).clone();
-    c.left_d = dl.clone();
-    c.right_k = cv::Mat(kr).clone();
-    c.right_d = dr.clone();
-    c.rotation = cv::Mat(r).clone();
-    c.translation = cv::Mat(t).clone();
-    return c;
-  }
+  StereoCalibration calibration() const { return cal; }
 };
 
-struct View {
-  cv::Matx33d r;
-  cv::Vec3d t;
-};
+using View = BoardPose;
 
-// Board poses seen by both cameras: tilted up to about 25 degrees, 0.45 to
-// 0.8 m away, spread over the image.
 std::vector<View> poses(const Board& b, int n) {
-  std::vector<View> out;
-  const cv::Vec3d centre(0.5 * (b.cols - 1) * b.square, 0.5 * (b.rows - 1) * b.square, 0);
-  for (int k = 0; k < n; ++k) {
-    const double a = 0.45 * std::sin(1.7 * k + 0.3), c = 0.4 * std::cos(1.3 * k);
-    cv::Mat rm;
-    cv::Rodrigues(cv::Vec3d(a, c, 0.15 * std::sin(0.9 * k)), rm);
-    const cv::Matx33d r(rm);
-    const double z = 0.55 + 0.35 * (k % 5) / 4.0;
-    // Spread over the view, around the middle between the cameras (the
-    // right one is 10 cm along x), nearer the edges when further away.
-    const double spread = 0.3 * z / 0.9;
-    const cv::Vec3d where(0.05 + spread * std::sin(2.3 * k) * z, spread * std::cos(1.9 * k) * z, z);
-    out.push_back({r, where - r * centre});
-  }
-  return out;
+  return board_poses(b, n, 0.10);
 }
 
 struct Rig {
