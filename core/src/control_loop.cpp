@@ -1,6 +1,7 @@
 #include "control_loop.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <cstring>
 #include <thread>
 
@@ -348,6 +349,16 @@ void ControlLoop::arbitrate(const CycleContext& ctx) noexcept {
   const bool estop = estop_.load(std::memory_order_acquire);
   if (estop && !estop_seen_) cancel_all("e-stop");
   estop_seen_ = estop;
+  const bool blind = blind_.load(std::memory_order_acquire);
+  if (blind && !blind_seen_) {
+    for (std::size_t si : behaviour_slots_) {
+      Slot& s = *slots_[si];
+      if (!s.enabled.load(std::memory_order_acquire) || !s.status.busy || !needs_vision(s.goal)) continue;
+      s.beh->cancel(blind_why());
+      s.status = s.beh->status();
+    }
+  }
+  blind_seen_ = blind;
   // Goals the behaviours handed on last cycle first: their requester has
   // let go of the arm since.
   // (Copied out first: serving one may hand on another, for next cycle.)
@@ -561,6 +572,31 @@ void ControlLoop::cancel_others(const char* why) noexcept {
   }
 }
 
+bool needs_vision(GoalKind kind) noexcept {
+  switch (kind) {
+    case GoalKind::reach_object:
+    case GoalKind::babble:
+    case GoalKind::explore:
+    case GoalKind::confirm:
+    case GoalKind::track: return true;
+    default: return false;
+  }
+}
+
+void ControlLoop::set_blind(const char* why) noexcept {
+  if (why == nullptr) {
+    blind_.store(false, std::memory_order_release);
+    return;
+  }
+  if (blind_.load(std::memory_order_acquire)) return;  // the first reason stands until it sees again
+  // Into the buffer the RT thread is not reading (it may still read the
+  // other, of the last time, this cycle).
+  const int next = 1 - blind_buffer_.load(std::memory_order_relaxed);
+  std::snprintf(blind_why_[next], sizeof blind_why_[next], "the eye is blind: %s", why);
+  blind_buffer_.store(next, std::memory_order_relaxed);
+  blind_.store(true, std::memory_order_release);
+}
+
 void ControlLoop::cancel_all(const char* why) noexcept {
   for (std::size_t si : behaviour_slots_) {
     Slot& s = *slots_[si];
@@ -597,6 +633,10 @@ void ControlLoop::serve(const Goal& g, bool estop) noexcept {
     answer(kLoopSource, g, EventKind::goal_done, len == 0 ? "nothing was running" : "stopped ", stopped);
     return;
   }
+  if (blind_seen_ && needs_vision(g.kind)) {
+    answer(kLoopSource, g, EventKind::goal_rejected, blind_why());
+    return;
+  }
   const std::uint32_t bit = 1u << static_cast<int>(g.kind);
   std::size_t taker = slots_.size(), owner = slots_.size();
   for (std::size_t si : behaviour_slots_) {
@@ -623,6 +663,7 @@ void ControlLoop::serve(const Goal& g, bool estop) noexcept {
       answer(t.mc->name(), g, EventKind::goal_rejected, why);
     } else {
       t.status = t.beh->status();
+      t.goal = g.kind;
       answer(t.mc->name(), g, EventKind::goal_accepted, "accepted by ", t.mc->name());
     }
   }

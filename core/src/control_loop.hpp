@@ -81,6 +81,10 @@ struct BehaviourReport {
   Entry entries[kMax];
 };
 
+/// Goals a behaviour cannot carry out without the eye: the salient object,
+/// babbling (it learns from the hand it sees), explore and confirm, track.
+bool needs_vision(GoalKind kind) noexcept;
+
 class ControlLoop final {
  public:
   ~ControlLoop();
@@ -152,6 +156,11 @@ class ControlLoop final {
     percepts_source_.store(source, std::memory_order_release);
   }
   void set_stereo_model(const StereoModel* model) noexcept { stereo_model_ = model; }
+  /// The eye the behaviours see is blind (its camera failed; `why` says
+  /// how), or sees again (null). While it is blind, goals that need vision
+  /// (needs_vision) are refused, and the busy behaviour whose goal needs it
+  /// gives the goal up, both with "the eye is blind: why".
+  void set_blind(const char* why) noexcept;
 
   /// One producer thread at a time (callers are serialised by a mutex):
   /// queues a goal for the RT thread, which hands it to the behaviour that
@@ -188,6 +197,7 @@ class ControlLoop final {
     bool seeded = false;  // RT-private: enabled and re-seeded
     bool live = false;    // RT-private: a behaviour updated since it was enabled
     bool reflex = false;  // runs last; suspends the others while busy
+    GoalKind goal = GoalKind::stop;  // RT-private: the kind of the goal it last took
     std::atomic<std::uint32_t> accepts{0};  // GoalKind bits, set at enable()
     BehaviourStatus status;                 // RT-private, this cycle's
   };
@@ -245,6 +255,13 @@ class ControlLoop final {
   std::vector<double> min_, max_, max_velocity_;
 
   std::atomic<bool> estop_{false};
+  // Blindness: the manager writes the reason while blind_ is false, then
+  // sets it (release); the RT thread reads it after seeing blind_ (acquire).
+  std::atomic<bool> blind_{false};
+  std::atomic<int> blind_buffer_{0};
+  char blind_why_[2][160] = {};
+  bool blind_seen_ = false;  // RT
+  const char* blind_why() const noexcept { return blind_why_[blind_buffer_.load(std::memory_order_relaxed)]; }
   std::unique_ptr<HeadHistory> head_;  // with head_pan_ and head_tilt_, the joints' indices
   std::size_t head_pan_ = 0, head_tilt_ = 0;
   JointSnapshot snapshot_;  // RT scratch

@@ -403,7 +403,10 @@ void Daemon::start_eye(ManagedComponent& mc) {
   e->runner = std::make_unique<VisionRunner>(*v, *e->camera, loop_ ? loop_->head_history() : nullptr);
   e->runner->start();
   // The behaviours see the first eye that runs.
-  if (!eyes_.empty() && &eyes_.front() == e) loop_->set_percepts(&e->runner->rt_percepts());
+  if (!eyes_.empty() && &eyes_.front() == e) {
+    loop_->set_percepts(&e->runner->rt_percepts());
+    loop_->set_blind(nullptr);
+  }
 }
 
 void Daemon::bind_stereo_model() {
@@ -595,8 +598,13 @@ void Daemon::poll() {
         }
         if (why.empty()) why = "an RT call returned error";
         log::error(mc.name(), ": RT call failed: ", why, "; deactivated with its dependents");
+        StereoCamera* camera = nullptr;
+        if (Component* c = mc.component(); c != nullptr && c->as_hardware() != nullptr) {
+          camera = c->as_hardware()->stereo_camera();
+        }
         mc.fail(why);
         notice(EventKind::fault, mc.name(), why);
+        if (camera != nullptr) blind(mc.name(), camera, why);
         break;
       }
       case FaultReason::requested_deactivate: {
@@ -618,6 +626,20 @@ void Daemon::poll() {
       }
       case FaultReason::none: break;
     }
+  }
+}
+
+void Daemon::blind(const std::string& hardware, const StereoCamera* camera, const std::string& why) {
+  // The eyes that saw through it stop (their percepts with them) until the
+  // camera is recovered; the behaviours give up what needs vision.
+  for (Eye& e : eyes_) {
+    if (e.camera != camera || !e.runner) continue;
+    const bool behaviours_eye = &e == &eyes_.front();
+    stop_eye(e.name);
+    const std::string text = hardware + ": " + why;
+    log::error(e.name, ": blind: ", text);
+    notice(EventKind::fault, e.name, "blind: " + text);
+    if (behaviours_eye && loop_) loop_->set_blind(text.c_str());
   }
 }
 

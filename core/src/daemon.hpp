@@ -170,6 +170,10 @@ class Daemon {
   Result prepare_eye(ManagedComponent& mc);
   void start_eye(ManagedComponent& mc);
   void stop_eye(const std::string& name);
+  /// A hardware component with a camera failed: the eyes seeing through it
+  /// stop and say they are blind (log, event), and the behaviours' eye's
+  /// blindness reaches the control loop.
+  void blind(const std::string& hardware, const StereoCamera* camera, const std::string& why);
   void rebind_eyes();
   /// Tells the behaviours' host the stereo head's model (the first camera).
   void bind_stereo_model();

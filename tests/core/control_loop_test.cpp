@@ -437,6 +437,49 @@ TEST(ControlLoop, GoalsGoToTheBehaviourThatTakesThemAndConflictsAreRefused) {
   EXPECT_STREQ(ev[1].text, "look: accepted by head_goal");
 }
 
+TEST(ControlLoop, ABlindEyeEndsAndRefusesTheGoalsThatNeedVisionOnly) {
+  Rig r;
+  r.goal->takes = bit(GoalKind::track) | bit(GoalKind::reach);
+  r.head_goal->takes = bit(GoalKind::look);
+  r.activate_all();
+  ASSERT_TRUE(r.loop->push_goal(make_goal(GoalKind::track, 1)));
+  r.exec.run_cycles(1);
+  ASSERT_EQ(drain(*r.loop).size(), 1u);
+  ASSERT_TRUE(r.goal->busy);
+  r.loop->set_blind("eyes: right camera /dev/video1: no frame for 2.0 s (stall_s)");
+  r.exec.run_cycles(1);
+  EXPECT_FALSE(r.goal->busy) << "tracking needs the eye";
+  EXPECT_EQ(r.goal->cancelled, "the eye is blind: eyes: right camera /dev/video1: no frame for 2.0 s (stall_s)");
+  // While blind: vision goals are refused with the reason, others go on.
+  ASSERT_TRUE(r.loop->push_goal(make_goal(GoalKind::track, 2)));
+  r.exec.run_cycles(1);
+  auto ev = drain(*r.loop);
+  ASSERT_EQ(ev.size(), 1u);
+  EXPECT_EQ(ev[0].kind, EventKind::goal_rejected);
+  EXPECT_STREQ(ev[0].text, "track: the eye is blind: eyes: right camera /dev/video1: no frame for 2.0 s (stall_s)");
+  ASSERT_TRUE(r.loop->push_goal(make_goal(GoalKind::reach, 3)));
+  r.exec.run_cycles(1);
+  ev = drain(*r.loop);
+  ASSERT_EQ(ev.size(), 1u);
+  EXPECT_EQ(ev[0].kind, EventKind::goal_accepted) << "a reach to a given point needs no eye";
+  // A reach in progress is not given up when the eye goes blind.
+  r.loop->set_blind(nullptr);
+  r.exec.run_cycles(1);
+  r.loop->set_blind("again");
+  r.exec.run_cycles(1);
+  EXPECT_TRUE(r.goal->busy);
+  ASSERT_TRUE(r.loop->push_goal(make_goal(GoalKind::stop, 4)));
+  r.exec.run_cycles(1);
+  r.loop->set_blind(nullptr);
+  r.exec.run_cycles(1);
+  drain(*r.loop);
+  ASSERT_TRUE(r.loop->push_goal(make_goal(GoalKind::track, 5)));
+  r.exec.run_cycles(1);
+  ev = drain(*r.loop);
+  ASSERT_EQ(ev.size(), 1u);
+  EXPECT_EQ(ev[0].kind, EventKind::goal_accepted) << "it sees again";
+}
+
 TEST(ControlLoop, EachBehavioursEventsCarryItsOwnNameWhoeverCalls) {
   // The reflex cancels the other behaviour from its own update: the event
   // the cancelled one emits is its own, not the caller's.

@@ -90,17 +90,17 @@ TEST(DaemonVision, AnEyeWithoutACameraIsRefusedByName) {
   d2.stop();
 }
 
-TEST(DaemonVision, AStereoCameraBesideTheHeadsDriverSeesWhatTheSimsCameraSees) {
-  // The sim's first frame (arm and head at their initial pose), written as
-  // an image sequence with a calibration of the sim's ideal pair; the
-  // uvc_stereo component replays it beside the sim, which drives the head.
-  const std::string dir = test::temp_dir("uvc_beside_sim");
+// The sim's first frame (arm and head at their initial pose), written as an
+// image sequence in `dir` with a calibration of the sim's ideal pair: the
+// config of a uvc_stereo component `eyes` that replays it beside the sim,
+// which drives the head.
+std::string uvc_replay(const std::string& dir, bool loop) {
   const std::string world_file = test::source_dir() + "/etc/worlds/default.yaml";
   sim::SimConfig c = sim::default_config();
   c.stereo.left_in_head.translation[1] = 0.5 * c.stereo.baseline;  // as the plugin places it
   sim::World w;
   std::string error;
-  ASSERT_TRUE(sim::load_world(world_file, w, error)) << error;
+  EXPECT_TRUE(sim::load_world(world_file, w, error)) << error;
   sim::Renderer renderer(c.stereo, c.arm, w, c.render);
   StereoFrame f;
   renderer.allocate(f);
@@ -121,18 +121,23 @@ TEST(DaemonVision, AStereoCameraBesideTheHeadsDriverSeesWhatTheSimsCameraSees) {
   cal.right_d = cal.left_d.clone();
   cal.rotation = cv::Mat::eye(3, 3, CV_64F);
   cal.translation = (cv::Mat_<double>(3, 1) << -c.stereo.baseline, 0, 0);
-  ASSERT_TRUE(camera::write_calibration(dir + "/stereo.yaml", cal).ok());
+  EXPECT_TRUE(camera::write_calibration(dir + "/stereo.yaml", cal).ok());
   const auto& base = c.stereo.head_base_in_root.translation;
   const auto& left = c.stereo.left_in_head.translation;
   auto num = [](double v) { return std::to_string(v); };
-  const std::string uvc =
-      "  - name: eyes\n    plugin: uvc_stereo\n    kind: hardware\n    params:\n"
-      "      left: " + dir + "/left_%04d.png\n      right: " + dir + "/right_%04d.png\n"
-      "      width: " + std::to_string(k.width) + "\n      height: " + std::to_string(k.height) + "\n"
-      "      fps: 20\n      loop: true\n      calibration: " + dir + "/stereo.yaml\n"
-      "      head_base_in_root: {xyz: [" + num(base[0]) + ", " + num(base[1]) + ", " + num(base[2]) + "], rpy: [0, 0, 0]}\n"
-      "      left_in_head: {xyz: [" + num(left[0]) + ", " + num(left[1]) + ", " + num(left[2]) + "], "
-      "rpy: [-1.5707963267948966, 0, -1.5707963267948966]}\n";
+  return "  - name: eyes\n    plugin: uvc_stereo\n    kind: hardware\n    params:\n"
+         "      left: " + dir + "/left_%04d.png\n      right: " + dir + "/right_%04d.png\n"
+         "      width: " + std::to_string(k.width) + "\n      height: " + std::to_string(k.height) + "\n"
+         "      fps: 20\n      stall_s: 0.5\n      loop: " + (loop ? "true" : "false") +
+         "\n      calibration: " + dir + "/stereo.yaml\n"
+         "      head_base_in_root: {xyz: [" + num(base[0]) + ", " + num(base[1]) + ", " + num(base[2]) + "], rpy: [0, 0, 0]}\n"
+         "      left_in_head: {xyz: [" + num(left[0]) + ", " + num(left[1]) + ", " + num(left[2]) + "], "
+         "rpy: [-1.5707963267948966, 0, -1.5707963267948966]}\n";
+}
+
+TEST(DaemonVision, AStereoCameraBesideTheHeadsDriverSeesWhatTheSimsCameraSees) {
+  const std::string dir = test::temp_dir("uvc_beside_sim");
+  const std::string uvc = uvc_replay(dir, true);
   // Exact encoders: the head reads what the replayed image was drawn at.
   const std::string text = "daemon:\n  plugin_path: [" + test::plugin_dir() +
                            "]\n  stats_period_s: 0\nexecutive:\n  period_s: 0.001\ncomponents:\n" + sim() +
@@ -165,6 +170,36 @@ TEST(DaemonVision, AStereoCameraBesideTheHeadsDriverSeesWhatTheSimsCameraSees) {
   EXPECT_NEAR(b.saccade_pan, a.saccade_pan, 0.01);
   EXPECT_NEAR(b.saccade_tilt, a.saccade_tilt, 0.01);
   EXPECT_EQ(d.vision("eye_uvc")->unplaced(), 0u);
+  d.stop();
+}
+
+TEST(DaemonVision, AnEyeWhoseCameraFailsStopsAndSaysItIsBlind) {
+  // The replay ends after its one frame: the camera fails, and the eye
+  // stops and says why (the control loop's refusals: control_loop_test).
+  const std::string dir = test::temp_dir("uvc_blind");
+  const std::string text = "daemon:\n  plugin_path: [" + test::plugin_dir() +
+                           "]\n  stats_period_s: 0\nexecutive:\n  period_s: 0.001\ncomponents:\n" + sim() +
+                           uvc_replay(dir, false) +
+                           "  - name: eye_uvc\n    plugin: eye\n    kind: vision\n    depends_on: [eyes]\n";
+  auto cfg = parse_config(text, "test.yaml");
+  ASSERT_TRUE(cfg.ok()) << cfg.error();
+  Daemon d(cfg.value(), cfg.value().plugin_path);
+  const Result started = d.start();
+  ASSERT_TRUE(started.ok()) << started.message();
+  std::vector<Event> notices;
+  ASSERT_TRUE(wait_for(d, [&] {
+    for (const Event& e : d.take_notices()) notices.push_back(e);
+    return d.vision("eye_uvc") == nullptr;
+  })) << "the eye stops";
+  EXPECT_EQ(d.component("eyes")->state(), LifecycleState::error);
+  const std::string why = dir + "/left_%04d.png: the sequence ended after 1 frames";
+  bool camera = false, eye = false;
+  for (const Event& e : notices) {
+    camera = camera || (std::string(e.source) == "eyes" && std::string(e.text) == why);
+    eye = eye || (std::string(e.source) == "eye_uvc" && std::string(e.text) == "blind: eyes: " + why);
+  }
+  EXPECT_TRUE(camera) << "the camera's fault is an event";
+  EXPECT_TRUE(eye) << "the eye says it is blind, and why";
   d.stop();
 }
 
