@@ -192,11 +192,15 @@ TEST(DaemonVision, AnEyeWhoseCameraFailsStopsAndSaysItIsBlind) {
     return d.vision("eye_uvc") == nullptr;
   })) << "the eye stops";
   EXPECT_EQ(d.component("eyes")->state(), LifecycleState::error);
-  const std::string why = dir + "/left_%04d.png: the sequence ended after 1 frames";
+  // Whichever of the two sequences ends first.
+  auto ended = [&](const std::string& t, const std::string& prefix) {
+    return t == prefix + dir + "/left_%04d.png: the sequence ended after 1 frames" ||
+           t == prefix + dir + "/right_%04d.png: the sequence ended after 1 frames";
+  };
   bool camera = false, eye = false;
   for (const Event& e : notices) {
-    camera = camera || (std::string(e.source) == "eyes" && std::string(e.text) == why);
-    eye = eye || (std::string(e.source) == "eye_uvc" && std::string(e.text) == "blind: eyes: " + why);
+    camera = camera || (std::string(e.source) == "eyes" && ended(e.text, ""));
+    eye = eye || (std::string(e.source) == "eye_uvc" && ended(e.text, "blind: eyes: "));
   }
   EXPECT_TRUE(camera) << "the camera's fault is an event";
   EXPECT_TRUE(eye) << "the eye says it is blind, and why";
