@@ -101,6 +101,9 @@ add_test(NAME systemd_unit
 add_test(NAME bench_executive_json
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/bench_executive_test.py
           ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/handeye-bench)
+add_test(NAME bench_camera_json
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/bench_camera_test.py $<TARGET_FILE:handeye-bench>)
+set_tests_properties(bench_camera_json PROPERTIES TIMEOUT 300)
 add_test(NAME bench_servo_json
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/bench_servo_test.py $<TARGET_FILE:handeye-bench>)
 add_test(NAME bench_sim_json

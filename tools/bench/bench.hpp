@@ -40,6 +40,11 @@ int vision(const std::vector<std::string>& args);
 /// position query) and the RT thread's share (the driver's read + write).
 int servo(const std::vector<std::string>& args);
 
+/// `handeye-bench camera [--json] [--frames N]`: the uvc_stereo camera at
+/// 1024 x 768 on an image sequence: decoding, rectification, per-pixel
+/// depth (BM, SGBM), a whole grab, and the eye's frame time on its output.
+int camera(const std::vector<std::string>& args);
+
 /// `handeye-bench dds [--json] [--count N] [--domain N]`: a command's round
 /// trip through a handeyed it starts (sim, loopback), beside ddsperf's
 /// ping-pong, and the RT thread's share of publishing joint states.

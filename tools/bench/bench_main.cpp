@@ -15,7 +15,8 @@ int main(int argc, char** argv) {
       "  vision [--json] [--frames N] [--png DIR]\n"
       "  dds [--json] [--count N] [--domain N]\n"
       "  behaviours [--json] [--babble N] [--time-scale S]\n"
-      "  servo [--json] [--rounds N]\n";
+      "  servo [--json] [--rounds N]\n"
+      "  camera [--json] [--frames N]\n";
   if (argc < 2) {
     std::fputs(usage, stderr);
     return 2;
@@ -29,6 +30,7 @@ int main(int argc, char** argv) {
   if (sub == "dds") return handeye::bench::dds(args);
   if (sub == "behaviours") return handeye::bench::behaviours(args);
   if (sub == "servo") return handeye::bench::servo(args);
+  if (sub == "camera") return handeye::bench::camera(args);
   if (sub == "--help" || sub == "-h") {
     std::fputs(usage, stdout);
     return 0;
