@@ -36,6 +36,9 @@ components:
   - name: hold
     plugin: hold
     kind: behaviour
+  - name: eye
+    plugin: eye
+    kind: vision
 """
 with open(f"{work}/handeyed.yaml", "w") as f:
     f.write(config)
@@ -77,6 +80,19 @@ try:
     r = subprocess.run([handeye, "--timeout", "2", "status"], capture_output=True, text=True,
                        env=dict(env, HANDEYE_DDS_DOMAIN=domain))
     assert r.returncode == 0, r
+
+    # What the eye sees, frame by frame: the default world's target ball.
+    r = cli("--json", "percepts", "--seconds", "1.5")
+    assert r.returncode == 0, r
+    frames = [json.loads(line) for line in r.stdout.splitlines()]
+    assert len(frames) >= 3, r.stdout
+    assert all(a["frame"] < b["frame"] for a, b in zip(frames, frames[1:])), frames
+    seen = [p for f in frames for p in f["percepts"]]
+    assert seen and all(p["area"] in ("central", "inner", "outer", "outside") for p in seen), frames
+    assert any(p["colour"] == 0 for p in seen), seen
+    assert all(len(f["head"]) == 2 for f in frames), frames
+    r = cli("percepts", "--seconds", "0.5")
+    assert r.returncode == 0 and "frame " in r.stdout and "colour 0 at (" in r.stdout, r
 
     before = joints()
     assert before and len(before[-1]["position"]) == 5, before

@@ -28,6 +28,7 @@ const char* const kUsageText =
     "  status                      the daemon's latched status\n"
     "  watch [--seconds S]         stream joint states (measured and commanded)\n"
     "  events [--seconds S]        stream events (goals, touches, faults, reconnections)\n"
+    "  percepts [--seconds S]      stream what the eye sees, frame by frame\n"
     "  reach X Y Z [--tolerance M] [--goal-timeout S]   reach a point in the root frame (m)\n"
     "  reach --object              reach the salient object\n"
     "  look X Y Z                  fixate a point in the root frame (m)\n"
@@ -158,13 +159,13 @@ int main(int argc, char** argv) {
     out = std::strtod(s.c_str(), &end);
     return !s.empty() && *end == '\0';
   };
-  bool watch = false, events = false;
+  bool watch = false, events = false, percepts = false;
   double watch_s = 1e30;
   bool status = false;
   if (verb == "status" && rest.size() == 1) {
     status = true;
-  } else if (verb == "watch" || verb == "events") {
-    (verb == "watch" ? watch : events) = true;
+  } else if (verb == "watch" || verb == "events" || verb == "percepts") {
+    (verb == "watch" ? watch : verb == "events" ? events : percepts) = true;
     if (rest.size() == 3 && rest[1] == "--seconds" && number(rest[2], watch_s) && watch_s > 0) {
     } else if (rest.size() != 1) {
       return usage(verb + " [--seconds S]");
@@ -416,6 +417,64 @@ int main(int argc, char** argv) {
       } else {
         std::this_thread::sleep_for(std::chrono::milliseconds(5));
       }
+    }
+    return kDone;
+  }
+
+  if (percepts) {
+    // Each frame's percepts from now on, for --seconds: the pixel, the
+    // retina's area and cell, the 3-D position (central area only), and
+    // whether the hand tracker sees the hand.
+    const dds_entity_t reader =
+        m::reader(sub, m::create_topic(c.participant, m::Topic::percepts), m::Topic::percepts);
+    static const char* const areas[] = {"central", "inner", "outer", "outside"};
+    handeye_Percepts ps{};
+    void* samples[1] = {&ps};
+    dds_sample_info_t info[1];
+    const auto end =
+        std::chrono::steady_clock::now() + std::chrono::duration<double>(std::min(watch_s, 1e9));
+    while (std::chrono::steady_clock::now() < end) {
+      if (!(dds_take(reader, samples, info, 1, 1) > 0 && info[0].valid_data)) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        continue;
+      }
+      const std::uint32_t n = std::min<std::uint32_t>(ps.count, 8);
+      if (json) {
+        std::printf("{\"frame\": %llu, \"head\": [%g, %g], \"fixated\": %d, \"hand\": %s, \"percepts\": [",
+                    static_cast<unsigned long long>(ps.frame), ps.head[0], ps.head[1], ps.fixated,
+                    ps.hand_found ? ("[" + std::to_string(ps.hand[0]) + ", " + std::to_string(ps.hand[1]) + "]").c_str()
+                                  : "null");
+        for (std::uint32_t i = 0; i < n; ++i) {
+          const handeye_Percept& p = ps.items[i];
+          const int a = static_cast<int>(p.area);
+          std::printf("%s{\"u\": %.2f, \"v\": %.2f, \"colour\": %d, \"area\": \"%s\", \"cell\": %d, "
+                      "\"saccade\": [%g, %g], \"position_root\": ",
+                      i == 0 ? "" : ", ", p.u, p.v, p.colour, a >= 0 && a < 4 ? areas[a] : "unknown", p.cell,
+                      p.saccade[0], p.saccade[1]);
+          if (p.has_position) {
+            std::printf("[%.4f, %.4f, %.4f]}", p.position_root[0], p.position_root[1], p.position_root[2]);
+          } else {
+            std::printf("null}");
+          }
+        }
+        std::printf("]}\n");
+      } else {
+        std::printf("frame %llu  head pan %.3f tilt %.3f rad  %u percept(s)%s\n",
+                    static_cast<unsigned long long>(ps.frame), ps.head[0], ps.head[1], n,
+                    ps.hand_found ? "  hand seen" : "");
+        for (std::uint32_t i = 0; i < n; ++i) {
+          const handeye_Percept& p = ps.items[i];
+          const int a = static_cast<int>(p.area);
+          std::printf("  colour %d at (%.1f, %.1f) px, %s%s", p.colour, p.u, p.v, a >= 0 && a < 4 ? areas[a] : "unknown",
+                      p.cell >= 0 ? (" cell " + std::to_string(p.cell)).c_str() : "");
+          if (p.has_position) {
+            std::printf(", at (%.3f, %.3f, %.3f) m\n", p.position_root[0], p.position_root[1], p.position_root[2]);
+          } else {
+            std::printf(", saccade (%.3f, %.3f) rad\n", p.saccade[0], p.saccade[1]);
+          }
+        }
+      }
+      std::fflush(stdout);
     }
     return kDone;
   }
