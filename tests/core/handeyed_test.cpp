@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <chrono>
 #include <thread>
 
@@ -89,6 +91,40 @@ TEST(Handeyed, CheckConfigChecksEachPluginsParametersWithoutItsDevice) {
       << out;
   EXPECT_NE(out.find("joints[0].colour: unknown key"), std::string::npos) << out;
   EXPECT_EQ(out.find("nonexistent-controller:"), std::string::npos) << "the device is not opened: " << out;
+}
+
+TEST(Handeyed, CheckConfigReadsTheCamerasCalibrationFile) {
+  // The shipped configuration with cameras: without its calibration file,
+  // that is the one error; with one (handeye-calibrate's synthetic pair),
+  // it is good, and no camera is opened.
+  std::string out;
+  const std::string shipped = test::source_dir() + "/etc/robot-uvc.yaml";
+  EXPECT_EQ(test::run_command({daemon_path(), "--check-config", shipped, "--plugin-path", test::plugin_dir()}, out), 2)
+      << out;
+  EXPECT_EQ(out.rfind(shipped + ":", 0), 0u) << "file:line first: " << out;
+  EXPECT_NE(out.find(": components.eyes.params.calibration: /etc/handeye/stereo.yaml: cannot be read"), std::string::npos)
+      << out;
+  EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1) << "the only error: " << out;
+  const std::string dir = test::temp_dir("check_uvc");
+  ASSERT_EQ(test::run_command({test::bin_dir() + "/handeye-calibrate", "synthesize", "--out", dir, "--pairs", "1"}, out),
+            0)
+      << out;
+  std::string text = test::read_file(shipped);
+  const std::string from = "calibration: /etc/handeye/stereo.yaml";
+  text.replace(text.find(from), from.size(), "calibration: " + dir + "/truth.yaml");
+  // The synthetic pair is 640 x 480 and its file has no mount: given here.
+  for (const char* size : {"width: 1024", "height: 768"}) {
+    const std::string k = size;
+    text.replace(text.find(k), k.size(), k[0] == 'w' ? "width: 640" : "height: 480");
+  }
+  const std::string depth = "      depth: none";
+  text.insert(text.find(depth),
+              "      head_base_in_root: {xyz: [-0.12, 0, 0.62], rpy: [0, 0, 0]}\n"
+              "      left_in_head: {xyz: [0.03, 0.05, 0.04], rpy: [-1.5707963, 0, -1.5707963]}\n");
+  const std::string good = test::write_file(dir, "robot-uvc.yaml", text);
+  EXPECT_EQ(test::run_command({daemon_path(), "--check-config", good, "--plugin-path", test::plugin_dir()}, out), 0)
+      << out;
+  EXPECT_NE(out.find("ok (4 components)"), std::string::npos) << out;
 }
 
 TEST(Handeyed, ListPluginsShowsAcceptedAndRefused) {

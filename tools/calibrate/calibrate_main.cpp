@@ -3,6 +3,8 @@
 //
 //   handeye-calibrate stereo --left GLOB --right GLOB --board COLSxROWS --square METRES
 //                            [--k3] [--json] --out FILE
+//   handeye-calibrate head --views FILE --board COLSxROWS --square METRES --calibration FILE
+//                          --head-base X,Y,Z[,ROLL,PITCH,YAW] [--json]
 //   handeye-calibrate synthesize --out DIR [--pairs N] [--board COLSxROWS] [--square METRES]
 //
 // stereo: chessboard image pairs (the i-th left file with the i-th right
@@ -13,9 +15,19 @@
 // coefficient (wide lenses; with boards that miss the image's corners it
 // runs away there). The file is written atomically.
 //
+// head: the pair's mount on the pan/tilt head from left images of a board
+// that stays put while the head moves. FILE has one view per line, "PAN
+// TILT IMAGE" (the head's joints in radians when the image was taken; the
+// image's path relative to FILE; '#' starts a comment). The mount and
+// --head-base (the head's base in the robot's root frame, metres and
+// radians, measured by hand: head motions alone do not show it) go into the
+// calibration file, the rest of which stays as it was.
+//
 // synthesize: writes DIR/left_NNNN.png and DIR/right_NNNN.png, views of a
 // board through a known distorted pair (its truth in DIR/truth.yaml, a
-// calibration file), to try the tool and the plugin without a camera.
+// calibration file), and DIR/head_NNNN.png with DIR/views.txt, views of a
+// fixed board from nine head poses with the pair mounted as the sim's, to
+// try the tool and the plugin without a camera.
 //
 // Exit codes: 0 done, 1 the calibration failed (too few usable pairs, ...),
 // 2 bad usage.
@@ -30,6 +42,9 @@
 #include <vector>
 
 #include "calibration.hpp"
+#include "handeye/stereo_geometry.hpp"
+#include "head_calibrator.hpp"
+#include "rectifier.hpp"
 #include "stereo_calibrator.hpp"
 #include "synthetic.hpp"
 
@@ -41,6 +56,8 @@ int usage() {
   std::fprintf(stderr,
                "usage: handeye-calibrate stereo --left GLOB --right GLOB --board COLSxROWS --square METRES\n"
                "                                [--k3] [--json] --out FILE\n"
+               "       handeye-calibrate head --views FILE --board COLSxROWS --square METRES --calibration FILE\n"
+               "                              --head-base X,Y,Z[,ROLL,PITCH,YAW] [--json]\n"
                "       handeye-calibrate synthesize --out DIR [--pairs N] [--board COLSxROWS] [--square METRES]\n");
   return 2;
 }
@@ -165,6 +182,138 @@ int stereo(int argc, char** argv) {
   return 0;
 }
 
+bool parse_numbers(const std::string& s, std::vector<double>& out) {
+  out.clear();
+  const char* p = s.c_str();
+  while (*p != '\0') {
+    char* end = nullptr;
+    const double v = std::strtod(p, &end);
+    if (end == p || !std::isfinite(v)) return false;
+    out.push_back(v);
+    p = end;
+    if (*p == ',') ++p;
+  }
+  return !out.empty();
+}
+
+int head(int argc, char** argv) {
+  std::string views_file, calibration;
+  Board board;
+  bool have_board = false, have_square = false, json = false;
+  std::vector<double> base;
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string { return i + 1 < argc ? argv[++i] : std::string(); };
+    if (a == "--views") {
+      views_file = value();
+    } else if (a == "--calibration") {
+      calibration = value();
+    } else if (a == "--board") {
+      const std::string v = value();
+      if (!parse_board(v, board)) {
+        std::fprintf(stderr, "handeye-calibrate: --board '%s': expected COLSxROWS inner corners, each 3 to 100\n", v.c_str());
+        return 2;
+      }
+      have_board = true;
+    } else if (a == "--square") {
+      const std::string v = value();
+      if (!parse_positive(v, board.square)) {
+        std::fprintf(stderr, "handeye-calibrate: --square '%s': expected the square's side in metres\n", v.c_str());
+        return 2;
+      }
+      have_square = true;
+    } else if (a == "--head-base") {
+      const std::string v = value();
+      if (!parse_numbers(v, base) || (base.size() != 3 && base.size() != 6)) {
+        std::fprintf(stderr, "handeye-calibrate: --head-base '%s': expected X,Y,Z or X,Y,Z,ROLL,PITCH,YAW\n", v.c_str());
+        return 2;
+      }
+    } else if (a == "--json") {
+      json = true;
+    } else {
+      std::fprintf(stderr, "handeye-calibrate: unknown argument '%s'\n", a.c_str());
+      return usage();
+    }
+  }
+  if (views_file.empty() || calibration.empty() || !have_board || !have_square || base.empty()) return usage();
+  handeye::camera::StereoCalibration cal;
+  if (handeye::Result r = handeye::camera::read_calibration(calibration, cal); !r) {
+    std::fprintf(stderr, "handeye-calibrate: %s\n", r.message().c_str());
+    return 1;
+  }
+  handeye::camera::Rectifier rect;
+  if (handeye::Result r = rect.build(cal); !r) {
+    std::fprintf(stderr, "handeye-calibrate: %s: %s\n", calibration.c_str(), r.message().c_str());
+    return 1;
+  }
+  FILE* f = std::fopen(views_file.c_str(), "r");
+  if (f == nullptr) {
+    std::fprintf(stderr, "handeye-calibrate: %s: cannot be read\n", views_file.c_str());
+    return 1;
+  }
+  const std::size_t slash = views_file.rfind('/');
+  const std::string dir = slash == std::string::npos ? std::string(".") : views_file.substr(0, slash);
+  std::vector<handeye::camera::HeadView> views;
+  char line[4096];
+  int number = 0;
+  while (std::fgets(line, sizeof line, f) != nullptr) {
+    ++number;
+    std::string text(line);
+    if (const std::size_t hash = text.find('#'); hash != std::string::npos) text.resize(hash);
+    double pan = 0, tilt = 0;
+    char image[3000] = {};
+    const int got = std::sscanf(text.c_str(), "%lf %lf %2999s", &pan, &tilt, image);
+    if (got <= 0) continue;  // blank or a comment
+    if (got != 3 || !std::isfinite(pan) || !std::isfinite(tilt)) {
+      std::fprintf(stderr, "handeye-calibrate: %s:%d: expected PAN TILT IMAGE\n", views_file.c_str(), number);
+      std::fclose(f);
+      return 1;
+    }
+    const std::string path = image[0] == '/' ? std::string(image) : dir + "/" + image;
+    views.push_back({path, pan, tilt, cv::imread(path, cv::IMREAD_COLOR)});
+  }
+  std::fclose(f);
+  handeye::camera::HeadCalibration hc;
+  const handeye::Result r = handeye::camera::calibrate_head(views, board, rect, hc);
+  for (const std::string& why : hc.refused) std::fprintf(stderr, "handeye-calibrate: left out: %s\n", why.c_str());
+  if (!r) {
+    std::fprintf(stderr, "handeye-calibrate: %s\n", r.message().c_str());
+    return 1;
+  }
+  Eigen::Isometry3d b = Eigen::Isometry3d::Identity();
+  b.translation() = Eigen::Vector3d(base[0], base[1], base[2]);
+  if (base.size() == 6) {
+    b.linear() = (Eigen::AngleAxisd(base[5], Eigen::Vector3d::UnitZ()) *
+                  Eigen::AngleAxisd(base[4], Eigen::Vector3d::UnitY()) *
+                  Eigen::AngleAxisd(base[3], Eigen::Vector3d::UnitX()))
+                     .toRotationMatrix();
+  }
+  cal.has_mount = true;
+  cal.head_base_in_root = handeye::to_pose(b);
+  cal.left_in_head = hc.left_in_head;
+  cal.mount_rms_px = hc.rms_px;
+  if (handeye::Result w = handeye::camera::write_calibration(calibration, cal); !w) {
+    std::fprintf(stderr, "handeye-calibrate: %s\n", w.message().c_str());
+    return 1;
+  }
+  const double* t = hc.left_in_head.translation;
+  if (json) {
+    std::printf("{\"rms_px\": %s, \"views\": %d, \"left_out\": %zu, \"left_in_head\": {\"translation\": [%s, %s, %s], "
+                "\"rotation\": [",
+                num(hc.rms_px).c_str(), hc.used, hc.refused.size(), num(t[0]).c_str(), num(t[1]).c_str(),
+                num(t[2]).c_str());
+    for (int i = 0; i < 9; ++i) std::printf("%s%s", i == 0 ? "" : ", ", num(hc.left_in_head.rotation[i]).c_str());
+    std::printf("]}, \"out\": \"%s\"}\n", calibration.c_str());
+  } else {
+    std::printf("%d views (%zu left out), RMS reprojection error %s px\n", hc.used, hc.refused.size(),
+                num(hc.rms_px).c_str());
+    std::printf("left camera in the head frame: translation (%s, %s, %s) m\n", num(t[0]).c_str(), num(t[1]).c_str(),
+                num(t[2]).c_str());
+    std::printf("wrote the mount to %s\n", calibration.c_str());
+  }
+  return 0;
+}
+
 int synthesize(int argc, char** argv) {
   std::string dir;
   int n = 14;
@@ -203,11 +352,28 @@ int synthesize(int argc, char** argv) {
     std::snprintf(name, sizeof name, "/right_%04d.png", i);
     cv::imwrite(dir + name, r.view(board, rot * v.r, rot * v.t + t));
   }
+  // A fixed board seen from nine head poses, for `head`.
+  FILE* list = std::fopen((dir + "/views.txt").c_str(), "w");
+  if (list == nullptr) {
+    std::fprintf(stderr, "handeye-calibrate: %s/views.txt: cannot be written\n", dir.c_str());
+    return 1;
+  }
+  std::fprintf(list, "# pan tilt image (rad), the board 0.6 m ahead of the head, 0.3 m below\n");
+  const Board head_board{9, 6, 0.03};
+  int h = 0;
+  for (const auto& v : handeye::camera::head_views(l, head_board, handeye::camera::example_mount())) {
+    char name[32];
+    std::snprintf(name, sizeof name, "head_%04d.png", h++);
+    cv::imwrite(dir + "/" + name, v.image);
+    std::fprintf(list, "%.6f %.6f %s\n", v.pan, v.tilt, name);
+  }
+  std::fclose(list);
   if (handeye::Result w = handeye::camera::write_calibration(dir + "/truth.yaml", truth); !w) {
     std::fprintf(stderr, "handeye-calibrate: %s\n", w.message().c_str());
     return 1;
   }
-  std::printf("wrote %d pairs and truth.yaml to %s\n", n, dir.c_str());
+  std::printf("wrote %d pairs, truth.yaml, and %d head views with views.txt (9x6 board, 0.03 m) to %s\n", n, h,
+              dir.c_str());
   return 0;
 }
 
@@ -217,11 +383,12 @@ int main(int argc, char** argv) {
   if (argc < 2) return usage();
   const std::string cmd = argv[1];
   if (cmd == "stereo") return stereo(argc, argv);
+  if (cmd == "head") return head(argc, argv);
   if (cmd == "synthesize") return synthesize(argc, argv);
   if (cmd == "-h" || cmd == "--help") {
     usage();
     return 0;
   }
-  std::fprintf(stderr, "handeye-calibrate: unknown command '%s' (stereo, synthesize)\n", cmd.c_str());
+  std::fprintf(stderr, "handeye-calibrate: unknown command '%s' (stereo, head, synthesize)\n", cmd.c_str());
   return 2;
 }

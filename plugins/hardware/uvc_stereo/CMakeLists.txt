@@ -3,7 +3,7 @@
 # that the plugin, handeye-calibrate, the bench and the tests share.
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d videoio)
 add_library(handeye_camera STATIC calibration.cpp rectifier.cpp frame_source.cpp uvc_camera.cpp
-  synthetic.cpp stereo_calibrator.cpp)
+  synthetic.cpp stereo_calibrator.cpp head_calibrator.cpp)
 target_include_directories(handeye_camera PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(handeye_camera SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(handeye_camera PUBLIC handeye::sdk Eigen3::Eigen Threads::Threads

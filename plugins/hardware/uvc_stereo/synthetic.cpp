@@ -5,6 +5,8 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "handeye/stereo_geometry.hpp"
+
 namespace handeye::camera {
 
 namespace {
@@ -124,6 +126,35 @@ StereoCalibration example_pair() {
   cv::Rodrigues(cv::Vec3d(0.005, 0.02, -0.003), c.rotation);
   c.translation = (cv::Mat_<double>(3, 1) << -0.10, 0.001, 0.0005);
   return c;
+}
+
+cv::Matx44d example_mount() {
+  return cv::Matx44d(0, 0, 1, 0.03, -1, 0, 0, 0.05, 0, -1, 0, 0.04, 0, 0, 0, 1);
+}
+
+std::vector<SyntheticHeadView> head_views(const SyntheticCamera& left, const Board& b, const cv::Matx44d& mount) {
+  // The head's kinematics (stereo_geometry.hpp), the base at the origin.
+  auto motion = [](double pan, double tilt) {
+    const Eigen::Matrix3d m = head_frame(StereoModel{}, pan, tilt).linear();
+    return cv::Matx33d(m(0, 0), m(0, 1), m(0, 2), m(1, 0), m(1, 1), m(1, 2), m(2, 0), m(2, 1), m(2, 2));
+  };
+  const cv::Matx33d mount_r(mount(0, 0), mount(0, 1), mount(0, 2), mount(1, 0), mount(1, 1), mount(1, 2), mount(2, 0),
+                            mount(2, 1), mount(2, 2));
+  const cv::Vec3d mount_t(mount(0, 3), mount(1, 3), mount(2, 3));
+  // The board faces a camera tilted 0.45 rad down, centred on its target.
+  const cv::Matx33d board_r = motion(0, 0.45) * mount_r;
+  const cv::Vec3d centre(0.5 * (b.cols - 1) * b.square, 0.5 * (b.rows - 1) * b.square, 0);
+  const cv::Vec3d board_t = cv::Vec3d(0.6, 0.0, -0.3) - board_r * centre;
+  std::vector<SyntheticHeadView> out;
+  for (double pan : {-0.15, 0.0, 0.15}) {
+    for (double tilt : {0.35, 0.45, 0.55}) {
+      // The board in the camera: (G X)^-1 B.
+      const cv::Matx33d gr = motion(pan, tilt) * mount_r;
+      const cv::Vec3d gt = motion(pan, tilt) * mount_t;
+      out.push_back({pan, tilt, left.view(b, gr.t() * board_r, gr.t() * (board_t - gt))});
+    }
+  }
+  return out;
 }
 
 }  // namespace handeye::camera

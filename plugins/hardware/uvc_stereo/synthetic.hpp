@@ -62,6 +62,23 @@ struct BoardPose {
 /// spread over the view.
 std::vector<BoardPose> board_poses(const Board& b, int n, double baseline);
 
+/// A view of a fixed board from the head: the head's joints and the raw
+/// left image.
+struct SyntheticHeadView {
+  double pan = 0, tilt = 0;
+  cv::Mat image;
+};
+
+/// The raw left camera mounted on the head as the sim mounts it (optical z
+/// along the head's x, 3 cm ahead, 5 cm left, 4 cm up of the axes'
+/// crossing), a 4x4 pose in the tilted head frame.
+cv::Matx44d example_mount();
+
+/// Views of `b` fixed 0.6 m ahead and 0.3 m below the head's base, facing
+/// it, through `left` mounted at `mount`, from a 3 x 3 grid of head poses
+/// (pan -0.15..0.15, tilt 0.35..0.55 rad).
+std::vector<SyntheticHeadView> head_views(const SyntheticCamera& left, const Board& b, const cv::Matx44d& mount);
+
 /// A pair like a cheap UVC rig: 640 x 480, different lenses with barrel
 /// distortion, a 10 cm baseline, the right camera slightly turned.
 StereoCalibration example_pair();

@@ -53,7 +53,7 @@ UvcStereo::~UvcStereo() {
   stop_threads();
 }
 
-Result UvcStereo::read_config(Params& p, UvcConfig& c) const {
+Result UvcStereo::read_config(Params& p, UvcConfig& c, StereoCalibration& cal) const {
   const std::string layout = p.string("layout", "pair");
   if (layout == "side_by_side") {
     c.side_by_side = true;
@@ -84,7 +84,11 @@ Result UvcStereo::read_config(Params& p, UvcConfig& c) const {
     p.fail("format", "'" + format + "' is not one of MJPG, YUYV");
   }
   c.calibration = p.string("calibration", "");
-  if (c.calibration.empty()) p.fail("calibration", "missing: the file handeye-calibrate stereo wrote");
+  if (c.calibration.empty()) {
+    p.fail("calibration", "missing: the file handeye-calibrate stereo wrote");
+  } else if (Result r = read_calibration(c.calibration, cal); !r) {
+    p.fail("calibration", r.message());
+  }
   c.max_skew_s = p.number("max_skew_ms", 10, 0, 1000) * 1e-3;
   c.stall_s = p.number("stall_s", 2.0, 0.05, 600);
   if (c.stall_s < 2.0 / c.fps) p.fail("stall_s", "must be at least two frame periods (" + std::to_string(2.0 / c.fps) + " s)");
@@ -124,17 +128,14 @@ Result UvcStereo::read_config(Params& p, UvcConfig& c) const {
 
 Result UvcStereo::check_params(Params& p) {
   UvcConfig c;
-  if (Result r = read_config(p, c); !r) return r;
   StereoCalibration cal;
-  if (Result r = read_calibration(c.calibration, cal); !r) return Result::failure("calibration: " + r.message());
-  return Result::success();
+  return read_config(p, c, cal);
 }
 
 Result UvcStereo::on_configure(Params& p) {
   UvcConfig c;
-  if (Result r = read_config(p, c); !r) return r;
   StereoCalibration cal;
-  if (Result r = read_calibration(c.calibration, cal); !r) return Result::failure("calibration: " + r.message());
+  if (Result r = read_config(p, c, cal); !r) return r;
   if (cal.image_size != c.size) {
     return Result::failure("calibration: " + c.calibration + " is for " + std::to_string(cal.image_size.width) +
                            "x" + std::to_string(cal.image_size.height) + " images, the camera is set to " +

@@ -101,7 +101,8 @@ class UvcStereo final : public Hardware, public StereoCamera {
     std::atomic<bool> ended{false};
     std::string why;  // guarded; set when ended
   };
-  Result read_config(Params& p, UvcConfig& c) const;
+  /// The parameters and the calibration file they name, every error through `p`.
+  Result read_config(Params& p, UvcConfig& c, StereoCalibration& cal) const;
   void capture(Side& side);
   void stop_threads();
 

@@ -18,6 +18,7 @@
 
 #include "calibration.hpp"
 #include "config.hpp"
+#include "head_calibrator.hpp"
 #include "rectifier.hpp"
 #include "stereo_calibrator.hpp"
 #include "support/test_paths.hpp"
@@ -206,6 +207,46 @@ TEST(Rectifier, PutsBothImagesOfAPointOnOneRowAtTheDisparityOfItsDepth) {
   }
   EXPECT_LT(row, 0.3) << "px between the rows of a corner's two images";
   EXPECT_LT(depth, 0.01) << "relative depth error from the disparity";
+}
+
+TEST(HeadCalibration, RecoversTheCamerasMountFromAFixedBoardAtSeveralHeadPoses) {
+  const Rig& g = rig();
+  Rectifier rect;
+  ASSERT_TRUE(rect.build(g.truth.calibration()).ok());
+  // The raw left camera on the head as the sim mounts it, a board fixed
+  // below and ahead of the head, seen from nine head poses.
+  const Board& b = g.truth.board;
+  const cv::Matx44d mount = example_mount();
+  const cv::Matx33d mount_r(mount(0, 0), mount(0, 1), mount(0, 2), mount(1, 0), mount(1, 1), mount(1, 2), mount(2, 0),
+                            mount(2, 1), mount(2, 2));
+  const cv::Vec3d mount_t(mount(0, 3), mount(1, 3), mount(2, 3));
+  std::vector<HeadView> views;
+  for (const SyntheticHeadView& v : head_views(g.left, b, mount)) {
+    views.push_back({"pan " + std::to_string(v.pan) + " tilt " + std::to_string(v.tilt), v.pan, v.tilt, v.image});
+  }
+  views.push_back({"blank", 0.0, 0.4, cv::Mat(g.truth.size, CV_8UC3, cv::Scalar(128, 128, 128))});
+  HeadCalibration hc;
+  const Result res = calibrate_head(views, b, rect, hc);
+  ASSERT_TRUE(res.ok()) << res.message();
+  EXPECT_EQ(hc.used, 9);
+  ASSERT_EQ(hc.refused.size(), 1u);
+  EXPECT_EQ(hc.refused[0], "blank: no 9x6 board");
+  EXPECT_LT(hc.rms_px, 0.5);
+  // The truth for the rectified frame: the raw mount turned by the
+  // rectification (p_raw = R1' p_rect).
+  const cv::Matx33d want_r = mount_r * rect.rectification().t();
+  double rot_err = 0;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) rot_err = std::max(rot_err, std::fabs(hc.left_in_head.rotation[r * 3 + c] - want_r(r, c)));
+  }
+  EXPECT_LT(rot_err, 0.005);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(hc.left_in_head.translation[i], mount_t[i], 0.003) << i;
+  RecordProperty("rms_px", std::to_string(hc.rms_px));
+  // Too few views, or a head that only pans: refused, saying why.
+  std::vector<HeadView> few(views.begin(), views.begin() + 3);
+  EXPECT_EQ(calibrate_head(few, b, rect, hc).message(), "only 3 of 3 views show the 9x6 board; at least 4 are needed");
+  std::vector<HeadView> pan_only = {views[1], views[4], views[7], views[1]};
+  EXPECT_NE(calibrate_head(pan_only, b, rect, hc).message().find("must turn about both axes"), std::string::npos);
 }
 
 TEST(PairStep, TakesPairsWithinTheSkewAndDropsTheOlderOtherwise) {
