@@ -55,6 +55,26 @@ with tempfile.TemporaryDirectory() as d:
         check("left_0005.png / " in r.stderr and "right_0005.png: no 9x6 board in the right image" in r.stderr,
               f"the refused pair is named: {r.stderr!r}")
         check(open(out).read().startswith("%YAML:1.0"), "the file is OpenCV YAML")
+    # The mount on the head, from the nine synthetic head views, into the file.
+    r = run("head", "--views", d + "/views.txt", "--board", "9x6", "--square", "0.03", "--calibration", out,
+            "--head-base", "-0.12,0,0.62", "--json")
+    check(r.returncode == 0, f"head: exit {r.returncode}: {r.stderr}")
+    if r.returncode == 0:
+        h = json.loads(r.stdout)
+        print(json.dumps(h))
+        truth = (0.03, 0.05, 0.04)  # the sim's mount (synthesize's example_mount)
+        for got, want in zip(h["left_in_head"]["translation"], truth):
+            check(abs(got - want) < 0.005, f"mount translation {h['left_in_head']['translation']} vs {truth}")
+        check(h["views"] == 9 and h["rms_px"] < 0.5, f"head: {h}")
+        text = open(out).read()
+        check("left_in_head" in text and "head_base_in_root" in text and "left_camera_matrix" in text,
+              "the mount is added, the rest kept")
+    with open(d + "/bad_views.txt", "w") as f:
+        f.write("0.1 0.2 head_0000.png\n0.1 oops head_0001.png\n")
+    r = run("head", "--views", d + "/bad_views.txt", "--board", "9x6", "--square", "0.03", "--calibration", out,
+            "--head-base", "0,0,0")
+    check(r.returncode == 1 and "bad_views.txt:2: expected PAN TILT IMAGE" in r.stderr, f"bad views: {r.stderr!r}")
+
     # Bad usage and too few pairs.
     r = run("stereo", "--left", d + "/left_*.png", "--right", d + "/right_*.png", "--board", "9by6",
             "--square", "0.03", "--out", out)
