@@ -16,7 +16,7 @@ constexpr int kSupersample = 3;
 
 std::vector<cv::Point3f> board_corners(const Board& b) {
   std::vector<cv::Point3f> out;
-  out.reserve(static_cast<std::size_t>(b.cols * b.rows));
+  out.reserve(static_cast<std::size_t>(b.cols) * static_cast<std::size_t>(b.rows));
   for (int j = 0; j < b.rows; ++j) {
     for (int i = 0; i < b.cols; ++i) {
       out.emplace_back(static_cast<float>(i * b.square), static_cast<float>(j * b.square), 0.0f);
@@ -46,7 +46,7 @@ SyntheticCamera::SyntheticCamera(const cv::Matx33d& k, const cv::Mat& distortion
   map_y_.create(size, CV_32FC1);
   for (int v = 0; v < size.height; ++v) {
     for (int u = 0; u < size.width; ++u) {
-      const cv::Point2f& p = ideal[static_cast<std::size_t>(v * size.width + u)];
+      const cv::Point2f& p = ideal[static_cast<std::size_t>(v) * static_cast<std::size_t>(size.width) + static_cast<std::size_t>(u)];
       map_x_.at<float>(v, u) = p.x + static_cast<float>(pad_);
       map_y_.at<float>(v, u) = p.y + static_cast<float>(pad_);
     }
@@ -77,12 +77,11 @@ cv::Mat SyntheticCamera::view(const Board& b, const cv::Matx33d& r, const cv::Ve
   // Drawn at kSupersample times the resolution and averaged down, so that
   // edges are area-sampled as a lens and sensor would: pixel centre u of
   // the ideal image is centre k u + (k - 1) / 2 of the fine one.
-  constexpr int ks = kSupersample;
-  const cv::Matx33d fine(ks, 0, 0.5 * (ks - 1), 0, ks, 0.5 * (ks - 1), 0, 0, 1);
+  const cv::Matx33d fine(kSupersample, 0, 0.5 * (kSupersample - 1), 0, kSupersample, 0.5 * (kSupersample - 1), 0, 0, 1);
   const cv::Matx33d h = fine * kp * rt * a;
   const cv::Size ideal_size(size_.width + 2 * pad_, size_.height + 2 * pad_);
   cv::Mat big, ideal;
-  cv::warpPerspective(texture, big, cv::Mat(h), ideal_size * ks, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+  cv::warpPerspective(texture, big, cv::Mat(h), ideal_size * kSupersample, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
                       cv::Scalar(128, 128, 128));
   cv::resize(big, ideal, ideal_size, 0, 0, cv::INTER_AREA);
   cv::Mat out;
