@@ -21,11 +21,14 @@
 namespace handeye {
 namespace {
 
-std::string config_text(const std::string& hardware, const std::string& eye_extra = "") {
+std::string daemon_text(const std::string& components) {
   return "daemon:\n  plugin_path: [" + test::plugin_dir() +
          "]\n  stats_period_s: 0\n"
-         "executive:\n  period_s: 0.001\ncomponents:\n" +
-         hardware + "  - name: eye\n    plugin: eye\n    kind: vision\n" + eye_extra;
+         "executive:\n  period_s: 0.001\ncomponents:\n" + components;
+}
+
+std::string config_text(const std::string& hardware, const std::string& eye_extra = "") {
+  return daemon_text(hardware + "  - name: eye\n    plugin: eye\n    kind: vision\n" + eye_extra);
 }
 
 std::string sim() {
@@ -139,11 +142,9 @@ TEST(DaemonVision, AStereoCameraBesideTheHeadsDriverSeesWhatTheSimsCameraSees) {
   const std::string dir = test::temp_dir("uvc_beside_sim");
   const std::string uvc = uvc_replay(dir, true);
   // Exact encoders: the head reads what the replayed image was drawn at.
-  const std::string text = "daemon:\n  plugin_path: [" + test::plugin_dir() +
-                           "]\n  stats_period_s: 0\nexecutive:\n  period_s: 0.001\ncomponents:\n" + sim() +
-                           "      encoder_noise_units: 0\n" + uvc +
+  const std::string text = daemon_text(sim() + "      encoder_noise_units: 0\n" + uvc +
                            "  - name: eye\n    plugin: eye\n    kind: vision\n    depends_on: [robot]\n"
-                           "  - name: eye_uvc\n    plugin: eye\n    kind: vision\n    depends_on: [eyes]\n";
+                           "  - name: eye_uvc\n    plugin: eye\n    kind: vision\n    depends_on: [eyes]\n");
   auto cfg = parse_config(text, "test.yaml");
   ASSERT_TRUE(cfg.ok()) << cfg.error();
   Daemon d(cfg.value(), cfg.value().plugin_path);
@@ -177,10 +178,8 @@ TEST(DaemonVision, AnEyeWhoseCameraFailsStopsAndSaysItIsBlind) {
   // The replay ends after its one frame: the camera fails, and the eye
   // stops and says why (the control loop's refusals: control_loop_test).
   const std::string dir = test::temp_dir("uvc_blind");
-  const std::string text = "daemon:\n  plugin_path: [" + test::plugin_dir() +
-                           "]\n  stats_period_s: 0\nexecutive:\n  period_s: 0.001\ncomponents:\n" + sim() +
-                           uvc_replay(dir, false) +
-                           "  - name: eye_uvc\n    plugin: eye\n    kind: vision\n    depends_on: [eyes]\n";
+  const std::string text = daemon_text(sim() + uvc_replay(dir, false) +
+                           "  - name: eye_uvc\n    plugin: eye\n    kind: vision\n    depends_on: [eyes]\n");
   auto cfg = parse_config(text, "test.yaml");
   ASSERT_TRUE(cfg.ok()) << cfg.error();
   Daemon d(cfg.value(), cfg.value().plugin_path);

@@ -46,20 +46,27 @@ TEST(HeadHistory, AReaderBesideTheWriterSeesOnlyWholeEntries) {
   auto h = std::make_unique<HeadHistory>();
   std::atomic<bool> done{false};
   std::atomic<long> bad{0}, answered{0};
+  std::atomic<std::int64_t> newest{0};
   // Every entry has tilt = 2 pan and pan = its stamp in ms: a torn or
-  // mixed-up entry breaks either.
+  // mixed-up entry breaks either. The writer goes on until the reader has
+  // asked many times, about the oldest entries, the ones being overwritten.
   std::thread writer([&] {
-    for (int i = 0; i < 200'000; ++i) h->record(1'000'000LL * i, i, 2.0 * i);
+    std::int64_t i = 0;
+    for (; i < 50'000'000 && (answered.load() < 20'000 || i < 4 * static_cast<std::int64_t>(HeadHistory::kSize)); ++i) {
+      h->record(1'000'000LL * i, static_cast<double>(i), 2.0 * static_cast<double>(i));
+      newest.store(i, std::memory_order_relaxed);
+    }
     done = true;
   });
   std::thread reader([&] {
+    std::int64_t k = 0;
     while (!done) {
+      const std::int64_t n = newest.load(std::memory_order_relaxed);
+      const std::int64_t t = n - static_cast<std::int64_t>(HeadHistory::kSize) + (k++ % 64);
       double pan = 0, tilt = 0;
-      for (std::int64_t t = 0; t < 200'000; t += 7919) {
-        if (!h->at(t * 1'000'000LL + 250'000, pan, tilt)) continue;
-        ++answered;
-        if (std::fabs(tilt - 2 * pan) > 1e-6) ++bad;
-      }
+      if (!h->at(t * 1'000'000LL + 250'000, pan, tilt)) continue;
+      ++answered;
+      if (std::fabs(tilt - 2 * pan) > 1e-6) ++bad;
     }
   });
   writer.join();

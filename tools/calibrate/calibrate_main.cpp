@@ -97,6 +97,32 @@ std::string num(double v) {
   return b;
 }
 
+// --board and --square, shared by the commands: -1 not one of them, 0
+// taken, 2 bad (said on stderr).
+template <typename Value>
+int board_option(const std::string& a, Value&& value, Board& board, bool& have_board, bool& have_square) {
+  if (a == "--board") {
+    const std::string v = value();
+    if (!parse_board(v, board)) {
+      std::fprintf(stderr, "handeye-calibrate: --board '%s': expected COLSxROWS inner corners, each 3 to 100\n",
+                   v.c_str());
+      return 2;
+    }
+    have_board = true;
+    return 0;
+  }
+  if (a == "--square") {
+    const std::string v = value();
+    if (!parse_positive(v, board.square)) {
+      std::fprintf(stderr, "handeye-calibrate: --square '%s': expected the square's side in metres\n", v.c_str());
+      return 2;
+    }
+    have_square = true;
+    return 0;
+  }
+  return -1;
+}
+
 int stereo(int argc, char** argv) {
   std::string left, right, out;
   Board board;
@@ -111,20 +137,8 @@ int stereo(int argc, char** argv) {
       right = value();
     } else if (a == "--out") {
       out = value();
-    } else if (a == "--board") {
-      const std::string v = value();
-      if (!parse_board(v, board)) {
-        std::fprintf(stderr, "handeye-calibrate: --board '%s': expected COLSxROWS inner corners, each 3 to 100\n", v.c_str());
-        return 2;
-      }
-      have_board = true;
-    } else if (a == "--square") {
-      const std::string v = value();
-      if (!parse_positive(v, board.square)) {
-        std::fprintf(stderr, "handeye-calibrate: --square '%s': expected the square's side in metres\n", v.c_str());
-        return 2;
-      }
-      have_square = true;
+    } else if (const int rc = board_option(a, value, board, have_board, have_square); rc >= 0) {
+      if (rc > 0) return rc;
     } else if (a == "--k3") {
       options.k3 = true;
     } else if (a == "--json") {
@@ -208,20 +222,8 @@ int head(int argc, char** argv) {
       views_file = value();
     } else if (a == "--calibration") {
       calibration = value();
-    } else if (a == "--board") {
-      const std::string v = value();
-      if (!parse_board(v, board)) {
-        std::fprintf(stderr, "handeye-calibrate: --board '%s': expected COLSxROWS inner corners, each 3 to 100\n", v.c_str());
-        return 2;
-      }
-      have_board = true;
-    } else if (a == "--square") {
-      const std::string v = value();
-      if (!parse_positive(v, board.square)) {
-        std::fprintf(stderr, "handeye-calibrate: --square '%s': expected the square's side in metres\n", v.c_str());
-        return 2;
-      }
-      have_square = true;
+    } else if (const int rc = board_option(a, value, board, have_board, have_square); rc >= 0) {
+      if (rc > 0) return rc;
     } else if (a == "--head-base") {
       const std::string v = value();
       if (!parse_numbers(v, base) || (base.size() != 3 && base.size() != 6)) {

@@ -18,6 +18,9 @@ namespace handeye::camera {
 
 enum class PixelEncoding { mjpg, yuyv };
 
+/// CLOCK_MONOTONIC in ns: the executive's clock, which frames are stamped with.
+std::int64_t monotonic_ns() noexcept;
+
 class FrameSource {
  public:
   virtual ~FrameSource() = default;

@@ -13,12 +13,6 @@ namespace handeye::camera {
 
 namespace {
 
-std::int64_t monotonic_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
-
 /// A pose from `key.xyz` (m) and `key.rpy` (rad, roll about x, then pitch
 /// about y, then yaw about z, all fixed axes); false when neither is given.
 bool read_pose(Params& p, const std::string& key, Pose& out) {
