@@ -4,8 +4,10 @@
 // head's own driver does not know; the frame comes later than the reading
 // of its cycle, and the head may have moved since).
 //
-// A ring of seqlocked entries whose fields are atomics (relaxed): one
-// writer, any number of readers, no lock, no allocation after construction.
+// A ring of seqlocked entries whose fields are sequentially consistent
+// atomics (no fences, which ThreadSanitizer does not model; five locked
+// stores a cycle cost nothing that matters): one writer, any number of
+// readers, no lock, no allocation after construction.
 // A reader that the writer laps retries, and gives up (false) rather than
 // return a torn entry.
 //
@@ -26,14 +28,13 @@ class HeadHistory {
   void record(std::int64_t stamp_ns, double pan, double tilt) noexcept {
     const std::uint64_t n = count_.load(std::memory_order_relaxed);
     Entry& e = ring_[n % kSize];
-    const std::uint64_t s = e.seq.load(std::memory_order_relaxed);
-    e.seq.store(s + 1, std::memory_order_relaxed);  // odd: being written
-    std::atomic_thread_fence(std::memory_order_release);
-    e.stamp_ns.store(stamp_ns, std::memory_order_relaxed);
-    e.pan.store(pan, std::memory_order_relaxed);
-    e.tilt.store(tilt, std::memory_order_relaxed);
-    e.seq.store(s + 2, std::memory_order_release);
-    count_.store(n + 1, std::memory_order_release);
+    const std::uint64_t s = e.seq.load();
+    e.seq.store(s + 1);  // odd: being written
+    e.stamp_ns.store(stamp_ns);
+    e.pan.store(pan);
+    e.tilt.store(tilt);
+    e.seq.store(s + 2);
+    count_.store(n + 1);
   }
 
   /// The head at `stamp_ns`: interpolated between the readings around it,
@@ -42,7 +43,7 @@ class HeadHistory {
   /// lapped).
   bool at(std::int64_t stamp_ns, double& pan, double& tilt) const noexcept {
     for (int attempt = 0; attempt < 4; ++attempt) {
-      const std::uint64_t n = count_.load(std::memory_order_acquire);
+      const std::uint64_t n = count_.load();
       if (n == 0) return false;
       const std::uint64_t oldest = n > kSize ? n - kSize + 1 : 0;  // one slot of slack for the writer
       Sample later{}, earlier{};
@@ -90,14 +91,15 @@ class HeadHistory {
   };
   bool read(std::uint64_t i, Sample& out) const noexcept {
     const Entry& e = ring_[i % kSize];
-    const std::uint64_t s0 = e.seq.load(std::memory_order_acquire);
+    // All loads and stores sequentially consistent: a reader that saw any
+    // field of a write in progress sees its odd sequence after.
+    const std::uint64_t s0 = e.seq.load();
     if (s0 & 1) return false;
-    out.stamp_ns = e.stamp_ns.load(std::memory_order_relaxed);
-    out.pan = e.pan.load(std::memory_order_relaxed);
-    out.tilt = e.tilt.load(std::memory_order_relaxed);
-    std::atomic_thread_fence(std::memory_order_acquire);
+    out.stamp_ns = e.stamp_ns.load();
+    out.pan = e.pan.load();
+    out.tilt = e.tilt.load();
     // The entry must still be the i-th: written (i / kSize + 1) times.
-    return e.seq.load(std::memory_order_relaxed) == s0 && s0 == 2 * (i / kSize + 1);
+    return e.seq.load() == s0 && s0 == 2 * (i / kSize + 1);
   }
 
   std::array<Entry, kSize> ring_{};
