@@ -44,7 +44,7 @@ handeye_add_test(daemon_network_test core/daemon_network_test.cpp)
 handeye_add_test(daemon_vision_test core/daemon_vision_test.cpp LIBS handeye_sim handeye_camera)
 add_dependencies(daemon_vision_test uvc_stereo)
 handeye_add_test(handeyed_test core/handeyed_test.cpp)
-add_dependencies(handeyed_test handeye-calibrate uvc_stereo)
+add_dependencies(handeyed_test handeye-calibrate uvc_stereo ssc32 maestro)
 handeye_add_test(mock_hardware_test plugins/hardware/mock/mock_hardware_test.cpp)
 handeye_add_test(hold_test plugins/behaviour/hold/hold_test.cpp)
 handeye_add_test(coordination_test plugins/behaviour/coordination/coordination_test.cpp
