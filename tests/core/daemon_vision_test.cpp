@@ -151,10 +151,14 @@ TEST(DaemonVision, AStereoCameraBesideTheHeadsDriverSeesWhatTheSimsCameraSees) {
   const Result started = d.start();
   ASSERT_TRUE(started.ok()) << started.message();
   PerceptSet sim_seen, uvc_seen;
-  ASSERT_TRUE(wait_for(d, [&] {
-    return (sim_seen.count > 0 || d.vision("eye")->percepts().try_read(sim_seen)) &&
-           d.vision("eye_uvc")->percepts().try_read(uvc_seen) && uvc_seen.count > 0;
-  }));
+  // (Two eyes on 1024 x 768 frames: slow under ThreadSanitizer beside other suites.)
+  ASSERT_TRUE(wait_for(
+      d,
+      [&] {
+        return (sim_seen.count > 0 || d.vision("eye")->percepts().try_read(sim_seen)) &&
+               d.vision("eye_uvc")->percepts().try_read(uvc_seen) && uvc_seen.count > 0;
+      },
+      std::chrono::seconds(60)));
   // The head's readings at the frame's time, from the sim's encoders.
   EXPECT_NEAR(uvc_seen.head_pan, sim_seen.head_pan, 1e-9);
   EXPECT_NEAR(uvc_seen.head_tilt, sim_seen.head_tilt, 1e-9);
