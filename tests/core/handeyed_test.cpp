@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdlib>
 
 #include <chrono>
 #include <thread>
@@ -129,6 +130,12 @@ TEST(Handeyed, CheckConfigReadsTheCamerasCalibrationFile) {
 
 TEST(Handeyed, ListPluginsShowsAcceptedAndRefused) {
   std::string out;
+#if defined(HANDEYE_ADDRESS_SANITIZER)
+  // --list-plugins loads and unloads every plugin; what OpenCV's libraries
+  // (through uvc_stereo.so) allocate when loaded stays behind once they are
+  // unloaded, and LeakSanitizer cannot name an unloaded module to suppress.
+  setenv("ASAN_OPTIONS", "detect_leaks=0", 1);
+#endif
   ASSERT_EQ(test::run_command({daemon_path(), "--list-plugins", "--plugin-path",
                                test::plugin_dir() + ":" + test::test_plugin_dir()},
                               out),
