@@ -42,6 +42,7 @@ add_library(handeye_core STATIC
   src/log.cpp
   src/plugin_loader.cpp
   src/rt_setup.cpp
+  src/saccade_file.cpp
   src/sample_store.cpp
   src/trainer.cpp
   src/vision_runner.cpp)

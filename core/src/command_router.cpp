@@ -32,6 +32,7 @@ const char* command_name(int kind) noexcept {
     case handeye_CMD_TRACK: return "track";
     case handeye_CMD_TRAIN_CANCEL: return "train cancel";
     case handeye_CMD_MOVE: return "move";
+    case handeye_CMD_CALIBRATE_SACCADES: return "calibrate saccades";
     default: return nullptr;
   }
 }
@@ -51,6 +52,7 @@ std::optional<GoalKind> goal_kind_of(int kind) noexcept {
     case handeye_CMD_LOOK: return GoalKind::look;
     case handeye_CMD_TRACK: return GoalKind::track;
     case handeye_CMD_MOVE: return GoalKind::move;
+    case handeye_CMD_CALIBRATE_SACCADES: return GoalKind::calibrate_saccades;
     default: return std::nullopt;
   }
 }

@@ -32,6 +32,10 @@ class ControlLoop::SlotHost final : public BehaviourHost {
   void gripper(bool close) noexcept override { loop_.gripper(close); }
   bool gripper_closed() const noexcept override { return loop_.gripper_closed(); }
   bool request(const Goal& goal) noexcept override { return loop_.request(goal); }
+  bool learned_saccades(const SaccadeMap& map) noexcept override {
+    loop_.saccades_out_.write(map);
+    return true;
+  }
 
  private:
   ControlLoop& loop_;
@@ -578,7 +582,8 @@ bool needs_vision(GoalKind kind) noexcept {
     case GoalKind::babble:
     case GoalKind::explore:
     case GoalKind::confirm:
-    case GoalKind::track: return true;
+    case GoalKind::track:
+    case GoalKind::calibrate_saccades: return true;
     default: return false;
   }
 }

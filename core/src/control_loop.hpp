@@ -38,6 +38,7 @@
 #include "handeye/component.hpp"
 #include "handeye/devices.hpp"
 #include "handeye/percepts.hpp"
+#include "handeye/saccades.hpp"
 #include "head_history.hpp"
 #include "lifecycle.hpp"
 
@@ -176,6 +177,9 @@ class ControlLoop final {
   Latest<PerceptSet>& percepts_out() noexcept { return percepts_out_; }
   /// The behaviours' state, written every 10 cycles; one reader.
   Latest<BehaviourReport>& behaviour_report() noexcept { return report_; }
+  /// Saccade maps a behaviour learned (BehaviourHost::learned_saccades),
+  /// the newest; one reader (the manager, which stores it).
+  Latest<SaccadeMap>& learned_saccades() noexcept { return saccades_out_; }
 
   /// Counts of targets the safety limiter changed (position, velocity).
   std::uint64_t position_clamps() const noexcept { return position_clamps_.load(); }
@@ -286,6 +290,7 @@ class ControlLoop final {
   BehaviourReport report_scratch_;
   Latest<BehaviourReport> report_;
   Latest<PerceptSet> percepts_out_;
+  Latest<SaccadeMap> saccades_out_;
 };
 
 }  // namespace handeye

@@ -10,6 +10,7 @@
 #include "handeye/files.hpp"
 #include "log.hpp"
 #include "rt_setup.hpp"
+#include "saccade_file.hpp"
 
 namespace handeye {
 
@@ -393,7 +394,61 @@ Result Daemon::prepare_eye(ManagedComponent& mc) {
   if (eye(mc.name()) == nullptr) eyes_.push_back({mc.name(), nullptr, nullptr});
   eye(mc.name())->camera = camera;
   log::info(mc.name(), ": sees through ", from, "'s camera");
+  use_learned_saccades(mc);
   return Result::success();
+}
+
+std::string Daemon::saccade_file(const std::string& eye) const {
+  return config_.state_dir.empty() ? std::string() : config_.state_dir + "/" + eye + ".saccades";
+}
+
+void Daemon::use_learned_saccades(ManagedComponent& mc) {
+  const std::string path = saccade_file(mc.name());
+  std::error_code ec;
+  if (path.empty() || !std::filesystem::exists(path, ec)) return;
+  SaccadeMap map;
+  if (Result r = read_saccade_map(path, map); !r) {
+    log::error(mc.name(), ": ", r.message(), "; it uses its innate saccade map");
+    return;
+  }
+  if (Result r = mc.component()->as_vision()->use_saccade_map(map); !r) {
+    log::warning(mc.name(), ": the learned saccade map in ", path, " is not used: ", r.message());
+    return;
+  }
+  log::info(mc.name(), ": uses the learned saccade map in ", path, " (", map.views, " views, rms ",
+            map.rms_px, " px)");
+}
+
+void Daemon::store_learned_saccades() {
+  SaccadeMap map;
+  if (!loop_ || !loop_->learned_saccades().try_read(map)) return;
+  // The behaviours see the first eye that runs; the map is theirs.
+  if (eyes_.empty() || !eyes_.front().runner) {
+    log::warning("a learned saccade map has no eye to go to; not kept");
+    return;
+  }
+  const std::string name = eyes_.front().name;
+  const std::string path = saccade_file(name);
+  std::error_code ec;
+  if (!path.empty()) std::filesystem::create_directories(config_.state_dir, ec);
+  if (Result r = path.empty() ? Result::failure("no state_dir")
+                              : write_file_atomically(path, format_saccade_map(map));
+      !r) {
+    log::error(name, ": the learned saccade map could not be kept: ", r.message());
+    notice(EventKind::fault, name, "the learned saccade map could not be kept: " + r.message());
+  } else {
+    log::info(name, ": learned saccade map kept in ", path);
+  }
+  ManagedComponent* mc = component(name);
+  if (mc == nullptr || mc->component() == nullptr) return;
+  // The eye takes it between frames: its thread stops for the change.
+  stop_eye(name);
+  if (Result r = mc->component()->as_vision()->use_saccade_map(map); !r) {
+    log::warning(name, ": the learned saccade map is not used: ", r.message());
+  } else {
+    log::info(name, ": uses the learned saccade map (", map.views, " views, rms ", map.rms_px, " px)");
+  }
+  start_eye(*mc);
 }
 
 void Daemon::start_eye(ManagedComponent& mc) {
@@ -586,6 +641,7 @@ Result Daemon::start() {
 
 void Daemon::poll() {
   if (!loop_) return;
+  store_learned_saccades();
   for (const Fault& f : loop_->take_faults()) {
     ManagedComponent& mc = loop_->slot_component(f.slot);
     switch (f.reason) {

@@ -175,6 +175,14 @@ class Daemon {
   /// blindness reaches the control loop.
   void blind(const std::string& hardware, const StereoCamera* camera, const std::string& why);
   void rebind_eyes();
+  /// `<eye>.saccades` in state_dir: the eye's learned saccade map.
+  std::string saccade_file(const std::string& eye) const;
+  /// After bind_camera: the learned map in the eye's file, when there is
+  /// one that can be read and fits the camera (else the innate map, logged).
+  void use_learned_saccades(ManagedComponent& mc);
+  /// A map a behaviour learned: kept in the behaviours' eye's file and
+  /// handed to that eye.
+  void store_learned_saccades();
   /// Tells the behaviours' host the stereo head's model (the first camera).
   void bind_stereo_model();
   std::chrono::milliseconds timeout() const;

@@ -53,7 +53,7 @@ int vision(const std::vector<std::string>& args) {
     double u = 0, v = 0;
     project(c.stereo.intrinsics, cam, u, v);
     double dp = 0, dt = 0;
-    if (vision::foveate(c.stereo, 0, 0.8, u, v, cam.norm(), dp, dt)) {
+    if (foveate(c.stereo, 0, 0.8, u, v, cam.norm(), dp, dt)) {
       pan = dp;
       tilt = 0.8 + dt;
     }

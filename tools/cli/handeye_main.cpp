@@ -35,6 +35,8 @@ const char* const kUsageText =
     "  move NAME=RAD [NAME=RAD ...] [--goal-timeout S]   move joints (minimum jerk, safe speed),\n"
     "                              then hold them there (the hold behaviour)\n"
     "  track [--for S]             fixate the largest salience and hold it (until stop)\n"
+    "  calibrate-saccades [--goal-timeout S]   learn the saccade map on a still salient point\n"
+    "                              (the eye uses it from then on; kept in the state directory)\n"
     "  babble N                    N babbling movements (paper A Fig. 5); samples are stored\n"
     "  train [NETWORK] [--iterations N] [--test N] [--samples N]\n"
     "                              offline training on the (newest N) stored samples, the last\n"
@@ -223,6 +225,13 @@ int main(int argc, char** argv) {
     for (int k = 0; k < 3; ++k) {
       if (!number(rest[static_cast<std::size_t>(k) + 1], cmd.target[k]))
         return usage("look: '" + rest[static_cast<std::size_t>(k) + 1] + "' is not a number");
+    }
+  } else if (verb == "calibrate-saccades") {
+    cmd.kind = handeye_CMD_CALIBRATE_SACCADES;
+    if (rest.size() == 3 && rest[1] == "--goal-timeout" && number(rest[2], cmd.timeout_s) &&
+        cmd.timeout_s > 0) {
+    } else if (rest.size() != 1) {
+      return usage("calibrate-saccades [--goal-timeout S]");
     }
   } else if (verb == "track") {
     cmd.kind = handeye_CMD_TRACK;

@@ -24,6 +24,7 @@ namespace handeye {
 struct TouchState;
 struct StereoModel;
 struct PerceptSet;
+struct SaccadeMap;
 class LearnedMap;
 
 enum class GoalKind : int {
@@ -40,8 +41,9 @@ enum class GoalKind : int {
   look = 10,  ///< target: fixate this point (root frame)
   track = 11, ///< fixate the largest salience and hold it; timeout_s 0: until stop
   move = 12,  ///< joint[], position[]: these joints to these positions, then hold them
+  calibrate_saccades = 13,  ///< measure the saccade map on a still salient point
 };
-inline constexpr int kGoalKinds = 13;
+inline constexpr int kGoalKinds = 14;
 
 /// The reason Behaviour::cancel is given when a stop goal ends what runs
 /// (a goal with no end of its own, such as track, ends normally by it).
@@ -62,6 +64,7 @@ inline const char* goal_name(GoalKind k) noexcept {
     case GoalKind::look: return "look";
     case GoalKind::track: return "track";
     case GoalKind::move: return "move";
+    case GoalKind::calibrate_saccades: return "calibrate saccades";
   }
   return "?";
 }
@@ -172,6 +175,14 @@ class BehaviourHost {
   /// cycle like a client's goal, with the same arbitration, and answered to
   /// goal.ticket. False when too many are waiting (the host keeps 4).
   virtual bool request(const Goal& goal) noexcept = 0;
+  /// RT: hands the host a saccade map the behaviour learned, for the
+  /// behaviours' eye: the host keeps it in its state directory and the eye
+  /// uses it from then on instead of its innate map. False when the host
+  /// keeps none (the default) or one is still waiting to be stored.
+  virtual bool learned_saccades(const SaccadeMap& map) noexcept {
+    (void)map;
+    return false;
+  }
 };
 
 }  // namespace handeye

@@ -83,6 +83,7 @@ class Gripper;
 class StereoCamera;
 struct StereoModel;
 struct StereoFrame;
+struct SaccadeMap;
 class Vision;
 class Learner;
 
@@ -223,6 +224,13 @@ class Vision : public Component {
   /// Vision thread, while active: one frame to percepts. Must not throw and
   /// should not allocate after the first frame.
   virtual void process(const StereoFrame& frame, PerceptSet& out) noexcept = 0;
+  /// Lifecycle thread, after bind_camera and while process() is not
+  /// running: use `map` (a saccade map the robot learned, handeye/saccades.hpp)
+  /// instead of the innate one. The default has no saccade map and says so.
+  virtual Result use_saccade_map(const SaccadeMap& map) {
+    (void)map;
+    return Result::failure("has no saccade map");
+  }
 };
 
 /// A learning component: one map (paper A's forward or reverse network),

@@ -96,4 +96,18 @@ inline bool fixation(const StereoModel& m, const Eigen::Vector3d& target, double
   return residual(p, t).norm() < 1e-3;
 }
 
+/// The head displacement (from pan0, tilt0) that brings the point `depth`
+/// metres along the ray through (u, v) to the image centre (a saccade):
+/// Newton on the head kinematics. False if it does not converge.
+inline bool foveate(const StereoModel& m, double pan0, double tilt0, double u, double v,
+                    double depth, double& pan, double& tilt) noexcept {
+  const Eigen::Vector3d target =
+      left_camera_in_root(m, pan0, tilt0) * (ray(m.intrinsics, u, v) * depth);
+  double p = 0, t = 0;
+  if (!fixation(m, target, pan0, tilt0, p, t)) return false;
+  pan = p - pan0;
+  tilt = t - tilt0;
+  return true;
+}
+
 }  // namespace handeye

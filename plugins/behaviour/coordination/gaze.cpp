@@ -12,6 +12,16 @@
 //     A progress event every progress_s says where it is. The goal ends when
 //     its timeout passes (0: on stop, which ends it as done). It fails when
 //     nothing salient has been seen for lost_s.
+//   calibrate_saccades: the learned saccade map (saccade_learning.hpp). The
+//     largest salience is fixated as for track, and must then stay still:
+//     the head moves by known steps over a calibrate_grid x calibrate_grid
+//     grid that spans the outer ring, and back, and the eye's report of the
+//     point in each view (after calibrate_settle_s) is kept. The views give
+//     the camera mount's rotation, and that geometry every cell's saccade.
+//     Fails when fewer than 6 views saw the point, or when the views do not
+//     fit one still point within calibrate_max_rms_px (it moved). Done:
+//     the map goes to the host (which stores it and gives it to the eye),
+//     and the reply says how well it fits and how far the mount was off.
 // The arm is left where it is: its targets are never written.
 //
 // params:
@@ -20,16 +30,22 @@
 //   progress_s: 1.0     period of the tracking progress events
 //   lost_s: 3.0         tracking fails after this long with nothing salient
 //   timeout_s: 10       a look's limit (a track's is the goal's)
+//   calibrate_grid: 5   views per side of the calibration's grid (3..6)
+//   calibrate_settle_s: 0.1   wait after each step before a frame counts
+//   calibrate_max_rms_px: 4   the views' largest RMS residual (px)
+//   calibrate_timeout_s: 90   a calibration's limit
 #include <cmath>
 #include <cstring>
 
 #include "coordination.hpp"
 #include "handeye/plugin.hpp"
+#include "handeye/saccades.hpp"
+#include "saccade_learning.hpp"
 
 namespace handeye::coordination {
 namespace {
 
-enum class Phase { idle, looking, tracking, saccading };
+enum class Phase { idle, looking, tracking, saccading, stepping, viewing, fitting, mapping };
 
 const char* phase_name(Phase p) {
   switch (p) {
@@ -37,9 +53,15 @@ const char* phase_name(Phase p) {
     case Phase::looking: return "fixating";
     case Phase::tracking: return "tracking";
     case Phase::saccading: return "saccade";
+    case Phase::stepping: return "calibration step";
+    case Phase::viewing: return "calibration view";
+    case Phase::fitting: return "calibration fit";
+    case Phase::mapping: return "calibration map";
   }
   return "?";
 }
+
+constexpr int kMaxGrid = 6;
 
 class Gaze final : public Behaviour {
  public:
@@ -49,6 +71,10 @@ class Gaze final : public Behaviour {
     progress_s_ = p.number("progress_s", 1.0, 0.05, 60);
     lost_s_ = p.number("lost_s", 3.0, 0.1, 600);
     timeout_s_ = p.number("timeout_s", 10, 0.1, 3600);
+    grid_ = static_cast<int>(p.integer("calibrate_grid", 5, 3, kMaxGrid));
+    settle_s_ = p.number("calibrate_settle_s", 0.1, 0, 5);
+    max_rms_px_ = p.number("calibrate_max_rms_px", 4, 0.01, 100);
+    calibrate_timeout_s_ = p.number("calibrate_timeout_s", 90, 1, 3600);
     return p.finish();
   }
   Result bind(const JointLayout& layout) override { return joints_.bind(layout); }
@@ -57,15 +83,19 @@ class Gaze final : public Behaviour {
     return stereo_model_of(host, model_);
   }
   bool accepts(GoalKind k) const noexcept override {
-    return k == GoalKind::look || k == GoalKind::track;
+    return k == GoalKind::look || k == GoalKind::track || k == GoalKind::calibrate_saccades;
   }
   const char* on_goal(const Goal& g) noexcept override {
     if (phase_ != Phase::idle) return "the gaze is busy (stop it first)";
     kind_ = g.kind;
     ticket_ = g.ticket;
     target_root_ = Eigen::Vector3d(g.target[0], g.target[1], g.target[2]);
-    timeout_goal_ = g.kind == GoalKind::look ? (g.timeout_s > 0 ? g.timeout_s : timeout_s_)
-                                             : g.timeout_s;  // track: 0 is until stop
+    if (g.kind == GoalKind::look)
+      timeout_goal_ = g.timeout_s > 0 ? g.timeout_s : timeout_s_;
+    else if (g.kind == GoalKind::calibrate_saccades)
+      timeout_goal_ = g.timeout_s > 0 ? g.timeout_s : calibrate_timeout_s_;
+    else
+      timeout_goal_ = g.timeout_s;  // track: 0 is until stop
     goal_start_ns_ = -1;
     start_ = true;
     fixations_ = 0;
@@ -84,6 +114,10 @@ class Gaze final : public Behaviour {
   void reseed(std::span<const JointState>) noexcept override {
     if (phase_ == Phase::saccading) phase_ = Phase::tracking;
     if (phase_ == Phase::looking) start_ = true;
+    // A calibration's views are only worth anything in one stretch.
+    if (phase_ == Phase::stepping || phase_ == Phase::viewing) {
+      finish(EventKind::goal_failed, "interrupted while measuring");
+    }
   }
 
   ReturnType update(const CycleContext& ctx, std::span<const JointState> state,
@@ -101,6 +135,8 @@ class Gaze final : public Behaviour {
     if (timeout_goal_ > 0 && t > timeout_goal_) {
       if (kind_ == GoalKind::track) {
         finish(EventKind::goal_done, "tracked for the time asked");
+      } else if (kind_ == GoalKind::calibrate_saccades) {
+        finish(EventKind::goal_failed, "timed out before the map was measured");
       } else {
         finish(EventKind::goal_failed, "timed out");
       }
@@ -149,7 +185,44 @@ class Gaze final : public Behaviour {
         }
         break;
       case Phase::tracking:
-        track(state);
+        if (track(state) && kind_ == GoalKind::calibrate_saccades) begin_views(state);
+        break;
+      case Phase::stepping:
+        if (joints_.step_head(motion_, dt, target)) {
+          settled_ns_ = now_;
+          phase_ = Phase::viewing;
+        }
+        break;
+      case Phase::viewing:
+        view(state);
+        break;
+      case Phase::fitting:
+        // One Gauss-Newton step per cycle.
+        if (!fit_.step() || fit_.steps() >= 50) {
+          const double rms = fit_.rms_px();
+          if (!(rms <= max_rms_px_)) {
+            Event e = goal_event(EventKind::goal_failed, ticket_, kind_,
+                                 "the views do not fit one still point (rms ", target_root_.data());
+            append_number(e, rms, 1);
+            e.add_text(" px): did it move?");
+            finish(e);
+            break;
+          }
+          map_ = SaccadeMap{};
+          map_.width = model_.intrinsics.width;
+          map_.height = model_.intrinsics.height;
+          learned_ = fit_.model();
+          cell_ = 0;
+          phase_ = Phase::mapping;
+        }
+        break;
+      case Phase::mapping:
+        // One cell per cycle.
+        if (!map_cell(learned_, fit_.pan0(), fit_.tilt0(), fit_.depth(), cell_, map_)) {
+          finish(EventKind::goal_failed, "a cell's saccade cannot be reached by the head");
+          break;
+        }
+        if (++cell_ == 2 * SaccadeMap::kCells) publish();
         break;
       case Phase::idle: break;
     }
@@ -159,17 +232,19 @@ class Gaze final : public Behaviour {
  private:
   static double seconds(std::int64_t ns) noexcept { return static_cast<double>(ns) * 1e-9; }
 
-  void track(std::span<const JointState> state) noexcept {
+  /// True when the newest frame's largest salience is fixated (central,
+  /// its 3-D centre within the deadband of the image centre).
+  bool track(std::span<const JointState> state) noexcept {
     const PerceptSet& seen = host_->percepts();
     // Only frames captured after the head stopped: the percepts' saccades
     // are from the head they were seen with.
     if (seen.sequence == 0 || seen.stamp_ns <= settled_ns_ || seen.sequence == last_sequence_)
-      return;
+      return false;
     last_sequence_ = seen.sequence;
     if (seen.count <= 0) {
       if (seconds(now_ - last_seen_ns_) > lost_s_)
         finish(EventKind::goal_failed, "nothing salient in view");
-      return;
+      return false;
     }
     last_seen_ns_ = now_;
     const Percept& s = seen.items[0];  // the largest
@@ -189,20 +264,128 @@ class Gaze final : public Behaviour {
       // The deadband is on the 3-D centre's projection, which is what a
       // fixation brings to the image centre (a partly hidden ball's
       // centroid is not).
-      if (!s.has_position) return;
+      if (!s.has_position) return false;
       const CameraIntrinsics& k = model_.intrinsics;
       double u = 0, v = 0;
       const Eigen::Vector3d gaze(s.position[0], s.position[1], s.position[2]);
-      if (!project(k, gaze, u, v) || std::hypot(u - k.cx, v - k.cy) <= deadband_px_) return;
+      if (!project(k, gaze, u, v)) return false;
+      if (std::hypot(u - k.cx, v - k.cy) <= deadband_px_) {
+        fixated_ = s;
+        fixated_pan_ = seen.head_pan;
+        fixated_tilt_ = seen.head_tilt;
+        return true;
+      }
       const Eigen::Vector3d root(s.position_root[0], s.position_root[1], s.position_root[2]);
       double p = pan, q = tilt;
-      if (!fixation(model_, root, seen.head_pan, seen.head_tilt, p, q)) return;
+      if (!fixation(model_, root, seen.head_pan, seen.head_tilt, p, q)) return false;
       pan = p;
       tilt = q;
     }
     joints_.move_head(motion_, state, pan, tilt, saccade_s_);
     ++fixations_;
     phase_ = Phase::saccading;
+    return false;
+  }
+
+  // ---- calibrate_saccades ----------------------------------------------------
+
+  /// The point is fixated: plan the grid of head steps about it.
+  void begin_views(std::span<const JointState> state) noexcept {
+    const Eigen::Vector3d point(fixated_.position[0], fixated_.position[1], fixated_.position[2]);
+    fit_.start(model_, fixated_pan_, fixated_tilt_, point);
+    (void)fit_.add({fixated_pan_, fixated_tilt_, fixated_.u, fixated_.v});
+    colour_ = fixated_.colour;
+    // The grid spans the outer ring's centres (the angle they are seen at).
+    const CameraIntrinsics& k = model_.intrinsics;
+    const RetinaConstants rc;
+    const double span_pan = std::atan(rc.distance(3, k.width) / k.fx);
+    const double span_tilt = std::atan(rc.distance(3, k.width) / k.fy);
+    planned_ = 0;
+    for (int row = 0; row < grid_; ++row) {
+      for (int c = 0; c < grid_; ++c) {
+        const int col = row % 2 == 0 ? c : grid_ - 1 - c;  // back and forth
+        const double a = 2.0 * col / (grid_ - 1) - 1.0, b = 2.0 * row / (grid_ - 1) - 1.0;
+        plan_[static_cast<std::size_t>(planned_++)] = {fixated_pan_ + a * span_pan,
+                                                       fixated_tilt_ + b * span_tilt};
+      }
+    }
+    plan_[static_cast<std::size_t>(planned_++)] = {fixated_pan_, fixated_tilt_};  // and back
+    next_ = 0;
+    next_step(state);
+  }
+
+  /// Starts the head towards the next planned view, or fits when done.
+  void next_step(std::span<const JointState> state) noexcept {
+    if (next_ >= planned_) {
+      if (fit_.views() < 6) {
+        Event e = goal_event(EventKind::goal_failed, ticket_, kind_, "the point was seen in only ",
+                             target_root_.data());
+        append_number(e, fit_.views(), 0);
+        e.add_text(" views");
+        finish(e);
+        return;
+      }
+      phase_ = Phase::fitting;
+      return;
+    }
+    const auto& to = plan_[static_cast<std::size_t>(next_)];
+    joints_.move_head(motion_, state, to[0], to[1], saccade_s_);
+    ++next_;
+    phase_ = Phase::stepping;
+  }
+
+  /// Waits for a frame of the settled head and keeps where the point is.
+  void view(std::span<const JointState> state) noexcept {
+    const PerceptSet& seen = host_->percepts();
+    const std::int64_t settle_ns = static_cast<std::int64_t>(settle_s_ * 1e9);
+    if (seconds(now_ - settled_ns_) > lost_s_) {  // nothing came: the view is missed
+      next_step(state);
+      return;
+    }
+    if (seen.sequence == 0 || seen.stamp_ns <= settled_ns_ + settle_ns || seen.sequence == last_sequence_)
+      return;
+    last_sequence_ = seen.sequence;
+    for (int i = 0; i < seen.count; ++i) {
+      const Percept& s = seen.items[static_cast<std::size_t>(i)];
+      if (s.colour != colour_ || s.clipped) continue;
+      (void)fit_.add({seen.head_pan, seen.head_tilt, s.u, s.v});  // the largest of its colour
+      break;
+    }
+    progress_ = static_cast<double>(next_) / planned_;
+    Event e = goal_event(EventKind::progress, ticket_, kind_, "view ", target_root_.data());
+    append_number(e, next_, 0);
+    e.add_text(" of ");
+    append_number(e, planned_, 0);
+    e.add_text(", seen in ");
+    append_number(e, fit_.views() - 1, 0);
+    e.value = progress_;
+    (void)host_->emit(e);
+    next_step(state);
+  }
+
+  /// Hands the map to the host and ends the goal.
+  void publish() noexcept {
+    const Eigen::Vector3d r = fit_.rotation();
+    map_.pan0 = fit_.pan0();
+    map_.tilt0 = fit_.tilt0();
+    map_.depth = fit_.depth();
+    map_.views = fit_.views();
+    map_.rms_px = fit_.rms_px();
+    for (int i = 0; i < 3; ++i) map_.mount_rotation[i] = r(i);
+    if (!host_->learned_saccades(map_)) {
+      finish(EventKind::goal_failed, "the host does not keep learned saccade maps");
+      return;
+    }
+    Event e = goal_event(EventKind::goal_done, ticket_, kind_, "learned from ", target_root_.data());
+    append_number(e, map_.views, 0);
+    e.add_text(" of ");
+    append_number(e, planned_ + 1, 0);
+    e.add_text(" views: rms ");
+    append_number(e, map_.rms_px, 2);
+    e.add_text(" px; the camera's mount is off by ");
+    append_number(e, r.norm() * 180.0 / M_PI, 2);
+    e.add_text(" deg");
+    finish(e);
   }
 
   void finish(EventKind kind, const char* why) noexcept {
@@ -211,7 +394,7 @@ class Gaze final : public Behaviour {
   }
   /// Sends the goal's last event and lets go.
   void finish(Event& e) noexcept {
-    e.value = fixations_;
+    e.value = kind_ == GoalKind::calibrate_saccades ? fit_.views() : fixations_;
     (void)host_->emit(e);
     phase_ = Phase::idle;
     progress_ = 0;
@@ -233,6 +416,17 @@ class Gaze final : public Behaviour {
   std::int64_t now_ = 0, goal_start_ns_ = -1, last_seen_ns_ = 0, last_progress_ns_ = 0,
                settled_ns_ = 0;
   MinJerk motion_;
+  // calibrate_saccades
+  int grid_ = 5;
+  double settle_s_ = 0.1, max_rms_px_ = 4, calibrate_timeout_s_ = 90;
+  Percept fixated_{};
+  double fixated_pan_ = 0, fixated_tilt_ = 0;
+  std::int32_t colour_ = 0;
+  std::array<std::array<double, 2>, kMaxGrid * kMaxGrid + 1> plan_{};
+  int planned_ = 0, next_ = 0, cell_ = 0;
+  MountFit fit_;
+  StereoModel learned_;
+  SaccadeMap map_;
 };
 
 }  // namespace

@@ -13,6 +13,10 @@
 //   calibration.<joint>.{min_pw, max_pw, zero_pw, deg_per_unit}
 //   arm.{shoulder_height, upper_arm, forearm, touch_radius, touch_margin, ball_radius}
 //   camera.{width, height, fps, hfov_deg, baseline}
+//   camera.mount_error_deg: [rx, ry, rz]   a miscalibrated robot: the camera
+//                                model the sim reports has its left camera
+//                                turned by this rotation vector (deg, left
+//                                optical frame) from the mount it renders with
 //   fault_after_reads: N         read() reports an error on its N-th call after
 //                                activation (fault injection: hardware that
 //                                fails mid-motion); -1 never
@@ -26,9 +30,11 @@
 #include <cmath>
 #include <memory>
 #include <thread>
+#include <vector>
 
 #include "handeye/devices.hpp"
 #include "handeye/plugin.hpp"
+#include "handeye/stereo_geometry.hpp"
 #include "renderer.hpp"
 #include "sim_robot.hpp"
 #include "world.hpp"
@@ -84,6 +90,8 @@ class Sim final : public Hardware, public TouchSensor, public Gripper, public St
     const double fps = p.number("camera.fps", 1.0 / c.stereo.frame_period_s, 0.1, 1000);
     const double hfov = p.number("camera.hfov_deg", 66.0, 1, 170);
     c.stereo.baseline = p.number("camera.baseline", c.stereo.baseline, 0.001, 10);
+    const std::vector<double> mount_error = p.numbers("camera.mount_error_deg", {0, 0, 0}, -45, 45);
+    if (mount_error.size() != 3) p.fail("camera.mount_error_deg", "needs 3 values: a rotation vector in degrees");
     if (Result r = p.finish(); !r) return r;
     c.stereo.frame_period_s = 1.0 / fps;
     k.fx = k.fy = 0.5 * k.width / std::tan(0.5 * hfov * M_PI / 180.0);
@@ -97,6 +105,13 @@ class Sim final : public Hardware, public TouchSensor, public Gripper, public St
     if (!load_world(world_file, *world, error)) return Result::failure("world: " + error);
     world_ = std::move(world);
     config_ = c;
+    reported_ = c.stereo;
+    const Eigen::Vector3d r = Eigen::Vector3d(mount_error[0], mount_error[1], mount_error[2]) * (M_PI / 180.0);
+    if (r.norm() > 0) {
+      Eigen::Isometry3d left = to_isometry(reported_.left_in_head);
+      left.rotate(Eigen::AngleAxisd(r.norm(), r.normalized()));
+      reported_.left_in_head = to_pose(left);
+    }
     robot_ = std::make_unique<SimRobot>(config_, *world_);
     renderer_ = std::make_unique<Renderer>(config_.stereo, config_.arm, *world_, config_.render);
     joints_.clear();
@@ -157,7 +172,7 @@ class Sim final : public Hardware, public TouchSensor, public Gripper, public St
   void command_gripper(bool close) noexcept override { robot_->command_gripper(close); }
   bool gripper_closed() const noexcept override { return robot_->gripper_closed(); }
 
-  const StereoModel& stereo_model() const noexcept override { return config_.stereo; }
+  const StereoModel& stereo_model() const noexcept override { return reported_; }
   void prepare(StereoFrame& frame) const override { renderer_->allocate(frame); }
   bool grab(StereoFrame& frame, std::int64_t timeout_ns) noexcept override {
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::nanoseconds(timeout_ns);
@@ -176,6 +191,7 @@ class Sim final : public Hardware, public TouchSensor, public Gripper, public St
  private:
   SimConfig config_;
   std::unique_ptr<World> world_;
+  StereoModel reported_;  // what the sim says its camera is (config_.stereo: what it is)
   std::unique_ptr<SimRobot> robot_;
   std::unique_ptr<Renderer> renderer_;
   std::vector<JointInfo> joints_;

@@ -60,6 +60,8 @@ class Eye {
   void process(const StereoFrame& frame, PerceptSet& out) noexcept;
 
   const Retina& retina() const noexcept { return retina_; }
+  /// A learned saccade map in place of the innate one (Retina::use_saccade_map).
+  bool use_saccade_map(const SaccadeMap& map) noexcept { return retina_.use_saccade_map(map); }
   const Salience& salience(int colour) const { return salience_[static_cast<std::size_t>(colour)]; }
   int colours() const noexcept { return static_cast<int>(salience_.size()); }
 

@@ -7,8 +7,12 @@
 //   threshold: 0.25           on target - mean(other two) in normalised RGB
 //   min_intensity: 60         R + G + B below which a pixel has no colour
 //   min_area: 20              px
-//   map_pan: 0, map_tilt: 0.8, map_depth: 0.5   the saccade map's reference
-//                             head pose (rad) and nominal depth (m)
+//   map_pan: 0, map_tilt: 0.8, map_depth: 0.5   the innate saccade map's
+//                             reference head pose (rad) and nominal depth (m)
+//   saccade_map: learned      learned: a map the robot learned
+//                             (calibrate_saccades; the host keeps it in its
+//                             state directory) replaces the innate one;
+//                             innate: the innate map always
 //   stereo: sad               for cameras without a 3-D image: sad, bm
 //                             (StereoBM) or sgbm (StereoSGBM)
 //   min_depth: 0.25           m, bounds the disparity search
@@ -54,6 +58,9 @@ class EyePlugin final : public handeye::Vision {
     params_.map_pan = p.number("map_pan", params_.map_pan, -3.2, 3.2);
     params_.map_tilt = p.number("map_tilt", params_.map_tilt, -3.2, 3.2);
     params_.map_depth = p.number("map_depth", params_.map_depth, 0.05, 10.0);
+    const std::string map = p.string("saccade_map", "learned");
+    if (map != "learned" && map != "innate") p.fail("saccade_map", "'" + map + "' is not learned or innate");
+    learned_map_ = map == "learned";
     const std::string stereo = p.string("stereo", "sad");
     if (stereo == "sad")
       params_.stereo = handeye::vision::StereoMethod::sad;
@@ -75,8 +82,22 @@ class EyePlugin final : public handeye::Vision {
       return Result::failure("eye: the camera's model is not usable (image size or focal length)");
     }
     eye_ = std::make_unique<handeye::vision::Eye>(model, params_);
+    model_ = model;
     tracker_.reset();
     if (track_hand_) tracker_ = std::make_unique<handeye::vision::HandTracker>(model);
+    return Result::success();
+  }
+
+  Result use_saccade_map(const handeye::SaccadeMap& map) override {
+    if (!learned_map_) return Result::failure("saccade_map is innate: a learned map is not used");
+    if (!eye_) return Result::failure("no camera bound");
+    const handeye::CameraIntrinsics& k = model_.intrinsics;
+    if (map.width != k.width || map.height != k.height) {
+      return Result::failure("the map is for " + std::to_string(map.width) + "x" +
+                             std::to_string(map.height) + " images, the camera's are " +
+                             std::to_string(k.width) + "x" + std::to_string(k.height));
+    }
+    if (!eye_->use_saccade_map(map)) return Result::failure("the map has a saccade that is not finite or beyond 1.5 rad");
     return Result::success();
   }
 
@@ -102,6 +123,8 @@ class EyePlugin final : public handeye::Vision {
   std::unique_ptr<handeye::vision::Eye> eye_;
   std::unique_ptr<handeye::vision::HandTracker> tracker_;
   bool track_hand_ = false;
+  bool learned_map_ = true;
+  handeye::StereoModel model_;
 };
 
 }  // namespace

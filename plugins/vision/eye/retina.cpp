@@ -7,26 +7,24 @@
 namespace handeye::vision {
 
 Retina::Retina(const CameraIntrinsics& k, const RetinaConstants& rc)
-    : scale_(k.width / rc.paper_width), rc_(rc), cu_(k.cx), cv_(k.cy) {
+    : rc_(rc), width_(k.width), height_(k.height), cu_(k.cx), cv_(k.cy) {
   central_ = distance(2) - radius(2);
   for (int j = 1; j <= 12; ++j) {
-    const double beta = j * M_PI / 6.0;
     for (int i = 2; i <= 3; ++i) {
       RetinaCell& cell = (i == 2 ? inner_ : outer_)[static_cast<std::size_t>(j - 1)];
-      cell.beta = beta;
+      cell.beta = j * M_PI / 6.0;
       cell.radius = radius(i);
-      cell.u = cu_ + distance(i) * std::cos(beta);
-      cell.v = cv_ - distance(i) * std::sin(beta);
+      rc_.centre(k, i, j, cell.u, cell.v);
     }
   }
 }
 
 double Retina::distance(int i) const noexcept {
-  return scale_ * rc_.d_o * (std::pow(rc_.mu, i) - 1.0);
+  return rc_.distance(i, width_);
 }
 
 double Retina::radius(int i) const noexcept {
-  return distance(i) * M_PI * rc_.c;
+  return rc_.radius(i, width_);
 }
 
 Retina::Where Retina::classify(double u, double v) const noexcept {
@@ -64,23 +62,36 @@ void Retina::saccade(double u, double v, double& pan, double& tilt) const noexce
   tilt = (*ring)[static_cast<std::size_t>(cell)].tilt;
 }
 
-bool foveate(const StereoModel& m, double pan0, double tilt0, double u, double v, double depth,
-             double& pan, double& tilt) {
-  const Eigen::Vector3d target =
-      left_camera_in_root(m, pan0, tilt0) * (ray(m.intrinsics, u, v) * depth);
-  double p = 0, t = 0;
-  if (!fixation(m, target, pan0, tilt0, p, t)) return false;
-  pan = p - pan0;
-  tilt = t - tilt0;
-  return true;
-}
-
 void Retina::build_saccade_map(const StereoModel& m, double pan0, double tilt0, double depth) {
   for (auto* ring : {&inner_, &outer_}) {
     for (RetinaCell& c : *ring) {
       if (!foveate(m, pan0, tilt0, c.u, c.v, depth, c.pan, c.tilt)) c.pan = c.tilt = 0;
     }
   }
+}
+
+SaccadeMap Retina::saccade_map() const noexcept {
+  SaccadeMap m;
+  m.width = width_;
+  m.height = height_;
+  for (std::size_t j = 0; j < 12; ++j) {
+    m.inner_pan[j] = inner_[j].pan;
+    m.inner_tilt[j] = inner_[j].tilt;
+    m.outer_pan[j] = outer_[j].pan;
+    m.outer_tilt[j] = outer_[j].tilt;
+  }
+  return m;
+}
+
+bool Retina::use_saccade_map(const SaccadeMap& m) noexcept {
+  if (m.width != width_ || m.height != height_ || !m.plausible()) return false;
+  for (std::size_t j = 0; j < 12; ++j) {
+    inner_[j].pan = m.inner_pan[j];
+    inner_[j].tilt = m.inner_tilt[j];
+    outer_[j].pan = m.outer_pan[j];
+    outer_[j].tilt = m.outer_tilt[j];
+  }
+  return true;
 }
 
 }  // namespace handeye::vision

@@ -1,23 +1,16 @@
 // Paper A's retina-like visual system (section III.A.2, eqs. 1-4, Fig. 4):
-// a central area, and around it an inner and an outer ring of 12 cells each.
+// a central area, and around it an inner and an outer ring of 12 cells each,
+// laid out as handeye/saccades.hpp says (eqs. 1-3; eq. 4 is each cell's
+// circle). The central area is the disc the inner cells leave uncovered,
+// radius d_2 - r_2. A point in no cell and outside the central area is
+// outside the retina.
 //
-//   d_i = d_o (mu^i - 1),  i = 2 inner, i = 3 outer           (1)
-//   beta_j = j pi / 6,     j = 1..12                           (2)
-//   r_i = d_i pi c                                             (3)
-//   x = r_i cos alpha + d_i cos beta_j, y = r_i sin alpha + d_i sin beta_j   (4)
-//
-// with d_o = 586.52, mu = 1.1055, c = 0.13 in the paper's 1024 x 768 images,
-// scaled here by width / 1024. Cell centres are at (cx + d cos beta,
-// cy - d sin beta): beta counts counter-clockwise from the image's right. The
-// central area is the disc the inner cells leave uncovered, radius
-// d_2 - r_2. A point in no cell and outside the central area is outside the
-// retina.
-//
-// The saccade map (paper A III.B step 3, innate) gives every cell the head
-// displacement that brings its centre to the image centre. It is built from
-// the camera model and the head kinematics at a reference head pose and a
-// nominal depth, so a saccade may take more than one step (outer -> inner ->
-// central).
+// The saccade map (paper A III.B step 3) gives every cell the head
+// displacement that brings its centre to the image centre. The innate one
+// is built from the camera model and the head kinematics at a reference head
+// pose and a nominal depth, so a saccade may take more than one step (outer
+// -> inner -> central), and it is only as good as the model; a learned one
+// (SaccadeMap, measured by the robot) replaces it.
 //
 // Thread contract: built on a setup thread; const members are RT-safe.
 #pragma once
@@ -26,15 +19,9 @@
 
 #include "handeye/devices.hpp"
 #include "handeye/percepts.hpp"
+#include "handeye/saccades.hpp"
 
 namespace handeye::vision {
-
-struct RetinaConstants {
-  double d_o = 586.52;
-  double mu = 1.1055;
-  double c = 0.13;
-  double paper_width = 1024;
-};
 
 struct RetinaCell {
   double u = 0, v = 0;  ///< centre, continuous pixels
@@ -68,6 +55,11 @@ class Retina {
   /// Fills every cell's saccade for the head at (pan0, tilt0) looking at
   /// points `depth` metres along the cell centre's ray.
   void build_saccade_map(const StereoModel& m, double pan0, double tilt0, double depth);
+  /// The cells' saccades as a map (the innate one, or the one in use).
+  SaccadeMap saccade_map() const noexcept;
+  /// Takes every cell's saccade from `map`; false (and nothing changes)
+  /// when it is for another image size or not plausible.
+  bool use_saccade_map(const SaccadeMap& map) noexcept;
 
   /// The head displacement for a percept at (u, v): its cell's saccade; for
   /// a point outside the retina, the saccade of the outer cell in its
@@ -75,17 +67,10 @@ class Retina {
   void saccade(double u, double v, double& pan, double& tilt) const noexcept;
 
  private:
-  double scale_;
   RetinaConstants rc_;
+  int width_, height_;
   double cu_, cv_, central_;
   std::array<RetinaCell, 12> inner_, outer_;
 };
-
-/// The head displacement (from pan0, tilt0) that brings the point `depth`
-/// metres along the ray through (u, v) to the image centre: Newton on the
-/// head kinematics (stereo_geometry.hpp). Returns false if it does not
-/// converge.
-bool foveate(const StereoModel& m, double pan0, double tilt0, double u, double v, double depth,
-             double& pan, double& tilt);
 
 }  // namespace handeye::vision

@@ -11,8 +11,12 @@
 #include <string>
 #include <vector>
 
+#include "handeye/saccades.hpp"
 #include "handeye/stereo_geometry.hpp"
+#include "coordination.hpp"
 #include "kinematics.hpp"
+#include "retina.hpp"
+#include "saccade_learning.hpp"
 #include "sim_robot.hpp"
 #include "support/plugin_component.hpp"
 
@@ -140,7 +144,7 @@ class FakeHost final : public BehaviourHost {
   int find_network(std::string_view name) const override {
     return name == "forward" ? 0 : name == "reverse" ? 1 : -1;
   }
-  const StereoModel* stereo_model() const override { return &kSim.stereo; }
+  const StereoModel* stereo_model() const override { return model != nullptr ? model : &kSim.stereo; }
   const PerceptSet& percepts() const noexcept override { return percepts_; }
   const TouchState& touch() const noexcept override { return touch_; }
   const LearnedMap* map(int n) const noexcept override { return n == 0 ? forward : n == 1 ? reverse : nullptr; }
@@ -161,9 +165,15 @@ class FakeHost final : public BehaviourHost {
     return true;
   }
   void cancel_others(const char* why) noexcept override { cancelled.push_back(why); }
+  bool learned_saccades(const SaccadeMap& m) noexcept override {
+    maps.push_back(m);
+    return true;
+  }
 
   const LearnedMap* forward = nullptr;
   const LearnedMap* reverse = nullptr;
+  const StereoModel* model = nullptr;  // what behaviours are told (null: the truth)
+  std::vector<SaccadeMap> maps;
   PerceptSet percepts_;
   TouchState touch_;
   std::vector<Submitted> submitted;
@@ -264,9 +274,12 @@ struct Rig {
     if (std::hypot(u - k.cx, v - k.cy) < 60) {
       s.area = RetinaArea::central;
       s.has_position = true;
+      // The eye places it in the root frame with the model it was given.
+      const StereoModel& told = host.model != nullptr ? *host.model : kSim.stereo;
+      const Eigen::Vector3d seen_root = left_camera_in_root(told, p.head_pan, p.head_tilt) * g;
       for (int i = 0; i < 3; ++i) {
         s.position[i] = g(i);
-        s.position_root[i] = root(i);
+        s.position_root[i] = seen_root(i);
       }
     } else {
       s.area = RetinaArea::inner;
@@ -723,6 +736,129 @@ TEST(Gaze, TrackFailsWhenNothingIsSalientAndEndsAtItsTimeout) {
   ASSERT_NE(done, nullptr);
   EXPECT_EQ(done->ticket.request_id, 2u);
   EXPECT_STREQ(done->text, "track: tracked for the time asked");
+}
+
+// ---- calibrate_saccades -------------------------------------------------------
+
+// Saccades, as the track goal makes them, until a point the true camera
+// sees is in the central area: how many a retina's map takes from the
+// head at (pan, tilt); 99 when it never gets there.
+int saccades_to_centre(const vision::Retina& retina, const Eigen::Vector3d& root, double pan,
+                       double tilt) {
+  const CameraIntrinsics& k = kSim.stereo.intrinsics;
+  for (int n = 0; n < 10; ++n) {
+    const Eigen::Vector3d c = left_camera_in_root(kSim.stereo, pan, tilt).inverse() * root;
+    double u = 0, v = 0;
+    if (!project(k, c, u, v)) return 99;
+    if (retina.classify(u, v).area == RetinaArea::central) return n;
+    double dp = 0, dt = 0;
+    retina.saccade(u, v, dp, dt);
+    pan += dp;
+    tilt += dt;
+  }
+  return 99;
+}
+
+TEST(Gaze, CalibrateSaccadesLearnsTheMountTheModelGotWrongAndItsMapTakesFewerSaccades) {
+  // The behaviour (and the eye) are told a camera mount 10 degrees off.
+  const Eigen::Vector3d error = Eigen::Vector3d(3.0, -4.0, 8.5) * (M_PI / 180.0);
+  const StereoModel told = coordination::turned(kSim.stereo, error);
+  Rig r("gaze", {{"saccade_s", "0.1"}, {"calibrate_settle_s", "0.05"}});
+  r.host.model = &told;
+  ASSERT_TRUE(r.attach().ok());
+  ASSERT_TRUE(r.b->accepts(GoalKind::calibrate_saccades));
+  r.state[3].position = r.target[3] = 0.15;  // the hand starts off the centre
+  const Eigen::Vector3d hand = r.hand();
+  ASSERT_EQ(r.b->on_goal(simple_goal(GoalKind::calibrate_saccades, 9)), nullptr);
+  r.run(60, [&] { return !r.b->status().busy; });
+  const Event* done = r.host.last(EventKind::goal_done);
+  ASSERT_NE(done, nullptr) << (r.host.events.empty() ? "no event" : r.host.events.back().text);
+  EXPECT_EQ(done->ticket.request_id, 9u);
+  EXPECT_NE(std::string(done->text).find("calibrate saccades: learned from "), std::string::npos) << done->text;
+  EXPECT_EQ(r.host.count(EventKind::progress), 26) << "one per view";
+  ASSERT_EQ(r.host.maps.size(), 1u);
+  const SaccadeMap& m = r.host.maps[0];
+  EXPECT_EQ(m.width, 1024);
+  EXPECT_EQ(m.height, 768);
+  // 26 planned views: some fall beyond the head's 16.5 degrees of tilt and
+  // are clamped to its limit, which is still a view.
+  EXPECT_GE(m.views, 20);
+  EXPECT_LT(m.rms_px, 0.01) << "exact percepts, ideal servos";
+  // The mount as learned undoes the error.
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(m.mount_rotation[i], -error(i), 1e-4) << i;
+  EXPECT_NEAR(m.depth, (left_camera_in_root(kSim.stereo, m.pan0, m.tilt0).inverse() * hand).norm(), 1e-6);
+  EXPECT_NEAR((hand - r.hand()).norm(), 0, 1e-12) << "the arm is left alone";
+
+  // Against the truth: the learned map is the true camera's innate map
+  // at the same head pose and depth.
+  vision::Retina truth(kSim.stereo.intrinsics), innate_wrong(told.intrinsics), learned(told.intrinsics);
+  truth.build_saccade_map(kSim.stereo, m.pan0, m.tilt0, m.depth);
+  innate_wrong.build_saccade_map(told, m.pan0, m.tilt0, m.depth);
+  ASSERT_TRUE(learned.use_saccade_map(m));
+  const SaccadeMap t = truth.saccade_map(), w = innate_wrong.saccade_map();
+  double worst_learned = 0, worst_innate = 0;
+  for (int j = 0; j < SaccadeMap::kCells; ++j) {
+    worst_learned = std::max({worst_learned, std::hypot(m.inner_pan[j] - t.inner_pan[j], m.inner_tilt[j] - t.inner_tilt[j]),
+                              std::hypot(m.outer_pan[j] - t.outer_pan[j], m.outer_tilt[j] - t.outer_tilt[j])});
+    worst_innate = std::max({worst_innate, std::hypot(w.inner_pan[j] - t.inner_pan[j], w.inner_tilt[j] - t.inner_tilt[j]),
+                             std::hypot(w.outer_pan[j] - t.outer_pan[j], w.outer_tilt[j] - t.outer_tilt[j])});
+  }
+  EXPECT_LT(worst_learned, 1e-4) << "rad";
+  EXPECT_GT(worst_innate, 0.03) << "the wrong mount's innate map is off";
+
+  // Saccades to the central area, for points all over the retina.
+  int with_learned = 0, with_innate = 0, points = 0, learned_worse = 0;
+  coordination::Rng rng(5);
+  while (points < 200) {
+    const double pan = m.pan0 + rng.uniform(-0.3, 0.3), tilt = m.tilt0 + rng.uniform(-0.25, 0.25);
+    const CameraIntrinsics& k = kSim.stereo.intrinsics;
+    const Eigen::Vector3d seen = left_camera_in_root(kSim.stereo, pan, tilt).inverse() * hand;
+    double u = 0, v = 0;
+    if (!project(k, seen, u, v) || truth.classify(u, v).area == RetinaArea::central ||
+        truth.classify(u, v).area == RetinaArea::outside)
+      continue;
+    ++points;
+    const int nl = saccades_to_centre(learned, hand, pan, tilt), ni = saccades_to_centre(innate_wrong, hand, pan, tilt);
+    with_learned += nl;
+    with_innate += ni;
+    learned_worse += nl > ni ? 1 : 0;
+  }
+  std::printf("saccades to the central area over %d points: learned %d, innate with the wrong mount %d\n", points,
+              with_learned, with_innate);
+  EXPECT_LT(with_learned, with_innate);
+  EXPECT_LE(with_learned, 2 * points) << "at most outer -> inner -> central";
+  EXPECT_EQ(learned_worse, 0);
+}
+
+TEST(Gaze, CalibrateSaccadesFailsWhenThePointMovesOrNothingIsSalient) {
+  Rig r("gaze", {{"saccade_s", "0.1"}, {"calibrate_settle_s", "0.05"}, {"lost_s", "0.5"}});
+  ASSERT_TRUE(r.attach().ok());
+  // The hand moves while the head steps: the views fit no still point.
+  ASSERT_EQ(r.b->on_goal(simple_goal(GoalKind::calibrate_saccades, 1)), nullptr);
+  bool moved = false;
+  r.run(60, [&] {
+    if (!moved && std::strcmp(r.b->status().phase, "calibration view") == 0) {
+      r.state[0].position = r.target[0] = r.state[0].position + 0.05;
+      moved = true;
+    }
+    return !r.b->status().busy;
+  });
+  ASSERT_TRUE(moved);
+  const Event* failed = r.host.last(EventKind::goal_failed);
+  ASSERT_NE(failed, nullptr);
+  EXPECT_NE(std::string(failed->text).find("calibrate saccades: the views do not fit one still point (rms "),
+            std::string::npos)
+      << failed->text;
+  EXPECT_TRUE(r.host.maps.empty()) << "no map from a failed calibration";
+
+  r.see_hand = false;
+  ASSERT_EQ(r.b->on_goal(simple_goal(GoalKind::calibrate_saccades, 2)), nullptr);
+  r.run(5, [&] { return !r.b->status().busy; });
+  failed = r.host.last(EventKind::goal_failed);
+  ASSERT_NE(failed, nullptr);
+  EXPECT_EQ(failed->ticket.request_id, 2u);
+  EXPECT_STREQ(failed->text, "calibrate saccades: nothing salient in view");
+  EXPECT_TRUE(r.host.maps.empty());
 }
 
 // ---- explore ----------------------------------------------------------------
