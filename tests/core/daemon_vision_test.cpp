@@ -2,7 +2,8 @@
 // its own thread, percepts reach a reader without locks, and a hardware
 // recovery (which replaces the camera) brings the eye back. A stereo camera
 // of its own beside the head's driver (uvc_stereo replaying the sim's view)
-// sees what the sim's camera sees, placed by the head's readings.
+// sees what the sim's camera sees, placed by the head's readings. A saccade
+// map learned on a miscalibrated robot is kept, used, and read back.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -13,8 +14,13 @@
 
 #include "calibration.hpp"
 #include "daemon.hpp"
+#include "handeye/files.hpp"
+#include "handeye/saccades.hpp"
+#include "saccade_file.hpp"
 #include "renderer.hpp"
 #include "sim_robot.hpp"
+#include "retina.hpp"
+#include "support/saccade_count.hpp"
 #include "support/test_paths.hpp"
 #include "world.hpp"
 
@@ -210,6 +216,173 @@ TEST(DaemonVision, AnEyeWhoseCameraFailsStopsAndSaysItIsBlind) {
   EXPECT_TRUE(camera) << "the camera's fault is an event";
   EXPECT_TRUE(eye) << "the eye says it is blind, and why";
   d.stop();
+}
+
+
+// ---- the learned saccade map -------------------------------------------------
+
+// The sim told a camera mount 10 degrees off what it renders with; the
+// only salience is the ball in its fingers; gaze learns the saccades.
+const double kMountError[3] = {3.0, -4.0, 8.5};  // deg
+
+std::string miscalibrated(const std::string& state) {
+  return "daemon:\n  plugin_path: [" + test::plugin_dir() + "]\n  stats_period_s: 0\n  state_dir: " + state +
+         "\nexecutive:\n  period_s: 0.001\ncomponents:\n"
+         "  - name: robot\n    plugin: sim\n    kind: hardware\n    params:\n      world: " +
+         test::source_dir() + "/etc/worlds/babble.yaml\n      ball_in_gripper: true\n"
+         "      camera.mount_error_deg: [3.0, -4.0, 8.5]\n"
+         "  - name: eye\n    plugin: eye\n    kind: vision\n"
+         "  - name: gaze\n    plugin: gaze\n    kind: behaviour\n    params: {saccade_s: 0.15}\n";
+}
+
+Goal goal_of(GoalKind kind, std::uint64_t id) {
+  Goal g;
+  g.kind = kind;
+  std::strcpy(g.ticket.client, "test");
+  g.ticket.request_id = id;
+  return g;
+}
+
+// The goal's end (done or failed), the events about it gathered in `seen`.
+bool goal_end(Daemon& d, std::uint64_t id, Event& end, std::chrono::seconds timeout) {
+  return wait_for(
+      d,
+      [&] {
+        Event e;
+        while (d.loop()->pop_event(e)) {
+          if (e.ticket.request_id == id && (e.kind == EventKind::goal_done || e.kind == EventKind::goal_failed ||
+                                            e.kind == EventKind::goal_rejected)) {
+            end = e;
+            return true;
+          }
+        }
+        return false;
+      },
+      timeout);
+}
+
+// A percept of the ball off the centre (in an inner or outer cell): the
+// head looks at a point beside the fixated ball.
+Percept ball_off_centre(Daemon& d, const Eigen::Vector3d& beside, std::uint64_t id) {
+  Goal look = goal_of(GoalKind::look, id);
+  for (int i = 0; i < 3; ++i) look.target[i] = beside(i);
+  EXPECT_TRUE(d.loop()->push_goal(look));
+  Event end;
+  EXPECT_TRUE(goal_end(d, id, end, std::chrono::seconds(10)));
+  EXPECT_EQ(end.kind, EventKind::goal_done) << end.text;
+  PerceptSet seen;
+  const std::uint64_t after = d.vision("eye")->frames() + 3;  // frames of the head at rest
+  EXPECT_TRUE(wait_for(d, [&] {
+    return d.vision("eye")->frames() > after && d.vision("eye")->percepts().try_read(seen) && seen.count > 0;
+  }));
+  return seen.items[0];
+}
+
+TEST(DaemonVision, ASaccadeMapLearnedOnAMiscalibratedRobotIsKeptUsedAndReadBack) {
+  const std::string state = test::temp_dir("saccade_map");
+  const std::string file = state + "/eye.saccades";
+  auto cfg = parse_config(miscalibrated(state), "test.yaml");
+  ASSERT_TRUE(cfg.ok()) << cfg.error();
+  SaccadeMap learned;
+  Eigen::Vector3d beside;
+  Percept innate_view;
+  {
+    Daemon d(cfg.value(), cfg.value().plugin_path);
+    const Result started = d.start();
+    ASSERT_TRUE(started.ok()) << started.message();
+    ASSERT_TRUE(d.loop()->push_goal(goal_of(GoalKind::calibrate_saccades, 1)));
+    Event end;
+    ASSERT_TRUE(goal_end(d, 1, end, std::chrono::seconds(90)));
+    ASSERT_EQ(end.kind, EventKind::goal_done) << end.text;
+    std::printf("%s\n", end.text);
+    ASSERT_TRUE(wait_for(d, [&] { return read_saccade_map(file, learned).ok(); })) << "kept in the state directory";
+    // The learned mount undoes the error the sim was told.
+    const Eigen::Vector3d r(learned.mount_rotation[0], learned.mount_rotation[1], learned.mount_rotation[2]);
+    const Eigen::Vector3d want = -Eigen::Vector3d(kMountError[0], kMountError[1], kMountError[2]) * (M_PI / 180.0);
+    std::printf("mount rotation learned (deg): %.3f %.3f %.3f, the error undone: %.3f %.3f %.3f; rms %.2f px, %d views\n",
+                r(0) * 180 / M_PI, r(1) * 180 / M_PI, r(2) * 180 / M_PI, want(0) * 180 / M_PI,
+                want(1) * 180 / M_PI, want(2) * 180 / M_PI, learned.rms_px, learned.views);
+    // The head's encoders read whole units of 0.35 deg with noise: each
+    // view's head is uncertain by about 0.15 deg.
+    EXPECT_LT((r - want).norm() * 180 / M_PI, 0.6) << "deg";
+    EXPECT_LT(learned.rms_px, 3.0);
+    EXPECT_GE(learned.views, 20);
+    // Every cell's saccade against the true camera's, beside the innate
+    // map's from the mount the sim was told.
+    const StereoModel truth = sim::default_config().stereo;
+    const StereoModel& told = d.component("robot")->component()->as_hardware()->stereo_camera()->stereo_model();
+    double worst_learned = 0, worst_innate = 0;
+    const RetinaConstants rc;
+    for (int ring = 2; ring <= 3; ++ring) {
+      for (int j = 1; j <= 12; ++j) {
+        double u = 0, v = 0, tp = 0, tt = 0, wp = 0, wt = 0;
+        rc.centre(truth.intrinsics, ring, j, u, v);
+        ASSERT_TRUE(foveate(truth, learned.pan0, learned.tilt0, u, v, learned.depth, tp, tt));
+        ASSERT_TRUE(foveate(told, learned.pan0, learned.tilt0, u, v, learned.depth, wp, wt));
+        const double lp = ring == 2 ? learned.inner_pan[j - 1] : learned.outer_pan[j - 1];
+        const double lt = ring == 2 ? learned.inner_tilt[j - 1] : learned.outer_tilt[j - 1];
+        worst_learned = std::max(worst_learned, std::hypot(lp - tp, lt - tt));
+        worst_innate = std::max(worst_innate, std::hypot(wp - tp, wt - tt));
+      }
+    }
+    std::printf("worst cell saccade against the true camera's: learned %.4f rad, innate %.4f rad\n", worst_learned,
+                worst_innate);
+    EXPECT_LT(worst_learned, 0.01);
+    EXPECT_GT(worst_innate, 0.05);
+    // Fewer saccades to the central area with it, from head poses all
+    // around the ball.
+    vision::Retina with_learned(truth.intrinsics), with_innate(told.intrinsics);
+    ASSERT_TRUE(with_learned.use_saccade_map(learned));
+    with_innate.build_saccade_map(told, 0, 0.8, 0.5);  // the eye's innate map
+    const Eigen::Vector3d seen_ball = left_camera_in_root(truth, learned.pan0, learned.tilt0) *
+                                      Eigen::Vector3d(0, 0, learned.depth);
+    const test::SaccadeCount n =
+        test::compare_saccades(with_learned, with_innate, truth, seen_ball, learned.pan0, learned.tilt0, 200);
+    std::printf("saccades to the central area from %d head poses: learned %d, innate %d (%d where learned took more)\n",
+                n.points, n.first, n.second, n.first_worse);
+    EXPECT_LT(n.first, n.second);
+
+    // The eye uses it: a percept's saccade is its cell's in the learned map.
+    // The head looks 0.1 m beside where the ball was fixated.
+    const Eigen::Vector3d ball = left_camera_in_root(told, learned.pan0, learned.tilt0) *
+                                 Eigen::Vector3d(0, 0, learned.depth);
+    beside = ball + Eigen::Vector3d(0, 0.1, 0);
+    const Percept p = ball_off_centre(d, beside, 2);
+    ASSERT_TRUE(p.area == RetinaArea::inner || p.area == RetinaArea::outer) << static_cast<int>(p.area);
+    const auto j = static_cast<std::size_t>(p.cell);
+    EXPECT_EQ(p.saccade_pan, p.area == RetinaArea::inner ? learned.inner_pan[j] : learned.outer_pan[j]);
+    EXPECT_EQ(p.saccade_tilt, p.area == RetinaArea::inner ? learned.inner_tilt[j] : learned.outer_tilt[j]);
+    d.stop();
+  }
+  {
+    // A new daemon reads it back from the state directory.
+    Daemon d(cfg.value(), cfg.value().plugin_path);
+    ASSERT_TRUE(d.start().ok());
+    const Percept p = ball_off_centre(d, beside, 3);
+    const auto j = static_cast<std::size_t>(p.cell);
+    EXPECT_EQ(p.saccade_pan, p.area == RetinaArea::inner ? learned.inner_pan[j] : learned.outer_pan[j]);
+    d.stop();
+  }
+  {
+    // A torn or foreign file: the daemon runs on with the innate map, the
+    // log names the file and line, and the file stays for the user.
+    ASSERT_TRUE(write_file_atomically(file, "format 1\nimage 1024 768\nviews many\n").ok());
+    testing::internal::CaptureStderr();
+    Daemon d(cfg.value(), cfg.value().plugin_path);
+    ASSERT_TRUE(d.start().ok());
+    const std::string log = testing::internal::GetCapturedStderr();
+    EXPECT_NE(log.find(file + ":3: views: 'many' is not a finite number; it uses its innate saccade map"),
+              std::string::npos)
+        << log;
+    innate_view = ball_off_centre(d, beside, 4);
+    const auto j = static_cast<std::size_t>(innate_view.cell);
+    const double learned_pan = innate_view.area == RetinaArea::inner ? learned.inner_pan[j] : learned.outer_pan[j];
+    EXPECT_GT(std::fabs(innate_view.saccade_pan - learned_pan), 1e-3) << "the innate map's saccade";
+    d.stop();
+    std::string text;
+    ASSERT_TRUE(read_file(file, text).ok());
+    EXPECT_EQ(text, "format 1\nimage 1024 768\nviews many\n");
+  }
 }
 
 }  // namespace

@@ -4,10 +4,13 @@
 //
 // The views are explained by one geometry: the head kinematics and the
 // camera model, with the left camera's mount turned by an unknown rotation
-// (what a hand-measured mount gets wrong most), and the point where the
-// fixation saw it (its 3-D position in the left optical frame does not
-// depend on the mount: the stereo pair's intrinsics and baseline give it).
-// Gauss-Newton on the views' pixel residuals finds the rotation; the map is
+// (what a hand-measured mount gets wrong most), and the point near where
+// the fixation saw it (its distance and 3-D position in the left optical
+// frame do not depend on the mount: the stereo pair's intrinsics and
+// baseline give them). The point's direction is fitted too, so that the
+// fixation's head reading is one view among the others rather than an
+// anchor (an encoder's unit is 0.35 degrees). Gauss-Newton on the views'
+// pixel residuals finds the rotation and the direction; the map is
 // then every retina cell's saccade for that geometry at the fixation's head
 // pose and the point's distance. Cells the head cannot bring the point to
 // (the sim's head tilts through 16.5 degrees, the outer ring needs about 29)
@@ -56,7 +59,7 @@ class MountFit {
     tilt0_ = tilt0;
     point_ = point;
     n_ = 0;
-    r_ = Eigen::Vector3d::Zero();
+    x_.setZero();
     steps_ = 0;
   }
   /// False when it has all the views it can hold.
@@ -72,58 +75,64 @@ class MountFit {
   /// rad); false when converged, or when it cannot move (too few views, or
   /// the views say nothing about one axis).
   bool step() noexcept {
-    if (n_ < 3) return false;
+    if (n_ < 4) return false;
     Residuals r0{}, rp{}, rm{};
-    if (!residuals(r_, r0)) return false;
-    Eigen::Matrix<double, 2 * kMaxViews, 3> jac;
+    if (!residuals(x_, r0)) return false;
+    Eigen::Matrix<double, 2 * kMaxViews, kParams> jac;
     jac.setZero();
     const double h = 1e-6;
-    for (int c = 0; c < 3; ++c) {
-      Eigen::Vector3d d = Eigen::Vector3d::Zero();
+    for (int c = 0; c < kParams; ++c) {
+      Params d = Params::Zero();
       d(c) = h;
-      if (!residuals(r_ + d, rp) || !residuals(r_ - d, rm)) return false;
+      if (!residuals(x_ + d, rp) || !residuals(x_ - d, rm)) return false;
       for (int i = 0; i < 2 * n_; ++i) {
         jac(i, c) = (rp[static_cast<std::size_t>(i)] - rm[static_cast<std::size_t>(i)]) / (2 * h);
       }
     }
-    Eigen::Matrix3d jtj = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d jtr = Eigen::Vector3d::Zero();
+    Eigen::Matrix<double, kParams, kParams> jtj = Eigen::Matrix<double, kParams, kParams>::Zero();
+    Params jtr = Params::Zero();
     for (int i = 0; i < 2 * n_; ++i) {
-      const Eigen::Vector3d row = jac.row(i).transpose();
+      const Params row = jac.row(i).transpose();
       jtj += row * row.transpose();
       jtr += row * r0[static_cast<std::size_t>(i)];
     }
-    // A little damping keeps an axis the views barely see from running off.
-    jtj += 1e-9 * (jtj.trace() + 1.0) * Eigen::Matrix3d::Identity();
-    const Eigen::Vector3d delta = jtj.ldlt().solve(-jtr);
+    // A little damping keeps a direction the views barely see from running off.
+    jtj += 1e-9 * (jtj.trace() + 1.0) * Eigen::Matrix<double, kParams, kParams>::Identity();
+    const Params delta = jtj.ldlt().solve(-jtr);
     if (!delta.allFinite()) return false;
-    r_ += delta;
+    x_ += delta;
     ++steps_;
     return delta.norm() > 1e-10;
   }
 
   /// The rotation found so far (rad, left optical frame).
-  const Eigen::Vector3d& rotation() const noexcept { return r_; }
+  Eigen::Vector3d rotation() const noexcept { return x_.head<3>(); }
   /// The views' RMS residual (px) for the rotation found so far; infinite
   /// when a view would be behind the camera.
   double rms_px() const noexcept {
     Residuals r{};
-    if (n_ == 0 || !residuals(r_, r)) return INFINITY;
+    if (n_ == 0 || !residuals(x_, r)) return INFINITY;
     double s = 0;
     for (int i = 0; i < 2 * n_; ++i) s += r[static_cast<std::size_t>(i)] * r[static_cast<std::size_t>(i)];
     return std::sqrt(s / n_);
   }
   /// The model as learned.
-  StereoModel model() const noexcept { return turned(model_, r_); }
+  StereoModel model() const noexcept { return turned(model_, rotation()); }
   double pan0() const noexcept { return pan0_; }
   double tilt0() const noexcept { return tilt0_; }
   double depth() const noexcept { return point_.norm(); }
 
  private:
+  // The mount's rotation vector, then the point's direction at the
+  // fixation as a shift across the optical axis (rad).
+  static constexpr int kParams = 5;
+  using Params = Eigen::Matrix<double, kParams, 1>;
   using Residuals = std::array<double, 2 * kMaxViews>;
-  bool residuals(const Eigen::Vector3d& rot, Residuals& out) const noexcept {
-    const StereoModel m = turned(model_, rot);
-    const Eigen::Vector3d root = left_camera_in_root(m, pan0_, tilt0_) * point_;
+  bool residuals(const Params& x, Residuals& out) const noexcept {
+    const StereoModel m = turned(model_, x.head<3>());
+    const double d = point_.norm();
+    const Eigen::Vector3d seen = (point_ + d * Eigen::Vector3d(x(3), x(4), 0)).normalized() * d;
+    const Eigen::Vector3d root = left_camera_in_root(m, pan0_, tilt0_) * seen;
     for (int i = 0; i < n_; ++i) {
       const SaccadeView& v = views_[static_cast<std::size_t>(i)];
       const Eigen::Vector3d c = left_camera_in_root(m, v.pan, v.tilt).inverse() * root;
@@ -140,7 +149,7 @@ class MountFit {
   Eigen::Vector3d point_ = Eigen::Vector3d::Zero();
   std::array<SaccadeView, kMaxViews> views_{};
   int n_ = 0, steps_ = 0;
-  Eigen::Vector3d r_ = Eigen::Vector3d::Zero();
+  Params x_ = Params::Zero();
 };
 
 /// One cell's saccade (cell 0..23: inner 1..12, then outer 1..12) for a

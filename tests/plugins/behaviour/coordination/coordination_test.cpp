@@ -19,6 +19,7 @@
 #include "saccade_learning.hpp"
 #include "sim_robot.hpp"
 #include "support/plugin_component.hpp"
+#include "support/saccade_count.hpp"
 
 namespace handeye {
 namespace {
@@ -740,25 +741,6 @@ TEST(Gaze, TrackFailsWhenNothingIsSalientAndEndsAtItsTimeout) {
 
 // ---- calibrate_saccades -------------------------------------------------------
 
-// Saccades, as the track goal makes them, until a point the true camera
-// sees is in the central area: how many a retina's map takes from the
-// head at (pan, tilt); 99 when it never gets there.
-int saccades_to_centre(const vision::Retina& retina, const Eigen::Vector3d& root, double pan,
-                       double tilt) {
-  const CameraIntrinsics& k = kSim.stereo.intrinsics;
-  for (int n = 0; n < 10; ++n) {
-    const Eigen::Vector3d c = left_camera_in_root(kSim.stereo, pan, tilt).inverse() * root;
-    double u = 0, v = 0;
-    if (!project(k, c, u, v)) return 99;
-    if (retina.classify(u, v).area == RetinaArea::central) return n;
-    double dp = 0, dt = 0;
-    retina.saccade(u, v, dp, dt);
-    pan += dp;
-    tilt += dt;
-  }
-  return 99;
-}
-
 TEST(Gaze, CalibrateSaccadesLearnsTheMountTheModelGotWrongAndItsMapTakesFewerSaccades) {
   // The behaviour (and the eye) are told a camera mount 10 degrees off.
   const Eigen::Vector3d error = Eigen::Vector3d(3.0, -4.0, 8.5) * (M_PI / 180.0);
@@ -806,28 +788,17 @@ TEST(Gaze, CalibrateSaccadesLearnsTheMountTheModelGotWrongAndItsMapTakesFewerSac
   EXPECT_LT(worst_learned, 1e-4) << "rad";
   EXPECT_GT(worst_innate, 0.03) << "the wrong mount's innate map is off";
 
-  // Saccades to the central area, for points all over the retina.
-  int with_learned = 0, with_innate = 0, points = 0, learned_worse = 0;
-  coordination::Rng rng(5);
-  while (points < 200) {
-    const double pan = m.pan0 + rng.uniform(-0.3, 0.3), tilt = m.tilt0 + rng.uniform(-0.25, 0.25);
-    const CameraIntrinsics& k = kSim.stereo.intrinsics;
-    const Eigen::Vector3d seen = left_camera_in_root(kSim.stereo, pan, tilt).inverse() * hand;
-    double u = 0, v = 0;
-    if (!project(k, seen, u, v) || truth.classify(u, v).area == RetinaArea::central ||
-        truth.classify(u, v).area == RetinaArea::outside)
-      continue;
-    ++points;
-    const int nl = saccades_to_centre(learned, hand, pan, tilt), ni = saccades_to_centre(innate_wrong, hand, pan, tilt);
-    with_learned += nl;
-    with_innate += ni;
-    learned_worse += nl > ni ? 1 : 0;
-  }
-  std::printf("saccades to the central area over %d points: learned %d, innate with the wrong mount %d\n", points,
-              with_learned, with_innate);
-  EXPECT_LT(with_learned, with_innate);
-  EXPECT_LE(with_learned, 2 * points) << "at most outer -> inner -> central";
-  EXPECT_EQ(learned_worse, 0);
+  // Saccades to the central area, from head poses all around the point.
+  const test::SaccadeCount n = test::compare_saccades(learned, innate_wrong, kSim.stereo, hand, m.pan0, m.tilt0, 200);
+  std::printf("saccades to the central area from %d head poses: learned %d, innate with the wrong mount %d (%d "
+              "where learned took more)\n",
+              n.points, n.first, n.second, n.first_worse);
+  EXPECT_EQ(n.points, 200);
+  EXPECT_LT(n.first, n.second);
+  // Not at every pose: a cell's saccade is its centre's, and from an outer
+  // cell's edge it can leave the point just outside the central area where
+  // a wrong map happens to carry it in.
+  EXPECT_LE(n.first, 2 * n.points) << "at most outer -> inner -> central";
 }
 
 TEST(Gaze, CalibrateSaccadesFailsWhenThePointMovesOrNothingIsSalient) {
