@@ -276,8 +276,8 @@ struct Rig {
       s.area = RetinaArea::central;
       s.has_position = true;
       // The eye places it in the root frame with the model it was given.
-      const StereoModel& told = host.model != nullptr ? *host.model : kSim.stereo;
-      const Eigen::Vector3d seen_root = left_camera_in_root(told, p.head_pan, p.head_tilt) * g;
+      const Eigen::Vector3d seen_root =
+          host.model != nullptr ? left_camera_in_root(*host.model, p.head_pan, p.head_tilt) * g : root;
       for (int i = 0; i < 3; ++i) {
         s.position[i] = g(i);
         s.position_root[i] = seen_root(i);
