@@ -11,7 +11,7 @@ this test's own), with the real handeyed and the real clients:
   nothing moves after the release;
 - a learner swapped at run time and trained again;
 - explore finds the table's ball and asks; confirm hands it on as a reach;
-  grasp and release; look and track."""
+  grasp and release; look and track; the learned saccade map."""
 import json
 import re
 import os
@@ -211,9 +211,27 @@ try:
     assert r.returncode == 0 and replies(r)[-1]["reason"] == "look: fixated", r
     r = cli("track", "--for", "1.5", timeout=30)
     assert r.returncode == 0 and replies(r)[-1]["reason"] == "track: tracked for the time asked", r
+    # The learned saccade map, from the client: progress per view, then
+    # the map kept in the state directory (read back by the eye next start).
+    r = cli("calibrate-saccades", timeout=30)
+    rs = replies(r)
+    print("calibrate-saccades:", rs[-1]["reason"])
+    assert r.returncode == 0 and rs[-1]["reason"].startswith("calibrate saccades: learned from "), rs
+    assert sum(1 for x in rs if x["reason"].startswith("calibrate saccades: view ")) >= 20, rs
+    rms = float(re.search(r"rms ([0-9.]+) px", rs[-1]["reason"]).group(1))
+    assert rms < 3, rs[-1]
+    for _ in range(100):
+        if os.path.exists(f"{work}/state/eye.saccades"):
+            break
+        time.sleep(0.05)
+    with open(f"{work}/state/eye.saccades") as f:
+        saved = f.read()
+    assert saved.startswith("# handeye saccade map") and "outer 12 " in saved, saved
+    r = subprocess.run([handeye, "calibrate-saccades", "--bogus"], capture_output=True, text=True, env=env)
+    assert r.returncode == 2 and "calibrate-saccades [--goal-timeout S]" in r.stderr, r
 finally:
     daemon.send_signal(signal.SIGTERM)
     daemon.wait(timeout=60)
 assert daemon.returncode == 0, "".join(log)
 shutil.rmtree(work)
-print("behaviours: experiment, conflicts, stop and e-stop, explore-confirm-reach-grasp, gaze")
+print("behaviours: experiment, conflicts, stop and e-stop, explore-confirm-reach-grasp, gaze, saccade map")

@@ -13,7 +13,8 @@
 //     its timeout passes (0: on stop, which ends it as done). It fails when
 //     nothing salient has been seen for lost_s.
 //   calibrate_saccades: the learned saccade map (saccade_learning.hpp). The
-//     largest salience is fixated as for track, and must then stay still:
+//     largest salience is brought into the central area as for track, and
+//     must then stay still:
 //     the head moves by known steps over a calibrate_grid x calibrate_grid
 //     grid that spans the outer ring, and back, and the eye's report of the
 //     point in each view (after calibrate_settle_s) is kept. The views give
@@ -232,8 +233,9 @@ class Gaze final : public Behaviour {
  private:
   static double seconds(std::int64_t ns) noexcept { return static_cast<double>(ns) * 1e-9; }
 
-  /// True when the newest frame's largest salience is fixated (central,
-  /// its 3-D centre within the deadband of the image centre).
+  /// True when the newest frame's largest salience is fixated: in the
+  /// central area, its 3-D centre within the deadband of the image centre
+  /// (a calibration: anywhere in the central area).
   bool track(std::span<const JointState> state) noexcept {
     const PerceptSet& seen = host_->percepts();
     // Only frames captured after the head stopped: the percepts' saccades
@@ -269,7 +271,9 @@ class Gaze final : public Behaviour {
       double u = 0, v = 0;
       const Eigen::Vector3d gaze(s.position[0], s.position[1], s.position[2]);
       if (!project(k, gaze, u, v)) return false;
-      if (std::hypot(u - k.cx, v - k.cy) <= deadband_px_) {
+      // A calibration needs the point in the central area (for its 3-D
+      // position), not on the image centre: its first view is where it is.
+      if (kind_ == GoalKind::calibrate_saccades || std::hypot(u - k.cx, v - k.cy) <= deadband_px_) {
         fixated_ = s;
         fixated_pan_ = seen.head_pan;
         fixated_tilt_ = seen.head_tilt;
@@ -295,6 +299,7 @@ class Gaze final : public Behaviour {
     fit_.start(model_, fixated_pan_, fixated_tilt_, point);
     (void)fit_.add({fixated_pan_, fixated_tilt_, fixated_.u, fixated_.v});
     colour_ = fixated_.colour;
+    point_root_ = left_camera_in_root(model_, fixated_pan_, fixated_tilt_) * point;
     // The grid spans the outer ring's centres (the angle they are seen at).
     const CameraIntrinsics& k = model_.intrinsics;
     const RetinaConstants rc;
@@ -345,11 +350,25 @@ class Gaze final : public Behaviour {
     if (seen.sequence == 0 || seen.stamp_ns <= settled_ns_ + settle_ns || seen.sequence == last_sequence_)
       return;
     last_sequence_ = seen.sequence;
+    // The point is the percept of its colour nearest to where the model
+    // says it is now (another salience of that colour may be in view).
+    double pu = 0, pv = 0;
+    const Eigen::Vector3d c = left_camera_in_root(model_, seen.head_pan, seen.head_tilt).inverse() * point_root_;
+    const bool predicted = project(model_.intrinsics, c, pu, pv);
+    int best = -1;
+    double best_d = 0;
     for (int i = 0; i < seen.count; ++i) {
       const Percept& s = seen.items[static_cast<std::size_t>(i)];
       if (s.colour != colour_ || s.clipped) continue;
-      (void)fit_.add({seen.head_pan, seen.head_tilt, s.u, s.v});  // the largest of its colour
-      break;
+      const double d = predicted ? std::hypot(s.u - pu, s.v - pv) : static_cast<double>(i);
+      if (best < 0 || d < best_d) {
+        best = i;
+        best_d = d;
+      }
+    }
+    if (best >= 0) {
+      const Percept& s = seen.items[static_cast<std::size_t>(best)];
+      (void)fit_.add({seen.head_pan, seen.head_tilt, s.u, s.v});
     }
     progress_ = static_cast<double>(next_) / planned_;
     Event e = goal_event(EventKind::progress, ticket_, kind_, "view ", target_root_.data());
@@ -422,6 +441,7 @@ class Gaze final : public Behaviour {
   Percept fixated_{};
   double fixated_pan_ = 0, fixated_tilt_ = 0;
   std::int32_t colour_ = 0;
+  Eigen::Vector3d point_root_ = Eigen::Vector3d::Zero();  // where the model puts the point
   std::array<std::array<double, 2>, kMaxGrid * kMaxGrid + 1> plan_{};
   int planned_ = 0, next_ = 0, cell_ = 0;
   MountFit fit_;

@@ -9,8 +9,10 @@
 #include <cstdio>
 #include <string>
 
+#include "handeye/saccades.hpp"
 #include "handeye/stereo_geometry.hpp"
 #include "renderer.hpp"
+#include "support/plugin_component.hpp"
 #include "sim_robot.hpp"
 #include "world.hpp"
 #include "kinematics.hpp"
@@ -346,6 +348,57 @@ TEST(Eye, SaccadesBringAnyVisibleSalienceToTheCentreInThreeSteps) {
   EXPECT_GT(tried, 20);
   RecordProperty("most_saccades", worst);
   std::printf("%d starting poses, at most %d saccades\n", tried, worst);
+}
+
+TEST(Eye, ALearnedSaccadeMapReplacesTheInnateOneWhenItFitsTheCamera) {
+  const SimConfig c = default_config();
+  auto component = test::make_component("eye");
+  ASSERT_NE(component, nullptr);
+  Vision* v = component->as_vision();
+  Params p("p");
+  ASSERT_TRUE(component->on_configure(p).ok());
+  ASSERT_TRUE(v->bind_camera(c.stereo).ok());
+  Retina innate(c.stereo.intrinsics);
+  innate.build_saccade_map(c.stereo, 0, 0.8, 0.5);
+  SaccadeMap m = innate.saccade_map();
+  for (int j = 0; j < SaccadeMap::kCells; ++j) m.inner_pan[j] += 0.01;
+  m.width = 640;
+  EXPECT_EQ(v->use_saccade_map(m).message(), "the map is for 640x768 images, the camera's are 1024x768");
+  m.width = 1024;
+  m.outer_tilt[4] = NAN;
+  EXPECT_EQ(v->use_saccade_map(m).message(), "the map has a saccade that is not finite or beyond 1.5 rad");
+  m.outer_tilt[4] = innate.saccade_map().outer_tilt[4];
+  ASSERT_TRUE(v->use_saccade_map(m).ok());
+
+  // A ball in inner cell 12 (straight right of the centre): its percept
+  // carries the learned saccade.
+  Rig rig(world(std::string(kTable) + ball(0.30, 0.05, 0.02)));
+  const Eigen::Vector3d truth(0.30, 0.05, 0.02);
+  double pan = 0, tilt = 0;
+  rig.aim(truth, pan, tilt);
+  PerceptSet out;
+  for (double dp = 0; dp < 0.3; dp += 0.005) {
+    v->process(rig.look(pan + dp, tilt), out);
+    if (out.count > 0 && out.items[0].area == RetinaArea::inner) break;
+  }
+  ASSERT_GT(out.count, 0);
+  ASSERT_EQ(out.items[0].area, RetinaArea::inner);
+  const auto j = static_cast<std::size_t>(out.items[0].cell);
+  EXPECT_EQ(out.items[0].saccade_pan, m.inner_pan[j]);
+  EXPECT_NE(out.items[0].saccade_pan, innate.saccade_map().inner_pan[j]);
+
+  // saccade_map: innate keeps the innate map.
+  auto fixed = test::make_component("eye");
+  Params q("p");
+  q.add_scalar("saccade_map", "innate", "test");
+  ASSERT_TRUE(fixed->on_configure(q).ok());
+  ASSERT_TRUE(fixed->as_vision()->bind_camera(c.stereo).ok());
+  EXPECT_EQ(fixed->as_vision()->use_saccade_map(m).message(), "saccade_map is innate: a learned map is not used");
+  Params bad("p");
+  bad.add_scalar("saccade_map", "taught", "test");
+  const Result r = test::make_component("eye")->on_configure(bad);
+  EXPECT_NE(r.message().find("saccade_map"), std::string::npos) << r.message();
+  EXPECT_NE(r.message().find("'taught' is not learned or innate"), std::string::npos) << r.message();
 }
 
 }  // namespace
