@@ -36,6 +36,9 @@ components:
       colours: [red]
       threshold: 0.25
       min_area: 20
+      # A map learned by `handeye calibrate-saccades` (state_dir/eye.saccades)
+      # replaces the innate one; `innate` keeps the innate map always.
+      saccade_map: learned
 
   # Paper A's two networks (Fig. 3), both LWPR with Table II's parameters.
   # Swap a learner by changing `plugin` (and its params), e.g. to issgpr.
