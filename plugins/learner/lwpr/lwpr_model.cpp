@@ -503,7 +503,10 @@ void Model::update_distance_metric(ReceptiveField& rf, const double* dx, double 
   }
   rebuild_D(rf, n);
   const double inv = 1.0 / (1.0 - h);
+  // The LOO traces of the directions that have seen enough data only, as
+  // the gradient above uses them (a young direction's stay as they are).
   for (int r = 0; r < R; ++r) {
+    if (!ok[r]) continue;
     rf.H[r] = rf.lambda[r] * rf.H[r] + w * inv * rf.s[r] * e_cv * trans_mul;
     rf.r[r] = rf.lambda[r] * rf.r[r] + w * w * e_cv * e_cv * inv * rf.s[r] * rf.s[r] * trans_mul;
   }

@@ -81,6 +81,84 @@ void replay_matches_reference(const Parameters& p, const std::string& set, doubl
   EXPECT_NEAR(se / var, nmse, 0.0001) << set;
 }
 
+// Paper A's Table II on the project's 6-in, 3-out hand-eye map
+// (tests/data/handeye/handeye_map.csv: rows 0-999 train, 1000-1199 test),
+// `diag` (diag_only, no meta) or `full` (full metric, meta-learning): the
+// reference's presentation order, its receptive fields per output after
+// every epoch, and its test predictions and bounds after epochs 1, 2, 5,
+// 10 and 20. Projections are added here (the cross data never add one).
+Parameters table2_6x3(bool full) {
+  Parameters p;
+  p.n_in = 6;
+  p.n_out = 3;
+  p.init_D.assign(36, 0.0);
+  for (int i = 0; i < 6; ++i) p.init_D[static_cast<std::size_t>(i * 7)] = 50;
+  p.init_alpha.assign(36, 250.0);
+  p.w_gen = 0.2;
+  p.diag_only = !full;
+  p.meta = full;
+  p.meta_rate = 250;
+  return p;
+}
+
+void replay_6x3_matches_reference(bool full) {
+  const std::string set = full ? "full" : "diag";
+  auto map = read_csv(test::source_dir() + "/tests/data/handeye/handeye_map.csv");
+  ASSERT_TRUE(map.ok()) << map.error();
+  const Table& data = map.value().rows;
+  const Table order = rows("handeye6x3_order.csv");
+  const Table trace = rows("handeye6x3_" + set + "_epoch_trace.csv");
+  ASSERT_GE(data.size(), 1200u);
+  ASSERT_EQ(order.size(), 20000u);
+  ASSERT_EQ(trace.size(), 20u);
+  Model m(table2_6x3(full));
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const auto& row = data[static_cast<std::size_t>(order[k][1])];
+    m.update(row.data(), row.data() + 6, nullptr);
+    if ((k + 1) % 1000 != 0) continue;
+    const int epoch = static_cast<int>(k / 1000) + 1;
+    const auto& t = trace[static_cast<std::size_t>(epoch - 1)];
+    int nreg = 0;
+    for (int d = 0; d < 3; ++d) {
+      for (const ReceptiveField& rf : m.sub_models()[static_cast<std::size_t>(d)].rfs) nreg += rf.n_reg;
+    }
+    const bool fields = m.receptive_fields(0) == static_cast<std::size_t>(t[2]) &&
+                        m.receptive_fields(1) == static_cast<std::size_t>(t[3]) &&
+                        m.receptive_fields(2) == static_cast<std::size_t>(t[4]) && nreg == static_cast<int>(t[5]);
+    EXPECT_TRUE(fields) << set << " epoch " << epoch << ": receptive fields " << m.receptive_fields(0) << " "
+                        << m.receptive_fields(1) << " " << m.receptive_fields(2) << " projections " << nreg
+                        << ", the reference " << t[2] << " " << t[3] << " " << t[4] << " " << t[5];
+    if (epoch != 1 && epoch != 2 && epoch != 5 && epoch != 10 && epoch != 20) continue;
+    char name[64];
+    std::snprintf(name, sizeof name, "handeye6x3_%s_test_pred_epoch%02d.csv", set.c_str(), epoch);
+    const Table want = rows(name);
+    ASSERT_EQ(want.size(), 200u) << name;
+    double worst_y = 0, worst_conf = 0;
+    for (const auto& w : want) {
+      const auto& test_row = data[static_cast<std::size_t>(w[0])];
+      double y[3], conf[3];
+      m.predict(test_row.data(), y, conf, 0.001);
+      for (int d = 0; d < 3; ++d) {
+        const auto i = static_cast<std::size_t>(d);
+        worst_y = std::max(worst_y, std::fabs(y[d] - w[1 + i]) / std::max(std::fabs(w[1 + i]), 1e-300));
+        worst_conf = std::max(worst_conf, std::fabs(conf[d] - w[4 + i]) / std::max(std::fabs(w[4 + i]), 1e-300));
+      }
+    }
+    std::printf("6x3 %s epoch %2d: worst relative deviation: prediction %.3g, bound %.3g\n", set.c_str(), epoch,
+                worst_y, worst_conf);
+    EXPECT_LT(worst_y, 1e-9) << set << " epoch " << epoch << ": test predictions, relative";
+    EXPECT_LT(worst_conf, 1e-9) << set << " epoch " << epoch << ": confidence bounds, relative";
+  }
+}
+
+TEST(Lwpr, ReplayOfTheHandEyeMapWithTheDiagonalMetricMatchesTheReference) {
+  replay_6x3_matches_reference(false);
+}
+
+TEST(Lwpr, ReplayOfTheHandEyeMapWithTheFullMetricAndMetaLearningMatchesTheReference) {
+  replay_6x3_matches_reference(true);
+}
+
 TEST(Lwpr, ReplayOfCrossA1MatchesTheReference) {
   replay_matches_reference(a1(), "A1", 0.0311);
 }
