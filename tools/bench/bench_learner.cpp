@@ -3,17 +3,19 @@
 //   cross_A1     the reference LWPR library's cross run (2 in, 1 out): its
 //                exact presentation order, nMSE on the noiseless grid;
 //   handeye_6x3  the simulated platform's stereo hand-eye map (6 in, 3 out,
-//                tests/data/handeye): the first 1000 rows, 20 epochs in a
-//                seeded shuffle, nMSE per output on the last 200 rows.
+//                tests/data/handeye): the first 1000 rows, 20 epochs in the
+//                reference's presentation order (lwpr/handeye6x3_order.csv),
+//                nMSE per output on the last 200 rows.
 // Parameters per learner and data set: <data>/bench/<learner>_<dataset>.yaml.
 // One JSON object (or line) per data set: updates/s and predictions/s (best
-// of --rounds fresh models), p99 latency per call, bytes per local model,
-// local models and nMSE per output.
+// of --rounds fresh models), p99 latency per call (every update of the
+// first round, training from scratch; every prediction of the trained
+// model), bytes per local model, local models and nMSE per output (17
+// digits, so that runs can be compared).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -114,18 +116,29 @@ bool load_handeye(const std::string& dir, DataSet& d) {
                  rows.size());
     return false;
   }
-  std::vector<std::size_t> order(1000);
-  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::mt19937_64 rng(1);
+  const std::string order_file = dir + "/lwpr/handeye6x3_order.csv";
+  auto order = read_csv(order_file);
+  if (!order) {
+    std::fprintf(stderr, "handeye-bench learner: %s\n", order.error().c_str());
+    return false;
+  }
+  const int idx = order.value().column("idx");
+  if (idx < 0) {
+    std::fprintf(stderr, "handeye-bench learner: %s: no column 'idx'\n", order_file.c_str());
+    return false;
+  }
   std::vector<double> x, y;
-  for (int epoch = 0; epoch < 20; ++epoch) {
-    std::shuffle(order.begin(), order.end(), rng);
-    for (std::size_t i : order) {
-      pick(rows[i], in, x);
-      pick(rows[i], out, y);
-      d.train_x.push_back(x);
-      d.train_y.push_back(y);
+  for (const auto& o : order.value().rows) {
+    const double i = o[static_cast<std::size_t>(idx)];
+    if (!(i >= 0 && i < 1000 && i == std::floor(i))) {
+      std::fprintf(stderr, "handeye-bench learner: %s: row %.17g is not a training row (0-999)\n",
+                   order_file.c_str(), i);
+      return false;
     }
+    pick(rows[static_cast<std::size_t>(i)], in, x);
+    pick(rows[static_cast<std::size_t>(i)], out, y);
+    d.train_x.push_back(x);
+    d.train_y.push_back(y);
   }
   for (std::size_t i = 1000; i < 1200; ++i) {
     pick(rows[i], in, x);
@@ -168,7 +181,17 @@ bool run(const DataSet& d, const std::string& learner, const std::string& dir,
       return false;
     }
     const auto t0 = std::chrono::steady_clock::now();
-    for (std::size_t k = 0; k < d.train_x.size(); ++k) (void)le.update(d.train_x[k], d.train_y[k]);
+    if (round == 0) {
+      // Per-call latency while the model grows from nothing, as a new
+      // robot's learner does.
+      for (std::size_t k = 0; k < d.train_x.size(); ++k) {
+        const auto c0 = std::chrono::steady_clock::now();
+        (void)le.update(d.train_x[k], d.train_y[k]);
+        update_us.push_back(seconds_since(c0) * 1e6);
+      }
+    } else {
+      for (std::size_t k = 0; k < d.train_x.size(); ++k) (void)le.update(d.train_x[k], d.train_y[k]);
+    }
     best_update_s = std::min(best_update_s, seconds_since(t0));
     const auto map = le.snapshot();
     const int repeat = std::max<int>(1, static_cast<int>(20000 / d.test_x.size()));
@@ -202,13 +225,6 @@ bool run(const DataSet& d, const std::string& learner, const std::string& dir,
     f.bytes_per_local_model =
         static_cast<double>(s.bytes) / static_cast<double>(std::max<std::size_t>(total, 1));
     if (round == 0) {
-      // Per-call latency on the trained model: up to 2000 more updates and
-      // the test rows, timed call by call.
-      for (std::size_t k = 0; k < std::min<std::size_t>(2000, d.train_x.size()); ++k) {
-        const auto c0 = std::chrono::steady_clock::now();
-        (void)le.update(d.train_x[k], d.train_y[k]);
-        update_us.push_back(seconds_since(c0) * 1e6);
-      }
       const auto trained = le.snapshot();
       for (const auto& x : d.test_x) {
         const auto c0 = std::chrono::steady_clock::now();
@@ -284,7 +300,7 @@ int learner(const std::vector<std::string>& args) {
           "\"local_models\": [%s], \"nmse\": [%s]}\n",
           d.name.c_str(), name.c_str(), f.updates_per_s, f.predictions_per_s, f.update_p99_us,
           f.predict_p99_us, f.bytes_per_local_model, join(lm, "%.0f").c_str(),
-          join(f.nmse, "%.6f").c_str());
+          join(f.nmse, "%.17g").c_str());
     } else {
       std::printf(
           "%-12s %s: %.0f updates/s, %.0f predictions/s, p99 %.2f / %.2f us, %.0f B per local "

@@ -29,14 +29,33 @@ std::vector<double> cholesky_upper(const std::vector<double>& D, int n) {
   return M;
 }
 
-void rebuild_D(ReceptiveField& rf, int n) {
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < n; ++j) {
+// D = MᵀM. D is symmetric and each of its entries sums the same products
+// in the same order as its mirror, so the upper triangle is computed and
+// mirrored. With a diagonal M (diag_only from a diagonal init_D, which stays
+// diagonal) only the diagonal changes; its entries are the sums the full
+// product makes, less terms that are zero.
+void rebuild_D(ReceptiveField& rf, int n, bool diagonal) {
+  if (diagonal) {
+    for (int i = 0; i < n; ++i) rf.D[i + i * n] = rf.M[i + i * n] * rf.M[i + i * n];
+    return;
+  }
+  for (int j = 0; j < n; ++j) {
+    for (int i = 0; i <= j; ++i) {
       double v = 0;
-      for (int k = 0; k <= std::min(i, j); ++k) v += rf.M[k + i * n] * rf.M[k + j * n];
+      for (int k = 0; k <= i; ++k) v += rf.M[k + i * n] * rf.M[k + j * n];
       rf.D[i + j * n] = v;
+      rf.D[j + i * n] = v;
     }
   }
+}
+
+bool off_diagonal_zero(const std::vector<double>& a, int n) {
+  for (int c = 0; c < n; ++c) {
+    for (int r = 0; r < n; ++r) {
+      if (r != c && a[static_cast<std::size_t>(r + c * n)] != 0.0) return false;
+    }
+  }
+  return true;
 }
 
 }  // namespace
@@ -90,6 +109,7 @@ Model::Model(Parameters p)
   default_names(p_.input_names, n_, 'x');
   default_names(p_.output_names, p_.n_out, 'y');
   init_M_ = cholesky_upper(p_.init_D, n_);
+  diagonal_ = p_.diag_only && off_diagonal_zero(p_.init_D, n_) && off_diagonal_zero(init_M_, n_);
   // In update, activations matter only above the update threshold, the
   // parent test (0.1 w_gen) and the pruning test (w_prune): below all three
   // the exponential is not taken.
@@ -107,6 +127,11 @@ Model::Model(Parameters p, std::vector<SubModel> sub_models, std::uint64_t sampl
     : Model(std::move(p)) {
   sub_ = std::move(sub_models);
   n_data_ = samples;
+  for (const SubModel& sm : sub_) {
+    for (const ReceptiveField& rf : sm.rfs) {
+      if (!off_diagonal_zero(rf.D, n_) || !off_diagonal_zero(rf.M, n_)) diagonal_ = false;
+    }
+  }
   for (SubModel& sm : sub_) {
     for (const ReceptiveField& rf : sm.rfs) reserve_scratch(rf.n_reg);
     sm.packed.assign(sm.rfs.size() * stride_, 0.0);
@@ -138,6 +163,28 @@ double quadratic(const double* c, const double* D, const double* xn) noexcept {
   return q;
 }
 
+// The same sum for a diagonal D: the terms left out are zero, and q (which
+// starts at +0 and adds non-negative terms) is unchanged by adding them.
+template <int N>
+double quadratic_diagonal(const double* c, const double* D, const double* xn) noexcept {
+  static_assert(N > 0);
+  double q = 0;
+  for (int i = 0; i < N; ++i) {
+    const double dx = xn[i] - c[i];
+    q += dx * D[i + i * N] * dx;
+  }
+  return q;
+}
+
+double quadratic_diagonal(int n, const double* c, const double* D, const double* xn) noexcept {
+  double q = 0;
+  for (int i = 0; i < n; ++i) {
+    const double dx = xn[i] - c[i];
+    q += dx * D[i + i * n] * dx;
+  }
+  return q;
+}
+
 double quadratic(int n, const double* c, const double* D, const double* xn) noexcept {
   switch (n) {
     case 1: return quadratic<1>(c, D, xn);
@@ -163,9 +210,9 @@ double Model::activation(const double* packed, const double* xn, double q_skip) 
   // The full D, whatever diag_only says.
   double q = 0;
   if constexpr (N > 0) {
-    q = quadratic<N>(packed, packed + N, xn);
+    q = diagonal_ ? quadratic_diagonal<N>(packed, packed + N, xn) : quadratic<N>(packed, packed + N, xn);
   } else {
-    q = quadratic(n_, packed, packed + n_, xn);
+    q = diagonal_ ? quadratic_diagonal(n_, packed, packed + n_, xn) : quadratic(n_, packed, packed + n_, xn);
   }
   if (p_.kernel == Kernel::gaussian) return q > q_skip ? 0.0 : std::exp(-0.5 * q);
   return q < 4.0 ? (1.0 - 0.25 * q) * (1.0 - 0.25 * q) : 0.0;
@@ -176,6 +223,17 @@ void Model::pack(SubModel& sm, std::size_t i) const noexcept {
   double* out = sm.packed.data() + i * stride_;
   std::copy(rf.c.begin(), rf.c.end(), out);
   std::copy(rf.D.begin(), rf.D.end(), out + n_);
+}
+
+void Model::repack_metric(SubModel& sm, std::size_t i) const noexcept {
+  // The centre never changes; a diagonal D changes on its diagonal only.
+  const ReceptiveField& rf = sm.rfs[i];
+  double* out = sm.packed.data() + i * stride_ + n_;
+  if (diagonal_) {
+    for (int k = 0; k < n_; ++k) out[k + k * n_] = rf.D[static_cast<std::size_t>(k + k * n_)];
+  } else {
+    std::copy(rf.D.begin(), rf.D.end(), out);
+  }
 }
 
 double Model::skip_beyond(double w) noexcept {
@@ -279,7 +337,7 @@ double Model::update_one(SubModel& sm, const double* xn, double yn) {
     }
     if (w > kUpdateThreshold) {
       const double yp = update_rf<N>(rf, xn, yn, w);
-      if (p_.update_D) pack(sm, i);
+      if (p_.update_D) repack_metric(sm, i);
       if (rf.trustworthy) {
         sum_wy += w * yp;
         sum_w += w;
@@ -410,6 +468,107 @@ double Model::update_rf(ReceptiveField& rf, const double* xn, double yn, double 
   return yp;
 }
 
+// The step on M, every element on and above the diagonal (or the diagonal
+// with diag_only), then D = MᵀM. Every derivative is taken at the M before
+// this step: M0 keeps it while the loop changes M element by element.
+template <int N>
+void Model::metric_step_full(ReceptiveField& rf, const double* dx, double w, double W, double trans_mul,
+                             double dJ1dw, double d2J1dw2, double dwdq, double d2wdq2, double penalty) {
+  const int n = N > 0 ? N : n_;
+  double max_M = 0;
+  for (double m : rf.M) max_M = std::max(max_M, std::fabs(m));
+  double* M0 = M0_.data();
+  std::copy(rf.M.begin(), rf.M.end(), M0);
+  for (int a = 0; a < n; ++a) {
+    // q = Σ_a (Σ_{i≥a} M_ai dx_i)², so dq/dM_ac = 2 dx_c Σ_{i≥a} M_ai dx_i
+    // (the sum is the row's, the same for every c).
+    double Mdx = 0;
+    for (int i = a; i < n; ++i) Mdx += M0[a + i * n] * dx[i];
+    // diag_only learns the diagonal alone: (a, a).
+    const int c_end = p_.diag_only ? a + 1 : n;
+    for (int c = a; c < c_end; ++c) {
+      const double dqdM = 2.0 * Mdx * dx[c];
+      const double dwdM = dwdq * dqdM;
+      double MD = 0;
+      for (int i = a; i < n; ++i) MD += M0[a + i * n] * rf.D[i + c * n];
+      const double dJ2dM = 4.0 * penalty * MD;
+      const double g = (w / W) * dJ2dM + dJ1dw * dwdM;
+      const std::size_t k =
+          static_cast<std::size_t>(a) + static_cast<std::size_t>(c) * static_cast<std::size_t>(n);
+      if (p_.meta) {
+        // Incremental delta-bar-delta on b = log α with diagonal second
+        // derivatives of w and of the penalty in M_ac.
+        double sq = 0;
+        for (int i = a; i < n; ++i) {
+          const double mi = M0[a + i * n];
+          sq += (i == c ? 4.0 : 2.0) * mi * mi;
+        }
+        const double d2J2dM2 = 2.0 * penalty * (2.0 * rf.D[c + c * n] + sq);
+        const double d2wdM2 = d2wdq2 * dqdM * dqdM + 2.0 * dwdq * dx[c] * dx[c];
+        const double d2J = d2wdM2 * dJ1dw + dwdM * dwdM * d2J1dw2 + (w / W) * d2J2dM2;
+        const double step = std::clamp(p_.meta_rate * trans_mul * g * rf.h[k], -0.1, 0.1);
+        rf.b[k] = std::clamp(rf.b[k] - step, -10.0, 10.0);
+        rf.alpha[k] = std::exp(rf.b[k]);
+        const double decay = std::max(0.0, 1.0 - rf.alpha[k] * d2J * trans_mul);
+        rf.h[k] = rf.h[k] * decay - rf.alpha[k] * g * trans_mul;
+      }
+      const double delta = rf.alpha[k] * trans_mul * g;
+      if (delta > 0.1 * max_M) {
+        rf.alpha[k] *= 0.5;
+      } else {
+        rf.M[k] -= delta;
+      }
+    }
+  }
+  rebuild_D(rf, n, false);
+}
+
+// The same step for a diagonal M (diag_only from a diagonal init_D): only
+// M_aa changes, each sum keeps its one non-zero term (the others are zero,
+// and every sum starts at +0, so the bits are those of the full step), and
+// M_aa is read before it changes and by no other element's derivative.
+template <int N>
+void Model::metric_step_diagonal(ReceptiveField& rf, const double* dx, double w, double W, double trans_mul,
+                                 double dJ1dw, double d2J1dw2, double dwdq, double d2wdq2, double penalty) {
+  const int n = N > 0 ? N : n_;
+  double* M = rf.M.data();
+  double* D = rf.D.data();
+  double max_M = 0;
+  for (int a = 0; a < n; ++a) max_M = std::max(max_M, std::fabs(M[a + a * n]));
+  const bool meta = p_.meta;
+  for (int a = 0; a < n; ++a) {
+    const std::size_t k = static_cast<std::size_t>(a) + static_cast<std::size_t>(a) * static_cast<std::size_t>(n);
+    const double m = M[k];
+    double Mdx = 0;
+    Mdx += m * dx[a];
+    const double dqdM = 2.0 * Mdx * dx[a];
+    const double dwdM = dwdq * dqdM;
+    double MD = 0;
+    MD += m * D[k];
+    const double dJ2dM = 4.0 * penalty * MD;
+    const double g = (w / W) * dJ2dM + dJ1dw * dwdM;
+    if (meta) {
+      double sq = 0;
+      sq += 4.0 * m * m;
+      const double d2J2dM2 = 2.0 * penalty * (2.0 * D[k] + sq);
+      const double d2wdM2 = d2wdq2 * dqdM * dqdM + 2.0 * dwdq * dx[a] * dx[a];
+      const double d2J = d2wdM2 * dJ1dw + dwdM * dwdM * d2J1dw2 + (w / W) * d2J2dM2;
+      const double step = std::clamp(p_.meta_rate * trans_mul * g * rf.h[k], -0.1, 0.1);
+      rf.b[k] = std::clamp(rf.b[k] - step, -10.0, 10.0);
+      rf.alpha[k] = std::exp(rf.b[k]);
+      const double decay = std::max(0.0, 1.0 - rf.alpha[k] * d2J * trans_mul);
+      rf.h[k] = rf.h[k] * decay - rf.alpha[k] * g * trans_mul;
+    }
+    const double delta = rf.alpha[k] * trans_mul * g;
+    if (delta > 0.1 * max_M) {
+      rf.alpha[k] *= 0.5;
+    } else {
+      M[k] -= delta;
+    }
+  }
+  rebuild_D(rf, n, true);
+}
+
 template <int N>
 void Model::update_distance_metric(ReceptiveField& rf, const double* dx, double w, double e_cv,
                                    double e, int used) {
@@ -456,52 +615,11 @@ void Model::update_distance_metric(ReceptiveField& rf, const double* dx, double 
     d2wdq2 = 0.125;
   }
   const double penalty = p_.penalty / n;
-  // Every derivative is taken at the M before this step: M0 keeps it while
-  // the loop below changes M element by element.
-  double max_M = 0;
-  for (double m : rf.M) max_M = std::max(max_M, std::fabs(m));
-  double* M0 = M0_.data();
-  std::copy(rf.M.begin(), rf.M.end(), M0);
-  for (int a = 0; a < n; ++a) {
-    for (int c = a; c < n; ++c) {
-      if (p_.diag_only && c != a) continue;
-      // q = Σ_a (Σ_{i≥a} M_ai dx_i)², so dq/dM_ac = 2 dx_c Σ_{i≥a} M_ai dx_i.
-      double Mdx = 0;
-      for (int i = a; i < n; ++i) Mdx += M0[a + i * n] * dx[i];
-      const double dqdM = 2.0 * Mdx * dx[c];
-      const double dwdM = dwdq * dqdM;
-      double MD = 0;
-      for (int i = a; i < n; ++i) MD += M0[a + i * n] * rf.D[i + c * n];
-      const double dJ2dM = 4.0 * penalty * MD;
-      const double g = (w / W) * dJ2dM + dJ1dw * dwdM;
-      const std::size_t k =
-          static_cast<std::size_t>(a) + static_cast<std::size_t>(c) * static_cast<std::size_t>(n);
-      if (p_.meta) {
-        // Incremental delta-bar-delta on b = log α with diagonal second
-        // derivatives of w and of the penalty in M_ac.
-        double sq = 0;
-        for (int i = a; i < n; ++i) {
-          const double mi = M0[a + i * n];
-          sq += (i == c ? 4.0 : 2.0) * mi * mi;
-        }
-        const double d2J2dM2 = 2.0 * penalty * (2.0 * rf.D[c + c * n] + sq);
-        const double d2wdM2 = d2wdq2 * dqdM * dqdM + 2.0 * dwdq * dx[c] * dx[c];
-        const double d2J = d2wdM2 * dJ1dw + dwdM * dwdM * d2J1dw2 + (w / W) * d2J2dM2;
-        const double step = std::clamp(p_.meta_rate * trans_mul * g * rf.h[k], -0.1, 0.1);
-        rf.b[k] = std::clamp(rf.b[k] - step, -10.0, 10.0);
-        rf.alpha[k] = std::exp(rf.b[k]);
-        const double decay = std::max(0.0, 1.0 - rf.alpha[k] * d2J * trans_mul);
-        rf.h[k] = rf.h[k] * decay - rf.alpha[k] * g * trans_mul;
-      }
-      const double delta = rf.alpha[k] * trans_mul * g;
-      if (delta > 0.1 * max_M) {
-        rf.alpha[k] *= 0.5;
-      } else {
-        rf.M[k] -= delta;
-      }
-    }
+  if (diagonal_) {
+    metric_step_diagonal<N>(rf, dx, w, W, trans_mul, dJ1dw, d2J1dw2, dwdq, d2wdq2, penalty);
+  } else {
+    metric_step_full<N>(rf, dx, w, W, trans_mul, dJ1dw, d2J1dw2, dwdq, d2wdq2, penalty);
   }
-  rebuild_D(rf, n);
   const double inv = 1.0 / (1.0 - h);
   // The LOO traces of the directions that have seen enough data only, as
   // the gradient above uses them (a young direction's stay as they are).

@@ -119,6 +119,12 @@ class Model {
   template <int N>
   void update_distance_metric(ReceptiveField& rf, const double* dx, double w, double e_cv, double e,
                               int r_used);
+  template <int N>
+  void metric_step_full(ReceptiveField& rf, const double* dx, double w, double W, double trans_mul,
+                        double dJ1dw, double d2J1dw2, double dwdq, double d2wdq2, double penalty);
+  template <int N>
+  void metric_step_diagonal(ReceptiveField& rf, const double* dx, double w, double W, double trans_mul,
+                            double dJ1dw, double d2J1dw2, double dwdq, double d2wdq2, double penalty);
   void add_projection_if_due(ReceptiveField& rf);
   ReceptiveField new_rf(const double* xn, double yn, const ReceptiveField* parent) const;
   /// The activation, or 0 when the Gaussian's q exceeds q_skip (the
@@ -126,6 +132,8 @@ class Model {
   template <int N>
   double activation(const double* packed, const double* xn, double q_skip) const noexcept;
   void pack(SubModel& sm, std::size_t i) const noexcept;
+  /// pack() after the metric step changed D (c is as it was).
+  void repack_metric(SubModel& sm, std::size_t i) const noexcept;
   static double skip_beyond(double w) noexcept;
   void reserve_scratch(int n_reg);
 
@@ -133,6 +141,10 @@ class Model {
   int n_;
   std::size_t stride_;  // packed values per RF
   std::vector<double> init_M_;
+  /// diag_only with a diagonal init_D (and, for a loaded model, every
+  /// field's D and M diagonal): every D stays diagonal, and the activation,
+  /// the metric step and D = MᵀM skip the zeros.
+  bool diagonal_ = false;
   double q_update_ = 0;
   std::vector<SubModel> sub_;
   std::uint64_t n_data_ = 0;
