@@ -52,7 +52,8 @@ void rebuild_D(ReceptiveField& rf, int n, bool diagonal) {
 bool off_diagonal_zero(const std::vector<double>& a, int n) {
   for (int c = 0; c < n; ++c) {
     for (int r = 0; r < n; ++r) {
-      if (r != c && a[static_cast<std::size_t>(r + c * n)] != 0.0) return false;
+      if (r != c && a[static_cast<std::size_t>(r) + static_cast<std::size_t>(c) * static_cast<std::size_t>(n)] != 0.0)
+        return false;
     }
   }
   return true;
@@ -230,7 +231,7 @@ void Model::repack_metric(SubModel& sm, std::size_t i) const noexcept {
   const ReceptiveField& rf = sm.rfs[i];
   double* out = sm.packed.data() + i * stride_ + n_;
   if (diagonal_) {
-    for (int k = 0; k < n_; ++k) out[k + k * n_] = rf.D[static_cast<std::size_t>(k + k * n_)];
+    for (int k = 0; k < n_; ++k) out[k + k * n_] = rf.D[static_cast<std::size_t>(k) * static_cast<std::size_t>(n_ + 1)];
   } else {
     std::copy(rf.D.begin(), rf.D.end(), out);
   }
