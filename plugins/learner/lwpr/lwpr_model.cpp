@@ -49,6 +49,27 @@ void rebuild_D(ReceptiveField& rf, int n, bool diagonal) {
   }
 }
 
+// One element of M: with meta, incremental delta-bar-delta on b = log α
+// (d2J: the element's second derivative), then the gradient step, or α
+// halved where the step would exceed a tenth of M's largest element (the
+// test is signed, as the reference's).
+inline void element_step(ReceptiveField& rf, std::size_t k, double g, double d2J, bool meta, double meta_rate,
+                         double trans_mul, double max_M) noexcept {
+  if (meta) {
+    const double step = std::clamp(meta_rate * trans_mul * g * rf.h[k], -0.1, 0.1);
+    rf.b[k] = std::clamp(rf.b[k] - step, -10.0, 10.0);
+    rf.alpha[k] = std::exp(rf.b[k]);
+    const double decay = std::max(0.0, 1.0 - rf.alpha[k] * d2J * trans_mul);
+    rf.h[k] = rf.h[k] * decay - rf.alpha[k] * g * trans_mul;
+  }
+  const double delta = rf.alpha[k] * trans_mul * g;
+  if (delta > 0.1 * max_M) {
+    rf.alpha[k] *= 0.5;
+  } else {
+    rf.M[k] -= delta;
+  }
+}
+
 bool off_diagonal_zero(const std::vector<double>& a, int n) {
   for (int c = 0; c < n; ++c) {
     for (int r = 0; r < n; ++r) {
@@ -496,9 +517,9 @@ void Model::metric_step_full(ReceptiveField& rf, const double* dx, double w, dou
       const double g = (w / W) * dJ2dM + dJ1dw * dwdM;
       const std::size_t k =
           static_cast<std::size_t>(a) + static_cast<std::size_t>(c) * static_cast<std::size_t>(n);
+      double d2J = 0;
       if (p_.meta) {
-        // Incremental delta-bar-delta on b = log α with diagonal second
-        // derivatives of w and of the penalty in M_ac.
+        // Diagonal second derivatives of w and of the penalty in M_ac.
         double sq = 0;
         for (int i = a; i < n; ++i) {
           const double mi = M0[a + i * n];
@@ -506,19 +527,9 @@ void Model::metric_step_full(ReceptiveField& rf, const double* dx, double w, dou
         }
         const double d2J2dM2 = 2.0 * penalty * (2.0 * rf.D[c + c * n] + sq);
         const double d2wdM2 = d2wdq2 * dqdM * dqdM + 2.0 * dwdq * dx[c] * dx[c];
-        const double d2J = d2wdM2 * dJ1dw + dwdM * dwdM * d2J1dw2 + (w / W) * d2J2dM2;
-        const double step = std::clamp(p_.meta_rate * trans_mul * g * rf.h[k], -0.1, 0.1);
-        rf.b[k] = std::clamp(rf.b[k] - step, -10.0, 10.0);
-        rf.alpha[k] = std::exp(rf.b[k]);
-        const double decay = std::max(0.0, 1.0 - rf.alpha[k] * d2J * trans_mul);
-        rf.h[k] = rf.h[k] * decay - rf.alpha[k] * g * trans_mul;
+        d2J = d2wdM2 * dJ1dw + dwdM * dwdM * d2J1dw2 + (w / W) * d2J2dM2;
       }
-      const double delta = rf.alpha[k] * trans_mul * g;
-      if (delta > 0.1 * max_M) {
-        rf.alpha[k] *= 0.5;
-      } else {
-        rf.M[k] -= delta;
-      }
+      element_step(rf, k, g, d2J, p_.meta, p_.meta_rate, trans_mul, max_M);
     }
   }
   rebuild_D(rf, n, false);
@@ -548,24 +559,15 @@ void Model::metric_step_diagonal(ReceptiveField& rf, const double* dx, double w,
     MD += m * D[k];
     const double dJ2dM = 4.0 * penalty * MD;
     const double g = (w / W) * dJ2dM + dJ1dw * dwdM;
+    double d2J = 0;
     if (meta) {
       double sq = 0;
       sq += 4.0 * m * m;
       const double d2J2dM2 = 2.0 * penalty * (2.0 * D[k] + sq);
       const double d2wdM2 = d2wdq2 * dqdM * dqdM + 2.0 * dwdq * dx[a] * dx[a];
-      const double d2J = d2wdM2 * dJ1dw + dwdM * dwdM * d2J1dw2 + (w / W) * d2J2dM2;
-      const double step = std::clamp(p_.meta_rate * trans_mul * g * rf.h[k], -0.1, 0.1);
-      rf.b[k] = std::clamp(rf.b[k] - step, -10.0, 10.0);
-      rf.alpha[k] = std::exp(rf.b[k]);
-      const double decay = std::max(0.0, 1.0 - rf.alpha[k] * d2J * trans_mul);
-      rf.h[k] = rf.h[k] * decay - rf.alpha[k] * g * trans_mul;
+      d2J = d2wdM2 * dJ1dw + dwdM * dwdM * d2J1dw2 + (w / W) * d2J2dM2;
     }
-    const double delta = rf.alpha[k] * trans_mul * g;
-    if (delta > 0.1 * max_M) {
-      rf.alpha[k] *= 0.5;
-    } else {
-      M[k] -= delta;
-    }
+    element_step(rf, k, g, d2J, meta, p_.meta_rate, trans_mul, max_M);
   }
   rebuild_D(rf, n, true);
 }
