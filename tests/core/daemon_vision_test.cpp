@@ -203,16 +203,28 @@ TEST(DaemonVision, AnEyeWhoseCameraFailsStopsAndSaysItIsBlind) {
     return d.vision("eye_uvc") == nullptr;
   })) << "the eye stops";
   EXPECT_EQ(d.component("eyes")->state(), LifecycleState::error);
-  // Whichever of the two sequences ends first.
-  auto ended = [&](const std::string& t, const std::string& prefix) {
-    return t == prefix + dir + "/left_%04d.png: the sequence ended after 1 frames" ||
-           t == prefix + dir + "/right_%04d.png: the sequence ended after 1 frames";
+  // Whichever of the two sequences ends first; or, where the machine is
+  // slow enough (ThreadSanitizer) that a capture thread does not come back
+  // for the end within stall_s, the stall it is seen as first.
+  auto stopped = [&](const std::string& t) {
+    for (const char* side : {"left", "right"}) {
+      const std::string seq = dir + "/" + side + "_%04d.png";
+      if (t == seq + ": the sequence ended after 1 frames" ||
+          t == std::string(side) + " camera " + seq + ": no frame for 0.5 s (stall_s)")
+        return true;
+    }
+    return false;
   };
   bool camera = false, eye = false;
+  std::string why;
   for (const Event& e : notices) {
-    camera = camera || (std::string(e.source) == "eyes" && ended(e.text, ""));
-    eye = eye || (std::string(e.source) == "eye_uvc" && ended(e.text, "blind: eyes: "));
+    if (std::string(e.source) == "eyes" && stopped(e.text)) {
+      camera = true;
+      why = e.text;
+    }
   }
+  // The eye says it is blind with the camera's own reason.
+  for (const Event& e : notices) eye = eye || (std::string(e.source) == "eye_uvc" && e.text == "blind: eyes: " + why);
   EXPECT_TRUE(camera) << "the camera's fault is an event";
   EXPECT_TRUE(eye) << "the eye says it is blind, and why";
   d.stop();
