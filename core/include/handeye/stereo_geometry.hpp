@@ -50,6 +50,18 @@ inline Eigen::Isometry3d left_camera_in_root(const StereoModel& m, double pan,
   return head_frame(m, pan, tilt) * to_isometry(m.left_in_head);
 }
 
+/// The model with its left camera turned on its mount by rotation vector
+/// `r` (rad, in the left optical frame): a mount that is off, or its
+/// correction.
+inline StereoModel turned(const StereoModel& m, const Eigen::Vector3d& r) noexcept {
+  StereoModel t = m;
+  Eigen::Isometry3d left = to_isometry(m.left_in_head);
+  const double a = r.norm();
+  if (a > 0) left.rotate(Eigen::AngleAxisd(a, r / a));
+  t.left_in_head = to_pose(left);
+  return t;
+}
+
 /// Pixel coordinates (continuous: pixel u spans [u, u + 1)) of a point in the
 /// left optical frame; false behind the camera.
 inline bool project(const CameraIntrinsics& k, const Eigen::Vector3d& p, double& u,

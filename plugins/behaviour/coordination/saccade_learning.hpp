@@ -36,17 +36,6 @@ struct SaccadeView {
   double u = 0, v = 0;
 };
 
-/// The model with its left camera turned by rotation vector `r` (rad, in
-/// the left optical frame).
-inline StereoModel turned(const StereoModel& m, const Eigen::Vector3d& r) noexcept {
-  StereoModel t = m;
-  Eigen::Isometry3d left = to_isometry(m.left_in_head);
-  const double a = r.norm();
-  if (a > 0) left.rotate(Eigen::AngleAxisd(a, r / a));
-  t.left_in_head = to_pose(left);
-  return t;
-}
-
 class MountFit {
  public:
   static constexpr int kMaxViews = 40;

@@ -105,13 +105,7 @@ class Sim final : public Hardware, public TouchSensor, public Gripper, public St
     if (!load_world(world_file, *world, error)) return Result::failure("world: " + error);
     world_ = std::move(world);
     config_ = c;
-    reported_ = c.stereo;
-    const Eigen::Vector3d r = Eigen::Vector3d(mount_error[0], mount_error[1], mount_error[2]) * (M_PI / 180.0);
-    if (r.norm() > 0) {
-      Eigen::Isometry3d left = to_isometry(reported_.left_in_head);
-      left.rotate(Eigen::AngleAxisd(r.norm(), r.normalized()));
-      reported_.left_in_head = to_pose(left);
-    }
+    reported_ = turned(c.stereo, Eigen::Vector3d(mount_error[0], mount_error[1], mount_error[2]) * (M_PI / 180.0));
     robot_ = std::make_unique<SimRobot>(config_, *world_);
     renderer_ = std::make_unique<Renderer>(config_.stereo, config_.arm, *world_, config_.render);
     joints_.clear();

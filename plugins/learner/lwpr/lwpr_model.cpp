@@ -187,18 +187,10 @@ double quadratic(const double* c, const double* D, const double* xn) noexcept {
 
 // The same sum for a diagonal D: the terms left out are zero, and q (which
 // starts at +0 and adds non-negative terms) is unchanged by adding them.
+// N: n when fixed at compile time (the loop unrolls), else 0 and `n_rt`.
 template <int N>
-double quadratic_diagonal(const double* c, const double* D, const double* xn) noexcept {
-  static_assert(N > 0);
-  double q = 0;
-  for (int i = 0; i < N; ++i) {
-    const double dx = xn[i] - c[i];
-    q += dx * D[i + i * N] * dx;
-  }
-  return q;
-}
-
-double quadratic_diagonal(int n, const double* c, const double* D, const double* xn) noexcept {
+double quadratic_diagonal(int n_rt, const double* c, const double* D, const double* xn) noexcept {
+  const int n = N > 0 ? N : n_rt;
   double q = 0;
   for (int i = 0; i < n; ++i) {
     const double dx = xn[i] - c[i];
@@ -232,9 +224,9 @@ double Model::activation(const double* packed, const double* xn, double q_skip) 
   // The full D, whatever diag_only says.
   double q = 0;
   if constexpr (N > 0) {
-    q = diagonal_ ? quadratic_diagonal<N>(packed, packed + N, xn) : quadratic<N>(packed, packed + N, xn);
+    q = diagonal_ ? quadratic_diagonal<N>(N, packed, packed + N, xn) : quadratic<N>(packed, packed + N, xn);
   } else {
-    q = diagonal_ ? quadratic_diagonal(n_, packed, packed + n_, xn) : quadratic(n_, packed, packed + n_, xn);
+    q = diagonal_ ? quadratic_diagonal<0>(n_, packed, packed + n_, xn) : quadratic(n_, packed, packed + n_, xn);
   }
   if (p_.kernel == Kernel::gaussian) return q > q_skip ? 0.0 : std::exp(-0.5 * q);
   return q < 4.0 ? (1.0 - 0.25 * q) * (1.0 - 0.25 * q) : 0.0;

@@ -744,7 +744,7 @@ TEST(Gaze, TrackFailsWhenNothingIsSalientAndEndsAtItsTimeout) {
 TEST(Gaze, CalibrateSaccadesLearnsTheMountTheModelGotWrongAndItsMapTakesFewerSaccades) {
   // The behaviour (and the eye) are told a camera mount 10 degrees off.
   const Eigen::Vector3d error = Eigen::Vector3d(3.0, -4.0, 8.5) * (M_PI / 180.0);
-  const StereoModel told = coordination::turned(kSim.stereo, error);
+  const StereoModel told = turned(kSim.stereo, error);
   Rig r("gaze", {{"saccade_s", "0.1"}, {"calibrate_settle_s", "0.05"}});
   r.host.model = &told;
   ASSERT_TRUE(r.attach().ok());
