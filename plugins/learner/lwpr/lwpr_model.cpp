@@ -34,40 +34,95 @@ std::vector<double> cholesky_upper(const std::vector<double>& D, int n) {
 // mirrored. With a diagonal M (diag_only from a diagonal init_D, which stays
 // diagonal) only the diagonal changes; its entries are the sums the full
 // product makes, less terms that are zero.
-void rebuild_D(ReceptiveField& rf, int n, bool diagonal) {
+template <int N>
+void rebuild_D(ReceptiveField& rf, int n_rt, bool diagonal) noexcept {
+  const int n = N > 0 ? N : n_rt;
+  const double* M = rf.M.data();
+  double* D = rf.D.data();
   if (diagonal) {
-    for (int i = 0; i < n; ++i) rf.D[i + i * n] = rf.M[i + i * n] * rf.M[i + i * n];
+    for (int i = 0; i < n; ++i) D[i + i * n] = M[i + i * n] * M[i + i * n];
     return;
   }
+#pragma GCC unroll 8
   for (int j = 0; j < n; ++j) {
+#pragma GCC unroll 8
     for (int i = 0; i <= j; ++i) {
       double v = 0;
-      for (int k = 0; k <= i; ++k) v += rf.M[k + i * n] * rf.M[k + j * n];
-      rf.D[i + j * n] = v;
-      rf.D[j + i * n] = v;
+#pragma GCC unroll 8
+      for (int k = 0; k <= i; ++k) v += M[k + i * n] * M[k + j * n];
+      D[i + j * n] = v;
+      D[j + i * n] = v;
     }
   }
 }
 
-// One element of M: with meta, incremental delta-bar-delta on b = log α
-// (d2J: the element's second derivative), then the gradient step, or α
-// halved where the step would exceed a tenth of M's largest element (the
-// test is signed, as the reference's).
-inline void element_step(ReceptiveField& rf, std::size_t k, double g, double d2J, bool meta, double meta_rate,
-                         double trans_mul, double max_M) noexcept {
+// The largest |m| in a. Max is exact in any order, so two lanes are taken.
+double max_abs(const double* a, int count) noexcept {
+  double m0 = 0, m1 = 0;
+  int k = 0;
+  for (; k + 1 < count; k += 2) {
+    m0 = std::max(m0, std::fabs(a[k]));
+    m1 = std::max(m1, std::fabs(a[k + 1]));
+  }
+  if (k < count) m0 = std::max(m0, std::fabs(a[k]));
+  return std::max(m0, m1);
+}
+
+// clamp(v, lo, hi) for v that is not NaN (and NaN stays NaN): two min/max
+// instructions where std::clamp branches.
+inline double clamp_to(double v, double lo, double hi) noexcept { return std::min(std::max(v, lo), hi); }
+
+// The elements of M that learn: those on and above the diagonal, or the
+// diagonal alone (`diagonal`); each(k) for each.
+template <int N, class Each>
+inline void for_learning(int n_rt, bool diagonal, Each each) noexcept {
+  const int n = N > 0 ? N : n_rt;
+  if (diagonal) {
+#pragma GCC unroll 8
+    for (int c = 0; c < n; ++c) each(c + c * n);
+    return;
+  }
+#pragma GCC unroll 8
+  for (int c = 0; c < n; ++c) {
+#pragma GCC unroll 8
+    for (int a = 0; a <= c; ++a) each(a + c * n);
+  }
+}
+
+// The step on the elements `elements` visits (elements(f) calls f(k) for
+// each index k into M). g: dJ/dM, d2J: with meta the second derivative,
+// both laid out as M. With meta, incremental delta-bar-delta on b = log α
+// first, then the gradient step, or α halved where the step would exceed a
+// tenth of M's largest element (the test is signed, as the reference's).
+// An element depends on its own values alone, so each pass may run over all
+// of them (the exp calls then run back to back). mt: meta_rate · trans_mul.
+template <class Elements>
+inline void element_steps(ReceptiveField& rf, Elements elements, const double* g, const double* d2J, bool meta,
+                          double mt, double trans_mul, double max_M) noexcept {
+  double* M = rf.M.data();
+  double* alpha = rf.alpha.data();
   if (meta) {
-    const double step = std::clamp(meta_rate * trans_mul * g * rf.h[k], -0.1, 0.1);
-    rf.b[k] = std::clamp(rf.b[k] - step, -10.0, 10.0);
-    rf.alpha[k] = std::exp(rf.b[k]);
-    const double decay = std::max(0.0, 1.0 - rf.alpha[k] * d2J * trans_mul);
-    rf.h[k] = rf.h[k] * decay - rf.alpha[k] * g * trans_mul;
+    double* b = rf.b.data();
+    double* h = rf.h.data();
+    elements([&](int k) {
+      const double step = clamp_to(mt * g[k] * h[k], -0.1, 0.1);
+      b[k] = clamp_to(b[k] - step, -10.0, 10.0);
+    });
+    elements([&](int k) { alpha[k] = std::exp(b[k]); });
+    elements([&](int k) {
+      const double decay = std::max(0.0, 1.0 - alpha[k] * d2J[k] * trans_mul);
+      h[k] = h[k] * decay - alpha[k] * g[k] * trans_mul;
+    });
   }
-  const double delta = rf.alpha[k] * trans_mul * g;
-  if (delta > 0.1 * max_M) {
-    rf.alpha[k] *= 0.5;
-  } else {
-    rf.M[k] -= delta;
-  }
+  const double limit = 0.1 * max_M;
+  elements([&](int k) {
+    const double delta = alpha[k] * trans_mul * g[k];
+    if (delta > limit) {
+      alpha[k] *= 0.5;
+    } else {
+      M[k] -= delta;
+    }
+  });
 }
 
 bool off_diagonal_zero(const std::vector<double>& a, int n) {
@@ -141,7 +196,7 @@ Model::Model(Parameters p)
   xmz_.resize(static_cast<std::size_t>(n_));
   dx_.resize(static_cast<std::size_t>(n_));
   res_.resize(static_cast<std::size_t>(n_));
-  M0_.resize(static_cast<std::size_t>(n_) * static_cast<std::size_t>(n_));
+  metric_scratch_.resize(static_cast<std::size_t>(n_) * (4 + 2 * static_cast<std::size_t>(n_)));
   reserve_scratch(2);
 }
 
@@ -484,47 +539,86 @@ double Model::update_rf(ReceptiveField& rf, const double* xn, double yn, double 
 
 // The step on M, every element on and above the diagonal (or the diagonal
 // with diag_only), then D = MᵀM. Every derivative is taken at the M before
-// this step: M0 keeps it while the loop changes M element by element.
+// this step. Element (a, c) reads only row a of M, so each row's sums are
+// taken before the row changes. Each sum adds the terms of the derivation
+// in its order, and each product groups its factors as written there (the
+// factors that depend on c alone, or on nothing, are formed once), so the
+// bits are those of one loop per element.
 template <int N>
 void Model::metric_step_full(ReceptiveField& rf, const double* dx, double w, double W, double trans_mul,
                              double dJ1dw, double d2J1dw2, double dwdq, double d2wdq2, double penalty) {
   const int n = N > 0 ? N : n_;
-  double max_M = 0;
-  for (double m : rf.M) max_M = std::max(max_M, std::fabs(m));
-  double* M0 = M0_.data();
-  std::copy(rf.M.begin(), rf.M.end(), M0);
+  double* M = rf.M.data();
+  const double* D = rf.D.data();
+  const double max_M = max_abs(M, n * n);
+  // Per row: MD_c, sq_c; per column: the second derivative's c-only terms;
+  // per element: the gradient and second derivative, laid out as M.
+  double* MD = metric_scratch_.data();
+  double* sq = MD + n;
+  double* wdx2 = sq + n;  // 2 (dw/dq) dx_c², the curvature of q in M_ac
+  double* D2 = wdx2 + n;  // 2 D_cc
+  double* g = D2 + n;
+  double* d2J = g + static_cast<std::ptrdiff_t>(n) * n;
+  const bool meta = p_.meta;
+  const bool diag_only = p_.diag_only;
+#pragma GCC unroll 8
+  for (int c = 0; c < n; ++c) {
+    wdx2[c] = 2.0 * dwdq * dx[c] * dx[c];
+    D2[c] = 2.0 * D[c + c * n];
+  }
+  const double wW = w / W;
+  const double p4 = 4.0 * penalty;
+  const double p2 = 2.0 * penalty;
+  const double mt = p_.meta_rate * trans_mul;
+#pragma GCC unroll 8
   for (int a = 0; a < n; ++a) {
-    // q = Σ_a (Σ_{i≥a} M_ai dx_i)², so dq/dM_ac = 2 dx_c Σ_{i≥a} M_ai dx_i
-    // (the sum is the row's, the same for every c).
+    // q = Σ_a (Σ_{i≥a} M_ai dx_i)², so dq/dM_ac = 2 dx_c Σ_{i≥a} M_ai dx_i.
     double Mdx = 0;
-    for (int i = a; i < n; ++i) Mdx += M0[a + i * n] * dx[i];
+#pragma GCC unroll 8
+    for (int i = a; i < n; ++i) Mdx += M[a + i * n] * dx[i];
+    const double Mdx2 = 2.0 * Mdx;
     // diag_only learns the diagonal alone: (a, a).
-    const int c_end = p_.diag_only ? a + 1 : n;
+    const int c_end = diag_only ? a + 1 : n;
+#pragma GCC unroll 8
     for (int c = a; c < c_end; ++c) {
-      const double dqdM = 2.0 * Mdx * dx[c];
-      const double dwdM = dwdq * dqdM;
-      double MD = 0;
-      for (int i = a; i < n; ++i) MD += M0[a + i * n] * rf.D[i + c * n];
-      const double dJ2dM = 4.0 * penalty * MD;
-      const double g = (w / W) * dJ2dM + dJ1dw * dwdM;
-      const std::size_t k =
-          static_cast<std::size_t>(a) + static_cast<std::size_t>(c) * static_cast<std::size_t>(n);
-      double d2J = 0;
-      if (p_.meta) {
-        // Diagonal second derivatives of w and of the penalty in M_ac.
-        double sq = 0;
-        for (int i = a; i < n; ++i) {
-          const double mi = M0[a + i * n];
-          sq += (i == c ? 4.0 : 2.0) * mi * mi;
+      double s = 0;
+#pragma GCC unroll 8
+      for (int i = a; i < n; ++i) s += M[a + i * n] * D[i + c * n];
+      MD[c] = s;
+    }
+    if (meta) {
+      // sq_c = Σ_{i≥a} k_i M_ai², k_i = 4 where i = c, else 2: the terms
+      // before c are the same for every c (a running prefix).
+      double prefix = 0;
+#pragma GCC unroll 8
+      for (int c = a; c < c_end; ++c) {
+        const double mc = M[a + c * n];
+        double s = prefix + 4.0 * mc * mc;
+#pragma GCC unroll 8
+        for (int i = c + 1; i < n; ++i) {
+          const double mi = M[a + i * n];
+          s += 2.0 * mi * mi;
         }
-        const double d2J2dM2 = 2.0 * penalty * (2.0 * rf.D[c + c * n] + sq);
-        const double d2wdM2 = d2wdq2 * dqdM * dqdM + 2.0 * dwdq * dx[c] * dx[c];
-        d2J = d2wdM2 * dJ1dw + dwdM * dwdM * d2J1dw2 + (w / W) * d2J2dM2;
+        sq[c] = s;
+        prefix += 2.0 * mc * mc;
       }
-      element_step(rf, k, g, d2J, p_.meta, p_.meta_rate, trans_mul, max_M);
+    }
+#pragma GCC unroll 8
+    for (int c = a; c < c_end; ++c) {
+      const double dqdM = Mdx2 * dx[c];
+      const double dwdM = dwdq * dqdM;
+      const int k = a + c * n;
+      g[k] = wW * (p4 * MD[c]) + dJ1dw * dwdM;
+      if (meta) {
+        // Diagonal second derivatives of w and of the penalty in M_ac.
+        const double d2J2dM2 = p2 * (D2[c] + sq[c]);
+        const double d2wdM2 = d2wdq2 * dqdM * dqdM + wdx2[c];
+        d2J[k] = d2wdM2 * dJ1dw + dwdM * dwdM * d2J1dw2 + wW * d2J2dM2;
+      }
     }
   }
-  rebuild_D(rf, n, false);
+  element_steps(rf, [&](auto f) { for_learning<N>(n, diag_only, f); }, g, d2J, meta, mt, trans_mul, max_M);
+  rebuild_D<N>(rf, n, false);
 }
 
 // The same step for a diagonal M (diag_only from a diagonal init_D): only
@@ -540,8 +634,11 @@ void Model::metric_step_diagonal(ReceptiveField& rf, const double* dx, double w,
   double max_M = 0;
   for (int a = 0; a < n; ++a) max_M = std::max(max_M, std::fabs(M[a + a * n]));
   const bool meta = p_.meta;
+  const double mt = p_.meta_rate * trans_mul;
+  double* g = metric_scratch_.data();  // laid out as M
+  double* d2J = g + static_cast<std::ptrdiff_t>(n) * n;
   for (int a = 0; a < n; ++a) {
-    const std::size_t k = static_cast<std::size_t>(a) + static_cast<std::size_t>(a) * static_cast<std::size_t>(n);
+    const int k = a + a * n;
     const double m = M[k];
     double Mdx = 0;
     Mdx += m * dx[a];
@@ -550,18 +647,17 @@ void Model::metric_step_diagonal(ReceptiveField& rf, const double* dx, double w,
     double MD = 0;
     MD += m * D[k];
     const double dJ2dM = 4.0 * penalty * MD;
-    const double g = (w / W) * dJ2dM + dJ1dw * dwdM;
-    double d2J = 0;
+    g[k] = (w / W) * dJ2dM + dJ1dw * dwdM;
     if (meta) {
       double sq = 0;
       sq += 4.0 * m * m;
       const double d2J2dM2 = 2.0 * penalty * (2.0 * D[k] + sq);
       const double d2wdM2 = d2wdq2 * dqdM * dqdM + 2.0 * dwdq * dx[a] * dx[a];
-      d2J = d2wdM2 * dJ1dw + dwdM * dwdM * d2J1dw2 + (w / W) * d2J2dM2;
+      d2J[k] = d2wdM2 * dJ1dw + dwdM * dwdM * d2J1dw2 + (w / W) * d2J2dM2;
     }
-    element_step(rf, k, g, d2J, meta, p_.meta_rate, trans_mul, max_M);
   }
-  rebuild_D(rf, n, true);
+  element_steps(rf, [&](auto f) { for_learning<N>(n, true, f); }, g, d2J, meta, mt, trans_mul, max_M);
+  rebuild_D<N>(rf, n, true);
 }
 
 template <int N>
