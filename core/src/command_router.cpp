@@ -230,6 +230,8 @@ Routed route(const handeye_Command& c, const RouterLimits& limits, const RouterV
       g.tolerance = c.tolerance;
       g.timeout_s = c.timeout_s;
       g.count = c.count;
+      g.seed = c.seed;
+      g.fixations_only = c.fixations_only;
       g.joint_count = moves.joint_count;
       for (std::uint32_t i = 0; i < moves.joint_count; ++i) {
         g.joint[i] = moves.joint[i];

@@ -135,6 +135,13 @@ TEST(CommandRouter, NumbersOutOfRangeAreRefused) {
   expect_rejected(c, "how many movements");
   c.count = 1'000'001;
   expect_rejected(c, "how many movements");
+  c.count = 6;
+  c.seed = 0xFFFF'FFFF'FFFF'FFFFull;
+  c.fixations_only = true;
+  const Routed babble = route_of(c);
+  ASSERT_EQ(babble.route, Route::goal) << "every seed is a seed";
+  EXPECT_EQ(babble.goal.seed, 0xFFFF'FFFF'FFFF'FFFFull);
+  EXPECT_TRUE(babble.goal.fixations_only);
 
   c = command(handeye_CMD_TRAIN);
   c.count = 4294967295u;

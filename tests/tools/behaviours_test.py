@@ -95,7 +95,10 @@ try:
     print(json.dumps(report, indent=1))
     for key in ("reverse", "forward", "reach", "stop_to_fixate", "self_recognition"):
         assert key in report, key
-    assert report["babble"]["samples"] >= 120, report["babble"]
+    # Paper A's protocol (the default): the sample at each fixation alone.
+    assert report["protocol"] == "paper", report["protocol"]
+    assert report["babble"]["samples"] == report["babble"]["fixations"] == 120, report["babble"]
+    assert report["training"]["train_samples"] == 100 and report["training"]["test_samples"] == 20, report
     reach = report["reach"]
     assert reach["trials"] == 3 and reach["fraction_within_10mm"] >= 2 / 3, reach
     stf = report["stop_to_fixate"]

@@ -71,7 +71,7 @@ try:
     r = cli("--json", "status")
     assert r.returncode == 0, r
     s = json.loads(r.stdout)
-    assert s["state"] == "running" and s["data_model_version"] == 5, s
+    assert s["state"] == "running" and s["data_model_version"] == 6, s
     assert "robot hardware sim" in s["components"] and "hold behaviour hold" in s["components"], s
     # --domain wins over HANDEYE_DDS_DOMAIN, and another domain sees nothing.
     r = subprocess.run([handeye, "--domain", other_domain, "--timeout", "0.5", "status"], capture_output=True,
@@ -105,6 +105,8 @@ try:
                          (("reach", "0.3", "0.1", "0.05", "--tolerance", "-1"), "tolerance"),
                          (("reach", "0.3", "0.1", "0.05"), "reach: no active behaviour takes it"),
                          (("babble", "350"), "babble: no active behaviour takes it"),
+                         (("babble", "350", "--fixations-only", "--seed", "7"),
+                          "babble: no active behaviour takes it"),
                          (("explore",), "explore: no active behaviour takes it")):
         r = cli("--json", *args)
         assert r.returncode == 1, (args, r)
@@ -114,7 +116,9 @@ try:
     for a, b in zip(before[-1]["position"], after[-1]["position"]):
         assert abs(a - b) < 0.0125, (before[-1], after[-1])  # two encoder units (0.35 deg each)
     # Bad usage: exit 2, nothing sent.
-    for args in (("reach", "1", "2"), ("reach", "x", "0", "0"), ("babble", "0"), ("frobnicate",)):
+    for args in (("reach", "1", "2"), ("reach", "x", "0", "0"), ("babble", "0"),
+                 ("babble", "3", "--seed", "0"), ("babble", "3", "--seed"), ("babble", "3", "--fast"),
+                 ("frobnicate",)):
         r = cli(*args)
         assert r.returncode == 2 and "usage:" in r.stderr, (args, r)
 

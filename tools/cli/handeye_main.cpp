@@ -37,7 +37,10 @@ const char* const kUsageText =
     "  track [--for S]             fixate the largest salience and hold it (until stop)\n"
     "  calibrate-saccades [--goal-timeout S]   learn the saccade map on a still salient point\n"
     "                              (the eye uses it from then on; kept in the state directory)\n"
-    "  babble N                    N babbling movements (paper A Fig. 5); samples are stored\n"
+    "  babble N [--seed S] [--fixations-only]\n"
+    "                              N babbling movements (paper A Fig. 5); samples are stored\n"
+    "                              (--fixations-only: the sample at fixation alone, not the\n"
+    "                              views before it; --seed: restart the movements at S)\n"
     "  train [NETWORK] [--iterations N] [--test N] [--samples N]\n"
     "                              offline training on the (newest N) stored samples, the last\n"
     "                              --test of them held out (at most 10,000,000 iterations)\n"
@@ -240,12 +243,24 @@ int main(int argc, char** argv) {
     } else if (rest.size() != 1) {
       return usage("track [--for S]");
     }
-  } else if (verb == "babble" && rest.size() == 2) {
+  } else if (verb == "babble" && rest.size() >= 2) {
     double n = 0;
     if (!number(rest[1], n) || n < 1 || n != std::floor(n) || n > 1e6)
-      return usage("babble N: N movements, 1..1000000");
+      return usage("babble N [--seed S] [--fixations-only]: N movements, 1..1000000");
     cmd.kind = handeye_CMD_BABBLE;
     cmd.count = static_cast<std::uint32_t>(n);
+    for (std::size_t i = 2; i < rest.size(); ++i) {
+      double s = 0;
+      if (rest[i] == "--fixations-only") {
+        cmd.fixations_only = true;
+      } else if (rest[i] == "--seed" && i + 1 < rest.size() && number(rest[i + 1], s) && s >= 1 &&
+                 s == std::floor(s) && s < 0x1p53) {
+        cmd.seed = static_cast<std::uint64_t>(s);
+        ++i;
+      } else {
+        return usage("babble N [--seed S] [--fixations-only]: S a whole number >= 1");
+      }
+    }
   } else if (verb == "estop") {
     if (rest.size() == 2 && rest[1] == "--release")
       cmd.kind = handeye_CMD_ESTOP_RELEASE;

@@ -1,8 +1,13 @@
 // handeye-experiment (also `handeye experiment`): paper A's experiment
-// against a running handeyed on the simulated robot, over DDS.
-//   1. motor babbling until `--samples` (350) movements have stored a
-//      fixated sample (each with one more sample per head the hand was seen
-//      from on the way to fixation);
+// against a running handeyed on the simulated robot, over DDS, on one of
+// two protocols (`--protocol`):
+//   paper:    paper A's: the sample at each fixation alone, so 350
+//             fixations give 350 samples, 300 to train and 50 to test;
+//   extended: each fixation also stores one sample per head the hand was
+//             seen from on the way to it (the hand off the image centre).
+// The steps:
+//   1. motor babbling until `--samples` (350) movements have fixated the
+//      hand, the movements' generator restarted at `--seed`;
 //   2. offline training of both networks on them, the samples of the last
 //      `--test` (50) fixations held out, for `--iterations` (44,800)
 //      iterations (the daemon writes the learning curves into its state
@@ -68,17 +73,21 @@ struct Options {
   bool skip_babble = false;  // train on the samples the daemon has stored already
   bool skip_training = false;
   std::uint64_t seed = 1;
+  bool paper = true;  // --protocol paper (else extended)
 };
 
 constexpr const char* kUsage =
-    "usage: handeye-experiment --out DIR [--trials N] [--domain N] [--dds-config FILE]\n"
-    "                          [--samples 350] [--test 50] [--iterations 44800] [--seed S]\n"
-    "                          [--recognition 150] [--skip-babble] [--skip-training]\n"
+    "usage: handeye-experiment --out DIR [--protocol paper|extended] [--trials N] [--domain N]\n"
+    "                          [--dds-config FILE] [--samples 350] [--test 50]\n"
+    "                          [--iterations 44800] [--seed S] [--recognition 150]\n"
+    "                          [--skip-babble] [--skip-training]\n"
     "Runs paper A's experiment against the handeyed on --domain (else HANDEYE_DDS_DOMAIN,\n"
     "else 0) on the simulated robot. --trials N: N reach trials and N Stop-to-Fixate\n"
-    "placements (default 50 and 20). --samples: babbling movements that fixate the hand\n"
-    "(each stores its fixated sample and the hand as seen before the saccades); the\n"
-    "samples of the last --test of them are held out. --skip-babble trains on the newest\n"
+    "placements (default 50 and 20). --samples: babbling movements that fixate the hand;\n"
+    "each stores its fixated sample (--protocol paper, the default) or that and the hand\n"
+    "as seen before the saccades (extended); the samples of the last --test of them are\n"
+    "held out. --seed: the babbling movements, reach targets and obstacle placements.\n"
+    "--skip-babble trains on the newest\n"
     "--samples samples the daemon has stored already, the last --test held out;\n"
     "--skip-training also keeps its models and curves. --recognition: babbling movements\n"
     "after training over which self-recognition is measured.\n";
@@ -210,6 +219,16 @@ int run(const Options& o) {
   auto progress = [](const std::string& s) { say("  %s\r", s); };
   std::ostringstream report;
   report << "{\n  \"paper\": \"A: LWPR hand-eye coordination with Stop-to-Fixate\",\n";
+  report << "  \"protocol\": " << json_string(o.paper ? "paper" : "extended")
+         << ", \"protocol_says\": "
+         << json_string(o.paper ? "paper A's: each fixation stores its sample alone"
+                                : "extended: each fixation stores its sample and one per head the "
+                                  "hand was seen from before it")
+         << ", \"seed\": " << o.seed << ",\n";
+  report << "  \"learner_parameters\": \"Table II (etc/experiment.yaml), except norm_in and "
+            "norm_out: Table II's 1 is for the paper's units (mm, pulse widths); in SI units "
+            "init_D 50 would make one field span the workspace, so each input is divided by its "
+            "range over babbled data (init_D 50 is then a field about 0.14 of each range wide)\",\n";
   report << "  \"normalisation\": \"per output, |predicted - true| divided by that output's range "
             "over the test set, capped at 1; a sample's error is the mean over its outputs; a "
             "curve's error is the mean over the test samples\",\n";
@@ -239,6 +258,8 @@ int run(const Options& o) {
           [&](handeye_Command& c) {
             c.kind = handeye_CMD_BABBLE;
             c.count = want;
+            c.fixations_only = o.paper;
+            c.seed = rounds == 0 ? o.seed : 0;  // the first round restarts the movements
           },
           120, progress);
       if (!r.answered || r.kind != handeye_REPLY_DONE) {
@@ -250,6 +271,13 @@ int run(const Options& o) {
       if (!std::isfinite(s) || !std::isfinite(f)) {
         std::fprintf(stderr, "\nhandeye-experiment: babble's reply has no counts: %s\n",
                      r.reason.c_str());
+        return false;
+      }
+      if (o.paper && s != f) {
+        std::fprintf(stderr,
+                     "\nhandeye-experiment: babble stored %.0f samples from %.0f fixations: the "
+                     "daemon does not store fixations alone (data model before 6?)\n",
+                     s, f);
         return false;
       }
       b.movements += want;
@@ -273,10 +301,10 @@ int run(const Options& o) {
          << ", \"movements\": " << train_part.movements + test_part.movements
          << ", \"fixations\": " << train_part.fixations + test_part.fixations
          << ", \"samples\": " << train_samples + test_samples
-         << ", \"split\": " << json_string(o.skip_babble
-                                                ? "the newest samples, the last held out"
-                                                : "by movement: the samples of the last fixations "
-                                                  "held out, with the heads they were seen from")
+         << ", \"split\": " << json_string(o.skip_babble ? "the newest samples, the last held out"
+                                          : o.paper      ? "by fixation: the last fixations' samples held out"
+                                                         : "by movement: the samples of the last fixations "
+                                                           "held out, with the heads they were seen from")
          << ", \"paper\": \"[350 movements, 300 training and 50 test samples, all fixated]\"},\n";
 
   // 2. Offline training.
@@ -347,6 +375,7 @@ int run(const Options& o) {
       [&](handeye_Command& c) {
         c.kind = handeye_CMD_BABBLE;
         c.count = o.recognition_moves;
+        c.fixations_only = o.paper;
       },
       120, progress);
   const double seen = number_before(sr.reason, "times, recognised");
@@ -689,6 +718,10 @@ int main(int argc, char** argv) {
       if (!count(o.iterations, 1, 100000000)) return usage("--iterations needs a number");
     } else if (a == "--seed") {
       if (!count(o.seed, 0, 1L << 62)) return usage("--seed needs a number");
+    } else if (a == "--protocol") {
+      std::string v;
+      if (!value(v) || (v != "paper" && v != "extended")) return usage("--protocol is paper or extended");
+      o.paper = v == "paper";
     } else if (a == "--skip-babble") {
       o.skip_babble = true;
     } else if (a == "--skip-training") {

@@ -89,6 +89,11 @@ struct Goal {
   std::uint32_t joint_count = 0;
   std::uint32_t joint[kMaxJoints] = {};
   double position[kMaxJoints] = {};
+  /// babble: restart the movements' random generator at this seed (0: go
+  /// on where it is), and store the sample at fixation alone (not the views
+  /// of the hand before it).
+  std::uint64_t seed = 0;
+  bool fixations_only = false;
 };
 
 enum class EventKind : int {

@@ -17,7 +17,9 @@
 //      bring it in) with the same point carried back through the head's
 //      motion: samples taken only at fixation put every hand at the image
 //      centre, and the reverse network would never learn where a hand
-//      off-centre is (which eq. 8 and Stop-to-Fixate ask of it).
+//      off-centre is (which eq. 8 and Stop-to-Fixate ask of it). A goal
+//      with fixations_only stores the sample at fixation alone, as paper
+//      A does.
 // Repeat for N movements. The paper's threshold is 20 in its visual units,
 // millimetres of depth-camera space; here gaze space is in metres, so
 // 0.020 m.
@@ -35,7 +37,8 @@
 //   max_saccades: 4
 //   margin: 0.1         fraction of each joint's range kept clear of its limits
 //   head_home: [pan, tilt]   where the head looks when the hand is lost (rad)
-//   seed: 1
+//   seed: 1             the movements' generator (a goal's seed, when not 0,
+//                       restarts it there)
 #include <array>
 #include <cmath>
 #include <vector>
@@ -93,6 +96,8 @@ class Babble final : public Behaviour {
     if (g.count == 0) return "no movements asked for";
     ticket_ = g.ticket;
     total_ = g.count;
+    fixations_only_ = g.fixations_only;
+    if (g.seed != 0) rng_ = Rng(g.seed);
     timeout_ns_ = g.timeout_s > 0 ? static_cast<std::int64_t>(g.timeout_s * 1e9) : 0;
     started_ns_ = -1;  // set at the first update (the executive's clock)
     done_ = stored_ = fixations_ = seen_ = recognised_ = 0;
@@ -287,7 +292,7 @@ class Babble final : public Behaviour {
       // the networks also learn the hand away from the image centre (the
       // eye knows its own head, as its innate saccade map does).
       const Eigen::Vector3d root(s.position_root[0], s.position_root[1], s.position_root[2]);
-      for (int k = 0; k < views_; ++k) {
+      for (int k = 0; k < (fixations_only_ ? 0 : views_); ++k) {
         const auto& [vp, vt] = view_head_[static_cast<std::size_t>(k)];
         if (same_head(view_head_[static_cast<std::size_t>(k)], pan, tilt)) continue;
         const Eigen::Vector3d before = to_gaze(model_, vp, vt, root);
@@ -351,6 +356,7 @@ class Babble final : public Behaviour {
   int max_saccades_ = 4;
   std::array<double, 2> head_home_{0, 0};
   std::uint64_t seed_ = 1;
+  bool fixations_only_ = false;  // this goal stores the sample at fixation alone
   std::int64_t timeout_ns_ = 0, started_ns_ = -1;  // the goal's timeout_s (0: none)
   ArmHead joints_;
   BehaviourHost* host_ = nullptr;

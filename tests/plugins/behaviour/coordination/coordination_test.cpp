@@ -520,6 +520,60 @@ TEST(Babble, EachHeadTheHandWasSeenFromOnTheWayToFixationIsASample) {
       << text;
 }
 
+TEST(Babble, AGoalWithFixationsOnlyStoresTheFixatedSampleAlone) {
+  // The same saccades of half their length as above (several heads on the
+  // way), but paper A's protocol: one sample per fixation, at the centre.
+  Rig r("babble", {{"move_s", "0.3"}, {"saccade_s", "0.1"}, {"settle_s", "0.05"}, {"seed", "5"}});
+  r.saccade_gain = 0.5;
+  ASSERT_TRUE(r.attach().ok());
+  Goal g = babble_goal(8);
+  g.fixations_only = true;
+  ASSERT_EQ(r.b->on_goal(g), nullptr);
+  r.run(60, [&] { return !r.b->status().busy; });
+  const Event* done = r.host.last(EventKind::goal_done);
+  ASSERT_NE(done, nullptr);
+  std::size_t reverse = 0;
+  const CameraIntrinsics& k = kSim.stereo.intrinsics;
+  for (const Submitted& v : r.host.submitted) {
+    if (v.network != 1) continue;
+    ++reverse;
+    double u = 0, w = 0;
+    ASSERT_TRUE(project(k, Eigen::Vector3d(v.y[0], v.y[1], v.y[2]), u, w));
+    EXPECT_LT(std::hypot(u - k.cx, w - k.cy), 60) << "only fixated samples";
+  }
+  ASSERT_GE(reverse, 4u) << done->text;
+  EXPECT_EQ(r.host.submitted.size(), 2 * reverse);
+  const std::string text = done->text;
+  EXPECT_NE(text.find(std::to_string(reverse) + " samples stored from " + std::to_string(reverse) +
+                      " fixations"),
+            std::string::npos)
+      << text;
+}
+
+TEST(Babble, AGoalsSeedRestartsTheMovementsThere) {
+  // Two goals with seed 11 on one behaviour (whose own seed is 3) move the
+  // arm through the same targets; a goal without a seed goes on elsewhere.
+  Rig r("babble", {{"move_s", "0.3"}, {"saccade_s", "0.1"}, {"settle_s", "0.05"}, {"seed", "3"}});
+  ASSERT_TRUE(r.attach().ok());
+  auto movements = [&](std::uint64_t seed) {
+    r.host.submitted.clear();
+    Goal g = babble_goal(3);
+    g.seed = seed;
+    EXPECT_EQ(r.b->on_goal(g), nullptr);
+    r.run(60, [&] { return !r.b->status().busy; });
+    std::vector<double> arms;
+    for (const Submitted& v : r.host.submitted)
+      if (v.network == 1) arms.insert(arms.end(), v.x.begin(), v.x.begin() + 3);
+    return arms;
+  };
+  const auto first = movements(11);
+  ASSERT_FALSE(first.empty());
+  const auto onward = movements(0);
+  const auto again = movements(11);
+  EXPECT_EQ(again, first);
+  EXPECT_NE(onward, first);
+}
+
 TEST(Babble, AHandTheImagesEdgeCutsIsJudgedAfterTheSaccadeTowardsIt) {
   // The reverse network is exact, but a hand near the image's edge is seen
   // 80 px off: judged there it would not be recognised.
