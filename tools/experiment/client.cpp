@@ -79,7 +79,7 @@ void Client::on_joints(dds_entity_t reader, void* self) {
   }
 }
 
-bool Client::wait_daemon(double timeout_s, std::string& state_dir) {
+bool Client::wait_daemon(double timeout_s, std::string& state_dir, std::string* components) {
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
   handeye_DaemonStatus st{};
   void* samples[1] = {&st};
@@ -88,6 +88,7 @@ bool Client::wait_daemon(double timeout_s, std::string& state_dir) {
     if (dds_read(status_reader_, samples, info, 1, 1) > 0 && info[0].valid_data &&
         std::string(st.state) == "running") {
       state_dir = st.state_dir;
+      if (components != nullptr) *components = st.components;
       dds_publication_matched_status_t pm{};
       dds_subscription_matched_status_t sm{};
       dds_get_publication_matched_status(command_writer_, &pm);

@@ -37,8 +37,10 @@ class Client {
   /// Joins `domain` with the Cyclone configuration text `xml`. False with
   /// `error` set when DDS refuses.
   bool open(std::uint32_t domain, const std::string& xml, std::string& error);
-  /// Waits for a daemon's latched status (its state directory), up to timeout_s.
-  bool wait_daemon(double timeout_s, std::string& state_dir);
+  /// Waits for a daemon's latched status (its state directory and, when
+  /// `components` is given, its components: one "name kind plugin version
+  /// state" per line), up to timeout_s.
+  bool wait_daemon(double timeout_s, std::string& state_dir, std::string* components = nullptr);
   /// Sends a command (filled by `fill`) and waits for its final reply; each
   /// progress reply restarts the wait and is passed to `progress`.
   Reply send(const std::function<void(handeye_Command&)>& fill, double timeout_s,

@@ -109,6 +109,18 @@ double number_before(const std::string& text, const std::string& key) {
   return a < b ? std::atof(text.substr(a, b - a).c_str()) : NAN;
 }
 
+/// The plugin of component `name` in a daemon's status ("name kind plugin
+/// version state" per line), or `fallback` when it has none.
+std::string plugin_of(const std::string& components, const std::string& name, const std::string& fallback) {
+  std::istringstream lines(components);
+  for (std::string line; std::getline(lines, line);) {
+    std::istringstream f(line);
+    std::string n, kind, plugin;
+    if (f >> n >> kind >> plugin && n == name) return plugin;
+  }
+  return fallback;
+}
+
 /// The number after `key` ("error 3.20 mm" with key "error " -> 3.2), or NaN.
 double number_after(const std::string& text, const std::string& key) {
   const auto at = text.find(key);
@@ -206,12 +218,12 @@ int run(const Options& o) {
   }
   fs::create_directories(o.out);
   Client client;
-  std::string error, state_dir;
+  std::string error, state_dir, components;
   if (!client.open(o.domain, xml, error)) {
     std::fprintf(stderr, "handeye-experiment: %s\n", error.c_str());
     return 1;
   }
-  if (!client.wait_daemon(30, state_dir)) {
+  if (!client.wait_daemon(30, state_dir, &components)) {
     std::fprintf(stderr, "handeye-experiment: no handeyed answered on domain %u\n", o.domain);
     return 3;
   }
@@ -506,6 +518,10 @@ int run(const Options& o) {
     std::fprintf(stderr, "handeye-experiment: nothing on the way to the ball is in reach\n");
     return 1;
   }
+  // The helpers load the trained models with the plugins that trained them
+  // (each model file holds its learner's parameters).
+  const std::string forward_plugin = plugin_of(components, "forward", "lwpr");
+  const std::string reverse_plugin = plugin_of(components, "reverse", "lwpr");
   std::ofstream stf_csv(o.out + "/stop_to_fixate.csv");
   stf_csv << "placement,bottle_x,bottle_y,touched,stopped,fixated,fixation_s,contact_x,contact_y,contact_z,outcome\n";
   int touched_n = 0, success_n = 0;
@@ -546,8 +562,10 @@ int run(const Options& o) {
           << "  - {name: robot, plugin: sim, kind: hardware, params: {world: " << dir << "/world.yaml}}\n"
           << "  - {name: eye, plugin: eye, kind: vision, depends_on: [robot], params: {colours: [red], "
              "threshold: 0.25, min_area: 20}}\n"
-          << "  - {name: forward, plugin: lwpr, kind: learner, inputs: [x, y, z, pan, tilt], outputs: [j1, j2, j3]}\n"
-          << "  - {name: reverse, plugin: lwpr, kind: learner, inputs: [j1, j2, j3, pan, tilt], outputs: [x, y, z]}\n"
+          << "  - {name: forward, plugin: " << forward_plugin
+          << ", kind: learner, inputs: [x, y, z, pan, tilt], outputs: [j1, j2, j3]}\n"
+          << "  - {name: reverse, plugin: " << reverse_plugin
+          << ", kind: learner, inputs: [j1, j2, j3, pan, tilt], outputs: [x, y, z]}\n"
           << "  - {name: reach, plugin: reach, kind: behaviour}\n"
           << "  - {name: stop_to_fixate, plugin: stop_to_fixate, kind: behaviour, params: {after_contact: abort}}\n";
     }

@@ -442,24 +442,35 @@ template <int N>
 double Model::update_rf(ReceptiveField& rf, const double* xn, double yn, double w) {
   const int n = N > 0 ? N : n_;
   const int R = rf.n_reg;
+  // The field's arrays and the scratch do not overlap: restrict lets the
+  // element-wise loops run two lanes at a time (each lane rounds as a
+  // scalar; the sums keep their order).
+  double* __restrict mean_x = rf.mean_x.data();
+  double* __restrict var_x = rf.var_x.data();
+  const double* __restrict c = rf.c.data();
+  double* __restrict U = rf.U.data();
+  double* __restrict P = rf.P.data();
+  double* __restrict SX = rf.SXresYres.data();
+  double* __restrict SSX = rf.SSXres.data();
+  double* __restrict s_r = rf.s.data();
+  double* __restrict xmz = xmz_.data();
+  double* __restrict dx = dx_.data();
+  double* __restrict z = z_.data();
+  double* __restrict e_cv = e_cv_.data();
+  double* __restrict res = res_.data();
   // Means, weighted by the discounted old weight.
   const double W = rf.lambda[0] * rf.sum_w[0];
   const double Wp = W + w;
-  double* xmz = xmz_.data();
-  double* dx = dx_.data();
   for (int i = 0; i < n; ++i) {
-    rf.mean_x[i] = (W * rf.mean_x[i] + w * xn[i]) / Wp;
-    xmz[i] = xn[i] - rf.mean_x[i];
-    rf.var_x[i] = (W * rf.var_x[i] + w * xmz[i] * xmz[i]) / Wp;
-    dx[i] = xn[i] - rf.c[i];
+    mean_x[i] = (W * mean_x[i] + w * xn[i]) / Wp;
+    xmz[i] = xn[i] - mean_x[i];
+    var_x[i] = (W * var_x[i] + w * xmz[i] * xmz[i]) / Wp;
+    dx[i] = xn[i] - c[i];
   }
   rf.beta0 = (W * rf.beta0 + w * yn) / Wp;
   const double ymz = yn - rf.beta0;
 
   // PLS with the old directions: residual chain and CV errors.
-  double* z = z_.data();
-  double* e_cv = e_cv_.data();
-  double* res = res_.data();
   {
     for (int i = 0; i < n; ++i) res[i] = xmz[i];
     double yres = ymz;
@@ -467,10 +478,10 @@ double Model::update_rf(ReceptiveField& rf, const double* xn, double yn, double 
       double s = 0;
       for (int i = 0; i < n; ++i) {
         z[i + r * n] = res[i];
-        s += rf.U[i + r * n] * res[i];
+        s += U[i + r * n] * res[i];
       }
-      rf.s[r] = s;
-      for (int i = 0; i < n; ++i) res[i] -= rf.P[i + r * n] * s;
+      s_r[r] = s;
+      for (int i = 0; i < n; ++i) res[i] -= P[i + r * n] * s;
       yres -= rf.beta[r] * s;
       e_cv[r] = yres;
       rf.sum_w[r] = rf.lambda[r] * rf.sum_w[r] + w;
@@ -482,26 +493,23 @@ double Model::update_rf(ReceptiveField& rf, const double* xn, double yn, double 
     const double t = r == 0 ? ymz : e_cv[r - 1];
     const double lam = rf.lambda[r];
     const double slow = 0.9 + 0.1 * lam;
+    const double wt = w * t;
+    for (int i = 0; i < n; ++i) SX[i + r * n] = slow * SX[i + r * n] + wt * z[i + r * n];
     double norm2 = 0;
-    for (int i = 0; i < n; ++i) {
-      double& sx = rf.SXresYres[i + r * n];
-      sx = slow * sx + w * t * z[i + r * n];
-      norm2 += sx * sx;
-    }
+    for (int i = 0; i < n; ++i) norm2 += SX[i + r * n] * SX[i + r * n];
     if (norm2 > 1e-24) {
       const double inv = 1.0 / std::sqrt(norm2);
-      for (int i = 0; i < n; ++i) rf.U[i + r * n] = rf.SXresYres[i + r * n] * inv;
+      for (int i = 0; i < n; ++i) U[i + r * n] = SX[i + r * n] * inv;
     }
-    const double s = rf.s[r];
+    const double s = s_r[r];
     rf.SSs2[r] = lam * rf.SSs2[r] + w * s * s;
     rf.SSYres[r] = lam * rf.SSYres[r] + w * s * t;
-    for (int i = 0; i < n; ++i) {
-      double& sxr = rf.SSXres[i + r * n];
-      sxr = lam * sxr + w * s * z[i + r * n];
-    }
-    rf.beta[r] = rf.SSYres[r] / rf.SSs2[r];
-    for (int i = 0; i < n; ++i) rf.P[i + r * n] = rf.SSXres[i + r * n] / rf.SSs2[r];
-    ssp_add += (w * s) * (w * s) / rf.SSs2[r];
+    const double ws = w * s;
+    for (int i = 0; i < n; ++i) SSX[i + r * n] = lam * SSX[i + r * n] + ws * z[i + r * n];
+    const double ss2 = rf.SSs2[r];
+    rf.beta[r] = rf.SSYres[r] / ss2;
+    for (int i = 0; i < n; ++i) P[i + r * n] = SSX[i + r * n] / ss2;
+    ssp_add += (w * s) * (w * s) / ss2;
   }
   rf.SSp = rf.lambda[R - 1] * rf.SSp + ssp_add;
 
@@ -510,14 +518,14 @@ double Model::update_rf(ReceptiveField& rf, const double* xn, double yn, double 
     for (int i = 0; i < n; ++i) res[i] = xmz[i];
     for (int r = 0; r < R; ++r) {
       double s = 0;
-      for (int i = 0; i < n; ++i) s += rf.U[i + r * n] * res[i];
-      rf.s[r] = s;
-      for (int i = 0; i < n; ++i) res[i] -= rf.P[i + r * n] * s;
+      for (int i = 0; i < n; ++i) s += U[i + r * n] * res[i];
+      s_r[r] = s;
+      for (int i = 0; i < n; ++i) res[i] -= P[i + r * n] * s;
     }
   }
   const int used = rf.n_data[R - 1] > 2.0 * n ? R : R - 1;
   double fit = 0;
-  for (int r = 0; r < used; ++r) fit += rf.beta[r] * rf.s[r];
+  for (int r = 0; r < used; ++r) fit += rf.beta[r] * s_r[r];
   const double e = ymz - fit;
   const double e_cv_used = used > 0 ? e_cv[used - 1] : ymz;
   if (rf.n_data[0] * (1.0 - rf.lambda[0]) > 0.1) {
