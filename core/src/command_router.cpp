@@ -186,6 +186,13 @@ Routed route(const handeye_Command& c, const RouterLimits& limits, const RouterV
         return refuse(what, "the timeout must be finite, >= 0 and at most " +
                                 number(limits.max_timeout_s) + " s");
       }
+      // A boolean is 0 or 1 on the wire; the byte is read as a byte, so that
+      // another value is refused rather than loaded as a bool.
+      static_assert(sizeof c.fixations_only == 1);
+      unsigned char fixations_only = 0;
+      std::memcpy(&fixations_only, &c.fixations_only, 1);
+      if (fixations_only > 1)
+        return refuse(what, "fixations_only is " + std::to_string(fixations_only) + ", not true or false");
       if (kind == GoalKind::babble && (c.count == 0 || c.count > limits.max_babble)) {
         return refuse(what, "how many movements? (count " + std::to_string(c.count) + ", 1.." +
                                 std::to_string(limits.max_babble) + ")");
@@ -231,7 +238,7 @@ Routed route(const handeye_Command& c, const RouterLimits& limits, const RouterV
       g.timeout_s = c.timeout_s;
       g.count = c.count;
       g.seed = c.seed;
-      g.fixations_only = c.fixations_only;
+      g.fixations_only = fixations_only == 1;
       g.joint_count = moves.joint_count;
       for (std::uint32_t i = 0; i < moves.joint_count; ++i) {
         g.joint[i] = moves.joint[i];

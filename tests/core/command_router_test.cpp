@@ -142,6 +142,9 @@ TEST(CommandRouter, NumbersOutOfRangeAreRefused) {
   ASSERT_EQ(babble.route, Route::goal) << "every seed is a seed";
   EXPECT_EQ(babble.goal.seed, 0xFFFF'FFFF'FFFF'FFFFull);
   EXPECT_TRUE(babble.goal.fixations_only);
+  const unsigned char two = 2;  // a boolean's byte that no deserialiser should pass on
+  std::memcpy(&c.fixations_only, &two, 1);
+  expect_rejected(c, "fixations_only is 2, not true or false");
 
   c = command(handeye_CMD_TRAIN);
   c.count = 4294967295u;
