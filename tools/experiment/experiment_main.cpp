@@ -228,6 +228,11 @@ int run(const Options& o) {
     return 3;
   }
   std::printf("daemon on domain %u, state in %s\n", o.domain, state_dir.c_str());
+  // The networks' plugins, for the report and for the Stop-to-Fixate
+  // daemons, which load the trained models with them (each model file holds
+  // its learner's parameters).
+  const std::string forward_plugin = plugin_of(components, "forward", "lwpr");
+  const std::string reverse_plugin = plugin_of(components, "reverse", "lwpr");
   auto progress = [](const std::string& s) { say("  %s\r", s); };
   std::ostringstream report;
   report << "{\n  \"paper\": \"A: LWPR hand-eye coordination with Stop-to-Fixate\",\n";
@@ -237,10 +242,14 @@ int run(const Options& o) {
                                 : "extended: each fixation stores its sample and one per head the "
                                   "hand was seen from before it")
          << ", \"seed\": " << o.seed << ",\n";
-  report << "  \"learner_parameters\": \"Table II (etc/experiment.yaml), except norm_in and "
-            "norm_out: Table II's 1 is for the paper's units (mm, pulse widths); in SI units "
-            "init_D 50 would make one field span the workspace, so each input is divided by its "
-            "range over babbled data (init_D 50 is then a field about 0.14 of each range wide)\",\n";
+  report << "  \"learners\": {\"forward\": " << json_string(forward_plugin)
+         << ", \"reverse\": " << json_string(reverse_plugin) << "},\n";
+  if (forward_plugin == "lwpr" && reverse_plugin == "lwpr") {
+    report << "  \"learner_parameters\": \"Table II (etc/experiment.yaml), except norm_in and "
+              "norm_out: Table II's 1 is for the paper's units (mm, pulse widths); in SI units "
+              "init_D 50 would make one field span the workspace, so each input is divided by its "
+              "range over babbled data (init_D 50 is then a field about 0.14 of each range wide)\",\n";
+  }
   report << "  \"normalisation\": \"per output, |predicted - true| divided by that output's range "
             "over the test set, capped at 1; a sample's error is the mean over its outputs; a "
             "curve's error is the mean over the test samples\",\n";
@@ -518,10 +527,6 @@ int run(const Options& o) {
     std::fprintf(stderr, "handeye-experiment: nothing on the way to the ball is in reach\n");
     return 1;
   }
-  // The helpers load the trained models with the plugins that trained them
-  // (each model file holds its learner's parameters).
-  const std::string forward_plugin = plugin_of(components, "forward", "lwpr");
-  const std::string reverse_plugin = plugin_of(components, "reverse", "lwpr");
   std::ofstream stf_csv(o.out + "/stop_to_fixate.csv");
   stf_csv << "placement,bottle_x,bottle_y,touched,stopped,fixated,fixation_s,contact_x,contact_y,contact_z,outcome\n";
   int touched_n = 0, success_n = 0;

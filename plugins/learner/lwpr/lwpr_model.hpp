@@ -151,7 +151,7 @@ class Model {
   // Update scratch (update() is single-threaded), sized for the most
   // projections any RF has.
   std::vector<double> xn_, xmz_, dx_, res_, z_, e_cv_;
-  std::vector<double> metric_scratch_;  // the full metric step's sums and derivatives (4 n + 2 n²)
+  std::vector<double> metric_scratch_;  // the metric steps' sums and derivatives (4 n + 2 n²)
   std::vector<char> ok_;
 };
 
