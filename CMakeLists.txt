@@ -94,7 +94,7 @@ elseif(HANDEYE_BUILD_TESTS)
 endif()
 
 # Configuration and service files.
-install(FILES etc/handeyed.yaml etc/cyclonedds.xml DESTINATION ${HANDEYE_CONFIG_DIR} COMPONENT config)
+install(FILES etc/handeyed.yaml etc/cyclonedds.xml etc/cyclonedds-lan.xml etc/cyclonedds-lan-unicast.xml DESTINATION ${HANDEYE_CONFIG_DIR} COMPONENT config)
 install(DIRECTORY etc/worlds DESTINATION ${HANDEYE_CONFIG_DIR} COMPONENT config)
 configure_file(systemd/handeyed.service.in "${CMAKE_BINARY_DIR}/systemd/handeyed.service" @ONLY)
 install(FILES "${CMAKE_BINARY_DIR}/systemd/handeyed.service" DESTINATION lib/systemd/system COMPONENT config)

@@ -145,5 +145,9 @@ dds:
   enabled: true
   domain: 0
   partition: handeye
-  config: cyclonedds.xml
+  config: cyclonedds.xml       # cyclonedds-lan.xml on a robot's network (README)
   joint_rate_hz: 100
+  # DDS Security: DIR from `handeye-security init DIR` (relative to this
+  # file) and the daemon's identity in it (`handeye-security identity DIR
+  # handeyed --role daemon`). Off when absent.
+  # security: {dir: dds, identity: handeyed}

@@ -3,3 +3,14 @@ idlc_generate(TARGET handeye_idl FILES ${CMAKE_CURRENT_SOURCE_DIR}/handeye.idl
   DEFAULT_EXTENSIBILITY final WARNINGS no-implicit-extensibility)
 # handeye_dds.hpp beside the IDL: names, partition and QoS shared by every participant.
 target_include_directories(handeye_idl INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+# DDS Security's plugins (Debian ships them beside libddsc, in a directory of
+# their own that dlopen does not search): participants name them by path.
+find_file(HANDEYE_DDS_SECURITY_AUTH libdds_security_auth.so
+  PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE} /usr/lib
+  PATH_SUFFIXES libddsc0debian NO_DEFAULT_PATH)
+if(HANDEYE_DDS_SECURITY_AUTH)
+  get_filename_component(_handeye_sec_dir "${HANDEYE_DDS_SECURITY_AUTH}" DIRECTORY)
+  target_compile_definitions(handeye_idl INTERFACE HANDEYE_DDS_SECURITY_PLUGINS="${_handeye_sec_dir}")
+else()
+  message(STATUS "handeye: Cyclone's DDS Security plugins were not found: dds.security will be refused")
+endif()

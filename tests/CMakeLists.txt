@@ -149,6 +149,12 @@ add_test(NAME handeye_cli
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/handeye_cli_test.py
           ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${CMAKE_SOURCE_DIR})
 set_tests_properties(handeye_cli PROPERTIES TIMEOUT 180)
+# Two hosts in network namespaces of the test's own, plain and with DDS
+# Security (needs root; skipped, exit 77, without it).
+add_test(NAME remote_dds
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/remote_dds_test.py
+          ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${CMAKE_SOURCE_DIR})
+set_tests_properties(remote_dds PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 add_test(NAME behaviours
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/behaviours_test.py
           ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${CMAKE_SOURCE_DIR})

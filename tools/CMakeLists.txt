@@ -51,3 +51,8 @@ add_executable(handeye-calibrate calibrate/calibrate_main.cpp)
 target_link_libraries(handeye-calibrate PRIVATE handeye_camera)
 target_compile_options(handeye-calibrate PRIVATE ${HANDEYE_WARNINGS})
 install(TARGETS handeye-calibrate RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
+
+# DDS Security's files: the CA, the governance, and each identity's role
+# (openssl does the cryptography). Copied beside the other tools.
+configure_file(security/handeye-security ${CMAKE_BINARY_DIR}/bin/handeye-security COPYONLY)
+install(PROGRAMS security/handeye-security DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)

@@ -305,13 +305,34 @@ Expected<DaemonConfig> check(const YAML::Node& root, const std::string& name) {
   }
   if (c.map(root, "", {"daemon", "executive", "components", "dds"})) {
     if (const YAML::Node d = root["dds"]) {
-      if (c.map(d, "dds", {"enabled", "domain", "partition", "config", "joint_rate_hz"})) {
+      if (c.map(d, "dds", {"enabled", "domain", "partition", "config", "joint_rate_hz", "security"})) {
         c.boolean(d, "dds", "enabled", cfg.dds_enabled);
         long long domain = 0;
         if (c.integer(d, "dds", "domain", 0, 232, domain)) cfg.dds_domain = static_cast<std::uint32_t>(domain);
-        c.string(d, "dds", "partition", cfg.dds_partition);
+        if (c.string(d, "dds", "partition", cfg.dds_partition) &&
+            (cfg.dds_partition.empty() || cfg.dds_partition.size() > 64 ||
+             cfg.dds_partition.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
+                                                 "0123456789_.-") != std::string::npos)) {
+          // Clients' command partitions are P.client.NAME and the reader's
+          // P.client.*: a wildcard or separator here would widen them.
+          c.error(d["partition"], "dds.partition",
+                  "'" + cfg.dds_partition + "': use 1-64 letters, digits, _ . or -");
+        }
         cfg.dds_config_given = c.string(d, "dds", "config", cfg.dds_config);
         c.number(d, "dds", "joint_rate_hz", 0.0, 1000.0, cfg.dds_joint_rate_hz);
+        if (const YAML::Node sec = d["security"]) {
+          if (c.map(sec, "dds.security", {"dir", "identity"})) {
+            const bool has_dir = c.string(sec, "dds.security", "dir", cfg.dds_security_dir);
+            const bool has_id = c.string(sec, "dds.security", "identity", cfg.dds_security_identity);
+            if (!has_dir || cfg.dds_security_dir.empty())
+              c.error(sec, "dds.security.dir", "is required (the directory handeye-security init made)");
+            if (!has_id || cfg.dds_security_identity.empty() ||
+                cfg.dds_security_identity.find('/') != std::string::npos) {
+              c.error(sec, "dds.security.identity",
+                      "is required: the daemon's identity's NAME in DIR (handeye-security identity DIR NAME --role daemon)");
+            }
+          }
+        }
       }
     }
     if (const YAML::Node d = root["daemon"]) {
@@ -354,6 +375,8 @@ Expected<DaemonConfig> check(const YAML::Node& root, const std::string& name) {
   const std::filesystem::path base = std::filesystem::path(name).parent_path();
   if (cfg.dds_config.empty()) cfg.dds_config = "cyclonedds.xml";
   if (cfg.dds_config[0] != '/') cfg.dds_config = (base / cfg.dds_config).lexically_normal().string();
+  if (!cfg.dds_security_dir.empty() && cfg.dds_security_dir[0] != '/')
+    cfg.dds_security_dir = (base / cfg.dds_security_dir).lexically_normal().string();
   for (std::string& dir : cfg.plugin_path) {
     if (!dir.empty() && dir[0] != '/') dir = (base / dir).lexically_normal().string();
   }

@@ -38,6 +38,9 @@ struct DaemonConfig {
   std::string dds_config;  ///< Cyclone configuration file; default cyclonedds.xml beside this file
   bool dds_config_given = false;  ///< false: a missing default file means no DDS (with a warning)
   double dds_joint_rate_hz = 100;
+  /// DDS Security (`dds.security`): the directory of the CA and governance,
+  /// and the daemon's identity in it (DIR/NAME); empty: no security.
+  std::string dds_security_dir, dds_security_identity;
 };
 
 /// Reads and validates `path`. The error lists every problem found, one per

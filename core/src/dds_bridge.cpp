@@ -104,12 +104,21 @@ Result DdsBridge::start() {
   };
   e->domain = dds_create_domain(options_.domain, options_.config_xml.c_str());
   if (e->domain < 0) return fail("create domain (check the configuration file)", e->domain);
-  e->participant = dds_create_participant(options_.domain, nullptr, nullptr);
-  if (e->participant < 0) return fail("create participant", e->participant);
+  e->participant = ddsmodel::participant(options_.domain, options_.identity);
+  if (e->participant < 0) {
+    return fail(options_.identity.empty()
+                    ? "create participant"
+                    : "create participant (DDS Security refused the identity: check its files and "
+                      "that its certificate and permissions are valid now)",
+                e->participant);
+  }
   namespace m = ddsmodel;
   e_ = e;
   e->publisher = m::publisher(e->participant, options_.partition);
-  e->subscriber = m::subscriber(e->participant, options_.partition);
+  // Commands arrive in the partition and in every client's own
+  // (P.client.NAME, see ddsmodel::command_partition).
+  e->subscriber = m::subscriber(e->participant, options_.partition,
+                                options_.partition + m::kClientPartitionSuffix);
   if (e->publisher < 0 || e->subscriber < 0)
     return fail("create publisher/subscriber", e->publisher);
   e->status_topic = m::create_topic(e->participant, m::Topic::status);
@@ -170,7 +179,10 @@ Result DdsBridge::start() {
       on_commands();
     }
   });
-  log::info("dds: domain ", options_.domain, ", partition '", options_.partition, "'");
+  log::info("dds: domain ", options_.domain, ", partition '", options_.partition, "'",
+            options_.identity.empty() ? std::string(", no DDS Security")
+                                      : ", DDS Security as " + options_.identity.dir + "/" +
+                                            options_.identity.name);
   return Result::success();
 }
 
@@ -223,17 +235,36 @@ bool DdsBridge::reply_reader_of(const dds_guid_t& participant) noexcept {
   return false;
 }
 
-dds_guid_t DdsBridge::sender_of(dds_instance_handle_t publication) noexcept {
+dds_guid_t DdsBridge::sender_of(dds_instance_handle_t publication, const char*& identity) noexcept {
+  identity = "";
   for (const SenderEntry& e : senders_) {
-    if (e.publication == publication && publication != 0) return e.participant;
+    if (e.publication == publication && publication != 0) {
+      identity = e.identity;
+      return e.participant;
+    }
   }
   dds_guid_t guid{};
   if (dds_builtintopic_endpoint_t* ep =
           dds_get_matched_publication_data(e_->command_reader, publication)) {
     guid = ep->participant_key;
+    SenderEntry& entry = senders_[senders_next_];
+    entry = {publication, guid, {}};
+    // A writer in P.client.NAME: with DDS Security only NAME's permissions
+    // (signed by the CA, bound to its certificate's subject) allow it.
+    const std::string prefix = options_.partition + ".client.";
+    uint32_t n = 0;
+    char** parts = nullptr;
+    if (ep->qos != nullptr && dds_qget_partition(ep->qos, &n, &parts)) {
+      for (uint32_t i = 0; i < n; ++i) {
+        if (std::strncmp(parts[i], prefix.c_str(), prefix.size()) == 0 && entry.identity[0] == '\0')
+          ddsmodel::copy(entry.identity, parts[i] + prefix.size());
+        dds_free(parts[i]);
+      }
+      dds_free(parts);
+    }
     dds_builtintopic_free_endpoint(ep);
-    senders_[senders_next_] = {publication, guid};
     senders_next_ = (senders_next_ + 1) % kCache;
+    identity = entry.identity;
   }
   return guid;
 }
@@ -453,10 +484,34 @@ void DdsBridge::on_commands() noexcept {
     if (!info[0].valid_data) continue;
     commands_.fetch_add(1, std::memory_order_relaxed);
     try {
-      handle(cmd, sender_of(info[0].publication_handle));
+      const char* identity = "";
+      const dds_guid_t sender = sender_of(info[0].publication_handle, identity);
+      log_command(cmd, identity);
+      handle(cmd, sender);
     } catch (...) {
       log::error("dds: out of memory for a command of ", cmd.client);
     }
+  }
+}
+
+void DdsBridge::log_command(const handeye_Command& cmd, const char* identity) {
+  // Who asked what, for the journal: the identity access control
+  // authenticated when security is on, else the client's own word.
+  const char* name = command_name(kind_of(cmd));
+  char client[sizeof cmd.client + 1];
+  std::memcpy(client, cmd.client, sizeof cmd.client);
+  client[sizeof cmd.client] = '\0';
+  for (char* c = client; *c != '\0'; ++c) {
+    if (static_cast<unsigned char>(*c) < 0x20 || *c == 0x7f) *c = '?';
+  }
+  if (!options_.identity.empty()) {
+    log::info("dds: ", name != nullptr ? name : "unknown command", " request ", cmd.request_id,
+              " from ", identity[0] != '\0' ? std::string("identity CN=") + identity + ",O=handeye"
+                                             : std::string("an identity without a client partition"),
+              " (client '", client, "')");
+  } else {
+    log::info("dds: ", name != nullptr ? name : "unknown command", " request ", cmd.request_id,
+              " from client '", client, "' (unauthenticated: no dds.security)");
   }
 }
 

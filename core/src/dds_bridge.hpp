@@ -33,6 +33,7 @@
 #include "handeye/behaviour.hpp"
 #include "handeye/channel.hpp"
 #include "handeye/result.hpp"
+#include "handeye_dds.hpp"
 
 namespace handeye {
 
@@ -42,6 +43,7 @@ struct DdsOptions {
   std::uint32_t domain = 0;
   std::string partition = "handeye";
   std::string config_xml;           ///< Cyclone's configuration (the loopback one)
+  ddsmodel::Identity identity;      ///< DDS Security; empty: none
   double joint_rate_hz = 100;       ///< 0: no joint states
   double workspace_radius_m = 1.0;  ///< reach targets farther from the root are refused
   std::string state_dir;            ///< told in the status, for clients on this host
@@ -105,14 +107,20 @@ class DdsBridge {
   // Caches, so that a command from a known client costs no built-in topic
   // lookups (each allocates and copies QoS): which participant wrote
   // through a publication handle (command thread only), and which participants'
+  // The journal's line for a command: what, and who (the identity).
+  void log_command(const handeye_Command& cmd, const char* identity);
   // reply readers our writer has matched (a participant's GUID is never
   // reused, so a match once seen stays true for as long as it matters).
-  dds_guid_t sender_of(dds_instance_handle_t publication) noexcept;
+  /// The participant that wrote `publication`, and in `identity` the
+  /// identity its partition names (see ddsmodel::command_partition).
+  dds_guid_t sender_of(dds_instance_handle_t publication, const char*& identity) noexcept;
   bool known_reply_reader(const dds_guid_t& participant) noexcept;
   static constexpr std::size_t kCache = 64;
   struct SenderEntry {
     dds_instance_handle_t publication = 0;
     dds_guid_t participant{};
+    /// The identity the writer's partition names (P.client.NAME), "" for none.
+    char identity[49]{};
   };
   SenderEntry senders_[kCache]{};
   std::size_t senders_next_ = 0;

@@ -15,6 +15,7 @@
 #include "config.hpp"
 #include "daemon.hpp"
 #include "dds_bridge.hpp"
+#include "handeye_dds.hpp"
 #include "log.hpp"
 #include "plugin_loader.hpp"
 
@@ -207,6 +208,17 @@ int run(const Options& o) {
       dds_xml = std::move(xml.value());
     }
   }
+  // DDS Security: checked before anything starts, so that a daemon meant to
+  // be secure never runs open (nor silently without DDS).
+  handeye::ddsmodel::Identity identity;
+  if (dds && !cfg.value().dds_security_identity.empty()) {
+    identity = {cfg.value().dds_security_dir, cfg.value().dds_security_identity};
+    std::string why;
+    if (!handeye::ddsmodel::check_identity(identity, why)) {
+      std::fprintf(stderr, "handeyed: %s: dds.security: %s\n", cfg.value().path.c_str(), why.c_str());
+      return kExitUsage;
+    }
+  }
 
   handeye::Daemon daemon(cfg.value(), search_path(o, &cfg.value()));
   handeye::Result started = daemon.start();
@@ -220,11 +232,18 @@ int run(const Options& o) {
     opts.domain = dds_domain;
     opts.partition = cfg.value().dds_partition;
     opts.config_xml = dds_xml;
+    opts.identity = identity;
     opts.joint_rate_hz = cfg.value().dds_joint_rate_hz;
     opts.state_dir = cfg.value().state_dir;
     bridge = std::make_unique<handeye::DdsBridge>(daemon, opts, daemon.components_summary(),
                                                   cfg.value().path);
     if (handeye::Result r = bridge->start(); !r) {
+      if (!identity.empty()) {
+        // Secure or not at all: a refused identity stops the daemon.
+        handeye::log::error(r.message());
+        daemon.stop();
+        return kExitUsage;
+      }
       handeye::log::error(r.message(), ": running without DDS");
       bridge.reset();
     }

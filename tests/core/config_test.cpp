@@ -144,6 +144,31 @@ TEST(Config, OutOfRangeWithLine) {
             "h.yaml:2: executive.priority: must be in [0, 99], got 120");
 }
 
+TEST(Config, DdsSecurityNamesTheIdentityRelativeToTheFile) {
+  auto c = parse_config("dds:\n  security: {dir: dds, identity: handeyed}\n", "/etc/handeye/h.yaml");
+  ASSERT_TRUE(c.ok()) << c.error();
+  EXPECT_EQ(c.value().dds_security_dir, "/etc/handeye/dds");
+  EXPECT_EQ(c.value().dds_security_identity, "handeyed");
+  auto plain = parse_config("dds:\n  domain: 3\n", "h.yaml");
+  ASSERT_TRUE(plain.ok());
+  EXPECT_TRUE(plain.value().dds_security_identity.empty());
+}
+
+TEST(Config, DdsSecurityAndPartitionErrorsSayWhat) {
+  EXPECT_EQ(errors_of("dds:\n  security: {dir: dds}\n"),
+            "h.yaml:2: dds.security.identity: is required: the daemon's identity's NAME in DIR "
+            "(handeye-security identity DIR NAME --role daemon)");
+  EXPECT_EQ(errors_of("dds:\n  security: {identity: handeyed}\n"),
+            "h.yaml:2: dds.security.dir: is required (the directory handeye-security init made)");
+  EXPECT_NE(errors_of("dds:\n  security: {dir: d, identity: a/b}\n").find("dds.security.identity"),
+            std::string::npos);
+  EXPECT_NE(errors_of("dds:\n  security: {dir: d, identity: x, key: k}\n").find("key"),
+            std::string::npos);
+  // A wildcard would widen the clients' command partitions (P.client.*).
+  EXPECT_EQ(errors_of("dds:\n  partition: 'hand*'\n"),
+            "h.yaml:2: dds.partition: 'hand*': use 1-64 letters, digits, _ . or -");
+}
+
 TEST(Config, ComponentErrors) {
   const std::string e = errors_of(R"(components:
   - name: arm

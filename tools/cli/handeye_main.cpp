@@ -23,7 +23,8 @@ namespace {
 constexpr int kDone = 0, kFailed = 1, kUsage = 2, kNoDaemon = 3;
 
 const char* const kUsageText =
-    "usage: handeye [--domain N] [--timeout S] [--json] [--dds-config FILE] COMMAND [ARGS]\n"
+    "usage: handeye [--domain N] [--timeout S] [--json] [--dds-config FILE] [--identity DIR/NAME]\n"
+    "               COMMAND [ARGS]\n"
     "commands:\n"
     "  status                      the daemon's latched status\n"
     "  watch [--seconds S]         stream joint states (measured and commanded)\n"
@@ -50,7 +51,9 @@ const char* const kUsageText =
     "  grasp | release | home | stop | estop [--release] | plugins\n"
     "  reload COMPONENT | learner set NETWORK PLUGIN\n"
     "  experiment --out DIR [--trials N]   paper A's experiment (handeye-experiment --help)\n"
-    "The domain is --domain, else HANDEYE_DDS_DOMAIN, else 0. Exit status: 0 done, 1 rejected or\n"
+    "The domain is --domain, else HANDEYE_DDS_DOMAIN, else 0. --identity (else HANDEYE_DDS_IDENTITY)\n"
+    "joins with DDS Security as DIR/NAME (handeye-security identity DIR NAME --role R).\n"
+    "Exit status: 0 done, 1 rejected or\n"
     "failed, 2 bad usage, 3 no daemon answered. --timeout is how long to wait for the first\n"
     "reply; once the daemon has accepted a command, the client waits for its end for as long as\n"
     "the daemon is there (the goal's own timeout applies in the daemon).\n";
@@ -97,7 +100,7 @@ bool wait_matched(dds_entity_t writer, double timeout_s) {
 
 int main(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
-  std::string domain_text, dds_config;
+  std::string domain_text, dds_config, identity_text;
   double timeout_s = 3.0;
   bool json = false;
   std::vector<std::string> rest;
@@ -121,6 +124,8 @@ int main(int argc, char** argv) {
       json = true;
     } else if (a == "--dds-config") {
       if (!value(dds_config)) return usage("--dds-config needs a value");
+    } else if (a == "--identity") {
+      if (!value(identity_text)) return usage("--identity needs DIR/NAME");
     } else if (a == "--help" || a == "-h") {
       std::fputs(kUsageText, stdout);
       return kDone;
@@ -137,6 +142,7 @@ int main(int argc, char** argv) {
     std::vector<std::string> a{prog};
     if (!domain_text.empty()) a.insert(a.end(), {"--domain", domain_text});
     if (!dds_config.empty()) a.insert(a.end(), {"--dds-config", dds_config});
+    if (!identity_text.empty()) a.insert(a.end(), {"--identity", identity_text});
     a.insert(a.end(), rest.begin() + 1, rest.end());
     std::vector<char*> argv2;
     for (auto& x : a) argv2.push_back(x.data());
@@ -331,15 +337,35 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "handeye: DDS configuration: %s\n", r.message().c_str());
     return kUsage;
   }
+  namespace m = handeye::ddsmodel;
+  if (identity_text.empty() && std::getenv("HANDEYE_DDS_IDENTITY") != nullptr)
+    identity_text = std::getenv("HANDEYE_DDS_IDENTITY");
+  m::Identity identity;
+  if (!identity_text.empty()) {
+    std::string why;
+    if (!m::parse_identity(identity_text, identity, why)) return usage(why);
+    if (!m::check_identity(identity, why)) {
+      std::fprintf(stderr, "handeye: %s\n", why.c_str());
+      return kUsage;
+    }
+  }
   Client c;
   c.domain = dds_create_domain(domain, xml.c_str());
-  c.participant = c.domain > 0 ? dds_create_participant(domain, nullptr, nullptr) : c.domain;
+  c.participant = c.domain > 0 ? m::participant(domain, identity) : c.domain;
   if (c.participant < 0) {
-    std::fprintf(stderr, "handeye: DDS: %s\n", dds_strretcode(c.participant));
+    if (identity.empty())
+      std::fprintf(stderr, "handeye: DDS: %s\n", dds_strretcode(c.participant));
+    else
+      std::fprintf(stderr,
+                   "handeye: DDS Security refused identity %s/%s (%s): its certificate or "
+                   "permissions are not valid now, or not signed by %s/ca.pem\n",
+                   identity.dir.c_str(), identity.name.c_str(), dds_strretcode(c.participant),
+                   identity.dir.c_str());
     return kFailed;
   }
-  namespace m = handeye::ddsmodel;
-  const dds_entity_t pub = m::publisher(c.participant);
+  // Commands go out in this identity's own partition (the only one its
+  // permissions allow an operator to write them in).
+  const dds_entity_t command_pub = m::publisher(c.participant, m::command_partition(m::kPartition, identity));
   const dds_entity_t sub = m::subscriber(c.participant);
 
   if (status) {
@@ -505,8 +531,21 @@ int main(int argc, char** argv) {
 
   // A command and its reply.
   c.command_writer =
-      m::writer(pub, m::create_topic(c.participant, m::Topic::command), m::Topic::command);
+      m::writer(command_pub, m::create_topic(c.participant, m::Topic::command), m::Topic::command);
+  if (c.command_writer < 0) {
+    // Access control refuses the writer when the permissions do not grant it.
+    std::fprintf(stderr, "handeye: %s: the command was not sent: %s\n",
+                 identity.empty() ? "DDS" : ("identity " + identity.name + " may not send commands").c_str(),
+                 dds_strretcode(c.command_writer));
+    return kFailed;
+  }
   c.reply_reader = m::reader(sub, m::create_topic(c.participant, m::Topic::reply), m::Topic::reply);
+  if (c.reply_reader < 0) {
+    std::fprintf(stderr, "handeye: %s: replies cannot be read: %s\n",
+                 identity.empty() ? "DDS" : ("identity " + identity.name + " may not read replies").c_str(),
+                 dds_strretcode(c.reply_reader));
+    return kFailed;
+  }
   char host[64] = "host";
   gethostname(host, sizeof host - 1);
   const std::string client = std::string("cli-") + std::to_string(getpid()) + "@" + host;

@@ -14,18 +14,23 @@ Client::~Client() {
   if (domain_ > 0) dds_delete(domain_);
 }
 
-bool Client::open(std::uint32_t domain, const std::string& xml, std::string& error) {
+bool Client::open(std::uint32_t domain, const std::string& xml, std::string& error,
+                  const ddsmodel::Identity& identity) {
   domain_ = dds_create_domain(domain, xml.c_str());
   if (domain_ < 0) {
     error = std::string("dds: create domain: ") + dds_strretcode(domain_);
     return false;
   }
-  participant_ = dds_create_participant(domain, nullptr, nullptr);
+  participant_ = m::participant(domain, identity);
   if (participant_ < 0) {
-    error = std::string("dds: create participant: ") + dds_strretcode(participant_);
+    error = std::string("dds: create participant") +
+            (identity.empty() ? "" : " (DDS Security refused identity " + identity.dir + "/" + identity.name + ")") +
+            ": " + dds_strretcode(participant_);
     return false;
   }
-  const dds_entity_t pub = m::publisher(participant_), sub = m::subscriber(participant_);
+  // Commands in the identity's own partition (ddsmodel::command_partition).
+  const dds_entity_t pub = m::publisher(participant_, m::command_partition(m::kPartition, identity)),
+                     sub = m::subscriber(participant_);
   command_writer_ = m::writer(pub, m::create_topic(participant_, m::Topic::command), m::Topic::command);
   reply_reader_ = m::reader(sub, m::create_topic(participant_, m::Topic::reply), m::Topic::reply);
   status_reader_ = m::reader(sub, m::create_topic(participant_, m::Topic::status), m::Topic::status);

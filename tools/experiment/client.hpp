@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "handeye.h"
+#include "handeye_dds.hpp"
 
 namespace handeye::experiment {
 
@@ -34,9 +35,11 @@ class Client {
   Client(const Client&) = delete;
   Client& operator=(const Client&) = delete;
 
-  /// Joins `domain` with the Cyclone configuration text `xml`. False with
+  /// Joins `domain` with the Cyclone configuration text `xml` (and DDS
+  /// Security as `identity`, when it has one). False with
   /// `error` set when DDS refuses.
-  bool open(std::uint32_t domain, const std::string& xml, std::string& error);
+  bool open(std::uint32_t domain, const std::string& xml, std::string& error,
+            const ddsmodel::Identity& identity = {});
   /// Waits for a daemon's latched status (its state directory and, when
   /// `components` is given, its components: one "name kind plugin version
   /// state" per line), up to timeout_s.

@@ -69,6 +69,7 @@ struct Options {
   std::uint32_t samples = 350, test = 50, iterations = 44'800, recognition_moves = 150;
   std::uint32_t domain = 0;
   std::string dds_config;
+  ddsmodel::Identity identity;  // the client's; the Stop-to-Fixate daemons are local and plain
   double time_scale = 3.0;  // for the Stop-to-Fixate daemons
   bool skip_babble = false;  // train on the samples the daemon has stored already
   bool skip_training = false;
@@ -78,7 +79,7 @@ struct Options {
 
 constexpr const char* kUsage =
     "usage: handeye-experiment --out DIR [--protocol paper|extended] [--trials N] [--domain N]\n"
-    "                          [--dds-config FILE] [--samples 350] [--test 50]\n"
+    "                          [--dds-config FILE] [--identity DIR/NAME] [--samples 350] [--test 50]\n"
     "                          [--iterations 44800] [--seed S] [--recognition 150]\n"
     "                          [--skip-babble] [--skip-training]\n"
     "Runs paper A's experiment against the handeyed on --domain (else HANDEYE_DDS_DOMAIN,\n"
@@ -219,7 +220,7 @@ int run(const Options& o) {
   fs::create_directories(o.out);
   Client client;
   std::string error, state_dir, components;
-  if (!client.open(o.domain, xml, error)) {
+  if (!client.open(o.domain, xml, error, o.identity)) {
     std::fprintf(stderr, "handeye-experiment: %s\n", error.c_str());
     return 1;
   }
@@ -731,6 +732,11 @@ int main(int argc, char** argv) {
       if (!value(domain_text)) return usage("--domain needs a value");
     } else if (a == "--dds-config") {
       if (!value(o.dds_config)) return usage("--dds-config needs a file");
+    } else if (a == "--identity") {
+      std::string v, why;
+      if (!value(v)) return usage("--identity needs DIR/NAME");
+      if (!handeye::ddsmodel::parse_identity(v, o.identity, why) || !handeye::ddsmodel::check_identity(o.identity, why))
+        return usage(why);
     } else if (a == "--samples") {
       if (!count(o.samples, 10, 100000)) return usage("--samples needs a number in [10, 100000]");
     } else if (a == "--recognition") {
@@ -767,6 +773,12 @@ int main(int argc, char** argv) {
   if (o.dds_config.empty()) {
     if (const char* e = std::getenv("HANDEYE_DDS_CONFIG")) o.dds_config = e;
     else o.dds_config = std::string(HANDEYE_SOURCE_DIR) + "/etc/cyclonedds.xml";
+  }
+  if (o.identity.empty() && std::getenv("HANDEYE_DDS_IDENTITY") != nullptr) {
+    std::string why;
+    if (!handeye::ddsmodel::parse_identity(std::getenv("HANDEYE_DDS_IDENTITY"), o.identity, why) ||
+        !handeye::ddsmodel::check_identity(o.identity, why))
+      return usage("HANDEYE_DDS_IDENTITY: " + why);
   }
   return handeye::experiment::run(o);
 }
