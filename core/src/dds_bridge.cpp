@@ -206,7 +206,7 @@ void DdsBridge::stop() {
 dds_return_t DdsBridge::write_status(const char* state) {
   const std::lock_guard<std::mutex> serial(status_mutex_);
   handeye_DaemonStatus st{};
-  st.data_model_version = handeye_DATA_MODEL_VERSION;
+  st.data_model_version = handeye_CURRENT_DATA_MODEL;
   ddsmodel::copy(st.version, HANDEYE_VERSION);
   ddsmodel::copy(st.state, state);
   {
@@ -475,6 +475,10 @@ void DdsBridge::on_commands() noexcept {
   handeye_Command cmd;
   void* samples[1] = {&cmd};
   dds_sample_info_t info[1];
+  try {
+    flush_command_log();  // the count of a burst's unlogged commands, within 0.1 s of its second
+  } catch (...) {
+  }
   for (;;) {
     // Zeroed before each take: a bounded string is copied with its wire
     // length, so a byte after its first NUL came from the client (an
@@ -494,9 +498,28 @@ void DdsBridge::on_commands() noexcept {
   }
 }
 
+void DdsBridge::flush_command_log() {
+  const auto now = std::chrono::steady_clock::now();
+  if (now - log_window_ < std::chrono::seconds(1)) return;
+  if (log_skipped_ > 0)
+    log::info("dds: ", log_skipped_, " more command(s) in the last second, not logged one by one");
+  log_window_ = now;
+  log_lines_ = 0;
+  log_skipped_ = 0;
+}
+
 void DdsBridge::log_command(const handeye_Command& cmd, const char* identity) {
   // Who asked what, for the journal: the identity access control
-  // authenticated when security is on, else the client's own word.
+  // authenticated when security is on, else the client's own word. At most
+  // kLoggedPerSecond lines a second; a burst beyond it is counted, and the
+  // count logged when the next second begins, so that a flood of commands
+  // cannot flood the journal (or block this thread on a full log pipe).
+  flush_command_log();
+  if (log_lines_ >= kLoggedPerSecond) {
+    ++log_skipped_;
+    return;
+  }
+  ++log_lines_;
   const char* name = command_name(kind_of(cmd));
   char client[sizeof cmd.client + 1];
   std::memcpy(client, cmd.client, sizeof cmd.client);

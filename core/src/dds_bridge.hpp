@@ -109,6 +109,11 @@ class DdsBridge {
   // through a publication handle (command thread only), and which participants'
   // The journal's line for a command: what, and who (the identity).
   void log_command(const handeye_Command& cmd, const char* identity);
+  void flush_command_log();
+  static constexpr int kLoggedPerSecond = 20;
+  std::chrono::steady_clock::time_point log_window_{};  // command thread only
+  int log_lines_ = 0;
+  long log_skipped_ = 0;
   // reply readers our writer has matched (a participant's GUID is never
   // reused, so a match once seen stays true for as long as it matters).
   /// The participant that wrote `publication`, and in `identity` the

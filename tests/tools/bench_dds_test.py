@@ -8,12 +8,14 @@ import sys
 
 bench = sys.argv[1]
 domain = str(90 + (os.getpid() % 20) * 2)  # 90-129 (tests/CMakeLists.txt): the bench uses domain + 1 too
-out = subprocess.run([bench, "dds", "--json", "--count", "200", "--domain", domain], check=True,
-                     capture_output=True, text=True, timeout=120).stdout
-r = json.loads(out)
-assert set(r) == {"roundtrip_us", "ddsperf_roundtrip_us", "rt_publish_cost_us", "ratio_p50", "commands"}, r
-assert r["commands"] == 200, r
-for key in ("roundtrip_us", "ddsperf_roundtrip_us", "rt_publish_cost_us"):
-    assert 0 < r[key]["p50"] <= r[key]["p99"], r
-assert abs(r["ratio_p50"] - r["roundtrip_us"]["p50"] / r["ddsperf_roundtrip_us"]["p50"]) < 0.05, r
-print("bench dds JSON: ok")
+for extra in ([], ["--secure"]):  # plain, and with DDS Security on both sides (ddsperf too)
+    out = subprocess.run([bench, "dds", "--json", "--count", "200", "--domain", domain, *extra],
+                         check=True, capture_output=True, text=True, timeout=120).stdout
+    r = json.loads(out)
+    assert set(r) == {"roundtrip_us", "ddsperf_roundtrip_us", "rt_publish_cost_us", "ratio_p50",
+                      "commands", "secure"}, r
+    assert r["commands"] == 200 and r["secure"] == bool(extra), r
+    for key in ("roundtrip_us", "ddsperf_roundtrip_us", "rt_publish_cost_us"):
+        assert 0 < r[key]["p50"] <= r[key]["p99"], r
+    assert abs(r["ratio_p50"] - r["roundtrip_us"]["p50"] / r["ddsperf_roundtrip_us"]["p50"]) < 0.05, r
+print("bench dds JSON, plain and secure: ok")

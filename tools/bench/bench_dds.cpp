@@ -2,7 +2,9 @@
 // daemon on the simulated robot, started here) on loopback, beside ddsperf's
 // ping-pong on another domain in the same run, and the RT thread's share of
 // publishing the joint states (the snapshot copy into its Latest, timed in
-// isolation: the rest happens on the bridge's thread).
+// isolation: the rest happens on the bridge's thread). --secure: the same
+// with DDS Security on both sides (handeye-security's governance: discovery
+// and data encrypted), ddsperf included.
 #include <dds/dds.h>
 #include <unistd.h>
 
@@ -49,12 +51,14 @@ bool ddsperf_percentiles(const std::string& log, double& p50, double& p99) {
 }  // namespace
 
 int dds(const std::vector<std::string>& args) {
-  bool json = false;
+  bool json = false, secure = false;
   int count = 2000;
   long domain = 190 + (getpid() % 10) * 2;  // apart from the tests' domains (tests/CMakeLists.txt)
   for (std::size_t i = 0; i < args.size(); ++i) {
     if (args[i] == "--json")
       json = true;
+    else if (args[i] == "--secure")
+      secure = true;
     else if (args[i] == "--count" && i + 1 < args.size() && std::atoi(args[i + 1].c_str()) > 0)
       count = std::atoi(args[++i].c_str());
     else if (args[i] == "--domain" && i + 1 < args.size())
@@ -74,18 +78,71 @@ int dds(const std::vector<std::string>& args) {
     std::fprintf(stderr, "handeye-bench dds: cannot read %s\n", xml_path.c_str());
     return 1;
   }
-  setenv("CYCLONEDDS_URI", ("file://" + xml_path).c_str(), 1);  // ddsperf: loopback too
   const std::filesystem::path bin = std::filesystem::read_symlink("/proc/self/exe").parent_path();
   const std::string work =
       std::filesystem::temp_directory_path() / ("handeye-bench-dds-" + std::to_string(getpid()));
   std::filesystem::create_directories(work);
+  std::string perf_xml_path = xml_path;  // ddsperf: loopback too
+  ddsmodel::Identity client_identity;
+  if (secure) {
+    // A CA of the run's own: the daemon, this client (an operator) and
+    // ddsperf (the perf role), all with the shipped governance.
+    const std::string sec = work + "/sec", tool = (bin / "handeye-security").string();
+    for (const std::string& a : {" init " + sec, " identity " + sec + " handeyed --role daemon",
+                                " identity " + sec + " bench --role operator",
+                                " identity " + sec + " perf --role perf"}) {
+      if (std::system((tool + a + " >/dev/null").c_str()) != 0) {
+        std::fprintf(stderr, "handeye-bench dds: %s%s failed\n", tool.c_str(), a.c_str());
+        std::filesystem::remove_all(work);
+        return 1;
+      }
+    }
+    client_identity = {sec, "bench"};
+    std::string why;
+    if (!ddsmodel::check_identity(client_identity, why)) {
+      std::fprintf(stderr, "handeye-bench dds: %s\n", why.c_str());
+      std::filesystem::remove_all(work);
+      return 1;
+    }
+#ifdef HANDEYE_DDS_SECURITY_PLUGINS
+    // ddsperf takes security from its configuration file.
+    const std::string lib = HANDEYE_DDS_SECURITY_PLUGINS;
+    const auto lib_el = [&](const char* so, const char* init, const char* fini) {
+      return "<Library path=\"" + lib + "/" + so + "\" initFunction=\"" + init +
+             "\" finalizeFunction=\"" + fini + "\"/>";
+    };
+    const std::string security =
+        "<Security><Authentication>" +
+        lib_el("libdds_security_auth.so", "init_authentication", "finalize_authentication") +
+        "<IdentityCertificate>file:" + sec + "/perf/cert.pem</IdentityCertificate><IdentityCA>file:" +
+        sec + "/ca.pem</IdentityCA><PrivateKey>file:" + sec +
+        "/perf/key.pem</PrivateKey></Authentication><AccessControl>" +
+        lib_el("libdds_security_ac.so", "init_access_control", "finalize_access_control") +
+        "<PermissionsCA>file:" + sec + "/ca.pem</PermissionsCA><Governance>file:" + sec +
+        "/governance.p7s</Governance><Permissions>file:" + sec +
+        "/perf/permissions.p7s</Permissions></AccessControl><Cryptographic>" +
+        lib_el("libdds_security_crypto.so", "init_crypto", "finalize_crypto") +
+        "</Cryptographic></Security>";
+    std::string perf_xml = xml;
+    const std::size_t at = perf_xml.rfind("</Domain>");
+    if (at == std::string::npos) {
+      std::fprintf(stderr, "handeye-bench dds: %s has no </Domain>\n", xml_path.c_str());
+      return 1;
+    }
+    perf_xml.insert(at, security);
+    perf_xml_path = work + "/ddsperf-secure.xml";
+    std::ofstream(perf_xml_path) << perf_xml;
+#endif
+  }
+  setenv("CYCLONEDDS_URI", ("file://" + perf_xml_path).c_str(), 1);
   {
     std::ofstream cfg(work + "/handeyed.yaml");
     cfg << "daemon:\n  plugin_path: [" << (bin.parent_path() / "lib/handeye/plugins").string()
         << "]\n  state_dir: " << work
         << "/state\n  stats_period_s: 0\nexecutive:\n  period_s: 0.001\ndds:\n  config: "
-        << xml_path
-        << "\ncomponents:\n  - {name: robot, plugin: sim, kind: hardware, params: {world: " << src
+        << xml_path;
+    if (secure) cfg << "\n  security: {dir: " << work << "/sec, identity: handeyed}";
+    cfg << "\ncomponents:\n  - {name: robot, plugin: sim, kind: hardware, params: {world: " << src
         << "/etc/worlds/default.yaml}}\n  - {name: hold, plugin: hold, kind: behaviour}\n";
   }
   const pid_t daemon = spawn({(bin / "handeyed").string(), "--config", work + "/handeyed.yaml",
@@ -94,10 +151,11 @@ int dds(const std::vector<std::string>& args) {
   // A client like the handeye CLI, on the daemon's domain.
   const auto dom = static_cast<dds_domainid_t>(domain);
   const dds_entity_t d = dds_create_domain(dom, xml.c_str());
-  const dds_entity_t p = dds_create_participant(dom, nullptr, nullptr);
   namespace m = ddsmodel;
+  const dds_entity_t p = m::participant(dom, client_identity);
   const dds_entity_t w =
-      m::writer(m::publisher(p), m::create_topic(p, m::Topic::command), m::Topic::command);
+      m::writer(m::publisher(p, m::command_partition(m::kPartition, client_identity)),
+                m::create_topic(p, m::Topic::command), m::Topic::command);
   // Like ddsperf's ping: the reply listener (on Cyclone's receive thread)
   // times the reply and writes the next command at once.
   struct PingState {
@@ -201,12 +259,13 @@ int dds(const std::vector<std::string>& args) {
         "%.1f, "
         "\"p99\": %.1f}, \"rt_publish_cost_us\": {\"p50\": %.3f, \"p99\": %.3f}, \"ratio_p50\": "
         "%.2f, "
-        "\"commands\": %zu}\n",
+        "\"commands\": %zu, \"secure\": %s}\n",
         ours.p50, ours.p99, have_ddsperf ? ref50 : 0.0, have_ddsperf ? ref99 : 0.0, pub_cost.p50,
-        pub_cost.p99, have_ddsperf && ref50 > 0 ? ours.p50 / ref50 : 0.0, rtt.size());
+        pub_cost.p99, have_ddsperf && ref50 > 0 ? ours.p50 / ref50 : 0.0, rtt.size(),
+        secure ? "true" : "false");
   } else {
-    std::printf("command round trip through handeyed: p50 %.1f us  p99 %.1f us (%zu commands)\n",
-                ours.p50, ours.p99, rtt.size());
+    std::printf("command round trip through handeyed: p50 %.1f us  p99 %.1f us (%zu commands%s)\n",
+                ours.p50, ours.p99, rtt.size(), secure ? ", DDS Security" : "");
     std::printf("ddsperf ping-pong round trip:        p50 %.1f us  p99 %.1f us%s\n", ref50, ref99,
                 have_ddsperf ? "" : " (ddsperf gave nothing)");
     std::printf("RT thread's publishing share:        p50 %.3f us  p99 %.3f us\n", pub_cost.p50,
