@@ -56,6 +56,24 @@ target_compile_definitions(handeye_core PUBLIC
   HANDEYE_PLUGIN_SUBDIR="${HANDEYE_PLUGIN_SUBDIR}"
   HANDEYE_SYSCONF_CONFIG="${HANDEYE_CONFIG_DIR}/handeyed.yaml")
 
+# --- The client library: handeyed's DDS interface as calls (handeye::client) --
+add_library(handeye_client SHARED client/client.cpp)
+add_library(handeye::client ALIAS handeye_client)
+target_include_directories(handeye_client PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/client/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(handeye_client PUBLIC cxx_std_17)
+# The generated types and Cyclone stay inside: the header has neither.
+target_link_libraries(handeye_client PRIVATE handeye_idl CycloneDDS::ddsc Threads::Threads)
+target_compile_definitions(handeye_client PRIVATE HANDEYE_CLIENT_SYSCONF_DIR="${HANDEYE_CONFIG_DIR}")
+target_compile_options(handeye_client PRIVATE ${HANDEYE_WARNINGS})
+set_target_properties(handeye_client PROPERTIES EXPORT_NAME client OUTPUT_NAME handeye-client
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+install(TARGETS handeye_client EXPORT handeyeClientTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT client)
+install(FILES client/include/handeye/client.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/handeye
+  COMPONENT client)
+
 add_executable(handeyed src/main.cpp)
 target_link_libraries(handeyed PRIVATE handeye_core)
 target_compile_options(handeyed PRIVATE ${HANDEYE_WARNINGS})
@@ -68,6 +86,7 @@ install(FILES ${HANDEYE_SDK_HEADERS} "${HANDEYE_GENERATED_INCLUDE}/handeye/sdk_f
 install(TARGETS handeye_sdk EXPORT handeyeTargets COMPONENT sdk)
 set(_cmake_dir "${CMAKE_INSTALL_LIBDIR}/cmake/handeye")
 install(EXPORT handeyeTargets NAMESPACE handeye:: DESTINATION ${_cmake_dir} COMPONENT sdk)
+install(EXPORT handeyeClientTargets NAMESPACE handeye:: DESTINATION ${_cmake_dir} COMPONENT client)
 configure_package_config_file("${PROJECT_SOURCE_DIR}/cmake/handeyeConfig.cmake.in"
   "${CMAKE_BINARY_DIR}/cmake/handeyeConfig.cmake"
   INSTALL_DESTINATION ${_cmake_dir}
@@ -79,3 +98,7 @@ install(FILES "${CMAKE_BINARY_DIR}/cmake/handeyeConfig.cmake"
   "${PROJECT_SOURCE_DIR}/cmake/HandeyePlugin.cmake"
   "${PROJECT_SOURCE_DIR}/cmake/handeye_plugin.map"
   DESTINATION ${_cmake_dir} COMPONENT sdk)
+# A client-only install (cmake --install --component client) finds itself too.
+install(FILES "${CMAKE_BINARY_DIR}/cmake/handeyeConfig.cmake"
+  "${CMAKE_BINARY_DIR}/cmake/handeyeConfigVersion.cmake"
+  DESTINATION ${_cmake_dir} COMPONENT client)

@@ -88,6 +88,12 @@ add_test(NAME sdk_out_of_tree
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sdk/out_of_tree_test.sh
           ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/sdk/example_plugin ${CMAKE_COMMAND})
 set_tests_properties(sdk_out_of_tree PROPERTIES TIMEOUT 300)
+# The client library alone, installed and used by a program outside the tree.
+add_test(NAME client_out_of_tree
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sdk/out_of_tree_client_test.sh
+          ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/sdk/example_client ${CMAKE_SOURCE_DIR}
+          ${CMAKE_COMMAND})
+set_tests_properties(client_out_of_tree PROPERTIES TIMEOUT 300)
 # Only handeye_plugin_entry is exported by the shipped plugins.
 add_test(NAME plugin_exports
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/support/check_exports.sh ${HANDEYE_PLUGIN_OUTPUT_DIRECTORY})
@@ -143,7 +149,8 @@ set_tests_properties(bench_behaviours_json PROPERTIES TIMEOUT 300)
 # that none collide under ctest -j (the offset in the range is from the pid):
 #   behaviours 10-49, handeye_cli 50-89, bench_dds_json 90-129 (each d, d+1),
 #   rt_path_test 130-149, fault_injection 150-169, soak 170-189,
-#   handeye-bench dds by default 190-209, servo_daemon 210-229.
+#   handeye-bench dds by default 190-209, servo_daemon 210-229,
+#   client_out_of_tree 231.
 add_executable(dds_flood support/dds_flood.cpp)
 target_link_libraries(dds_flood PRIVATE handeye::sdk handeye_idl CycloneDDS::ddsc)
 add_test(NAME handeye_cli

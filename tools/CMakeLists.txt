@@ -17,7 +17,9 @@ target_compile_options(handeye-learn PRIVATE ${HANDEYE_WARNINGS})
 install(TARGETS handeye-learn RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
 
 add_executable(handeye cli/handeye_main.cpp)
-target_link_libraries(handeye PRIVATE handeye::sdk handeye_idl CycloneDDS::ddsc)
+target_link_libraries(handeye PRIVATE handeye::sdk handeye::client)
+# Installed beside libhandeye-client wherever the prefix is (no ldconfig needed).
+set_target_properties(handeye PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 target_compile_definitions(handeye PRIVATE HANDEYE_SYSCONF_DIR="${HANDEYE_CONFIG_DIR}")
 target_compile_options(handeye PRIVATE ${HANDEYE_WARNINGS})
 target_include_directories(handeye PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -6,7 +6,7 @@ src=$1 build=$2
 command -v clang-tidy >/dev/null || { echo "clang-tidy not installed"; exit 1; }
 cd "$src"
 # One file per clang-tidy, two at a time (it is the slowest test otherwise).
-out=$(printf '%s\n' core/src/*.cpp plugins/*/*/*.cpp |
+out=$(printf '%s\n' core/src/*.cpp core/client/*.cpp plugins/*/*/*.cpp |
   xargs -P 2 -n 1 clang-tidy -p "$build" --quiet 2>&1 | grep -E "(warning|error):" || true)
 if [ -n "$out" ]; then
   echo "$out"

@@ -9,6 +9,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 
 bin_dir, source = sys.argv[1], sys.argv[2]
@@ -65,6 +66,11 @@ assert time.monotonic() - t0 < 10
 
 daemon = subprocess.Popen([handeyed, "--config", f"{work}/handeyed.yaml", "--domain", domain],
                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+# Its output read as it comes, as the journal would: a pipe left full would
+# block the daemon's logging (it logs every command).
+daemon_log = []
+reader = threading.Thread(target=lambda: daemon_log.extend(daemon.stdout), daemon=True)
+reader.start()
 try:
     time.sleep(1.0)  # the daemon has published its status before this client exists
     # A late joiner gets the latched status.
@@ -164,10 +170,17 @@ try:
     assert not joints(0.2)[-1]["estopped"]
 finally:
     daemon.send_signal(signal.SIGTERM)
-    out, _ = daemon.communicate(timeout=30)
+    daemon.wait(timeout=30)
+    reader.join(timeout=10)
+    out = "".join(daemon_log)
     shutil.rmtree(work, ignore_errors=True)
 assert daemon.returncode == 0, out
 assert "dds: domain " + domain in out, out
+# Each command is logged with its client (unauthenticated here), and a flood
+# is counted, not logged line by line.
+assert "dds: reach request " in out and "(unauthenticated: no dds.security)" in out, out
+assert "more command(s) in the last second, not logged one by one" in out, out
+assert len(out.splitlines()) < 2000, len(out.splitlines())
 # After the daemon: no daemon answers again.
 assert cli("status", timeout=0.5).returncode == 3
 print("handeye CLI over DDS: ok")

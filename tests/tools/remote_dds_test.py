@@ -84,8 +84,10 @@ def cli(profile, *args, timeout=8.0, identity=None):
 with open(f"{source}/etc/experiment.yaml") as f:
     base_config = f.read()
 base_config = (base_config.replace("plugin_path: []", f"plugin_path: [{bin_dir}/../lib/handeye/plugins]")
-               .replace("world: worlds/babble.yaml", f"world: {source}/etc/worlds/babble.yaml"))
-assert f"world: {source}/etc/worlds/babble.yaml" in base_config
+               .replace("world: worlds/babble.yaml", f"world: {source}/etc/worlds/babble.yaml")
+               # No SCHED_FIFO: the test shares the machine with others.
+               .replace("priority: 80", "priority: 0"))
+assert f"world: {source}/etc/worlds/babble.yaml" in base_config and "priority: 0" in base_config
 
 
 class Daemon:

@@ -69,7 +69,11 @@ def joints(seconds=0.3):
 
 
 def start_emulator(protocol, link, extra=()):
-    p = subprocess.Popen([emulator, "--protocol", protocol, "--link", link, *extra],
+    # The emulated controller stands for a device with a processor of its
+    # own: at SCHED_FIFO where permitted, so that the RT threads of other
+    # tests' daemons on this 2-core machine cannot starve it into timeouts.
+    rt = ["chrt", "-f", "90"] if os.geteuid() == 0 and shutil.which("chrt") else []
+    p = subprocess.Popen([*rt, emulator, "--protocol", protocol, "--link", link, *extra],
                          stdout=subprocess.PIPE, text=True)
     procs.append(p)
     assert "on /dev/pts/" in p.stdout.readline()

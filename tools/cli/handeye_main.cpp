@@ -1,5 +1,4 @@
 // handeye: the command-line DDS client of handeyed, for people and scripts.
-#include <dds/dds.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -9,14 +8,15 @@
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
+#include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "common/tool_support.hpp"
-#include "handeye.h"
 #include "handeye/files.hpp"
-#include "handeye_dds.hpp"
+#include "handeye/client.hpp"
 
 namespace {
 
@@ -75,25 +75,6 @@ std::string default_dds_config() {
     if (std::filesystem::exists(tree, ec)) return tree.string();
   }
   return HANDEYE_SYSCONF_DIR "/cyclonedds.xml";
-}
-
-struct Client {
-  dds_entity_t domain = 0, participant = 0, command_writer = 0, reply_reader = 0, status_reader = 0,
-               joints_reader = 0;
-  ~Client() {
-    if (domain > 0) dds_delete(domain);
-  }
-};
-
-bool wait_matched(dds_entity_t writer, double timeout_s) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-  dds_publication_matched_status_t st{};
-  while (std::chrono::steady_clock::now() < end) {
-    if (dds_get_publication_matched_status(writer, &st) == DDS_RETCODE_OK && st.current_count > 0)
-      return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  }
-  return false;
 }
 
 }  // namespace
@@ -163,7 +144,8 @@ int main(int argc, char** argv) {
   }
 
   // The command, checked before anything goes out.
-  handeye_Command cmd{};
+  using K = handeye::client::Command::Kind;
+  handeye::client::Command cmd;
   const std::string& verb = rest[0];
   auto number = [&](const std::string& s, double& out) {
     char* end = nullptr;
@@ -183,11 +165,11 @@ int main(int argc, char** argv) {
     }
   } else if (verb == "reach") {
     if (rest.size() == 2 && rest[1] == "--object") {
-      cmd.kind = handeye_CMD_REACH_OBJECT;
+      cmd.kind = K::reach_object;
     } else {
       if (rest.size() < 4)
         return usage("reach X Y Z [--tolerance M] [--goal-timeout S] | reach --object");
-      cmd.kind = handeye_CMD_REACH;
+      cmd.kind = K::reach;
       for (int k = 0; k < 3; ++k) {
         // Sent as given (NaN and infinity included): the daemon says why it refuses.
         if (!number(rest[static_cast<std::size_t>(k) + 1], cmd.target[k])) {
@@ -211,7 +193,7 @@ int main(int argc, char** argv) {
     }
   } else if (verb == "move") {
     // move NAME=RAD [NAME=RAD ...] [--goal-timeout S]
-    cmd.kind = handeye_CMD_MOVE;
+    cmd.kind = K::move;
     for (std::size_t i = 1; i < rest.size(); ++i) {
       if (rest[i] == "--goal-timeout" && i + 1 < rest.size()) {
         if (!number(rest[++i], cmd.timeout_s)) return usage("move: --goal-timeout needs seconds");
@@ -221,29 +203,27 @@ int main(int argc, char** argv) {
       double v = 0;
       if (eq == std::string::npos || eq == 0 || !number(rest[i].substr(eq + 1), v))
         return usage("move: '" + rest[i] + "' is not NAME=RAD");
-      if (cmd.joint_count >= 8) return usage("move: at most 8 joints at once");
-      if (eq >= sizeof cmd.joints[0]) return usage("move: '" + rest[i].substr(0, eq) + "' is too long a name");
-      std::memcpy(cmd.joints[cmd.joint_count], rest[i].data(), eq);
-      cmd.joints[cmd.joint_count][eq] = '\0';
-      cmd.positions[cmd.joint_count++] = v;
+      if (cmd.joints.size() >= 8) return usage("move: at most 8 joints at once");
+      if (eq > 32) return usage("move: '" + rest[i].substr(0, eq) + "' is too long a name");
+      cmd.joints.emplace_back(rest[i].substr(0, eq), v);
     }
-    if (cmd.joint_count == 0) return usage("move NAME=RAD [NAME=RAD ...] [--goal-timeout S]");
+    if (cmd.joints.empty()) return usage("move NAME=RAD [NAME=RAD ...] [--goal-timeout S]");
   } else if (verb == "look") {
     if (rest.size() != 4) return usage("look X Y Z");
-    cmd.kind = handeye_CMD_LOOK;
+    cmd.kind = K::look;
     for (int k = 0; k < 3; ++k) {
       if (!number(rest[static_cast<std::size_t>(k) + 1], cmd.target[k]))
         return usage("look: '" + rest[static_cast<std::size_t>(k) + 1] + "' is not a number");
     }
   } else if (verb == "calibrate-saccades") {
-    cmd.kind = handeye_CMD_CALIBRATE_SACCADES;
+    cmd.kind = K::calibrate_saccades;
     if (rest.size() == 3 && rest[1] == "--goal-timeout" && number(rest[2], cmd.timeout_s) &&
         cmd.timeout_s > 0) {
     } else if (rest.size() != 1) {
       return usage("calibrate-saccades [--goal-timeout S]");
     }
   } else if (verb == "track") {
-    cmd.kind = handeye_CMD_TRACK;
+    cmd.kind = K::track;
     if (rest.size() == 3 && rest[1] == "--for" && number(rest[2], cmd.timeout_s) &&
         cmd.timeout_s > 0) {
     } else if (rest.size() != 1) {
@@ -253,7 +233,7 @@ int main(int argc, char** argv) {
     double n = 0;
     if (!number(rest[1], n) || n < 1 || n != std::floor(n) || n > 1e6)
       return usage("babble N [--seed S] [--fixations-only]: N movements, 1..1000000");
-    cmd.kind = handeye_CMD_BABBLE;
+    cmd.kind = K::babble;
     cmd.count = static_cast<std::uint32_t>(n);
     for (std::size_t i = 2; i < rest.size(); ++i) {
       double s = 0;
@@ -269,25 +249,25 @@ int main(int argc, char** argv) {
     }
   } else if (verb == "estop") {
     if (rest.size() == 2 && rest[1] == "--release")
-      cmd.kind = handeye_CMD_ESTOP_RELEASE;
+      cmd.kind = K::estop_release;
     else if (rest.size() == 1)
-      cmd.kind = handeye_CMD_ESTOP;
+      cmd.kind = K::estop;
     else
       return usage("estop [--release]");
   } else if (verb == "save" && rest.size() <= 3) {
-    cmd.kind = handeye_CMD_SAVE;
-    if (rest.size() >= 2) handeye::ddsmodel::copy(cmd.name, rest[1]);
-    if (rest.size() == 3) handeye::ddsmodel::copy(cmd.value, rest[2]);
+    cmd.kind = K::save;
+    if (rest.size() >= 2) cmd.name = rest[1];
+    if (rest.size() == 3) cmd.value = rest[2];
   } else if (verb == "load" && rest.size() <= 3) {
-    cmd.kind = handeye_CMD_LOAD;
-    if (rest.size() >= 2) handeye::ddsmodel::copy(cmd.name, rest[1]);
-    if (rest.size() == 3) handeye::ddsmodel::copy(cmd.value, rest[2]);
+    cmd.kind = K::load;
+    if (rest.size() >= 2) cmd.name = rest[1];
+    if (rest.size() == 3) cmd.value = rest[2];
   } else if (verb == "train") {
-    cmd.kind = handeye_CMD_TRAIN;
+    cmd.kind = K::train;
     std::size_t i = 1;
-    if (i < rest.size() && rest[i].rfind("--", 0) != 0) handeye::ddsmodel::copy(cmd.name, rest[i++]);
+    if (i < rest.size() && rest[i].rfind("--", 0) != 0) cmd.name = rest[i++];
     if (i + 1 == rest.size() && rest[i] == "--cancel") {
-      cmd.kind = handeye_CMD_TRAIN_CANCEL;
+      cmd.kind = K::train_cancel;
       ++i;
     }
     for (; i < rest.size(); i += 2) {
@@ -304,21 +284,21 @@ int main(int argc, char** argv) {
         return usage("train: unknown option " + rest[i]);
     }
   } else if (verb == "reload" && rest.size() == 2) {
-    cmd.kind = handeye_CMD_RELOAD;
-    handeye::ddsmodel::copy(cmd.name, rest[1]);
+    cmd.kind = K::reload;
+    cmd.name = rest[1];
   } else if (verb == "learner" && rest.size() == 4 && rest[1] == "set") {
-    cmd.kind = handeye_CMD_SET_LEARNER;
-    handeye::ddsmodel::copy(cmd.name, rest[2]);
-    handeye::ddsmodel::copy(cmd.value, rest[3]);
+    cmd.kind = K::set_learner;
+    cmd.name = rest[2];
+    cmd.value = rest[3];
   } else if (rest.size() == 1) {
     struct {
       const char* name;
-      handeye_CommandKind kind;
-    } const simple[] = {{"explore", handeye_CMD_EXPLORE},
-                        {"confirm", handeye_CMD_CONFIRM}, {"reject", handeye_CMD_REJECT},
-                        {"grasp", handeye_CMD_GRASP},     {"release", handeye_CMD_RELEASE},
-                        {"home", handeye_CMD_HOME},       {"stop", handeye_CMD_STOP},
-                        {"plugins", handeye_CMD_STATUS}};
+      K kind;
+    } const simple[] = {{"explore", K::explore},
+                        {"confirm", K::confirm}, {"reject", K::reject},
+                        {"grasp", K::grasp},     {"release", K::release},
+                        {"home", K::home},       {"stop", K::stop},
+                        {"plugins", K::status}};
     bool found = false;
     for (const auto& s : simple) {
       if (verb == s.name) {
@@ -331,143 +311,111 @@ int main(int argc, char** argv) {
     return usage("bad arguments for '" + verb + "'");
   }
 
-  std::string xml;
-  const std::string xml_path = dds_config.empty() ? default_dds_config() : dds_config;
-  if (const handeye::Result r = handeye::read_file(xml_path, xml); !r) {
-    std::fprintf(stderr, "handeye: DDS configuration: %s\n", r.message().c_str());
-    return kUsage;
+  // Everything below goes through handeye::client (the installed client
+  // library): no DDS code here.
+  namespace hc = handeye::client;
+  hc::Options options;
+  options.domain = domain;
+  options.config_file = dds_config.empty() ? default_dds_config() : dds_config;
+  options.identity = identity_text;  // empty: HANDEYE_DDS_IDENTITY, else none
+  char host[64] = "host";
+  gethostname(host, sizeof host - 1);
+  options.name = "cli-";
+  options.name += std::to_string(getpid());
+  options.name += '@';
+  options.name += host;
+  hc::Client c(options);
+  if (!c.connected()) {
+    std::fprintf(stderr, "handeye: %s\n", c.error().c_str());
+    // A file that cannot be read, or an identity that is not one, is
+    // usage; DDS (or DDS Security) refusing is a failure.
+    const bool usage_error = c.error().rfind("DDS configuration", 0) == 0 ||
+                             c.error().rfind("identity ", 0) == 0 ||
+                             c.error().find("is not in [0, 232]") != std::string::npos;
+    return usage_error ? kUsage : kFailed;
   }
-  namespace m = handeye::ddsmodel;
-  if (identity_text.empty() && std::getenv("HANDEYE_DDS_IDENTITY") != nullptr)
-    identity_text = std::getenv("HANDEYE_DDS_IDENTITY");
-  m::Identity identity;
-  if (!identity_text.empty()) {
-    std::string why;
-    if (!m::parse_identity(identity_text, identity, why)) return usage(why);
-    if (!m::check_identity(identity, why)) {
-      std::fprintf(stderr, "handeye: %s\n", why.c_str());
-      return kUsage;
-    }
-  }
-  Client c;
-  c.domain = dds_create_domain(domain, xml.c_str());
-  c.participant = c.domain > 0 ? m::participant(domain, identity) : c.domain;
-  if (c.participant < 0) {
-    if (identity.empty())
-      std::fprintf(stderr, "handeye: DDS: %s\n", dds_strretcode(c.participant));
-    else
-      std::fprintf(stderr,
-                   "handeye: DDS Security refused identity %s/%s (%s): its certificate or "
-                   "permissions are not valid now, or not signed by %s/ca.pem\n",
-                   identity.dir.c_str(), identity.name.c_str(), dds_strretcode(c.participant),
-                   identity.dir.c_str());
-    return kFailed;
-  }
-  // Commands go out in this identity's own partition (the only one its
-  // permissions allow an operator to write them in).
-  const dds_entity_t command_pub = m::publisher(c.participant, m::command_partition(m::kPartition, identity));
-  const dds_entity_t sub = m::subscriber(c.participant);
 
   if (status) {
-    const dds_entity_t reader =
-        m::reader(sub, m::create_topic(c.participant, m::Topic::status), m::Topic::status);
-    handeye_DaemonStatus st{};
-    void* samples[1] = {&st};
-    dds_sample_info_t info[1];
-    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-    while (std::chrono::steady_clock::now() < end) {
-      if (dds_take(reader, samples, info, 1, 1) > 0 && info[0].valid_data) {
-        if (json) {
-          std::printf(
-              "{\"state\": %s, \"version\": %s, \"data_model_version\": %u, \"config\": %s, "
-              "\"components\": %s}\n",
-              json_string(st.state).c_str(), json_string(st.version).c_str(), st.data_model_version,
-              json_string(st.config_digest).c_str(), json_string(st.components).c_str());
-        } else {
-          std::printf("handeyed %s: %s (data model %u, %s)\n%s", st.version, st.state,
-                      st.data_model_version, st.config_digest, st.components);
-        }
-        return kDone;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    const std::optional<hc::Status> st = c.status(timeout_s);
+    if (!st) {
+      std::fprintf(stderr, "handeye: no daemon answered on domain %u within %.1f s\n", domain,
+                   timeout_s);
+      return kNoDaemon;
     }
-    std::fprintf(stderr, "handeye: no daemon answered on domain %u within %.1f s\n", domain,
-                 timeout_s);
-    return kNoDaemon;
+    if (json) {
+      std::printf(
+          "{\"state\": %s, \"version\": %s, \"data_model_version\": %u, \"config\": %s, "
+          "\"components\": %s}\n",
+          json_string(st->state).c_str(), json_string(st->version).c_str(), st->data_model_version,
+          json_string(st->config_digest).c_str(), json_string(st->components).c_str());
+    } else {
+      std::printf("handeyed %s: %s (data model %u, %s)\n%s", st->version.c_str(), st->state.c_str(),
+                  st->data_model_version, st->config_digest.c_str(), st->components.c_str());
+    }
+    return kDone;
   }
 
+  // The streams: each sample is printed on the client's thread, in order.
+  const auto stream_end =
+      std::chrono::steady_clock::now() + std::chrono::duration<double>(std::min(watch_s, 1e9));
   if (watch) {
-    const dds_entity_t reader =
-        m::reader(sub, m::create_topic(c.participant, m::Topic::joints), m::Topic::joints);
-    handeye_JointStates js{};
-    void* samples[1] = {&js};
-    dds_sample_info_t info[1];
-    const auto end =
-        std::chrono::steady_clock::now() + std::chrono::duration<double>(std::min(watch_s, 1e9));
-    auto last = std::chrono::steady_clock::now();
+    std::mutex out;
     long seen = 0;
-    while (std::chrono::steady_clock::now() < end) {
-      if (dds_take(reader, samples, info, 1, 1) > 0 && info[0].valid_data) {
-        ++seen;
-        last = std::chrono::steady_clock::now();
-        std::string pos, command;
-        for (std::uint32_t j = 0; j < js.count && j < 16; ++j) {
-          char buf[32];
-          std::snprintf(buf, sizeof buf, "%s%.5f", j ? ", " : "", js.position[j]);
-          pos += buf;
-          std::snprintf(buf, sizeof buf, "%s%.6f", j ? ", " : "", js.command[j]);
-          command += buf;
-        }
-        if (json)
-          std::printf(
-              "{\"cycle\": %llu, \"position\": [%s], \"command\": [%s], \"estopped\": %s}\n",
-              static_cast<unsigned long long>(js.cycle), pos.c_str(), command.c_str(),
-              js.estopped ? "true" : "false");
-        else
-          std::printf("cycle %llu: %s%s\n", static_cast<unsigned long long>(js.cycle), pos.c_str(),
-                      js.estopped ? " (e-stop)" : "");
-        std::fflush(stdout);
-      } else {
-        if (std::chrono::steady_clock::now() - last > std::chrono::duration<double>(timeout_s)) {
-          std::fprintf(stderr, "handeye: no joint states on domain %u for %.1f s\n", domain,
-                       timeout_s);
-          return kNoDaemon;
-        }
-        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    auto last = std::chrono::steady_clock::now();
+    auto sub = c.on_joints([&](const hc::JointStates& js) {
+      const std::lock_guard<std::mutex> lock(out);
+      ++seen;
+      last = std::chrono::steady_clock::now();
+      std::string pos, command;
+      for (std::size_t j = 0; j < js.position.size(); ++j) {
+        char buf[32];
+        std::snprintf(buf, sizeof buf, "%s%.5f", j ? ", " : "", js.position[j]);
+        pos += buf;
+        std::snprintf(buf, sizeof buf, "%s%.6f", j ? ", " : "", js.command[j]);
+        command += buf;
+      }
+      if (json)
+        std::printf("{\"cycle\": %llu, \"position\": [%s], \"command\": [%s], \"estopped\": %s}\n",
+                    static_cast<unsigned long long>(js.cycle), pos.c_str(), command.c_str(),
+                    js.estopped ? "true" : "false");
+      else
+        std::printf("cycle %llu: %s%s\n", static_cast<unsigned long long>(js.cycle), pos.c_str(),
+                    js.estopped ? " (e-stop)" : "");
+      std::fflush(stdout);
+    });
+    while (std::chrono::steady_clock::now() < stream_end) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      const std::lock_guard<std::mutex> lock(out);
+      if (std::chrono::steady_clock::now() - last > std::chrono::duration<double>(timeout_s)) {
+        std::fprintf(stderr, "handeye: no joint states on domain %u for %.1f s\n", domain, timeout_s);
+        sub.reset();
+        return kNoDaemon;
       }
     }
+    sub.reset();
     return seen > 0 ? kDone : kNoDaemon;
   }
 
   if (events) {
-    // Every event from now on, for --seconds (or until interrupted); the
-    // daemon's presence is its status, seen above.
-    const dds_entity_t reader =
-        m::reader(sub, m::create_topic(c.participant, m::Topic::events), m::Topic::events);
+    // Every event from now on, for --seconds (or until interrupted).
     static const char* const kinds[] = {"accepted", "rejected", "done", "failed", "progress",
                                         "obstacle", "touch", "fault", "sample"};
-    handeye_Event ev{};
-    void* samples[1] = {&ev};
-    dds_sample_info_t info[1];
-    const auto end =
-        std::chrono::steady_clock::now() + std::chrono::duration<double>(std::min(watch_s, 1e9));
-    while (std::chrono::steady_clock::now() < end) {
-      if (dds_take(reader, samples, info, 1, 1) > 0 && info[0].valid_data) {
-        const int k = static_cast<int>(ev.kind);
-        const char* kind = k >= 0 && k < 9 ? kinds[k] : "unknown";
-        if (json)
-          std::printf("{\"kind\": \"%s\", \"source\": %s, \"client\": %s, \"request_id\": %llu, "
-                      "\"text\": %s, \"value\": %g, \"position\": [%g, %g, %g]}\n",
-                      kind, json_string(ev.source).c_str(), json_string(ev.client).c_str(),
-                      static_cast<unsigned long long>(ev.request_id), json_string(ev.text).c_str(),
-                      ev.value, ev.position[0], ev.position[1], ev.position[2]);
-        else
-          std::printf("%s %s: %s\n", ev.source, kind, ev.text);
-        std::fflush(stdout);
-      } else {
-        std::this_thread::sleep_for(std::chrono::milliseconds(5));
-      }
-    }
+    auto sub = c.on_events([&](const hc::Event& ev) {
+      const int k = static_cast<int>(ev.kind);
+      const char* kind = k >= 0 && k < 9 ? kinds[k] : "unknown";
+      if (json)
+        std::printf("{\"kind\": \"%s\", \"source\": %s, \"client\": %s, \"request_id\": %llu, "
+                    "\"text\": %s, \"value\": %g, \"position\": [%g, %g, %g]}\n",
+                    kind, json_string(ev.source).c_str(), json_string(ev.client).c_str(),
+                    static_cast<unsigned long long>(ev.request_id), json_string(ev.text).c_str(),
+                    ev.value, ev.position[0], ev.position[1], ev.position[2]);
+      else
+        std::printf("%s %s: %s\n", ev.source.c_str(), kind, ev.text.c_str());
+      std::fflush(stdout);
+    });
+    while (std::chrono::steady_clock::now() < stream_end)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    sub.reset();
     return kDone;
   }
 
@@ -475,32 +423,19 @@ int main(int argc, char** argv) {
     // Each frame's percepts from now on, for --seconds: the pixel, the
     // retina's area and cell, the 3-D position (central area only), and
     // whether the hand tracker sees the hand.
-    const dds_entity_t reader =
-        m::reader(sub, m::create_topic(c.participant, m::Topic::percepts), m::Topic::percepts);
-    static const char* const areas[] = {"central", "inner", "outer", "outside"};
-    handeye_Percepts ps{};
-    void* samples[1] = {&ps};
-    dds_sample_info_t info[1];
-    const auto end =
-        std::chrono::steady_clock::now() + std::chrono::duration<double>(std::min(watch_s, 1e9));
-    while (std::chrono::steady_clock::now() < end) {
-      if (!(dds_take(reader, samples, info, 1, 1) > 0 && info[0].valid_data)) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(5));
-        continue;
-      }
-      const std::uint32_t n = std::min<std::uint32_t>(ps.count, 8);
+    auto sub = c.on_percepts([&](const hc::Percepts& ps) {
+      const std::size_t n = ps.items.size();
       if (json) {
-        std::printf("{\"frame\": %llu, \"head\": [%g, %g], \"fixated\": %d, \"hand\": %s, \"percepts\": [",
-                    static_cast<unsigned long long>(ps.frame), ps.head[0], ps.head[1], ps.fixated,
-                    ps.hand_found ? ("[" + std::to_string(ps.hand[0]) + ", " + std::to_string(ps.hand[1]) + "]").c_str()
-                                  : "null");
-        for (std::uint32_t i = 0; i < n; ++i) {
-          const handeye_Percept& p = ps.items[i];
-          const int a = static_cast<int>(p.area);
-          std::printf("%s{\"u\": %.2f, \"v\": %.2f, \"colour\": %d, \"area\": \"%s\", \"cell\": %d, "
+        char hand[64] = "null";
+        if (ps.hand_found) std::snprintf(hand, sizeof hand, "[%f, %f]", ps.hand[0], ps.hand[1]);
+        std::printf("{\"frame\": %llu, \"head\": [%g, %g], \"fixated\": %ld, \"hand\": %s, \"percepts\": [",
+                    static_cast<unsigned long long>(ps.frame), ps.head[0], ps.head[1], ps.fixated, hand);
+        for (std::size_t i = 0; i < n; ++i) {
+          const hc::Percepts::Item& p = ps.items[i];
+          std::printf("%s{\"u\": %.2f, \"v\": %.2f, \"colour\": %ld, \"area\": \"%s\", \"cell\": %ld, "
                       "\"saccade\": [%g, %g], \"position_root\": ",
-                      i == 0 ? "" : ", ", p.u, p.v, p.colour, a >= 0 && a < 4 ? areas[a] : "unknown", p.cell,
-                      p.saccade[0], p.saccade[1]);
+                      i == 0 ? "" : ", ", p.u, p.v, p.colour, p.area.c_str(), p.cell, p.saccade[0],
+                      p.saccade[1]);
           if (p.has_position) {
             std::printf("[%.4f, %.4f, %.4f]}", p.position_root[0], p.position_root[1], p.position_root[2]);
           } else {
@@ -509,13 +444,11 @@ int main(int argc, char** argv) {
         }
         std::printf("]}\n");
       } else {
-        std::printf("frame %llu  head pan %.3f tilt %.3f rad  %u percept(s)%s\n",
+        std::printf("frame %llu  head pan %.3f tilt %.3f rad  %zu percept(s)%s\n",
                     static_cast<unsigned long long>(ps.frame), ps.head[0], ps.head[1], n,
                     ps.hand_found ? "  hand seen" : "");
-        for (std::uint32_t i = 0; i < n; ++i) {
-          const handeye_Percept& p = ps.items[i];
-          const int a = static_cast<int>(p.area);
-          std::printf("  colour %d at (%.1f, %.1f) px, %s%s", p.colour, p.u, p.v, a >= 0 && a < 4 ? areas[a] : "unknown",
+        for (const hc::Percepts::Item& p : ps.items) {
+          std::printf("  colour %ld at (%.1f, %.1f) px, %s%s", p.colour, p.u, p.v, p.area.c_str(),
                       p.cell >= 0 ? (" cell " + std::to_string(p.cell)).c_str() : "");
           if (p.has_position) {
             std::printf(", at (%.3f, %.3f, %.3f) m\n", p.position_root[0], p.position_root[1], p.position_root[2]);
@@ -525,89 +458,50 @@ int main(int argc, char** argv) {
         }
       }
       std::fflush(stdout);
-    }
+    });
+    while (std::chrono::steady_clock::now() < stream_end)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    sub.reset();
     return kDone;
   }
 
-  // A command and its reply.
-  c.command_writer =
-      m::writer(command_pub, m::create_topic(c.participant, m::Topic::command), m::Topic::command);
-  if (c.command_writer < 0) {
-    // Access control refuses the writer when the permissions do not grant it.
-    std::fprintf(stderr, "handeye: %s: the command was not sent: %s\n",
-                 identity.empty() ? "DDS" : ("identity " + identity.name + " may not send commands").c_str(),
-                 dds_strretcode(c.command_writer));
-    return kFailed;
-  }
-  c.reply_reader = m::reader(sub, m::create_topic(c.participant, m::Topic::reply), m::Topic::reply);
-  if (c.reply_reader < 0) {
-    std::fprintf(stderr, "handeye: %s: replies cannot be read: %s\n",
-                 identity.empty() ? "DDS" : ("identity " + identity.name + " may not read replies").c_str(),
-                 dds_strretcode(c.reply_reader));
-    return kFailed;
-  }
-  char host[64] = "host";
-  gethostname(host, sizeof host - 1);
-  const std::string client = std::string("cli-") + std::to_string(getpid()) + "@" + host;
-  handeye::ddsmodel::copy(cmd.client, client);
-  cmd.request_id =
-      static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count());
-  if (!wait_matched(c.command_writer, timeout_s)) {
-    std::fprintf(stderr, "handeye: no daemon answered on domain %u within %.1f s\n", domain,
-                 timeout_s);
-    return kNoDaemon;
-  }
-  // The reply reader must be matched too, or the reply could pass it by.
-  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-  dds_subscription_matched_status_t ms{};
-  while (std::chrono::steady_clock::now() < end &&
-         !(dds_get_subscription_matched_status(c.reply_reader, &ms) == DDS_RETCODE_OK &&
-           ms.current_count > 0)) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  }
-  if (dds_write(c.command_writer, &cmd) < 0) {
-    std::fprintf(stderr, "handeye: the command could not be sent\n");
-    return kFailed;
-  }
-  handeye_Reply reply{};
-  void* samples[1] = {&reply};
-  dds_sample_info_t info[1];
-  // The first reply must come within --timeout. Once the daemon has
-  // accepted, the goal has its own timeout there: the client waits for the
-  // final reply for as long as the daemon is present (its command reader
-  // stays matched; a daemon that dies is unmatched when its lease ends).
-  bool accepted = false;
-  auto reply_end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-  auto daemon_present = [&] {
-    dds_publication_matched_status_t st{};
-    return dds_get_publication_matched_status(c.command_writer, &st) == DDS_RETCODE_OK &&
-           st.current_count > 0;
+  // A command: every reply printed as it comes (accepted, progress), then
+  // the final one. The first must come within --timeout; once accepted,
+  // the client waits for the end for as long as the daemon is there.
+  hc::Progress progress;
+  progress.accepted = [&](const std::string& reason) {
+    if (json)
+      std::printf("{\"reply\": \"accepted\", \"reason\": %s}\n", json_string(reason).c_str());
+    else
+      std::printf("accepted: %s\n", reason.c_str());
+    std::fflush(stdout);
   };
-  while (accepted ? daemon_present() : std::chrono::steady_clock::now() < reply_end) {
-    if (dds_take(c.reply_reader, samples, info, 1, 1) > 0 && info[0].valid_data) {
-      if (client != reply.client || reply.request_id != cmd.request_id) continue;
-      const char* kind = reply.kind == handeye_REPLY_DONE       ? "done"
-                         : reply.kind == handeye_REPLY_ACCEPTED ? "accepted"
-                         : reply.kind == handeye_REPLY_REJECTED ? "rejected"
-                                                                : "failed";
+  const hc::Outcome o = c.call(cmd, progress, timeout_s);
+  switch (o.kind) {
+    case hc::Outcome::Kind::done:
+    case hc::Outcome::Kind::failed:
+    case hc::Outcome::Kind::rejected: {
+      const char* kind = o.kind == hc::Outcome::Kind::done       ? "done"
+                         : o.kind == hc::Outcome::Kind::rejected ? "rejected"
+                                                                 : "failed";
       if (json)
-        std::printf("{\"reply\": \"%s\", \"reason\": %s}\n", kind,
-                    json_string(reply.reason).c_str());
+        std::printf("{\"reply\": \"%s\", \"reason\": %s}\n", kind, json_string(o.reason).c_str());
       else
-        std::printf("%s: %s\n", kind, reply.reason);
-      std::fflush(stdout);
-      if (reply.kind == handeye_REPLY_ACCEPTED) {
-        accepted = true;  // accepted or progress: the final reply follows
-        continue;
-      }
-      return reply.kind == handeye_REPLY_DONE ? kDone : kFailed;
+        std::printf("%s: %s\n", kind, o.reason.c_str());
+      return o.ok() ? kDone : kFailed;
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    case hc::Outcome::Kind::not_allowed:
+      // Access control refused the command writer: nothing was sent.
+      std::fprintf(stderr, "handeye: %s; the command was not sent\n", o.reason.c_str());
+      return kFailed;
+    case hc::Outcome::Kind::no_daemon:
+      if (o.reason.find("went away") != std::string::npos) {
+        std::fprintf(stderr, "handeye: the daemon went away before the command finished\n");
+        return kFailed;
+      }
+      std::fprintf(stderr, "handeye: no daemon answered on domain %u within %.1f s\n", domain,
+                   timeout_s);
+      return kNoDaemon;
   }
-  if (accepted) {
-    std::fprintf(stderr, "handeye: the daemon went away before the command finished\n");
-    return kFailed;
-  }
-  std::fprintf(stderr, "handeye: no reply from the daemon within %.1f s\n", timeout_s);
-  return kNoDaemon;
+  return kFailed;
 }
