@@ -589,6 +589,11 @@ void DdsBridge::handle(const handeye_Command& cmd, const dds_guid_t& sender) {
         answer_now(cmd, handeye_REPLY_REJECTED, what + ": busy, try again");
         return;
       }
+      // The goal's first event comes within a cycle or two: the bridge's
+      // thread looks for it at once and then often, not at its own rate.
+      goal_pushed_ns_.store(std::chrono::steady_clock::now().time_since_epoch().count(),
+                            std::memory_order_release);
+      (void)dds_waitset_set_trigger(e_->waitset, true);
       if (r.goal.kind == GoalKind::stop) {
         // stop ends training runs too; the runs' own replies say so.
         handeye_Command cancel = cmd;
@@ -804,8 +809,14 @@ void DdsBridge::run() {
                     0, std::chrono::duration_cast<std::chrono::nanoseconds>(next_joints - clock::now())
                            .count()));
     }
+    // For a while after a goal went to the RT thread, its events are looked
+    // for every kGoalPoll (the RT thread makes no system call to say so).
+    const auto since_goal = std::chrono::nanoseconds(
+        clock::now().time_since_epoch().count() - goal_pushed_ns_.load(std::memory_order_acquire));
+    if (since_goal < kGoalWatch) wait = std::min<dds_duration_t>(wait, kGoalPoll.count());
     dds_attach_t fired[1];
     if (wait > 0) (void)dds_waitset_wait(e_->waitset, fired, 1, wait);
+    if (running_.load(std::memory_order_acquire)) (void)dds_waitset_set_trigger(e_->waitset, false);
     // The state topics first, at their rates, whatever the commands do: a
     // burst of goals is answered in batches between them.
     if (joint_period.count() > 0 && clock::now() >= next_joints) {

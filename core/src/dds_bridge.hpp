@@ -21,6 +21,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <limits>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -166,6 +167,10 @@ class DdsBridge {
   std::mutex pending_mutex_;
   std::vector<Pending> pending_;
   std::atomic<bool> have_pending_{false};
+  /// When the command thread last pushed a goal (steady clock, ns): the
+  /// bridge's thread polls for its events every kGoalPoll for kGoalWatch.
+  std::atomic<std::int64_t> goal_pushed_ns_{std::numeric_limits<std::int64_t>::min() / 2};
+  static constexpr std::chrono::nanoseconds kGoalPoll{100'000}, kGoalWatch{50'000'000};
   // Commands for the manager thread (from the command thread: one producer).
   // `reply` false: a stop's cancellation of training, answered by the stop.
   struct ManagerCommand {

@@ -13,7 +13,7 @@ for extra in ([], ["--secure"]):  # plain, and with DDS Security on both sides (
                          check=True, capture_output=True, text=True, timeout=120).stdout
     r = json.loads(out)
     assert set(r) == {"roundtrip_us", "ddsperf_roundtrip_us", "rt_publish_cost_us", "ratio_p50",
-                      "commands", "secure"}, r
+                      "commands", "secure", "command"}, r
     assert r["commands"] == 200 and r["secure"] == bool(extra), r
     for key in ("roundtrip_us", "ddsperf_roundtrip_us", "rt_publish_cost_us"):
         assert 0 < r[key]["p50"] <= r[key]["p99"], r

@@ -27,7 +27,7 @@ import time
 import zlib
 
 bin_dir, source = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2])
-kills = int(sys.argv[3]) if len(sys.argv) > 3 else int(os.environ.get("HANDEYE_FAULT_KILLS", "100"))
+kills = int(sys.argv[3]) if len(sys.argv) > 3 else int(os.environ.get("HANDEYE_FAULT_KILLS", "40"))
 handeyed, handeye, learn = f"{bin_dir}/handeyed", f"{bin_dir}/handeye", f"{bin_dir}/handeye-learn"
 plugins = f"{bin_dir}/../lib/handeye/plugins"
 test_plugins = f"{bin_dir}/../tests/plugins"

@@ -242,19 +242,9 @@ try:
         assert r.returncode == 1, r
         assert "CN=bob" not in d.text(), d.text()
 
-        # Those without a valid identity of this CA see nothing.
-        r = cli(lan, "status", timeout=4)
-        assert r.returncode == 3, (r, "no identity")
-        r = cli(lan, "status", identity=f"{other}/mallory", timeout=6)
-        assert r.returncode == 3, (r, "another CA")
-        r = cli(lan, "home", identity=f"{other}/mallory", timeout=6)
-        assert r.returncode == 3, (r, "another CA's command")
-        r = cli(lan, "status", identity=f"{sec}/old", timeout=6)
-        assert r.returncode == 1 and "refused identity" in r.stderr, (r, "expired")
-        r = cli(lan, "status", identity=f"{sec}/nobody", timeout=6)
-        assert r.returncode == 2 and "nobody" in r.stderr, r
-        assert "CN=mallory" not in d.text() and "CN=old" not in d.text(), d.text()
-
+        # The capture holds the daemon, the operator and the observer only:
+        # the strangers below are not secure participants, and what they send
+        # in clear is their own.
         data, err = cap.stop()
         assert len(data) > 20000, ("the capture saw the traffic", len(data), err)
         texts = [t for t in texts if len(t) >= 8]
@@ -268,7 +258,21 @@ try:
         for word in (b"handeye/command", b"handeye/reply", b"handeye/joints"):
             at = [i for i in range(len(data)) if data.startswith(word, i)]
             bare = [i for i in at if data[max(0, i - 7):i] != b"<topic>"]
-            assert not bare, ("a topic name outside the permissions documents", word, len(at), len(bare))
+            assert not bare, ("a topic name outside the permissions documents", word, len(at),
+                              [data[max(0, i - 96):i + 32] for i in bare])
+        # Those without a valid identity of this CA see nothing.
+        r = cli(lan, "status", timeout=4)
+        assert r.returncode == 3, (r, "no identity")
+        r = cli(lan, "status", identity=f"{other}/mallory", timeout=6)
+        assert r.returncode == 3, (r, "another CA")
+        r = cli(lan, "home", identity=f"{other}/mallory", timeout=6)
+        assert r.returncode == 3, (r, "another CA's command")
+        r = cli(lan, "status", identity=f"{sec}/old", timeout=6)
+        assert r.returncode == 1 and "refused identity" in r.stderr, (r, "expired")
+        r = cli(lan, "status", identity=f"{sec}/nobody", timeout=6)
+        assert r.returncode == 2 and "nobody" in r.stderr, r
+        assert "CN=mallory" not in d.text() and "CN=old" not in d.text(), d.text()
+
     finally:
         d.stop()
     print(f"secure: operator ok, observer refused, strangers see nothing; capture {len(data)} bytes, "

@@ -51,7 +51,7 @@ bool ddsperf_percentiles(const std::string& log, double& p50, double& p99) {
 }  // namespace
 
 int dds(const std::vector<std::string>& args) {
-  bool json = false, secure = false;
+  bool json = false, secure = false, goal = false;
   int count = 2000;
   long domain = 190 + (getpid() % 10) * 2;  // apart from the tests' domains (tests/CMakeLists.txt)
   for (std::size_t i = 0; i < args.size(); ++i) {
@@ -59,6 +59,8 @@ int dds(const std::vector<std::string>& args) {
       json = true;
     else if (args[i] == "--secure")
       secure = true;
+    else if (args[i] == "--goal")
+      goal = true;
     else if (args[i] == "--count" && i + 1 < args.size() && std::atoi(args[i + 1].c_str()) > 0)
       count = std::atoi(args[++i].c_str());
     else if (args[i] == "--domain" && i + 1 < args.size())
@@ -153,9 +155,18 @@ int dds(const std::vector<std::string>& args) {
   const dds_entity_t d = dds_create_domain(dom, xml.c_str());
   namespace m = ddsmodel;
   const dds_entity_t p = m::participant(dom, client_identity);
-  const dds_entity_t w =
-      m::writer(m::publisher(p, m::command_partition(m::kPartition, client_identity)),
-                m::create_topic(p, m::Topic::command), m::Topic::command);
+  // The next command is written in the reply listener, on Cyclone's
+  // receive thread. A keep-all writer there can block on its unacknowledged
+  // history (Cyclone's WhcHighInit, 30 kB: ~116 commands here) while the
+  // acknowledgements wait for that very thread: the run stalled at command
+  // 116 once in ~15 runs. A ping-pong has one command in flight, so the
+  // bench's writer is keep-last (same reliability, so it matches the same).
+  dds_qos_t* wq = m::qos(m::Topic::command);
+  dds_qset_history(wq, DDS_HISTORY_KEEP_LAST, 8);
+  const dds_entity_t w = dds_create_writer(
+      m::publisher(p, m::command_partition(m::kPartition, client_identity)),
+      m::create_topic(p, m::Topic::command), wq, nullptr);
+  dds_delete_qos(wq);
   // Like ddsperf's ping: the reply listener (on Cyclone's receive thread)
   // times the reply and writes the next command at once.
   struct PingState {
@@ -205,7 +216,10 @@ int dds(const std::vector<std::string>& args) {
   std::vector<double> rtt;
   if (pm.current_count > 0 && sm.current_count > 0) {
     m::copy(pinger.c.client, "bench");
-    pinger.c.kind = handeye_CMD_ESTOP_RELEASE;  // cheap, answered at once
+    // estop release is answered on the bridge's command thread at once;
+    // --goal sends stop, a goal: through the RT thread's goal queue, its
+    // final event back, and the bridge's thread that turns it into a reply.
+    pinger.c.kind = goal ? handeye_CMD_STOP : handeye_CMD_ESTOP_RELEASE;
     pinger.total = count + pinger.warmup;
     {
       std::unique_lock<std::mutex> lock(pinger.mutex);
@@ -259,13 +273,14 @@ int dds(const std::vector<std::string>& args) {
         "%.1f, "
         "\"p99\": %.1f}, \"rt_publish_cost_us\": {\"p50\": %.3f, \"p99\": %.3f}, \"ratio_p50\": "
         "%.2f, "
-        "\"commands\": %zu, \"secure\": %s}\n",
+        "\"commands\": %zu, \"secure\": %s, \"command\": \"%s\"}\n",
         ours.p50, ours.p99, have_ddsperf ? ref50 : 0.0, have_ddsperf ? ref99 : 0.0, pub_cost.p50,
         pub_cost.p99, have_ddsperf && ref50 > 0 ? ours.p50 / ref50 : 0.0, rtt.size(),
-        secure ? "true" : "false");
+        secure ? "true" : "false", goal ? "stop" : "estop_release");
   } else {
-    std::printf("command round trip through handeyed: p50 %.1f us  p99 %.1f us (%zu commands%s)\n",
-                ours.p50, ours.p99, rtt.size(), secure ? ", DDS Security" : "");
+    std::printf("command round trip through handeyed: p50 %.1f us  p99 %.1f us (%zu %s commands%s)\n",
+                ours.p50, ours.p99, rtt.size(), goal ? "stop" : "estop release",
+                secure ? ", DDS Security" : "");
     std::printf("ddsperf ping-pong round trip:        p50 %.1f us  p99 %.1f us%s\n", ref50, ref99,
                 have_ddsperf ? "" : " (ddsperf gave nothing)");
     std::printf("RT thread's publishing share:        p50 %.3f us  p99 %.3f us\n", pub_cost.p50,
