@@ -86,6 +86,8 @@ def wait_for(pred, seconds, what):
 
 
 class Daemon:
+    started = []  # every one, so that a failing test leaves none running
+
     def __init__(self, config_text, name):
         self.dir = f"{work}/{name}"
         os.makedirs(self.dir, exist_ok=True)
@@ -99,6 +101,7 @@ class Daemon:
         self.log = open(self.log_path, "a")
         self.proc = subprocess.Popen([handeyed, "--config", self.config, "--domain", domain],
                                      stdout=self.log, stderr=subprocess.STDOUT, env=env)
+        Daemon.started.append(self.proc)
         if ready:
             wait_for(lambda: cli("status", timeout=0.5).returncode == 0, 20, "the daemon's status")
         return self
@@ -326,6 +329,12 @@ components:
         subprocess.run(["umount", ro])
     results["read-only state_dir"] = "exit 1: " + [x for x in log.splitlines() if "state_dir" in x][0]
 finally:
+    # A daemon left by a failed step (at SCHED_FIFO: it would slow every
+    # test after this one) is killed.
+    for p in Daemon.started:
+        if p.poll() is None:
+            p.kill()
+            p.wait(timeout=30)
     if os.environ.get("HANDEYE_KEEP"):
         print("kept", work)
     else:

@@ -60,7 +60,14 @@ def make_hosts():
         sh("ip", "-n", ns, "route", "add", "224.0.0.0/4", "dev", dev)
 
 
+children = []  # the daemons and captures: none outlives the test
+
+
 def remove_hosts():
+    for p in children:
+        if p.poll() is None:
+            p.kill()
+            p.wait(timeout=30)
     for ns in (ns_d, ns_c):
         sh("ip", "netns", "del", ns, check=False)
 
@@ -107,6 +114,7 @@ class Daemon:
                                    domain, "--state-dir", f"{work}/state"],
                                   stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                   env=env_for(profile, if_d, addr_c))
+        children.append(self.p)
         threading.Thread(target=lambda: self.log.extend(self.p.stdout), daemon=True).start()
         time.sleep(1.5)
 
@@ -127,6 +135,7 @@ class Capture:
         self.path = f"{work}/{name}.pcap"
         self.p = subprocess.Popen(["ip", "netns", "exec", ns_c, "tcpdump", "-i", if_c, "--immediate-mode", "-U", "-s", "0",
                                    "-w", self.path], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        children.append(self.p)
         time.sleep(1.0)
 
     def stop(self):

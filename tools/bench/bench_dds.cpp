@@ -51,7 +51,7 @@ bool ddsperf_percentiles(const std::string& log, double& p50, double& p99) {
 }  // namespace
 
 int dds(const std::vector<std::string>& args) {
-  bool json = false, secure = false, goal = false;
+  bool json = false, secure = false, goal = false, query = false;
   int count = 2000;
   long domain = 190 + (getpid() % 10) * 2;  // apart from the tests' domains (tests/CMakeLists.txt)
   for (std::size_t i = 0; i < args.size(); ++i) {
@@ -61,6 +61,8 @@ int dds(const std::vector<std::string>& args) {
       secure = true;
     else if (args[i] == "--goal")
       goal = true;
+    else if (args[i] == "--status")
+      query = true;
     else if (args[i] == "--count" && i + 1 < args.size() && std::atoi(args[i + 1].c_str()) > 0)
       count = std::atoi(args[++i].c_str());
     else if (args[i] == "--domain" && i + 1 < args.size())
@@ -219,7 +221,9 @@ int dds(const std::vector<std::string>& args) {
     // estop release is answered on the bridge's command thread at once;
     // --goal sends stop, a goal: through the RT thread's goal queue, its
     // final event back, and the bridge's thread that turns it into a reply.
-    pinger.c.kind = goal ? handeye_CMD_STOP : handeye_CMD_ESTOP_RELEASE;
+    // --status sends the status query (answered at once with the
+    // components, and no latched status written, which estop release does).
+    pinger.c.kind = goal ? handeye_CMD_STOP : query ? handeye_CMD_STATUS : handeye_CMD_ESTOP_RELEASE;
     pinger.total = count + pinger.warmup;
     {
       std::unique_lock<std::mutex> lock(pinger.mutex);
@@ -276,10 +280,10 @@ int dds(const std::vector<std::string>& args) {
         "\"commands\": %zu, \"secure\": %s, \"command\": \"%s\"}\n",
         ours.p50, ours.p99, have_ddsperf ? ref50 : 0.0, have_ddsperf ? ref99 : 0.0, pub_cost.p50,
         pub_cost.p99, have_ddsperf && ref50 > 0 ? ours.p50 / ref50 : 0.0, rtt.size(),
-        secure ? "true" : "false", goal ? "stop" : "estop_release");
+        secure ? "true" : "false", goal ? "stop" : query ? "status" : "estop_release");
   } else {
     std::printf("command round trip through handeyed: p50 %.1f us  p99 %.1f us (%zu %s commands%s)\n",
-                ours.p50, ours.p99, rtt.size(), goal ? "stop" : "estop release",
+                ours.p50, ours.p99, rtt.size(), goal ? "stop" : query ? "status" : "estop release",
                 secure ? ", DDS Security" : "");
     std::printf("ddsperf ping-pong round trip:        p50 %.1f us  p99 %.1f us%s\n", ref50, ref99,
                 have_ddsperf ? "" : " (ddsperf gave nothing)");

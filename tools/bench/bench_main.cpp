@@ -13,7 +13,7 @@ int main(int argc, char** argv) {
       "  sim [--json] [--frames N] [--world FILE] [--png DIR]\n"
       "  learner [--json] [--rounds N] [--data DIR] [--learner NAME] [--plugin-path DIR] [--dataset NAME]\n"
       "  vision [--json] [--frames N] [--png DIR]\n"
-      "  dds [--json] [--count N] [--domain N] [--secure] [--goal]\n"
+      "  dds [--json] [--count N] [--domain N] [--secure] [--goal | --status]\n"
       "  behaviours [--json] [--babble N] [--time-scale S]\n"
       "  servo [--json] [--rounds N]\n"
       "  camera [--json] [--frames N]\n";
