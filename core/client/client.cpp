@@ -327,50 +327,49 @@ void Client::Impl::take_replies(std::vector<std::function<void()>>& calls) {
   }
 }
 
-void Client::Impl::take_events(std::vector<std::function<void()>>& calls) {
-  if (events_reader <= 0) return;
-  handeye_Event e{};
-  void* samples[1] = {&e};
+namespace {
+
+// Takes every valid sample of `reader` (generated type Idl), converts it,
+// and hands it to `each` under the lock.
+template <typename Idl, typename Each>
+void take_each(dds_entity_t reader, std::mutex& mutex, Each each) {
+  if (reader <= 0) return;
+  Idl sample{};
+  void* samples[1] = {&sample};
   dds_sample_info_t info[1];
-  while (dds_take(events_reader, samples, info, 1, 1) > 0) {
+  while (dds_take(reader, samples, info, 1, 1) > 0) {
     if (!info[0].valid_data) continue;
-    const Event ev = from_idl(e);
+    const auto converted = from_idl(sample);
     const std::lock_guard<std::mutex> lock(mutex);
+    each(converted);
+  }
+}
+
+}  // namespace
+
+void Client::Impl::take_events(std::vector<std::function<void()>>& calls) {
+  take_each<handeye_Event>(events_reader, mutex, [&](const Event& ev) {
     for (const auto& [id, f] : event_subs) calls.push_back([f = f, ev] { f(ev); });
     if (ev.client == name) {
       auto it = pending.find(ev.request_id);
       if (it != pending.end() && it->second.progress.event)
         calls.push_back([f = it->second.progress.event, ev] { f(ev); });
     }
-  }
+  });
 }
 
 void Client::Impl::take_joints(std::vector<std::function<void()>>& calls) {
-  if (joints_reader <= 0) return;
-  handeye_JointStates j{};
-  void* samples[1] = {&j};
-  dds_sample_info_t info[1];
-  while (dds_take(joints_reader, samples, info, 1, 1) > 0) {
-    if (!info[0].valid_data) continue;
-    const JointStates js = from_idl(j);
-    const std::lock_guard<std::mutex> lock(mutex);
+  take_each<handeye_JointStates>(joints_reader, mutex, [&](const JointStates& js) {
     latest_joints = js;
     for (const auto& [id, f] : joint_subs) calls.push_back([f = f, js] { f(js); });
     changed.notify_all();
-  }
+  });
 }
 
 void Client::Impl::take_percepts(std::vector<std::function<void()>>& calls) {
-  if (percepts_reader <= 0) return;
-  handeye_Percepts p{};
-  void* samples[1] = {&p};
-  dds_sample_info_t info[1];
-  while (dds_take(percepts_reader, samples, info, 1, 1) > 0) {
-    if (!info[0].valid_data) continue;
-    const Percepts ps = from_idl(p);
-    const std::lock_guard<std::mutex> lock(mutex);
+  take_each<handeye_Percepts>(percepts_reader, mutex, [&](const Percepts& ps) {
     for (const auto& [id, f] : percept_subs) calls.push_back([f = f, ps] { f(ps); });
-  }
+  });
 }
 
 void Client::Impl::tick(std::vector<std::function<void()>>&) {
