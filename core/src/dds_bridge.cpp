@@ -32,6 +32,7 @@ struct DdsBridge::Entities {
   dds_entity_t events_writer = 0, behaviours_writer = 0, percepts_writer = 0,
                learners_writer = 0, executive_writer = 0;
   dds_entity_t waitset = 0, command_waitset = 0, command_ready = 0;
+  dds_entity_t participants_reader = 0;  // DCPSParticipant: who else is on the domain
 };
 
 namespace {
@@ -151,6 +152,10 @@ Result DdsBridge::start() {
     return fail("create readers and writers",
                 e->command_reader < 0 ? e->command_reader : e->status_writer);
   }
+  // Other participants, to tell of one that matches nothing of ours (its
+  // types refused: see check_strangers). Without it, nothing is told.
+  e->participants_reader =
+      dds_create_reader(e->participant, DDS_BUILTIN_TOPIC_DCPSPARTICIPANT, nullptr, nullptr);
   // The bridge thread's timer; stop() triggers it. A waitset with nothing
   // attached returns at once, so it watches its own trigger.
   e->waitset = dds_create_waitset(e->participant);
@@ -267,6 +272,112 @@ dds_guid_t DdsBridge::sender_of(dds_instance_handle_t publication, const char*& 
     identity = entry.identity;
   }
   return guid;
+}
+
+namespace {
+
+std::string guid_text(const dds_guid_t& g) {
+  char out[2 * sizeof g.v + 1];
+  for (std::size_t i = 0; i < sizeof g.v; ++i) std::snprintf(out + 2 * i, 3, "%02x", g.v[i]);
+  return out;
+}
+
+}  // namespace
+
+void DdsBridge::check_strangers() {
+  // Bridge thread, once a second. A participant that has been on the domain
+  // for kStrangerGrace without one of its endpoints matching one of ours is
+  // told of once: a client whose types were refused looks like that (Cyclone
+  // 0.10 drops every endpoint of a participant whose type information it
+  // cannot take, such as Fast DDS's type objects, and says so only in its
+  // trace), while that client sees its own endpoints matched.
+  if (e_->participants_reader <= 0) return;
+  dds_guid_t self{};
+  (void)dds_get_guid(e_->participant, &self);
+  const auto now = std::chrono::steady_clock::now();
+  void* samples[8] = {};
+  dds_sample_info_t info[8];
+  for (;;) {
+    const dds_return_t n = dds_take(e_->participants_reader, samples, info, 8, 8);
+    if (n <= 0) break;
+    for (dds_return_t i = 0; i < n; ++i) {
+      const auto* p = static_cast<const dds_builtintopic_participant_t*>(samples[i]);
+      if (info[i].instance_state != DDS_IST_ALIVE) {  // gone: forget it
+        for (auto it = strangers_.begin(); it != strangers_.end(); ++it) {
+          if (it->instance == info[i].instance_handle) {
+            strangers_.erase(it);
+            break;
+          }
+        }
+        continue;
+      }
+      if (!info[i].valid_data || std::memcmp(&p->key, &self, sizeof self) == 0) continue;
+      bool known = false;
+      for (const Stranger& s : strangers_) known = known || s.instance == info[i].instance_handle;
+      if (known) continue;
+      Stranger s;
+      s.instance = info[i].instance_handle;
+      s.key = p->key;
+      s.seen = now;
+      char* name = nullptr;
+      if (p->qos != nullptr && dds_qget_entity_name(p->qos, &name) && name != nullptr) {
+        s.name = name;
+        dds_free(name);
+      }
+      if (strangers_.size() >= kCache) strangers_.erase(strangers_.begin());
+      strangers_.push_back(std::move(s));
+    }
+    (void)dds_return_loan(e_->participants_reader, samples, n);
+  }
+  // Who matched what: any of our writers, the reply writer, the command reader.
+  bool gathered = false;
+  std::vector<dds_guid_t> readers, reply_readers, command_writers;
+  const auto has = [](const std::vector<dds_guid_t>& v, const dds_guid_t& k) {
+    for (const dds_guid_t& g : v) {
+      if (std::memcmp(&g, &k, sizeof g) == 0) return true;
+    }
+    return false;
+  };
+  for (Stranger& s : strangers_) {
+    if (s.checked || now - s.seen < kStrangerGrace) continue;
+    s.checked = true;
+    if (!gathered) {
+      gathered = true;
+      dds_instance_handle_t handles[256];
+      for (const dds_entity_t w : {e_->reply_writer, e_->status_writer, e_->joints_writer, e_->events_writer,
+                                   e_->behaviours_writer, e_->percepts_writer, e_->learners_writer,
+                                   e_->executive_writer}) {
+        const dds_return_t k = dds_get_matched_subscriptions(w, handles, 256);
+        for (dds_return_t j = 0; j < std::min<dds_return_t>(k, 256); ++j) {
+          if (dds_builtintopic_endpoint_t* ep = dds_get_matched_subscription_data(w, handles[j])) {
+            readers.push_back(ep->participant_key);
+            if (w == e_->reply_writer) reply_readers.push_back(ep->participant_key);
+            dds_builtintopic_free_endpoint(ep);
+          }
+        }
+      }
+      const dds_return_t k = dds_get_matched_publications(e_->command_reader, handles, 256);
+      for (dds_return_t j = 0; j < std::min<dds_return_t>(k, 256); ++j) {
+        if (dds_builtintopic_endpoint_t* ep = dds_get_matched_publication_data(e_->command_reader, handles[j])) {
+          command_writers.push_back(ep->participant_key);
+          dds_builtintopic_free_endpoint(ep);
+        }
+      }
+    }
+    const bool commands = has(command_writers, s.key), reads = has(readers, s.key);
+    const char* what = !commands && !reads ? "no endpoint matched to the daemon's"
+                       : commands && !has(reply_readers, s.key)
+                           ? "a command writer matched but no reply reader: it cannot hear the replies"
+                           : nullptr;
+    if (what != nullptr) {
+      log::warning("dds: participant ", s.name.empty() ? std::string("(unnamed)") : "'" + s.name + "'",
+                   " ", guid_text(s.key), " has been on the domain for ",
+                   std::chrono::duration_cast<std::chrono::seconds>(kStrangerGrace).count(), " s with ",
+                   what, ": if it is a client, its types or QoS are not handeye.idl's (Cyclone's "
+                   "\"Invalid ...BuiltinTopicData\" above says which; a Fast DDS client: types "
+                   "generated without -typeobject; docs/architecture.md, \"Other vendors\")");
+    }
+  }
 }
 
 bool DdsBridge::known_reply_reader(const dds_guid_t& participant) noexcept {
@@ -798,6 +909,7 @@ void DdsBridge::run() {
           : std::chrono::nanoseconds(0);
   auto next_joints = clock::now();
   auto next_behaviours = clock::now();
+  auto next_strangers = clock::now();
   bool backlog = false;
   while (running_.load(std::memory_order_acquire)) {
     // With events left over, no wait: only as long as the joint states allow.
@@ -832,6 +944,13 @@ void DdsBridge::run() {
     if (clock::now() >= next_behaviours) {
       next_behaviours = clock::now() + std::chrono::milliseconds(100);
       write_behaviours();
+    }
+    if (clock::now() >= next_strangers) {
+      next_strangers = clock::now() + std::chrono::seconds(1);
+      try {
+        check_strangers();
+      } catch (...) {
+      }
     }
   }
 }

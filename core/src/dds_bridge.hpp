@@ -111,6 +111,17 @@ class DdsBridge {
   // The journal's line for a command: what, and who (the identity).
   void log_command(const handeye_Command& cmd, const char* identity);
   void flush_command_log();
+  // Bridge thread: other participants, and the one that matches nothing.
+  void check_strangers();
+  struct Stranger {
+    dds_instance_handle_t instance = 0;
+    dds_guid_t key{};
+    std::chrono::steady_clock::time_point seen{};
+    std::string name;
+    bool checked = false;
+  };
+  std::vector<Stranger> strangers_;
+  static constexpr std::chrono::seconds kStrangerGrace{5};
   static constexpr int kLoggedPerSecond = 20;
   std::chrono::steady_clock::time_point log_window_{};  // command thread only
   int log_lines_ = 0;

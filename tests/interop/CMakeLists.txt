@@ -24,3 +24,17 @@ add_test(NAME fastdds_client
   COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/tools/fastdds_client_test.py
           ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${PROJECT_SOURCE_DIR})
 set_tests_properties(fastdds_client PROPERTIES TIMEOUT 180)
+
+# The same client with -typeobject types: Cyclone drops its endpoints, and
+# the daemon tells of a participant that matches nothing (the test's check).
+set(_gen_to "${CMAKE_CURRENT_BINARY_DIR}/fastdds_typeobject")
+set(_gen_to_files ${_gen_to}/handeye.cxx ${_gen_to}/handeyePubSubTypes.cxx ${_gen_to}/handeyeTypeObject.cxx)
+add_custom_command(OUTPUT ${_gen_to_files}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${_gen_to}
+  COMMAND ${HANDEYE_FASTDDSGEN} -typeobject -replace -d ${_gen_to} ${PROJECT_SOURCE_DIR}/idl/handeye.idl >/dev/null
+  DEPENDS ${PROJECT_SOURCE_DIR}/idl/handeye.idl
+  COMMENT "fastddsgen -typeobject idl/handeye.idl")
+add_executable(fastdds_client_typeobject fastdds_client.cpp ${_gen_to_files})
+target_include_directories(fastdds_client_typeobject PRIVATE ${_gen_to})
+target_link_libraries(fastdds_client_typeobject PRIVATE fastrtps fastcdr)
+add_dependencies(fastdds_client fastdds_client_typeobject)

@@ -3,7 +3,8 @@
 fastddsgen, the vendor's default resource limits) against the real handeyed
 on the simulated robot, on loopback: the status, a goal with its progress, a
 rejection with its reason, the e-stop (seen by the handeye CLI), and more
-commands than Fast DDS's default 10 instances."""
+commands than Fast DDS's default 10 instances; and the same client with
+-typeobject types, which Cyclone drops and the daemon tells of."""
 import json
 import os
 import subprocess
@@ -65,6 +66,16 @@ try:
     # and reply topics are keyless, one history for every request.
     r = fast("burst", "40")
     assert r.returncode == 0 and "burst: 40 of 40 answered" in r.stdout, r
+    # With -typeobject types nothing arrives (Cyclone drops the client's
+    # endpoints), and the daemon says which participant matches nothing.
+    r = subprocess.run([f"{bin_dir}/fastdds_client_typeobject", domain, "status"], capture_output=True,
+                       text=True, env=env, timeout=90)
+    assert r.returncode == 3 and "no status" in r.stderr, r
+    told = [l for l in log if "has been on the domain for 5 s with" in l]
+    assert len(told) == 1 and "'fastdds_client'" in told[0] and "cannot hear the replies" in told[0] \
+        and "-typeobject" in told[0], "".join(log)
+    assert any("Invalid SubscriptionBuiltinTopicData" in l for l in log), "Cyclone's own word"
+    print(told[0].strip())
 finally:
     daemon.terminate()
     daemon.wait(timeout=30)
