@@ -182,7 +182,7 @@ try:
         assert "from client" in d.text() and "unauthenticated" in d.text(), d.text()
     finally:
         d.stop()
-    print(f"plain, multicast: status and move ok; the plain capture shows {len(hits)} reply text(s)")
+    print(f"plain, multicast: status and home ok; the plain capture shows {len(hits)} reply text(s)")
 
     # 1b. Plain, unicast peers (no multicast on the wire).
     d = Daemon(unicast)
