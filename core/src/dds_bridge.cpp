@@ -200,6 +200,15 @@ void DdsBridge::stop() {
     if (thread_.joinable()) thread_.join();
     if (command_thread_.joinable()) command_thread_.join();
   }
+  if (arrival_hop_.count() > 0) {
+    const LatencySummary a = arrival_hop_.summary(), h = handling_hop_.summary();
+    char line[256];
+    std::snprintf(line, sizeof line,
+                  "dds: command hops over %llu commands: arrival to the command thread p50 %.1f us "
+                  "p99 %.1f us; handling p50 %.1f us p99 %.1f us",
+                  static_cast<unsigned long long>(a.count), a.p50_us, a.p99_us, h.p50_us, h.p99_us);
+    log::info(line);
+  }
   if (e_ != nullptr) {
     (void)write_status("stopping");
     dds_delete(e_->domain);
@@ -597,12 +606,18 @@ void DdsBridge::on_commands() noexcept {
     std::memset(&cmd, 0, sizeof cmd);
     if (dds_take(e_->command_reader, samples, info, 1, 1) <= 0) break;
     if (!info[0].valid_data) continue;
+    const auto taken = std::chrono::steady_clock::now();
+    const std::int64_t arrival = dds_time() - info[0].source_timestamp;
+    if (arrival >= 0) arrival_hop_.record(arrival);
     commands_.fetch_add(1, std::memory_order_relaxed);
     try {
       const char* identity = "";
       const dds_guid_t sender = sender_of(info[0].publication_handle, identity);
       log_command(cmd, identity);
       handle(cmd, sender);
+      handling_hop_.record(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                               std::chrono::steady_clock::now() - taken)
+                               .count());
     } catch (...) {
       log::error("dds: out of memory for a command of ", cmd.client);
     }

@@ -35,6 +35,7 @@
 #include "handeye/channel.hpp"
 #include "handeye/result.hpp"
 #include "handeye_dds.hpp"
+#include "histogram.hpp"
 
 namespace handeye {
 
@@ -111,6 +112,10 @@ class DdsBridge {
   // The journal's line for a command: what, and who (the identity).
   void log_command(const handeye_Command& cmd, const char* identity);
   void flush_command_log();
+  // Command thread: each command's hops, logged at stop. Arrival: from the
+  // writer's source timestamp to the take (the writer's clock: meaningful on
+  // one host); handling: routing, and the reply when it is answered at once.
+  Histogram arrival_hop_{100000}, handling_hop_{100000};
   // Bridge thread: other participants, and the one that matches nothing.
   void check_strangers();
   struct Stranger {

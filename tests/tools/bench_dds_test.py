@@ -13,7 +13,11 @@ for extra in ([], ["--secure"]):  # plain, and with DDS Security on both sides (
                          check=True, capture_output=True, text=True, timeout=120).stdout
     r = json.loads(out)
     assert set(r) == {"roundtrip_us", "ddsperf_roundtrip_us", "rt_publish_cost_us", "ratio_p50",
-                      "commands", "secure", "command"}, r
+                      "commands", "secure", "command", "daemon_hops_us"}, r
+    hops = r["daemon_hops_us"]
+    assert 0 < hops["arrival_p50"] <= hops["arrival_p99"] and 0 < hops["handling_p50"] <= hops["handling_p99"], r
+    # Both hops happen within the round trip the client measured.
+    assert hops["arrival_p50"] + hops["handling_p50"] < r["roundtrip_us"]["p99"], r
     assert r["commands"] == 200 and r["secure"] == bool(extra), r
     for key in ("roundtrip_us", "ddsperf_roundtrip_us", "rt_publish_cost_us"):
         assert 0 < r[key]["p50"] <= r[key]["p99"], r

@@ -238,6 +238,18 @@ int dds(const std::vector<std::string>& args) {
   rtt = pinger.rtt;
   dds_delete(d);
   stop(daemon);
+  // The daemon's own account of the hops (logged at its stop).
+  double hop[4] = {0, 0, 0, 0};
+  {
+    std::ifstream log(work + "/handeyed.log");
+    std::string line;
+    while (std::getline(log, line)) {
+      const auto at = line.find("arrival to the command thread p50 ");
+      if (at == std::string::npos) continue;
+      std::sscanf(line.c_str() + at, "arrival to the command thread p50 %lf us p99 %lf us; handling p50 %lf us p99 %lf us",
+                  &hop[0], &hop[1], &hop[2], &hop[3]);
+    }
+  }
   // ddsperf ping-pong on the next domain, in the same run.
   const std::string d2 = std::to_string(domain + 1);
   const pid_t pong = spawn({"/usr/bin/ddsperf", "-D", "5", "-i", d2, "pong"}, work + "/pong.log");
@@ -277,10 +289,12 @@ int dds(const std::vector<std::string>& args) {
         "%.1f, "
         "\"p99\": %.1f}, \"rt_publish_cost_us\": {\"p50\": %.3f, \"p99\": %.3f}, \"ratio_p50\": "
         "%.2f, "
-        "\"commands\": %zu, \"secure\": %s, \"command\": \"%s\"}\n",
+        "\"commands\": %zu, \"secure\": %s, \"command\": \"%s\", \"daemon_hops_us\": {\"arrival_p50\": %.1f, "
+        "\"arrival_p99\": %.1f, \"handling_p50\": %.1f, \"handling_p99\": %.1f}}\n",
         ours.p50, ours.p99, have_ddsperf ? ref50 : 0.0, have_ddsperf ? ref99 : 0.0, pub_cost.p50,
         pub_cost.p99, have_ddsperf && ref50 > 0 ? ours.p50 / ref50 : 0.0, rtt.size(),
-        secure ? "true" : "false", goal ? "stop" : query ? "status" : "estop_release");
+        secure ? "true" : "false", goal ? "stop" : query ? "status" : "estop_release", hop[0], hop[1],
+        hop[2], hop[3]);
   } else {
     std::printf("command round trip through handeyed: p50 %.1f us  p99 %.1f us (%zu %s commands%s)\n",
                 ours.p50, ours.p99, rtt.size(), goal ? "stop" : query ? "status" : "estop release",
@@ -289,6 +303,9 @@ int dds(const std::vector<std::string>& args) {
                 have_ddsperf ? "" : " (ddsperf gave nothing)");
     std::printf("RT thread's publishing share:        p50 %.3f us  p99 %.3f us\n", pub_cost.p50,
                 pub_cost.p99);
+    std::printf("in the daemon: arrival to its command thread p50 %.1f us p99 %.1f us; handling "
+                "(routing, the reply when at once) p50 %.1f us p99 %.1f us\n",
+                hop[0], hop[1], hop[2], hop[3]);
   }
   return have_ddsperf ? 0 : 1;
 }
