@@ -68,7 +68,8 @@ target_link_libraries(handeye_client PRIVATE handeye_idl CycloneDDS::ddsc Thread
 target_compile_definitions(handeye_client PRIVATE HANDEYE_CLIENT_SYSCONF_DIR="${HANDEYE_CONFIG_DIR}")
 target_compile_options(handeye_client PRIVATE ${HANDEYE_WARNINGS})
 set_target_properties(handeye_client PROPERTIES EXPORT_NAME client OUTPUT_NAME handeye-client
-  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
+  C_VISIBILITY_PRESET hidden CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 install(TARGETS handeye_client EXPORT handeyeClientTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT client)
 install(FILES client/include/handeye/client.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/handeye

@@ -15,15 +15,15 @@ target_compile_definitions(handeye_test_support PUBLIC
   HANDEYE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
   HANDEYE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-# handeye_add_test(<name> <sources>... [LIBS <libs>...])
+# handeye_add_test(<name> <sources>... [LIBS <libs>...] [PROPERTIES <ctest properties>...])
 function(handeye_add_test name)
-  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "LIBS;PROPERTIES" ${ARGN})
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE handeye_test_support GTest::gtest_main ${ARG_LIBS})
   target_compile_options(${name} PRIVATE ${HANDEYE_WARNINGS})
   add_dependencies(${name} handeye_test_plugins mock_hardware hold sim lwpr issgpr eye handeyed)
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 30
-    PROPERTIES TIMEOUT 120)
+    PROPERTIES TIMEOUT 120 ${ARG_PROPERTIES})
   set_property(GLOBAL APPEND PROPERTY HANDEYE_GTEST_SUITES ${name})
 endfunction()
 
@@ -40,6 +40,8 @@ handeye_add_test(limiter_test core/limiter_test.cpp)
 handeye_add_test(head_history_test core/head_history_test.cpp)
 handeye_add_test(command_router_test core/command_router_test.cpp)
 handeye_add_test(dds_identity_test core/dds_identity_test.cpp)
+# Each test runs a daemon on domain 5: one at a time.
+handeye_add_test(client_test core/client_test.cpp LIBS handeye_client PROPERTIES RESOURCE_LOCK dds_domain_5)
 handeye_add_test(daemon_test core/daemon_test.cpp)
 handeye_add_test(trainer_test core/trainer_test.cpp)
 handeye_add_test(daemon_network_test core/daemon_network_test.cpp)
@@ -151,7 +153,7 @@ set_tests_properties(bench_behaviours_json PROPERTIES TIMEOUT 300)
 #   behaviours 10-49, handeye_cli 50-89, bench_dds_json 90-129 (each d, d+1),
 #   rt_path_test 130-149, fault_injection 150-169, soak 170-189,
 #   handeye-bench dds by default 190-209, servo_daemon 210-229,
-#   client_out_of_tree 231, fastdds_client 230.
+#   client_out_of_tree 231, fastdds_client 230, client_test 5-6.
 add_executable(dds_flood support/dds_flood.cpp)
 target_link_libraries(dds_flood PRIVATE handeye::sdk handeye_idl CycloneDDS::ddsc)
 add_test(NAME handeye_cli

@@ -182,6 +182,10 @@ struct Client::Impl {
   std::map<std::uint64_t, std::function<void(const Percepts&)>> percept_subs;
   std::atomic<bool> running{false};
   std::thread thread;
+  // Held by the client's thread while it collects and runs one batch of
+  // callbacks: a subscription's destructor takes it too, so that no
+  // callback of it runs once the destructor has returned.
+  std::mutex batch;
 
   bool open();
   void run();
@@ -290,13 +294,14 @@ void Client::Impl::run() {
     dds_attach_t fired[8];
     (void)dds_waitset_wait(waitset, fired, 8, DDS_MSECS(5));
     (void)dds_waitset_set_trigger(waitset, false);  // send()'s wake-up, taken
+    const std::lock_guard<std::mutex> running_batch(batch);
     calls.clear();
     take_replies(calls);
     take_events(calls);
     take_joints(calls);
     take_percepts(calls);
     tick(calls);
-    for (auto& f : calls) f();  // outside the lock, on this thread
+    for (auto& f : calls) f();  // outside the state's lock, on this thread
   }
 }
 
@@ -407,10 +412,17 @@ void Client::Impl::tick(std::vector<std::function<void()>>&) {
 }
 
 void Client::Impl::unsubscribe(std::uint64_t id) {
-  const std::lock_guard<std::mutex> lock(mutex);
-  joint_subs.erase(id);
-  event_subs.erase(id);
-  percept_subs.erase(id);
+  {
+    const std::lock_guard<std::mutex> lock(mutex);
+    joint_subs.erase(id);
+    event_subs.erase(id);
+    percept_subs.erase(id);
+  }
+  // A batch that took the callback before the erase ends first (unless this
+  // is that batch: a callback that drops its own subscription).
+  if (std::this_thread::get_id() != thread.get_id()) {
+    const std::lock_guard<std::mutex> wait(batch);
+  }
 }
 
 Client::Client(Options options) : impl_(std::make_unique<Impl>()) {

@@ -21,6 +21,10 @@
 #include <string>
 #include <vector>
 
+// The library exports its API alone (built with hidden visibility): the
+// generated DDS types inside it never clash with a program's own.
+#define HANDEYE_CLIENT_API __attribute__((visibility("default")))
+
 namespace handeye::client {
 
 struct Options {
@@ -88,7 +92,7 @@ struct Percepts {
 
 /// A command, as idl/handeye.idl's Command (without client and request id,
 /// which the client fills in). Build one with the helpers below.
-struct Command {
+struct HANDEYE_CLIENT_API Command {
   enum class Kind { status, reach, reach_object, babble, train, save, load, explore, confirm, reject,
                     grasp, release, home, stop, estop, estop_release, reload, set_learner, look,
                     track, train_cancel, move, calibrate_saccades };
@@ -127,7 +131,7 @@ struct Progress {
   std::function<void(const Event&)> event;                  ///< the goal's own events
 };
 
-class Client {
+class HANDEYE_CLIENT_API Client {
  public:
   /// Joins the domain. Check connected(): false with error() saying why
   /// (the configuration file, the identity's files, or DDS refusing).
@@ -145,7 +149,8 @@ class Client {
   /// The newest joint states, waiting up to timeout_s for one.
   std::optional<JointStates> joints(double timeout_s = 1.0);
   /// Streams: the callback gets every sample from now on until the
-  /// returned handle is destroyed; destroy it before the client.
+  /// returned handle is destroyed: once its destructor has returned, the
+  /// callback is never called again. Destroy it before the client.
   class Subscription;
   std::unique_ptr<Subscription> on_joints(std::function<void(const JointStates&)> f);
   std::unique_ptr<Subscription> on_events(std::function<void(const Event&)> f);
@@ -167,7 +172,7 @@ class Client {
   std::unique_ptr<Impl> impl_;
 };
 
-class Client::Subscription {
+class HANDEYE_CLIENT_API Client::Subscription {
  public:
   ~Subscription();
   Subscription(const Subscription&) = delete;
