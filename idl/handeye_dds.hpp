@@ -183,15 +183,18 @@ inline void set_security(dds_qos_t* q, const Identity& id) {
 #endif
 }
 
+/// What every client's own partition starts with: `partition`.client.
+/// (The daemon's command reader reads this prefix with "*" after it.)
+inline std::string client_partition_prefix(const std::string& partition) {
+  return partition + ".client.";
+}
 /// The partition a client writes its commands in. Without an identity, the
 /// data model's partition; with one, `partition`.client.NAME: the only one
 /// an operator's permissions let it write commands in, so the partition a
 /// command arrives in names the identity that access control authenticated.
 inline std::string command_partition(const std::string& partition, const Identity& id) {
-  return id.empty() ? partition : partition + ".client." + id.name;
+  return id.empty() ? partition : client_partition_prefix(partition) + id.name;
 }
-/// What the daemon's command reader reads: both of the above.
-inline constexpr const char* kClientPartitionSuffix = ".client.*";
 
 /// A participant on `domain`, with `id`'s security when it has one.
 inline dds_entity_t participant(dds_domainid_t domain, const Identity& id) {

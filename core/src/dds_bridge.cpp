@@ -119,7 +119,7 @@ Result DdsBridge::start() {
   // Commands arrive in the partition and in every client's own
   // (P.client.NAME, see ddsmodel::command_partition).
   e->subscriber = m::subscriber(e->participant, options_.partition,
-                                options_.partition + m::kClientPartitionSuffix);
+                                m::client_partition_prefix(options_.partition) + "*");
   if (e->publisher < 0 || e->subscriber < 0)
     return fail("create publisher/subscriber", e->publisher);
   e->status_topic = m::create_topic(e->participant, m::Topic::status);
@@ -265,7 +265,7 @@ dds_guid_t DdsBridge::sender_of(dds_instance_handle_t publication, const char*& 
     entry = {publication, guid, {}};
     // A writer in P.client.NAME: with DDS Security only NAME's permissions
     // (signed by the CA, bound to its certificate's subject) allow it.
-    const std::string prefix = options_.partition + ".client.";
+    const std::string prefix = ddsmodel::client_partition_prefix(options_.partition);
     uint32_t n = 0;
     char** parts = nullptr;
     if (ep->qos != nullptr && dds_qget_partition(ep->qos, &n, &parts)) {
@@ -295,11 +295,12 @@ std::string guid_text(const dds_guid_t& g) {
 
 void DdsBridge::check_strangers() {
   // Bridge thread, once a second. A participant that has been on the domain
-  // for kStrangerGrace without one of its endpoints matching one of ours is
-  // told of once: a client whose types were refused looks like that (Cyclone
-  // 0.10 drops every endpoint of a participant whose type information it
-  // cannot take, such as Fast DDS's type objects, and says so only in its
-  // trace), while that client sees its own endpoints matched.
+  // for kStrangerGrace with none of its endpoints matched to ours, or with a
+  // command writer matched but no reply reader, is told of once: a client
+  // whose types Cyclone refused looks like that (Cyclone 0.10 drops the
+  // readers of a participant whose type information it cannot take, such as
+  // Fast DDS's type objects, logging only "Invalid ...BuiltinTopicData"),
+  // while that client sees all its own endpoints matched.
   if (e_->participants_reader <= 0) return;
   dds_guid_t self{};
   (void)dds_get_guid(e_->participant, &self);

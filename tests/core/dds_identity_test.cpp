@@ -61,7 +61,7 @@ TEST(DdsIdentity, TheFirstMissingFileIsNamed) {
 TEST(DdsIdentity, CommandsGoInTheIdentitysOwnPartition) {
   EXPECT_EQ(command_partition("handeye", Identity{}), "handeye");
   EXPECT_EQ(command_partition("handeye", Identity{"/d", "alice"}), "handeye.client.alice");
-  EXPECT_EQ(std::string("handeye") + kClientPartitionSuffix, "handeye.client.*");
+  EXPECT_EQ(client_partition_prefix("handeye") + "*", "handeye.client.*");
 }
 
 TEST(DdsIdentity, NoSecurityPropertiesWithoutAnIdentity) {
