@@ -172,7 +172,7 @@ struct Client::Impl {
     bool sent = false, accepted = false;
   };
   std::mutex mutex;
-  std::condition_variable changed;
+  std::condition_variable changed;  // a new joint state (joints() waits on it)
   std::map<std::uint64_t, Pending> pending;
   std::uint64_t next_request = 0;
   std::optional<JointStates> latest_joints;
@@ -193,7 +193,7 @@ struct Client::Impl {
   void take_events(std::vector<std::function<void()>>& calls);
   void take_joints(std::vector<std::function<void()>>& calls);
   void take_percepts(std::vector<std::function<void()>>& calls);
-  void tick(std::vector<std::function<void()>>& calls);
+  void tick();
   bool daemon_matched() const;
   void unsubscribe(std::uint64_t id);
 };
@@ -300,7 +300,7 @@ void Client::Impl::run() {
     take_events(calls);
     take_joints(calls);
     take_percepts(calls);
-    tick(calls);
+    tick();
     for (auto& f : calls) f();  // outside the state's lock, on this thread
   }
 }
@@ -328,7 +328,6 @@ void Client::Impl::take_replies(std::vector<std::function<void()>>& calls) {
                     reason};
     p.promise.set_value(o);
     pending.erase(it);
-    changed.notify_all();
   }
 }
 
@@ -377,7 +376,7 @@ void Client::Impl::take_percepts(std::vector<std::function<void()>>& calls) {
   });
 }
 
-void Client::Impl::tick(std::vector<std::function<void()>>&) {
+void Client::Impl::tick() {
   const auto now = Clock::now();
   bool checked = false, matched = false;
   const std::lock_guard<std::mutex> lock(mutex);
@@ -404,7 +403,6 @@ void Client::Impl::tick(std::vector<std::function<void()>>&) {
                            gone ? "the daemon went away after accepting"
                                 : "no daemon answered on domain " + std::to_string(options.domain)});
       it = pending.erase(it);
-      changed.notify_all();
       continue;
     }
     ++it;
