@@ -31,7 +31,7 @@ struct DdsBridge::Entities {
   dds_entity_t status_writer = 0, joints_writer = 0, reply_writer = 0, command_reader = 0;
   dds_entity_t events_writer = 0, behaviours_writer = 0, percepts_writer = 0,
                learners_writer = 0, executive_writer = 0;
-  dds_entity_t waitset = 0, command_waitset = 0, command_ready = 0;
+  dds_entity_t waitset = 0;
   dds_entity_t participants_reader = 0;  // DCPSParticipant: who else is on the domain
 };
 
@@ -65,7 +65,7 @@ DdsBridge::DdsBridge(Daemon& daemon, DdsOptions options, std::string status_comp
   limits_.workspace_radius_m = options_.workspace_radius_m;
 }
 
-// What the router asks of the daemon, answered on the command thread.
+// What the router asks of the daemon, answered by the command handler.
 class DdsBridge::View final : public RouterView {
  public:
   explicit View(DdsBridge& b) : b_(b) {}
@@ -131,7 +131,12 @@ Result DdsBridge::start() {
   }
   e->status_writer = m::writer(e->publisher, e->status_topic, m::Topic::status);
   e->joints_writer = m::writer(e->publisher, e->joints_topic, m::Topic::joints);
-  e->reply_writer = m::writer(e->publisher, e->reply_topic, m::Topic::reply);
+  {
+    dds_qos_t* q = m::qos(m::Topic::reply);
+    dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, 0);  // a writer's own: not matched on
+    e->reply_writer = dds_create_writer(e->publisher, e->reply_topic, q, nullptr);
+    dds_delete_qos(q);
+  }
   for (auto [t, w] : {std::pair{m::Topic::events, &e->events_writer},
                       std::pair{m::Topic::behaviours, &e->behaviours_writer},
                       std::pair{m::Topic::percepts, &e->percepts_writer},
@@ -142,11 +147,17 @@ Result DdsBridge::start() {
     *w = m::writer(e->publisher, topic, t);
     if (*w < 0) return fail("create writer", *w);
   }
-  // Commands are taken on a thread of the bridge's own, not in a listener:
-  // a listener runs on Cyclone's receive thread, and a reply written there
-  // that has to wait for the readers' acknowledgements would wait for the
-  // very thread that receives them.
-  e->command_reader = m::reader(e->subscriber, e->command_topic, m::Topic::command);
+  // Commands are taken in a listener, on Cyclone's receive thread, where
+  // they arrive: a thread of our own adds its wake-up to every round trip
+  // (16 us p50 here). A reply written there must never wait for the
+  // readers' acknowledgements, which that thread receives: the reply
+  // writer's max_blocking_time is 0 (see write_reply).
+  dds_listener_t* on_data = dds_create_listener(this);
+  dds_lset_data_available(on_data, [](dds_entity_t, void* self) {
+    static_cast<DdsBridge*>(self)->on_command_data();
+  });
+  e->command_reader = m::reader(e->subscriber, e->command_topic, m::Topic::command, on_data);
+  dds_delete_listener(on_data);
   if (e->status_writer < 0 || e->joints_writer < 0 || e->reply_writer < 0 ||
       e->command_reader < 0) {
     return fail("create readers and writers",
@@ -162,14 +173,6 @@ Result DdsBridge::start() {
   if (e->waitset < 0) return fail("create waitset", e->waitset);
   if (const dds_return_t rc = dds_waitset_attach(e->waitset, e->waitset, 0); rc < 0)
     return fail("attach waitset", rc);
-  e->command_waitset = dds_create_waitset(e->participant);
-  e->command_ready = dds_create_readcondition(e->command_reader, DDS_ANY_STATE);
-  if (e->command_waitset < 0 || e->command_ready < 0)
-    return fail("create the command waitset", e->command_waitset < 0 ? e->command_waitset : e->command_ready);
-  for (dds_entity_t x : {e->command_ready, e->command_waitset}) {
-    if (const dds_return_t rc = dds_waitset_attach(e->command_waitset, x, 0); rc < 0)
-      return fail("attach the command waitset", rc);
-  }
 
   started_ns_ = static_cast<std::int64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
                                               std::chrono::system_clock::now().time_since_epoch())
@@ -177,13 +180,6 @@ Result DdsBridge::start() {
   if (const dds_return_t rc = write_status("running"); rc < 0) return fail("write status", rc);
   running_.store(true, std::memory_order_release);
   thread_ = std::thread([this] { run(); });
-  command_thread_ = std::thread([this] {
-    while (running_.load(std::memory_order_acquire)) {
-      dds_attach_t fired[2];
-      (void)dds_waitset_wait(e_->command_waitset, fired, 2, DDS_MSECS(100));
-      on_commands();
-    }
-  });
   log::info("dds: domain ", options_.domain, ", partition '", options_.partition, "'",
             options_.identity.empty() ? std::string(", no DDS Security")
                                       : ", DDS Security as " + options_.identity.dir + "/" +
@@ -195,16 +191,14 @@ void DdsBridge::stop() {
   if (running_.exchange(false)) {
     if (e_ != nullptr) {
       dds_waitset_set_trigger(e_->waitset, true);
-      dds_waitset_set_trigger(e_->command_waitset, true);
     }
     if (thread_.joinable()) thread_.join();
-    if (command_thread_.joinable()) command_thread_.join();
   }
   if (arrival_hop_.count() > 0) {
     const LatencySummary a = arrival_hop_.summary(), h = handling_hop_.summary();
     char line[256];
     std::snprintf(line, sizeof line,
-                  "dds: command hops over %llu commands: arrival to the command thread p50 %.1f us "
+                  "dds: command hops over %llu commands: arrival to the take p50 %.1f us "
                   "p99 %.1f us; handling p50 %.1f us p99 %.1f us",
                   static_cast<unsigned long long>(a.count), a.p50_us, a.p99_us, h.p50_us, h.p99_us);
     log::info(line);
@@ -405,6 +399,7 @@ bool DdsBridge::known_reply_reader(const dds_guid_t& participant) noexcept {
 void DdsBridge::send_pending() {
   const std::lock_guard<std::mutex> lock(pending_mutex_);
   const auto now = std::chrono::steady_clock::now();
+  backlogged_.store(false, std::memory_order_release);  // write_reply sets it again
   for (auto it = pending_.begin(); it != pending_.end();) {
     if (known_reply_reader(it->participant) && write_reply(it->reply)) {
       it = pending_.erase(it);
@@ -425,9 +420,16 @@ bool DdsBridge::write_reply(const handeye_Reply& reply) {
     replies_.fetch_add(1, std::memory_order_relaxed);
     return true;
   }
-  // The readers did not acknowledge in time (a burst, a slow client): the
-  // reply waits with those whose reader is not matched yet, and is sent again.
-  if (rc == DDS_RETCODE_TIMEOUT) return false;
+  // The writer's history is full of replies the readers have not
+  // acknowledged yet (a burst, a slow client). It never waits for them (its
+  // max_blocking_time is 0: on Cyclone's receive thread, which takes the
+  // commands, waiting would hold up the very acknowledgements it waits
+  // for): the reply waits in the pending list, and commands wait in the
+  // reader until the backlog is gone.
+  if (rc == DDS_RETCODE_TIMEOUT) {
+    backlogged_.store(true, std::memory_order_release);
+    return false;
+  }
   log::warning("dds: the reply to ", reply.client, " request ", reply.request_id,
                " was not sent: ", dds_strretcode(rc));
   return true;
@@ -442,7 +444,11 @@ void DdsBridge::reply_to(const handeye_Command& c, const dds_guid_t& sender, han
   reply.request_id = c.request_id;
   reply.kind = kind;
   ddsmodel::copy(reply.reason, reason);
-  if (known_reply_reader(sender) && write_reply(reply)) return;
+  // At once when nothing waits before it: a reply never overtakes an
+  // earlier one to the same client.
+  if (!backlogged_.load(std::memory_order_acquire) && !pending_for(sender) &&
+      known_reply_reader(sender) && write_reply(reply))
+    return;
   const std::lock_guard<std::mutex> lock(pending_mutex_);
   if (pending_.size() >= kPendingMax) {
     log::warning("dds: ", pending_.size(), " replies wait for their clients' readers; reply ",
@@ -454,8 +460,17 @@ void DdsBridge::reply_to(const handeye_Command& c, const dds_guid_t& sender, han
   have_pending_.store(true, std::memory_order_release);
 }
 
+bool DdsBridge::pending_for(const dds_guid_t& participant) {
+  if (!have_pending_.load(std::memory_order_acquire)) return false;
+  const std::lock_guard<std::mutex> lock(pending_mutex_);
+  for (const Pending& p : pending_) {
+    if (std::memcmp(&p.participant, &participant, sizeof participant) == 0) return true;
+  }
+  return false;
+}
+
 bool DdsBridge::push_to_manager(const ManagerCommand& m) noexcept {
-  // The command thread is the only producer; the lock keeps the queue
+  // The command handler is the only producer; the lock keeps the queue
   // single-producer whatever calls it.
   const std::lock_guard<std::mutex> lock(manager_push_mutex_);
   return to_manager_.try_push(m);
@@ -589,8 +604,19 @@ void DdsBridge::answer_now(const handeye_Command& c, handeye_ReplyKind kind,
   }
 }
 
+void DdsBridge::on_command_data() noexcept {
+  // Cyclone's receive thread (the listener) or the bridge's (a backlog
+  // gone, or the 100 ms check): one at a time, and a call that finds
+  // another running has it take once more.
+  if (!running_.load(std::memory_order_acquire)) return;
+  if (command_calls_.fetch_add(1, std::memory_order_acq_rel) != 0) return;
+  do {
+    on_commands();
+  } while (command_calls_.fetch_sub(1, std::memory_order_acq_rel) != 1);
+}
+
 void DdsBridge::on_commands() noexcept {
-  // On the command thread: every command is checked here at once. What acts on the robot goes to the RT thread as a
+  // Every command is checked here at once (see on_command_data). What acts on the robot goes to the RT thread as a
   // goal (answered through its events) or sets atomics it reads; what
   // changes components goes to the manager thread.
   handeye_Command cmd;
@@ -605,6 +631,12 @@ void DdsBridge::on_commands() noexcept {
     // length, so a byte after its first NUL came from the client (an
     // embedded NUL, which the router refuses).
     std::memset(&cmd, 0, sizeof cmd);
+    // While replies wait for acknowledgements, commands wait in the
+    // reader (keep-all, bounded: its senders are throttled).
+    if (backlogged_.load(std::memory_order_acquire)) {
+      commands_held_.store(true, std::memory_order_release);
+      break;
+    }
     if (dds_take(e_->command_reader, samples, info, 1, 1) <= 0) break;
     if (!info[0].valid_data) continue;
     const auto taken = std::chrono::steady_clock::now();
@@ -926,6 +958,7 @@ void DdsBridge::run() {
   auto next_joints = clock::now();
   auto next_behaviours = clock::now();
   auto next_strangers = clock::now();
+  auto next_commands = clock::now();
   bool backlog = false;
   while (running_.load(std::memory_order_acquire)) {
     // With events left over, no wait: only as long as the joint states allow.
@@ -942,6 +975,8 @@ void DdsBridge::run() {
     const auto since_goal = std::chrono::nanoseconds(
         clock::now().time_since_epoch().count() - goal_pushed_ns_.load(std::memory_order_acquire));
     if (since_goal < kGoalWatch) wait = std::min<dds_duration_t>(wait, kGoalPoll.count());
+    // A backlog of replies is sent again every millisecond.
+    if (backlogged_.load(std::memory_order_acquire)) wait = std::min<dds_duration_t>(wait, DDS_MSECS(1));
     dds_attach_t fired[1];
     if (wait > 0) (void)dds_waitset_wait(e_->waitset, fired, 1, wait);
     if (running_.load(std::memory_order_acquire)) (void)dds_waitset_set_trigger(e_->waitset, false);
@@ -955,6 +990,13 @@ void DdsBridge::run() {
     }
     // Replies whose client's reader had not been matched yet.
     if (have_pending_.load(std::memory_order_acquire)) send_pending();
+    // Commands left in the reader behind a backlog now gone; and every
+    // 100 ms, any that came before the listener could take them.
+    if (!backlogged_.load(std::memory_order_acquire) &&
+        (commands_held_.exchange(false, std::memory_order_acq_rel) || clock::now() >= next_commands)) {
+      next_commands = clock::now() + std::chrono::milliseconds(100);
+      on_command_data();
+    }
     backlog = drain_events(64);
     write_percepts();
     if (clock::now() >= next_behaviours) {

@@ -1,7 +1,7 @@
 // The daemon's DDS side (Eclipse Cyclone DDS, in-process): publishes the
 // latched daemon status and the joint states (on the bridge's own thread, at
 // the configured rate), takes commands and answers each with exactly one
-// final reply (on the bridge's command thread). The RT thread never calls DDS
+// final reply (in a listener, on Cyclone's receive thread). The RT thread never calls DDS
 // and never waits for the bridge: joint states come from the control loop's
 // Latest, commands that act (e-stop) set atomics the RT thread reads.
 //
@@ -10,10 +10,12 @@
 //
 // Thread contract: start()/stop() and serve_manager() from the manager
 // thread; the state topics and the goals' replies on the bridge's thread;
-// commands on the bridge's command thread, except those that change
-// components or models, which it queues for the manager. Replies are
-// keep-all: a write waits (up to 1 s) for slow readers rather than drop a
-// reply, which is why no reply is written on Cyclone's receive thread.
+// commands by the command handler (on_command_data: Cyclone's receive
+// thread, one call at a time), except those that change components or
+// models, which it queues for the manager. Replies are keep-all and never
+// wait: a reply the writer's full history refuses waits in the pending
+// list, and the commands behind it in the reader (whose senders are then
+// throttled), until the readers have acknowledged.
 #pragma once
 
 #include <dds/dds.h>
@@ -78,11 +80,17 @@ class DdsBridge {
  private:
   class View;
   void run();
-  // Command thread: takes every command, routes it (command_router.hpp)
+  // The command handler: takes every command, routes it (command_router.hpp)
   // and answers or hands it on.
   void on_commands() noexcept;
+  void on_command_data() noexcept;
+  std::atomic<int> command_calls_{0};  // on_command_data's callers, the one running included
+  // The reply writer's history is full (write_reply); commands were left in
+  // the reader because of it.
+  std::atomic<bool> backlogged_{false}, commands_held_{false};
+  bool pending_for(const dds_guid_t& participant);
   void handle(const handeye_Command& c, const dds_guid_t& sender);
-  dds_guid_t sender_of_current_{};  // command thread: the command being handled's
+  dds_guid_t sender_of_current_{};  // command handler: the command being handled's
   void answer_now(const handeye_Command& c, handeye_ReplyKind kind,
                   const std::string& reason) noexcept;
   // Bridge thread: the RT thread's events to the events topic and replies
@@ -108,11 +116,11 @@ class DdsBridge {
   bool reply_reader_of(const dds_guid_t& participant) noexcept;
   // Caches, so that a command from a known client costs no built-in topic
   // lookups (each allocates and copies QoS): which participant wrote
-  // through a publication handle (command thread only), and which participants'
+  // through a publication handle (command handler only), and which participants'
   // The journal's line for a command: what, and who (the identity).
   void log_command(const handeye_Command& cmd, const char* identity);
   void flush_command_log();
-  // Command thread: each command's hops, logged at stop. Arrival: from the
+  // Command handler: each command's hops, logged at stop. Arrival: from the
   // writer's source timestamp to the take (the writer's clock: meaningful on
   // one host); handling: routing, and the reply when it is answered at once.
   Histogram arrival_hop_{100000}, handling_hop_{100000};
@@ -128,7 +136,7 @@ class DdsBridge {
   std::vector<Stranger> strangers_;
   static constexpr std::chrono::seconds kStrangerGrace{5};
   static constexpr int kLoggedPerSecond = 20;
-  std::chrono::steady_clock::time_point log_window_{};  // command thread only
+  std::chrono::steady_clock::time_point log_window_{};  // command handler only
   int log_lines_ = 0;
   long log_skipped_ = 0;
   // reply readers our writer has matched (a participant's GUID is never
@@ -162,8 +170,8 @@ class DdsBridge {
   DdsOptions options_;
   RouterLimits limits_;
   std::string components_, digest_;
-  std::mutex components_mutex_;  // components_: the manager writes, the command thread reads
-  std::mutex status_mutex_;      // one status write at a time (command thread, manager)
+  std::mutex components_mutex_;  // components_: the manager writes, the command handler reads
+  std::mutex status_mutex_;      // one status write at a time (command handler, manager)
   Entities* e_ = nullptr;
   std::int64_t started_ns_ = 0;  // CLOCK_REALTIME at start()
   std::atomic<bool> running_{false};
@@ -183,11 +191,11 @@ class DdsBridge {
   std::mutex pending_mutex_;
   std::vector<Pending> pending_;
   std::atomic<bool> have_pending_{false};
-  /// When the command thread last pushed a goal (steady clock, ns): the
+  /// When the command handler last pushed a goal (steady clock, ns): the
   /// bridge's thread polls for its events every kGoalPoll for kGoalWatch.
   std::atomic<std::int64_t> goal_pushed_ns_{std::numeric_limits<std::int64_t>::min() / 2};
   static constexpr std::chrono::nanoseconds kGoalPoll{100'000}, kGoalWatch{50'000'000};
-  // Commands for the manager thread (from the command thread: one producer).
+  // Commands for the manager thread (from the command handler: one producer).
   // `reply` false: a stop's cancellation of training, answered by the stop.
   struct ManagerCommand {
     handeye_Command cmd;
@@ -197,7 +205,7 @@ class DdsBridge {
   SpscQueue<ManagerCommand, 64> to_manager_;
   std::mutex manager_push_mutex_;
   bool push_to_manager(const ManagerCommand& m) noexcept;
-  std::thread thread_, command_thread_;
+  std::thread thread_;
 };
 
 }  // namespace handeye

@@ -218,7 +218,7 @@ int dds(const std::vector<std::string>& args) {
   std::vector<double> rtt;
   if (pm.current_count > 0 && sm.current_count > 0) {
     m::copy(pinger.c.client, "bench");
-    // estop release is answered on the bridge's command thread at once;
+    // estop release is answered by the command handler at once;
     // --goal sends stop, a goal: through the RT thread's goal queue, its
     // final event back, and the bridge's thread that turns it into a reply.
     // --status sends the status query (answered at once with the
@@ -244,9 +244,9 @@ int dds(const std::vector<std::string>& args) {
     std::ifstream log(work + "/handeyed.log");
     std::string line;
     while (std::getline(log, line)) {
-      const auto at = line.find("arrival to the command thread p50 ");
+      const auto at = line.find("arrival to the take p50 ");
       if (at == std::string::npos) continue;
-      std::sscanf(line.c_str() + at, "arrival to the command thread p50 %lf us p99 %lf us; handling p50 %lf us p99 %lf us",
+      std::sscanf(line.c_str() + at, "arrival to the take p50 %lf us p99 %lf us; handling p50 %lf us p99 %lf us",
                   &hop[0], &hop[1], &hop[2], &hop[3]);
     }
   }
@@ -303,7 +303,7 @@ int dds(const std::vector<std::string>& args) {
                 have_ddsperf ? "" : " (ddsperf gave nothing)");
     std::printf("RT thread's publishing share:        p50 %.3f us  p99 %.3f us\n", pub_cost.p50,
                 pub_cost.p99);
-    std::printf("in the daemon: arrival to its command thread p50 %.1f us p99 %.1f us; handling "
+    std::printf("in the daemon: arrival to the take p50 %.1f us p99 %.1f us; handling "
                 "(routing, the reply when at once) p50 %.1f us p99 %.1f us\n",
                 hop[0], hop[1], hop[2], hop[3]);
   }
