@@ -43,6 +43,7 @@ add_library(handeye_core STATIC
   src/plugin_loader.cpp
   src/rt_setup.cpp
   src/saccade_file.cpp
+  src/obstacle_map.cpp
   src/sample_store.cpp
   src/trainer.cpp
   src/vision_runner.cpp)

@@ -22,7 +22,7 @@ inline constexpr const char* kPartition = "handeye";
 /// Untaken commands a reader (or unacknowledged ones a writer) holds.
 inline constexpr int kCommandBacklog = 1024;
 
-enum class Topic { status, joints, command, reply, events, behaviours, percepts, learners, executive };
+enum class Topic { status, joints, command, reply, events, behaviours, percepts, learners, executive, obstacles };
 
 inline const char* name(Topic t) noexcept {
   switch (t) {
@@ -35,6 +35,7 @@ inline const char* name(Topic t) noexcept {
     case Topic::percepts: return "handeye/percepts";
     case Topic::learners: return "handeye/learners";
     case Topic::executive: return "handeye/executive";
+    case Topic::obstacles: return "handeye/obstacles";
   }
   return "";
 }
@@ -50,6 +51,7 @@ inline const dds_topic_descriptor_t* descriptor(Topic t) noexcept {
     case Topic::percepts: return &handeye_Percepts_desc;
     case Topic::learners: return &handeye_LearnerStatus_desc;
     case Topic::executive: return &handeye_ExecutiveStats_desc;
+    case Topic::obstacles: return &handeye_Obstacles_desc;
   }
   return nullptr;
 }
@@ -71,6 +73,7 @@ inline dds_qos_t* qos(Topic t) {
       dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
       break;
     case Topic::learners:  // latched per network
+    case Topic::obstacles:  // latched
       dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
       dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
       dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);

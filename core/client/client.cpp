@@ -8,6 +8,7 @@
 #include <dds/dds.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -15,6 +16,7 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <sstream>
 #include <thread>
@@ -160,7 +162,7 @@ struct Client::Impl {
   std::string error, name;
   dds_entity_t domain = 0, participant = 0, command_writer = 0, reply_reader = 0,
                status_reader = 0, joints_reader = 0, events_reader = 0, percepts_reader = 0,
-               waitset = 0;
+               obstacles_reader = 0, waitset = 0;
   std::string command_refused;  // why no command can be sent (DDS Security), "" if they can
 
   struct Pending {
@@ -250,6 +252,9 @@ bool Client::Impl::open() {
   events_reader = m::reader(sub, m::create_topic(participant, m::Topic::events), m::Topic::events);
   percepts_reader =
       m::reader(sub, m::create_topic(participant, m::Topic::percepts), m::Topic::percepts);
+  // Not fatal: an identity made before data model 7 may not read it.
+  obstacles_reader =
+      m::reader(sub, m::create_topic(participant, m::Topic::obstacles), m::Topic::obstacles);
   // Access control refuses what the identity's permissions do not grant:
   // an observer has no command writer (nor reply reader), and says so.
   const dds_entity_t command_topic = m::create_topic(participant, m::Topic::command);
@@ -468,6 +473,37 @@ std::optional<Status> Client::status(double timeout_s) {
       s.started_ns = st.started_ns;
       s.estopped = st.estopped;
       return s;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  } while (Clock::now() < end);
+  return std::nullopt;
+}
+
+std::optional<Obstacles> Client::obstacles(double timeout_s) {
+  if (!connected() || impl_->obstacles_reader <= 0) return std::nullopt;
+  auto st = std::make_unique<handeye_Obstacles>();  // 32 estimates: not on the stack
+  void* samples[1] = {st.get()};
+  dds_sample_info_t info[1];
+  const auto end = Clock::now() + std::chrono::duration<double>(timeout_s);
+  do {
+    // read, not take: the latched sample stays for the next call.
+    if (dds_read(impl_->obstacles_reader, samples, info, 1, 1) > 0 && info[0].valid_data) {
+      Obstacles out;
+      out.revision = st->revision;
+      const std::uint32_t n = std::min<std::uint32_t>(st->count, 32);
+      for (std::uint32_t i = 0; i < n; ++i) {
+        const handeye_ObstacleEstimate& e = st->items[i];
+        Obstacles::Estimate x;
+        x.kind = std::string(e.kind, strnlen(e.kind, sizeof e.kind));
+        x.contacts = e.contacts;
+        x.a = {e.a[0], e.a[1], e.a[2]};
+        x.b = {e.b[0], e.b[1], e.b[2]};
+        x.radius = e.radius;
+        x.first_ns = e.first_ns;
+        x.last_ns = e.last_ns;
+        out.estimates.push_back(std::move(x));
+      }
+      return out;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   } while (Clock::now() < end);

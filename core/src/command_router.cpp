@@ -33,6 +33,7 @@ const char* command_name(int kind) noexcept {
     case handeye_CMD_TRAIN_CANCEL: return "train cancel";
     case handeye_CMD_MOVE: return "move";
     case handeye_CMD_CALIBRATE_SACCADES: return "calibrate saccades";
+    case handeye_CMD_CLEAR_OBSTACLES: return "obstacles clear";
     default: return nullptr;
   }
 }
@@ -166,7 +167,9 @@ Routed route(const handeye_Command& c, const RouterLimits& limits, const RouterV
                                 std::to_string(limits.max_train_iterations) + " in one run");
       }
       break;
-    case handeye_CMD_TRAIN_CANCEL: break;
+    case handeye_CMD_TRAIN_CANCEL:
+    case handeye_CMD_CLEAR_OBSTACLES:  // the manager: it writes the map's file
+      break;
     default: {
       // A goal.
       const GoalKind kind = *goal_kind_of(kind_value);

@@ -23,6 +23,7 @@ class ControlLoop::SlotHost final : public BehaviourHost {
   const StereoModel* stereo_model() const override { return loop_.stereo_model_; }
   const PerceptSet& percepts() const noexcept override { return loop_.percepts_; }
   const TouchState& touch() const noexcept override { return loop_.touch_; }
+  const ObstacleSet& obstacles() const noexcept override { return loop_.obstacles_; }
   const LearnedMap* map(int network) const noexcept override { return loop_.map(network); }
   bool submit(int network, std::span<const double> x, std::span<const double> y) noexcept override {
     return loop_.submit(network, x, y);
@@ -338,7 +339,8 @@ void ControlLoop::read(const CycleContext& ctx) noexcept {
     head_->record(ctx.now_ns, head_pan_ < n ? state_[head_pan_].position : 0.0,
                   head_tilt_ < n ? state_[head_tilt_].position : 0.0);
   }
-  // What behaviours see this cycle: the newest percepts and snapshots.
+  // What behaviours see this cycle: the newest percepts, obstacles and snapshots.
+  (void)obstacles_in_.try_read(obstacles_);
   if (Latest<PerceptSet>* p = percepts_source_.load(std::memory_order_acquire)) {
     if (p->try_read(percepts_)) percepts_out_.write(percepts_);
   }

@@ -169,6 +169,9 @@ class ControlLoop final {
   bool push_goal(const Goal& goal) noexcept;
   /// One consumer thread: the next event from the RT thread.
   bool pop_event(Event& event) noexcept { return events_.try_pop(event); }
+  /// One producer (the manager thread): the obstacle map's estimates, for
+  /// the behaviours from the next cycle on.
+  void set_obstacles(const ObstacleSet& set) noexcept { obstacles_in_.write(set); }
   std::uint64_t events_lost() const noexcept { return events_lost_.load(); }
   /// Any thread: whether an active behaviour takes goals of this kind
   /// (stop: always).
@@ -278,6 +281,8 @@ class ControlLoop final {
   const StereoModel* stereo_model_ = nullptr;
   PerceptSet percepts_;
   TouchState touch_;
+  Latest<ObstacleSet> obstacles_in_;
+  ObstacleSet obstacles_;
   std::int64_t last_now_ns_ = 0;  // RT: the cycle's time, for events
   bool reflex_engaged_ = false, estop_seen_ = false;
   std::mutex goal_push_mutex_;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <ctime>
+#include <filesystem>
 #include <iterator>
 #include <type_traits>
 
@@ -30,7 +31,7 @@ struct DdsBridge::Entities {
   dds_entity_t status_topic = 0, joints_topic = 0, command_topic = 0, reply_topic = 0;
   dds_entity_t status_writer = 0, joints_writer = 0, reply_writer = 0, command_reader = 0;
   dds_entity_t events_writer = 0, behaviours_writer = 0, percepts_writer = 0,
-               learners_writer = 0, executive_writer = 0;
+               learners_writer = 0, executive_writer = 0, obstacles_writer = 0;
   dds_entity_t waitset = 0;
   dds_entity_t participants_reader = 0;  // DCPSParticipant: who else is on the domain
 };
@@ -147,6 +148,21 @@ Result DdsBridge::start() {
     *w = m::writer(e->publisher, topic, t);
     if (*w < 0) return fail("create writer", *w);
   }
+  // The obstacle map's topic came with data model 7: an identity made
+  // before it may not publish it. Then the map is kept and saved, not
+  // published, and the log says how to remake the identity.
+  {
+    const dds_entity_t topic = m::create_topic(e->participant, m::Topic::obstacles);
+    e->obstacles_writer = topic < 0 ? topic : m::writer(e->publisher, topic, m::Topic::obstacles);
+    if (e->obstacles_writer < 0) {
+      log::warning("dds: handeye/obstacles cannot be published (", dds_strretcode(e->obstacles_writer),
+                   options_.identity.empty()
+                       ? std::string(")")
+                       : "): identity " + options_.identity.name +
+                             "'s permissions predate it; make it again with handeye-security identity",
+                   "; the obstacle map is kept and saved, not published");
+    }
+  }
   // Commands are taken in a listener, on Cyclone's receive thread, where
   // they arrive: a thread of our own adds its wake-up to every round trip
   // (16 us p50 here). A reply written there must never wait for the
@@ -178,6 +194,8 @@ Result DdsBridge::start() {
                                               std::chrono::system_clock::now().time_since_epoch())
                                               .count());
   if (const dds_return_t rc = write_status("running"); rc < 0) return fail("write status", rc);
+  load_obstacles();
+  serve_obstacles(true);
   running_.store(true, std::memory_order_release);
   thread_ = std::thread([this] { run(); });
   log::info("dds: domain ", options_.domain, ", partition '", options_.partition, "'",
@@ -520,6 +538,7 @@ void DdsBridge::serve_manager() {
     if (changed) (void)write_status("running");
   }
   serve_training();
+  serve_obstacles(false);
   ManagerCommand m;
   while (e_ != nullptr && to_manager_.try_pop(m)) {
     const handeye_Command& c = m.cmd;
@@ -588,10 +607,111 @@ void DdsBridge::serve_manager() {
         }
         break;
       }
+      case handeye_CMD_CLEAR_OBSTACLES: {
+        std::size_t n = 0;
+        {
+          const std::lock_guard<std::mutex> lock(obstacles_mutex_);
+          n = obstacles_.estimates().size();
+          obstacles_.clear();
+        }
+        serve_obstacles(false);
+        log::info("obstacles: cleared ", n, " estimate(s), by ", c.client);
+        reply(obstacles_dirty_file_ ? handeye_REPLY_FAILED : handeye_REPLY_DONE,
+              obstacles_dirty_file_ ? "obstacles clear: cleared, but the map's file could not be written (the journal says why)"
+                                    : "obstacles clear: " + std::to_string(n) + " estimate(s) cleared");
+        break;
+      }
       default:
         reply(handeye_REPLY_FAILED, "not a manager command");
         break;
     }
+  }
+}
+
+void DdsBridge::load_obstacles() {
+  // Manager thread, at start. A file that does not parse is kept aside
+  // (never overwritten) and the map starts empty.
+  if (options_.state_dir.empty()) return;
+  const std::string path = options_.state_dir + "/obstacles";
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return;
+  ObstacleMap read;
+  if (const Result r = read_obstacles(path, read); !r) {
+    const std::string aside = path + ".bad";
+    std::filesystem::rename(path, aside, ec);
+    log::error("obstacles: ", r.message(), "; the map starts empty",
+               ec ? " (and the file could not be moved aside: " + ec.message() + ")"
+                  : " (the file is kept as " + aside + ")");
+    return;
+  }
+  const std::lock_guard<std::mutex> lock(obstacles_mutex_);
+  obstacles_.assign(read.estimates());
+  obstacles_saved_ = obstacles_.revision();
+  log::info("obstacles: ", obstacles_.estimates().size(), " estimate(s) from ", path);
+}
+
+void DdsBridge::serve_obstacles(bool force) {
+  // Manager thread: the map's file and topic follow its changes.
+  handeye_Obstacles out{};
+  std::string text;
+  std::uint64_t revision = 0;
+  ControlLoop* loop = daemon_.loop();
+  {
+    const std::lock_guard<std::mutex> lock(obstacles_mutex_);
+    revision = obstacles_.revision();
+    const bool retry = obstacles_dirty_file_ && std::chrono::steady_clock::now() >= next_obstacles_try_;
+    const bool to_loop = loop != nullptr && (loop != obstacles_loop_ || revision != obstacles_in_loop_);
+    if (!force && revision == obstacles_saved_ && revision == obstacles_published_ && !retry && !to_loop)
+      return;
+    if (to_loop) {
+      // The behaviours' copy (reach plans around it), from the next cycle.
+      ObstacleSet set;
+      set.revision = revision;
+      for (const ObstacleEstimate& e : obstacles_.estimates()) {
+        if (set.count >= ObstacleSet::kMax) break;
+        ObstacleSet::Capsule& c = set.items[set.count++];
+        for (int k = 0; k < 3; ++k) {
+          c.a[k] = e.a[static_cast<std::size_t>(k)];
+          c.b[k] = e.b[static_cast<std::size_t>(k)];
+        }
+        c.radius = e.radius;
+      }
+      loop->set_obstacles(set);
+      obstacles_loop_ = loop;
+      obstacles_in_loop_ = revision;
+    }
+    if (revision != obstacles_saved_ || retry) text = format_obstacles(obstacles_);
+    out.revision = revision;
+    const auto& es = obstacles_.estimates();
+    out.count = static_cast<std::uint32_t>(std::min<std::size_t>(es.size(), kCount<decltype(out.items)>));
+    for (std::uint32_t i = 0; i < out.count; ++i) {
+      const ObstacleEstimate& e = es[i];
+      handeye_ObstacleEstimate& o = out.items[i];
+      ddsmodel::copy(o.kind, e.kind);
+      o.contacts = e.contacts;
+      for (int k = 0; k < 3; ++k) {
+        o.a[k] = e.a[static_cast<std::size_t>(k)];
+        o.b[k] = e.b[static_cast<std::size_t>(k)];
+      }
+      o.radius = e.radius;
+      o.first_ns = e.first_ns;
+      o.last_ns = e.last_ns;
+    }
+  }
+  if (!text.empty() && !options_.state_dir.empty()) {
+    const std::string path = options_.state_dir + "/obstacles";
+    if (const Result r = write_file_atomically(path, text); !r) {
+      if (!obstacles_dirty_file_) log::error("obstacles: ", path, ": ", r.message(), "; tried again each second");
+      obstacles_dirty_file_ = true;
+      next_obstacles_try_ = std::chrono::steady_clock::now() + std::chrono::seconds(1);
+    } else {
+      obstacles_dirty_file_ = false;
+    }
+  }
+  obstacles_saved_ = revision;
+  if (force || revision != obstacles_published_) {
+    if (e_->obstacles_writer > 0) (void)dds_write(e_->obstacles_writer, &out);
+    obstacles_published_ = revision;
   }
 }
 
@@ -789,6 +909,18 @@ bool DdsBridge::drain_events(int max) {
     out.value = ev.value;
     ddsmodel::copy(out.text, std::string(ev.text));
     (void)dds_write(e_->events_writer, &out);
+    if (ev.kind == EventKind::touch) contact_kind_ = "touch";
+    if (ev.kind == EventKind::stall) contact_kind_ = "stall";
+    if (ev.kind == EventKind::obstacle) {
+      const std::lock_guard<std::mutex> lock(obstacles_mutex_);
+      const int i = obstacles_.add({ev.position[0], ev.position[1], ev.position[2]}, ev.stamp_ns, contact_kind_);
+      if (i >= 0) {
+        const ObstacleEstimate& o = obstacles_.estimates()[static_cast<std::size_t>(i)];
+        log::info("obstacles: a ", contact_kind_, " at (", ev.position[0], ", ", ev.position[1], ", ",
+                  ev.position[2], ") m: estimate ", i + 1, " of ", obstacles_.estimates().size(), ", ",
+                  o.contacts, " contact(s), radius ", o.radius, " m");
+      }
+    }
     if (ev.ticket.client[0] == '\0') continue;
     // A goal's event answers its command.
     handeye_ReplyKind kind = handeye_REPLY_ACCEPTED;

@@ -38,10 +38,12 @@
 #include "handeye/result.hpp"
 #include "handeye_dds.hpp"
 #include "histogram.hpp"
+#include "obstacle_map.hpp"
 
 namespace handeye {
 
 class Daemon;
+class ControlLoop;
 
 struct DdsOptions {
   std::uint32_t domain = 0;
@@ -206,6 +208,20 @@ class DdsBridge {
   std::mutex manager_push_mutex_;
   bool push_to_manager(const ManagerCommand& m) noexcept;
   std::thread thread_;
+
+  // The obstacle map (obstacle_map.hpp): the bridge's thread adds the
+  // obstacle events' contacts; the manager thread saves it to the state
+  // directory and publishes it when it changed, and clears it on command.
+  void load_obstacles();
+  void serve_obstacles(bool force);
+  std::mutex obstacles_mutex_;
+  ObstacleMap obstacles_;
+  std::uint64_t obstacles_saved_ = 0, obstacles_published_ = 0;  // manager thread
+  ControlLoop* obstacles_loop_ = nullptr;  // manager: the loop given the map, at this revision
+  std::uint64_t obstacles_in_loop_ = 0;
+  bool obstacles_dirty_file_ = false;  // manager: a save failed, try again
+  std::chrono::steady_clock::time_point next_obstacles_try_{};
+  const char* contact_kind_ = "touch";  // bridge thread: the last touch or stall event's
 };
 
 }  // namespace handeye

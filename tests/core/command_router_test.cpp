@@ -75,9 +75,17 @@ TEST(CommandRouter, AnEmptyClientNameIsRefusedAtOnceForEveryKind) {
   // It used to be routed: a stop or look from "" moved the head and was
   // never answered.
   for (handeye_CommandKind k : {handeye_CMD_STOP, handeye_CMD_LOOK, handeye_CMD_STATUS,
-                                handeye_CMD_SAVE, handeye_CMD_ESTOP}) {
+                                handeye_CMD_SAVE, handeye_CMD_ESTOP, handeye_CMD_CLEAR_OBSTACLES}) {
     expect_rejected(command(k, ""), "the client name is empty");
   }
+}
+
+TEST(CommandRouter, ClearingTheObstacleMapIsTheManagersForItWritesItsFile) {
+  // Never answered on Cyclone's receive thread: the map's file is written
+  // (and synced) on the manager thread.
+  const Routed r = route_of(command(handeye_CMD_CLEAR_OBSTACLES));
+  EXPECT_EQ(r.route, Route::manager);
+  EXPECT_STREQ(command_name(handeye_CMD_CLEAR_OBSTACLES), "obstacles clear");
 }
 
 TEST(CommandRouter, EmbeddedNulsAndControlCharactersAreRefused) {

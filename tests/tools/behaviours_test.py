@@ -103,6 +103,22 @@ try:
     assert reach["trials"] == 3 and reach["fraction_within_10mm"] >= 2 / 3, reach
     stf = report["stop_to_fixate"]
     assert stf["touched"] >= 2 and stf["succeeded"] >= 2, stf
+    # Each touch went into its daemon's obstacle map (the state directory's
+    # file): an estimate at the contact, on the bottle's surface (its side
+    # 0.035 m from its axis, its top at 0.22 m).
+    with open(f"{work}/exp/stop_to_fixate.csv") as f:
+        rows = [l.split(",")[:10] for l in f.read().splitlines()[1:]]
+    for row in rows:
+        if row[3] != "1":
+            continue
+        with open(f"{work}/exp/stf/{row[0]}/state/obstacles") as f:
+            est = [l.split() for l in f if l.startswith("estimate ")]
+        assert len(est) == 1 and est[0][1] == "touch", (row, est)
+        a = [float(v) for v in est[0][3:6]]
+        contact = [float(v) for v in row[7:10]]
+        assert max(abs(x - y) for x, y in zip(a, contact)) < 1e-6, (a, contact)
+        axis = ((a[0] - float(row[1])) ** 2 + (a[1] - float(row[2])) ** 2) ** 0.5
+        assert abs(max(axis - 0.035, a[2] - 0.22)) < 0.005, (row, est)
     for png in ("fig07_forward_rfs", "fig08_forward_error", "fig09_reverse_rfs", "fig10_11_test_error",
                 "reach_error", "fig12_stop_to_fixate"):
         assert os.path.getsize(f"{work}/exp/{png}.png") > 1000, png

@@ -43,6 +43,10 @@ components:
 """
 with open(f"{work}/handeyed.yaml", "w") as f:
     f.write(config)
+# An obstacle map from an earlier run, in the state directory.
+os.makedirs(f"{work}/state", exist_ok=True)
+with open(f"{work}/state/obstacles", "w") as f:
+    f.write("format 1\nestimate touch 2 0.27 0.05 0.1 0.27 0.05 0.15 0.04 100 200\n")
 
 
 def cli(*args, timeout=3.0):
@@ -77,7 +81,7 @@ try:
     r = cli("--json", "status")
     assert r.returncode == 0, r
     s = json.loads(r.stdout)
-    assert s["state"] == "running" and s["data_model_version"] == 6, s
+    assert s["state"] == "running" and s["data_model_version"] == 7, s
     assert "robot hardware sim" in s["components"] and "hold behaviour hold" in s["components"], s
     # --domain wins over HANDEYE_DDS_DOMAIN, and another domain sees nothing.
     r = subprocess.run([handeye, "--domain", other_domain, "--timeout", "0.5", "status"], capture_output=True,
@@ -163,6 +167,21 @@ try:
     r = cli("--json", "save")
     assert r.returncode == 0 and "no networks" in json.loads(r.stdout)["reason"], r
 
+    # The obstacle map: read from the state directory at start, latched on
+    # its topic, listed; cleared on command, in the file too.
+    r = cli("obstacles")
+    assert r.returncode == 0 and r.stdout.startswith("1: touch, 2 contacts: capsule (0.270, 0.050, 0.100)-(0.270, 0.050, 0.150) m, radius 0.040 m"), r
+    r = cli("--json", "obstacles")
+    m = json.loads(r.stdout)
+    assert r.returncode == 0 and len(m["estimates"]) == 1 and m["estimates"][0]["contacts"] == 2, r
+    assert cli("obstacles", "--bogus").returncode == 2
+    r = cli("--json", "obstacles", "--clear", timeout=10)
+    assert r.returncode == 0 and json.loads(r.stdout)["reason"] == "obstacles clear: 1 estimate(s) cleared", r
+    r = cli("obstacles")
+    assert r.returncode == 0 and r.stdout == "no obstacles known\n", r
+    with open(f"{work}/state/obstacles") as f:
+        assert "estimate" not in f.read().replace("# estimate", "")
+
     # E-stop and its release, seen in the joint states.
     assert cli("estop").returncode == 0
     assert all(j["estopped"] for j in joints(0.2)[1:])
@@ -181,6 +200,30 @@ assert "dds: domain " + domain in out, out
 assert "dds: reach request " in out and "(unauthenticated: no dds.security)" in out, out
 assert "more command(s) in the last second, not logged one by one" in out, out
 assert len(out.splitlines()) < 2000, len(out.splitlines())
+assert "obstacles: 1 estimate(s) from " in out and "obstacles: cleared 1 estimate(s), by cli-" in out, out
 # After the daemon: no daemon answers again.
 assert cli("status", timeout=0.5).returncode == 3
+
+# A torn or bad map's file: the daemon says which line is wrong, keeps the
+# file aside (never overwritten) and starts with an empty map.
+first_work, work = work, tempfile.mkdtemp(prefix="handeye-cli-test.")
+os.makedirs(f"{work}/state")
+with open(f"{work}/handeyed.yaml", "w") as f:
+    f.write(config.replace(first_work, work))
+bad = "format 1\nestimate touch 2 0.27 0.05 0.1 0.27 0.05\n"
+with open(f"{work}/state/obstacles", "w") as f:
+    f.write(bad)
+daemon = subprocess.Popen([handeyed, "--config", f"{work}/handeyed.yaml", "--domain", domain],
+                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+try:
+    r = cli("obstacles", timeout=10)
+    assert r.returncode == 0 and r.stdout == "no obstacles known\n", r
+    with open(f"{work}/state/obstacles.bad") as f:
+        assert f.read() == bad
+finally:
+    daemon.send_signal(signal.SIGTERM)
+    out = daemon.communicate(timeout=30)[0]
+    shutil.rmtree(work, ignore_errors=True)
+assert daemon.returncode == 0, out
+assert f"obstacles: {work}/state/obstacles:2: estimate: needs KIND" in out and "obstacles.bad" in out, out
 print("handeye CLI over DDS: ok")

@@ -8,6 +8,7 @@
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
+#include <iterator>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -50,6 +51,8 @@ const char* const kUsageText =
     "  explore | confirm | reject\n"
     "  grasp | release | home | stop | estop [--release] | plugins\n"
     "  reload COMPONENT | learner set NETWORK PLUGIN\n"
+    "  obstacles [--clear]         the obstacle map (what the arm met and the eye did not\n"
+    "                              see, as capsules), or clear it\n"
     "  experiment --out DIR [--trials N]   paper A's experiment (handeye-experiment --help)\n"
     "The domain is --domain, else HANDEYE_DDS_DOMAIN, else 0. --identity (else HANDEYE_DDS_IDENTITY)\n"
     "joins with DDS Security as DIR/NAME (handeye-security identity DIR NAME --role R).\n"
@@ -154,9 +157,16 @@ int main(int argc, char** argv) {
   };
   bool watch = false, events = false, percepts = false;
   double watch_s = 1e30;
-  bool status = false;
+  bool status = false, obstacles = false;
   if (verb == "status" && rest.size() == 1) {
     status = true;
+  } else if (verb == "obstacles") {
+    if (rest.size() == 2 && rest[1] == "--clear")
+      cmd.kind = K::clear_obstacles;
+    else if (rest.size() == 1)
+      obstacles = true;
+    else
+      return usage("obstacles [--clear]");
   } else if (verb == "watch" || verb == "events" || verb == "percepts") {
     (verb == "watch" ? watch : verb == "events" ? events : percepts) = true;
     if (rest.size() == 3 && rest[1] == "--seconds" && number(rest[2], watch_s) && watch_s > 0) {
@@ -355,6 +365,47 @@ int main(int argc, char** argv) {
     return kDone;
   }
 
+  if (obstacles) {
+    if (!c.status(timeout_s)) {
+      std::fprintf(stderr, "handeye: no daemon answered on domain %u within %.1f s\n", domain,
+                   timeout_s);
+      return kNoDaemon;
+    }
+    const std::optional<hc::Obstacles> map = c.obstacles(timeout_s);
+    if (!map) {
+      std::fprintf(stderr,
+                   "handeye: the daemon publishes no obstacle map on domain %u (a daemon before "
+                   "data model 7, or an identity whose permissions predate it)\n",
+                   domain);
+      return kFailed;
+    }
+    if (json) {
+      std::printf("{\"revision\": %llu, \"estimates\": [", static_cast<unsigned long long>(map->revision));
+      for (std::size_t i = 0; i < map->estimates.size(); ++i) {
+        const hc::Obstacles::Estimate& e = map->estimates[i];
+        std::printf("%s{\"kind\": %s, \"contacts\": %u, \"a\": [%.4f, %.4f, %.4f], \"b\": [%.4f, %.4f, %.4f], "
+                    "\"radius\": %.4f}",
+                    i ? ", " : "", json_string(e.kind).c_str(), e.contacts, e.a[0], e.a[1], e.a[2], e.b[0], e.b[1],
+                    e.b[2], e.radius);
+      }
+      std::printf("]}\n");
+    } else if (map->estimates.empty()) {
+      std::printf("no obstacles known\n");
+    } else {
+      for (std::size_t i = 0; i < map->estimates.size(); ++i) {
+        const hc::Obstacles::Estimate& e = map->estimates[i];
+        const bool sphere = e.a == e.b;
+        std::printf("%zu: %s, %u contact%s: ", i + 1, e.kind.c_str(), e.contacts, e.contacts == 1 ? "" : "s");
+        if (sphere)
+          std::printf("sphere at (%.3f, %.3f, %.3f) m, radius %.3f m\n", e.a[0], e.a[1], e.a[2], e.radius);
+        else
+          std::printf("capsule (%.3f, %.3f, %.3f)-(%.3f, %.3f, %.3f) m, radius %.3f m\n", e.a[0], e.a[1],
+                      e.a[2], e.b[0], e.b[1], e.b[2], e.radius);
+      }
+    }
+    return kDone;
+  }
+
   // The streams: each sample is printed on the client's thread, in order.
   const auto stream_end =
       std::chrono::steady_clock::now() + std::chrono::duration<double>(std::min(watch_s, 1e9));
@@ -399,10 +450,10 @@ int main(int argc, char** argv) {
   if (events) {
     // Every event from now on, for --seconds (or until interrupted).
     static const char* const kinds[] = {"accepted", "rejected", "done", "failed", "progress",
-                                        "obstacle", "touch", "fault", "sample"};
+                                        "obstacle", "touch", "fault", "sample", "stall"};
     auto sub = c.on_events([&](const hc::Event& ev) {
       const int k = static_cast<int>(ev.kind);
-      const char* kind = k >= 0 && k < 9 ? kinds[k] : "unknown";
+      const char* kind = k >= 0 && k < static_cast<int>(std::size(kinds)) ? kinds[k] : "unknown";
       if (json)
         std::printf("{\"kind\": \"%s\", \"source\": %s, \"client\": %s, \"request_id\": %llu, "
                     "\"text\": %s, \"value\": %g, \"position\": [%g, %g, %g]}\n",

@@ -17,7 +17,11 @@
 //   4. reach trials to random visible, reachable targets;
 //   5. Stop-to-Fixate: for each placement a daemon of its own is started
 //      on the bottle world with the bottle put on the hand's path and the
-//      trained models, and the hand reaches for the ball behind it.
+//      trained models, and the hand reaches for the ball behind it;
+//   6. detours (detour.hpp): reaches past an invisible obstacle on the way,
+//      with detours and without.
+// `--only stop_to_fixate|detour` runs step 5 or 6 alone on the daemon's
+// models.
 // Writes DIR/report.json, the CSVs behind it, and the figures (made by
 // figures.py with matplotlib).
 //
@@ -44,6 +48,7 @@
 #include <vector>
 
 #include "client.hpp"
+#include "detour.hpp"
 #include "common/tool_support.hpp"
 #include "handeye/files.hpp"
 #include "handeye/stereo_geometry.hpp"
@@ -75,6 +80,9 @@ struct Options {
   bool skip_training = false;
   std::uint64_t seed = 1;
   bool paper = true;  // --protocol paper (else extended)
+  std::string only;   // "": every step; stop_to_fixate or detour: that one, on the daemon's models
+  std::string world;  // --world: for Stop-to-Fixate and the detours (else the shipped ones)
+  int detour_trials = 20;
 };
 
 constexpr const char* kUsage =
@@ -82,6 +90,7 @@ constexpr const char* kUsage =
     "                          [--dds-config FILE] [--identity DIR/NAME] [--samples 350] [--test 50]\n"
     "                          [--iterations 44800] [--seed S] [--recognition 150]\n"
     "                          [--skip-babble] [--skip-training]\n"
+    "                          [--only stop_to_fixate|detour] [--world FILE]\n"
     "Runs paper A's experiment against the handeyed on --domain (else HANDEYE_DDS_DOMAIN,\n"
     "else 0) on the simulated robot. --trials N: N reach trials and N Stop-to-Fixate\n"
     "placements (default 50 and 20). --samples: babbling movements that fixate the hand;\n"
@@ -91,7 +100,13 @@ constexpr const char* kUsage =
     "--skip-babble trains on the newest\n"
     "--samples samples the daemon has stored already, the last --test held out;\n"
     "--skip-training also keeps its models and curves. --recognition: babbling movements\n"
-    "after training over which self-recognition is measured.\n";
+    "after training over which self-recognition is measured.\n"
+    "--only stop_to_fixate|detour: that step alone, on the models the daemon has (trained\n"
+    "before). The detour trials put an invisible obstacle on the straight path to a\n"
+    "reachable target and reach with detours, and without (the baseline); --trials N of\n"
+    "them (default 20). --world FILE: the world they use (its invisible solids are the\n"
+    "obstacles; Stop-to-Fixate's also needs its target_ball); default etc/worlds/bottle.yaml\n"
+    "and etc/worlds/detour.yaml.\n";
 
 int usage(const std::string& why) {
   std::fprintf(stderr, "handeye-experiment: %s\n%s", why.c_str(), kUsage);
@@ -255,6 +270,12 @@ int run(const Options& o) {
             "over the test set, capped at 1; a sample's error is the mean over its outputs; a "
             "curve's error is the mean over the test samples\",\n";
 
+  Platform plat;
+  std::mt19937_64 rng(o.seed);
+  auto uniform = [&](double a, double b) {
+    return a + (b - a) * static_cast<double>(rng() >> 11) * 0x1.0p-53;
+  };
+  if (o.only.empty()) {
   // 1. Babbling. A movement whose salience is fixated stores one sample at
   // fixation and one for each head the hand was seen from before it. The
   // split is by movement: the samples of the first --samples minus --test
@@ -414,11 +435,6 @@ int run(const Options& o) {
          << ", \"paper\": \"[eq. 8, threshold 20 (mm)]\"},\n";
 
   // 4. Reach trials.
-  Platform plat;
-  std::mt19937_64 rng(o.seed);
-  auto uniform = [&](double a, double b) {
-    return a + (b - a) * static_cast<double>(rng() >> 11) * 0x1.0p-53;
-  };
   std::ofstream reach_csv(o.out + "/reach.csv");
   reach_csv << "trial,x,y,z,outcome,error_m,open_loop_m,visual_error_m,eye_hand_error_m\n";
   std::vector<double> errors, open_loop, eye_bias;
@@ -488,8 +504,9 @@ int run(const Options& o) {
             "loop: the eye's measure after the forward network's move; eye_hand_error: the eye's "
             "3-D position of the hand against the simulator's\", \"paper\": \"[iCub demo "
             "tolerance 1 cm]\"},\n";
+  }  // steps 1-4
 
-  // 5. Stop-to-Fixate placements, each on a daemon of its own.
+  // The models, for the daemons of the steps below.
   const Reply saved = client.send([](handeye_Command& c) { c.kind = handeye_CMD_SAVE; }, 30);
   if (saved.kind != handeye_REPLY_DONE) {
     std::fprintf(stderr, "handeye-experiment: save: %s\n", saved.reason.c_str());
@@ -497,15 +514,26 @@ int run(const Options& o) {
   }
   const fs::path bin = fs::read_symlink("/proc/self/exe").parent_path();
   const std::string src = HANDEYE_SOURCE_DIR;
+  const std::uint32_t helper_domain = o.domain + 1;
+  if (o.only.empty() || o.only == "stop_to_fixate") {
+  // 5. Stop-to-Fixate placements, each on a daemon of its own.
+  const std::string stf_world = o.world.empty() ? src + "/etc/worlds/bottle.yaml" : o.world;
   const vision::Retina retina(plat.c.stereo.intrinsics);
   const CameraIntrinsics& k = plat.c.stereo.intrinsics;
   sim::World bottle_world;
-  if (!sim::load_world(src + "/etc/worlds/bottle.yaml", bottle_world, error)) {
+  if (!sim::load_world(stf_world, bottle_world, error)) {
     std::fprintf(stderr, "handeye-experiment: %s\n", error.c_str());
     return 1;
   }
   const sim::Object* ball = bottle_world.find("target_ball");
-  const Eigen::Vector3d ball_at = ball != nullptr ? ball->position : Eigen::Vector3d(0.34, 0.10, 0.02);
+  const std::vector<int> hidden = hidden_solids(bottle_world);
+  if (ball == nullptr || hidden.empty()) {
+    std::fprintf(stderr, "handeye-experiment: %s: Stop-to-Fixate needs an object named target_ball and an "
+                 "invisible solid to put on the way to it\n", stf_world.c_str());
+    return 2;
+  }
+  const Eigen::Vector3d ball_at = ball->position;
+  const sim::Object bottle = bottle_world.objects[static_cast<std::size_t>(hidden.front())];
   // The hand's start and its joint-space path to the ball (what reach's
   // minimum-jerk open loop follows, the forward network permitting).
   double q0[3], q1[3];
@@ -531,7 +559,6 @@ int run(const Options& o) {
   std::ofstream stf_csv(o.out + "/stop_to_fixate.csv");
   stf_csv << "placement,bottle_x,bottle_y,touched,stopped,fixated,fixation_s,contact_x,contact_y,contact_z,outcome\n";
   int touched_n = 0, success_n = 0;
-  const std::uint32_t helper_domain = o.domain + 1;
   for (int p = 0; p < o.placements; ++p) {
     // The bottle on the path, between 40% and 75% of the way.
     double s = uniform(0.4, 0.75);
@@ -546,35 +573,20 @@ int run(const Options& o) {
     for (const char* f : {"forward.model", "reverse.model"})
       fs::copy_file(state_dir + "/" + f, dir + "/state/" + f, fs::copy_options::overwrite_existing, ec);
     std::string world_text;
-    (void)read_file(src + "/etc/worlds/bottle.yaml", world_text);
     {
-      // Move the bottle: its position line follows its name.
-      const auto at = world_text.find("name: bottle");
-      const auto pos = world_text.find("position:", at);
-      const auto eol = world_text.find('\n', pos);
-      std::ostringstream line;
-      line << "position: [" << bx << ", " << by << ", 0.11]";
-      if (at != std::string::npos && pos != std::string::npos)
-        world_text.replace(pos, eol - pos, line.str());
+      // Move the bottle (the world's first invisible solid) onto the path.
+      sim::Object moved = bottle;
+      moved.position.x() = bx;
+      moved.position.y() = by;
+      if (!world_with_obstacle(stf_world, moved, world_text, error)) {
+        std::fprintf(stderr, "handeye-experiment: %s\n", error.c_str());
+        return 1;
+      }
       std::ofstream(dir + "/world.yaml") << world_text;
     }
-    {
-      std::ofstream cfg(dir + "/handeyed.yaml");
-      cfg << "daemon:\n  plugin_path: [" << (bin.parent_path() / "lib/handeye/plugins").string()
-          << "]\n  state_dir: " << dir << "/state\n  stats_period_s: 0\n"
-          << "executive:\n  period_s: 0.001\n  time_scale: " << o.time_scale << "\n"
-          << "dds:\n  config: " << xml_path << "\n"
-          << "components:\n"
-          << "  - {name: robot, plugin: sim, kind: hardware, params: {world: " << dir << "/world.yaml}}\n"
-          << "  - {name: eye, plugin: eye, kind: vision, depends_on: [robot], params: {colours: [red], "
-             "threshold: 0.25, min_area: 20}}\n"
-          << "  - {name: forward, plugin: " << forward_plugin
-          << ", kind: learner, inputs: [x, y, z, pan, tilt], outputs: [j1, j2, j3]}\n"
-          << "  - {name: reverse, plugin: " << reverse_plugin
-          << ", kind: learner, inputs: [j1, j2, j3, pan, tilt], outputs: [x, y, z]}\n"
-          << "  - {name: reach, plugin: reach, kind: behaviour}\n"
-          << "  - {name: stop_to_fixate, plugin: stop_to_fixate, kind: behaviour, params: {after_contact: abort}}\n";
-    }
+    std::ofstream(dir + "/handeyed.yaml")
+        << trial_daemon_config(dir, bin.string(), xml_path, forward_plugin, reverse_plugin, o.time_scale, "",
+                               "after_contact: abort");
     const pid_t helper = spawn({(bin / "handeyed").string(), "--config", dir + "/handeyed.yaml",
                                 "--domain", std::to_string(helper_domain)},
                                dir + "/handeyed.log");
@@ -682,12 +694,41 @@ int run(const Options& o) {
          << ", \"success\": \"the arm's commands held from the cycle of contact on, and within 1 s "
             "the contact point (the simulator's, ground truth) projects inside the retina's central "
             "area (radius "
-         << retina.central_radius() << " px)\", \"paper\": \"[Fig. 12]\"}\n}\n";
+         << retina.central_radius() << " px)\", \"world\": " << json_string(stf_world)
+         << ", \"paper\": \"[Fig. 12]\"},\n";
+  }  // step 5
+
+  if (o.only.empty() || o.only == "detour") {
+    // 6. Detours around what the eye cannot see (detour.hpp).
+    DetourSetup d;
+    d.out = o.out;
+    d.world = o.world.empty() ? src + "/etc/worlds/detour.yaml" : o.world;
+    d.models = state_dir;
+    d.forward_plugin = forward_plugin;
+    d.reverse_plugin = reverse_plugin;
+    d.xml_path = xml_path;
+    d.bin = bin.string();
+    d.domain = helper_domain;
+    d.trials = o.detour_trials;
+    d.seed = o.seed;
+    d.time_scale = o.time_scale;
+    std::string json;
+    if (!detour_trials(d, json, error)) {
+      std::fprintf(stderr, "handeye-experiment: detour: %s\n", error.c_str());
+      return 1;
+    }
+    report << "  \"detour\": " << json << ",\n";
+  }
+  report << "  \"steps\": " << json_string(o.only.empty() ? "all" : o.only) << "\n}\n";
   if (Result r = write_file_atomically(o.out + "/report.json", report.str()); !r) {
     std::fprintf(stderr, "handeye-experiment: %s\n", r.message().c_str());
     return 1;
   }
   // The figures.
+  if (!o.only.empty()) {
+    std::printf("report: %s/report.json\n", o.out.c_str());
+    return 0;
+  }
   const std::string script = src + "/tools/experiment/figures.py";
   const pid_t fig = spawn({"/usr/bin/python3", script, o.out}, o.out + "/figures.log");
   const int status = tools::wait_for(fig);
@@ -727,7 +768,7 @@ int main(int argc, char** argv) {
     } else if (a == "--trials") {
       int n = 0;
       if (!count(n, 1, 10000)) return usage("--trials needs a number in [1, 10000]");
-      o.reach_trials = o.placements = n;
+      o.reach_trials = o.placements = o.detour_trials = n;
     } else if (a == "--domain") {
       if (!value(domain_text)) return usage("--domain needs a value");
     } else if (a == "--dds-config") {
@@ -751,6 +792,11 @@ int main(int argc, char** argv) {
       std::string v;
       if (!value(v) || (v != "paper" && v != "extended")) return usage("--protocol is paper or extended");
       o.paper = v == "paper";
+    } else if (a == "--only") {
+      if (!value(o.only) || (o.only != "stop_to_fixate" && o.only != "detour"))
+        return usage("--only is stop_to_fixate or detour");
+    } else if (a == "--world") {
+      if (!value(o.world)) return usage("--world needs a file");
     } else if (a == "--skip-babble") {
       o.skip_babble = true;
     } else if (a == "--skip-training") {

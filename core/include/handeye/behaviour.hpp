@@ -19,6 +19,8 @@
 #include <span>
 #include <string_view>
 
+#include "handeye/obstacles.hpp"
+
 namespace handeye {
 
 struct TouchState;
@@ -106,6 +108,7 @@ enum class EventKind : int {
   touch = 6,     ///< position: the contact point, when the sensor knows it
   fault = 7,
   sample = 8,  ///< a babbling sample was stored (value: how many so far)
+  stall = 9,   ///< an arm joint held short of its command (a link met something); position: the hand
 };
 
 /// One event, fixed-size: it crosses from the RT thread to the DDS bridge
@@ -157,6 +160,11 @@ class BehaviourHost {
   virtual const PerceptSet& percepts() const noexcept = 0;
   /// RT: the touch sensor as of this cycle (no contact when there is none).
   virtual const TouchState& touch() const noexcept = 0;
+  /// RT: the obstacle map's estimates as of this cycle (none by default).
+  virtual const ObstacleSet& obstacles() const noexcept {
+    static constexpr ObstacleSet kNone{};
+    return kNone;
+  }
   /// RT: the network's newest snapshot, valid for this cycle, or null while
   /// it has no model or its learner is not active.
   virtual const LearnedMap* map(int network) const noexcept = 0;

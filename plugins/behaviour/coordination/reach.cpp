@@ -16,6 +16,14 @@
 // The goal's reply says the final and the open-loop error (value: the
 // final error in metres; position: the hand, root frame).
 //
+// Around what the arm has met (the obstacle map, detour.hpp): the open-loop
+// motion is a joint-space path that keeps clearance_m from every estimate
+// for the links and the hand (the arm's description: arm.*), straight when
+// that is free, else through one via point; minimum-jerk on each segment.
+// After a contact (Stop-to-Fixate with after_contact: resume), the map's new
+// estimate is waited for and the path planned again from where the arm is,
+// leaving the estimate at once; past max_contacts the goal fails saying so.
+//
 // params:
 //   forward: NAME, reverse: NAME   (default forward, reverse)
 //   move_s: 2.0, saccade_s: 0.4, correct_s: 0.4, settle_s: 0.25
@@ -25,21 +33,27 @@
 //   hand_radius_px: 80   how far from the reverse network's prediction a
 //   hand_radius_m: 0.04  salience may be to count as the hand: in the image
 //                        without a 3-D position, in 3-D with one
+//   detour: true         plan around the obstacle map's estimates
+//   clearance_m: 0.02, max_contacts: 3, plan_candidates: 400
+//   arm.{shoulder_height: 0.25, upper_arm: 0.20, forearm: 0.18,
+//        link_radius: 0.012, hand_radius: 0.02}   m: paper A's arm
 #include <cmath>
 
 #include "coordination.hpp"
+#include "detour.hpp"
 #include "handeye/plugin.hpp"
 
 namespace handeye::coordination {
 namespace {
 
-enum class Phase { idle, locating, fixating, moving, settling, observing, correcting, homing, looking };
+enum class Phase { idle, locating, fixating, planning, moving, settling, observing, correcting, homing, looking };
 
 const char* phase_name(Phase p) {
   switch (p) {
     case Phase::idle: return "idle";
     case Phase::locating: return "locating";
     case Phase::fixating: return "fixating";
+    case Phase::planning: return "planning a detour";
     case Phase::moving: return "open loop";
     case Phase::settling: return "settling";
     case Phase::observing: return "observing";
@@ -67,6 +81,15 @@ class Reach final : public Behaviour {
     max_corrections_ = static_cast<int>(p.integer("max_corrections", 12, 0, 1000));
     hand_radius_px_ = p.number("hand_radius_px", 80, 1, 10000);
     hand_radius_m_ = p.number("hand_radius_m", 0.04, 1e-3, 1);
+    detour_ = p.boolean("detour", true);
+    plan_.clearance_m = p.number("clearance_m", 0.02, 0, 1);
+    plan_.candidates = static_cast<int>(p.integer("plan_candidates", 400, 1, 100000));
+    max_contacts_ = static_cast<int>(p.integer("max_contacts", 3, 0, 100));
+    arm_.shoulder.z() = p.number("arm.shoulder_height", arm_.shoulder.z(), -10, 10);
+    arm_.upper_arm = p.number("arm.upper_arm", arm_.upper_arm, 0.001, 10);
+    arm_.forearm = p.number("arm.forearm", arm_.forearm, 0.001, 10);
+    arm_.link_radius = p.number("arm.link_radius", arm_.link_radius, 0, 1);
+    arm_.hand_radius = p.number("arm.hand_radius", arm_.hand_radius, 0, 1);
     home_given_ = p.has("home");
     const auto home = p.numbers("home", {0, 0, 0}, -10, 10);
     if (home.size() != 3) p.fail("home", "needs [j1, j2, j3]");
@@ -110,6 +133,8 @@ class Reach final : public Behaviour {
     last_error_ = -1;
     hand_root_ = Eigen::Vector3d::Zero();
     look_tries_ = 0;
+    contacts_ = 0;
+    detoured_ = false;
     start_ = true;
     goal_start_ns_ = -1;
     target_root_ = Eigen::Vector3d(g.target[0], g.target[1], g.target[2]);
@@ -126,9 +151,13 @@ class Reach final : public Behaviour {
     return {phase_ != Phase::idle, phase_name(phase_), progress_};
   }
   void reseed(std::span<const JointState>) noexcept override {
-    // Resumed after a reflex: plan again from where the joints are.
+    // Resumed after a reflex (a contact): plan again from where the joints
+    // are, once the map has the contact.
     if (phase_ == Phase::moving || phase_ == Phase::correcting || phase_ == Phase::settling ||
-        phase_ == Phase::observing || phase_ == Phase::looking) {
+        phase_ == Phase::observing || phase_ == Phase::looking || phase_ == Phase::planning) {
+      ++contacts_;
+      contact_revision_ = host_->obstacles().revision;
+      contact_ns_ = now_;
       phase_ = Phase::fixating;
       start_ = true;
     } else if (phase_ != Phase::idle) {
@@ -190,20 +219,28 @@ class Reach final : public Behaviour {
             break;
           }
           joints_.clamp_arm(q);
-          double from[kArm] = {0, 0, 0};
-          joints_.arm_now(state, from);
-          arm_motion_.start(from, q, kArm, move_s_);
-          enter(Phase::moving);
+          for (int j = 0; j < kArm; ++j) goal_q_[j] = q[j];
+          enter(Phase::planning);
+          plan_started_ = false;
         }
         break;
       }
+      case Phase::planning:
+        plan_path(state);
+        break;
       case Phase::moving:
       case Phase::correcting: {
         double q[kArm] = {0, 0, 0};
         const bool arrived = arm_motion_.step(dt, q);
         joints_.set_arm(target, q);
-        if (phase_ == Phase::moving) progress_ = 0.5 * arm_motion_.progress();
-        if (arrived) enter(Phase::settling);
+        if (phase_ == Phase::moving)
+          progress_ = 0.5 * (path_i_ + arm_motion_.progress()) / std::max(1, path_n_);
+        if (arrived && phase_ == Phase::moving && path_i_ + 1 < path_n_) {
+          ++path_i_;
+          start_segment();
+        } else if (arrived) {
+          enter(Phase::settling);
+        }
         break;
       }
       case Phase::settling:
@@ -235,6 +272,77 @@ class Reach final : public Behaviour {
                       jacobian))
       return -1;
     return coordination::find_hand(seen, model_, predicted, hand_radius_px_, hand_radius_m_);
+  }
+
+  /// The open loop's path to goal_q_: straight, or through a via point
+  /// around the obstacle map's estimates.
+  void plan_path(std::span<const JointState> state) noexcept {
+    const ObstacleSet& set = host_->obstacles();
+    if (!plan_started_) {
+      if (contacts_ > max_contacts_) {
+        finish(EventKind::goal_failed, "gave up: more contacts on the way than max_contacts", -1);
+        return;
+      }
+      // After a contact, its estimate first (it reaches the RT thread a
+      // few cycles after the obstacle event; 1 s at most).
+      if (detour_ && contacts_ > 0 && set.revision == contact_revision_ &&
+          static_cast<double>(now_ - contact_ns_) * 1e-9 < 1.0)
+        return;
+      joints_.arm_now(state, path_[0]);  // where the arm is: the path's start
+      path_n_ = 0;
+      path_i_ = 0;
+      double from[kArm];
+      for (int j = 0; j < kArm; ++j) from[j] = path_[0][j];
+      if (!detour_ || set.count == 0) {
+        push(goal_q_);
+        start_segment();
+        return;
+      }
+      const double goal_clear = arm_clearance(arm_, goal_q_, set);
+      if (goal_clear < 0) {
+        finish(EventKind::goal_failed, "the target is within an obstacle estimate (the arm met something there)", -1);
+        return;
+      }
+      // From where it met something, the path must leave at once
+      // (line_free_from): a straight line on into it is not free.
+      if (line_free_from(arm_, from, goal_q_, set, last_clearance(arm_, plan_.clearance_m, plan_.step_rad, goal_clear), plan_.step_rad)) {
+        push(goal_q_);
+        start_segment();
+        return;
+      }
+      double lo[kArm], hi[kArm];
+      for (int j = 0; j < kArm; ++j) {
+        lo[j] = joints_.arm_min[static_cast<std::size_t>(j)];
+        hi[j] = joints_.arm_max[static_cast<std::size_t>(j)];
+      }
+      planner_.start(from, goal_q_, lo, hi, goal_clear,
+                     static_cast<std::uint64_t>(ticket_.request_id) * 7919u + static_cast<std::uint64_t>(contacts_) + 1);
+      plan_started_ = true;
+    }
+    if (!planner_.step(arm_, set, plan_)) return;
+    if (!planner_.found()) {
+      finish(EventKind::goal_failed, "no detour found around the known obstacles", -1);
+      return;
+    }
+    detoured_ = true;
+    push(planner_.via());
+    push(goal_q_);
+    start_segment();
+  }
+  void push(const double* q) noexcept {
+    if (path_n_ + 1 >= kPathMax) return;
+    ++path_n_;
+    for (int j = 0; j < kArm; ++j) path_[path_n_][j] = q[j];
+  }
+  /// Minimum-jerk from path_[path_i_] to path_[path_i_ + 1], its time in
+  /// proportion to its length (move_s for 1 rad; 0.3 s at least).
+  void start_segment() noexcept {
+    const double* a = path_[path_i_];
+    const double* b = path_[path_i_ + 1];
+    const double len = joint_distance(a, b);
+    const double s = path_n_ == 1 && path_i_ == 0 ? move_s_ : std::max(0.3, move_s_ * std::min(1.0, len));
+    arm_motion_.start(a, b, kArm, s);
+    enter(Phase::moving);
   }
 
   void locate(const PerceptSet& seen, std::span<const JointState> state) noexcept {
@@ -369,6 +477,12 @@ class Reach final : public Behaviour {
         e.add_text(" corrections");
       }
     }
+    if (contacts_ > 0 || detoured_) {
+      e.add_text(", ");
+      append_number(e, contacts_, 0);
+      e.add_text(contacts_ == 1 ? " contact" : " contacts");
+      if (detoured_) e.add_text(", detoured");
+    }
     (void)host_->emit(e);
     phase_ = Phase::idle;
     progress_ = 0;
@@ -395,6 +509,19 @@ class Reach final : public Behaviour {
   std::array<double, kArm> best_arm_{};
   Eigen::Vector3d best_error_root_ = Eigen::Vector3d::Zero();
   int corrections_ = 0, locate_tries_ = 0, look_tries_ = 0;
+  // Detours: the arm's description, the planner, the path (start, a via
+  // point, the goal), the contacts so far.
+  bool detour_ = true, detoured_ = false, plan_started_ = false;
+  ArmModel arm_;
+  DetourPlanner::Options plan_;
+  DetourPlanner planner_;
+  int max_contacts_ = 3, contacts_ = 0;
+  std::uint64_t contact_revision_ = 0;
+  std::int64_t contact_ns_ = 0;
+  static constexpr int kPathMax = 5;
+  double path_[kPathMax][kArm] = {};
+  int path_n_ = 0, path_i_ = 0;  // segments, and the one moving
+  double goal_q_[kArm] = {};
   bool start_ = false;
   std::int64_t now_ = 0, phase_start_ns_ = 0, goal_start_ns_ = -1;
   Eigen::Vector3d target_root_ = Eigen::Vector3d::Zero(), hand_root_ = Eigen::Vector3d::Zero();

@@ -9,6 +9,15 @@
 // goes on, reseeded from where the arm is), or wait (everything holds until
 // a stop goal).
 //
+// A link has no touch sensor: the robot notices it from the joints alone.
+// An arm joint commanded (within its limits) more than stall_rad away from
+// where it is, that has not moved stall_rad / 3 for stall_s, is stalled: a
+// link met something. The reflex takes a stall as it takes a touch (a stall
+// event, then the same stop, saccade and obstacle event). Which link, the
+// joints can tell only in part: J3 moves the forearm alone, so a stalled J3
+// says the forearm (the hand would have been felt); J1 or J2 stalled with
+// J3 not pushing says the upper arm or the forearm.
+//
 // As a reflex it runs after every other behaviour, so its targets win in
 // the cycle of contact, and it suspends them while engaged.
 //
@@ -18,6 +27,10 @@
 //   after_contact: abort | resume | wait   (default abort)
 //   moving_rad_s: 0.02   an arm joint faster than this is moving
 //   hold_s: 0.3          fixation held after the saccade, before letting go
+//   stall_rad: 0.03      a joint this far short of its command is pushing
+//   stall_s: 0.15        pushing this long without moving stall_rad / 3: stalled
+#include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "coordination.hpp"
@@ -46,6 +59,8 @@ class StopToFixate final : public Behaviour {
     saccade_s_ = p.number("saccade_s", 0.3, 0.02, 10);
     moving_ = p.number("moving_rad_s", 0.02, 0, 100);
     hold_s_ = p.number("hold_s", 0.3, 0, 60);
+    stall_rad_ = p.number("stall_rad", 0.03, 0.001, 1);
+    stall_ns_ = static_cast<std::int64_t>(p.number("stall_s", 0.15, 0.01, 10) * 1e9);
     const std::string after = p.string("after_contact", "abort");
     if (after == "abort")
       after_ = After::abort;
@@ -79,8 +94,13 @@ class StopToFixate final : public Behaviour {
     const double dt = static_cast<double>(ctx.period_ns) * 1e-9;
     const TouchState& touch = host_->touch();
     if (!touch.contact) armed_ = true;
+    const unsigned stalled = watch_stall(ctx, state, target);
     switch (phase_) {
       case Phase::watching: {
+        if (stalled != 0 && !touch.contact) {
+          engage_stall(ctx, state, stalled);
+          break;
+        }
         if (!touch.contact || !armed_) break;
         bool moving = false;
         for (std::size_t j : joints_.arm) {
@@ -103,7 +123,8 @@ class StopToFixate final : public Behaviour {
           e.kind = EventKind::obstacle;
           for (int i = 0; i < 3; ++i) e.position[i] = obstacle_[i];
           e.value = static_cast<double>(contact_ns_);
-          e.set_text("obstacle: the hand touched what the eye did not see; fixated at the hand");
+          e.set_text(stall_ ? "obstacle: the arm stalled on what the eye did not see; fixated at the hand"
+                            : "obstacle: the hand touched what the eye did not see; fixated at the hand");
           (void)host_->emit(e);
           if (after_ == After::abort) {
             host_->cancel_others("stopped: the hand touched an obstacle (stop_to_fixate)");
@@ -124,8 +145,10 @@ class StopToFixate final : public Behaviour {
   }
 
  private:
-  void engage(const CycleContext& ctx, std::span<const JointState> state,
-              const TouchState& touch) noexcept {
+  /// The reflex: the arm stops this cycle, the gaze goes to the hand. Its
+  /// first event: `first` (a stall) or else a touch event.
+  void engage(const CycleContext& ctx, std::span<const JointState> state, const TouchState& touch,
+              Event* first = nullptr) noexcept {
     armed_ = false;
     contact_ns_ = ctx.now_ns;
     joints_.arm_now(state, hold_);  // stop here, this cycle
@@ -136,12 +159,18 @@ class StopToFixate final : public Behaviour {
       for (int i = 0; i < 3; ++i) t.position[i] = touch.point[i];
     }
     t.set_text("touch: the arm stopped");
-    (void)host_->emit(t);
+    Event& out = first != nullptr ? *first : t;
     // Where the hand is, in visual space, by the reverse network.
     Eigen::Vector3d hand_gaze;
     double to_pan = pan, to_tilt = tilt;
-    if (predict_hand(host_->map(reverse_), hold_, pan, tilt, hand_gaze)) {
-      const Eigen::Vector3d hand_root = to_root(model_, pan, tilt, hand_gaze);
+    const bool predicted = predict_hand(host_->map(reverse_), hold_, pan, tilt, hand_gaze);
+    const Eigen::Vector3d hand_root =
+        predicted ? to_root(model_, pan, tilt, hand_gaze) : Eigen::Vector3d::Zero();
+    if (first != nullptr) {
+      for (int i = 0; i < 3; ++i) out.position[i] = hand_root(i);
+    }
+    (void)host_->emit(out);
+    if (predicted) {
       for (int i = 0; i < 3; ++i) obstacle_[i] = hand_root(i);
       double p = pan, q = tilt;
       if (fixation(model_, hand_root, pan, tilt, p, q)) {
@@ -157,12 +186,70 @@ class StopToFixate final : public Behaviour {
     if (touch.point_known) {
       for (int i = 0; i < 3; ++i) obstacle_[i] = touch.point[i];
     }
+    stall_ = false;
     joints_.move_head(head_motion_, state, to_pan, to_tilt, saccade_s_);  // clamped to the limits
     phase_ = Phase::fixating;
   }
 
+  /// Each arm joint's push (bit i: arm joint i stalled this cycle). While
+  /// engaged, the windows restart: a stall is looked for once the arm
+  /// moves again.
+  unsigned watch_stall(const CycleContext& ctx, std::span<const JointState> state,
+                       std::span<const double> target) noexcept {
+    unsigned stalled = 0;
+    for (int i = 0; i < kArm; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      const std::size_t j = joints_.arm[k];
+      const double commanded = std::clamp(target[j], joints_.arm_min[k], joints_.arm_max[k]);
+      const double at = state[j].position;
+      Push& p = push_[k];
+      const bool pushing = phase_ == Phase::watching && std::abs(commanded - at) > stall_rad_;
+      if (!pushing || !p.on || std::abs(at - p.from) >= stall_rad_ / 3) {
+        p.on = pushing;
+        p.since_ns = ctx.now_ns;
+        p.from = at;
+        p.gap = commanded - at;
+        continue;
+      }
+      p.gap = commanded - at;
+      if (ctx.now_ns - p.since_ns >= stall_ns_) stalled |= 1u << i;
+    }
+    return stalled;
+  }
+
+  void engage_stall(const CycleContext& ctx, std::span<const JointState> state,
+                    unsigned stalled) noexcept {
+    Event s;
+    s.kind = EventKind::stall;
+    const bool forearm = (stalled & (1u << (kArm - 1))) != 0;
+    s.set_text(forearm ? "stall: the forearm (the distal joint held)"
+                       : "stall: the upper arm or the forearm (a proximal joint held)");
+    for (int i = 0; i < kArm; ++i) {
+      if ((stalled & (1u << i)) == 0) continue;
+      s.add_text("; J");
+      append_number(s, i + 1, 0);
+      s.add_text(" ");
+      append_number(s, push_[static_cast<std::size_t>(i)].gap, 3);
+      s.add_text(" rad short");
+    }
+    TouchState none;
+    engage(ctx, state, none, &s);
+    stall_ = true;
+    for (Push& p : push_) p.on = false;
+  }
+
   std::string reverse_name_;
-  double saccade_s_ = 0.3, moving_ = 0.02, hold_s_ = 0.3;
+  double saccade_s_ = 0.3, moving_ = 0.02, hold_s_ = 0.3, stall_rad_ = 0.03;
+  std::int64_t stall_ns_ = 150'000'000;
+  // An arm joint's push: since when it has been short of its command
+  // without moving, from where, and by how much now.
+  struct Push {
+    bool on = false;
+    std::int64_t since_ns = 0;
+    double from = 0, gap = 0;
+  };
+  std::array<Push, kArm> push_{};
+  bool stall_ = false;  // the engagement is a stall's
   After after_ = After::abort;
   ArmHead joints_;
   BehaviourHost* host_ = nullptr;

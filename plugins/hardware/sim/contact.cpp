@@ -3,6 +3,7 @@
 #include <ccd/ccd.h>
 #include <ccd/vec3.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace handeye::sim {
@@ -24,6 +25,35 @@ void sphere_support(const void* obj, const ccd_vec3_t* dir, ccd_vec3_t* out) {
 void sphere_centre(const void* obj, ccd_vec3_t* out) {
   const auto* s = static_cast<const SphereShape*>(obj);
   ccdVec3Set(out, s->centre.x(), s->centre.y(), s->centre.z());
+}
+
+struct CapsuleShape {
+  Eigen::Vector3d a, b;
+  double radius;
+};
+
+void capsule_support(const void* obj, const ccd_vec3_t* dir, ccd_vec3_t* out) {
+  const auto* c = static_cast<const CapsuleShape*>(obj);
+  const Eigen::Vector3d d(dir->v[0], dir->v[1], dir->v[2]);
+  const double n = d.norm();
+  Eigen::Vector3d p = d.dot(c->b - c->a) >= 0 ? c->b : c->a;
+  if (n > 0) p += d * (c->radius / n);
+  ccdVec3Set(out, p.x(), p.y(), p.z());
+}
+
+void capsule_centre(const void* obj, ccd_vec3_t* out) {
+  const auto* c = static_cast<const CapsuleShape*>(obj);
+  const Eigen::Vector3d m = 0.5 * (c->a + c->b);
+  ccdVec3Set(out, m.x(), m.y(), m.z());
+}
+
+/// The point of segment a-b nearest to p.
+Eigen::Vector3d nearest_on_segment(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                   const Eigen::Vector3d& p) noexcept {
+  const Eigen::Vector3d ab = b - a;
+  const double len2 = ab.squaredNorm();
+  const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+  return a + t * ab;
 }
 
 void object_support(const void* obj, const ccd_vec3_t* dir, ccd_vec3_t* out) {
@@ -63,6 +93,34 @@ void object_centre(const void* obj, ccd_vec3_t* out) {
   ccdVec3Set(out, o->position.x(), o->position.y(), o->position.z());
 }
 
+/// MPR between a shape of ours (its support and centre functions) and a
+/// world object: depth, MPR's contact point and the separation normal, whose
+/// sign the caller settles.
+template <typename ShapeT>
+Penetration mpr_against(const ShapeT& shape, ccd_support_fn support, ccd_center_fn centre,
+                        const Object& o) noexcept {
+  Penetration r;
+  ccd_t ccd;
+  CCD_INIT(&ccd);
+  ccd.support1 = support;
+  ccd.support2 = object_support;
+  ccd.center1 = centre;
+  ccd.center2 = object_centre;
+  ccd.max_iterations = 100;
+  ccd.mpr_tolerance = 1e-7;
+  ccd_real_t depth = 0;
+  ccd_vec3_t dir, pos;
+  if (ccdMPRPenetration(&shape, &o, &ccd, &depth, &dir, &pos) == 0) {
+    r.penetrating = true;
+    r.depth = depth;
+    r.point = Eigen::Vector3d(pos.v[0], pos.v[1], pos.v[2]);  // refined by the caller
+    Eigen::Vector3d normal(dir.v[0], dir.v[1], dir.v[2]);
+    normal.normalize();
+    r.normal = normal;
+  }
+  return r;
+}
+
 }  // namespace
 
 Penetration sphere_against(const Eigen::Vector3d& centre, double radius, const Object& o) noexcept {
@@ -82,30 +140,62 @@ Penetration sphere_against(const Eigen::Vector3d& centre, double radius, const O
   const double reach = o.bounding_radius() + radius;
   if ((centre - o.position).squaredNorm() > reach * reach) return r;
 
-  SphereShape s{centre, radius};
-  ccd_t ccd;
-  CCD_INIT(&ccd);
-  ccd.support1 = sphere_support;
-  ccd.support2 = object_support;
-  ccd.center1 = sphere_centre;
-  ccd.center2 = object_centre;
-  ccd.max_iterations = 100;
-  ccd.mpr_tolerance = 1e-7;
-  ccd_real_t depth = 0;
-  ccd_vec3_t dir, pos;
-  if (ccdMPRPenetration(&s, &o, &ccd, &depth, &dir, &pos) == 0) {
-    r.penetrating = true;
-    r.depth = depth;
+  const SphereShape s{centre, radius};
+  r = mpr_against(s, sphere_support, sphere_centre, o);
+  if (r.penetrating) {
     // The touched point from the separation normal and the depth, both of
     // which MPR gives precisely: the sphere's deepest point, moved back out
     // by the depth along the normal (object towards sphere).
-    const Eigen::Vector3d mid(pos.v[0], pos.v[1], pos.v[2]);
-    Eigen::Vector3d normal(dir.v[0], dir.v[1], dir.v[2]);
-    normal.normalize();
-    if ((centre - mid).dot(normal) < 0) normal = -normal;
-    r.point = centre - (radius - depth) * normal;
+    if ((centre - r.point).dot(r.normal) < 0) r.normal = -r.normal;
+    r.point = centre - (radius - r.depth) * r.normal;
   }
   return r;
+}
+
+Penetration capsule_against(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius,
+                            const Object& o) noexcept {
+  Penetration r;
+  if (o.shape == Shape::plane) {
+    const Eigen::Vector3d n = o.normal();
+    const double ha = (a - o.position).dot(n), hb = (b - o.position).dot(n);
+    const Eigen::Vector3d& low = ha <= hb ? a : b;
+    const double height = std::min(ha, hb);
+    if (height < radius) {
+      r.penetrating = true;
+      r.depth = radius - height;
+      r.point = low - height * n;
+    }
+    return r;
+  }
+  // Cheap rejection before MPR: the object's bounding sphere against the
+  // segment's nearest point.
+  const double reach = o.bounding_radius() + radius;
+  if ((nearest_on_segment(a, b, o.position) - o.position).squaredNorm() > reach * reach) return r;
+  const CapsuleShape c{a, b, radius};
+  r = mpr_against(c, capsule_support, capsule_centre, o);
+  if (r.penetrating) {
+    // As for a sphere: the segment's point nearest MPR's contact, moved out
+    // along the normal (object towards capsule) to the object's surface.
+    const Eigen::Vector3d core = nearest_on_segment(a, b, r.point);
+    if ((core - r.point).dot(r.normal) < 0) r.normal = -r.normal;
+    r.point = core - (radius - r.depth) * r.normal;
+  }
+  return r;
+}
+
+Penetration capsule_against_world(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius,
+                                  const World& w, int* which) noexcept {
+  Penetration deepest;
+  for (std::size_t i = 0; i < w.objects.size(); ++i) {
+    const Object& o = w.objects[i];
+    if (!o.solid) continue;
+    const Penetration p = capsule_against(a, b, radius, o);
+    if (p.penetrating && (!deepest.penetrating || p.depth > deepest.depth)) {
+      deepest = p;
+      if (which != nullptr) *which = static_cast<int>(i);
+    }
+  }
+  return deepest;
 }
 
 Penetration sphere_against_world(const Eigen::Vector3d& centre, double radius, const World& w,

@@ -6,6 +6,8 @@
 //   world: FILE                  relative to the configuration file
 //   seed: N                      same seed and commands, same images and states
 //   ball_in_gripper: bool        the orange ball (training) or the touch sensor
+//   links_collide: bool          the links meet solids, as the hand does (true);
+//                                false: they pass through (the papers' sim)
 //   encoder_noise_units: u       encoder noise, pulse-width units (one sigma)
 //   disparity_noise_px: px       stereo depth noise (one sigma of disparity)
 //   servo_speed: [u/s x 5]       J1 J2 J3 pan tilt, pulse-width units per second
@@ -54,6 +56,7 @@ class Sim final : public Hardware, public TouchSensor, public Gripper, public St
     c.seed = static_cast<std::uint64_t>(p.integer("seed", 1, 0));
     c.render.seed = c.seed;
     c.ball_in_gripper = p.boolean("ball_in_gripper", true);
+    c.links_collide = p.boolean("links_collide", true);
     c.encoder_noise_units = p.number("encoder_noise_units", c.encoder_noise_units, 0, 100);
     c.render.disparity_noise_px = p.number("disparity_noise_px", c.render.disparity_noise_px, 0, 100);
     auto five = [&](const char* key, std::array<double, kJointCount>& out, double min) {

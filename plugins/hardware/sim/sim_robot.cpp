@@ -19,6 +19,16 @@ JointCalibration joint(double min_pw, double max_pw, double zero_pw, double sign
 }
 }  // namespace
 
+const char* part_name(ArmPart p) noexcept {
+  switch (p) {
+    case ArmPart::none: return "none";
+    case ArmPart::upper_arm: return "upper_arm";
+    case ArmPart::forearm: return "forearm";
+    case ArmPart::hand: return "hand";
+  }
+  return "?";
+}
+
 SimConfig default_config() {
   SimConfig c;
   // Table I limits. Zeros put J1 straight ahead at mid-range, the upper arm
@@ -73,11 +83,44 @@ double SimRobot::hand_radius() const noexcept {
   return ball_in_gripper_ ? config_.arm.ball_radius : config_.arm.touch_radius;
 }
 
-Eigen::Vector3d SimRobot::hand_at(const std::array<double, kJointCount>& pw) const noexcept {
+ArmPose SimRobot::pose_at(const std::array<double, kJointCount>& pw) const noexcept {
   const auto& cal = config_.calibration;
   return arm_forward_kinematics(config_.arm, cal[kJ1].to_rad(pw[kJ1]), cal[kJ2].to_rad(pw[kJ2]),
-                                cal[kJ3].to_rad(pw[kJ3]))
-      .hand;
+                                cal[kJ3].to_rad(pw[kJ3]));
+}
+
+Eigen::Vector3d SimRobot::hand_at(const std::array<double, kJointCount>& pw) const noexcept {
+  return pose_at(pw).hand;
+}
+
+unsigned SimRobot::overlapping(const std::array<double, kJointCount>& pw) const noexcept {
+  const ArmPose p = pose_at(pw);
+  unsigned parts = 0;
+  if (sphere_against_world(p.hand, hand_radius(), world_).penetrating)
+    parts |= 1u << static_cast<int>(ArmPart::hand);
+  if (config_.links_collide) {
+    const double r = config_.arm.link_radius;
+    if (capsule_against_world(p.elbow, p.hand, r, world_).penetrating)
+      parts |= 1u << static_cast<int>(ArmPart::forearm);
+    if (capsule_against_world(p.shoulder, p.elbow, r, world_).penetrating)
+      parts |= 1u << static_cast<int>(ArmPart::upper_arm);
+  }
+  return parts;
+}
+
+double SimRobot::free_fraction(const std::array<double, kJointCount>& from,
+                               const std::array<double, kJointCount>& to, int first, int last,
+                               unsigned already) const noexcept {
+  // Bisection: 12 halvings, 1/4096 of the step.
+  double lo = 0, hi = 1;
+  std::array<double, kJointCount> probe = from;
+  for (int i = 0; i < 12; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    for (int j = first; j <= last; ++j) probe[j] = from[j] + mid * (to[j] - from[j]);
+    if ((overlapping(probe) & ~already) != 0) hi = mid;
+    else lo = mid;
+  }
+  return lo;
 }
 
 void SimRobot::set_target_pw(int joint, double pw) noexcept {
@@ -117,23 +160,39 @@ void SimRobot::step(std::int64_t now_ns, double dt) noexcept {
     const double max_step = config_.servo_speed[j] * dt;
     next[j] += std::clamp(target_[j] - position_[j], -max_step, max_step);
   }
-  // The hand stops at the surface of a solid: the largest fraction of this
-  // step's arm motion that stays free, by bisection.
+  // The arm stops where a part meets a solid: the largest fraction of this
+  // step's arm motion that stays free, by bisection. A part already inside
+  // a solid (placed there) may move out. When only the upper arm is held,
+  // J3 (which does not move it) goes on as far as it is free.
   stopped_ = false;
-  const double r = hand_radius();
+  stopped_part_ = ArmPart::none;
   const bool arm_moves = next[kJ1] != position_[kJ1] || next[kJ2] != position_[kJ2] ||
                          next[kJ3] != position_[kJ3];
-  if (arm_moves && sphere_against_world(hand_at(next), r, world_).penetrating) {
-    double lo = 0, hi = 1;
-    std::array<double, kJointCount> probe = next;
-    for (int i = 0; i < 12; ++i) {
-      const double mid = 0.5 * (lo + hi);
-      for (int j = kJ1; j <= kJ3; ++j) probe[j] = position_[j] + mid * (next[j] - position_[j]);
-      if (sphere_against_world(hand_at(probe), r, world_).penetrating) hi = mid;
-      else lo = mid;
+  if (arm_moves) {
+    const unsigned already = overlapping(position_);
+    const unsigned hit = overlapping(next) & ~already;
+    if (hit != 0) {
+      const double f = free_fraction(position_, next, kJ1, kJ3, already);
+      std::array<double, kJointCount> held = next;
+      for (int j = kJ1; j <= kJ3; ++j) held[j] = position_[j] + f * (next[j] - position_[j]);
+      // What stops it: the parts that overlap just past the free fraction.
+      std::array<double, kJointCount> past = position_;
+      const double g = std::min(1.0, f + 1.0 / 4096);
+      for (int j = kJ1; j <= kJ3; ++j) past[j] = position_[j] + g * (next[j] - position_[j]);
+      const unsigned at = overlapping(past) & ~already;
+      auto has = [&](ArmPart p) { return (at & (1u << static_cast<int>(p))) != 0; };
+      stopped_part_ = has(ArmPart::hand)      ? ArmPart::hand
+                      : has(ArmPart::forearm) ? ArmPart::forearm
+                                              : ArmPart::upper_arm;
+      if (stopped_part_ == ArmPart::upper_arm && next[kJ3] != position_[kJ3]) {
+        std::array<double, kJointCount> j3 = held;
+        j3[kJ3] = next[kJ3];
+        const double f3 = free_fraction(held, j3, kJ3, kJ3, already);
+        held[kJ3] += f3 * (next[kJ3] - held[kJ3]);
+      }
+      next = held;
+      stopped_ = true;
     }
-    for (int j = kJ1; j <= kJ3; ++j) next[j] = position_[j] + lo * (next[j] - position_[j]);
-    stopped_ = true;
   }
   position_ = next;
 
@@ -141,7 +200,7 @@ void SimRobot::step(std::int64_t now_ns, double dt) noexcept {
   const Eigen::Vector3d hand = hand_at(position_);
   int which = -1;
   const Penetration sensed =
-      sphere_against_world(hand, r + config_.arm.touch_margin, world_, &which);
+      sphere_against_world(hand, hand_radius() + config_.arm.touch_margin, world_, &which);
   touch_.contact = sensed.penetrating;
   touch_.point_known = sensed.penetrating;
   touch_.stamp_ns = now_ns;
@@ -186,6 +245,7 @@ void SimRobot::step(std::int64_t now_ns, double dt) noexcept {
   t.contact_point = {contact_point_.x(), contact_point_.y(), contact_point_.z()};
   t.contact_object = contact_object_;
   t.stopped_by_contact = stopped_;
+  t.stopped_part = stopped_part_;
   truth_.write(t);
 }
 

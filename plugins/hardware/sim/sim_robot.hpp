@@ -47,12 +47,19 @@ struct SimConfig {
   double encoder_noise_units = 0.3;             ///< one sigma, before quantising to whole units
   std::uint64_t seed = 1;
   bool ball_in_gripper = true;
+  /// The links (capsules of the arm's link_radius) meet solids as the hand
+  /// does; they have no touch sensor.
+  bool links_collide = true;
   double gripper_time_s = 0.5;
   RenderOptions render;
 };
 
 /// The paper's platform with Table I's limits and plausible geometry.
 SimConfig default_config();
+
+/// The part of the arm that meets a solid.
+enum class ArmPart : int { none = 0, upper_arm = 1, forearm = 2, hand = 3 };
+const char* part_name(ArmPart p) noexcept;
 
 /// What really is, for tests and reports.
 struct GroundTruth {
@@ -63,6 +70,7 @@ struct GroundTruth {
   std::array<double, 3> contact_point{};
   int contact_object = -1;  ///< index in the world, -1 none
   bool stopped_by_contact = false;
+  ArmPart stopped_part = ArmPart::none;  ///< what stopped the arm in the last step
 };
 
 class SimRobot {
@@ -70,7 +78,9 @@ class SimRobot {
   SimRobot(const SimConfig& config, const World& world);
 
   /// RT: advances `dt` seconds to `now_ns`: servos move towards their
-  /// targets at their speed; the hand stops at the surface of any solid;
+  /// targets at their speed; the arm stops where its hand or a link meets
+  /// a solid (J3 goes on when only the upper arm is held, which it does not
+  /// move);
   /// the touch sensor is updated; a camera frame is triggered when due.
   void step(std::int64_t now_ns, double dt) noexcept;
   /// RT: a target in device units, clamped to the joint's limits (counted).
@@ -96,6 +106,14 @@ class SimRobot {
 
  private:
   Eigen::Vector3d hand_at(const std::array<double, kJointCount>& pw) const noexcept;
+  ArmPose pose_at(const std::array<double, kJointCount>& pw) const noexcept;
+  /// The parts that overlap a solid at `pw` (bit 1 << ArmPart).
+  unsigned overlapping(const std::array<double, kJointCount>& pw) const noexcept;
+  /// The largest fraction of the move from `from` to `to` over joints
+  /// [first, last] that makes no part overlap that did not already.
+  double free_fraction(const std::array<double, kJointCount>& from,
+                       const std::array<double, kJointCount>& to, int first, int last,
+                       unsigned already) const noexcept;
   double hand_radius() const noexcept;
 
   SimConfig config_;
@@ -106,6 +124,7 @@ class SimRobot {
   bool gripper_closed_ = false, gripper_closing_ = false;
   double gripper_timer_ = 0;
   bool stopped_ = false;
+  ArmPart stopped_part_ = ArmPart::none;
   int contact_object_ = -1;
   Eigen::Vector3d contact_point_ = Eigen::Vector3d::Zero();
   std::mt19937_64 rng_;

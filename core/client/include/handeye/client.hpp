@@ -57,16 +57,32 @@ struct JointStates {
   bool estopped = false;
 };
 
-/// Something that happened in the daemon (a goal's progress, a touch, a fault).
+/// Something that happened in the daemon (a goal's progress, a touch, a
+/// stall, a fault).
 struct Event {
   enum class Kind { goal_accepted, goal_rejected, goal_done, goal_failed, progress, obstacle, touch,
-                    fault, sample };
+                    fault, sample, stall };
   Kind kind = Kind::progress;
   std::string client, source, text;
   std::uint64_t request_id = 0;
   std::int64_t stamp_ns = 0;
-  std::array<double, 3> position{};  ///< m, root frame (obstacle, touch)
+  std::array<double, 3> position{};  ///< m, root frame (obstacle, touch; stall: the hand)
   double value = 0;                  ///< progress [0, 1]; samples so far
+};
+
+/// The obstacle map: what the arm met and the eye did not see, as convex
+/// estimates (capsules: the segment a-b swept by radius; a sphere while
+/// a == b), root frame.
+struct Obstacles {
+  struct Estimate {
+    std::string kind;  ///< touch or stall: its first contact's
+    std::uint32_t contacts = 0;
+    std::array<double, 3> a{}, b{};
+    double radius = 0;
+    std::int64_t first_ns = 0, last_ns = 0;  ///< executive clock
+  };
+  std::uint64_t revision = 0;
+  std::vector<Estimate> estimates;
 };
 
 /// The salient things of one frame, as the eye sees them.
@@ -95,7 +111,7 @@ struct Percepts {
 struct HANDEYE_CLIENT_API Command {
   enum class Kind { status, reach, reach_object, babble, train, save, load, explore, confirm, reject,
                     grasp, release, home, stop, estop, estop_release, reload, set_learner, look,
-                    track, train_cancel, move, calibrate_saccades };
+                    track, train_cancel, move, calibrate_saccades, clear_obstacles };
   Kind kind = Kind::status;
   std::array<double, 3> target{};
   double tolerance = 0, timeout_s = 0;
@@ -146,6 +162,9 @@ class HANDEYE_CLIENT_API Client {
 
   /// The latched status, waiting up to timeout_s; nullopt: no daemon.
   std::optional<Status> status(double timeout_s = 3.0);
+  /// The latched obstacle map, waiting up to timeout_s; nullopt: no daemon
+  /// (or, with DDS Security, an identity whose permissions predate it).
+  std::optional<Obstacles> obstacles(double timeout_s = 3.0);
   /// The newest joint states, waiting up to timeout_s for one.
   std::optional<JointStates> joints(double timeout_s = 1.0);
   /// Streams: the callback gets every sample from now on until the

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cstring>
 #include <functional>
 #include <string>
@@ -14,6 +15,7 @@
 #include "handeye/saccades.hpp"
 #include "handeye/stereo_geometry.hpp"
 #include "coordination.hpp"
+#include "detour.hpp"
 #include "kinematics.hpp"
 #include "retina.hpp"
 #include "saccade_learning.hpp"
@@ -148,6 +150,7 @@ class FakeHost final : public BehaviourHost {
   const StereoModel* stereo_model() const override { return model != nullptr ? model : &kSim.stereo; }
   const PerceptSet& percepts() const noexcept override { return percepts_; }
   const TouchState& touch() const noexcept override { return touch_; }
+  const ObstacleSet& obstacles() const noexcept override { return obstacles_; }
   const LearnedMap* map(int n) const noexcept override { return n == 0 ? forward : n == 1 ? reverse : nullptr; }
   bool submit(int n, std::span<const double> x, std::span<const double> y) noexcept override {
     submitted.push_back({n, {x.begin(), x.end()}, {y.begin(), y.end()}});
@@ -177,6 +180,16 @@ class FakeHost final : public BehaviourHost {
   std::vector<SaccadeMap> maps;
   PerceptSet percepts_;
   TouchState touch_;
+  ObstacleSet obstacles_;
+  void add_obstacle(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius) {
+    ObstacleSet::Capsule& c = obstacles_.items[obstacles_.count++];
+    for (int i = 0; i < 3; ++i) {
+      c.a[i] = a(i);
+      c.b[i] = b(i);
+    }
+    c.radius = radius;
+    ++obstacles_.revision;
+  }
   std::vector<Submitted> submitted;
   std::vector<Event> events;
   std::vector<std::string> cancelled;
@@ -226,6 +239,7 @@ struct Rig {
   // position is clip_bias_px off towards the image's centre (the visible
   // part's centroid).
   double clip_px = 0, clip_bias_px = 0;
+  std::array<bool, 5> stuck{};  // a joint that does not follow its target (a link held)
 
   explicit Rig(const std::string& plugin, const std::vector<std::pair<std::string, std::string>>& params = {}) {
     component = test::make_component(plugin);
@@ -301,7 +315,8 @@ struct Rig {
     const ReturnType rc = b->update(ctx, state, target);
     for (std::size_t j = 0; j < 5; ++j) {
       const JointInfo& info = layout.joints()[j];
-      const double to = std::clamp(target[j], info.min_position, info.max_position);
+      const double to = stuck[j] ? state[j].position
+                                 : std::clamp(target[j], info.min_position, info.max_position);
       state[j].velocity = (to - state[j].position) / 1e-3;
       state[j].position = to;
     }
@@ -422,6 +437,186 @@ TEST(Reach, TellsTheHandFromAnObjectBehindItIn3D) {
   EXPECT_LT((r.hand() - t).norm(), 0.003) << done->text;
 }
 
+// ---- detours -------------------------------------------------------------------
+
+using coordination::arm_clearance;
+using coordination::DetourPlanner;
+using coordination::line_free;
+using coordination::line_free_from;
+using coordination::segment_distance;
+
+TEST(Detour, SegmentDistancesInClosedForm) {
+  using V = Eigen::Vector3d;
+  EXPECT_NEAR(segment_distance(V(0, 0, 0), V(1, 0, 0), V(0, 1, 0), V(1, 1, 0)), 1.0, 1e-12) << "parallel";
+  EXPECT_NEAR(segment_distance(V(-1, 0, 0), V(1, 0, 0), V(0, -1, 0.5), V(0, 1, 0.5)), 0.5, 1e-12) << "crossing";
+  EXPECT_NEAR(segment_distance(V(0, 0, 0), V(1, 0, 0), V(3, 4, 0), V(3, 5, 0)), std::hypot(2.0, 4.0), 1e-12)
+      << "end to end";
+  EXPECT_NEAR(segment_distance(V(0, 0, 0), V(0, 0, 0), V(-1, 2, 0), V(1, 2, 0)), 2.0, 1e-12) << "a point";
+  EXPECT_NEAR(segment_distance(V(1, 1, 1), V(1, 1, 1), V(1, 1, 3), V(1, 1, 3)), 2.0, 1e-12) << "two points";
+}
+
+TEST(Detour, ClearanceCountsTheLinksAndTheHand) {
+  ArmModel m;
+  const double q[3] = {0.0, 0.6, -1.4};
+  const ArmPoints p = arm_points(m, q[0], q[1], q[2]);
+  EXPECT_LT((p.hand - hand_of(q)).norm(), 1e-12) << "the robot's model is the sim's arm";
+  ObstacleSet set;
+  EXPECT_GT(arm_clearance(m, q, set), 1e6) << "nothing known";
+  set.count = 1;
+  auto at = [&](const Eigen::Vector3d& c, double r) {
+    for (int i = 0; i < 3; ++i) set.items[0].a[i] = set.items[0].b[i] = c(i);
+    set.items[0].radius = r;
+  };
+  // 0.1 m beside the hand (across the arm's plane): the hand's sphere is
+  // nearest (the forearm's capsule is thinner).
+  at(p.hand + Eigen::Vector3d(0, 0.1, 0), 0.03);
+  EXPECT_NEAR(arm_clearance(m, q, set), 0.1 - m.hand_radius - 0.03, 1e-12);
+  // A sphere on the upper arm's middle: the link, which has no sensor, meets it.
+  at(0.5 * (p.shoulder + p.elbow) + Eigen::Vector3d(0, 0.02, 0), 0.01);
+  EXPECT_NEAR(arm_clearance(m, q, set), 0.02 - 0.01 - m.link_radius, 1e-12);
+}
+
+TEST(Detour, FromWithinTheClearanceALineMustLeaveAtOnce) {
+  ArmModel m;
+  const double q[3] = {0.0, 0.6, -1.4}, away[3] = {0.0, 0.6, -1.9}, into[3] = {0.0, 0.6, -0.9};
+  // Touching: the estimate's centre 2 cm behind the hand, against the way
+  // to `away` (J3 folding the forearm in, 9 cm of the hand's travel).
+  const Eigen::Vector3d d = (hand_of(away) - hand_of(q)).normalized();
+  const Eigen::Vector3d c = hand_of(q) - 0.02 * d;
+  ObstacleSet set;
+  set.count = 1;
+  for (int i = 0; i < 3; ++i) set.items[0].a[i] = set.items[0].b[i] = c(i);
+  set.items[0].radius = 0.03;
+  ASSERT_LT(arm_clearance(m, q, set), 0);
+  EXPECT_FALSE(line_free_from(m, q, into, set, 0.02, 0.02)) << "on into it";
+  EXPECT_FALSE(line_free(m, q, away, set, 0.02, 0.02)) << "line_free refuses any start within it";
+  EXPECT_TRUE(line_free_from(m, q, away, set, 0.02, 0.02)) << "away from it";
+}
+
+// A long move (the hand 17 cm), and a point on its straight line (35% of
+// the way) where a small ball leaves both ends clear.
+constexpr double kFrom[3] = {-0.15, 0.9, -1.9}, kTo[3] = {0.15, 0.2, -0.6}, kMiddle[3] = {-0.045, 0.655, -1.445};
+
+TEST(Detour, APlanGoesAroundWhatTheStraightLineMeets) {
+  ArmModel m;
+  const double* q0 = kFrom;
+  const double* q1 = kTo;
+  ObstacleSet set;
+  set.count = 1;
+  const Eigen::Vector3d c = hand_of(kMiddle);
+  for (int i = 0; i < 3; ++i) set.items[0].a[i] = set.items[0].b[i] = c(i);
+  set.items[0].radius = 0.015;
+  ASSERT_GT(arm_clearance(m, q0, set), 0.025);
+  ASSERT_GT(arm_clearance(m, q1, set), 0.025);
+  EXPECT_FALSE(line_free(m, q0, q1, set, 0.02, 0.02));
+  const JointLayout layout = platform_layout();
+  double lo[3], hi[3];
+  for (int j = 0; j < 3; ++j) {
+    lo[j] = layout.joints()[static_cast<std::size_t>(j)].min_position;
+    hi[j] = layout.joints()[static_cast<std::size_t>(j)].max_position;
+  }
+  DetourPlanner planner;
+  DetourPlanner::Options o;
+  planner.start(q0, q1, lo, hi, arm_clearance(m, q1, set), 42);
+  int cycles = 0;
+  while (!planner.step(m, set, o)) ++cycles;
+  EXPECT_EQ(cycles + 1, o.candidates / o.per_cycle) << "a few candidates a cycle";
+  ASSERT_TRUE(planner.found());
+  // The clearance holds everywhere on both segments, not only at the
+  // planner's samples.
+  auto least = [&](const double* a, const double* b) {
+    double lowest = 1e9;
+    for (int i = 0; i <= 2000; ++i) {
+      double q[3];
+      for (int j = 0; j < 3; ++j) q[j] = a[j] + (i / 2000.0) * (b[j] - a[j]);
+      lowest = std::min(lowest, arm_clearance(m, q, set));
+    }
+    return lowest;
+  };
+  EXPECT_GE(least(q0, planner.via()), 0.02);
+  EXPECT_GE(least(planner.via(), q1), 0.02);
+  for (int j = 0; j < 3; ++j) {
+    EXPECT_GE(planner.via()[j], lo[j]);
+    EXPECT_LE(planner.via()[j], hi[j]);
+  }
+  // The same seed, the same plan.
+  DetourPlanner again;
+  again.start(q0, q1, lo, hi, arm_clearance(m, q1, set), 42);
+  while (!again.step(m, set, o)) {
+  }
+  for (int j = 0; j < 3; ++j) EXPECT_EQ(again.via()[j], planner.via()[j]);
+}
+
+TEST(Reach, GoesAroundAKnownObstacleKeepingItsClearance) {
+  Rig r("reach", {{"move_s", "0.5"}, {"saccade_s", "0.2"}});
+  ExactReverse rev;
+  Forward fwd(0.0);
+  r.host.forward = &fwd;
+  r.host.reverse = &rev;
+  r.host.add_obstacle(hand_of(kMiddle), hand_of(kMiddle), 0.015);
+  ASSERT_TRUE(r.attach().ok());
+  for (std::size_t j = 0; j < 3; ++j) r.state[j].position = r.target[j] = kFrom[j];
+  const Eigen::Vector3d t = hand_of(kTo);
+  ASSERT_EQ(r.b->on_goal(reach_goal(t)), nullptr);
+  const ArmModel m;
+  double least = 1e9;
+  for (int i = 0; i < 10000 && r.b->status().busy; ++i) {
+    ASSERT_EQ(r.step(), ReturnType::ok);
+    const double q[3] = {r.state[0].position, r.state[1].position, r.state[2].position};
+    least = std::min(least, arm_clearance(m, q, r.host.obstacles_));
+  }
+  const Event* done = r.host.last(EventKind::goal_done);
+  ASSERT_NE(done, nullptr) << (r.host.events.empty() ? "no event" : r.host.events.back().text);
+  EXPECT_LT((r.hand() - t).norm(), 0.003);
+  EXPECT_GE(least, 0.02 - 1e-3) << "the clearance held all the way";
+  EXPECT_NE(std::string(done->text).find("0 contacts, detoured"), std::string::npos) << done->text;
+}
+
+TEST(Reach, AfterAContactItWaitsForTheMapAndPlansAroundFromWhereItIs) {
+  Rig r("reach", {{"move_s", "1.0"}, {"saccade_s", "0.2"}, {"max_contacts", "1"}});
+  ExactReverse rev;
+  Forward fwd(0.0);
+  r.host.forward = &fwd;
+  r.host.reverse = &rev;
+  ASSERT_TRUE(r.attach().ok());
+  for (std::size_t j = 0; j < 3; ++j) r.state[j].position = r.target[j] = kFrom[j];
+  const Eigen::Vector3d t = hand_of(kTo);
+  ASSERT_EQ(r.b->on_goal(reach_goal(t)), nullptr);
+  // Halfway through the open loop, the hand meets something (Stop-to-Fixate
+  // holds the arm, then lets it go on: reseed).
+  r.run(10, [&] { return std::string(r.b->status().phase) == "open loop" && r.b->status().progress > 0.25; });
+  // The contact point: on the way, where the hand's sphere meets it.
+  const Eigen::Vector3d contact = r.hand() + 0.02 * (t - r.hand()).normalized();
+  r.b->reseed(r.state);
+  // The map's estimate comes some cycles later.
+  r.run(0.1, [] { return false; });
+  EXPECT_EQ(std::string(r.b->status().phase), "fixating");
+  r.host.add_obstacle(contact, contact, 0.02);
+  const ArmModel m;
+  bool left = false;  // the estimate's clearance, from within it
+  for (int i = 0; i < 10000 && r.b->status().busy; ++i) {
+    ASSERT_EQ(r.step(), ReturnType::ok);
+    const double q[3] = {r.state[0].position, r.state[1].position, r.state[2].position};
+    if (arm_clearance(m, q, r.host.obstacles_) >= 0.02) left = true;
+  }
+  EXPECT_TRUE(left);
+  const Event* done = r.host.last(EventKind::goal_done);
+  ASSERT_NE(done, nullptr) << (r.host.events.empty() ? "" : r.host.events.back().text);
+  EXPECT_LT((r.hand() - t).norm(), 0.003);
+  EXPECT_NE(std::string(done->text).find("1 contact, detoured"), std::string::npos) << done->text;
+  // A second contact is past max_contacts 1: the goal fails saying so.
+  ASSERT_EQ(r.b->on_goal(reach_goal(reachable_target() + Eigen::Vector3d(0, 0.03, 0))), nullptr);
+  for (int n = 0; n < 2; ++n) {
+    r.run(10, [&] { return std::string(r.b->status().phase) == "open loop"; });
+    r.b->reseed(r.state);
+  }
+  r.run(10, [&] { return !r.b->status().busy; });
+  const Event* failed = r.host.last(EventKind::goal_failed);
+  ASSERT_NE(failed, nullptr) << r.host.events.back().text;
+  EXPECT_NE(std::string(failed->text).find("more contacts on the way than max_contacts"), std::string::npos)
+      << failed->text;
+}
+
 TEST(Reach, RefusesWithoutAForwardModelAndFailsOnCancel) {
   Rig r("reach");
   ExactReverse rev;
@@ -437,7 +632,7 @@ TEST(Reach, RefusesWithoutAForwardModelAndFailsOnCancel) {
   r.b->cancel("e-stop");
   EXPECT_FALSE(r.b->status().busy);
   const Event* failed = r.host.last(EventKind::goal_failed);
-  ASSERT_NE(failed, nullptr);
+  ASSERT_NE(failed, nullptr) << r.host.events.back().text;
   EXPECT_NE(std::string(failed->text).find("e-stop"), std::string::npos);
 }
 
@@ -617,7 +812,7 @@ TEST(Babble, TheGoalsTimeoutEndsItWithWhatWasStored) {
   EXPECT_FALSE(r.b->status().busy) << "1000 movements of 0.3 s do not fit in 2 s";
   EXPECT_EQ(r.host.last(EventKind::goal_done), nullptr);
   const Event* failed = r.host.last(EventKind::goal_failed);
-  ASSERT_NE(failed, nullptr);
+  ASSERT_NE(failed, nullptr) << r.host.events.back().text;
   const std::string text = failed->text;
   EXPECT_EQ(text.rfind("babble: timed out: ", 0), 0u) << text;
   const int progress = r.host.count(EventKind::progress);
@@ -689,6 +884,76 @@ TEST(StopToFixate, ATouchWhileTheArmRestsIsNotAReflexAndWaitHoldsUntilStopped) {
   EXPECT_FALSE(r.b->status().busy);
 }
 
+TEST(StopToFixate, AJointHeldShortOfItsCommandIsAStallTakenLikeATouch) {
+  Rig r("stop_to_fixate", {{"saccade_s", "0.2"}, {"hold_s", "0.1"}});
+  ExactReverse rev;
+  r.host.reverse = &rev;
+  ASSERT_TRUE(r.attach().ok());
+  // J2 moving freely for 0.3 s: no stall.
+  for (int i = 0; i < 300; ++i) {
+    r.target[1] = r.state[1].position - 0.0002;
+    ASSERT_EQ(r.step(), ReturnType::ok);
+  }
+  EXPECT_FALSE(r.b->status().busy);
+  EXPECT_EQ(r.host.count(EventKind::stall), 0);
+  // Then held where it is (its link met something), still commanded on.
+  r.stuck[1] = true;
+  const double held[3] = {r.state[0].position, r.state[1].position, r.state[2].position};
+  int engaged_at = -1;
+  for (int i = 0; i < 400 && engaged_at < 0; ++i) {
+    r.target[1] = held[1] + 0.0005 * i;
+    ASSERT_EQ(r.step(), ReturnType::ok);
+    if (r.b->status().busy) engaged_at = i;
+  }
+  // 0.03 rad short after 60 cycles, then 0.15 s without moving.
+  ASSERT_GE(engaged_at, 0) << "no stall seen";
+  EXPECT_NEAR(engaged_at, 60 + 150, 3);
+  const Event* stall = r.host.last(EventKind::stall);
+  ASSERT_NE(stall, nullptr);
+  const std::string text = stall->text;
+  EXPECT_NE(text.find("upper arm or the forearm"), std::string::npos) << text;
+  EXPECT_NE(text.find("J2 0.1"), std::string::npos) << "the joint, and how far short: " << text;
+  EXPECT_EQ(text.find("J1"), std::string::npos) << text;
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(stall->position[i], r.hand()(i), 1e-9) << "where the hand is";
+  EXPECT_EQ(r.host.count(EventKind::touch), 0);
+  // As for a touch: the arm's targets become where it is, the gaze fixates
+  // the hand, and an obstacle event says it was a stall.
+  r.stuck[1] = false;
+  r.run(1.0, [&] { return !r.b->status().busy; });
+  for (int j = 0; j < 3; ++j) EXPECT_DOUBLE_EQ(r.state[static_cast<std::size_t>(j)].position, held[j]);
+  const Eigen::Vector3d c =
+      left_camera_in_root(kSim.stereo, r.state[3].position, r.state[4].position).inverse() * r.hand();
+  double u = 0, v = 0;
+  ASSERT_TRUE(project(kSim.stereo.intrinsics, c, u, v));
+  EXPECT_LT(std::hypot(u - kSim.stereo.intrinsics.cx, v - kSim.stereo.intrinsics.cy), 1.0);
+  const Event* obstacle = r.host.last(EventKind::obstacle);
+  ASSERT_NE(obstacle, nullptr);
+  EXPECT_NE(std::string(obstacle->text).find("stalled"), std::string::npos) << obstacle->text;
+  ASSERT_EQ(r.host.cancelled.size(), 1u);
+}
+
+TEST(StopToFixate, AStalledDistalJointSaysTheForearmAndLimitsAreNoStall) {
+  Rig r("stop_to_fixate", {{"saccade_s", "0.1"}, {"hold_s", "0"}});
+  ExactReverse rev;
+  r.host.reverse = &rev;
+  ASSERT_TRUE(r.attach().ok());
+  // Commanded past J1's limit, it rests at the limit: not a stall.
+  r.target[0] = r.layout.joints()[0].max_position + 0.5;
+  r.run(1.0, [] { return false; });
+  EXPECT_FALSE(r.b->status().busy);
+  EXPECT_EQ(r.host.count(EventKind::stall), 0);
+  r.target[0] = r.state[0].position;
+  // J3 held.
+  r.stuck[2] = true;
+  r.target[2] = r.state[2].position + 0.05;
+  r.run(1.0, [&] { return r.b->status().busy; });
+  ASSERT_TRUE(r.b->status().busy);
+  const Event* stall = r.host.last(EventKind::stall);
+  ASSERT_NE(stall, nullptr);
+  EXPECT_NE(std::string(stall->text).find("the forearm"), std::string::npos) << stall->text;
+  EXPECT_NE(std::string(stall->text).find("J3 0.05"), std::string::npos) << stall->text;
+}
+
 TEST(StopToFixate, BadAfterContactIsRefusedByName) {
   ComponentPtr c = test::make_component("stop_to_fixate");
   Params p("p");
@@ -740,7 +1005,7 @@ TEST(Gaze, LookFixatesThePointAndRefusesOneBeyondTheHeadsRange) {
   ASSERT_EQ(r.b->on_goal(simple_goal(GoalKind::look, 5, Eigen::Vector3d(0.32, 0.05, 0.02))), nullptr);
   r.run(1, [&] { return !r.b->status().busy; });
   const Event* failed = r.host.last(EventKind::goal_failed);
-  ASSERT_NE(failed, nullptr);
+  ASSERT_NE(failed, nullptr) << r.host.events.back().text;
   EXPECT_EQ(failed->ticket.request_id, 5u);
   EXPECT_NE(std::string(failed->text).find("look: beyond the head's pan/tilt range"), std::string::npos)
       << failed->text;
@@ -779,7 +1044,7 @@ TEST(Gaze, TrackFailsWhenNothingIsSalientAndEndsAtItsTimeout) {
   ASSERT_EQ(r.b->on_goal(simple_goal(GoalKind::track, 1)), nullptr);
   r.run(2, [&] { return !r.b->status().busy; });
   const Event* failed = r.host.last(EventKind::goal_failed);
-  ASSERT_NE(failed, nullptr);
+  ASSERT_NE(failed, nullptr) << r.host.events.back().text;
   EXPECT_STREQ(failed->text, "track: nothing salient in view");
 
   r.see_hand = true;
@@ -870,7 +1135,7 @@ TEST(Gaze, CalibrateSaccadesFailsWhenThePointMovesOrNothingIsSalient) {
   });
   ASSERT_TRUE(moved);
   const Event* failed = r.host.last(EventKind::goal_failed);
-  ASSERT_NE(failed, nullptr);
+  ASSERT_NE(failed, nullptr) << r.host.events.back().text;
   EXPECT_NE(std::string(failed->text).find("calibrate saccades: the views do not fit one still point (rms "),
             std::string::npos)
       << failed->text;
@@ -941,7 +1206,7 @@ TEST(Explore, RejectedObjectsAreIgnoredAndTheScanFailsWhenNothingElseIsThere) {
   ASSERT_NE(rejected, nullptr);
   EXPECT_EQ(rejected->ticket.request_id, 4u);
   const Event* failed = r.host.last(EventKind::goal_failed);
-  ASSERT_NE(failed, nullptr);
+  ASSERT_NE(failed, nullptr) << r.host.events.back().text;
   EXPECT_EQ(failed->ticket.request_id, 2u);
   EXPECT_STREQ(failed->text, "explore: nothing found in the sweeps");
   EXPECT_NE(r.b->on_goal(simple_goal(GoalKind::reject, 5)), nullptr) << "nothing to reject";

@@ -172,6 +172,112 @@ TEST(SimRobot, TouchIsReportedInTheCycleOfContactAndTheArmStopsAtTheSurface) {
   EXPECT_LT(robot.truth().position_pw[kJ3], 808) << "the servo did not reach its target";
 }
 
+TEST(SimContact, CapsulePenetrationPointsOnTheObjectSurface) {
+  Object box;
+  box.shape = Shape::box;
+  box.size = Eigen::Vector3d(0.2, 0.2, 0.1);
+  box.position = Eigen::Vector3d(0.5, 0, 0.05);
+  // A link lying across the box's top, its axis 8 mm above it: 4 mm deep.
+  const Penetration p =
+      capsule_against(Eigen::Vector3d(0.3, 0.02, 0.108), Eigen::Vector3d(0.7, 0.02, 0.108), 0.012, box);
+  ASSERT_TRUE(p.penetrating);
+  EXPECT_NEAR(p.depth, 0.004, 1e-5);
+  EXPECT_NEAR(p.point.z(), 0.1, 1e-5) << "on the box's top face";
+  EXPECT_NEAR(p.point.y(), 0.02, 1e-5) << "under the link";
+  EXPECT_FALSE(capsule_against(Eigen::Vector3d(0.3, 0.02, 0.113), Eigen::Vector3d(0.7, 0.02, 0.113), 0.012, box)
+                   .penetrating);
+  // Its end alone reaching into the box's side; then the same segment clear of it.
+  const Penetration end =
+      capsule_against(Eigen::Vector3d(0.1, 0, 0.05), Eigen::Vector3d(0.395, 0, 0.05), 0.01, box);
+  ASSERT_TRUE(end.penetrating);
+  EXPECT_NEAR(end.depth, 0.005, 1e-5);
+  EXPECT_NEAR(end.point.x(), 0.4, 1e-5);
+  EXPECT_FALSE(capsule_against(Eigen::Vector3d(0.1, 0, 0.05), Eigen::Vector3d(0.385, 0, 0.05), 0.01, box)
+                   .penetrating);
+  Object plane;
+  plane.shape = Shape::plane;
+  const Penetration floor =
+      capsule_against(Eigen::Vector3d(0, 0, 0.3), Eigen::Vector3d(0.2, 0.1, 0.004), 0.01, plane);
+  ASSERT_TRUE(floor.penetrating);
+  EXPECT_NEAR(floor.depth, 0.006, 1e-12);
+  EXPECT_NEAR(floor.point.x(), 0.2, 1e-12) << "under the lower end";
+  EXPECT_NEAR(floor.point.z(), 0, 1e-12);
+}
+
+namespace {
+
+// A robot without encoder noise or the ball, in a world of one invisible box.
+struct LinkRig {
+  World w;
+  SimConfig c = default_config();
+  explicit LinkRig(const std::string& box) {
+    std::string error;
+    EXPECT_TRUE(parse_world("objects:\n  - {name: block, shape: box, visible: false, " + box + "}\n",
+                            "block.yaml", w, error))
+        << error;
+    c.encoder_noise_units = 0;
+    c.ball_in_gripper = false;
+  }
+};
+
+}  // namespace
+
+TEST(SimRobot, AnUpperArmMeetingASolidStopsItAndTheForearmGoesOn) {
+  // Above the upper arm near the shoulder, 1 cm clear of it: raising J2
+  // brings the upper arm into it; J3, which does not move the upper arm,
+  // unfolds on to its target.
+  LinkRig r("size: [0.02, 0.2, 0.04], position: [0.03, 0, 0.32]");
+  SimRobot robot(r.c, r.w);
+  ASSERT_FALSE(robot.truth().stopped_by_contact);
+  robot.set_target_pw(kJ2, 674);
+  robot.set_target_pw(kJ3, 650);
+  std::int64_t t = 0;
+  ArmPart stopped = ArmPart::none;
+  for (int i = 0; i < 2000; ++i) {
+    robot.step(t += 1'000'000, 0.001);
+    if (robot.truth().stopped_by_contact) stopped = robot.truth().stopped_part;
+    EXPECT_FALSE(robot.touch().contact) << "a link has no touch sensor";
+  }
+  const GroundTruth g = robot.truth();
+  EXPECT_EQ(stopped, ArmPart::upper_arm);
+  EXPECT_LT(g.position_pw[kJ2], 674 - 20) << "J2 held well short of its target";
+  EXPECT_GT(g.position_pw[kJ2], 560) << "after moving some way";
+  EXPECT_DOUBLE_EQ(g.position_pw[kJ3], 650) << "J3 went on";
+  // The upper arm rests on the block, not in it.
+  const auto& cal = r.c.calibration;
+  const ArmPose pose = arm_forward_kinematics(r.c.arm, cal[kJ1].to_rad(g.position_pw[kJ1]),
+                                              cal[kJ2].to_rad(g.position_pw[kJ2]),
+                                              cal[kJ3].to_rad(g.position_pw[kJ3]));
+  EXPECT_FALSE(capsule_against(pose.shoulder, pose.elbow, r.c.arm.link_radius, r.w.objects[0]).penetrating);
+  EXPECT_TRUE(capsule_against(pose.shoulder, pose.elbow, r.c.arm.link_radius + 1e-4, r.w.objects[0]).penetrating);
+}
+
+TEST(SimRobot, AForearmMeetingASolidStopsTheWholeArm) {
+  // Beside the forearm's middle: turning J1 sweeps the forearm into it.
+  LinkRig r("size: [0.04, 0.02, 0.04], position: [0.22, 0.05, 0.31]");
+  SimRobot robot(r.c, r.w);
+  robot.set_target_pw(kJ1, 535);
+  std::int64_t t = 0;
+  ArmPart stopped = ArmPart::none;
+  for (int i = 0; i < 1000; ++i) {
+    robot.step(t += 1'000'000, 0.001);
+    if (robot.truth().stopped_by_contact) stopped = robot.truth().stopped_part;
+    EXPECT_FALSE(robot.touch().contact);
+  }
+  EXPECT_EQ(stopped, ArmPart::forearm);
+  const double j1 = robot.truth().position_pw[kJ1];
+  EXPECT_GT(j1, 482.5 + 5);
+  EXPECT_LT(j1, 535 - 5);
+  // Without link collisions (the papers' sim) it passes through.
+  r.c.links_collide = false;
+  SimRobot ghost(r.c, r.w);
+  ghost.set_target_pw(kJ1, 535);
+  t = 0;
+  for (int i = 0; i < 1000; ++i) ghost.step(t += 1'000'000, 0.001);
+  EXPECT_DOUBLE_EQ(ghost.truth().position_pw[kJ1], 535);
+  EXPECT_FALSE(ghost.truth().stopped_by_contact);
+}
+
 TEST(SimRenderer, TargetCentroidAndThreeDPointMatchThePinholeModel) {
   World w = load("default.yaml");
   SimConfig c = default_config();

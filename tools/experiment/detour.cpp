@@ -1,0 +1,293 @@
+#include "detour.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <thread>
+#include <vector>
+
+#include "client.hpp"
+#include "common/tool_support.hpp"
+#include "contact.hpp"
+#include "handeye/files.hpp"
+#include "handeye/stereo_geometry.hpp"
+#include "kinematics.hpp"
+#include "sim_robot.hpp"
+#include "world.hpp"
+
+namespace handeye::experiment {
+namespace {
+
+namespace fs = std::filesystem;
+using tools::json_string;
+
+struct Geometry {
+  sim::SimConfig c = sim::default_config();
+  double lo(int j) const { return c.calibration[static_cast<std::size_t>(j)].min_rad(); }
+  double hi(int j) const { return c.calibration[static_cast<std::size_t>(j)].max_rad(); }
+  sim::ArmPose pose(const double* q) const { return sim::arm_forward_kinematics(c.arm, q[0], q[1], q[2]); }
+  /// Whether the arm at q, each part grown by `grow`, overlaps `o`.
+  bool overlaps(const double* q, const sim::Object& o, double grow) const {
+    const sim::ArmPose p = pose(q);
+    return sim::sphere_against(p.hand, c.arm.ball_radius + grow, o).penetrating ||
+           sim::capsule_against(p.elbow, p.hand, c.arm.link_radius + grow, o).penetrating ||
+           sim::capsule_against(p.shoulder, p.elbow, c.arm.link_radius + grow, o).penetrating;
+  }
+};
+
+struct Outcome {
+  bool success = false, answered = false;
+  double error_m = NAN, time_s = NAN;
+  int contacts = 0;
+  std::string reason;
+};
+
+Outcome one_trial(const DetourSetup& s, const std::string& dir, const std::string& world_text,
+                  const Eigen::Vector3d& target, bool detour, const Geometry& g, std::string& error) {
+  Outcome out;
+  fs::create_directories(dir + "/state");
+  std::error_code ec;
+  for (const char* f : {"forward.model", "reverse.model"})
+    fs::copy_file(s.models + "/" + f, dir + "/state/" + f, fs::copy_options::overwrite_existing, ec);
+  if (ec) {
+    error = s.models + ": the trained models cannot be copied: " + ec.message();
+    return out;
+  }
+  std::ofstream(dir + "/world.yaml") << world_text;
+  std::ofstream(dir + "/handeyed.yaml")
+      << trial_daemon_config(dir, s.bin, s.xml_path, s.forward_plugin, s.reverse_plugin, s.time_scale,
+                             detour ? "detour: true" : "detour: false",
+                             detour ? "after_contact: resume" : "after_contact: abort");
+  const pid_t daemon = tools::spawn({s.bin + "/handeyed", "--config", dir + "/handeyed.yaml", "--domain",
+                                     std::to_string(s.domain)},
+                                    dir + "/handeyed.log");
+  std::string xml;
+  (void)read_file(s.xml_path, xml);
+  {
+    Client c;
+    std::string state_dir;
+    if (c.open(s.domain, xml, error) && c.wait_daemon(30, state_dir)) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(300));
+      c.clear();
+      const auto t0 = std::chrono::steady_clock::now();
+      const Reply r = c.send(
+          [&](handeye_Command& cmd) {
+            cmd.kind = handeye_CMD_REACH;
+            for (int i = 0; i < 3; ++i) cmd.target[i] = target(i);
+            cmd.tolerance = 0.004;
+            cmd.timeout_s = 60;
+          },
+          120);
+      out.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() * s.time_scale;
+      out.answered = r.answered;
+      out.reason = r.reason;
+      std::this_thread::sleep_for(std::chrono::milliseconds(150));  // the joint states catch up
+      const auto js = c.joints();
+      if (!js.empty() && js.back().position.size() >= 3)
+        out.error_m = (g.pose(js.back().position.data()).hand - target).norm();
+      for (const handeye_Event& e : c.events())
+        if (e.kind == handeye_EV_TOUCH || e.kind == handeye_EV_STALL) ++out.contacts;
+      out.success = std::isfinite(out.error_m) && out.error_m <= 0.010;
+      error.clear();
+    } else if (error.empty()) {
+      error = "the trial's daemon did not answer (" + dir + "/handeyed.log)";
+    }
+  }
+  tools::stop(daemon);
+  return out;
+}
+
+struct Summary {
+  int n = 0, successes = 0, contacts = 0, within_max_contacts = 0;
+  std::vector<double> times;
+  void add(const Outcome& o) {
+    ++n;
+    if (o.success) ++successes;
+    if (o.success && o.contacts <= 3) ++within_max_contacts;
+    contacts += o.contacts;
+    if (std::isfinite(o.time_s)) times.push_back(o.time_s);
+  }
+  std::string json() const {
+    std::vector<double> t = times;
+    std::sort(t.begin(), t.end());
+    const double p50 = t.empty() ? 0 : t[t.size() / 2];
+    const double p95 = t.empty() ? 0 : t[std::min(t.size() - 1, static_cast<std::size_t>(0.95 * static_cast<double>(t.size())))];
+    std::ostringstream o;
+    o << "{\"trials\": " << n << ", \"success_fraction\": " << (n ? static_cast<double>(successes) / n : 0.0)
+      << ", \"success_within_3_contacts_fraction\": " << (n ? static_cast<double>(within_max_contacts) / n : 0.0)
+      << ", \"contacts_mean\": " << (n ? static_cast<double>(contacts) / n : 0.0) << ", \"time_s\": {\"p50\": " << p50
+      << ", \"p95\": " << p95 << "}}";
+    return o.str();
+  }
+};
+
+}  // namespace
+
+std::string trial_daemon_config(const std::string& dir, const std::string& bin, const std::string& xml_path,
+                                const std::string& forward_plugin, const std::string& reverse_plugin,
+                                double time_scale, const std::string& reach_params,
+                                const std::string& stop_to_fixate_params) {
+  std::ostringstream cfg;
+  cfg << "daemon:\n  plugin_path: [" << (fs::path(bin).parent_path() / "lib/handeye/plugins").string()
+      << "]\n  state_dir: " << dir << "/state\n  stats_period_s: 0\n"
+      << "executive:\n  period_s: 0.001\n  time_scale: " << time_scale << "\n"
+      << "dds:\n  config: " << xml_path << "\n"
+      << "components:\n"
+      << "  - {name: robot, plugin: sim, kind: hardware, params: {world: " << dir << "/world.yaml}}\n"
+      << "  - {name: eye, plugin: eye, kind: vision, depends_on: [robot], params: {colours: [red], "
+         "threshold: 0.25, min_area: 20}}\n"
+      << "  - {name: forward, plugin: " << forward_plugin
+      << ", kind: learner, inputs: [x, y, z, pan, tilt], outputs: [j1, j2, j3]}\n"
+      << "  - {name: reverse, plugin: " << reverse_plugin
+      << ", kind: learner, inputs: [j1, j2, j3, pan, tilt], outputs: [x, y, z]}\n"
+      << "  - {name: reach, plugin: reach, kind: behaviour"
+      << (reach_params.empty() ? std::string() : ", params: {" + reach_params + "}") << "}\n"
+      << "  - {name: stop_to_fixate, plugin: stop_to_fixate, kind: behaviour, params: {"
+      << stop_to_fixate_params << "}}\n";
+  return cfg.str();
+}
+
+std::vector<int> hidden_solids(const sim::World& w) {
+  std::vector<int> out;
+  for (std::size_t i = 0; i < w.objects.size(); ++i)
+    if (w.objects[i].solid && !w.objects[i].visible && w.objects[i].shape != sim::Shape::plane)
+      out.push_back(static_cast<int>(i));
+  return out;
+}
+
+bool world_with_obstacle(const std::string& world_file, const sim::Object& obstacle, std::string& text,
+                         std::string& error) {
+  sim::World parsed;
+  if (!sim::load_world(world_file, parsed, error)) return false;
+  YAML::Node w;
+  try {
+    w = YAML::LoadFile(world_file);
+  } catch (const YAML::Exception& e) {
+    error = world_file + ": " + e.what();
+    return false;
+  }
+  YAML::Node kept(YAML::NodeType::Sequence);
+  for (YAML::Node o : w["objects"]) {
+    const std::string name = o["name"].as<std::string>();
+    const sim::Object* p = parsed.find(name);
+    if (name == obstacle.name) {
+      o["position"] = std::vector<double>{obstacle.position.x(), obstacle.position.y(), obstacle.position.z()};
+      if (o["radius"]) o["radius"] = obstacle.radius;
+      if (o["height"]) o["height"] = obstacle.height;
+      if (o["size"]) o["size"] = std::vector<double>{obstacle.size.x(), obstacle.size.y(), obstacle.size.z()};
+      kept.push_back(o);
+    } else if (p == nullptr || p->visible || !p->solid) {
+      kept.push_back(o);  // the other hidden solids are not in this world
+    }
+  }
+  w["objects"] = kept;
+  YAML::Emitter emit;
+  emit << w;
+  text = std::string(emit.c_str()) + "\n";
+  return true;
+}
+
+bool detour_trials(const DetourSetup& s, std::string& json, std::string& error) {
+  sim::World parsed;
+  if (!sim::load_world(s.world, parsed, error)) return false;
+  // The obstacles to draw from: the world's invisible solids.
+  const std::vector<int> templates = hidden_solids(parsed);
+  if (templates.empty()) {
+    error = s.world + ": no invisible solid object (sphere, box or cylinder) to put on the hand's path";
+    return false;
+  }
+  const Geometry g;
+  double q0[3];
+  for (int j = 0; j < 3; ++j)
+    q0[j] = g.c.calibration[static_cast<std::size_t>(j)].to_rad(g.c.initial_pw[static_cast<std::size_t>(j)]);
+  std::mt19937_64 rng(s.seed);
+  auto uniform = [&](double a, double b) { return a + (b - a) * static_cast<double>(rng() >> 11) * 0x1.0p-53; };
+  fs::create_directories(s.out + "/detour");
+  std::ofstream csv(s.out + "/detour.csv");
+  csv << "trial,mode,target_x,target_y,target_z,obstacle,obstacle_x,obstacle_y,obstacle_z,scale,success,"
+         "error_m,contacts,time_s,outcome\n";
+  Summary with, without;
+  for (int k = 0; k < s.trials; ++k) {
+    // A reachable, fixatable target and an obstacle on the straight
+    // joint-space path to it that the arm meets, clear of the start and of
+    // the target (by 6 cm: the robot's estimate of it grows about its
+    // contacts).
+    Eigen::Vector3d target;
+    sim::Object obstacle;
+    double scale = 1;
+    bool placed = false;
+    for (int tries = 0; tries < 2000 && !placed; ++tries) {
+      double qt[3];
+      for (int j = 0; j < 3; ++j) {
+        const double m = 0.15 * (g.hi(j) - g.lo(j));
+        qt[j] = uniform(g.lo(j) + m, g.hi(j) - m);
+      }
+      target = g.pose(qt).hand;
+      double pan = 0, tilt = 0;
+      const double p0 = 0.5 * (g.lo(sim::kPan) + g.hi(sim::kPan)), t0 = 0.5 * (g.lo(sim::kTilt) + g.hi(sim::kTilt));
+      if (target.z() <= 0.04 || !fixation(g.c.stereo, target, p0, t0, pan, tilt) || pan < g.lo(sim::kPan) ||
+          pan > g.hi(sim::kPan) || tilt < g.lo(sim::kTilt) || tilt > g.hi(sim::kTilt))
+        continue;
+      obstacle = parsed.objects[static_cast<std::size_t>(templates[static_cast<std::size_t>(rng() % templates.size())])];
+      scale = uniform(0.7, 1.3);
+      obstacle.radius *= scale;
+      obstacle.height *= scale;
+      obstacle.size *= scale;
+      const double f = uniform(0.4, 0.75);
+      double qs[3];
+      for (int j = 0; j < 3; ++j) qs[j] = q0[j] + f * (qt[j] - q0[j]);
+      const Eigen::Vector3d on_path = g.pose(qs).hand;
+      obstacle.position = on_path;
+      // A post or a block stands on the table; a ball floats where the path is.
+      if (obstacle.shape == sim::Shape::cylinder) obstacle.position.z() = 0.5 * obstacle.height;
+      if (obstacle.shape == sim::Shape::box) obstacle.position.z() = 0.5 * obstacle.size.z();
+      if (g.overlaps(q0, obstacle, 0.02) || g.overlaps(qt, obstacle, 0.06)) continue;
+      bool met = false;
+      for (int i = 1; i < 100 && !met; ++i) {
+        double q[3];
+        for (int j = 0; j < 3; ++j) q[j] = q0[j] + (i / 100.0) * (qt[j] - q0[j]);
+        met = g.overlaps(q, obstacle, 0.0);
+      }
+      placed = met;
+    }
+    if (!placed) {
+      error = "no obstacle placement met the straight path in 2000 tries";
+      return false;
+    }
+    std::string world_text;
+    if (!world_with_obstacle(s.world, obstacle, world_text, error)) return false;
+    for (int mode = 0; mode < 2; ++mode) {
+      const bool detour = mode == 0;
+      const std::string dir = s.out + "/detour/" + std::to_string(k) + (detour ? "-detour" : "-baseline");
+      const Outcome o = one_trial(s, dir, world_text, target, detour, g, error);
+      if (!error.empty()) return false;
+      (detour ? with : without).add(o);
+      csv << k << "," << (detour ? "detour" : "baseline") << "," << target.x() << "," << target.y() << ","
+          << target.z() << "," << obstacle.name << "," << obstacle.position.x() << "," << obstacle.position.y()
+          << "," << obstacle.position.z() << "," << scale << "," << o.success << "," << o.error_m << ","
+          << o.contacts << "," << o.time_s << "," << json_string(o.reason) << "\n";
+      std::printf("detour %d/%d %s: %s, %d contact(s), error %.1f mm: %s\n", k + 1, s.trials,
+                  detour ? "with detours" : "baseline", o.success ? "reached" : "missed", o.contacts,
+                  o.error_m * 1000, o.reason.c_str());
+      std::fflush(stdout);
+    }
+  }
+  const double frac = with.n ? static_cast<double>(with.within_max_contacts) / with.n : 0.0;
+  std::ostringstream j;
+  j << "{\"world\": " << json_string(s.world) << ", \"with_detour\": " << with.json()
+    << ", \"baseline\": " << without.json() << ", \"target\": 0.9, \"met\": " << (frac >= 0.9 ? "true" : "false")
+    << ", \"success\": \"the hand within 10 mm of the target at the end (ground truth), with at most 3 "
+       "contacts; time in the daemon's time (the trials' daemons run at time_scale "
+    << s.time_scale << ")\"}";
+  json = j.str();
+  return true;
+}
+
+}  // namespace handeye::experiment
