@@ -11,7 +11,8 @@
 //
 // A link has no touch sensor: the robot notices it from the joints alone.
 // An arm joint commanded (within its limits) more than stall_rad away from
-// where it is, that has not moved stall_rad / 3 for stall_s, is stalled: a
+// where it is, that has not moved stall_rad / 3 for stall_s (and as many
+// cycles: a late cycle gave it no time to move), is stalled: a
 // link met something. The reflex takes a stall as it takes a touch (a stall
 // event, then the same stop, saccade and obstacle event). Which link, the
 // joints can tell only in part: J3 moves the forearm alone, so a stalled J3
@@ -119,15 +120,23 @@ class StopToFixate final : public Behaviour {
         break;
       case Phase::holding:
         if (static_cast<double>(ctx.now_ns - phase_start_ns_) * 1e-9 >= hold_s_) {
+          // Where it is, when known (the sensor's point, or the hand by the
+          // reverse network): the obstacle map takes it. Unknown (no
+          // model), the fault event has said so and there is no obstacle
+          // to tell of.
           Event e;
-          e.kind = EventKind::obstacle;
+          e.kind = obstacle_known_ ? EventKind::obstacle : EventKind::fault;
           for (int i = 0; i < 3; ++i) e.position[i] = obstacle_[i];
           e.value = static_cast<double>(contact_ns_);
-          e.set_text(stall_ ? "obstacle: the arm stalled on what the eye did not see; fixated at the hand"
-                            : "obstacle: the hand touched what the eye did not see; fixated at the hand");
+          if (!obstacle_known_)
+            e.set_text("stop_to_fixate: the arm met something where nothing is known (no reverse model): not in the obstacle map");
+          else
+            e.set_text(stall_ ? "obstacle: the arm stalled on what the eye did not see; fixated at the hand"
+                              : "obstacle: the hand touched what the eye did not see; fixated at the hand");
           (void)host_->emit(e);
           if (after_ == After::abort) {
-            host_->cancel_others("stopped: the hand touched an obstacle (stop_to_fixate)");
+            host_->cancel_others(stall_ ? "stopped: the arm stalled on an obstacle (stop_to_fixate)"
+                                        : "stopped: the hand touched an obstacle (stop_to_fixate)");
             phase_ = Phase::watching;
           } else if (after_ == After::resume) {
             phase_ = Phase::watching;
@@ -151,6 +160,7 @@ class StopToFixate final : public Behaviour {
               Event* first = nullptr) noexcept {
     armed_ = false;
     contact_ns_ = ctx.now_ns;
+    obstacle_known_ = false;
     joints_.arm_now(state, hold_);  // stop here, this cycle
     const double pan = state[joints_.pan].position, tilt = state[joints_.tilt].position;
     Event t;
@@ -172,6 +182,7 @@ class StopToFixate final : public Behaviour {
     (void)host_->emit(out);
     if (predicted) {
       for (int i = 0; i < 3; ++i) obstacle_[i] = hand_root(i);
+      obstacle_known_ = true;
       double p = pan, q = tilt;
       if (fixation(model_, hand_root, pan, tilt, p, q)) {
         to_pan = p;
@@ -185,6 +196,7 @@ class StopToFixate final : public Behaviour {
     }
     if (touch.point_known) {
       for (int i = 0; i < 3; ++i) obstacle_[i] = touch.point[i];
+      obstacle_known_ = true;
     }
     stall_ = false;
     joints_.move_head(head_motion_, state, to_pan, to_tilt, saccade_s_);  // clamped to the limits
@@ -207,12 +219,18 @@ class StopToFixate final : public Behaviour {
       if (!pushing || !p.on || std::abs(at - p.from) >= stall_rad_ / 3) {
         p.on = pushing;
         p.since_ns = ctx.now_ns;
+        p.cycles = 0;
         p.from = at;
         p.gap = commanded - at;
         continue;
       }
       p.gap = commanded - at;
-      if (ctx.now_ns - p.since_ns >= stall_ns_) stalled |= 1u << i;
+      // stall_s, and as many cycles: a late cycle (the clock jumped) has
+      // not given the joint its time to move.
+      ++p.cycles;
+      if (ctx.now_ns - p.since_ns >= stall_ns_ &&
+          static_cast<std::int64_t>(p.cycles) * std::max<std::int64_t>(1, ctx.period_ns) >= stall_ns_)
+        stalled |= 1u << i;
     }
     return stalled;
   }
@@ -246,10 +264,12 @@ class StopToFixate final : public Behaviour {
   struct Push {
     bool on = false;
     std::int64_t since_ns = 0;
+    std::uint32_t cycles = 0;
     double from = 0, gap = 0;
   };
   std::array<Push, kArm> push_{};
   bool stall_ = false;  // the engagement is a stall's
+  bool obstacle_known_ = false;  // where it is
   After after_ = After::abort;
   ArmHead joints_;
   BehaviourHost* host_ = nullptr;

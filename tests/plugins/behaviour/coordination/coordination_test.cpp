@@ -954,6 +954,27 @@ TEST(StopToFixate, AStalledDistalJointSaysTheForearmAndLimitsAreNoStall) {
   EXPECT_NE(std::string(stall->text).find("J3 0.05"), std::string::npos) << stall->text;
 }
 
+TEST(StopToFixate, ALateCycleIsNoStallAndAContactNobodyCanPlaceIsNoObstacle) {
+  Rig r("stop_to_fixate", {{"saccade_s", "0.1"}, {"hold_s", "0"}});
+  ASSERT_TRUE(r.attach().ok());  // no reverse network: the hand cannot be placed
+  r.stuck[1] = true;
+  r.target[1] = r.state[1].position + 0.05;
+  r.run(0.01, [] { return false; });
+  // The clock jumps 0.3 s (a late cycle): the joint had no time to move.
+  r.now += 300'000'000;
+  r.run(0.02, [] { return false; });
+  EXPECT_FALSE(r.b->status().busy) << "30 cycles are not 0.15 s of a servo's time";
+  r.run(0.3, [&] { return r.b->status().busy; });
+  ASSERT_TRUE(r.b->status().busy) << "150 cycles are";
+  r.stuck[1] = false;
+  r.run(1.0, [&] { return !r.b->status().busy; });
+  EXPECT_EQ(r.host.count(EventKind::obstacle), 0) << "where it is, nobody knows";
+  bool said = false;
+  for (const Event& e : r.host.events)
+    said = said || std::string(e.text).find("not in the obstacle map") != std::string::npos;
+  EXPECT_TRUE(said);
+}
+
 TEST(StopToFixate, BadAfterContactIsRefusedByName) {
   ComponentPtr c = test::make_component("stop_to_fixate");
   Params p("p");
