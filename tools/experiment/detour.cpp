@@ -42,6 +42,17 @@ struct Geometry {
   }
 };
 
+/// The sim's initial_pw for arm joints q (the head as by default).
+std::string start_pose(const Geometry& g, const double* q) {
+  std::ostringstream o;
+  o << "initial_pw: [";
+  for (int j = 0; j < sim::kJointCount; ++j) {
+    const auto k = static_cast<std::size_t>(j);
+    o << (j ? ", " : "") << (j < 3 ? g.c.calibration[k].to_pw(q[j]) : g.c.initial_pw[k]);
+  }
+  return o.str() + "]";
+}
+
 struct Outcome {
   bool success = false, answered = false;
   double error_m = NAN, time_s = NAN;
@@ -50,7 +61,8 @@ struct Outcome {
 };
 
 Outcome one_trial(const DetourSetup& s, const std::string& dir, const std::string& world_text,
-                  const Eigen::Vector3d& target, bool detour, const Geometry& g, std::string& error) {
+                  const double* start, const Eigen::Vector3d& target, bool detour, const Geometry& g,
+                  std::string& error) {
   Outcome out;
   fs::create_directories(dir + "/state");
   std::error_code ec;
@@ -64,7 +76,7 @@ Outcome one_trial(const DetourSetup& s, const std::string& dir, const std::strin
   std::ofstream(dir + "/handeyed.yaml")
       << trial_daemon_config(dir, s.bin, s.xml_path, s.forward_plugin, s.reverse_plugin, s.time_scale,
                              detour ? "detour: true" : "detour: false",
-                             detour ? "after_contact: resume" : "after_contact: abort");
+                             detour ? "after_contact: resume" : "after_contact: abort", start_pose(g, start));
   const pid_t daemon = tools::spawn({s.bin + "/handeyed", "--config", dir + "/handeyed.yaml", "--domain",
                                      std::to_string(s.domain)},
                                     dir + "/handeyed.log");
@@ -133,14 +145,15 @@ struct Summary {
 std::string trial_daemon_config(const std::string& dir, const std::string& bin, const std::string& xml_path,
                                 const std::string& forward_plugin, const std::string& reverse_plugin,
                                 double time_scale, const std::string& reach_params,
-                                const std::string& stop_to_fixate_params) {
+                                const std::string& stop_to_fixate_params, const std::string& sim_params) {
   std::ostringstream cfg;
   cfg << "daemon:\n  plugin_path: [" << (fs::path(bin).parent_path() / "lib/handeye/plugins").string()
       << "]\n  state_dir: " << dir << "/state\n  stats_period_s: 0\n"
       << "executive:\n  period_s: 0.001\n  time_scale: " << time_scale << "\n"
-      << "dds:\n  config: " << xml_path << "\n"
+      << "dds:\n  config: " << fs::absolute(xml_path).string() << "\n"
       << "components:\n"
-      << "  - {name: robot, plugin: sim, kind: hardware, params: {world: " << dir << "/world.yaml}}\n"
+      << "  - {name: robot, plugin: sim, kind: hardware, params: {world: " << dir << "/world.yaml"
+      << (sim_params.empty() ? std::string() : ", " + sim_params) << "}}\n"
       << "  - {name: eye, plugin: eye, kind: vision, depends_on: [robot], params: {colours: [red], "
          "threshold: 0.25, min_area: 20}}\n"
       << "  - {name: forward, plugin: " << forward_plugin
@@ -205,8 +218,6 @@ bool detour_trials(const DetourSetup& s, std::string& json, std::string& error) 
   }
   const Geometry g;
   double q0[3];
-  for (int j = 0; j < 3; ++j)
-    q0[j] = g.c.calibration[static_cast<std::size_t>(j)].to_rad(g.c.initial_pw[static_cast<std::size_t>(j)]);
   std::mt19937_64 rng(s.seed);
   auto uniform = [&](double a, double b) { return a + (b - a) * static_cast<double>(rng() >> 11) * 0x1.0p-53; };
   fs::create_directories(s.out + "/detour");
@@ -215,40 +226,53 @@ bool detour_trials(const DetourSetup& s, std::string& json, std::string& error) 
          "error_m,contacts,time_s,outcome\n";
   Summary with, without;
   for (int k = 0; k < s.trials; ++k) {
-    // A reachable, fixatable target and an obstacle on the straight
-    // joint-space path to it that the arm meets, clear of the start and of
-    // the target (by 6 cm: the robot's estimate of it grows about its
-    // contacts).
+    // A start pose and a reachable, fixatable target 12 cm or more from
+    // where the hand starts there, and an obstacle on the straight joint-space path to it (35-60%
+    // of the way) that the arm meets, clear of the start pose by 2 cm and of
+    // the target pose by 5 cm (the robot's estimate of it is 3 cm about the
+    // contact point, and grows).
     Eigen::Vector3d target;
     sim::Object obstacle;
     double scale = 1;
     bool placed = false;
+    int near = 0, unseen = 0, in_the_way = 0, missed = 0;  // why tries failed
     for (int tries = 0; tries < 2000 && !placed; ++tries) {
       double qt[3];
       for (int j = 0; j < 3; ++j) {
         const double m = 0.15 * (g.hi(j) - g.lo(j));
         qt[j] = uniform(g.lo(j) + m, g.hi(j) - m);
+        q0[j] = uniform(g.lo(j) + m, g.hi(j) - m);  // the trial's start pose
       }
+      if (g.pose(q0).hand.z() <= 0.04) continue;
       target = g.pose(qt).hand;
+      if ((target - g.pose(q0).hand).norm() < 0.12) {  // room for an obstacle between
+        ++near;
+        continue;
+      }
       double pan = 0, tilt = 0;
       const double p0 = 0.5 * (g.lo(sim::kPan) + g.hi(sim::kPan)), t0 = 0.5 * (g.lo(sim::kTilt) + g.hi(sim::kTilt));
       if (target.z() <= 0.04 || !fixation(g.c.stereo, target, p0, t0, pan, tilt) || pan < g.lo(sim::kPan) ||
-          pan > g.hi(sim::kPan) || tilt < g.lo(sim::kTilt) || tilt > g.hi(sim::kTilt))
+          pan > g.hi(sim::kPan) || tilt < g.lo(sim::kTilt) || tilt > g.hi(sim::kTilt)) {
+        ++unseen;
         continue;
+      }
       obstacle = parsed.objects[static_cast<std::size_t>(templates[static_cast<std::size_t>(rng() % templates.size())])];
       scale = uniform(0.7, 1.3);
       obstacle.radius *= scale;
       obstacle.height *= scale;
       obstacle.size *= scale;
-      const double f = uniform(0.4, 0.75);
+      const double f = uniform(0.35, 0.6);
       double qs[3];
       for (int j = 0; j < 3; ++j) qs[j] = q0[j] + f * (qt[j] - q0[j]);
       const Eigen::Vector3d on_path = g.pose(qs).hand;
       obstacle.position = on_path;
-      // A post or a block stands on the table; a ball floats where the path is.
-      if (obstacle.shape == sim::Shape::cylinder) obstacle.position.z() = 0.5 * obstacle.height;
-      if (obstacle.shape == sim::Shape::box) obstacle.position.z() = 0.5 * obstacle.size.z();
-      if (g.overlaps(q0, obstacle, 0.02) || g.overlaps(qt, obstacle, 0.06)) continue;
+      // A post tall enough stands on the table; the rest hang where the path is.
+      if (obstacle.shape == sim::Shape::cylinder && on_path.z() < obstacle.height - 0.01)
+        obstacle.position.z() = 0.5 * obstacle.height;
+      if (g.overlaps(q0, obstacle, 0.02) || g.overlaps(qt, obstacle, 0.05)) {
+        ++in_the_way;
+        continue;
+      }
       bool met = false;
       for (int i = 1; i < 100 && !met; ++i) {
         double q[3];
@@ -256,9 +280,13 @@ bool detour_trials(const DetourSetup& s, std::string& json, std::string& error) 
         met = g.overlaps(q, obstacle, 0.0);
       }
       placed = met;
+      missed += met ? 0 : 1;
     }
     if (!placed) {
-      error = "no obstacle placement met the straight path in 2000 tries";
+      error = "no obstacle placement met the straight path in 2000 tries (targets within 12 cm of the start " +
+              std::to_string(near) + ", not fixatable " + std::to_string(unseen) +
+              ", obstacle within 2 cm of the start pose or 5 cm of the target's " + std::to_string(in_the_way) +
+              ", not met " + std::to_string(missed) + ")";
       return false;
     }
     std::string world_text;
@@ -266,7 +294,7 @@ bool detour_trials(const DetourSetup& s, std::string& json, std::string& error) 
     for (int mode = 0; mode < 2; ++mode) {
       const bool detour = mode == 0;
       const std::string dir = s.out + "/detour/" + std::to_string(k) + (detour ? "-detour" : "-baseline");
-      const Outcome o = one_trial(s, dir, world_text, target, detour, g, error);
+      const Outcome o = one_trial(s, dir, world_text, q0, target, detour, g, error);
       if (!error.empty()) return false;
       (detour ? with : without).add(o);
       csv << k << "," << (detour ? "detour" : "baseline") << "," << target.x() << "," << target.y() << ","

@@ -31,12 +31,12 @@ struct DetourSetup {
 };
 
 /// A trial daemon's handeyed.yaml (the sim on DIR/world.yaml, the eye, the
-/// two networks, reach and stop_to_fixate with the given params, "k: v, ..."),
-/// its state directory DIR/state.
+/// two networks, reach and stop_to_fixate with the given params, "k: v, ...",
+/// and the sim's), its state directory DIR/state.
 std::string trial_daemon_config(const std::string& dir, const std::string& bin, const std::string& xml_path,
                                 const std::string& forward_plugin, const std::string& reverse_plugin,
                                 double time_scale, const std::string& reach_params,
-                                const std::string& stop_to_fixate_params);
+                                const std::string& stop_to_fixate_params, const std::string& sim_params = "");
 
 /// The indices of the world's invisible solids (spheres, boxes, cylinders):
 /// the obstacles the experiment puts on the hand's path.
