@@ -119,6 +119,16 @@ try:
         assert max(abs(x - y) for x, y in zip(a, contact)) < 1e-6, (a, contact)
         axis = ((a[0] - float(row[1])) ** 2 + (a[1] - float(row[2])) ** 2) ** 0.5
         assert abs(max(axis - 0.035, a[2] - 0.22)) < 0.005, (row, est)
+    # Detours: on these models, two trials past an invisible obstacle, with
+    # detours and without (the baseline goes straight and stops at it).
+    d = report["detour"]
+    assert d["with_detour"]["trials"] == d["baseline"]["trials"] == 3, d
+    assert d["baseline"]["success_fraction"] <= 1 / 3 and d["baseline"]["contacts_mean"] >= 2 / 3, d
+    assert d["with_detour"]["success_fraction"] >= 2 / 3, d
+    assert d["with_detour"]["contacts_mean"] <= 4, d
+    with open(f"{work}/exp/detour.csv") as f:
+        rows = [l.split(",") for l in f.read().splitlines()[1:]]
+    assert [r[1] for r in rows] == ["detour", "baseline"] * 3, rows
     for png in ("fig07_forward_rfs", "fig08_forward_error", "fig09_reverse_rfs", "fig10_11_test_error",
                 "reach_error", "fig12_stop_to_fixate"):
         assert os.path.getsize(f"{work}/exp/{png}.png") > 1000, png

@@ -34,7 +34,7 @@
 //   hand_radius_m: 0.04  salience may be to count as the hand: in the image
 //                        without a 3-D position, in 3-D with one
 //   detour: true         plan around the obstacle map's estimates
-//   clearance_m: 0.02, max_contacts: 3, plan_candidates: 400
+//   clearance_m: 0.01, max_contacts: 3, plan_candidates: 1000
 //   arm.{shoulder_height: 0.25, upper_arm: 0.20, forearm: 0.18,
 //        link_radius: 0.012, hand_radius: 0.02}   m: paper A's arm
 #include <cmath>
@@ -82,8 +82,8 @@ class Reach final : public Behaviour {
     hand_radius_px_ = p.number("hand_radius_px", 80, 1, 10000);
     hand_radius_m_ = p.number("hand_radius_m", 0.04, 1e-3, 1);
     detour_ = p.boolean("detour", true);
-    plan_.clearance_m = p.number("clearance_m", 0.02, 0, 1);
-    plan_.candidates = static_cast<int>(p.integer("plan_candidates", 400, 1, 100000));
+    plan_.clearance_m = p.number("clearance_m", 0.01, 0, 1);
+    plan_.candidates = static_cast<int>(p.integer("plan_candidates", 1000, 1, 100000));
     max_contacts_ = static_cast<int>(p.integer("max_contacts", 3, 0, 100));
     arm_.shoulder.z() = p.number("arm.shoulder_height", arm_.shoulder.z(), -10, 10);
     arm_.upper_arm = p.number("arm.upper_arm", arm_.upper_arm, 0.001, 10);

@@ -548,7 +548,7 @@ TEST(Detour, APlanGoesAroundWhatTheStraightLineMeets) {
 }
 
 TEST(Reach, GoesAroundAKnownObstacleKeepingItsClearance) {
-  Rig r("reach", {{"move_s", "0.5"}, {"saccade_s", "0.2"}});
+  Rig r("reach", {{"move_s", "0.5"}, {"saccade_s", "0.2"}, {"clearance_m", "0.02"}});
   ExactReverse rev;
   Forward fwd(0.0);
   r.host.forward = &fwd;
@@ -573,7 +573,7 @@ TEST(Reach, GoesAroundAKnownObstacleKeepingItsClearance) {
 }
 
 TEST(Reach, AfterAContactItWaitsForTheMapAndPlansAroundFromWhereItIs) {
-  Rig r("reach", {{"move_s", "1.0"}, {"saccade_s", "0.2"}, {"max_contacts", "1"}});
+  Rig r("reach", {{"move_s", "1.0"}, {"saccade_s", "0.2"}, {"max_contacts", "1"}, {"clearance_m", "0.02"}});
   ExactReverse rev;
   Forward fwd(0.0);
   r.host.forward = &fwd;
