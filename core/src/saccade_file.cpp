@@ -7,23 +7,14 @@
 #include <vector>
 
 #include "handeye/files.hpp"
+#include "text_numbers.hpp"
 
 namespace handeye {
 
 namespace {
 
-std::string number(double v) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
-
-bool parse_number(const std::string& s, double& out) {
-  if (s.empty()) return false;
-  char* end = nullptr;
-  out = std::strtod(s.c_str(), &end);
-  return end == s.c_str() + s.size() && std::isfinite(out);
-}
+using text::number;
+using text::parse_number;
 
 }  // namespace
 
