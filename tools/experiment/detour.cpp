@@ -14,12 +14,9 @@
 #include <vector>
 
 #include "client.hpp"
+#include "platform.hpp"
 #include "common/tool_support.hpp"
-#include "contact.hpp"
 #include "handeye/files.hpp"
-#include "handeye/stereo_geometry.hpp"
-#include "kinematics.hpp"
-#include "sim_robot.hpp"
 #include "world.hpp"
 
 namespace handeye::experiment {
@@ -28,22 +25,8 @@ namespace {
 namespace fs = std::filesystem;
 using tools::json_string;
 
-struct Geometry {
-  sim::SimConfig c = sim::default_config();
-  double lo(int j) const { return c.calibration[static_cast<std::size_t>(j)].min_rad(); }
-  double hi(int j) const { return c.calibration[static_cast<std::size_t>(j)].max_rad(); }
-  sim::ArmPose pose(const double* q) const { return sim::arm_forward_kinematics(c.arm, q[0], q[1], q[2]); }
-  /// Whether the arm at q, each part grown by `grow`, overlaps `o`.
-  bool overlaps(const double* q, const sim::Object& o, double grow) const {
-    const sim::ArmPose p = pose(q);
-    return sim::sphere_against(p.hand, c.arm.ball_radius + grow, o).penetrating ||
-           sim::capsule_against(p.elbow, p.hand, c.arm.link_radius + grow, o).penetrating ||
-           sim::capsule_against(p.shoulder, p.elbow, c.arm.link_radius + grow, o).penetrating;
-  }
-};
-
 /// The sim's initial_pw for arm joints q (the head as by default).
-std::string start_pose(const Geometry& g, const double* q) {
+std::string start_pose(const Platform& g, const double* q) {
   std::ostringstream o;
   o << "initial_pw: [";
   for (int j = 0; j < sim::kJointCount; ++j) {
@@ -60,8 +43,8 @@ struct Outcome {
   std::string reason;
 };
 
-Outcome one_trial(const DetourSetup& s, const std::string& dir, const std::string& world_text,
-                  const double* start, const Eigen::Vector3d& target, bool detour, const Geometry& g,
+Outcome one_trial(const DetourSetup& s, const std::string& xml, const std::string& dir, const std::string& world_text,
+                  const double* start, const Eigen::Vector3d& target, bool detour, const Platform& g,
                   std::string& error) {
   Outcome out;
   fs::create_directories(dir + "/state");
@@ -80,8 +63,6 @@ Outcome one_trial(const DetourSetup& s, const std::string& dir, const std::strin
   const pid_t daemon = tools::spawn({s.bin + "/handeyed", "--config", dir + "/handeyed.yaml", "--domain",
                                      std::to_string(s.domain)},
                                     dir + "/handeyed.log");
-  std::string xml;
-  (void)read_file(s.xml_path, xml);
   {
     Client c;
     std::string state_dir;
@@ -216,7 +197,12 @@ bool detour_trials(const DetourSetup& s, std::string& json, std::string& error) 
     error = s.world + ": no invisible solid object (sphere, box or cylinder) to put on the hand's path";
     return false;
   }
-  const Geometry g;
+  const Platform g;
+  std::string xml;  // the trials' clients join with it
+  if (Result r = read_file(s.xml_path, xml); !r) {
+    error = r.message();
+    return false;
+  }
   double q0[3];
   std::mt19937_64 rng(s.seed);
   auto uniform = [&](double a, double b) { return a + (b - a) * static_cast<double>(rng() >> 11) * 0x1.0p-53; };
@@ -250,9 +236,7 @@ bool detour_trials(const DetourSetup& s, std::string& json, std::string& error) 
         continue;
       }
       double pan = 0, tilt = 0;
-      const double p0 = 0.5 * (g.lo(sim::kPan) + g.hi(sim::kPan)), t0 = 0.5 * (g.lo(sim::kTilt) + g.hi(sim::kTilt));
-      if (target.z() <= 0.04 || !fixation(g.c.stereo, target, p0, t0, pan, tilt) || pan < g.lo(sim::kPan) ||
-          pan > g.hi(sim::kPan) || tilt < g.lo(sim::kTilt) || tilt > g.hi(sim::kTilt)) {
+      if (target.z() <= 0.04 || !g.fixatable(target, pan, tilt)) {
         ++unseen;
         continue;
       }
@@ -294,7 +278,7 @@ bool detour_trials(const DetourSetup& s, std::string& json, std::string& error) 
     for (int mode = 0; mode < 2; ++mode) {
       const bool detour = mode == 0;
       const std::string dir = s.out + "/detour/" + std::to_string(k) + (detour ? "-detour" : "-baseline");
-      const Outcome o = one_trial(s, dir, world_text, q0, target, detour, g, error);
+      const Outcome o = one_trial(s, xml, dir, world_text, q0, target, detour, g, error);
       if (!error.empty()) return false;
       (detour ? with : without).add(o);
       csv << k << "," << (detour ? "detour" : "baseline") << "," << target.x() << "," << target.y() << ","

@@ -96,24 +96,42 @@ inline double joint_travel(const double* a, const double* b) noexcept {
   return s;
 }
 
-/// Whether the joint-space line qa-qb keeps at least `clear` of clearance
-/// everywhere, not only where it is sampled: samples every `step_rad` (or
-/// less) of the largest joint change, both ends included, each asked for
-/// `clear` plus the sampling margin.
-inline bool line_free(const ArmModel& m, const double* qa, const double* qb, const ObstacleSet& set,
-                      double clear, double step_rad) noexcept {
+namespace detail {
+
+/// The one sampling of a joint-space line, for line_free and
+/// line_free_from: samples every `step_rad` (or less) of the largest joint
+/// change, both ends included, each asked for `clear` plus the sampling
+/// margin. With `may_start_within` and a start inside `clear`, the samples
+/// until the first clear one need only never shrink the clearance.
+inline bool sampled_line_free(const ArmModel& m, const double* qa, const double* qb, const ObstacleSet& set,
+                              double clear, double step_rad, bool may_start_within) noexcept {
   if (set.count == 0) return true;
   double span = 0;
   for (int j = 0; j < kArm; ++j) span = std::max(span, std::abs(qb[j] - qa[j]));
   const int n = std::max(1, static_cast<int>(std::ceil(span / step_rad)));
   const double need = clear + sampling_margin(m, joint_travel(qa, qb) / n);
-  for (int i = 0; i <= n; ++i) {
+  double last = arm_clearance(m, qa, set);
+  bool escaped = !may_start_within || last >= clear;
+  if (escaped && last < need) return false;
+  for (int i = 1; i <= n; ++i) {
     const double f = static_cast<double>(i) / n;
     double q[kArm];
     for (int j = 0; j < kArm; ++j) q[j] = qa[j] + f * (qb[j] - qa[j]);
-    if (arm_clearance(m, q, set) < need) return false;
+    const double c = arm_clearance(m, q, set);
+    if (escaped ? c < need : c < last - 1e-9) return false;
+    escaped = escaped || c >= need;
+    last = c;
   }
-  return true;
+  return escaped;
+}
+
+}  // namespace detail
+
+/// Whether the joint-space line qa-qb keeps at least `clear` of clearance
+/// everywhere, not only where it is sampled (detail::sampled_line_free).
+inline bool line_free(const ArmModel& m, const double* qa, const double* qb, const ObstacleSet& set,
+                      double clear, double step_rad) noexcept {
+  return detail::sampled_line_free(m, qa, qb, set, clear, step_rad, false);
 }
 
 /// line_free for a line that may start within the clearance (the arm
@@ -121,24 +139,7 @@ inline bool line_free(const ArmModel& m, const double* qa, const double* qb, con
 /// shrink; from then on it must hold.
 inline bool line_free_from(const ArmModel& m, const double* qa, const double* qb, const ObstacleSet& set,
                            double clear, double step_rad) noexcept {
-  if (set.count == 0) return true;
-  double last = arm_clearance(m, qa, set);
-  if (last >= clear) return line_free(m, qa, qb, set, clear, step_rad);
-  double span = 0;
-  for (int j = 0; j < kArm; ++j) span = std::max(span, std::abs(qb[j] - qa[j]));
-  const int n = std::max(1, static_cast<int>(std::ceil(span / step_rad)));
-  const double margin = sampling_margin(m, joint_travel(qa, qb) / n);
-  bool escaped = false;
-  for (int i = 1; i <= n; ++i) {
-    const double f = static_cast<double>(i) / n;
-    double q[kArm];
-    for (int j = 0; j < kArm; ++j) q[j] = qa[j] + f * (qb[j] - qa[j]);
-    const double c = arm_clearance(m, q, set);
-    if (escaped ? c < clear + margin : c < last - 1e-9) return false;
-    escaped = escaped || c >= clear + margin;
-    last = c;
-  }
-  return escaped;
+  return detail::sampled_line_free(m, qa, qb, set, clear, step_rad, true);
 }
 
 /// What a path's last segment must keep: the clearance, or less when the

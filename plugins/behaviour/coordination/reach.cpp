@@ -291,8 +291,7 @@ class Reach final : public Behaviour {
       joints_.arm_now(state, path_[0]);  // where the arm is: the path's start
       path_n_ = 0;
       path_i_ = 0;
-      double from[kArm];
-      for (int j = 0; j < kArm; ++j) from[j] = path_[0][j];
+      const double* from = path_[0];
       if (!detour_ || set.count == 0) {
         push(goal_q_);
         start_segment();

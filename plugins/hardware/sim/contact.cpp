@@ -121,6 +121,23 @@ Penetration mpr_against(const ShapeT& shape, ccd_support_fn support, ccd_center_
   return r;
 }
 
+/// The deepest of a shape's penetrations (`of`) into the world's solids;
+/// `which` gets its object's index.
+template <typename Of>
+Penetration deepest_in(const World& w, int* which, const Of& of) noexcept {
+  Penetration deepest;
+  for (std::size_t i = 0; i < w.objects.size(); ++i) {
+    const Object& o = w.objects[i];
+    if (!o.solid) continue;
+    const Penetration p = of(o);
+    if (p.penetrating && (!deepest.penetrating || p.depth > deepest.depth)) {
+      deepest = p;
+      if (which != nullptr) *which = static_cast<int>(i);
+    }
+  }
+  return deepest;
+}
+
 }  // namespace
 
 Penetration sphere_against(const Eigen::Vector3d& centre, double radius, const Object& o) noexcept {
@@ -185,32 +202,12 @@ Penetration capsule_against(const Eigen::Vector3d& a, const Eigen::Vector3d& b, 
 
 Penetration capsule_against_world(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius,
                                   const World& w, int* which) noexcept {
-  Penetration deepest;
-  for (std::size_t i = 0; i < w.objects.size(); ++i) {
-    const Object& o = w.objects[i];
-    if (!o.solid) continue;
-    const Penetration p = capsule_against(a, b, radius, o);
-    if (p.penetrating && (!deepest.penetrating || p.depth > deepest.depth)) {
-      deepest = p;
-      if (which != nullptr) *which = static_cast<int>(i);
-    }
-  }
-  return deepest;
+  return deepest_in(w, which, [&](const Object& o) { return capsule_against(a, b, radius, o); });
 }
 
 Penetration sphere_against_world(const Eigen::Vector3d& centre, double radius, const World& w,
                                  int* which) noexcept {
-  Penetration deepest;
-  for (std::size_t i = 0; i < w.objects.size(); ++i) {
-    const Object& o = w.objects[i];
-    if (!o.solid) continue;
-    const Penetration p = sphere_against(centre, radius, o);
-    if (p.penetrating && (!deepest.penetrating || p.depth > deepest.depth)) {
-      deepest = p;
-      if (which != nullptr) *which = static_cast<int>(i);
-    }
-  }
-  return deepest;
+  return deepest_in(w, which, [&](const Object& o) { return sphere_against(centre, radius, o); });
 }
 
 }  // namespace handeye::sim

@@ -7,6 +7,7 @@ namespace handeye::sim {
 
 namespace {
 constexpr double kDegPerUnit = 0.35;
+constexpr int kBisections = 4096;  // free_fraction's resolution: 12 halvings
 constexpr double kRadPerUnit = kDegPerUnit * 3.14159265358979323846 / 180.0;
 
 JointCalibration joint(double min_pw, double max_pw, double zero_pw, double sign = 1.0) {
@@ -18,16 +19,6 @@ JointCalibration joint(double min_pw, double max_pw, double zero_pw, double sign
   return c;
 }
 }  // namespace
-
-const char* part_name(ArmPart p) noexcept {
-  switch (p) {
-    case ArmPart::none: return "none";
-    case ArmPart::upper_arm: return "upper_arm";
-    case ArmPart::forearm: return "forearm";
-    case ArmPart::hand: return "hand";
-  }
-  return "?";
-}
 
 SimConfig default_config() {
   SimConfig c;
@@ -111,10 +102,10 @@ unsigned SimRobot::overlapping(const std::array<double, kJointCount>& pw) const 
 double SimRobot::free_fraction(const std::array<double, kJointCount>& from,
                                const std::array<double, kJointCount>& to, int first, int last,
                                unsigned already) const noexcept {
-  // Bisection: 12 halvings, 1/4096 of the step.
+  // Bisection, to 1 / kBisections of the step.
   double lo = 0, hi = 1;
   std::array<double, kJointCount> probe = from;
-  for (int i = 0; i < 12; ++i) {
+  for (int i = 0; (1 << i) < kBisections; ++i) {
     const double mid = 0.5 * (lo + hi);
     for (int j = first; j <= last; ++j) probe[j] = from[j] + mid * (to[j] - from[j]);
     if ((overlapping(probe) & ~already) != 0) hi = mid;
@@ -177,7 +168,7 @@ void SimRobot::step(std::int64_t now_ns, double dt) noexcept {
       for (int j = kJ1; j <= kJ3; ++j) held[j] = position_[j] + f * (next[j] - position_[j]);
       // What stops it: the parts that overlap just past the free fraction.
       std::array<double, kJointCount> past = position_;
-      const double g = std::min(1.0, f + 1.0 / 4096);
+      const double g = std::min(1.0, f + 1.0 / kBisections);
       for (int j = kJ1; j <= kJ3; ++j) past[j] = position_[j] + g * (next[j] - position_[j]);
       const unsigned at = overlapping(past) & ~already;
       auto has = [&](ArmPart p) { return (at & (1u << static_cast<int>(p))) != 0; };

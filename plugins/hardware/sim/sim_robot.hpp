@@ -59,7 +59,6 @@ SimConfig default_config();
 
 /// The part of the arm that meets a solid.
 enum class ArmPart : int { none = 0, upper_arm = 1, forearm = 2, hand = 3 };
-const char* part_name(ArmPart p) noexcept;
 
 /// What really is, for tests and reports.
 struct GroundTruth {
