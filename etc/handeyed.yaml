@@ -44,7 +44,9 @@ components:
   # Swap a learner by changing `plugin` (and its params), e.g. to issgpr.
   # Models live in daemon.state_dir as <name>.model (or `model:`). Each
   # sample is learned as it comes, beyond the paper (`online: false` only
-  # stores it, for `handeye train`).
+  # stores it, for `handeye train`). `replay: N` (online) follows each new
+  # sample with N updates on earlier online ones, so that what is learned
+  # while reaching weighs against a model trained offline over many passes.
   - name: forward
     plugin: lwpr
     kind: learner
@@ -116,6 +118,12 @@ components:
     params:
       move_s: 2.0             # iCub's default reach time
       tolerance_m: 0.005
+      # What the closed loop sees of the hand: ball (the salient ball in the
+      # gripper) or flow (the eye's hand tracker, with `track_hand: true`
+      # on the eye, for a gripper that carries nothing salient).
+      hand: ball
+      # Each view of the hand while reaching a sample for both networks.
+      learn_while_reaching: false
   - name: gaze
     plugin: gaze
     kind: behaviour

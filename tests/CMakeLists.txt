@@ -65,6 +65,8 @@ handeye_add_test(lwpr_file_test plugins/learner/lwpr/lwpr_file_test.cpp LIBS han
 handeye_add_test(lwpr_xml_test plugins/learner/lwpr/lwpr_xml_test.cpp LIBS handeye_lwpr)
 handeye_add_test(issgpr_test plugins/learner/issgpr/issgpr_test.cpp LIBS handeye_issgpr Eigen3::Eigen)
 handeye_add_test(eye_test plugins/vision/eye/eye_test.cpp LIBS handeye_vision handeye_sim)
+# reach's flow_hand (header only) on the tracker's outline of rendered frames.
+target_include_directories(eye_test PRIVATE ${PROJECT_SOURCE_DIR}/plugins/behaviour/coordination)
 add_dependencies(sim_test sim)
 add_dependencies(servo_test ssc32 maestro handeye-servo-emulator handeye-servo handeye)
 # The allocation guard interposes malloc for the whole test binary, which a

@@ -27,7 +27,8 @@ install(TARGETS handeye RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT ru
 
 # Paper A's experiment against a running daemon (also `handeye experiment`).
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs imgproc)
-add_executable(handeye-experiment experiment/experiment_main.cpp experiment/client.cpp experiment/detour.cpp)
+add_executable(handeye-experiment experiment/experiment_main.cpp experiment/client.cpp experiment/trial_daemon.cpp
+  experiment/detour.cpp experiment/reaching.cpp)
 target_link_libraries(handeye-experiment PRIVATE handeye_core handeye_idl CycloneDDS::ddsc handeye_sim
   handeye_vision opencv_core opencv_imgcodecs opencv_imgproc)
 target_include_directories(handeye-experiment PRIVATE ${PROJECT_SOURCE_DIR}/idl ${CMAKE_CURRENT_SOURCE_DIR})

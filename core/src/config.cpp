@@ -207,7 +207,7 @@ void check_components(Checker& c, const YAML::Node& list, const std::string& bas
     const std::string path = "components[" + std::to_string(i) + "]";
     if (!c.map(n, path,
                {"name", "plugin", "kind", "required", "every", "depends_on", "params", "inputs",
-                "outputs", "model", "online"})) {
+                "outputs", "model", "online", "replay"})) {
       continue;
     }
     ComponentSpec spec;
@@ -253,6 +253,8 @@ void check_components(Checker& c, const YAML::Node& list, const std::string& bas
     const bool has_out = c.strings(n, cpath, "outputs", spec.outputs);
     const bool has_model = c.string(n, cpath, "model", spec.model);
     c.boolean(n, cpath, "online", spec.online);
+    long long replay = 0;
+    if (c.integer(n, cpath, "replay", 0, 1000, replay)) spec.replay = static_cast<std::uint32_t>(replay);
     if (spec.kind == PluginKind::learner) {
       if (!has_in || spec.inputs.empty())
         c.error(n, cpath + ".inputs", "a learner needs its network's inputs");
@@ -267,7 +269,7 @@ void check_components(Checker& c, const YAML::Node& list, const std::string& bas
                 "'" + spec.model + "' is not a file name in state_dir");
       }
     } else {
-      for (const char* k : {"inputs", "outputs", "model", "online"}) {
+      for (const char* k : {"inputs", "outputs", "model", "online", "replay"}) {
         if (n[k]) c.error(n[k], cpath + "." + k, "only learners have " + std::string(k));
       }
     }

@@ -182,6 +182,7 @@ void Daemon::start_network(ManagedComponent& mc) {
   options.sample_file = config_.state_dir + "/" + n->name + ".samples";
   options.curve_file = config_.state_dir + "/" + n->name + ".curve.csv";
   options.online = mc.spec().online;
+  options.replay = mc.spec().replay;
   n->trainer = std::make_unique<Trainer>(*l, options);
   if (const std::string note = n->trainer->storage_note(); !note.empty()) {
     log::warning(mc.name(), ": ", note);

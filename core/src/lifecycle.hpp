@@ -54,6 +54,9 @@ struct ComponentSpec {
   /// Learners: each sample is learned as it comes (and stored); false:
   /// only stored, for offline training to learn (paper A's protocol).
   bool online = true;
+  /// Learners, online: updates on earlier online samples after each new one
+  /// (experience replay, TrainerOptions::replay); 0: none.
+  std::uint32_t replay = 0;
 };
 
 /// The names of the components `spec` depends on: its depends_on, or, for a

@@ -154,6 +154,21 @@ void Trainer::learn(const Sample& s) {
   if (!options_.online) return;
   const Result r = learner_.update(x, y);
   (r ? updated_ : rejected_).fetch_add(1, std::memory_order_relaxed);
+  if (options_.replay == 0 || !r) return;
+  if (ring_.size() < kReplayRing) {
+    ring_.push_back(s);
+  } else {
+    ring_[ring_next_] = s;
+    ring_next_ = (ring_next_ + 1) % kReplayRing;
+  }
+  for (std::uint32_t k = 0; k < options_.replay; ++k) {
+    // xorshift64*: the draws do not depend on a standard library's engine.
+    replay_state_ ^= replay_state_ >> 12;
+    replay_state_ ^= replay_state_ << 25;
+    replay_state_ ^= replay_state_ >> 27;
+    const Sample& p = ring_[static_cast<std::size_t>((replay_state_ * 0x2545F4914F6CDD1Dull) >> 33) % ring_.size()];
+    (void)learner_.update(std::span<const double>(p.x.data(), nx), std::span<const double>(p.y.data(), ny));
+  }
 }
 
 void Trainer::run() {

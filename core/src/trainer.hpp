@@ -52,6 +52,11 @@ struct TrainerOptions {
   /// Learn each submitted sample at once; false: only store it (and count
   /// it), for offline training to learn.
   bool online = true;
+  /// Online: after each sample, this many updates on samples drawn at
+  /// random from the last kReplayRing online ones (experience replay), so
+  /// that a sample learned online weighs more against a model trained
+  /// offline over many passes; 0: none.
+  std::uint32_t replay = 0;
 };
 
 /// An offline training run (paper A IV): the stored samples, the first
@@ -76,6 +81,7 @@ struct TrainerCounters {
 class Trainer {
  public:
   static constexpr std::size_t kQueueDepth = 1024;
+  static constexpr std::size_t kReplayRing = 256;
 
   /// `learner` must have a model (reset or load) and outlive the trainer.
   explicit Trainer(Learner& learner, TrainerOptions options = {});
@@ -153,6 +159,9 @@ class Trainer {
   TrainerOptions options_;
   int n_in_, n_out_;
   SpscQueue<Sample, kQueueDepth> queue_;
+  std::vector<Sample> ring_;  // trainer thread: the last online samples, for replay
+  std::size_t ring_next_ = 0;
+  std::uint64_t replay_state_ = 0x9e3779b97f4a7c15ull;
   MapChannel channel_;
   mutable std::mutex latest_mutex_;
   std::shared_ptr<const LearnedMap> latest_;

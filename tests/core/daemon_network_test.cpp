@@ -184,6 +184,16 @@ TEST_F(DaemonNetwork, NetworkEntriesAreValidatedByName) {
   c = parse(learner("lwpr", kLwpr) + "    online: sometimes\n");
   ASSERT_FALSE(c.ok());
   EXPECT_NE(c.error().find("components.forward.online"), std::string::npos) << c.error();
+  c = parse(learner("lwpr", kLwpr) + "    replay: 5000\n");
+  ASSERT_FALSE(c.ok());
+  EXPECT_NE(c.error().find("components.forward.replay"), std::string::npos) << c.error();
+  c = parse("\n  - name: hold\n    plugin: hold\n    kind: behaviour\n    replay: 3\n");
+  ASSERT_FALSE(c.ok());
+  EXPECT_NE(c.error().find("components.hold.replay: only learners have replay"), std::string::npos)
+      << c.error();
+  c = parse(learner("lwpr", kLwpr) + "    replay: 20\n");
+  ASSERT_TRUE(c.ok()) << c.error();
+  EXPECT_EQ(c.value().components.back().replay, 20u);
   c = parse(learner("lwpr", kLwpr, "../escape.model"));
   ASSERT_FALSE(c.ok());
   EXPECT_NE(

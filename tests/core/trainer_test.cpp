@@ -190,6 +190,24 @@ TEST(Trainer, RefusedSamplesAreCountedAndChangeNothing) {
   EXPECT_EQ(trainer.latest()->stats().samples, 1u);
 }
 
+TEST(Trainer, ReplayLearnsEarlierOnlineSamplesAgainAndStoresEachOnce) {
+  LoadedLearner l = learner("lwpr", 2, 1);
+  TrainerOptions options;
+  options.replay = 3;
+  options.sample_file = test::temp_dir("trainer-replay") + "/forward.samples";
+  Trainer trainer(*l.learner, options);
+  trainer.start();
+  for (int k = 0; k < 10; ++k) {
+    const double x[2] = {0.1 * k, -0.05 * k}, y[1] = {0.3 * k};
+    ASSERT_TRUE(trainer.submit(x, y));
+  }
+  trainer.stop();
+  // Each sample: its own update and 3 replayed ones; counted and stored once.
+  EXPECT_EQ(trainer.counters().updated, 10u);
+  EXPECT_EQ(trainer.latest()->stats().samples, 40u);
+  EXPECT_EQ(trainer.stored(), 10u);
+}
+
 TEST(Trainer, OfflineOnlyStoresTheSamplesAndTrainingLearnsThem) {
   // online: false (paper A's protocol): babbling only collects; the model
   // learns nothing until an offline run.

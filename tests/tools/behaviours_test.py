@@ -4,7 +4,8 @@ this test's own), with the real handeyed and the real clients:
 - a reach before anything is learned fails with the reason;
 - a small babble-train-reach-Stop-to-Fixate run of the experiment: the
   reaches end within tolerance, and the Stop-to-Fixate placements stop
-  the arm and fixate the contact point;
+  the arm and fixate the contact point; its detours, learning while
+  reaching, and reaches on the hand tracker with no ball in the gripper;
 - a conflicting reach during babbling is rejected, naming the owner, and
   stop cancels the babbling; every sample is on disk, whole;
 - e-stop during a reach stops the arm at once, the reach fails, and
@@ -93,7 +94,8 @@ try:
     assert r.returncode == 0, (r.stdout[-3000:], r.stderr)
     report = json.load(open(f"{work}/exp/report.json"))
     print(json.dumps(report, indent=1))
-    for key in ("reverse", "forward", "reach", "stop_to_fixate", "self_recognition"):
+    for key in ("reverse", "forward", "reach", "stop_to_fixate", "self_recognition", "detour", "reach_learning",
+                "hand"):
         assert key in report, key
     # Paper A's protocol (the default): the sample at each fixation alone.
     assert report["protocol"] == "paper", report["protocol"]
@@ -132,8 +134,24 @@ try:
         rows = [l.split(",") for l in f.read().splitlines()[1:]]
     assert [r[1] for r in rows] == ["detour", "baseline"] * 3, rows
     assert any("detoured" in ",".join(r[14:]) for r in rows if r[1] == "detour"), rows
+    # Learning while reaching: 12 reaches with the networks learning from
+    # each view of the hand, then the same 12 targets without.
+    rl = report["reach_learning"]
+    assert rl["reaches"] == 12 and rl["window"] == 6, rl
+    assert rl["learning"]["samples_learned"] >= 12 and rl["control"]["samples_learned"] == 0, rl
+    with open(f"{work}/exp/reach_learning.csv") as f:
+        rows = [l.split(",") for l in f.read().splitlines()[1:]]
+    assert [r[1] for r in rows] == ["learning"] * 12 + ["control"] * 12, rows
+    assert [r[2:5] for r in rows[:12]] == [r[2:5] for r in rows[12:]], "the same targets in both runs"
+    assert all("samples learned" in ",".join(r[9:]) or "sample learned" in ",".join(r[9:])
+               for r in rows[:12] if r[5] == "reached"), rows
+    # The hand without a ball: the same 3 targets on the ball and on the
+    # hand tracker's optical flow.
+    h = report["hand"]
+    assert h["trials"] == 3 and h["ball"]["fraction_within_10mm"] >= 2 / 3, h
+    assert h["flow"]["fraction_within_10mm"] >= 1 / 3, h
     for png in ("fig07_forward_rfs", "fig08_forward_error", "fig09_reverse_rfs", "fig10_11_test_error",
-                "reach_error", "fig12_stop_to_fixate"):
+                "reach_error", "fig12_stop_to_fixate", "reach_learning"):
         assert os.path.getsize(f"{work}/exp/{png}.png") > 1000, png
     with open(f"{work}/exp/reach.csv") as f:
         rows = [l.split(",") for l in f.read().splitlines()[1:]]

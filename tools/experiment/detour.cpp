@@ -47,28 +47,13 @@ Outcome one_trial(const DetourSetup& s, const std::string& xml, const std::strin
                   const double* start, const Eigen::Vector3d& target, bool detour, const Platform& g,
                   std::string& error) {
   Outcome out;
-  fs::create_directories(dir + "/state");
-  std::error_code ec;
-  for (const char* f : {"forward.model", "reverse.model"})
-    fs::copy_file(s.models + "/" + f, dir + "/state/" + f, fs::copy_options::overwrite_existing, ec);
-  if (ec) {
-    error = s.models + ": the trained models cannot be copied: " + ec.message();
-    return out;
-  }
-  std::ofstream(dir + "/world.yaml") << world_text;
-  std::ofstream(dir + "/handeyed.yaml")
-      << trial_daemon_config(dir, s.bin, s.xml_path, s.forward_plugin, s.reverse_plugin, s.time_scale,
-                             detour ? "detour: true" : "detour: false",
-                             detour ? "after_contact: resume" : "after_contact: abort", start_pose(g, start));
-  const pid_t daemon = tools::spawn({s.bin + "/handeyed", "--config", dir + "/handeyed.yaml", "--domain",
-                                     std::to_string(s.domain)},
-                                    dir + "/handeyed.log");
-  {
-    Client c;
-    std::string state_dir;
-    if (c.open(s.domain, xml, error) && c.wait_daemon(30, state_dir)) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(300));
-      c.clear();
+  TrialDaemon daemon;
+  const std::string config =
+      trial_daemon_config(dir, s, detour ? "detour: true" : "detour: false",
+                          detour ? "after_contact: resume" : "after_contact: abort", start_pose(g, start));
+  if (daemon.start(s, xml, dir, world_text, config, error)) {
+    Client& c = daemon.client();
+    {
       const auto t0 = std::chrono::steady_clock::now();
       const Reply r = c.send(
           [&](handeye_Command& cmd) {
@@ -88,12 +73,8 @@ Outcome one_trial(const DetourSetup& s, const std::string& xml, const std::strin
       for (const handeye_Event& e : c.events())
         if (e.kind == handeye_EV_TOUCH || e.kind == handeye_EV_STALL) ++out.contacts;
       out.success = std::isfinite(out.error_m) && out.error_m <= 0.010;
-      error.clear();
-    } else if (error.empty()) {
-      error = "the trial's daemon did not answer (" + dir + "/handeyed.log)";
     }
   }
-  tools::stop(daemon);
   return out;
 }
 
@@ -122,31 +103,6 @@ struct Summary {
 };
 
 }  // namespace
-
-std::string trial_daemon_config(const std::string& dir, const std::string& bin, const std::string& xml_path,
-                                const std::string& forward_plugin, const std::string& reverse_plugin,
-                                double time_scale, const std::string& reach_params,
-                                const std::string& stop_to_fixate_params, const std::string& sim_params) {
-  std::ostringstream cfg;
-  cfg << "daemon:\n  plugin_path: [" << (fs::path(bin).parent_path() / "lib/handeye/plugins").string()
-      << "]\n  state_dir: " << dir << "/state\n  stats_period_s: 0\n"
-      << "executive:\n  period_s: 0.001\n  time_scale: " << time_scale << "\n"
-      << "dds:\n  config: " << fs::absolute(xml_path).string() << "\n"
-      << "components:\n"
-      << "  - {name: robot, plugin: sim, kind: hardware, params: {world: " << dir << "/world.yaml"
-      << (sim_params.empty() ? std::string() : ", " + sim_params) << "}}\n"
-      << "  - {name: eye, plugin: eye, kind: vision, depends_on: [robot], params: {colours: [red], "
-         "threshold: 0.25, min_area: 20}}\n"
-      << "  - {name: forward, plugin: " << forward_plugin
-      << ", kind: learner, inputs: [x, y, z, pan, tilt], outputs: [j1, j2, j3]}\n"
-      << "  - {name: reverse, plugin: " << reverse_plugin
-      << ", kind: learner, inputs: [j1, j2, j3, pan, tilt], outputs: [x, y, z]}\n"
-      << "  - {name: reach, plugin: reach, kind: behaviour"
-      << (reach_params.empty() ? std::string() : ", params: {" + reach_params + "}") << "}\n"
-      << "  - {name: stop_to_fixate, plugin: stop_to_fixate, kind: behaviour, params: {"
-      << stop_to_fixate_params << "}}\n";
-  return cfg.str();
-}
 
 std::vector<int> hidden_solids(const sim::World& w) {
   std::vector<int> out;

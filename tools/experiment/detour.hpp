@@ -13,30 +13,15 @@
 #include <string>
 #include <vector>
 
+#include "trial_daemon.hpp"
 #include "world.hpp"
 
 namespace handeye::experiment {
 
-struct DetourSetup {
-  std::string out;         ///< the experiment's directory: DIR/detour/, detour.csv
-  std::string world;       ///< the world file (its invisible solids are the obstacles)
-  std::string models;      ///< a directory with forward.model and reverse.model
-  std::string forward_plugin, reverse_plugin;
-  std::string xml_path;    ///< Cyclone DDS configuration for the trials' daemons
-  std::string bin;         ///< where handeyed and the plugins are
-  std::uint32_t domain = 0;  ///< the trials' daemons'
+struct DetourSetup : TrialSetup {
+  std::string world;  ///< the world file (its invisible solids are the obstacles)
   int trials = 20;
-  std::uint64_t seed = 1;
-  double time_scale = 3.0;
 };
-
-/// A trial daemon's handeyed.yaml (the sim on DIR/world.yaml, the eye, the
-/// two networks, reach and stop_to_fixate with the given params, "k: v, ...",
-/// and the sim's), its state directory DIR/state.
-std::string trial_daemon_config(const std::string& dir, const std::string& bin, const std::string& xml_path,
-                                const std::string& forward_plugin, const std::string& reverse_plugin,
-                                double time_scale, const std::string& reach_params,
-                                const std::string& stop_to_fixate_params, const std::string& sim_params = "");
 
 /// The indices of the world's invisible solids (spheres, boxes, cylinders):
 /// the obstacles the experiment puts on the hand's path.

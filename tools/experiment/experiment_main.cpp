@@ -20,8 +20,12 @@
 //      trained models, and the hand reaches for the ball behind it;
 //   6. detours (detour.hpp): reaches past an invisible obstacle on the way,
 //      with detours and without.
-// `--only stop_to_fixate|detour` runs step 5 or 6 alone on the daemon's
-// models.
+//   7. learning while reaching (reaching.hpp): consecutive reaches with
+//      the networks learning from each view of the hand, and without;
+//   8. the hand without a ball (reaching.hpp): reaches closed on the hand
+//      tracker's optical flow against reaches closed on the ball.
+// `--only stop_to_fixate|detour|reach_learning|hand` runs step 5, 6, 7 or 8
+// alone on the daemon's models.
 // Writes DIR/report.json, the CSVs behind it, and the figures (made by
 // figures.py with matplotlib).
 //
@@ -49,6 +53,7 @@
 
 #include "client.hpp"
 #include "detour.hpp"
+#include "reaching.hpp"
 #include "platform.hpp"
 #include "common/tool_support.hpp"
 #include "handeye/files.hpp"
@@ -81,9 +86,10 @@ struct Options {
   bool skip_training = false;
   std::uint64_t seed = 1;
   bool paper = true;  // --protocol paper (else extended)
-  std::string only;   // "": every step; stop_to_fixate or detour: that one, on the daemon's models
+  std::string only;   // "": every step; stop_to_fixate, detour, reach_learning or hand: that one, on the daemon's models
   std::string world;  // --world: for Stop-to-Fixate and the detours (else the shipped ones)
   int detour_trials = 20;
+  int learning_reaches = 200, hand_trials = 50;
 };
 
 constexpr const char* kUsage =
@@ -91,7 +97,7 @@ constexpr const char* kUsage =
     "                          [--dds-config FILE] [--identity DIR/NAME] [--samples 350] [--test 50]\n"
     "                          [--iterations 44800] [--seed S] [--recognition 150]\n"
     "                          [--skip-babble] [--skip-training]\n"
-    "                          [--only stop_to_fixate|detour] [--world FILE]\n"
+    "                          [--only stop_to_fixate|detour|reach_learning|hand] [--world FILE]\n"
     "Runs paper A's experiment against the handeyed on --domain (else HANDEYE_DDS_DOMAIN,\n"
     "else 0) on the simulated robot. --trials N: N reach trials and N Stop-to-Fixate\n"
     "placements (default 50 and 20). --samples: babbling movements that fixate the hand;\n"
@@ -102,12 +108,17 @@ constexpr const char* kUsage =
     "--samples samples the daemon has stored already, the last --test held out;\n"
     "--skip-training also keeps its models and curves. --recognition: babbling movements\n"
     "after training over which self-recognition is measured.\n"
-    "--only stop_to_fixate|detour: that step alone, on the models the daemon has (trained\n"
-    "before). The detour trials put an invisible obstacle on the straight path to a\n"
+    "--only stop_to_fixate|detour|reach_learning|hand: that step alone, on the models the\n"
+    "daemon has (trained before).\n"
+    "The detour trials put an invisible obstacle on the straight path to a\n"
     "reachable target and reach with detours, and without (the baseline); --trials N of\n"
     "them (default 20). --world FILE: the world they use (its invisible solids are the\n"
     "obstacles; Stop-to-Fixate's also needs its target_ball); default etc/worlds/bottle.yaml\n"
-    "and etc/worlds/detour.yaml.\n";
+    "and etc/worlds/detour.yaml.\n"
+    "reach_learning: 4N consecutive reaches to random targets (default 200) with the networks\n"
+    "learning from each view of the hand (learn_while_reaching), then the same without.\n"
+    "hand: N reaches (default 50) closing the loop on the ball, then the same targets with no\n"
+    "ball in the gripper, closing it on the hand tracker's optical flow (hand: flow).\n";
 
 int usage(const std::string& why) {
   std::fprintf(stderr, "handeye-experiment: %s\n%s", why.c_str(), kUsage);
@@ -136,13 +147,6 @@ std::string plugin_of(const std::string& components, const std::string& name, co
     if (f >> n >> kind >> plugin && n == name) return plugin;
   }
   return fallback;
-}
-
-/// The number after `key` ("error 3.20 mm" with key "error " -> 3.2), or NaN.
-double number_after(const std::string& text, const std::string& key) {
-  const auto at = text.find(key);
-  if (at == std::string::npos) return NAN;
-  return std::atof(text.c_str() + at + key.size());
 }
 
 struct Csv {
@@ -403,46 +407,10 @@ int run(const Options& o) {
   std::vector<double> errors, open_loop, eye_bias;
   int within = 0, trials = 0;
   for (int k = 0; k < o.reach_trials; ++k) {
-    // A reachable, visible target: the hand at random joints (in the
-    // babbled range), above the table, which the head can fixate.
-    Eigen::Vector3d target;
-    for (int tries = 0; tries < 1000; ++tries) {
-      double q[3];
-      for (int j = 0; j < 3; ++j) {
-        const double m = 0.15 * (plat.hi(j) - plat.lo(j));
-        q[j] = uniform(plat.lo(j) + m, plat.hi(j) - m);
-      }
-      target = plat.hand(q);
-      double pan = 0, tilt = 0;
-      if (target.z() > 0.04 && plat.fixatable(target, pan, tilt)) break;
-    }
-    client.clear();
-    const Reply r = client.send(
-        [&](handeye_Command& c) {
-          c.kind = handeye_CMD_REACH;
-          for (int i = 0; i < 3; ++i) c.target[i] = target(i);
-          c.tolerance = 0.004;
-          c.timeout_s = 30;
-        },
-        60);
-    std::this_thread::sleep_for(std::chrono::milliseconds(150));  // the joint states catch up
-    const auto js = client.joints();
-    double err = NAN;
-    if (!js.empty() && js.back().position.size() >= 3) err = (plat.hand(js.back().position.data()) - target).norm();
-    // How far the eye's last view of the hand (the goal's event) was from
-    // where the hand is.
-    double eye_error = NAN;
-    for (const handeye_Event& e : client.events()) {
-      if ((e.kind == handeye_EV_GOAL_DONE || e.kind == handeye_EV_GOAL_FAILED) && !js.empty() &&
-          (e.position[0] != 0 || e.position[1] != 0 || e.position[2] != 0)) {
-        eye_error = (Eigen::Vector3d(e.position[0], e.position[1], e.position[2]) -
-                     plat.hand(js.back().position.data()))
-                        .norm();
-      }
-    }
-    if (std::isfinite(eye_error)) eye_bias.push_back(eye_error);
-    const double ol = number_after(r.reason, "open loop ") / 1000.0;
-    const double visual = number_after(r.reason, "error ") / 1000.0;
+    const Eigen::Vector3d target = random_target(plat, rng);  // the generator's draws as before
+    const ReachOutcome r = reach_once(client, plat, target);
+    const double err = r.error_m, ol = r.open_loop_m;
+    if (std::isfinite(r.eye_hand_m)) eye_bias.push_back(r.eye_hand_m);
     ++trials;
     if (std::isfinite(err)) {
       errors.push_back(err);
@@ -450,8 +418,8 @@ int run(const Options& o) {
     }
     if (std::isfinite(ol)) open_loop.push_back(ol);
     reach_csv << k << "," << target.x() << "," << target.y() << "," << target.z() << ","
-              << (r.kind == handeye_REPLY_DONE ? "reached" : "failed") << "," << err << "," << ol
-              << "," << visual << "," << eye_error << "\n";
+              << (r.done ? "reached" : "failed") << "," << err << "," << ol
+              << "," << r.visual_m << "," << r.eye_hand_m << "\n";
     std::printf("reach %d/%d: %s\n", k + 1, o.reach_trials, r.reason.c_str());
   }
   reach_csv.close();
@@ -477,7 +445,18 @@ int run(const Options& o) {
   }
   const fs::path bin = fs::read_symlink("/proc/self/exe").parent_path();
   const std::string src = HANDEYE_SOURCE_DIR;
-  const std::uint32_t helper_domain = o.domain + 1;
+  // The daemons of the steps below: each on a world of its own, with the
+  // trained models, on the next domain.
+  TrialSetup trials;
+  trials.out = o.out;
+  trials.models = state_dir;
+  trials.forward_plugin = forward_plugin;
+  trials.reverse_plugin = reverse_plugin;
+  trials.xml_path = xml_path;
+  trials.bin = bin.string();
+  trials.domain = o.domain + 1;
+  trials.seed = o.seed;
+  trials.time_scale = o.time_scale;
   if (o.only.empty() || o.only == "stop_to_fixate") {
   // 5. Stop-to-Fixate placements, each on a daemon of its own.
   const std::string stf_world = o.world.empty() ? src + "/etc/worlds/bottle.yaml" : o.world;
@@ -531,10 +510,6 @@ int run(const Options& o) {
     const Eigen::Vector3d on_path = plat.hand(qs);
     const double bx = on_path.x() + uniform(-0.01, 0.01), by = on_path.y() + uniform(-0.01, 0.01);
     const std::string dir = o.out + "/stf/" + std::to_string(p);
-    fs::create_directories(dir + "/state");
-    std::error_code ec;
-    for (const char* f : {"forward.model", "reverse.model"})
-      fs::copy_file(state_dir + "/" + f, dir + "/state/" + f, fs::copy_options::overwrite_existing, ec);
     std::string world_text;
     {
       // Move the bottle (the world's first invisible solid) onto the path.
@@ -545,22 +520,14 @@ int run(const Options& o) {
         std::fprintf(stderr, "handeye-experiment: %s\n", error.c_str());
         return 1;
       }
-      std::ofstream(dir + "/world.yaml") << world_text;
     }
-    std::ofstream(dir + "/handeyed.yaml")
-        << trial_daemon_config(dir, bin.string(), xml_path, forward_plugin, reverse_plugin, o.time_scale, "",
-                               "after_contact: abort");
-    const pid_t helper = spawn({(bin / "handeyed").string(), "--config", dir + "/handeyed.yaml",
-                                "--domain", std::to_string(helper_domain)},
-                               dir + "/handeyed.log");
-    Client h;
-    std::string hdir;
+    TrialDaemon helper;
     bool touched = false, stopped = false, fixated = false;
     double fixation_s = NAN;
     Eigen::Vector3d contact = Eigen::Vector3d::Constant(NAN);
     std::string outcome = "no daemon";
-    if (h.open(helper_domain, xml, error) && h.wait_daemon(30, hdir)) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    if (helper.start(trials, xml, dir, world_text, trial_daemon_config(dir, trials, "", "after_contact: abort"), error)) {
+      Client& h = helper.client();
       const Reply r = h.send(
           [&](handeye_Command& c) {
             c.kind = handeye_CMD_REACH;
@@ -640,7 +607,6 @@ int run(const Options& o) {
         }
       }
     }
-    stop(helper);
     if (touched) ++touched_n;
     if (touched && stopped && fixated) ++success_n;
     stf_csv << p << "," << bx << "," << by << "," << touched << "," << stopped << "," << fixated << ","
@@ -664,17 +630,9 @@ int run(const Options& o) {
   if (o.only.empty() || o.only == "detour") {
     // 6. Detours around what the eye cannot see (detour.hpp).
     DetourSetup d;
-    d.out = o.out;
+    static_cast<TrialSetup&>(d) = trials;
     d.world = o.world.empty() ? src + "/etc/worlds/detour.yaml" : o.world;
-    d.models = state_dir;
-    d.forward_plugin = forward_plugin;
-    d.reverse_plugin = reverse_plugin;
-    d.xml_path = xml_path;
-    d.bin = bin.string();
-    d.domain = helper_domain;
     d.trials = o.detour_trials;
-    d.seed = o.seed;
-    d.time_scale = o.time_scale;
     std::string json;
     if (!detour_trials(d, json, error)) {
       std::fprintf(stderr, "handeye-experiment: detour: %s\n", error.c_str());
@@ -682,13 +640,32 @@ int run(const Options& o) {
     }
     report << "  \"detour\": " << json << ",\n";
   }
+  const std::string babble_world = src + "/etc/worlds/babble.yaml";
+  if (o.only.empty() || o.only == "reach_learning") {
+    // 7. Learning while reaching (reaching.hpp).
+    std::string json;
+    if (!reach_learning_trials(trials, babble_world, o.learning_reaches, json, error)) {
+      std::fprintf(stderr, "handeye-experiment: reach_learning: %s\n", error.c_str());
+      return 1;
+    }
+    report << "  \"reach_learning\": " << json << ",\n";
+  }
+  if (o.only.empty() || o.only == "hand") {
+    // 8. The hand without a ball: its optical flow against the ball (reaching.hpp).
+    std::string json;
+    if (!hand_trials(trials, babble_world, o.hand_trials, json, error)) {
+      std::fprintf(stderr, "handeye-experiment: hand: %s\n", error.c_str());
+      return 1;
+    }
+    report << "  \"hand\": " << json << ",\n";
+  }
   report << "  \"steps\": " << json_string(o.only.empty() ? "all" : o.only) << "\n}\n";
   if (Result r = write_file_atomically(o.out + "/report.json", report.str()); !r) {
     std::fprintf(stderr, "handeye-experiment: %s\n", r.message().c_str());
     return 1;
   }
-  // The figures.
-  if (!o.only.empty()) {
+  // The figures (of the steps that ran).
+  if (!o.only.empty() && o.only != "reach_learning") {
     std::printf("report: %s/report.json\n", o.out.c_str());
     return 0;
   }
@@ -731,7 +708,8 @@ int main(int argc, char** argv) {
     } else if (a == "--trials") {
       int n = 0;
       if (!count(n, 1, 10000)) return usage("--trials needs a number in [1, 10000]");
-      o.reach_trials = o.placements = o.detour_trials = n;
+      o.reach_trials = o.placements = o.detour_trials = o.hand_trials = n;
+      o.learning_reaches = 4 * n;
     } else if (a == "--domain") {
       if (!value(domain_text)) return usage("--domain needs a value");
     } else if (a == "--dds-config") {
@@ -756,8 +734,9 @@ int main(int argc, char** argv) {
       if (!value(v) || (v != "paper" && v != "extended")) return usage("--protocol is paper or extended");
       o.paper = v == "paper";
     } else if (a == "--only") {
-      if (!value(o.only) || (o.only != "stop_to_fixate" && o.only != "detour"))
-        return usage("--only is stop_to_fixate or detour");
+      if (!value(o.only) || (o.only != "stop_to_fixate" && o.only != "detour" && o.only != "reach_learning" &&
+                             o.only != "hand"))
+        return usage("--only is stop_to_fixate, detour, reach_learning or hand");
     } else if (a == "--world") {
       if (!value(o.world)) return usage("--world needs a file");
     } else if (a == "--skip-babble") {

@@ -4,7 +4,8 @@ writes into DIR: receptive fields against iterations (Figs. 7 and 9), the
 forward network's output error against iterations (Fig. 8), the reverse
 network's test-error distribution (Figs. 10 and 11), the reach error
 histogram, and (written by the experiment itself) the Stop-to-Fixate strip
-(Fig. 12).
+(Fig. 12); and the open loop's error over the reaches of learning while
+reaching (reach_learning.png).
 
 usage: figures.py DIR
 """
@@ -26,6 +27,45 @@ def read(path):
 
 def main(out):
     report = json.load(open(os.path.join(out, "report.json")))
+    # Each step's figures where it ran (--only runs one step).
+    if "reach" in report:
+        paper_figures(out, report)
+    if "reach_learning" in report:
+        reach_learning_figure(out, report["reach_learning"])
+
+
+def reach_learning_figure(out, summary):
+    """The open loop's error (the eye's, before any correction) over the
+    consecutive reaches, learning while reaching against the control."""
+    rows = read(os.path.join(out, "reach_learning.csv"))
+    plt.figure(figsize=(7, 4))
+    for mode, colour in (("learning", "tab:blue"), ("control", "tab:grey")):
+        pts = [(int(r["reach"]), 1000 * float(r["open_loop_m"])) for r in rows
+               if r["mode"] == mode and r["open_loop_m"] not in ("nan", "")]
+        if not pts:
+            continue
+        xs, ys = zip(*pts)
+        plt.plot(xs, ys, ".", color=colour, ms=3, alpha=0.5)
+        # A running median over 25 reaches.
+        med = []
+        for i in range(len(ys)):
+            w = sorted(ys[max(0, i - 12):i + 13])
+            med.append(w[len(w) // 2])
+        first = summary[mode]["open_loop_error_m"]["first_median"]
+        last = summary[mode]["open_loop_error_m"]["last_median"]
+        label = f"{mode}: first {summary['window']} median {1000 * first:.2f} mm, last {1000 * last:.2f} mm" \
+            if first is not None and last is not None else mode
+        plt.plot(xs, med, "-", color=colour, lw=1.5, label=label)
+    plt.xlabel("reach")
+    plt.ylabel("open-loop error (mm, the eye's)")
+    plt.title("learning while reaching")
+    plt.legend()
+    plt.tight_layout()
+    plt.savefig(os.path.join(out, "reach_learning.png"), dpi=110)
+    plt.close()
+
+
+def paper_figures(out, report):
     curves = {n: read(os.path.join(out, f"{n}_curve.csv")) for n in ("forward", "reverse")}
     for fig, name, paper in (("fig07_forward_rfs", "forward", 108), ("fig09_reverse_rfs", "reverse", 50)):
         rows = curves[name]

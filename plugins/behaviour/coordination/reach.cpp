@@ -30,9 +30,26 @@
 //   tolerance_m: 0.005 (when the goal gives none), timeout_s: 20
 //   gain: 0.8, damping: 0.01, max_step_rad: 0.15, max_corrections: 12
 //   home: [j1, j2, j3]   rad (default: the middle of each joint's range)
+//   hand: ball           what the closed loop sees of the hand: ball, the
+//                        salience nearest the reverse network's prediction
+//                        (paper A's orange ball); flow, the eye's hand
+//                        tracker (thesis B's optical flow: the eye needs
+//                        track_hand and a 3-D image), the hand's centre
+//                        found at the end of the moving arm's outline
+//                        (flow_hand.hpp) for a gripper with nothing salient;
+//                        where it sees none, the arm moves a little (0.04
+//                        rad a joint, then back) and it looks again, twice
+//   hand_tip_m: 0.012    flow: the radius of the hand's round end
 //   hand_radius_px: 80   how far from the reverse network's prediction a
 //   hand_radius_m: 0.04  salience may be to count as the hand: in the image
 //                        without a 3-D position, in 3-D with one
+//   learn_while_reaching: false   each time the eye sees the hand in 3-D
+//                        (after the open loop and after each correction),
+//                        (the hand, the head) -> the joints goes to the
+//                        forward network and (the joints, the head) -> the
+//                        hand to the reverse one, as babbling's samples do.
+//                        An online learner learns them at once; an offline
+//                        one stores them for its next training.
 //   detour: true         plan around the obstacle map's estimates
 //   clearance_m: 0.01, max_contacts: 3, plan_candidates: 1000
 //   arm.{shoulder_height: 0.25, upper_arm: 0.20, forearm: 0.18,
@@ -41,6 +58,7 @@
 
 #include "coordination.hpp"
 #include "detour.hpp"
+#include "flow_hand.hpp"
 #include "handeye/plugin.hpp"
 
 namespace handeye::coordination {
@@ -81,6 +99,11 @@ class Reach final : public Behaviour {
     max_corrections_ = static_cast<int>(p.integer("max_corrections", 12, 0, 1000));
     hand_radius_px_ = p.number("hand_radius_px", 80, 1, 10000);
     hand_radius_m_ = p.number("hand_radius_m", 0.04, 1e-3, 1);
+    const std::string hand = p.string("hand", "ball");
+    if (hand != "ball" && hand != "flow") p.fail("hand", "'" + hand + "' is not ball or flow");
+    flow_ = hand == "flow";
+    hand_tip_m_ = p.number("hand_tip_m", 0.012, 0, 0.2);
+    learn_ = p.boolean("learn_while_reaching", false);
     detour_ = p.boolean("detour", true);
     plan_.clearance_m = p.number("clearance_m", 0.01, 0, 1);
     plan_.candidates = static_cast<int>(p.integer("plan_candidates", 1000, 1, 100000));
@@ -134,6 +157,7 @@ class Reach final : public Behaviour {
     hand_root_ = Eigen::Vector3d::Zero();
     look_tries_ = 0;
     contacts_ = 0;
+    learned_ = 0;
     detoured_ = false;
     start_ = true;
     goal_start_ns_ = -1;
@@ -383,6 +407,30 @@ class Reach final : public Behaviour {
     joints_.arm_now(state, arm);
     Eigen::Vector3d predicted;
     double jac[15] = {};
+    if (flow_) {
+      // The hand tracker's outline of the moving arm: the hand's centre in
+      // 3-D wherever it is in view (the frame's 3-D image), no saccade.
+      Eigen::Vector3d at;
+      if (!predict_hand(host_->map(reverse_), arm, seen.head_pan, seen.head_tilt, predicted, jac) ||
+          !flow_hand(seen.hand, model_.intrinsics, predicted, hand_tip_m_, hand_radius_m_, at)) {
+        if (look_tries_ < 2) {
+          // Optical flow sees what moves: a small motion of the arm (0.04
+          // rad a joint), a look again, and the same motion back.
+          const double sign = look_tries_++ == 0 ? 1.0 : -1.0;
+          double q[kArm] = {0, 0, 0};
+          for (int i = 0; i < kArm; ++i) q[i] = arm[i] + sign * (i % 2 == 0 ? 0.04 : -0.04);
+          joints_.clamp_arm(q);
+          arm_motion_.start(arm, q, kArm, correct_s_);
+          enter(Phase::correcting);
+          return;
+        }
+        finish(EventKind::goal_failed, "the hand tracker sees no hand where the reverse network puts it",
+               last_error_);
+        return;
+      }
+      correct(seen, arm, at, to_root(model_, seen.head_pan, seen.head_tilt, at), jac);
+      return;
+    }
     const int hand = find_hand(seen, arm, predicted, jac);
     if (hand >= 0 && !seen.items[static_cast<std::size_t>(hand)].has_position && look_tries_ < 2) {
       // The hand is in view but outside the central area: saccade to it for
@@ -402,8 +450,17 @@ class Reach final : public Behaviour {
       return;
     }
     const Percept& h = seen.items[static_cast<std::size_t>(hand)];
-    const Eigen::Vector3d hand_gaze(h.position[0], h.position[1], h.position[2]);
-    hand_root_ = Eigen::Vector3d(h.position_root[0], h.position_root[1], h.position_root[2]);
+    correct(seen, arm, Eigen::Vector3d(h.position[0], h.position[1], h.position[2]),
+            Eigen::Vector3d(h.position_root[0], h.position_root[1], h.position_root[2]), jac);
+  }
+
+  /// The hand seen at `hand_gaze` (gaze space; `hand_root`, the root
+  /// frame's) with the arm at `arm`: done within the tolerance, else the
+  /// next correction through the reverse network's Jacobian `jac`.
+  void correct(const PerceptSet& seen, const double* arm, const Eigen::Vector3d& hand_gaze,
+               const Eigen::Vector3d& hand_root, double* jac) noexcept {
+    hand_root_ = hand_root;
+    if (learn_) learn(arm, hand_gaze, seen.head_pan, seen.head_tilt);
     const Eigen::Vector3d target_gaze = to_gaze(model_, seen.head_pan, seen.head_tilt, target_root_);
     const Eigen::Vector3d e = target_gaze - hand_gaze;
     last_error_ = e.norm();
@@ -461,6 +518,17 @@ class Reach final : public Behaviour {
     enter(Phase::correcting);
   }
 
+  /// Where the eye saw the hand at these joints and this head: a sample
+  /// for each network (both or neither: a full queue drops the pair).
+  void learn(const double* arm, const Eigen::Vector3d& hand_gaze, double pan, double tilt) noexcept {
+    const double fx[5] = {hand_gaze.x(), hand_gaze.y(), hand_gaze.z(), pan, tilt};
+    const double rx[kArm + 2] = {arm[0], arm[1], arm[2], pan, tilt};
+    const double ry[3] = {hand_gaze.x(), hand_gaze.y(), hand_gaze.z()};
+    if (host_->submit(forward_, fx, std::span<const double>(arm, kArm)) &&
+        host_->submit(reverse_, rx, std::span<const double>(ry, 3)))
+      ++learned_;
+  }
+
   void finish(EventKind kind, const char* why, double error) noexcept {
     Event e = goal_event(kind, ticket_, kind_, why, hand_root_.data());
     e.value = error;
@@ -481,6 +549,11 @@ class Reach final : public Behaviour {
       append_number(e, contacts_, 0);
       e.add_text(contacts_ == 1 ? " contact" : " contacts");
       if (detoured_) e.add_text(", detoured");
+    }
+    if (learned_ > 0) {
+      e.add_text(", ");
+      append_number(e, learned_, 0);
+      e.add_text(learned_ == 1 ? " sample learned" : " samples learned");
     }
     (void)host_->emit(e);
     phase_ = Phase::idle;
@@ -511,6 +584,9 @@ class Reach final : public Behaviour {
   // Detours: the arm's description, the planner, the path (start, a via
   // point, the goal), the contacts so far.
   bool detour_ = true, detoured_ = false, plan_started_ = false;
+  bool learn_ = false, flow_ = false;
+  double hand_tip_m_ = 0.012;
+  int learned_ = 0;  // sample pairs this goal handed to the networks
   ArmModel arm_;
   DetourPlanner::Options plan_;
   DetourPlanner planner_;

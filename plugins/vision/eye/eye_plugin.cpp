@@ -111,7 +111,16 @@ class EyePlugin final : public handeye::Vision {
     if (tracker_) {
       try {
         const handeye::vision::HandEstimate e = tracker_->step(frame);
-        out.hand = {e.found, e.features, e.u, e.v, e.left, e.right, e.top, e.bottom};
+        out.hand.found = e.found;
+        out.hand.features = e.features;
+        out.hand.u = e.u;
+        out.hand.v = e.v;
+        out.hand.left = e.left;
+        out.hand.right = e.right;
+        out.hand.top = e.top;
+        out.hand.bottom = e.bottom;
+        out.hand.outline = e.outline;
+        out.hand.vertex = e.vertex;
       } catch (...) {
         out.hand = {};  // OpenCV failed (out of memory): no hand this frame
       }

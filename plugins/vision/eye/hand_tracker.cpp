@@ -13,9 +13,13 @@ HandTracker::HandTracker(const StereoModel& model, const HandTrackerParams& p)
     : model_(model), p_(p) {
   grey_.create(model.intrinsics.height, model.intrinsics.width, CV_8UC1);
   prev_grey_.create(model.intrinsics.height, model.intrinsics.width, CV_8UC1);
+  mask_.create(model.intrinsics.height, model.intrinsics.width, CV_8UC1);
+  region_.reserve(kMaxRegion);
 }
 
 namespace {
+
+constexpr int kNever = 1 << 20;
 
 double median(std::vector<double>& v) {
   std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
@@ -23,6 +27,89 @@ double median(std::vector<double>& v) {
 }
 
 }  // namespace
+
+void HandTracker::outline(const StereoFrame& frame, HandEstimate& est) {
+  est.outline = 0;
+  if (!est.found || !frame.has_points) return;
+  const CameraIntrinsics& k = model_.intrinsics;
+  const auto* pts = reinterpret_cast<const float*>(frame.points.data.data());
+  const auto at = [&](int u, int v) {
+    return pts + 3 * (static_cast<std::size_t>(v) * static_cast<std::size_t>(k.width) + static_cast<std::size_t>(u));
+  };
+  const auto valid = [](const float* q) {
+    return std::isfinite(q[0]) && std::isfinite(q[1]) && std::isfinite(q[2]) && q[2] > 0;
+  };
+  const int u0 = std::max(0, static_cast<int>(est.left - p_.outline_grow_px));
+  const int u1 = std::min(k.width - 1, static_cast<int>(est.right + p_.outline_grow_px));
+  const int v0 = std::max(0, static_cast<int>(est.top - p_.outline_grow_px));
+  const int v1 = std::min(k.height - 1, static_cast<int>(est.bottom + p_.outline_grow_px));
+  if (u1 < u0 || v1 < v0) return;
+  mask_(cv::Rect(u0, v0, u1 - u0 + 1, v1 - v0 + 1)).setTo(0);
+  region_.clear();
+  // Seeds: each hand feature's nearest point around it (features sit on
+  // edges, where the pixel itself may be the background behind the arm).
+  for (std::size_t i = 0; i < cur_.size(); ++i) {
+    if (!hand_[i]) continue;
+    const int pu = static_cast<int>(cur_[i].x), pv = static_cast<int>(cur_[i].y);
+    int bu = -1, bv = -1;
+    for (int v = std::max(pv - 2, v0); v <= std::min(pv + 2, v1); ++v) {
+      for (int u = std::max(pu - 2, u0); u <= std::min(pu + 2, u1); ++u) {
+        if (valid(at(u, v)) && (bu < 0 || at(u, v)[2] < at(bu, bv)[2])) {
+          bu = u;
+          bv = v;
+        }
+      }
+    }
+    if (bu < 0 || mask_.at<unsigned char>(bv, bu)) continue;
+    mask_.at<unsigned char>(bv, bu) = 1;
+    region_.emplace_back(bu, bv);
+  }
+  // Grown over continuous depth: neighbours whose 3-D points are within
+  // outline_step_m of each other are one surface (the arm, not the table
+  // centimetres behind it).
+  const double step2 = p_.outline_step_m * p_.outline_step_m;
+  for (std::size_t n = 0; n < region_.size() && region_.size() < kMaxRegion; ++n) {
+    const cv::Point c = region_[n];
+    const float* q = at(c.x, c.y);
+    const int du[4] = {1, -1, 0, 0}, dv[4] = {0, 0, 1, -1};
+    for (int d = 0; d < 4; ++d) {
+      const int u = c.x + du[d], v = c.y + dv[d];
+      if (u < u0 || u > u1 || v < v0 || v > v1 || mask_.at<unsigned char>(v, u)) continue;
+      const float* r = at(u, v);
+      if (!valid(r)) continue;
+      const double dx = r[0] - q[0], dy = r[1] - q[1], dz = r[2] - q[2];
+      if (dx * dx + dy * dy + dz * dz > step2) continue;
+      mask_.at<unsigned char>(v, u) = 1;
+      region_.emplace_back(u, v);
+    }
+  }
+  if (region_.size() < 3) return;
+  // The region's outer boundary (the largest one, where it is in pieces).
+  // findContours leaves a one-pixel frame alone: the mask is cleared around
+  // the box first.
+  const cv::Rect box(std::max(0, u0 - 1), std::max(0, v0 - 1), std::min(k.width, u1 + 2) - std::max(0, u0 - 1),
+                     std::min(k.height, v1 + 2) - std::max(0, v0 - 1));
+  cv::Mat roi = mask_(box);
+  roi.row(0).setTo(0);
+  roi.row(roi.rows - 1).setTo(0);
+  roi.col(0).setTo(0);
+  roi.col(roi.cols - 1).setTo(0);
+  cv::findContours(roi, contours_, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE, box.tl());
+  std::size_t largest = 0;
+  for (std::size_t i = 1; i < contours_.size(); ++i)
+    if (contours_[i].size() > contours_[largest].size()) largest = i;
+  if (contours_.empty() || contours_[largest].size() < 3) return;
+  hull_ = contours_[largest];
+  // At most kMaxOutline vertices: the boundary simplified until it fits.
+  for (double eps = 1.0; static_cast<int>(hull_.size()) > HandView::kMaxOutline; eps *= 1.3) {
+    cv::approxPolyDP(contours_[largest], hull_, eps, true);
+  }
+  for (const cv::Point& h : hull_) {
+    const float* q = at(h.x, h.y);
+    auto& out = est.vertex[static_cast<std::size_t>(est.outline++)];
+    out = {static_cast<float>(h.x) + 0.5f, static_cast<float>(h.y) + 0.5f, q[0], q[1], q[2]};
+  }
+}
 
 HandEstimate HandTracker::step(const StereoFrame& frame, const cv::Point2d* expected,
                                const cv::Point2d* target) {
@@ -73,16 +160,20 @@ HandEstimate HandTracker::step(const StereoFrame& frame, const cv::Point2d* expe
       const bool moving = arm;
       arm = moving && moved_[i] != 0;
       moved_[i] = moving ? 1 : 0;
-      hand_[i] = arm ? 1 : 0;
+      // A feature that moved as the arm stays the hand's for hold_frames.
+      since_hand_[i] = arm ? 0 : std::min(since_hand_[i] + 1, kNever);
+      hand_[i] = since_hand_[i] <= p_.hold_frames ? 1 : 0;
       // Keep what is still tracked for the next step.
       cur_[kept] = cur_[i];
       hand_[kept] = hand_[i];
       moved_[kept] = moved_[i];
+      since_hand_[kept] = since_hand_[i];
       ++kept;
     }
     cur_.resize(kept);
     hand_.resize(kept);
     moved_.resize(kept);
+    since_hand_.resize(kept);
     // The hand is one compact region: candidates far from the candidates'
     // median (edges the head's motion makes jump, elsewhere in the image)
     // are not the hand's.
@@ -133,13 +224,16 @@ HandEstimate HandTracker::step(const StereoFrame& frame, const cv::Point2d* expe
         est.offset_v = est.near_v - target->y;
       }
     }
+    outline(frame, est);
   } else {
     cur_.clear();
     moved_.clear();
+    since_hand_.clear();
   }
   shown_ = cur_;
   shown_hand_ = hand_;
-  if (static_cast<int>(cur_.size()) < p_.redetect_below) {
+  if (static_cast<int>(cur_.size()) < p_.redetect_below || ++since_detect_ >= p_.redetect_every) {
+    since_detect_ = 0;
     // New corners join the tracked ones (which keep their history) where
     // none is tracked yet.
     cv::goodFeaturesToTrack(grey_, fresh_, p_.max_corners, p_.quality, p_.min_distance);
@@ -152,6 +246,7 @@ HandEstimate HandTracker::step(const StereoFrame& frame, const cv::Point2d* expe
       if (!taken && static_cast<int>(cur_.size()) < p_.max_corners) {
         cur_.push_back(q);
         moved_.push_back(0);
+        since_hand_.push_back(kNever);
       }
     }
   }

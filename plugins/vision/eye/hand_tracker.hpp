@@ -13,10 +13,12 @@
 // allocation-free.
 #pragma once
 
+#include <array>
 #include <opencv2/core.hpp>
 #include <vector>
 
 #include "handeye/devices.hpp"
+#include "handeye/percepts.hpp"
 
 namespace handeye::vision {
 
@@ -29,9 +31,16 @@ struct HandTrackerParams {
   double min_motion_px = 1.0;      ///< residual flow that counts as moving...
   double head_motion_share = 0.5;  ///< ...plus this share of the head's own image motion there
   double nominal_depth = 0.6;      ///< m, where the frame has no 3-D point
-  int redetect_below = 80;         ///< corners are found again when fewer are tracked
+  int redetect_below = 80;         ///< corners are found again when fewer are tracked...
+  int redetect_every = 5;          ///< ...and every this many frames (where none is tracked yet)
   double max_round_trip_px = 0.5;  ///< forward-backward tracking error that drops a feature
   double cluster_px = 150;         ///< hand features lie this close to their median
+  /// A feature that moved as the arm stays the hand's this many frames after
+  /// it stops (while it is tracked), so that the hand is seen at rest, after
+  /// a motion, as a closed loop needs it.
+  int hold_frames = 45;
+  double outline_grow_px = 120;  ///< the outline is looked for this far around the hand features
+  double outline_step_m = 0.006; ///< neighbouring 3-D points this close are one surface
 };
 
 struct HandEstimate {
@@ -42,6 +51,13 @@ struct HandEstimate {
   /// The hand feature nearest to the target given to step(), and its offset
   /// from it (px); 0 when no target was given.
   double near_u = 0, near_v = 0, offset_u = 0, offset_v = 0;
+  /// The moving arm's outline around the hand features: the boundary of
+  /// the surface grown from them over continuous depth in the frame's 3-D
+  /// image, simplified to at most kMaxOutline vertices, each vertex's pixel
+  /// and 3-D point (u, v, x, y, z: px, and m in the left optical frame).
+  /// None without a 3-D image.
+  int outline = 0;
+  std::array<std::array<float, 5>, HandView::kMaxOutline> vertex{};
 };
 
 class HandTracker {
@@ -59,11 +75,19 @@ class HandTracker {
   const std::vector<unsigned char>& is_hand() const noexcept { return shown_hand_; }
 
  private:
+  void outline(const StereoFrame& frame, HandEstimate& est);
+  static constexpr std::size_t kMaxRegion = 200'000;  // pixels grown at most
+
   StereoModel model_;
   HandTrackerParams p_;
   cv::Mat grey_, prev_grey_;
   std::vector<cv::Point2f> prev_, cur_, back_, fresh_;
   std::vector<unsigned char> moved_;  // per tracked feature: it moved at the last step
+  std::vector<int> since_hand_;       // per tracked feature: frames since it moved as the arm
+  int since_detect_ = 0;              // frames since corners were last looked for
+  cv::Mat mask_;                      // the outline's grown pixels
+  std::vector<cv::Point> region_, hull_;
+  std::vector<std::vector<cv::Point>> contours_;
   std::vector<unsigned char> back_status_;
   std::vector<double> prev_depth_;
   std::vector<unsigned char> status_, hand_;

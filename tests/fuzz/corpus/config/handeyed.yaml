@@ -36,12 +36,17 @@ components:
       colours: [red]
       threshold: 0.25
       min_area: 20
+      # A map learned by `handeye calibrate-saccades` (state_dir/eye.saccades)
+      # replaces the innate one; `innate` keeps the innate map always.
+      saccade_map: learned
 
   # Paper A's two networks (Fig. 3), both LWPR with Table II's parameters.
   # Swap a learner by changing `plugin` (and its params), e.g. to issgpr.
   # Models live in daemon.state_dir as <name>.model (or `model:`). Each
   # sample is learned as it comes, beyond the paper (`online: false` only
-  # stores it, for `handeye train`).
+  # stores it, for `handeye train`). `replay: N` (online) follows each new
+  # sample with N updates on earlier online ones, so that what is learned
+  # while reaching weighs against a model trained offline over many passes.
   - name: forward
     plugin: lwpr
     kind: learner
@@ -113,6 +118,12 @@ components:
     params:
       move_s: 2.0             # iCub's default reach time
       tolerance_m: 0.005
+      # What the closed loop sees of the hand: ball (the salient ball in the
+      # gripper) or flow (the eye's hand tracker, with `track_hand: true`
+      # on the eye, for a gripper that carries nothing salient).
+      hand: ball
+      # Each view of the hand while reaching a sample for both networks.
+      learn_while_reaching: false
   - name: gaze
     plugin: gaze
     kind: behaviour
@@ -142,5 +153,9 @@ dds:
   enabled: true
   domain: 0
   partition: handeye
-  config: cyclonedds.xml
+  config: cyclonedds.xml       # cyclonedds-lan.xml on a robot's network (README)
   joint_rate_hz: 100
+  # DDS Security: DIR from `handeye-security init DIR` (relative to this
+  # file) and the daemon's identity in it (`handeye-security identity DIR
+  # handeyed --role daemon`). Off when absent.
+  # security: {dir: dds, identity: handeyed}

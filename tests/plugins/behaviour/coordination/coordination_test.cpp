@@ -16,6 +16,7 @@
 #include "handeye/stereo_geometry.hpp"
 #include "coordination.hpp"
 #include "detour.hpp"
+#include "flow_hand.hpp"
 #include "kinematics.hpp"
 #include "retina.hpp"
 #include "saccade_learning.hpp"
@@ -220,6 +221,36 @@ JointLayout platform_layout() {
   return JointLayout(std::move(j));
 }
 
+// The outline the hand tracker gives of a forearm from `elbow` to `hand`
+// (root frame) of radius r, round at the hand, seen with the head at (pan,
+// tilt): its silhouette's points in 3-D, in order, and their pixels.
+HandView forearm_outline(const Eigen::Vector3d& elbow, const Eigen::Vector3d& hand, double r, double pan,
+                         double tilt) {
+  const Eigen::Isometry3d to_gaze = left_camera_in_root(kSim.stereo, pan, tilt).inverse();
+  const Eigen::Vector3d e = to_gaze * elbow, h = to_gaze * hand;
+  const Eigen::Vector3d a = (h - e).normalized();
+  const Eigen::Vector3d side = a.cross(h.normalized()).normalized();       // across the view, across the arm
+  const Eigen::Vector3d along = h.normalized().cross(side).normalized();   // across the view, along the arm
+  std::vector<Eigen::Vector3d> pts;
+  for (int i = 0; i <= 6; ++i) pts.push_back(e + (h - e) * (i / 6.0) + r * side);
+  for (int i = 1; i < 16; ++i) {
+    const double t = M_PI * i / 16;
+    pts.push_back(h + r * (std::cos(t) * side + std::sin(t) * (along.dot(a) >= 0 ? along : -along)));
+  }
+  for (int i = 6; i >= 0; --i) pts.push_back(e + (h - e) * (i / 6.0) - r * side);
+  HandView v;
+  v.found = true;
+  v.features = 20;
+  for (const Eigen::Vector3d& p : pts) {
+    double u = 0, w = 0;
+    project(kSim.stereo.intrinsics, p, u, w);
+    v.vertex[static_cast<std::size_t>(v.outline++)] = {static_cast<float>(u), static_cast<float>(w),
+                                                       static_cast<float>(p.x()), static_cast<float>(p.y()),
+                                                       static_cast<float>(p.z())};
+  }
+  return v;
+}
+
 // The world around one behaviour: ideal servos (the joints are where they
 // were commanded), and every 50 ms a frame's percepts: the hand's ball, in
 // the central area (with 3-D) within 60 px of the centre, else in an inner
@@ -254,6 +285,8 @@ struct Rig {
   Result attach() { return b->attach(host); }
 
   std::vector<Eigen::Vector3d> objects;  // more salient balls in the world (root frame)
+  bool outline_hand = false;  // the hand tracker's outline of the forearm in each frame
+
 
   void frame() {
     PerceptSet& p = host.percepts_;
@@ -267,6 +300,12 @@ struct Rig {
       add_percept(hand_of(q));
     }
     for (const Eigen::Vector3d& o : objects) add_percept(o);
+    p.hand = {};
+    if (outline_hand) {
+      const sim::ArmPose pose =
+          sim::arm_forward_kinematics(kSim.arm, state[0].position, state[1].position, state[2].position);
+      p.hand = forearm_outline(pose.elbow, pose.hand, kSim.arm.touch_radius, p.head_pan, p.head_tilt);
+    }
   }
   void add_percept(const Eigen::Vector3d& root) {
     PerceptSet& p = host.percepts_;
@@ -390,6 +429,127 @@ TEST(Reach, ClosedLoopCorrectsAForwardNetworkThatIsOff) {
   const double open_loop_mm = std::atof(text.c_str() + text.find("open loop ") + 10);
   EXPECT_GT(open_loop_mm, 5.0) << "the open loop alone is off: " << text;
   EXPECT_EQ(text.find(" 0 corrections"), std::string::npos) << text;
+}
+
+TEST(Reach, LearningWhileReachingHandsEachViewOfTheHandToBothNetworks) {
+  for (const bool learn : {false, true}) {
+    Rig r("reach", {{"move_s", "0.5"}, {"saccade_s", "0.2"}, {"correct_s", "0.2"},
+                    {"learn_while_reaching", learn ? "true" : "false"}});
+    ExactReverse rev;
+    Forward fwd(0.05);
+    r.host.forward = &fwd;
+    r.host.reverse = &rev;
+    ASSERT_TRUE(r.attach().ok());
+    const Eigen::Vector3d t = reachable_target();
+    ASSERT_EQ(r.b->on_goal(reach_goal(t)), nullptr);
+    r.run(20, [&] { return !r.b->status().busy; });
+    const Event* done = r.host.last(EventKind::goal_done);
+    ASSERT_NE(done, nullptr) << (r.host.events.empty() ? "" : r.host.events.back().text);
+    const std::string text = done->text;
+    if (!learn) {
+      EXPECT_TRUE(r.host.submitted.empty()) << "learn_while_reaching is off by default";
+      EXPECT_EQ(text.find("learned"), std::string::npos) << text;
+      continue;
+    }
+    // One pair per view of the hand: after the open loop and each correction.
+    const int corrections = std::atoi(text.c_str() + text.find(" mm, ", text.find("open loop")) + 5);
+    ASSERT_GT(corrections, 0) << text;
+    ASSERT_EQ(r.host.submitted.size(), 2u * static_cast<std::size_t>(corrections + 1)) << text;
+    EXPECT_NE(text.find(std::to_string(corrections + 1) + " samples learned"), std::string::npos) << text;
+    for (std::size_t i = 0; i < r.host.submitted.size(); i += 2) {
+      const Submitted& f = r.host.submitted[i];
+      const Submitted& v = r.host.submitted[i + 1];
+      ASSERT_EQ(f.network, 0);
+      ASSERT_EQ(v.network, 1);
+      ASSERT_EQ(f.x.size(), 5u);
+      ASSERT_EQ(v.x.size(), 5u);
+      // forward: (hand, pan, tilt) -> joints; reverse: (joints, pan, tilt) -> hand.
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_EQ(f.y[static_cast<std::size_t>(k)], v.x[static_cast<std::size_t>(k)]);
+        EXPECT_EQ(f.x[static_cast<std::size_t>(k)], v.y[static_cast<std::size_t>(k)]);
+      }
+      EXPECT_EQ(f.x[3], v.x[3]);
+      EXPECT_EQ(f.x[4], v.x[4]);
+      // The hand was where the eye saw it, at those joints and that head.
+      const double q[3] = {v.x[0], v.x[1], v.x[2]};
+      const Eigen::Vector3d seen(v.y[0], v.y[1], v.y[2]);
+      const Eigen::Vector3d truth = left_camera_in_root(kSim.stereo, v.x[3], v.x[4]).inverse() * hand_of(q);
+      EXPECT_LT((seen - truth).norm(), 1e-9) << "sample " << i / 2;
+    }
+  }
+}
+
+TEST(FlowHand, TheHandsCentreIsAtTheForearmOutlinesRoundEnd) {
+  const double q[3] = {0.15, 0.35, -1.1};
+  const sim::ArmPose pose = sim::arm_forward_kinematics(kSim.arm, q[0], q[1], q[2]);
+  for (const double pan : {-0.2, 0.0, 0.25}) {
+    const double tilt = 0.8;
+    const HandView v = forearm_outline(pose.elbow, pose.hand, 0.012, pan, tilt);
+    const Eigen::Vector3d truth = left_camera_in_root(kSim.stereo, pan, tilt).inverse() * pose.hand;
+    Eigen::Vector3d at;
+    // The reverse network 15 mm off, towards the elbow or beside the hand.
+    const Eigen::Vector3d towards_elbow =
+        (left_camera_in_root(kSim.stereo, pan, tilt).inverse() * pose.elbow - truth).normalized();
+    for (const Eigen::Vector3d& off : {Eigen::Vector3d(0.01, -0.01, 0.005), Eigen::Vector3d(0.015 * towards_elbow)}) {
+      ASSERT_TRUE(coordination::flow_hand(v, kSim.stereo.intrinsics, truth + off, 0.012, 0.04, at)) << pan;
+      EXPECT_LT((at - truth).norm(), 2e-3) << "pan " << pan << ": " << (at - truth).transpose();
+    }
+    // Nothing within radius_m of the prediction: no hand.
+    EXPECT_FALSE(coordination::flow_hand(v, kSim.stereo.intrinsics, truth + Eigen::Vector3d(0.1, 0, 0), 0.012, 0.04, at));
+  }
+  HandView none;
+  Eigen::Vector3d at;
+  EXPECT_FALSE(coordination::flow_hand(none, kSim.stereo.intrinsics, Eigen::Vector3d(0, 0, 0.5), 0.012, 0.04, at));
+}
+
+TEST(Reach, WithHandFlowTheLoopClosesOnTheTrackersOutlineAndMovesToSeeIt) {
+  Rig r("reach", {{"move_s", "0.5"}, {"saccade_s", "0.2"}, {"correct_s", "0.2"}, {"hand", "flow"}});
+  ExactReverse rev;
+  Forward fwd(0.05);
+  r.host.forward = &fwd;
+  r.host.reverse = &rev;
+  r.see_hand = false;  // nothing salient: the ball is not in the gripper
+  r.outline_hand = true;
+  ASSERT_TRUE(r.attach().ok());
+  const Eigen::Vector3d t = reachable_target();
+  ASSERT_EQ(r.b->on_goal(reach_goal(t)), nullptr);
+  r.run(20, [&] { return !r.b->status().busy; });
+  const Event* done = r.host.last(EventKind::goal_done);
+  ASSERT_NE(done, nullptr) << (r.host.events.empty() ? "" : r.host.events.back().text);
+  EXPECT_LT((r.hand() - t).norm(), 0.003) << done->text;
+  EXPECT_EQ(std::string(done->text).find(" 0 corrections"), std::string::npos) << done->text;
+  // Without the tracker's outline: two small motions to be seen, then it
+  // fails saying why.
+  Rig blind("reach", {{"move_s", "0.5"}, {"saccade_s", "0.2"}, {"correct_s", "0.2"}, {"hand", "flow"}});
+  blind.host.forward = &fwd;
+  blind.host.reverse = &rev;
+  blind.see_hand = false;
+  ASSERT_TRUE(blind.attach().ok());
+  ASSERT_EQ(blind.b->on_goal(reach_goal(t)), nullptr);
+  std::vector<std::array<double, 3>> rests;  // where the arm settles before each look
+  std::string phase;
+  blind.run(20, [&] {
+    const std::string now = blind.b->status().phase;
+    if (now == "settling" && phase != "settling")
+      rests.push_back({blind.state[0].position, blind.state[1].position, blind.state[2].position});
+    phase = now;
+    return !blind.b->status().busy;
+  });
+  const Event* failed = blind.host.last(EventKind::goal_failed);
+  ASSERT_NE(failed, nullptr);
+  EXPECT_NE(std::string(failed->text).find("the hand tracker sees no hand"), std::string::npos) << failed->text;
+  ASSERT_EQ(rests.size(), 3u) << "the open loop and two small motions";
+  for (std::size_t i = 1; i < rests.size(); ++i)
+    for (int j = 0; j < 3; ++j)
+      EXPECT_NEAR(std::abs(rests[i][static_cast<std::size_t>(j)] - rests[i - 1][static_cast<std::size_t>(j)]), 0.04,
+                  1e-6) << "0.04 rad a joint, and back";
+  // A bad hand is refused by name.
+  Rig bad("reach", {});
+  Params p("p");
+  p.add_scalar("hand", "glove", "test");
+  const Result res = bad.component->on_configure(p);
+  EXPECT_FALSE(res.ok());
+  EXPECT_NE(res.message().find("'glove' is not ball or flow"), std::string::npos) << res.message();
 }
 
 TEST(Reach, ACorrectionThatMakesItWorseIsTakenBackAndHalved) {

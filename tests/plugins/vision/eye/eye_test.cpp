@@ -406,6 +406,7 @@ TEST(Eye, ALearnedSaccadeMapReplacesTheInnateOneWhenItFitsTheCamera) {
 
 #include "hand_tracker.hpp"
 #include "kinematics.hpp"
+#include "flow_hand.hpp"
 
 namespace handeye::vision {
 namespace {
@@ -542,6 +543,67 @@ TEST(Eye, StereoDepthWithoutThePerPixelImage) {
       EXPECT_LT(err, 0.02) << "method " << static_cast<int>(m) << " at " << z_true << " m";
     }
   }
+}
+
+}  // namespace
+}  // namespace handeye::vision
+
+namespace handeye::vision {
+namespace {
+
+// A gripper with nothing salient (no ball): the arm moves for 24 frames to
+// a pose and rests for 12, the head looking at where it goes. At rest the
+// tracker still holds the hand's features, outlines the moving arm, and
+// reach's flow_hand finds the hand's centre at the outline's round end,
+// given a prediction 15 mm off (the reverse network's error).
+TEST(HandTracker, OutlinesTheArmAtRestAndTheHandsCentreIsFoundAtItsEnd) {
+  Rig rig(world(kTable));
+  const auto& cal = rig.c.calibration;
+  std::uint32_t seed = 3;
+  auto uni = [&seed] {  // [-1, 1), the same on every standard library
+    seed = seed * 1664525u + 1013904223u;
+    return static_cast<double>(seed >> 8) / static_cast<double>(1u << 24) * 2.0 - 1.0;
+  };
+  constexpr int kTrials = 10;
+  int within = 0;
+  for (int trial = 0; trial < kTrials; ++trial) {
+    double a0[3], a1[3];
+    for (int j = 0; j < 3; ++j) {
+      const double lo = cal[static_cast<std::size_t>(j)].min_rad(), hi = cal[static_cast<std::size_t>(j)].max_rad();
+      a1[j] = 0.5 * (lo + hi) + 0.35 * (hi - lo) * uni();
+      a0[j] = a1[j] + 0.3 * uni();
+    }
+    HandTracker tracker(rig.c.stereo);
+    const sim::ArmPose pose = sim::arm_forward_kinematics(rig.c.arm, a1[0], a1[1], a1[2]);
+    double pan = 0, tilt = 0.8;
+    rig.aim(pose.hand, pan, tilt);
+    HandEstimate e;
+    for (int f = 0; f < 36; ++f) {
+      const double s = std::min(1.0, f / 24.0);
+      SceneState st;
+      for (int j = 0; j < 3; ++j) st.arm[j] = a0[j] + s * (a1[j] - a0[j]);
+      st.pan = st.measured_pan = pan;
+      st.tilt = st.measured_tilt = tilt;
+      st.ball_in_gripper = false;
+      rig.renderer.render(st, rig.frame);
+      rig.frame.head_pan = pan;
+      rig.frame.head_tilt = tilt;
+      e = tracker.step(rig.frame);
+    }
+    const Eigen::Vector3d truth = left_camera_in_root(rig.c.stereo, pan, tilt).inverse() * pose.hand;
+    const Eigen::Vector3d predicted = truth + 0.015 * Eigen::Vector3d(uni(), uni(), uni()).normalized();
+    HandView view;
+    view.found = e.found;
+    view.outline = e.outline;
+    view.vertex = e.vertex;
+    Eigen::Vector3d at;
+    const bool found = coordination::flow_hand(view, rig.c.stereo.intrinsics, predicted, rig.c.arm.touch_radius, 0.04, at);
+    const double err = found ? (at - truth).norm() : NAN;
+    std::printf("trial %d: %d hand features at rest, outline of %d vertices, the hand %s %.1f mm off\n", trial,
+                e.features, e.outline, found ? "found" : "not found", 1000 * err);
+    if (found && err < 0.005) ++within;
+  }
+  EXPECT_GE(within, 6) << "the hand's centre within 5 mm";
 }
 
 }  // namespace
