@@ -75,10 +75,22 @@ bool run_reaches(const TrialSetup& s, const std::string& xml, const std::string&
   return true;
 }
 
-std::string read_world(const std::string& world, std::string& error) {
-  std::string text;
-  if (Result r = read_file(world, text); !r) error = r.message();
-  return text;
+/// What both steps start from: the DDS configuration's and the world's
+/// texts, and `n` targets from a generator seeded with `seed`.
+bool prepare(const TrialSetup& s, const std::string& world, int n, std::uint64_t seed, std::string& xml,
+             std::string& world_text, std::vector<Eigen::Vector3d>& targets, std::string& error) {
+  if (Result r = read_file(s.xml_path, xml); !r) {
+    error = r.message();
+    return false;
+  }
+  if (Result r = read_file(world, world_text); !r) {
+    error = r.message();
+    return false;
+  }
+  const Platform g;
+  std::mt19937_64 rng(seed);
+  for (int k = 0; k < n; ++k) targets.push_back(random_target(g, rng));
+  return true;
 }
 
 }  // namespace
@@ -138,17 +150,9 @@ Eigen::Vector3d random_target(const Platform& g, std::mt19937_64& rng) {
 
 bool reach_learning_trials(const TrialSetup& s, const std::string& world, int reaches, std::string& json,
                            std::string& error) {
-  std::string xml;
-  if (Result r = read_file(s.xml_path, xml); !r) {
-    error = r.message();
-    return false;
-  }
-  const std::string world_text = read_world(world, error);
-  if (!error.empty()) return false;
-  const Platform g;
-  std::mt19937_64 rng(s.seed * 7919 + 11);
+  std::string xml, world_text;
   std::vector<Eigen::Vector3d> targets;
-  for (int k = 0; k < reaches; ++k) targets.push_back(random_target(g, rng));
+  if (!prepare(s, world, reaches, s.seed * 7919 + 11, xml, world_text, targets, error)) return false;
   std::ofstream csv(s.out + "/reach_learning.csv");
   csv << "reach,mode,x,y,z,outcome,error_m,open_loop_m,visual_error_m,reason\n";
   std::vector<ReachOutcome> learning, control;
@@ -199,17 +203,9 @@ bool reach_learning_trials(const TrialSetup& s, const std::string& world, int re
 }
 
 bool hand_trials(const TrialSetup& s, const std::string& world, int trials, std::string& json, std::string& error) {
-  std::string xml;
-  if (Result r = read_file(s.xml_path, xml); !r) {
-    error = r.message();
-    return false;
-  }
-  const std::string world_text = read_world(world, error);
-  if (!error.empty()) return false;
-  const Platform g;
-  std::mt19937_64 rng(s.seed * 6151 + 5);
+  std::string xml, world_text;
   std::vector<Eigen::Vector3d> targets;
-  for (int k = 0; k < trials; ++k) targets.push_back(random_target(g, rng));
+  if (!prepare(s, world, trials, s.seed * 6151 + 5, xml, world_text, targets, error)) return false;
   // Optical flow needs the camera's frame rate: at the experiment's time
   // scale (3) the vision thread sees about 4 frames a simulated second, a
   // motion jumps tens of pixels between them, and the tracker loses the

@@ -48,12 +48,14 @@ struct HandView {
   double u = 0, v = 0;
   double left = 0, right = 0, top = 0, bottom = 0;
   /// The moving arm's outline around those features, where the camera gives
-  /// a 3-D image: its boundary's vertices in order, each (u, v, x, y, z):
-  /// the pixel, and the 3-D point in the left optical frame (m). The hand
-  /// is at the outline's far end.
+  /// a 3-D image: its boundaries' vertices, each boundary's in order and its
+  /// vertices together, each (u, v, x, y, z, piece): the pixel, the 3-D
+  /// point in the left optical frame (m), and which boundary (0, 1, ...:
+  /// parts of the arm in front of others cut it into pieces). The hand is
+  /// at the outline's far end.
   static constexpr int kMaxOutline = 96;
   std::int32_t outline = 0;
-  std::array<std::array<float, 5>, kMaxOutline> vertex{};
+  std::array<std::array<float, 6>, kMaxOutline> vertex{};
 };
 
 struct PerceptSet {

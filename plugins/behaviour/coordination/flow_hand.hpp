@@ -29,34 +29,40 @@ inline bool flow_hand(const HandView& view, const CameraIntrinsics& k, const Eig
                       double tip_m, double radius_m, Eigen::Vector3d& hand) noexcept {
   const int n = std::min(view.outline, HandView::kMaxOutline);
   if (!view.found || n < 3) return false;
-  // The boundary's orientation (its signed area), for outward normals.
-  double area = 0;
-  for (int i = 0; i < n; ++i) {
-    const auto& a = view.vertex[static_cast<std::size_t>(i)];
-    const auto& b = view.vertex[static_cast<std::size_t>((i + 1) % n)];
-    area += static_cast<double>(a[0]) * b[1] - static_cast<double>(b[0]) * a[1];
-  }
-  const double outward = area > 0 ? 1.0 : -1.0;
   std::array<Eigen::Vector3d, HandView::kMaxOutline> centre;
   int m = 0;
-  for (int i = 0; i < n; ++i) {
-    const auto& v = view.vertex[static_cast<std::size_t>(i)];
-    const auto& prev = view.vertex[static_cast<std::size_t>((i + n - 1) % n)];
-    const auto& next = view.vertex[static_cast<std::size_t>((i + 1) % n)];
-    const double tx = next[0] - prev[0], ty = next[1] - prev[1];
-    const double len = std::hypot(tx, ty);
-    if (!(len > 0)) continue;
-    // The outward normal in the image, and its 3-D direction at the point
-    // (across the viewing ray, at the point's depth).
-    const double nu = outward * ty / len, nv = -outward * tx / len;
-    const Eigen::Vector3d x(v[2], v[3], v[4]);
-    if (!(x.z() > 0) || !x.allFinite()) continue;
-    const Eigen::Vector3d r = ray(k, v[0] + nu, v[1] + nv);
-    const Eigen::Vector3d side = r * (x.z() / r.z()) - ray(k, v[0], v[1]) * (x.z() / ray(k, v[0], v[1]).z());
-    if (!(side.norm() > 0)) continue;
-    const Eigen::Vector3d c = x - tip_m * side.normalized();
-    if ((c - predicted).norm() > radius_m) continue;
-    centre[static_cast<std::size_t>(m++)] = c;
+  // Each piece of the outline: its vertices are together, in order.
+  for (int first = 0; first < n;) {
+    const float piece = view.vertex[static_cast<std::size_t>(first)][5];
+    int end = first + 1;
+    while (end < n && view.vertex[static_cast<std::size_t>(end)][5] == piece) ++end;
+    const int count = end - first;
+    const auto at = [&](int i) -> const std::array<float, 6>& {
+      return view.vertex[static_cast<std::size_t>(first + (i % count + count) % count)];
+    };
+    // The piece's orientation (its signed area), for outward normals.
+    double area = 0;
+    for (int i = 0; i < count; ++i)
+      area += static_cast<double>(at(i)[0]) * at(i + 1)[1] - static_cast<double>(at(i + 1)[0]) * at(i)[1];
+    const double outward = area > 0 ? 1.0 : -1.0;
+    for (int i = 0; count >= 3 && i < count; ++i) {
+      const auto& v = at(i);
+      const double tx = at(i + 1)[0] - at(i - 1)[0], ty = at(i + 1)[1] - at(i - 1)[1];
+      const double len = std::hypot(tx, ty);
+      if (!(len > 0)) continue;
+      // The outward normal in the image, and its 3-D direction at the point
+      // (across the viewing ray, at the point's depth).
+      const double nu = outward * ty / len, nv = -outward * tx / len;
+      const Eigen::Vector3d x(v[2], v[3], v[4]);
+      if (!(x.z() > 0) || !x.allFinite()) continue;
+      const Eigen::Vector3d r = ray(k, v[0] + nu, v[1] + nv), r0 = ray(k, v[0], v[1]);
+      const Eigen::Vector3d side = r * (x.z() / r.z()) - r0 * (x.z() / r0.z());
+      if (!(side.norm() > 0)) continue;
+      const Eigen::Vector3d c = x - tip_m * side.normalized();
+      if ((c - predicted).norm() > radius_m) continue;
+      centre[static_cast<std::size_t>(m++)] = c;
+    }
+    first = end;
   }
   if (m == 0) return false;
   // The line the centres lie along (their principal axis), and its end

@@ -424,7 +424,10 @@ class Reach final : public Behaviour {
           enter(Phase::correcting);
           return;
         }
-        finish(EventKind::goal_failed, "the hand tracker sees no hand where the reverse network puts it",
+        finish(EventKind::goal_failed,
+               !seen.hand.found       ? "the hand tracker sees nothing moving as the arm"
+               : seen.hand.outline < 3 ? "the hand tracker has no outline of the arm (no 3-D image there)"
+                                       : "the hand tracker sees no hand where the reverse network puts it",
                last_error_);
         return;
       }

@@ -14,6 +14,7 @@ HandTracker::HandTracker(const StereoModel& model, const HandTrackerParams& p)
   grey_.create(model.intrinsics.height, model.intrinsics.width, CV_8UC1);
   prev_grey_.create(model.intrinsics.height, model.intrinsics.width, CV_8UC1);
   mask_.create(model.intrinsics.height, model.intrinsics.width, CV_8UC1);
+  detect_mask_.create(model.intrinsics.height, model.intrinsics.width, CV_8UC1);
   region_.reserve(kMaxRegion);
 }
 
@@ -84,9 +85,10 @@ void HandTracker::outline(const StereoFrame& frame, HandEstimate& est) {
     }
   }
   if (region_.size() < 3) return;
-  // The region's outer boundary (the largest one, where it is in pieces).
-  // findContours leaves a one-pixel frame alone: the mask is cleared around
-  // the box first.
+  // The region's outer boundaries: one per piece (an arm part in front of
+  // another cuts the surface behind it into pieces, and the hand's end may
+  // be one of them). findContours leaves a one-pixel frame alone: the mask
+  // is cleared around the box first.
   const cv::Rect box(std::max(0, u0 - 1), std::max(0, v0 - 1), std::min(k.width, u1 + 2) - std::max(0, u0 - 1),
                      std::min(k.height, v1 + 2) - std::max(0, v0 - 1));
   cv::Mat roi = mask_(box);
@@ -95,19 +97,30 @@ void HandTracker::outline(const StereoFrame& frame, HandEstimate& est) {
   roi.col(0).setTo(0);
   roi.col(roi.cols - 1).setTo(0);
   cv::findContours(roi, contours_, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE, box.tl());
-  std::size_t largest = 0;
-  for (std::size_t i = 1; i < contours_.size(); ++i)
-    if (contours_[i].size() > contours_[largest].size()) largest = i;
-  if (contours_.empty() || contours_[largest].size() < 3) return;
-  hull_ = contours_[largest];
-  // At most kMaxOutline vertices: the boundary simplified until it fits.
-  for (double eps = 1.0; static_cast<int>(hull_.size()) > HandView::kMaxOutline; eps *= 1.3) {
-    cv::approxPolyDP(contours_[largest], hull_, eps, true);
+  // Pieces of kMinPiece boundary pixels or more, largest first, each
+  // simplified with one tolerance, raised until all fit in kMaxOutline.
+  constexpr std::size_t kMinPiece = 20;
+  std::sort(contours_.begin(), contours_.end(),
+            [](const std::vector<cv::Point>& x, const std::vector<cv::Point>& y) { return x.size() > y.size(); });
+  while (!contours_.empty() && contours_.back().size() < kMinPiece) contours_.pop_back();
+  if (contours_.empty()) return;
+  pieces_.resize(contours_.size());
+  for (double eps = 1.0;; eps *= 1.3) {
+    std::size_t total = 0;
+    for (std::size_t i = 0; i < contours_.size(); ++i) {
+      cv::approxPolyDP(contours_[i], pieces_[i], eps, true);
+      total += pieces_[i].size() >= 3 ? pieces_[i].size() : 0;
+    }
+    if (total <= static_cast<std::size_t>(HandView::kMaxOutline)) break;
   }
-  for (const cv::Point& h : hull_) {
-    const float* q = at(h.x, h.y);
-    auto& out = est.vertex[static_cast<std::size_t>(est.outline++)];
-    out = {static_cast<float>(h.x) + 0.5f, static_cast<float>(h.y) + 0.5f, q[0], q[1], q[2]};
+  for (std::size_t i = 0; i < pieces_.size(); ++i) {
+    if (pieces_[i].size() < 3) continue;
+    for (const cv::Point& h : pieces_[i]) {
+      const float* q = at(h.x, h.y);
+      auto& out = est.vertex[static_cast<std::size_t>(est.outline++)];
+      out = {static_cast<float>(h.x) + 0.5f, static_cast<float>(h.y) + 0.5f, q[0], q[1], q[2],
+             static_cast<float>(i)};
+    }
   }
 }
 
@@ -235,19 +248,18 @@ HandEstimate HandTracker::step(const StereoFrame& frame, const cv::Point2d* expe
   if (static_cast<int>(cur_.size()) < p_.redetect_below || ++since_detect_ >= p_.redetect_every) {
     since_detect_ = 0;
     // New corners join the tracked ones (which keep their history) where
-    // none is tracked yet.
-    cv::goodFeaturesToTrack(grey_, fresh_, p_.max_corners, p_.quality, p_.min_distance);
-    const std::size_t tracked = cur_.size();
+    // none is tracked yet: the strongest corners of the untracked part of
+    // the image, so that an arm coming into view gets features even when
+    // the table's edges already hold max_corners (up to twice that in all).
+    detect_mask_.setTo(255);
+    for (const cv::Point2f& q : cur_)
+      cv::circle(detect_mask_, q, static_cast<int>(std::ceil(p_.min_distance)), cv::Scalar(0), -1);
+    cv::goodFeaturesToTrack(grey_, fresh_, p_.max_corners, p_.quality, p_.min_distance, detect_mask_);
     for (const cv::Point2f& q : fresh_) {
-      bool taken = false;
-      for (std::size_t i = 0; i < tracked && !taken; ++i) {
-        taken = std::hypot(cur_[i].x - q.x, cur_[i].y - q.y) < p_.min_distance;
-      }
-      if (!taken && static_cast<int>(cur_.size()) < p_.max_corners) {
-        cur_.push_back(q);
-        moved_.push_back(0);
-        since_hand_.push_back(kNever);
-      }
+      if (static_cast<int>(cur_.size()) >= 2 * p_.max_corners) break;
+      cur_.push_back(q);
+      moved_.push_back(0);
+      since_hand_.push_back(kNever);
     }
   }
   std::swap(prev_grey_, grey_);

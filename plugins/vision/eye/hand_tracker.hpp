@@ -23,7 +23,7 @@
 namespace handeye::vision {
 
 struct HandTrackerParams {
-  int max_corners = 300;
+  int max_corners = 300;           ///< found at a time (at most twice that tracked)
   double quality = 0.01;
   double min_distance = 6;         ///< px between corners
   int window = 21;                 ///< LK window, px
@@ -51,13 +51,12 @@ struct HandEstimate {
   /// The hand feature nearest to the target given to step(), and its offset
   /// from it (px); 0 when no target was given.
   double near_u = 0, near_v = 0, offset_u = 0, offset_v = 0;
-  /// The moving arm's outline around the hand features: the boundary of
+  /// The moving arm's outline around the hand features: the boundaries of
   /// the surface grown from them over continuous depth in the frame's 3-D
-  /// image, simplified to at most kMaxOutline vertices, each vertex's pixel
-  /// and 3-D point (u, v, x, y, z: px, and m in the left optical frame).
-  /// None without a 3-D image.
+  /// image, simplified to at most kMaxOutline vertices in all, each vertex's
+  /// pixel, 3-D point and piece (HandView::vertex). None without a 3-D image.
   int outline = 0;
-  std::array<std::array<float, 5>, HandView::kMaxOutline> vertex{};
+  std::array<std::array<float, 6>, HandView::kMaxOutline> vertex{};
 };
 
 class HandTracker {
@@ -86,7 +85,9 @@ class HandTracker {
   std::vector<int> since_hand_;       // per tracked feature: frames since it moved as the arm
   int since_detect_ = 0;              // frames since corners were last looked for
   cv::Mat mask_;                      // the outline's grown pixels
-  std::vector<cv::Point> region_, hull_;
+  cv::Mat detect_mask_;               // where no feature is tracked yet
+  std::vector<cv::Point> region_;
+  std::vector<std::vector<cv::Point>> pieces_;
   std::vector<std::vector<cv::Point>> contours_;
   std::vector<unsigned char> back_status_;
   std::vector<double> prev_depth_;

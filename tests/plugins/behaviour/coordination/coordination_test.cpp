@@ -246,7 +246,7 @@ HandView forearm_outline(const Eigen::Vector3d& elbow, const Eigen::Vector3d& ha
     project(kSim.stereo.intrinsics, p, u, w);
     v.vertex[static_cast<std::size_t>(v.outline++)] = {static_cast<float>(u), static_cast<float>(w),
                                                        static_cast<float>(p.x()), static_cast<float>(p.y()),
-                                                       static_cast<float>(p.z())};
+                                                       static_cast<float>(p.z()), 0.0f};
   }
   return v;
 }
@@ -537,7 +537,7 @@ TEST(Reach, WithHandFlowTheLoopClosesOnTheTrackersOutlineAndMovesToSeeIt) {
   });
   const Event* failed = blind.host.last(EventKind::goal_failed);
   ASSERT_NE(failed, nullptr);
-  EXPECT_NE(std::string(failed->text).find("the hand tracker sees no hand"), std::string::npos) << failed->text;
+  EXPECT_NE(std::string(failed->text).find("the hand tracker sees nothing moving"), std::string::npos) << failed->text;
   ASSERT_EQ(rests.size(), 3u) << "the open loop and two small motions";
   for (std::size_t i = 1; i < rests.size(); ++i)
     for (int j = 0; j < 3; ++j)
