@@ -4,17 +4,16 @@
 
 #include <Eigen/Core>
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <random>
 #include <sstream>
-#include <thread>
 #include <vector>
 
 #include "client.hpp"
 #include "platform.hpp"
+#include "reaching.hpp"
 #include "common/tool_support.hpp"
 #include "handeye/files.hpp"
 #include "world.hpp"
@@ -37,7 +36,7 @@ std::string start_pose(const Platform& g, const double* q) {
 }
 
 struct Outcome {
-  bool success = false, answered = false;
+  bool success = false;
   double error_m = NAN, time_s = NAN;
   int contacts = 0;
   std::string reason;
@@ -52,28 +51,13 @@ Outcome one_trial(const DetourSetup& s, const std::string& xml, const std::strin
       trial_daemon_config(dir, s, detour ? "detour: true" : "detour: false",
                           detour ? "after_contact: resume" : "after_contact: abort", start_pose(g, start));
   if (daemon.start(s, xml, dir, world_text, config, error)) {
-    Client& c = daemon.client();
-    {
-      const auto t0 = std::chrono::steady_clock::now();
-      const Reply r = c.send(
-          [&](handeye_Command& cmd) {
-            cmd.kind = handeye_CMD_REACH;
-            for (int i = 0; i < 3; ++i) cmd.target[i] = target(i);
-            cmd.tolerance = 0.004;
-            cmd.timeout_s = 60;
-          },
-          120);
-      out.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() * s.time_scale;
-      out.answered = r.answered;
-      out.reason = r.reason;
-      std::this_thread::sleep_for(std::chrono::milliseconds(150));  // the joint states catch up
-      const auto js = c.joints();
-      if (!js.empty() && js.back().position.size() >= 3)
-        out.error_m = (g.pose(js.back().position.data()).hand - target).norm();
-      for (const handeye_Event& e : c.events())
-        if (e.kind == handeye_EV_TOUCH || e.kind == handeye_EV_STALL) ++out.contacts;
-      out.success = std::isfinite(out.error_m) && out.error_m <= 0.010;
-    }
+    const ReachOutcome r = reach_once(daemon.client(), g, target, 60);
+    out.time_s = r.time_s * s.time_scale;
+    out.reason = r.reason;
+    out.error_m = r.error_m;
+    for (const handeye_Event& e : daemon.client().events())
+      if (e.kind == handeye_EV_TOUCH || e.kind == handeye_EV_STALL) ++out.contacts;
+    out.success = std::isfinite(out.error_m) && out.error_m <= 0.010;
   }
   return out;
 }
@@ -89,15 +73,12 @@ struct Summary {
     if (std::isfinite(o.time_s)) times.push_back(o.time_s);
   }
   std::string json() const {
-    std::vector<double> t = times;
-    std::sort(t.begin(), t.end());
-    const double p50 = t.empty() ? 0 : t[t.size() / 2];
-    const double p95 = t.empty() ? 0 : t[std::min(t.size() - 1, static_cast<std::size_t>(0.95 * static_cast<double>(t.size())))];
+    const Percentile t = percentile(times);
     std::ostringstream o;
     o << "{\"trials\": " << n << ", \"success_fraction\": " << (n ? static_cast<double>(successes) / n : 0.0)
       << ", \"success_within_3_contacts_fraction\": " << (n ? static_cast<double>(within_max_contacts) / n : 0.0)
-      << ", \"contacts_mean\": " << (n ? static_cast<double>(contacts) / n : 0.0) << ", \"time_s\": {\"p50\": " << p50
-      << ", \"p95\": " << p95 << "}}";
+      << ", \"contacts_mean\": " << (n ? static_cast<double>(contacts) / n : 0.0) << ", \"time_s\": {\"p50\": " << t.p50
+      << ", \"p95\": " << t.p95 << "}}";
     return o.str();
   }
 };

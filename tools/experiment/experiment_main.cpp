@@ -174,19 +174,6 @@ bool read_csv(const std::string& path, Csv& csv) {
   return !csv.rows.empty();
 }
 
-struct Percentile {
-  double p50 = 0, p95 = 0, max = 0;
-};
-Percentile percentile(std::vector<double> v) {
-  Percentile p;
-  if (v.empty()) return p;
-  std::sort(v.begin(), v.end());
-  p.p50 = v[v.size() / 2];
-  p.p95 = v[std::min(v.size() - 1, static_cast<std::size_t>(0.95 * static_cast<double>(v.size())))];
-  p.max = v.back();
-  return p;
-}
-
 void say(const char* fmt, const std::string& s) {
   std::printf(fmt, s.c_str());
   std::fflush(stdout);

@@ -33,11 +33,8 @@ double median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-double quantile(std::vector<double> v, double q) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
-}
+/// p95 as the report gives it, NaN (null in the report) for no values.
+double p95(const std::vector<double>& v) { return v.empty() ? NAN : percentile(v).p95; }
 
 /// The finite values of `v` in [from, to).
 std::vector<double> finite(const std::vector<double>& v, std::size_t from, std::size_t to) {
@@ -101,9 +98,20 @@ double number_after(const std::string& text, const std::string& key) {
   return std::atof(text.c_str() + at + key.size());
 }
 
+Percentile percentile(std::vector<double> v) {
+  Percentile p;
+  if (v.empty()) return p;
+  std::sort(v.begin(), v.end());
+  p.p50 = v[v.size() / 2];
+  p.p95 = v[std::min(v.size() - 1, static_cast<std::size_t>(0.95 * static_cast<double>(v.size())))];
+  p.max = v.back();
+  return p;
+}
+
 ReachOutcome reach_once(Client& c, const Platform& g, const Eigen::Vector3d& target, double timeout_s) {
   ReachOutcome out;
   c.clear();
+  const auto t0 = std::chrono::steady_clock::now();
   const Reply r = c.send(
       [&](handeye_Command& cmd) {
         cmd.kind = handeye_CMD_REACH;
@@ -112,6 +120,7 @@ ReachOutcome reach_once(Client& c, const Platform& g, const Eigen::Vector3d& tar
         cmd.timeout_s = timeout_s;
       },
       2 * timeout_s);
+  out.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   out.done = r.kind == handeye_REPLY_DONE;
   out.reason = r.reason;
   std::this_thread::sleep_for(std::chrono::milliseconds(150));  // the joint states catch up
@@ -186,7 +195,7 @@ bool reach_learning_trials(const TrialSetup& s, const std::string& world, int re
     o << "{\"open_loop_error_m\": {\"first_median\": " << number(median(finite(ol, 0, w)))
       << ", \"last_median\": " << number(median(finite(ol, n - w, n))) << ", \"p50\": " << number(median(finite(ol, 0, n)))
       << "}, \"error_m\": {\"p50\": " << number(median(finite(err, 0, n))) << ", \"p95\": "
-      << number(quantile(finite(err, 0, n), 0.95)) << "}, \"fraction_within_10mm\": "
+      << number(p95(finite(err, 0, n))) << "}, \"fraction_within_10mm\": "
       << (n ? static_cast<double>(within) / static_cast<double>(n) : 0.0) << ", \"samples_learned\": " << learned
       << "}";
     return o.str();
@@ -234,7 +243,7 @@ bool hand_trials(const TrialSetup& s, const std::string& world, int trials, std:
     }
     j << ", \"" << mode << "\": {\"fraction_within_10mm\": " << static_cast<double>(within) / std::max(1, trials)
       << ", \"fraction_done\": " << static_cast<double>(done) / std::max(1, trials)
-      << ", \"error_m\": {\"p50\": " << number(median(err)) << ", \"p95\": " << number(quantile(err, 0.95)) << "}}";
+      << ", \"error_m\": {\"p50\": " << number(median(err)) << ", \"p95\": " << number(p95(err)) << "}}";
   }
   j << ", \"time_scale\": " << rt.time_scale
     << ", \"measured\": \"the same targets for both; ball: the orange ball in the gripper, the loop closed on it "

@@ -14,6 +14,7 @@
 #include <Eigen/Core>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "client.hpp"
 #include "platform.hpp"
@@ -24,12 +25,20 @@ namespace handeye::experiment {
 /// The number after `key` ("error 3.20 mm" with key "error " -> 3.2), or NaN.
 double number_after(const std::string& text, const std::string& key);
 
+/// The report's percentiles: p50 the (n/2)-th smallest, p95 the
+/// (0.95 n)-th; all 0 for no values.
+struct Percentile {
+  double p50 = 0, p95 = 0, max = 0;
+};
+Percentile percentile(std::vector<double> v);
+
 struct ReachOutcome {
   bool done = false;        ///< the goal's reply was done
   double error_m = NAN;     ///< the simulator's hand at the final joints against the target
   double open_loop_m = NAN; ///< the eye's error after the forward network's move (the reply's)
   double visual_m = NAN;    ///< the eye's final error (the reply's)
   double eye_hand_m = NAN;  ///< the eye's last view of the hand against the simulator's hand
+  double time_s = NAN;      ///< wall time from sending the goal to its final reply
   std::string reason;
 };
 

@@ -65,8 +65,7 @@ inline bool flow_hand(const HandView& view, const CameraIntrinsics& k, const Eig
     first = end;
   }
   if (m == 0) return false;
-  // The line the centres lie along (their principal axis), and its end
-  // nearer the prediction.
+  // The line the centres lie along (their principal axis), and its ends.
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (int i = 0; i < m; ++i) mean += centre[static_cast<std::size_t>(i)];
   mean /= m;

@@ -410,9 +410,13 @@ class Reach final : public Behaviour {
     if (flow_) {
       // The hand tracker's outline of the moving arm: the hand's centre in
       // 3-D wherever it is in view (the frame's 3-D image), no saccade.
+      if (!predict_hand(host_->map(reverse_), arm, seen.head_pan, seen.head_tilt, predicted, jac)) {
+        // No motion will help: there is nowhere to look for the hand.
+        finish(EventKind::goal_failed, "the reverse network does not cover the arm's pose", last_error_);
+        return;
+      }
       Eigen::Vector3d at;
-      if (!predict_hand(host_->map(reverse_), arm, seen.head_pan, seen.head_tilt, predicted, jac) ||
-          !flow_hand(seen.hand, model_.intrinsics, predicted, hand_tip_m_, hand_radius_m_, at)) {
+      if (!flow_hand(seen.hand, model_.intrinsics, predicted, hand_tip_m_, hand_radius_m_, at)) {
         if (look_tries_ < 2) {
           // Optical flow sees what moves: a small motion of the arm (0.04
           // rad a joint), a look again, and the same motion back.

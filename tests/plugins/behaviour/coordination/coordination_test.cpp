@@ -543,6 +543,28 @@ TEST(Reach, WithHandFlowTheLoopClosesOnTheTrackersOutlineAndMovesToSeeIt) {
     for (int j = 0; j < 3; ++j)
       EXPECT_NEAR(std::abs(rests[i][static_cast<std::size_t>(j)] - rests[i - 1][static_cast<std::size_t>(j)]), 0.04,
                   1e-6) << "0.04 rad a joint, and back";
+  // Without a reverse model there is nowhere to look: it fails at once,
+  // with no motion to be seen.
+  Rig uncovered("reach", {{"move_s", "0.5"}, {"saccade_s", "0.2"}, {"correct_s", "0.2"}, {"hand", "flow"}});
+  uncovered.host.forward = &fwd;
+  uncovered.see_hand = false;
+  uncovered.outline_hand = true;
+  ASSERT_TRUE(uncovered.attach().ok());
+  ASSERT_EQ(uncovered.b->on_goal(reach_goal(t)), nullptr);
+  int settles = 0;
+  phase.clear();
+  uncovered.run(20, [&] {
+    const std::string now = uncovered.b->status().phase;
+    if (now == "settling" && phase != "settling") ++settles;
+    phase = now;
+    return !uncovered.b->status().busy;
+  });
+  const Event* uncovered_failed = uncovered.host.last(EventKind::goal_failed);
+  ASSERT_NE(uncovered_failed, nullptr);
+  EXPECT_NE(std::string(uncovered_failed->text).find("the reverse network does not cover the arm's pose"),
+            std::string::npos)
+      << uncovered_failed->text;
+  EXPECT_EQ(settles, 1) << "the open loop alone";
   // A bad hand is refused by name.
   Rig bad("reach", {});
   Params p("p");
