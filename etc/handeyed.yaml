@@ -124,6 +124,10 @@ components:
       hand: ball
       # Each view of the hand while reaching a sample for both networks.
       learn_while_reaching: false
+      # A target whose nearest reachable point (the joint limits through the
+      # reverse network) is farther than this fails at once, saying where
+      # that point is (0: try every target).
+      unreachable_m: 0.01
   - name: gaze
     plugin: gaze
     kind: behaviour

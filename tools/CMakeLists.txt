@@ -3,12 +3,13 @@ add_subdirectory(emulators)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs)
 add_executable(handeye-bench bench/bench_main.cpp bench/bench_executive.cpp bench/bench_sim.cpp
   bench/bench_learner.cpp bench/bench_vision.cpp bench/bench_dds.cpp bench/bench_behaviours.cpp
-  bench/bench_servo.cpp bench/bench_camera.cpp)
+  bench/bench_servo.cpp bench/bench_camera.cpp bench/bench_reachability.cpp)
 target_link_libraries(handeye-bench PRIVATE handeye_core handeye_sim handeye_vision handeye_servo
   handeye_emulators handeye_camera opencv_core opencv_imgcodecs)
 target_compile_definitions(handeye-bench PRIVATE HANDEYE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_compile_options(handeye-bench PRIVATE ${HANDEYE_WARNINGS})
-target_include_directories(handeye-bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(handeye-bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+  ${PROJECT_SOURCE_DIR}/plugins/behaviour/coordination)
 install(TARGETS handeye-bench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
 
 add_executable(handeye-learn learn/learn_main.cpp)

@@ -34,6 +34,7 @@ const char* command_name(int kind) noexcept {
     case handeye_CMD_MOVE: return "move";
     case handeye_CMD_CALIBRATE_SACCADES: return "calibrate saccades";
     case handeye_CMD_CLEAR_OBSTACLES: return "obstacles clear";
+    case handeye_CMD_WORKSPACE: return "workspace";
     default: return nullptr;
   }
 }
@@ -54,6 +55,7 @@ std::optional<GoalKind> goal_kind_of(int kind) noexcept {
     case handeye_CMD_TRACK: return GoalKind::track;
     case handeye_CMD_MOVE: return GoalKind::move;
     case handeye_CMD_CALIBRATE_SACCADES: return GoalKind::calibrate_saccades;
+    case handeye_CMD_WORKSPACE: return GoalKind::workspace;
     default: return std::nullopt;
   }
 }

@@ -88,6 +88,17 @@ TEST(CommandRouter, ClearingTheObstacleMapIsTheManagersForItWritesItsFile) {
   EXPECT_STREQ(command_name(handeye_CMD_CLEAR_OBSTACLES), "obstacles clear");
 }
 
+TEST(CommandRouter, TheWorkspaceSurveyIsAGoalForTheBehaviours) {
+  // The behaviour that knows the arm (reach) surveys it, a few predictions
+  // a cycle; the latest kind on the wire.
+  const Routed r = route_of(command(handeye_CMD_WORKSPACE));
+  EXPECT_EQ(r.route, Route::goal);
+  EXPECT_EQ(r.goal.kind, GoalKind::workspace);
+  EXPECT_STREQ(command_name(handeye_CMD_WORKSPACE), "workspace");
+  EXPECT_STREQ(goal_name(GoalKind::workspace), "workspace");
+  EXPECT_EQ(command_name(handeye_CMD_WORKSPACE + 1), nullptr);
+}
+
 TEST(CommandRouter, EmbeddedNulsAndControlCharactersAreRefused) {
   handeye_Command c = command(handeye_CMD_STATUS, "alice");
   // "alice\0mallory": the wire's string, as the listener's zeroed sample has it.

@@ -118,7 +118,8 @@ TEST(RtPath, SimulatedRobotStepsWithoutAllocating) {
 // The shipped configuration's behaviours, running goals on the simulated
 // robot with its eye and networks: babbling (samples to the trainers),
 // tracking, exploring until it asks, a confirm handed on as a reach (which
-// refuses: nothing is learned), grasp and release. Goals are pushed and
+// refuses: nothing is learned), grasp and release, a reach beyond the joint
+// limits and the workspace survey. Goals are pushed and
 // events read here, as the DDS bridge would.
 std::string shipped_config_text(const std::string& state_dir) {
   std::string error;
@@ -154,6 +155,12 @@ TEST(RtPath, HandEyeBehavioursRunTheirGoalsWithoutAllocating) {
       << "the confirm was handed on as a reach\n" << said;
   EXPECT_TRUE(driver.said(5, "grasp: grasped and lifted")) << said;
   EXPECT_TRUE(driver.said(6, "release: released")) << said;
+  // The reach beyond the limits and the workspace survey ran their RT
+  // parts (the networks of six samples know little: what they say varies).
+  EXPECT_TRUE(driver.said(7, "reach: accepted by reach")) << said;
+  EXPECT_TRUE(driver.said(8, "workspace: accepted by reach")) << said;
+  EXPECT_TRUE(driver.said(8, "poses (16 a joint") || driver.said(8, "knows none of the joints' range"))
+      << said;
   std::filesystem::remove_all(dir);
 }
 

@@ -129,7 +129,7 @@ try:
     assert d["baseline"]["success_fraction"] <= 1 / 3 and d["baseline"]["contacts_mean"] >= 2 / 3, d
     # (On 100 samples the networks are rough: two of three here, once; on
     # the paper's 300, 20 trials reach 65%: docs/architecture.md.)
-    assert d["with_detour"]["success_fraction"] >= 1 / 3, d
+    assert d["with_detour"]["success_fraction"] >= 1 / 3 - 1e-6, d  # the report has 6 digits
     assert d["with_detour"]["contacts_mean"] <= 4, d
     with open(f"{work}/exp/detour.csv") as f:
         rows = [l.split(",") for l in f.read().splitlines()[1:]]
@@ -177,6 +177,19 @@ try:
     rs = replies(r)
     assert r.returncode == 0 and rs[0]["reply"] == "accepted" and rs[-1]["reply"] == "done", r
     assert "error" in rs[-1]["reason"] and "open loop" in rs[-1]["reason"], rs
+    # What the arm cannot reach: a point 26 mm beyond the joint limits fails
+    # saying so (at once, or after corrections a limit held), and the
+    # workspace survey gives the hand's extent.
+    r = cli("reach", "0.30", "-0.06", "0.04", timeout=30)
+    rs = replies(r)
+    print("beyond the limits:", rs[-1]["reason"])
+    assert r.returncode == 1 and "outside the arm's reach" in rs[-1]["reason"], rs
+    assert "at a limit" in rs[-1]["reason"], rs
+    r = cli("workspace", timeout=30)
+    rs = replies(r)
+    print(rs[-1]["reason"])
+    assert r.returncode == 0 and rs[-1]["reason"].startswith("workspace: x "), rs
+    assert " poses (16 a joint over its limits)" in rs[-1]["reason"], rs
 
     # The rest in real time, on a daemon that starts from the models the
     # first one saved when it stopped.

@@ -55,6 +55,11 @@ int dds(const std::vector<std::string>& args);
 /// (babble, track, explore, confirm, grasp, release) on the simulated robot.
 int behaviours(const std::vector<std::string>& args);
 
+/// `handeye-bench reachability --models DIR [--json] [--targets N]`: reach's
+/// nearest reachable point and workspace survey on a trained reverse
+/// network, each RT cycle's share timed.
+int reachability(const std::vector<std::string>& args);
+
 /// `handeye-bench executive [--seconds N] [--period-us P] [--priority P]
 /// [--cpu C] [--json] [--histogram]`: the executive with a trivial task; its wake-up
 /// latency and execution time percentiles.

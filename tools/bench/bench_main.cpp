@@ -16,7 +16,8 @@ int main(int argc, char** argv) {
       "  dds [--json] [--count N] [--domain N] [--secure] [--goal | --status]\n"
       "  behaviours [--json] [--babble N] [--time-scale S]\n"
       "  servo [--json] [--rounds N]\n"
-      "  camera [--json] [--frames N]\n";
+      "  camera [--json] [--frames N]\n"
+      "  reachability --models DIR [--json] [--targets N]\n";
   if (argc < 2) {
     std::fputs(usage, stderr);
     return 2;
@@ -31,6 +32,7 @@ int main(int argc, char** argv) {
   if (sub == "behaviours") return handeye::bench::behaviours(args);
   if (sub == "servo") return handeye::bench::servo(args);
   if (sub == "camera") return handeye::bench::camera(args);
+  if (sub == "reachability") return handeye::bench::reachability(args);
   if (sub == "--help" || sub == "-h") {
     std::fputs(usage, stdout);
     return 0;

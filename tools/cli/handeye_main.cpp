@@ -38,6 +38,8 @@ const char* const kUsageText =
     "                              then hold them there (the hold behaviour)\n"
     "  track [--for S]             fixate the largest salience and hold it (until stop)\n"
     "  calibrate-saccades [--goal-timeout S]   learn the saccade map on a still salient point\n"
+    "  workspace                   where the arm reaches: the extent of the hand's positions\n"
+    "                              over the joint limits, as the reverse network knows it\n"
     "                              (the eye uses it from then on; kept in the state directory)\n"
     "  babble N [--seed S] [--fixations-only]\n"
     "                              N babbling movements (paper A Fig. 5); samples are stored\n"
@@ -308,6 +310,7 @@ int main(int argc, char** argv) {
                         {"confirm", K::confirm}, {"reject", K::reject},
                         {"grasp", K::grasp},     {"release", K::release},
                         {"home", K::home},       {"stop", K::stop},
+                        {"workspace", K::workspace},
                         {"plugins", K::status}};
     bool found = false;
     for (const auto& s : simple) {

@@ -54,7 +54,8 @@ class GoalDriver {
   explicit GoalDriver(Daemon& daemon) : daemon_(daemon) {}
 
   /// Queues a goal for the behaviours; false without a loop or when full.
-  bool push(GoalKind kind, std::uint64_t id, std::uint32_t count = 0, double timeout_s = 0) {
+  bool push(GoalKind kind, std::uint64_t id, std::uint32_t count = 0, double timeout_s = 0,
+            const double* target = nullptr) {
     ControlLoop* loop = daemon_.loop();
     if (loop == nullptr) return false;
     Goal g;
@@ -63,6 +64,8 @@ class GoalDriver {
     g.ticket.request_id = id;
     g.count = count;
     g.timeout_s = timeout_s;
+    if (target != nullptr)
+      for (int i = 0; i < 3; ++i) g.target[i] = target[i];
     return loop->push_goal(g);
   }
 
@@ -108,7 +111,8 @@ class GoalDriver {
 
   /// Thesis B's and paper A's goals in turn, on the shipped behaviours:
   /// babble `movements`, track for 1 s, explore until it asks, confirm
-  /// (handed on as a reach), grasp, release. Empty when every step ended
+  /// (handed on as a reach), grasp, release, a reach beyond the joint
+  /// limits, the workspace survey. Empty when every step ended
   /// in time, else the step that did not.
   std::string run_script(std::uint32_t movements) {
     auto step = [&](GoalKind kind, std::uint64_t id, double seconds, std::uint32_t count = 0,
@@ -123,6 +127,9 @@ class GoalDriver {
     if (!step(GoalKind::confirm, 4, 60)) return "confirm";
     if (!step(GoalKind::grasp, 5, 10)) return "grasp";
     if (!step(GoalKind::release, 6, 10)) return "release";
+    const double beyond[3] = {0.30, -0.06, 0.04};  // 26 mm beyond the limits
+    if (!push(GoalKind::reach, 7, 0, 0, beyond) || !pump(30, [&] { return ended(7); })) return "reach beyond";
+    if (!step(GoalKind::workspace, 8, 10)) return "workspace";
     return {};
   }
 

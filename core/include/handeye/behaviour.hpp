@@ -44,8 +44,9 @@ enum class GoalKind : int {
   track = 11, ///< fixate the largest salience and hold it; timeout_s 0: until stop
   move = 12,  ///< joint[], position[]: these joints to these positions, then hold them
   calibrate_saccades = 13,  ///< measure the saccade map on a still salient point
+  workspace = 14,  ///< survey where the arm can reach (no motion)
 };
-inline constexpr int kGoalKinds = 14;
+inline constexpr int kGoalKinds = 15;
 
 /// The reason Behaviour::cancel is given when a stop goal ends what runs
 /// (a goal with no end of its own, such as track, ends normally by it).
@@ -67,6 +68,7 @@ inline const char* goal_name(GoalKind k) noexcept {
     case GoalKind::track: return "track";
     case GoalKind::move: return "move";
     case GoalKind::calibrate_saccades: return "calibrate saccades";
+    case GoalKind::workspace: return "workspace";
   }
   return "?";
 }
@@ -120,7 +122,7 @@ struct Event {
   double position[3] = {0, 0, 0};  ///< m, root frame
   double value = 0;
   char source[33] = {};  ///< the behaviour's name (set by the host)
-  char text[160] = {};
+  char text[256] = {};
 
   /// Copies `s` into text, cut to fit (RT-safe).
   void set_text(std::string_view s) noexcept {

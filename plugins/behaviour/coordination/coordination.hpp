@@ -72,6 +72,7 @@ struct ArmHead {
   std::array<std::size_t, kArm> arm{};
   std::size_t pan = 0, tilt = 0;
   std::array<double, kArm> arm_min{}, arm_max{};
+  std::array<std::array<char, 33>, kArm> arm_name{};  ///< for what a behaviour says
   double pan_min = 0, pan_max = 0, tilt_min = 0, tilt_max = 0;
 
   Result bind(const JointLayout& layout) {
@@ -83,6 +84,10 @@ struct ArmHead {
         arm[static_cast<std::size_t>(n)] = i;
         arm_min[static_cast<std::size_t>(n)] = j.min_position;
         arm_max[static_cast<std::size_t>(n)] = j.max_position;
+        auto& name = arm_name[static_cast<std::size_t>(n)];
+        const std::size_t len = std::min(j.name.size(), name.size() - 1);
+        std::copy_n(j.name.data(), len, name.data());
+        name[len] = '\0';
         ++n;
       } else if (j.role == JointRole::head_pan && !has_pan) {
         pan = i;
@@ -186,13 +191,15 @@ inline Eigen::Vector3d to_root(const StereoModel& m, double pan, double tilt,
 }
 
 /// The reverse network's prediction of where the hand is (gaze space) for
-/// these arm joints and this head; false without a model.
+/// these arm joints and this head (conf: its three confidence bounds, m);
+/// false without a model.
 inline bool predict_hand(const LearnedMap* reverse, const double* arm, double pan, double tilt,
-                         Eigen::Vector3d& gaze, double* jacobian = nullptr) noexcept {
+                         Eigen::Vector3d& gaze, double* jacobian = nullptr,
+                         double* conf = nullptr) noexcept {
   if (reverse == nullptr || reverse->inputs() != kArm + 2 || reverse->outputs() != 3) return false;
   const double x[kArm + 2] = {arm[0], arm[1], arm[2], pan, tilt};
   double y[3] = {0, 0, 0};
-  const bool covered = reverse->predict(x, y, nullptr, jacobian);
+  const bool covered = reverse->predict(x, y, conf, jacobian);
   gaze = Eigen::Vector3d(y[0], y[1], y[2]);
   return covered && gaze.allFinite();
 }

@@ -16,6 +16,20 @@
 // The goal's reply says the final and the open-loop error (value: the
 // final error in metres; position: the hand, root frame).
 //
+// What the arm cannot reach (reachability.hpp): before it moves, the pose
+// within the joint limits whose hand the reverse network puts nearest the
+// target is found; when that is more than unreachable_m from the target
+// with a joint at its limit, the goal fails at once, saying by how much and
+// where the nearest reachable point is. Nearer the edge than that (where
+// the networks' errors are as large as the gap), the reach is tried: to that
+// nearest pose when the forward network's joints are beyond a limit too,
+// else to the forward network's; when two corrections in a row are
+// cut short by a joint's limit and gain nothing, or the corrections run out
+// with the last one cut short, the reply says the same from what the eye
+// measured. A `workspace` goal surveys a grid over the
+// joint limits through the reverse network (workspace_grid steps a joint,
+// no motion) and replies the extent of the hand's positions.
+//
 // Around what the arm has met (the obstacle map, detour.hpp): the open-loop
 // motion is a joint-space path that keeps clearance_m from every estimate
 // for the links and the hand (the arm's description: arm.*), straight when
@@ -50,6 +64,11 @@
 //                        hand to the reverse one, as babbling's samples do.
 //                        An online learner learns them at once; an offline
 //                        one stores them for its next training.
+//   unreachable_m: 0.01  fail at once where the nearest reachable point is
+//                        farther than this (0: never at once)
+//   workspace_grid: 16   the workspace survey's steps a joint
+//   workspace_confidence_m: 0.02   a pose counts in the survey where the
+//                        reverse network's confidence bound is within this
 //   detour: true         plan around the obstacle map's estimates
 //   clearance_m: 0.01, max_contacts: 3, plan_candidates: 1000
 //   arm.{shoulder_height: 0.25, upper_arm: 0.20, forearm: 0.18,
@@ -60,17 +79,19 @@
 #include "detour.hpp"
 #include "flow_hand.hpp"
 #include "handeye/plugin.hpp"
+#include "reachability.hpp"
 
 namespace handeye::coordination {
 namespace {
 
-enum class Phase { idle, locating, fixating, planning, moving, settling, observing, correcting, homing, looking };
+enum class Phase { idle, locating, fixating, checking, planning, moving, settling, observing, correcting, homing, looking, surveying };
 
 const char* phase_name(Phase p) {
   switch (p) {
     case Phase::idle: return "idle";
     case Phase::locating: return "locating";
     case Phase::fixating: return "fixating";
+    case Phase::checking: return "checking reach";
     case Phase::planning: return "planning a detour";
     case Phase::moving: return "open loop";
     case Phase::settling: return "settling";
@@ -78,6 +99,7 @@ const char* phase_name(Phase p) {
     case Phase::correcting: return "closed loop";
     case Phase::homing: return "homing";
     case Phase::looking: return "finding the hand";
+    case Phase::surveying: return "surveying";
   }
   return "?";
 }
@@ -104,6 +126,9 @@ class Reach final : public Behaviour {
     flow_ = hand == "flow";
     hand_tip_m_ = p.number("hand_tip_m", 0.012, 0, 0.2);
     learn_ = p.boolean("learn_while_reaching", false);
+    unreachable_m_ = p.number("unreachable_m", 0.01, 0, 1);
+    survey_steps_ = static_cast<int>(p.integer("workspace_grid", 16, 2, 64));
+    survey_confidence_m_ = p.number("workspace_confidence_m", 0.02, 1e-4, 10);
     detour_ = p.boolean("detour", true);
     plan_.clearance_m = p.number("clearance_m", 0.01, 0, 1);
     plan_.candidates = static_cast<int>(p.integer("plan_candidates", 1000, 1, 100000));
@@ -137,12 +162,15 @@ class Reach final : public Behaviour {
     return Result::success();
   }
   bool accepts(GoalKind k) const noexcept override {
-    return k == GoalKind::reach || k == GoalKind::reach_object || k == GoalKind::home;
+    return k == GoalKind::reach || k == GoalKind::reach_object || k == GoalKind::home ||
+           k == GoalKind::workspace;
   }
 
   const char* on_goal(const Goal& g) noexcept override {
     if (phase_ != Phase::idle) return "already reaching";
-    if (g.kind != GoalKind::home && host_->map(forward_) == nullptr)
+    if (g.kind == GoalKind::workspace && host_->map(reverse_) == nullptr)
+      return "the reverse network has no model yet (babble and train first)";
+    if (g.kind != GoalKind::home && g.kind != GoalKind::workspace && host_->map(forward_) == nullptr)
       return "the forward network has no model yet (babble and train first)";
     ticket_ = g.ticket;
     kind_ = g.kind;
@@ -158,11 +186,14 @@ class Reach final : public Behaviour {
     look_tries_ = 0;
     contacts_ = 0;
     learned_ = 0;
+    limited_ = false;
+    held_ = 0;
     detoured_ = false;
     start_ = true;
     goal_start_ns_ = -1;
     target_root_ = Eigen::Vector3d(g.target[0], g.target[1], g.target[2]);
-    phase_ = g.kind == GoalKind::home           ? Phase::homing
+    phase_ = g.kind == GoalKind::workspace      ? Phase::surveying
+             : g.kind == GoalKind::home         ? Phase::homing
              : g.kind == GoalKind::reach_object ? Phase::locating
                                                 : Phase::fixating;
     return nullptr;
@@ -238,17 +269,56 @@ class Reach final : public Behaviour {
           const double pan = target[joints_.pan], tilt = target[joints_.tilt];
           double q[kArm] = {0, 0, 0};
           const Eigen::Vector3d gaze = to_gaze(model_, pan, tilt, target_root_);
-          if (!predict_arm(host_->map(forward_), gaze, pan, tilt, q)) {
-            finish(EventKind::goal_failed, "the forward network does not cover the target", -1);
-            break;
-          }
+          forward_covers_ = predict_arm(host_->map(forward_), gaze, pan, tilt, q);
+          double raw[kArm] = {q[0], q[1], q[2]};
           joints_.clamp_arm(q);
+          forward_beyond_ = false;
+          for (int j = 0; j < kArm; ++j) forward_beyond_ = forward_beyond_ || q[j] != raw[j];
           for (int j = 0; j < kArm; ++j) goal_q_[j] = q[j];
-          enter(Phase::planning);
-          plan_started_ = false;
+          // Where the forward network says nothing, from the middle of the
+          // joints' ranges.
+          nearest_.start(joints_, forward_covers_ ? goal_q_ : home_.data(), gaze, pan, tilt);
+          check_pan_ = pan;
+          check_tilt_ = tilt;
+          enter(Phase::checking);
         }
         break;
       }
+      case Phase::checking:
+        // A few predictions a cycle (reachability.hpp).
+        if (!nearest_.step(host_->map(reverse_), joints_, 3)) break;
+        if (unreachable_m_ > 0 && nearest_.ok() && nearest_.limited(joints_) &&
+            nearest_.gap() > std::max(unreachable_m_, tolerance_goal_)) {
+          unreachable(to_root(model_, check_pan_, check_tilt_, nearest_.hand_gaze()), nearest_.gap(),
+                      "", -1);
+          break;
+        }
+        if (!forward_covers_) {
+          finish(EventKind::goal_failed, "the forward network does not cover the target", -1);
+          break;
+        }
+        if (forward_beyond_ && nearest_.ok() && nearest_.limited(joints_) &&
+            nearest_.gap() > tolerance_goal_) {
+          // Beyond the limits by less than unreachable_m, as both networks
+          // have it (the forward one's joints beyond a limit, extrapolated
+          // there): the open loop goes to the nearest reachable pose, and
+          // the closed loop tries from it.
+          for (int j = 0; j < kArm; ++j) goal_q_[j] = nearest_.pose()[j];
+        }
+        enter(Phase::planning);
+        plan_started_ = false;
+        break;
+      case Phase::surveying:
+        if (start_) {
+          survey_.start(survey_steps_, state[joints_.pan].position, state[joints_.tilt].position,
+                        survey_confidence_m_);
+          start_ = false;
+        }
+        // 4 poses a cycle: at most 12 predictions (handeye-bench
+        // reachability: about 30 us on the trained networks).
+        progress_ = survey_.progress();
+        if (survey_.step(host_->map(reverse_), joints_, model_, arm_.shoulder, 4)) report_workspace();
+        break;
       case Phase::planning:
         plan_path(state);
         break;
@@ -478,7 +548,18 @@ class Reach final : public Behaviour {
       finish(EventKind::goal_done, "reached", last_error_);
       return;
     }
-    if (corrections_ >= max_corrections_) {
+    // Corrections a joint's limit cuts short that gain nothing (less than
+    // a tenth): twice in a row, and the limit is what holds the hand.
+    held_ = limited_ && best_error_ >= 0 && last_error_ > 0.9 * best_error_ ? held_ + 1 : 0;
+    if (corrections_ >= max_corrections_ || held_ >= 2) {
+      if (limited_ && best_error_ >= 0) {
+        // The best pose seen, its hand as the eye measured it.
+        unreachable(target_root_ - best_error_root_, std::min(best_error_, last_error_),
+                    held_ >= 2 ? "the corrections are held at a joint's limit"
+                               : "not within tolerance after the corrections",
+                    limited_joint_);
+        return;
+      }
       finish(EventKind::goal_failed, "not within tolerance after the corrections", last_error_);
       return;
     }
@@ -518,6 +599,14 @@ class Reach final : public Behaviour {
     if (biggest > max_step_) dq *= max_step_ / biggest;
     double q[kArm] = {0, 0, 0};
     for (int i = 0; i < kArm; ++i) q[i] = base[i] + dq(i);
+    // A correction the joint limits cut short: the target may be beyond
+    // them (said in the reply when the loop ends short of it).
+    limited_joint_ = -1;
+    for (int i = 0; i < kArm; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      if (q[i] < joints_.arm_min[k] || q[i] > joints_.arm_max[k]) limited_joint_ = i;
+    }
+    limited_ = limited_joint_ >= 0;
     joints_.clamp_arm(q);
     arm_motion_.start(arm, q, kArm, correct_s_);
     ++corrections_;
@@ -534,6 +623,85 @@ class Reach final : public Behaviour {
     if (host_->submit(forward_, fx, std::span<const double>(arm, kArm)) &&
         host_->submit(reverse_, rx, std::span<const double>(ry, 3)))
       ++learned_;
+  }
+
+  /// Fails the goal for a target beyond the joint limits: `gap` from the
+  /// nearest reachable point `nearest` (root frame). `loop`: the closed
+  /// loop's reason, with the joint its corrections were held at, or ""
+  /// before any motion (the joints at their limits are nearest_'s).
+  void unreachable(const Eigen::Vector3d& nearest, double gap, const char* loop, int joint) noexcept {
+    Event e = goal_event(EventKind::goal_failed, ticket_, kind_,
+                         loop[0] != '\0' ? loop : "the target is outside the arm's reach", hand_root_.data());
+    e.value = loop[0] != '\0' ? last_error_ : -1;
+    if (loop[0] != '\0') {
+      e.add_text(": error ");
+      append_number(e, last_error_ * 1000, 2);
+      e.add_text(" mm, ");
+      append_number(e, corrections_, 0);
+      e.add_text(" corrections; outside the arm's reach");
+    }
+    e.add_text(": ");
+    append_number(e, gap * 1000, 1);
+    e.add_text(loop[0] != '\0' ? " mm from the nearest point reached (" : " mm from the nearest point the joints reach (");
+    for (int i = 0; i < 3; ++i) {
+      if (i > 0) e.add_text(", ");
+      append_number(e, nearest(i), 3);
+    }
+    e.add_text(") m, ");
+    bool first = true;
+    for (int i = 0; i < kArm; ++i) {
+      const int lim = joint >= 0 ? (i == joint ? 1 : 0) : nearest_.at_limit(joints_, i);
+      if (lim == 0) continue;
+      if (!first) e.add_text(" and ");
+      first = false;
+      e.add_text(joints_.arm_name[static_cast<std::size_t>(i)].data());
+    }
+    e.add_text(" at a limit");
+    if (contacts_ > 0 || detoured_) {
+      e.add_text(", ");
+      append_number(e, contacts_, 0);
+      e.add_text(contacts_ == 1 ? " contact" : " contacts");
+    }
+    (void)host_->emit(e);
+    phase_ = Phase::idle;
+    progress_ = 0;
+    arm_motion_.stop();
+    head_motion_.stop();
+  }
+
+  /// The workspace survey's reply: the hand's extent over the joint
+  /// limits (root frame), its distance from the shoulder, and how many
+  /// grid poses the reverse network covers (value: their fraction).
+  void report_workspace() noexcept {
+    const int n = survey_.poses(), covered = survey_.covered();
+    if (covered == 0) {
+      finish(EventKind::goal_failed, "the reverse network knows none of the joints' range (within workspace_confidence_m)", -1);
+      return;
+    }
+    Event e = goal_event(EventKind::goal_done, ticket_, kind_, "");
+    e.set_text("workspace: ");
+    const char* axis[3] = {"x ", ", y ", ", z "};
+    for (int i = 0; i < 3; ++i) {
+      e.add_text(axis[i]);
+      append_number(e, survey_.low()(i), 3);
+      e.add_text("..");
+      append_number(e, survey_.high()(i), 3);
+    }
+    e.add_text(" m (root frame), ");
+    append_number(e, survey_.nearest(), 3);
+    e.add_text("..");
+    append_number(e, survey_.farthest(), 3);
+    e.add_text(" m from the shoulder; the reverse network knows ");
+    append_number(e, covered, 0);
+    e.add_text(" of ");
+    append_number(e, n, 0);
+    e.add_text(" poses (");
+    append_number(e, survey_.steps(), 0);
+    e.add_text(" a joint over its limits)");
+    e.value = static_cast<double>(covered) / n;
+    (void)host_->emit(e);
+    phase_ = Phase::idle;
+    progress_ = 0;
   }
 
   void finish(EventKind kind, const char* why, double error) noexcept {
@@ -594,6 +762,16 @@ class Reach final : public Behaviour {
   bool learn_ = false, flow_ = false;
   double hand_tip_m_ = 0.012;
   int learned_ = 0;  // sample pairs this goal handed to the networks
+  // What the arm cannot reach: the check before it moves, the workspace
+  // survey, whether the last correction was cut short by a joint's limit.
+  double unreachable_m_ = 0.01;
+  int survey_steps_ = 16;
+  double survey_confidence_m_ = 0.02;
+  NearestReachable nearest_;
+  WorkspaceSurvey survey_;
+  double check_pan_ = 0, check_tilt_ = 0;
+  bool forward_covers_ = false, forward_beyond_ = false, limited_ = false;
+  int limited_joint_ = -1, held_ = 0;
   ArmModel arm_;
   DetourPlanner::Options plan_;
   DetourPlanner planner_;

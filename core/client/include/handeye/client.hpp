@@ -111,7 +111,7 @@ struct Percepts {
 struct HANDEYE_CLIENT_API Command {
   enum class Kind { status, reach, reach_object, babble, train, save, load, explore, confirm, reject,
                     grasp, release, home, stop, estop, estop_release, reload, set_learner, look,
-                    track, train_cancel, move, calibrate_saccades, clear_obstacles };
+                    track, train_cancel, move, calibrate_saccades, clear_obstacles, workspace };
   Kind kind = Kind::status;
   std::array<double, 3> target{};
   double tolerance = 0, timeout_s = 0;

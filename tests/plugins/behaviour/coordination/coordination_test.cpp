@@ -818,6 +818,237 @@ TEST(Reach, RefusesWithoutAForwardModelAndFailsOnCancel) {
   EXPECT_NE(std::string(failed->text).find("e-stop"), std::string::npos);
 }
 
+// ---- what the arm cannot reach ---------------------------------------------------
+
+// The truth: within the platform's joint limits, the pose whose hand is
+// nearest `p` (a 40-step grid, then coordinate descent on ever finer steps).
+struct Nearest {
+  Eigen::Vector3d hand;
+  double gap;
+};
+Nearest nearest_reachable(const Eigen::Vector3d& p) {
+  const JointLayout layout = platform_layout();
+  double lo[3], hi[3];
+  for (int j = 0; j < 3; ++j) {
+    lo[j] = layout.joints()[static_cast<std::size_t>(j)].min_position;
+    hi[j] = layout.joints()[static_cast<std::size_t>(j)].max_position;
+  }
+  double best[3] = {lo[0], lo[1], lo[2]};
+  double best_d = 1e300;
+  const int n = 40;
+  for (int a = 0; a <= n; ++a)
+    for (int b = 0; b <= n; ++b)
+      for (int c = 0; c <= n; ++c) {
+        const double q[3] = {lo[0] + (hi[0] - lo[0]) * a / n, lo[1] + (hi[1] - lo[1]) * b / n,
+                             lo[2] + (hi[2] - lo[2]) * c / n};
+        const double d = (hand_of(q) - p).norm();
+        if (d < best_d) {
+          best_d = d;
+          std::copy_n(q, 3, best);
+        }
+      }
+  for (double h = 0.05; h > 1e-6; h *= 0.5)
+    for (int pass = 0; pass < 20; ++pass)
+      for (int j = 0; j < 3; ++j)
+        for (const double s : {-h, h}) {
+          double q[3] = {best[0], best[1], best[2]};
+          q[j] = std::clamp(q[j] + s, lo[j], hi[j]);
+          const double d = (hand_of(q) - p).norm();
+          if (d < best_d) {
+            best_d = d;
+            std::copy_n(q, 3, best);
+          }
+        }
+  return {hand_of(best), best_d};
+}
+
+// "<what> (x, y, z) m" in a reply: the point after `what`.
+Eigen::Vector3d point_after(const std::string& text, const std::string& what) {
+  const std::size_t at = text.find(what);
+  if (at == std::string::npos) return Eigen::Vector3d::Constant(1e9);
+  Eigen::Vector3d p;
+  const char* c = text.c_str() + at + what.size();
+  for (int i = 0; i < 3; ++i) {
+    char* end = nullptr;
+    p(i) = std::strtod(c, &end);
+    c = end + (i < 2 ? 2 : 0);  // ", "
+  }
+  return p;
+}
+double number_before(const std::string& text, const std::string& what) {
+  const std::size_t at = text.find(what);
+  if (at == std::string::npos) return -1;
+  std::size_t from = text.rfind(' ', at - 1);
+  return std::atof(text.c_str() + (from == std::string::npos ? 0 : from + 1));
+}
+
+// Two points the user tried: 26 and 35 mm beyond what the joint
+// limits allow.
+const Eigen::Vector3d kBeyond[2] = {{0.30, -0.06, 0.04}, {0.32, -0.10, 0.05}};
+
+TEST(Reach, ATargetBeyondTheJointLimitsFailsAtOnceSayingHowFarAndWhereTheNearestPointIs) {
+  for (const Eigen::Vector3d& t : kBeyond) {
+    const Nearest truth = nearest_reachable(t);
+    ASSERT_GT(truth.gap, 0.02) << "the target is beyond the limits";
+    Rig r("reach", {{"move_s", "0.5"}, {"saccade_s", "0.2"}});
+    ExactReverse rev;
+    Forward fwd(0.0);
+    r.host.forward = &fwd;
+    r.host.reverse = &rev;
+    ASSERT_TRUE(r.attach().ok());
+    const std::array<double, 3> arm0 = {r.state[0].position, r.state[1].position, r.state[2].position};
+    ASSERT_EQ(r.b->on_goal(reach_goal(t)), nullptr);
+    std::int64_t steps = 0;
+    r.run(10, [&] { return ++steps, !r.b->status().busy; });
+    const Event* failed = r.host.last(EventKind::goal_failed);
+    ASSERT_NE(failed, nullptr) << (r.host.events.empty() ? "" : r.host.events.back().text);
+    const std::string text = failed->text;
+    EXPECT_NE(text.find("reach: the target is outside the arm's reach: "), std::string::npos) << text;
+    EXPECT_NEAR(number_before(text, " mm from the nearest point the joints reach") / 1000, truth.gap, 0.001) << text;
+    EXPECT_LT((point_after(text, "the joints reach (") - truth.hand).norm(), 0.002) << text;
+    EXPECT_NE(text.find("at a limit"), std::string::npos) << text;
+    // At once: the gaze's saccade and a few cycles, the arm never moved.
+    EXPECT_LT(steps, 300) << text;
+    for (int j = 0; j < 3; ++j) EXPECT_EQ(r.state[static_cast<std::size_t>(j)].position, arm0[static_cast<std::size_t>(j)]);
+  }
+}
+
+TEST(Reach, NearTheEdgeItTriesAndTheFinalReplySaysTheLimitHeldTheCorrections) {
+  // unreachable_m above the gap: the reach is tried; the closed loop's
+  // corrections press against a limit, and the reply says so from what the
+  // eye measured.
+  // 30 mm beyond the outstretched arm (J3 at its limit), where the head
+  // can fixate it.
+  const double edge[3] = {0.15, -0.1, 0.0};
+  const Eigen::Vector3d outward = (hand_of(edge) - kSim.arm.shoulder).normalized();
+  const Eigen::Vector3d t = hand_of(edge) + 0.03 * outward;
+  const Nearest truth = nearest_reachable(t);
+  ASSERT_NEAR(truth.gap, 0.03, 0.001);
+  Rig r("reach", {{"move_s", "0.3"}, {"saccade_s", "0.2"}, {"correct_s", "0.1"}, {"unreachable_m", "0.05"}});
+  ExactReverse rev;
+  Forward fwd(0.0);
+  r.host.forward = &fwd;
+  r.host.reverse = &rev;
+  ASSERT_TRUE(r.attach().ok());
+  ASSERT_EQ(r.b->on_goal(reach_goal(t)), nullptr);
+  r.run(20, [&] { return !r.b->status().busy; });
+  const Event* failed = r.host.last(EventKind::goal_failed);
+  ASSERT_NE(failed, nullptr) << (r.host.events.empty() ? "" : r.host.events.back().text);
+  const std::string text = failed->text;
+  EXPECT_NE(text.find("reach: the corrections are held at a joint's limit: error "), std::string::npos) << text;
+  EXPECT_LE(number_before(text, " corrections;"), 4) << "it stops once the limit holds it: " << text;
+  EXPECT_NE(text.find("; outside the arm's reach: "), std::string::npos) << text;
+  EXPECT_NEAR(number_before(text, " mm from the nearest point reached") / 1000, truth.gap, 0.003) << text;
+  EXPECT_LT((point_after(text, "the nearest point reached (") - truth.hand).norm(), 0.005) << text;
+  EXPECT_LT((r.hand() - truth.hand).norm(), 0.01) << "the arm stays at the nearest point: " << text;
+}
+
+TEST(Reach, ATargetJustWithinTheLimitsIsReachedNotRefused) {
+  // A pose 0.03 rad short of the outstretched arm: the check finds a pose
+  // for it.
+  const double q[3] = {0.15, -0.1, -0.03};
+  const Eigen::Vector3d t = hand_of(q);
+  Rig r("reach", {{"move_s", "0.5"}, {"saccade_s", "0.2"}});
+  ExactReverse rev;
+  Forward fwd(0.0);
+  r.host.forward = &fwd;
+  r.host.reverse = &rev;
+  ASSERT_TRUE(r.attach().ok());
+  ASSERT_EQ(r.b->on_goal(reach_goal(t)), nullptr);
+  r.run(10, [&] { return !r.b->status().busy; });
+  ASSERT_NE(r.host.last(EventKind::goal_done), nullptr) << (r.host.events.empty() ? "" : r.host.events.back().text);
+  EXPECT_LT((r.hand() - t).norm(), 0.003);
+}
+
+TEST(Reach, WorkspaceGivesTheHandsExtentOverTheJointLimitsWithoutMoving) {
+  Rig r("reach", {{"workspace_grid", "12"}});
+  ExactReverse rev;
+  r.host.reverse = &rev;
+  ASSERT_TRUE(r.attach().ok());
+  ASSERT_TRUE(r.b->accepts(GoalKind::workspace));
+  const std::array<double, 5> before = {r.state[0].position, r.state[1].position, r.state[2].position,
+                                        r.state[3].position, r.state[4].position};
+  Goal g;
+  g.kind = GoalKind::workspace;
+  std::strcpy(g.ticket.client, "test");
+  g.ticket.request_id = 3;
+  ASSERT_EQ(r.b->on_goal(g), nullptr) << "no forward network needed";
+  r.run(5, [&] { return !r.b->status().busy; });
+  const Event* done = r.host.last(EventKind::goal_done);
+  ASSERT_NE(done, nullptr) << (r.host.events.empty() ? "" : r.host.events.back().text);
+  const std::string text = done->text;
+  // The truth on a fine grid: the survey's extent lies within it, and
+  // within 2 cm of its bounds (a 12-step grid's spacing).
+  const JointLayout layout = platform_layout();
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = -lo;
+  for (int a = 0; a <= 30; ++a)
+    for (int b = 0; b <= 30; ++b)
+      for (int c = 0; c <= 30; ++c) {
+        const int k[3] = {a, b, c};
+        double q[3];
+        for (int j = 0; j < 3; ++j) {
+          const JointInfo& info = layout.joints()[static_cast<std::size_t>(j)];
+          q[j] = info.min_position + (info.max_position - info.min_position) * k[j] / 30;
+        }
+        lo = lo.cwiseMin(hand_of(q));
+        hi = hi.cwiseMax(hand_of(q));
+      }
+  const char* axis[3] = {"x ", "y ", "z "};
+  for (int i = 0; i < 3; ++i) {
+    const std::size_t at = text.find(axis[i]);
+    ASSERT_NE(at, std::string::npos) << text;
+    char* end = nullptr;
+    const double low = std::strtod(text.c_str() + at + 2, &end);
+    const double high = std::strtod(end + 2, nullptr);  // ".."
+    EXPECT_GE(low, lo(i) - 0.001) << axis[i] << text;
+    EXPECT_LE(high, hi(i) + 0.001) << axis[i] << text;
+    EXPECT_LT(low - lo(i), 0.02) << axis[i] << text;
+    EXPECT_LT(hi(i) - high, 0.02) << axis[i] << text;
+  }
+  EXPECT_NE(text.find("knows 1728 of 1728 poses"), std::string::npos) << text;
+  EXPECT_DOUBLE_EQ(done->value, 1.0);
+  for (int j = 0; j < 5; ++j) EXPECT_EQ(r.state[static_cast<std::size_t>(j)].position, before[static_cast<std::size_t>(j)]);
+  // Poses the network is unsure of do not count: here every one with J1
+  // turned left (y > 0) has a confidence bound of 0.5 m.
+  {
+    class Unsure final : public LearnedMap {
+     public:
+      const MapShape& shape() const noexcept override { return exact_.shape(); }
+      bool has_jacobian() const noexcept override { return true; }
+      bool predict(const double* x, double* y, double* conf, double* jac) const noexcept override {
+        const bool ok = exact_.predict(x, y, conf, jac);
+        if (conf != nullptr && x[0] > 1e-9) conf[0] = conf[1] = conf[2] = 0.5;
+        return ok;
+      }
+      LearnerStats stats() const override { return {}; }
+
+     private:
+      ExactReverse exact_;
+    } unsure;
+    Rig u("reach", {{"workspace_grid", "12"}});
+    u.host.reverse = &unsure;
+    ASSERT_TRUE(u.attach().ok());
+    ASSERT_EQ(u.b->on_goal(g), nullptr);
+    u.run(5, [&] { return !u.b->status().busy; });
+    const Event* part = u.host.last(EventKind::goal_done);
+    ASSERT_NE(part, nullptr) << (u.host.events.empty() ? "" : u.host.events.back().text);
+    const std::string t = part->text;
+    const std::size_t at = t.find(", y ");
+    ASSERT_NE(at, std::string::npos) << t;
+    char* end = nullptr;
+    (void)std::strtod(t.c_str() + at + 4, &end);
+    EXPECT_LE(std::strtod(end + 2, nullptr), 0.001) << "no pose with J1 > 0 counts: " << t;
+    EXPECT_LT(part->value, 0.9) << t;
+    EXPECT_GT(part->value, 0.1) << t;
+  }
+  // Without a reverse model there is nothing to survey.
+  Rig none("reach");
+  ASSERT_TRUE(none.attach().ok());
+  const char* why = none.b->on_goal(g);
+  ASSERT_NE(why, nullptr);
+  EXPECT_NE(std::string(why).find("reverse network has no model"), std::string::npos) << why;
+}
+
 // ---- babble ------------------------------------------------------------------
 
 Goal babble_goal(std::uint32_t n) {
