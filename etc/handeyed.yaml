@@ -159,6 +159,10 @@ dds:
   partition: handeye
   config: cyclonedds.xml       # cyclonedds-lan.xml on a robot's network (README)
   joint_rate_hz: 100
+  # The camera topic: the eye's view as JPEG, drawn on the vision thread only
+  # while a reader is matched (handeye camera, handeye-view). 0: none.
+  image_rate_hz: 5
+  image_quality: 80
   # DDS Security: DIR from `handeye-security init DIR` (relative to this
   # file) and the daemon's identity in it (`handeye-security identity DIR
   # handeyed --role daemon`). Off when absent.

@@ -22,7 +22,7 @@ inline constexpr const char* kPartition = "handeye";
 /// Untaken commands a reader (or unacknowledged ones a writer) holds.
 inline constexpr int kCommandBacklog = 1024;
 
-enum class Topic { status, joints, command, reply, events, behaviours, percepts, learners, executive, obstacles };
+enum class Topic { status, joints, command, reply, events, behaviours, percepts, learners, executive, obstacles, camera };
 
 inline const char* name(Topic t) noexcept {
   switch (t) {
@@ -36,6 +36,7 @@ inline const char* name(Topic t) noexcept {
     case Topic::learners: return "handeye/learners";
     case Topic::executive: return "handeye/executive";
     case Topic::obstacles: return "handeye/obstacles";
+    case Topic::camera: return "handeye/camera";
   }
   return "";
 }
@@ -52,6 +53,7 @@ inline const dds_topic_descriptor_t* descriptor(Topic t) noexcept {
     case Topic::learners: return &handeye_LearnerStatus_desc;
     case Topic::executive: return &handeye_ExecutiveStats_desc;
     case Topic::obstacles: return &handeye_Obstacles_desc;
+    case Topic::camera: return &handeye_CameraImage_desc;
   }
   return nullptr;
 }
@@ -69,6 +71,7 @@ inline dds_qos_t* qos(Topic t) {
     case Topic::behaviours:
     case Topic::percepts:
     case Topic::executive:
+    case Topic::camera:
       dds_qset_reliability(q, DDS_RELIABILITY_BEST_EFFORT, 0);
       dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
       break;

@@ -162,7 +162,8 @@ struct Client::Impl {
   std::string error, name;
   dds_entity_t domain = 0, participant = 0, command_writer = 0, reply_reader = 0,
                status_reader = 0, joints_reader = 0, events_reader = 0, percepts_reader = 0,
-               obstacles_reader = 0, waitset = 0;
+               obstacles_reader = 0, waitset = 0, subscriber = 0;
+  dds_entity_t camera_reader = 0;  // while camera_subs is not empty (under batch and mutex)
   std::string command_refused;  // why no command can be sent (DDS Security), "" if they can
 
   struct Pending {
@@ -182,6 +183,7 @@ struct Client::Impl {
   std::map<std::uint64_t, std::function<void(const JointStates&)>> joint_subs;
   std::map<std::uint64_t, std::function<void(const Event&)>> event_subs;
   std::map<std::uint64_t, std::function<void(const Percepts&)>> percept_subs;
+  std::map<std::uint64_t, std::function<void(const CameraImage&)>> camera_subs;
   std::atomic<bool> running{false};
   std::thread thread;
   // Held by the client's thread while it collects and runs one batch of
@@ -195,6 +197,7 @@ struct Client::Impl {
   void take_events(std::vector<std::function<void()>>& calls);
   void take_joints(std::vector<std::function<void()>>& calls);
   void take_percepts(std::vector<std::function<void()>>& calls);
+  void take_camera(std::vector<std::function<void()>>& calls);
   void tick();
   bool daemon_matched() const;
   void unsubscribe(std::uint64_t id);
@@ -242,6 +245,7 @@ bool Client::Impl::open() {
     return false;
   }
   const dds_entity_t sub = m::subscriber(participant);
+  subscriber = sub;
   const dds_entity_t pub = m::publisher(participant, m::command_partition(m::kPartition, identity));
   status_reader = m::reader(sub, m::create_topic(participant, m::Topic::status), m::Topic::status);
   if (status_reader < 0) {
@@ -305,6 +309,7 @@ void Client::Impl::run() {
     take_events(calls);
     take_joints(calls);
     take_percepts(calls);
+    take_camera(calls);
     tick();
     for (auto& f : calls) f();  // outside the state's lock, on this thread
   }
@@ -381,6 +386,32 @@ void Client::Impl::take_percepts(std::vector<std::function<void()>>& calls) {
   });
 }
 
+void Client::Impl::take_camera(std::vector<std::function<void()>>& calls) {
+  // The run thread holds `batch`, as on_camera and unsubscribe do to
+  // create and delete the reader.
+  if (camera_reader <= 0) return;
+  void* samples[1] = {nullptr};
+  dds_sample_info_t info[1];
+  while (dds_take(camera_reader, samples, info, 1, 1) > 0) {
+    if (info[0].valid_data) {
+      const auto* c = static_cast<const handeye_CameraImage*>(samples[0]);
+      CameraImage img;
+      img.frame = c->frame;
+      img.stamp_ns = c->stamp_ns;
+      img.head = {c->head[0], c->head[1]};
+      img.width = c->width;
+      img.height = c->height;
+      img.encoding = std::string(c->encoding, strnlen(c->encoding, sizeof c->encoding));
+      img.draw_us = c->draw_us;
+      img.data.assign(c->data._buffer, c->data._buffer + c->data._length);
+      const std::lock_guard<std::mutex> lock(mutex);
+      for (const auto& [id, f] : camera_subs) calls.push_back([f = f, img] { f(img); });
+    }
+    (void)dds_return_loan(camera_reader, samples, 1);
+    samples[0] = nullptr;
+  }
+}
+
 void Client::Impl::tick() {
   const auto now = Clock::now();
   bool checked = false, matched = false;
@@ -415,11 +446,27 @@ void Client::Impl::tick() {
 }
 
 void Client::Impl::unsubscribe(std::uint64_t id) {
+  bool camera = false;
   {
     const std::lock_guard<std::mutex> lock(mutex);
     joint_subs.erase(id);
     event_subs.erase(id);
     percept_subs.erase(id);
+    camera = camera_subs.count(id) != 0;
+  }
+  if (camera) {
+    // The last camera subscription takes the reader with it: the daemon
+    // stops drawing. Under `batch` (held already when a callback drops its
+    // own subscription on the client's thread).
+    std::unique_lock<std::mutex> wait(batch, std::defer_lock);
+    if (std::this_thread::get_id() != thread.get_id()) wait.lock();
+    const std::lock_guard<std::mutex> lock(mutex);
+    camera_subs.erase(id);
+    if (camera_subs.empty() && camera_reader > 0) {
+      (void)dds_delete(camera_reader);
+      camera_reader = 0;
+    }
+    return;
   }
   // A batch that took the callback before the erase ends first (unless this
   // is that batch: a callback that drops its own subscription).
@@ -539,6 +586,19 @@ std::unique_ptr<Client::Subscription> Client::on_percepts(std::function<void(con
   const std::lock_guard<std::mutex> lock(impl_->mutex);
   const std::uint64_t id = impl_->next_subscription++;
   impl_->percept_subs[id] = std::move(f);
+  return std::unique_ptr<Subscription>(new Subscription(impl_.get(), id));
+}
+
+std::unique_ptr<Client::Subscription> Client::on_camera(std::function<void(const CameraImage&)> f) {
+  const std::lock_guard<std::mutex> running_batch(impl_->batch);
+  const std::lock_guard<std::mutex> lock(impl_->mutex);
+  if (impl_->camera_reader <= 0 && impl_->subscriber > 0) {
+    // Not fatal: an identity made before data model 8 may not read it.
+    const dds_entity_t topic = m::create_topic(impl_->participant, m::Topic::camera);
+    impl_->camera_reader = topic < 0 ? topic : m::reader(impl_->subscriber, topic, m::Topic::camera);
+  }
+  const std::uint64_t id = impl_->next_subscription++;
+  impl_->camera_subs[id] = std::move(f);
   return std::unique_ptr<Subscription>(new Subscription(impl_.get(), id));
 }
 

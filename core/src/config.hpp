@@ -38,6 +38,8 @@ struct DaemonConfig {
   std::string dds_config;  ///< Cyclone configuration file; default cyclonedds.xml beside this file
   bool dds_config_given = false;  ///< false: a missing default file means no DDS (with a warning)
   double dds_joint_rate_hz = 100;
+  double dds_image_rate_hz = 5;  ///< the camera topic's images (0: none)
+  int dds_image_quality = 80;    ///< their JPEG quality
   /// DDS Security (`dds.security`): the directory of the CA and governance,
   /// and the daemon's identity in it (DIR/NAME); empty: no security.
   std::string dds_security_dir, dds_security_identity;

@@ -457,6 +457,8 @@ void Daemon::start_eye(ManagedComponent& mc) {
   Vision* v = mc.component() != nullptr ? mc.component()->as_vision() : nullptr;
   if (e == nullptr || v == nullptr || e->camera == nullptr || e->runner) return;
   e->runner = std::make_unique<VisionRunner>(*v, *e->camera, loop_ ? loop_->head_history() : nullptr);
+  // The camera topic shows the first eye, as the behaviours see it.
+  if (!eyes_.empty() && &eyes_.front() == e) e->runner->set_images(&images_);
   e->runner->start();
   // The behaviours see the first eye that runs.
   if (!eyes_.empty() && &eyes_.front() == e) {
@@ -962,6 +964,13 @@ std::string Daemon::stats_line() const {
     if (!e.runner) continue;
     s << "; " << e.name << ": " << e.runner->frames() << " frames, slowest "
       << static_cast<double>(e.runner->max_process_ns()) / 1e6 << " ms";
+    if (&e == &eyes_.front()) {
+      const std::uint64_t n = images_.images();
+      s << ", " << n << " images";
+      if (n > 0)
+        s << " (drawn and encoded in " << static_cast<double>(images_.ns_total()) / 1e6 / static_cast<double>(n)
+          << " ms each, slowest " << static_cast<double>(images_.ns_max()) / 1e6 << " ms)";
+    }
   }
   for (const Network& n : networks_) {
     if (!n.trainer) continue;

@@ -61,6 +61,8 @@ class Daemon {
 
   const Executive& executive() const noexcept { return *executive_; }
   ControlLoop* loop() noexcept { return loop_.get(); }
+  /// The camera topic's images (the first eye draws them while wanted).
+  ImageExchange& images() noexcept { return images_; }
   ManagedComponent* component(const std::string& name) noexcept;
   /// The trainer of the network learner `name` learns while it is active,
   /// else null.
@@ -161,6 +163,7 @@ class Daemon {
   void stop_network(const std::string& name);
   // Eyes: a vision component bound to a hardware component's camera; while
   // it is active, its vision thread.
+  ImageExchange images_;
   struct Eye {
     std::string name;
     StereoCamera* camera = nullptr;

@@ -31,7 +31,7 @@ struct DdsBridge::Entities {
   dds_entity_t status_topic = 0, joints_topic = 0, command_topic = 0, reply_topic = 0;
   dds_entity_t status_writer = 0, joints_writer = 0, reply_writer = 0, command_reader = 0;
   dds_entity_t events_writer = 0, behaviours_writer = 0, percepts_writer = 0,
-               learners_writer = 0, executive_writer = 0, obstacles_writer = 0;
+               learners_writer = 0, executive_writer = 0, obstacles_writer = 0, camera_writer = 0;
   dds_entity_t waitset = 0;
   dds_entity_t participants_reader = 0;  // DCPSParticipant: who else is on the domain
 };
@@ -161,6 +161,19 @@ Result DdsBridge::start() {
                        : "): identity " + options_.identity.name +
                              "'s permissions predate it; make it again with handeye-security identity",
                    "; the obstacle map is kept and saved, not published");
+    }
+  }
+  // The camera topic came with data model 8: as the obstacles', an identity
+  // made before it may not publish it; the rest goes on without.
+  {
+    const dds_entity_t topic = m::create_topic(e->participant, m::Topic::camera);
+    e->camera_writer = topic < 0 ? topic : m::writer(e->publisher, topic, m::Topic::camera);
+    if (e->camera_writer < 0) {
+      log::warning("dds: handeye/camera cannot be published (", dds_strretcode(e->camera_writer),
+                   options_.identity.empty()
+                       ? std::string(")")
+                       : "): identity " + options_.identity.name +
+                             "'s permissions predate it; make it again with handeye-security identity");
     }
   }
   // Commands are taken in a listener, on Cyclone's receive thread, where
@@ -1023,6 +1036,38 @@ void DdsBridge::write_percepts() {
   (void)dds_write(e_->percepts_writer, &out);
 }
 
+void DdsBridge::write_camera() {
+  if (e_->camera_writer <= 0 || options_.image_rate_hz <= 0) return;
+  const auto now = std::chrono::steady_clock::now();
+  if (now >= next_camera_check_) {
+    // Drawn only while someone looks: a matched reader.
+    next_camera_check_ = now + std::chrono::milliseconds(200);
+    dds_publication_matched_status_t st{};
+    const bool wanted = dds_get_publication_matched_status(e_->camera_writer, &st) == DDS_RETCODE_OK &&
+                        st.current_count > 0;
+    if (wanted != image_wanted_) {
+      image_wanted_ = wanted;
+      daemon_.images().want(wanted ? 1.0 / options_.image_rate_hz : 0.0, options_.image_quality);
+    }
+  }
+  if (!image_wanted_ || !daemon_.images().take(image_, image_.sequence)) return;
+  handeye_CameraImage out{};
+  out.frame = image_.frame;
+  out.stamp_ns = image_.stamp_ns;
+  out.head[0] = image_.head_pan;
+  out.head[1] = image_.head_tilt;
+  out.width = static_cast<std::uint32_t>(image_.width);
+  out.height = static_cast<std::uint32_t>(image_.height);
+  ddsmodel::copy(out.encoding, "jpeg");
+  out.draw_us = image_.draw_us;
+  if (image_.jpeg.size() > 4194304) return;  // beyond the IDL's bound: never at 1024 x 768
+  out.data._buffer = image_.jpeg.data();
+  out.data._length = static_cast<std::uint32_t>(image_.jpeg.size());
+  out.data._maximum = out.data._length;
+  out.data._release = false;
+  (void)dds_write(e_->camera_writer, &out);
+}
+
 void DdsBridge::write_learners() {
   const auto now_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
                           std::chrono::steady_clock::now().time_since_epoch())
@@ -1131,6 +1176,7 @@ void DdsBridge::run() {
     }
     backlog = drain_events(64);
     write_percepts();
+    write_camera();
     if (clock::now() >= next_behaviours) {
       next_behaviours = clock::now() + std::chrono::milliseconds(100);
       write_behaviours();

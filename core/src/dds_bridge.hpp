@@ -39,6 +39,7 @@
 #include "handeye_dds.hpp"
 #include "histogram.hpp"
 #include "obstacle_map.hpp"
+#include "vision_runner.hpp"
 
 namespace handeye {
 
@@ -51,6 +52,8 @@ struct DdsOptions {
   std::string config_xml;           ///< Cyclone's configuration (the loopback one)
   ddsmodel::Identity identity;      ///< DDS Security; empty: none
   double joint_rate_hz = 100;       ///< 0: no joint states
+  double image_rate_hz = 5;         ///< the camera topic, while a reader is matched (0: none)
+  int image_quality = 80;           ///< its JPEG quality
   double workspace_radius_m = 1.0;  ///< reach targets farther from the root are refused
   std::string state_dir;            ///< told in the status, for clients on this host
 };
@@ -102,6 +105,12 @@ class DdsBridge {
   void write_joints();
   void write_behaviours();
   void write_percepts();
+  // Bridge thread: images are drawn while the camera topic has a reader,
+  // and each new one is written.
+  void write_camera();
+  ViewImage image_;
+  bool image_wanted_ = false;
+  std::chrono::steady_clock::time_point next_camera_check_{};
   // Manager thread, 1 Hz: learner status and executive statistics.
   void write_learners();
   void write_executive();

@@ -234,6 +234,8 @@ int run(const Options& o) {
     opts.config_xml = dds_xml;
     opts.identity = identity;
     opts.joint_rate_hz = cfg.value().dds_joint_rate_hz;
+    opts.image_rate_hz = cfg.value().dds_image_rate_hz;
+    opts.image_quality = cfg.value().dds_image_quality;
     opts.state_dir = cfg.value().state_dir;
     bridge = std::make_unique<handeye::DdsBridge>(daemon, opts, daemon.components_summary(),
                                                   cfg.value().path);

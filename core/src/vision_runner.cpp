@@ -58,7 +58,45 @@ void VisionRunner::run() {
     percepts_.write(out_);
     rt_percepts_.write(out_);
     frames_.fetch_add(1, std::memory_order_relaxed);
+    draw_image();
   }
 }
 
+void VisionRunner::draw_image() {
+  if (images_ == nullptr) return;
+  const std::int64_t period = images_->period_ns();
+  if (period <= 0) return;
+  const std::int64_t t0 = monotonic_ns();
+  if (last_image_ns_ != 0 && t0 - last_image_ns_ < period) return;
+  if (!vision_.draw(frame_, out_, images_->quality(), scratch_.jpeg, scratch_.width, scratch_.height) ||
+      scratch_.jpeg.empty())
+    return;
+  last_image_ns_ = t0;
+  scratch_.frame = frame_.sequence;
+  scratch_.stamp_ns = frame_.stamp_ns;
+  scratch_.head_pan = frame_.head_pan;
+  scratch_.head_tilt = frame_.head_tilt;
+  scratch_.draw_us = static_cast<double>(monotonic_ns() - t0) * 1e-3;
+  images_->put(scratch_);
+}
+
+void ImageExchange::put(ViewImage& image) {
+  const auto ns = static_cast<std::int64_t>(image.draw_us * 1e3);
+  ns_total_.fetch_add(ns, std::memory_order_relaxed);
+  if (ns > ns_max_.load(std::memory_order_relaxed)) ns_max_.store(ns, std::memory_order_relaxed);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    image.sequence = ++sequence_;
+    std::swap(image, newest_);
+  }
+  images_.fetch_add(1, std::memory_order_relaxed);
+}
+
+bool ImageExchange::take(ViewImage& out, std::uint64_t after) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (newest_.sequence <= after || newest_.jpeg.empty()) return false;
+  std::swap(out, newest_);
+  newest_.jpeg.clear();
+  return true;
+}
 }  // namespace handeye

@@ -81,6 +81,58 @@ TEST(DaemonVision, PerceptsOfTheSimulatedCameraReachAReader) {
   EXPECT_EQ(d.vision("eye"), nullptr);
 }
 
+TEST(DaemonVision, TheEyeDrawsItsViewOnlyWhileImagesAreWantedAndAtTheirRate) {
+  auto cfg = parse_config(config_text(sim()), "test.yaml");
+  ASSERT_TRUE(cfg.ok()) << cfg.error();
+  Daemon d(cfg.value(), cfg.value().plugin_path);
+  ASSERT_TRUE(d.start().ok());
+  ImageExchange& images = d.images();
+  ASSERT_TRUE(wait_for(d, [&] { return d.vision("eye")->frames() > 10; }));
+  EXPECT_EQ(images.images(), 0u) << "nobody watches: nothing is drawn";
+  ViewImage got;
+  EXPECT_FALSE(images.take(got, 0));
+  // 5 images a second, for 1.2 s of frames at the camera's 20 Hz.
+  images.want(0.2, 80);
+  const auto t0 = std::chrono::steady_clock::now();
+  std::this_thread::sleep_for(std::chrono::milliseconds(1200));
+  const std::uint64_t drawn = images.images();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_GE(drawn, 3u);
+  EXPECT_LE(static_cast<double>(drawn), seconds / 0.2 + 1.0) << "at most the rate asked";
+  ASSERT_TRUE(images.take(got, 0));
+  EXPECT_EQ(got.sequence, drawn);
+  EXPECT_FALSE(images.take(got, got.sequence)) << "taken: nothing newer yet";
+  // A JPEG of the left image, 1024 x 768, with the retina drawn on it.
+  ASSERT_GT(got.jpeg.size(), 1000u);
+  EXPECT_EQ(got.jpeg[0], 0xFF);
+  EXPECT_EQ(got.jpeg[1], 0xD8);
+  const cv::Mat img = cv::imdecode(got.jpeg, cv::IMREAD_COLOR);
+  ASSERT_EQ(img.cols, 1024);
+  ASSERT_EQ(img.rows, 768);
+  EXPECT_EQ(got.width, 1024);
+  EXPECT_GT(got.frame, 0u);
+  EXPECT_GT(got.draw_us, 0.0);
+  // The central area's circle is white at its top (radius from the retina):
+  // brighter than the image 12 px inside it.
+  const vision::Retina retina(sim::default_config().stereo.intrinsics);
+  const int u = static_cast<int>(std::lround(retina.centre_u()));
+  const int v = static_cast<int>(std::lround(retina.centre_v() - retina.central_radius()));
+  int line = 0;
+  for (int dv = -2; dv <= 2; ++dv) {
+    const cv::Vec3b p = img.at<cv::Vec3b>(v + dv, u);
+    line = std::max(line, p[0] + p[1] + p[2]);
+  }
+  const cv::Vec3b inside = img.at<cv::Vec3b>(v + 12, u);
+  EXPECT_GT(line, inside[0] + inside[1] + inside[2] + 150) << "the central area is drawn";
+  // Nobody watches any more: the drawing stops.
+  images.want(0, 80);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // a frame being drawn ends
+  const std::uint64_t stopped = images.images();
+  std::this_thread::sleep_for(std::chrono::milliseconds(600));
+  EXPECT_EQ(images.images(), stopped);
+  d.stop();
+}
+
 TEST(DaemonVision, AnEyeWithoutACameraIsRefusedByName) {
   const std::string mock =
       "  - name: arm\n    plugin: mock_hardware\n    kind: hardware\n    params: {joints: [J1], "

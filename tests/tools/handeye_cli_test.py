@@ -182,6 +182,20 @@ try:
     with open(f"{work}/state/obstacles") as f:
         assert "estimate" not in f.read().replace("# estimate", "")
 
+    # The eye's view on the camera topic: drawn while this reader is matched,
+    # 5 images a second (dds.image_rate_hz's default), the last in the file.
+    r = cli("--json", "camera", "--out", f"{work}/view.jpg", "--frames", "4", timeout=5)
+    assert r.returncode == 0, r
+    imgs = [json.loads(l) for l in r.stdout.splitlines()]
+    assert len(imgs) == 4 and all(i["width"] == 1024 and i["height"] == 768 and i["encoding"] == "jpeg" for i in imgs), imgs
+    assert all(b["frame"] > a["frame"] for a, b in zip(imgs, imgs[1:])), imgs
+    # The sim's camera gives 20 frames a second: one image in about four.
+    assert all(b["frame"] - a["frame"] >= 3 for a, b in zip(imgs, imgs[1:])), imgs
+    with open(f"{work}/view.jpg", "rb") as f:
+        jpeg = f.read()
+    assert len(jpeg) == imgs[-1]["bytes"] and jpeg[:2] == b"\xff\xd8" and jpeg[-2:] == b"\xff\xd9", len(jpeg)
+    assert cli("camera", "--frames", "0").returncode == 2
+
     # E-stop and its release, seen in the joint states.
     assert cli("estop").returncode == 0
     assert all(j["estopped"] for j in joints(0.2)[1:])

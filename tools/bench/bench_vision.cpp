@@ -115,19 +115,34 @@ int vision(const std::vector<std::string>& args) {
       track_ms.push_back(now_ms() - t0);
     }
   }
-  const Percentiles f = percentiles(frame_ms), h = percentiles(track_ms), n = percentiles(plain_ms);
+  // The camera topic's image: the live view drawn and encoded (JPEG, the
+  // daemon's default quality 80), as the vision thread does while someone
+  // watches; beside it the frame's processing above.
+  std::vector<double> view_ms;
+  std::vector<std::uint8_t> jpeg;
+  for (int k = 0; k < std::max(1, frames / 4); ++k) {
+    const double t0 = now_ms();
+    const cv::Mat img = vision::live_view(frame, eye.retina(), out);
+    (void)cv::imencode(".jpg", img, jpeg, {cv::IMWRITE_JPEG_QUALITY, 80});
+    view_ms.push_back(now_ms() - t0);
+  }
+  const Percentiles f = percentiles(frame_ms), h = percentiles(track_ms), n = percentiles(plain_ms),
+                    v = percentiles(view_ms);
   if (json) {
     std::printf(
         "{\"frame_ms\": {\"p50\": %.3f, \"p99\": %.3f}, \"frame_without_circle_fit_ms\": "
         "{\"p50\": %.3f, \"p99\": %.3f}, \"hand_track_ms\": {\"p50\": %.3f, \"p99\": %.3f}, "
-        "\"width\": %d, \"height\": %d, \"percepts\": %d}\n",
+        "\"width\": %d, \"height\": %d, \"percepts\": %d, \"camera_image_ms\": {\"p50\": %.3f, "
+        "\"p99\": %.3f}, \"camera_image_bytes\": %zu}\n",
         f.p50, f.p99, n.p50, n.p99, h.p50, h.p99, c.stereo.intrinsics.width,
-        c.stereo.intrinsics.height, out.count);
+        c.stereo.intrinsics.height, out.count, v.p50, v.p99, jpeg.size());
   } else {
     std::printf("eye, %dx%d, %d percept(s): p50 %.2f ms  p99 %.2f ms\n", c.stereo.intrinsics.width,
                 c.stereo.intrinsics.height, out.count, f.p50, f.p99);
     std::printf("  without the circle fit:      p50 %.2f ms  p99 %.2f ms\n", n.p50, n.p99);
     std::printf("hand tracking step:            p50 %.2f ms  p99 %.2f ms\n", h.p50, h.p99);
+    std::printf("camera image (draw + JPEG 80): p50 %.2f ms  p99 %.2f ms, %zu bytes (%.0f KB/s at 5 Hz)\n",
+                v.p50, v.p99, jpeg.size(), static_cast<double>(jpeg.size()) * 5 / 1000);
   }
   return 0;
 }

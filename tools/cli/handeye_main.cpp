@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cerrno>
+#include <condition_variable>
 #include <cstring>
 #include <filesystem>
 #include <iterator>
@@ -31,6 +32,9 @@ const char* const kUsageText =
     "  watch [--seconds S]         stream joint states (measured and commanded)\n"
     "  events [--seconds S]        stream events (goals, touches, faults, reconnections)\n"
     "  percepts [--seconds S]      stream what the eye sees, frame by frame\n"
+    "  camera [--out FILE.jpg] [--frames N]   the eye's view (the left image with the retina\n"
+    "                              drawn on it) from the camera topic: N images, the last\n"
+    "                              kept in FILE (default camera.jpg)\n"
     "  reach X Y Z [--tolerance M] [--goal-timeout S]   reach a point in the root frame (m)\n"
     "  reach --object              reach the salient object\n"
     "  look X Y Z                  fixate a point in the root frame (m)\n"
@@ -157,7 +161,9 @@ int main(int argc, char** argv) {
     out = std::strtod(s.c_str(), &end);
     return !s.empty() && *end == '\0';
   };
-  bool watch = false, events = false, percepts = false;
+  bool watch = false, events = false, percepts = false, camera = false;
+  std::string camera_out = "camera.jpg";
+  long camera_frames = 1;
   double watch_s = 1e30;
   bool status = false, obstacles = false;
   if (verb == "status" && rest.size() == 1) {
@@ -174,6 +180,18 @@ int main(int argc, char** argv) {
     if (rest.size() == 3 && rest[1] == "--seconds" && number(rest[2], watch_s) && watch_s > 0) {
     } else if (rest.size() != 1) {
       return usage(verb + " [--seconds S]");
+    }
+  } else if (verb == "camera") {
+    camera = true;
+    for (std::size_t i = 1; i < rest.size(); i += 2) {
+      double v = 0;
+      if (i + 1 >= rest.size()) return usage("camera: " + rest[i] + " without its value");
+      if (rest[i] == "--out" && !rest[i + 1].empty())
+        camera_out = rest[i + 1];
+      else if (rest[i] == "--frames" && number(rest[i + 1], v) && v >= 1 && v <= 1e6 && v == std::floor(v))
+        camera_frames = static_cast<long>(v);
+      else
+        return usage("camera [--out FILE.jpg] [--frames N]");
     }
   } else if (verb == "reach") {
     if (rest.size() == 2 && rest[1] == "--object") {
@@ -470,6 +488,61 @@ int main(int argc, char** argv) {
     while (std::chrono::steady_clock::now() < stream_end)
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     sub.reset();
+    return kDone;
+  }
+
+  if (camera) {
+    // N images from the camera topic (the daemon draws them while this
+    // reader is matched), each said, the last written whole to the file.
+    std::mutex m;
+    std::condition_variable got;
+    long n = 0;
+    hc::CameraImage last;
+    auto sub = c.on_camera([&](const hc::CameraImage& img) {
+      const std::lock_guard<std::mutex> lock(m);
+      if (n >= camera_frames) return;
+      ++n;
+      last = img;
+      if (json)
+        std::printf("{\"frame\": %llu, \"stamp_ns\": %lld, \"head\": [%g, %g], \"width\": %u, \"height\": %u, "
+                    "\"encoding\": %s, \"bytes\": %zu, \"draw_us\": %.1f}\n",
+                    static_cast<unsigned long long>(img.frame), static_cast<long long>(img.stamp_ns), img.head[0],
+                    img.head[1], img.width, img.height, json_string(img.encoding).c_str(), img.data.size(), img.draw_us);
+      else
+        std::printf("frame %llu: %u x %u %s, %zu bytes, drawn and encoded in %.1f ms\n",
+                    static_cast<unsigned long long>(img.frame), img.width, img.height, img.encoding.c_str(),
+                    img.data.size(), img.draw_us * 1e-3);
+      std::fflush(stdout);
+      got.notify_all();
+    });
+    std::unique_lock<std::mutex> lock(m);
+    // The first within --timeout (discovery, then the daemon's first
+    // drawing); each next within 2 s.
+    if (!got.wait_for(lock, std::chrono::duration<double>(timeout_s + 1.0), [&] { return n > 0; })) {
+      lock.unlock();
+      sub.reset();
+      std::fprintf(stderr, "handeye: no image within %.1f s (no daemon, no eye, or dds.image_rate_hz 0)\n",
+                   timeout_s + 1.0);
+      return kNoDaemon;
+    }
+    while (n < camera_frames) {
+      const long before = n;
+      if (!got.wait_for(lock, std::chrono::seconds(2), [&] { return n > before; })) break;
+    }
+    const long received = n;
+    const hc::CameraImage image = last;
+    lock.unlock();
+    sub.reset();
+    if (const auto r = handeye::write_file_atomically(
+            camera_out, std::string_view(reinterpret_cast<const char*>(image.data.data()), image.data.size()));
+        !r) {
+      std::fprintf(stderr, "handeye: %s\n", r.message().c_str());
+      return kFailed;
+    }
+    if (received < camera_frames) {
+      std::fprintf(stderr, "handeye: %ld of %ld images (the stream stopped)\n", received, camera_frames);
+      return kFailed;
+    }
     return kDone;
   }
 

@@ -231,6 +231,21 @@ class Vision : public Component {
     (void)map;
     return Result::failure("has no saccade map");
   }
+  /// Vision thread, after process() on the same frame, only while someone
+  /// watches (the camera topic has a reader): the frame's left image with
+  /// what process() saw drawn on it, encoded as JPEG of `quality` (1-100)
+  /// into `jpeg` (its size the image's), and its size in px. False when it
+  /// draws nothing (the default). May allocate; must not throw.
+  virtual bool draw(const StereoFrame& frame, const PerceptSet& percepts, int quality,
+                    std::vector<std::uint8_t>& jpeg, int& width, int& height) noexcept {
+    (void)frame;
+    (void)percepts;
+    (void)quality;
+    (void)jpeg;
+    (void)width;
+    (void)height;
+    return false;
+  }
 };
 
 /// A learning component: one map (paper A's forward or reverse network),

@@ -25,8 +25,12 @@
 #include <memory>
 #include <optional>
 
+#include <algorithm>
+#include <opencv2/imgcodecs.hpp>
+
 #include "eye.hpp"
 #include "hand_tracker.hpp"
+#include "overlay.hpp"
 #include "handeye/plugin.hpp"
 
 namespace {
@@ -103,6 +107,21 @@ class EyePlugin final : public handeye::Vision {
 
   Result on_activate() override {
     return eye_ ? Result::success() : Result::failure("eye: no camera bound");
+  }
+
+  bool draw(const handeye::StereoFrame& frame, const handeye::PerceptSet& percepts, int quality,
+            std::vector<std::uint8_t>& jpeg, int& width, int& height) noexcept override {
+    if (!eye_ || frame.left.data.empty()) return false;
+    try {
+      const cv::Mat img = handeye::vision::live_view(frame, eye_->retina(), percepts);
+      if (!cv::imencode(".jpg", img, jpeg, {cv::IMWRITE_JPEG_QUALITY, std::clamp(quality, 1, 100)}))
+        return false;
+      width = img.cols;
+      height = img.rows;
+      return true;
+    } catch (...) {
+      return false;  // OpenCV failed (out of memory): no image this time
+    }
   }
 
   void process(const handeye::StereoFrame& frame, handeye::PerceptSet& out) noexcept override {

@@ -106,6 +106,18 @@ struct Percepts {
   std::array<double, 2> hand{};
 };
 
+/// One image of the camera topic: the eye's left image with the retina drawn
+/// on it, as the daemon encoded it.
+struct CameraImage {
+  std::uint64_t frame = 0;
+  std::int64_t stamp_ns = 0;
+  std::array<double, 2> head{};  ///< pan, tilt at capture, rad
+  std::uint32_t width = 0, height = 0;
+  std::string encoding;  ///< "jpeg"
+  double draw_us = 0;    ///< the daemon's vision thread's time to draw and encode it
+  std::vector<std::uint8_t> data;
+};
+
 /// A command, as idl/handeye.idl's Command (without client and request id,
 /// which the client fills in). Build one with the helpers below.
 struct HANDEYE_CLIENT_API Command {
@@ -174,6 +186,9 @@ class HANDEYE_CLIENT_API Client {
   std::unique_ptr<Subscription> on_joints(std::function<void(const JointStates&)> f);
   std::unique_ptr<Subscription> on_events(std::function<void(const Event&)> f);
   std::unique_ptr<Subscription> on_percepts(std::function<void(const Percepts&)> f);
+  /// The camera topic's images. Its reader exists only while a camera
+  /// subscription does: the daemon draws images only while one is matched.
+  std::unique_ptr<Subscription> on_camera(std::function<void(const CameraImage&)> f);
 
   /// Sends `c` and returns its outcome's future. The daemon must be
   /// discovered within first_reply_timeout_s, and then answer within as long
