@@ -163,6 +163,11 @@ add_test(NAME handeye_cli
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/handeye_cli_test.py
           ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${CMAKE_SOURCE_DIR})
 set_tests_properties(handeye_cli PROPERTIES TIMEOUT 180)
+# handeye-view in Debian's chromium, headless (puppeteer-core under BUILD/browser, from tools/setup).
+add_test(NAME view
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/view_test.py
+          ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+set_tests_properties(view PROPERTIES TIMEOUT 240)
 # Two hosts in network namespaces of the test's own, plain and with DDS
 # Security (needs root; skipped, exit 77, without it).
 add_test(NAME remote_dds

@@ -26,6 +26,21 @@ target_compile_options(handeye PRIVATE ${HANDEYE_WARNINGS})
 target_include_directories(handeye PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 install(TARGETS handeye RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
 
+# The live view in the browser: a DDS client serving one page (tools/view).
+find_package(nlohmann_json 3 REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+add_executable(handeye-view view/view_main.cpp)
+target_link_libraries(handeye-view PRIVATE handeye::sdk handeye::client nlohmann_json::nlohmann_json
+  PkgConfig::HTTPLIB)
+set_target_properties(handeye-view PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+target_compile_definitions(handeye-view PRIVATE HANDEYE_SYSCONF_DIR="${HANDEYE_CONFIG_DIR}"
+  HANDEYE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_options(handeye-view PRIVATE ${HANDEYE_WARNINGS})
+target_include_directories(handeye-view PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+install(TARGETS handeye-view RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
+install(FILES view/web/index.html view/web/view.js view/web/view.css
+  DESTINATION ${CMAKE_INSTALL_DATADIR}/handeye/view COMPONENT runtime)
+
 # Paper A's experiment against a running daemon (also `handeye experiment`).
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs imgproc)
 add_executable(handeye-experiment experiment/experiment_main.cpp experiment/client.cpp experiment/trial_daemon.cpp

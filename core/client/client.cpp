@@ -403,6 +403,8 @@ void Client::Impl::take_camera(std::vector<std::function<void()>>& calls) {
       img.height = c->height;
       img.encoding = std::string(c->encoding, strnlen(c->encoding, sizeof c->encoding));
       img.draw_us = c->draw_us;
+      for (int i = 0; i < 12; ++i) img.camera_in_root[static_cast<std::size_t>(i)] = c->camera_in_root[i];
+      for (int i = 0; i < 4; ++i) img.intrinsics[static_cast<std::size_t>(i)] = c->intrinsics[i];
       img.data.assign(c->data._buffer, c->data._buffer + c->data._length);
       const std::lock_guard<std::mutex> lock(mutex);
       for (const auto& [id, f] : camera_subs) calls.push_back([f = f, img] { f(img); });
@@ -519,6 +521,11 @@ std::optional<Status> Client::status(double timeout_s) {
       s.state_dir = st.state_dir;
       s.started_ns = st.started_ns;
       s.estopped = st.estopped;
+      for (std::uint32_t i = 0; i < st.joint_count && i < 16; ++i) {
+        s.joint_names.emplace_back(st.joint_names[i], strnlen(st.joint_names[i], sizeof st.joint_names[i]));
+        s.joint_min.push_back(st.joint_min[i]);
+        s.joint_max.push_back(st.joint_max[i]);
+      }
       return s;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(2));

@@ -257,6 +257,15 @@ dds_return_t DdsBridge::write_status(const char* state) {
   st.started_ns = started_ns_;
   ControlLoop* loop = daemon_.loop();
   st.estopped = loop != nullptr && loop->estopped();
+  if (loop != nullptr) {
+    const auto& joints = loop->layout().joints();
+    st.joint_count = static_cast<std::uint32_t>(std::min<std::size_t>(joints.size(), 16));
+    for (std::uint32_t i = 0; i < st.joint_count; ++i) {
+      ddsmodel::copy(st.joint_names[i], joints[i].name);
+      st.joint_min[i] = joints[i].min_position;
+      st.joint_max[i] = joints[i].max_position;
+    }
+  }
   return dds_write(e_->status_writer, &st);
 }
 
@@ -1060,6 +1069,8 @@ void DdsBridge::write_camera() {
   out.height = static_cast<std::uint32_t>(image_.height);
   ddsmodel::copy(out.encoding, "jpeg");
   out.draw_us = image_.draw_us;
+  for (int i = 0; i < 12; ++i) out.camera_in_root[i] = image_.camera_in_root[static_cast<std::size_t>(i)];
+  for (int i = 0; i < 4; ++i) out.intrinsics[i] = image_.intrinsics[static_cast<std::size_t>(i)];
   if (image_.jpeg.size() > 4194304) return;  // beyond the IDL's bound: never at 1024 x 768
   out.data._buffer = image_.jpeg.data();
   out.data._length = static_cast<std::uint32_t>(image_.jpeg.size());

@@ -5,6 +5,8 @@
 
 #include <cmath>
 
+#include "handeye/stereo_geometry.hpp"
+
 namespace handeye {
 
 namespace {
@@ -77,6 +79,14 @@ void VisionRunner::draw_image() {
   scratch_.head_pan = frame_.head_pan;
   scratch_.head_tilt = frame_.head_tilt;
   scratch_.draw_us = static_cast<double>(monotonic_ns() - t0) * 1e-3;
+  // Where the camera was, so that a viewer can take a pixel to its ray.
+  const StereoModel& model = camera_.stereo_model();
+  const Eigen::Isometry3d pose = left_camera_in_root(model, frame_.head_pan, frame_.head_tilt);
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) scratch_.camera_in_root[static_cast<std::size_t>(r * 4 + c)] = pose.linear()(r, c);
+    scratch_.camera_in_root[static_cast<std::size_t>(r * 4 + 3)] = pose.translation()(r);
+  }
+  scratch_.intrinsics = {model.intrinsics.fx, model.intrinsics.fy, model.intrinsics.cx, model.intrinsics.cy};
   images_->put(scratch_);
 }
 

@@ -10,6 +10,7 @@
 // thread but the RT one (a mutex, held for a swap).
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <memory>
@@ -33,6 +34,8 @@ struct ViewImage {
   double head_pan = 0, head_tilt = 0;
   int width = 0, height = 0;
   double draw_us = 0;  ///< the vision thread's time to draw and encode it
+  std::array<double, 12> camera_in_root{};  ///< the left camera at capture, row-major [R | t]
+  std::array<double, 4> intrinsics{};       ///< fx, fy, cx, cy
   std::vector<std::uint8_t> jpeg;
 };
 

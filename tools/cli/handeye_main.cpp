@@ -72,19 +72,9 @@ int usage(const std::string& why) {
   return kUsage;
 }
 
+using handeye::tools::default_dds_config;
 using handeye::tools::json_string;
 
-std::string default_dds_config() {
-  if (const char* e = std::getenv("HANDEYE_DDS_CONFIG")) return e;
-  std::error_code ec;
-  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    const auto tree =
-        (exe.parent_path().parent_path().parent_path() / "etc/cyclonedds.xml").lexically_normal();
-    if (std::filesystem::exists(tree, ec)) return tree.string();
-  }
-  return HANDEYE_SYSCONF_DIR "/cyclonedds.xml";
-}
 
 }  // namespace
 
@@ -374,14 +364,23 @@ int main(int argc, char** argv) {
       return kNoDaemon;
     }
     if (json) {
+      // The joints in the joint states' order, with their limits.
+      std::string joints;
+      for (std::size_t i = 0; i < st->joint_names.size(); ++i) {
+        char limits[96];
+        std::snprintf(limits, sizeof limits, ", \"min\": %.17g, \"max\": %.17g}", st->joint_min[i], st->joint_max[i]);
+        joints += (i == 0 ? "{\"name\": " : ", {\"name\": ") + json_string(st->joint_names[i]) + limits;
+      }
       std::printf(
           "{\"state\": %s, \"version\": %s, \"data_model_version\": %u, \"config\": %s, "
-          "\"components\": %s}\n",
+          "\"components\": %s, \"estopped\": %s, \"joints\": [%s]}\n",
           json_string(st->state).c_str(), json_string(st->version).c_str(), st->data_model_version,
-          json_string(st->config_digest).c_str(), json_string(st->components).c_str());
+          json_string(st->config_digest).c_str(), json_string(st->components).c_str(),
+          st->estopped ? "true" : "false", joints.c_str());
     } else {
-      std::printf("handeyed %s: %s (data model %u, %s)\n%s", st->version.c_str(), st->state.c_str(),
-                  st->data_model_version, st->config_digest.c_str(), st->components.c_str());
+      std::printf("handeyed %s: %s%s (data model %u, %s)\n%s", st->version.c_str(), st->state.c_str(),
+                  st->estopped ? ", e-stopped" : "", st->data_model_version, st->config_digest.c_str(),
+                  st->components.c_str());
     }
     return kDone;
   }

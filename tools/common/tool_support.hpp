@@ -9,12 +9,31 @@
 #include <sys/types.h>
 #include <sys/wait.h>
 
+#include <cstdlib>
+#include <filesystem>
 #include <string>
 #include <vector>
 
 extern char** environ;
 
 namespace handeye::tools {
+
+#ifdef HANDEYE_SYSCONF_DIR
+/// The clients' Cyclone configuration: HANDEYE_DDS_CONFIG, else the source
+/// tree's etc/cyclonedds.xml when run from a build tree, else the
+/// installed one.
+inline std::string default_dds_config() {
+  if (const char* e = std::getenv("HANDEYE_DDS_CONFIG")) return e;
+  std::error_code ec;
+  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const auto tree =
+        (exe.parent_path().parent_path().parent_path() / "etc/cyclonedds.xml").lexically_normal();
+    if (std::filesystem::exists(tree, ec)) return tree.string();
+  }
+  return HANDEYE_SYSCONF_DIR "/cyclonedds.xml";
+}
+#endif
 
 /// `s` as a JSON string literal: quotes and backslashes escaped, newlines
 /// as \n, other control characters as spaces.

@@ -47,6 +47,9 @@ struct Status {
   std::string version, state, components, config_digest, state_dir;
   std::int64_t started_ns = 0;  ///< CLOCK_REALTIME
   bool estopped = false;
+  /// The joints of JointStates, in its order: names and limits.
+  std::vector<std::string> joint_names;
+  std::vector<double> joint_min, joint_max;
 };
 
 /// One cycle's joint states (SI units: rad, rad/s).
@@ -115,6 +118,8 @@ struct CameraImage {
   std::uint32_t width = 0, height = 0;
   std::string encoding;  ///< "jpeg"
   double draw_us = 0;    ///< the daemon's vision thread's time to draw and encode it
+  std::array<double, 12> camera_in_root{};  ///< the left camera at capture, row-major [R | t]
+  std::array<double, 4> intrinsics{};       ///< fx, fy, cx, cy (px)
   std::vector<std::uint8_t> data;
 };
 

@@ -1,0 +1,478 @@
+// handeye-view: a live view of handeyed in the browser. A DDS client of its
+// own (handeye::client; the real-time daemon never serves HTTP) that serves
+// one page, on 127.0.0.1 by default:
+//   GET  /             the page (tools/view/web, installed in share/handeye/view)
+//   GET  /camera.jpg   the newest image of the camera topic (the eye's view);
+//                      the camera subscription lives while the page asks for
+//                      images (5 s after the last request it goes, and the
+//                      daemon stops drawing)
+//   GET  /state.json   the daemon's status, joints (measured, commanded,
+//                      limits), percepts, the image's camera, the event log
+//   POST /command      {"kind": ...}: look, reach (a target, or a pixel of
+//                      the image with "u", "v"), babble, confirm, reject,
+//                      home, stop, estop, estop_release; the answer is the
+//                      command's outcome
+// Nothing is fetched at run time: the page is plain HTML and JavaScript.
+// Eigen first: httplib.h brings in <resolv.h>, whose _res macro is a
+// parameter's name in Eigen.
+#include <Eigen/Dense>
+#include <httplib.h>
+#include <signal.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "common/tool_support.hpp"
+#include "handeye/client.hpp"
+
+namespace {
+
+namespace hc = handeye::client;
+using json = nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+constexpr const char* kUsage =
+    "usage: handeye-view [--port N] [--bind ADDR] [--domain N] [--dds-config FILE]\n"
+    "                    [--identity DIR/NAME] [--web DIR]\n"
+    "Serves a live view of handeyed (the eye's image with the retina drawn on it, the joints,\n"
+    "the behaviours' events, e-stop and commands) at http://ADDR:N/ (127.0.0.1:8080 by default).\n"
+    "The domain is --domain, else HANDEYE_DDS_DOMAIN, else 0; --identity (else\n"
+    "HANDEYE_DDS_IDENTITY) joins with DDS Security as an operator. Exit status: 0 stopped by a\n"
+    "signal, 1 the port or DDS failed, 2 bad usage.\n";
+
+std::atomic<bool> g_stop{false};
+httplib::Server* g_server = nullptr;
+
+extern "C" void on_signal(int) {
+  g_stop = true;
+  if (g_server != nullptr) g_server->stop();
+}
+
+std::string read_text(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// The page's files: --web, else share/handeye/view beside the binary's
+// prefix, else the source tree's.
+std::filesystem::path web_dir(const std::string& given) {
+  if (!given.empty()) return given;
+  std::error_code ec;
+  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const auto installed = exe.parent_path().parent_path() / "share/handeye/view";
+    if (std::filesystem::exists(installed / "index.html")) return installed;
+  }
+  return std::filesystem::path(HANDEYE_SOURCE_DIR) / "tools/view/web";
+}
+
+const char* event_kind(hc::Event::Kind k) {
+  switch (k) {
+    case hc::Event::Kind::goal_accepted: return "accepted";
+    case hc::Event::Kind::goal_rejected: return "rejected";
+    case hc::Event::Kind::goal_done: return "done";
+    case hc::Event::Kind::goal_failed: return "failed";
+    case hc::Event::Kind::progress: return "progress";
+    case hc::Event::Kind::obstacle: return "obstacle";
+    case hc::Event::Kind::touch: return "touch";
+    case hc::Event::Kind::fault: return "fault";
+    case hc::Event::Kind::sample: return "sample";
+    case hc::Event::Kind::stall: return "stall";
+  }
+  return "?";
+}
+
+// What the page shows, as the client's callbacks leave it.
+class Model {
+ public:
+  explicit Model(hc::Client& c) : client_(c) {}
+
+  void start() {
+    joints_sub_ = client_.on_joints([this](const hc::JointStates& js) {
+      const std::lock_guard<std::mutex> lock(m_);
+      joints_ = js;
+    });
+    events_sub_ = client_.on_events([this](const hc::Event& e) {
+      if (e.kind == hc::Event::Kind::sample || e.kind == hc::Event::Kind::progress) return;
+      const std::lock_guard<std::mutex> lock(m_);
+      events_.push_back({{"kind", event_kind(e.kind)}, {"source", e.source}, {"text", e.text},
+                         {"stamp_ns", e.stamp_ns}, {"seq", ++event_seq_}});
+      while (events_.size() > 50) events_.pop_front();
+    });
+    percepts_sub_ = client_.on_percepts([this](const hc::Percepts& p) {
+      const std::lock_guard<std::mutex> lock(m_);
+      percepts_ = p;
+    });
+    status_thread_ = std::thread([this] {
+      while (!g_stop) {
+        auto st = client_.status(0.5);
+        {
+          const std::lock_guard<std::mutex> lock(m_);
+          status_ = st;
+          // No page has asked for an image for 5 s: no camera reader.
+          if (camera_sub_ && Clock::now() - last_image_request_ > std::chrono::seconds(5)) camera_sub_.reset();
+        }
+        for (int i = 0; i < 10 && !g_stop; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      }
+    });
+  }
+  void stop() {
+    if (status_thread_.joinable()) status_thread_.join();
+    const std::lock_guard<std::mutex> lock(m_);
+    camera_sub_.reset();
+    joints_sub_.reset();
+    events_sub_.reset();
+    percepts_sub_.reset();
+  }
+
+  /// The newest image (and subscribes to the camera topic when it was not).
+  std::optional<hc::CameraImage> image() {
+    const std::lock_guard<std::mutex> lock(m_);
+    last_image_request_ = Clock::now();
+    if (!camera_sub_) {
+      camera_sub_ = client_.on_camera([this](const hc::CameraImage& img) {
+        const std::lock_guard<std::mutex> l(image_m_);
+        image_ = img;
+      });
+    }
+    const std::lock_guard<std::mutex> l(image_m_);
+    return image_;
+  }
+
+  json state() {
+    const std::lock_guard<std::mutex> lock(m_);
+    json s;
+    if (status_) {
+      s["daemon"] = {{"state", status_->state},
+                     {"version", status_->version},
+                     {"components", status_->components},
+                     {"estopped", status_->estopped}};
+    } else {
+      s["daemon"] = nullptr;
+    }
+    json joints = json::array();
+    if (joints_) {
+      for (std::size_t i = 0; i < joints_->position.size(); ++i) {
+        json j = {{"position", joints_->position[i]}, {"command", joints_->command[i]}};
+        if (status_ && i < status_->joint_names.size()) {
+          j["name"] = status_->joint_names[i];
+          j["min"] = status_->joint_min[i];
+          j["max"] = status_->joint_max[i];
+        } else {
+          j["name"] = "joint " + std::to_string(i);
+        }
+        joints.push_back(j);
+      }
+      s["estopped"] = joints_->estopped;
+      s["cycle"] = joints_->cycle;
+    } else {
+      s["estopped"] = status_ ? json(status_->estopped) : json(nullptr);
+    }
+    s["joints"] = joints;
+    json items = json::array();
+    if (percepts_) {
+      for (const auto& p : percepts_->items) {
+        json it = {{"u", p.u}, {"v", p.v}, {"size_px", p.size_px}, {"area", p.area}, {"cell", p.cell},
+                   {"saccade", {p.saccade[0], p.saccade[1]}}};
+        it["position_root"] = p.has_position ? json(p.position_root) : json(nullptr);
+        items.push_back(it);
+      }
+      s["percepts"] = {{"frame", percepts_->frame}, {"head", percepts_->head}, {"fixated", percepts_->fixated},
+                       {"hand_found", percepts_->hand_found}, {"items", items}};
+    } else {
+      s["percepts"] = nullptr;
+    }
+    {
+      const std::lock_guard<std::mutex> l(image_m_);
+      if (image_)
+        s["image"] = {{"frame", image_->frame}, {"bytes", image_->data.size()}, {"draw_us", image_->draw_us},
+                      {"width", image_->width}, {"height", image_->height}};
+      else
+        s["image"] = nullptr;
+    }
+    s["events"] = json(std::vector<json>(events_.begin(), events_.end()));
+    return s;
+  }
+
+  /// A pixel of the image shown (its camera) to a root-frame point: the
+  /// percept there when it has a 3-D position; on a percept without one,
+  /// 0.5 m along the pixel's viewing ray; elsewhere the ray's meeting with
+  /// the table's plane (z = 0) within 2 m, else 0.5 m along it. `exact`:
+  /// from a percept's 3-D position.
+  std::optional<Eigen::Vector3d> point_at(double u, double v, bool& exact, std::string& why) {
+    exact = false;
+    std::optional<hc::CameraImage> img;
+    std::optional<hc::Percepts> ps;
+    {
+      const std::lock_guard<std::mutex> lock(m_);
+      ps = percepts_;
+      const std::lock_guard<std::mutex> l(image_m_);
+      img = image_;
+    }
+    bool on_percept = false;
+    if (ps) {
+      for (const auto& p : ps->items) {
+        const double r = std::max(12.0, 0.5 * p.size_px + 6.0);
+        if (std::hypot(p.u - u, p.v - v) > r) continue;
+        if (p.has_position) {
+          exact = true;
+          return Eigen::Vector3d(p.position_root[0], p.position_root[1], p.position_root[2]);
+        }
+        on_percept = true;
+      }
+    }
+    if (!img || img->intrinsics[0] <= 0) {
+      why = "no image yet: the pixel has no ray";
+      return std::nullopt;
+    }
+    const auto& P = img->camera_in_root;
+    Eigen::Matrix3d R;
+    R << P[0], P[1], P[2], P[4], P[5], P[6], P[8], P[9], P[10];
+    const Eigen::Vector3d t(P[3], P[7], P[11]);
+    const auto& k = img->intrinsics;
+    const Eigen::Vector3d d = (R * Eigen::Vector3d((u - k[2]) / k[0], (v - k[3]) / k[1], 1.0)).normalized();
+    // A percept outside the central area has no depth: 0.5 m along its ray,
+    // the innate saccade map's own nominal depth (the eye's map_depth).
+    if (on_percept) return t + 0.5 * d;
+    if (d.z() < -1e-6) {
+      const double s = -t.z() / d.z();
+      if (s > 0 && s < 2.0) return t + s * d;
+    }
+    return t + 0.5 * d;
+  }
+
+ private:
+  hc::Client& client_;
+  std::mutex m_, image_m_;
+  std::optional<hc::Status> status_;
+  std::optional<hc::JointStates> joints_;
+  std::optional<hc::Percepts> percepts_;
+  std::optional<hc::CameraImage> image_;  // under image_m_
+  std::deque<json> events_;
+  std::uint64_t event_seq_ = 0;
+  std::unique_ptr<hc::Client::Subscription> joints_sub_, events_sub_, percepts_sub_, camera_sub_;
+  Clock::time_point last_image_request_{};
+  std::thread status_thread_;
+};
+
+bool number_of(const json& j, const char* key, double& out) {
+  if (!j.contains(key) || !j[key].is_number()) return false;
+  out = j[key].get<double>();
+  return std::isfinite(out);
+}
+
+// The page's command to the daemon's, or an error saying what was wrong.
+std::optional<hc::Command> command_of(const json& body, Model& model, std::string& error, json& said) {
+  using K = hc::Command::Kind;
+  if (!body.is_object() || !body.contains("kind") || !body["kind"].is_string()) {
+    error = "a command is {\"kind\": ...}";
+    return std::nullopt;
+  }
+  const std::string kind = body["kind"].get<std::string>();
+  if (kind == "look" || kind == "reach") {
+    Eigen::Vector3d p;
+    double u = 0, v = 0;
+    if (body.contains("target")) {
+      const json& t = body["target"];
+      if (!t.is_array() || t.size() != 3 || !t[0].is_number() || !t[1].is_number() || !t[2].is_number()) {
+        error = kind + ": target must be [x, y, z] in metres";
+        return std::nullopt;
+      }
+      p = Eigen::Vector3d(t[0].get<double>(), t[1].get<double>(), t[2].get<double>());
+    } else if (number_of(body, "u", u) && number_of(body, "v", v)) {
+      bool exact = false;
+      const auto at = model.point_at(u, v, exact, error);
+      if (!at) return std::nullopt;
+      if (kind == "reach" && !exact) {
+        error = "reach: no 3-D point there (a percept in the central area has one): look at it first";
+        return std::nullopt;
+      }
+      p = *at;
+      said["from"] = exact ? "the percept's 3-D position" : "the pixel's viewing ray";
+    } else {
+      error = kind + ": give a target [x, y, z] or a pixel u, v";
+      return std::nullopt;
+    }
+    said["target"] = {p.x(), p.y(), p.z()};
+    hc::Command c = kind == "reach" ? hc::Command::reach(p.x(), p.y(), p.z()) : hc::Command::simple(K::look);
+    if (kind == "look") c.target = {p.x(), p.y(), p.z()};
+    return c;
+  }
+  if (kind == "babble") {
+    double n = 0;
+    if (!number_of(body, "count", n) || n < 1 || n > 1e6 || n != std::floor(n)) {
+      error = "babble: count must be a whole number of movements, 1..1000000";
+      return std::nullopt;
+    }
+    return hc::Command::babble(static_cast<std::uint32_t>(n));
+  }
+  const struct {
+    const char* name;
+    K kind;
+  } simple[] = {{"confirm", K::confirm}, {"reject", K::reject},        {"home", K::home},
+                {"stop", K::stop},       {"estop", K::estop},          {"estop_release", K::estop_release},
+                {"explore", K::explore}, {"workspace", K::workspace}};
+  for (const auto& s : simple)
+    if (kind == s.name) return hc::Command::simple(s.kind);
+  error = "unknown command '" + kind + "'";
+  return std::nullopt;
+}
+
+const char* outcome_name(hc::Outcome::Kind k) {
+  switch (k) {
+    case hc::Outcome::Kind::done: return "done";
+    case hc::Outcome::Kind::failed: return "failed";
+    case hc::Outcome::Kind::rejected: return "rejected";
+    case hc::Outcome::Kind::no_daemon: return "no daemon";
+    case hc::Outcome::Kind::not_allowed: return "not allowed";
+  }
+  return "?";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int port = 8080;
+  std::string bind = "127.0.0.1", dds_config, identity, web;
+  std::uint32_t domain = 0;
+  if (const char* d = std::getenv("HANDEYE_DDS_DOMAIN")) domain = static_cast<std::uint32_t>(std::atoi(d));
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::optional<std::string> {
+      if (i + 1 >= argc) return std::nullopt;
+      return std::string(argv[++i]);
+    };
+    if (a == "-h" || a == "--help") {
+      std::fputs(kUsage, stdout);
+      return 0;
+    }
+    std::optional<std::string> v = value();
+    if (!v) {
+      std::fprintf(stderr, "handeye-view: %s needs a value\n%s", a.c_str(), kUsage);
+      return 2;
+    }
+    char* end = nullptr;
+    if (a == "--port") {
+      const long p = std::strtol(v->c_str(), &end, 10);
+      if (*end != '\0' || p < 1 || p > 65535) {
+        std::fprintf(stderr, "handeye-view: --port '%s' is not a port (1-65535)\n", v->c_str());
+        return 2;
+      }
+      port = static_cast<int>(p);
+    } else if (a == "--bind") {
+      bind = *v;
+    } else if (a == "--domain") {
+      const long d = std::strtol(v->c_str(), &end, 10);
+      if (*end != '\0' || d < 0 || d > 232) {
+        std::fprintf(stderr, "handeye-view: --domain '%s' is not in [0, 232]\n", v->c_str());
+        return 2;
+      }
+      domain = static_cast<std::uint32_t>(d);
+    } else if (a == "--dds-config") {
+      dds_config = *v;
+    } else if (a == "--identity") {
+      identity = *v;
+    } else if (a == "--web") {
+      web = *v;
+    } else {
+      std::fprintf(stderr, "handeye-view: unknown option '%s'\n%s", a.c_str(), kUsage);
+      return 2;
+    }
+  }
+  const std::filesystem::path dir = web_dir(web);
+  const std::string page = read_text(dir / "index.html");
+  if (page.empty()) {
+    std::fprintf(stderr, "handeye-view: %s/index.html cannot be read (--web DIR)\n", dir.c_str());
+    return 2;
+  }
+
+  hc::Options options;
+  options.domain = domain;
+  options.config_file = dds_config.empty() ? handeye::tools::default_dds_config() : dds_config;
+  options.identity = identity;
+  hc::Client client(options);
+  if (!client.connected()) {
+    std::fprintf(stderr, "handeye-view: %s\n", client.error().c_str());
+    return 1;
+  }
+  Model model(client);
+  model.start();
+
+  httplib::Server server;
+  g_server = &server;
+  signal(SIGINT, on_signal);
+  signal(SIGTERM, on_signal);
+  // The page and its files, from the web directory only (no path walks).
+  server.Get("/", [&](const httplib::Request&, httplib::Response& res) {
+    res.set_content(page, "text/html; charset=utf-8");
+  });
+  for (const auto& [file, type] : {std::pair{"view.js", "text/javascript"}, std::pair{"view.css", "text/css"}}) {
+    const std::string text = read_text(dir / file);
+    server.Get(std::string("/") + file, [text, type = type](const httplib::Request&, httplib::Response& res) {
+      res.set_content(text, type);
+    });
+  }
+  server.Get("/camera.jpg", [&](const httplib::Request&, httplib::Response& res) {
+    const auto img = model.image();
+    res.set_header("Cache-Control", "no-store");
+    if (!img || img->data.empty()) {
+      res.status = 503;
+      res.set_content("no image yet (is an eye running, and dds.image_rate_hz > 0?)", "text/plain");
+      return;
+    }
+    res.set_header("X-Frame", std::to_string(img->frame));
+    res.set_content(std::string(reinterpret_cast<const char*>(img->data.data()), img->data.size()), "image/jpeg");
+  });
+  server.Get("/state.json", [&](const httplib::Request&, httplib::Response& res) {
+    res.set_header("Cache-Control", "no-store");
+    res.set_content(model.state().dump(), "application/json");
+  });
+  server.Post("/command", [&](const httplib::Request& req, httplib::Response& res) {
+    json said;
+    std::string error;
+    const json body = json::parse(req.body, nullptr, false);
+    if (body.is_discarded()) {
+      error = "the body is not JSON";
+    } else if (const auto cmd = command_of(body, model, error, said)) {
+      // The e-stop must not wait behind a long goal: every command's
+      // outcome is waited for on this request's own thread.
+      const hc::Outcome o = client.call(*cmd, {}, 3.0);
+      said["outcome"] = outcome_name(o.kind);
+      said["reason"] = o.reason;
+      res.set_content(said.dump(), "application/json");
+      return;
+    }
+    res.status = 400;
+    said["outcome"] = "bad request";
+    said["reason"] = error;
+    res.set_content(said.dump(), "application/json");
+  });
+  if (!server.bind_to_port(bind, port)) {
+    std::fprintf(stderr, "handeye-view: cannot listen on %s:%d (in use, or not an address here)\n",
+                 bind.c_str(), port);
+    g_stop = true;
+    model.stop();
+    return 1;
+  }
+  std::printf("handeye-view: http://%s:%d/ (domain %u)\n", bind.c_str(), port, domain);
+  std::fflush(stdout);
+  if (!g_stop) server.listen_after_bind();
+  g_stop = true;
+  model.stop();
+  return 0;
+}
