@@ -28,10 +28,11 @@ install(TARGETS handeye RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT ru
 
 # The live view in the browser: a DDS client serving one page (tools/view).
 find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 2 REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 add_executable(handeye-view view/view_main.cpp)
 target_link_libraries(handeye-view PRIVATE handeye::sdk handeye::client nlohmann_json::nlohmann_json
-  PkgConfig::HTTPLIB)
+  CLI11::CLI11 PkgConfig::HTTPLIB)
 set_target_properties(handeye-view PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 target_compile_definitions(handeye-view PRIVATE HANDEYE_SYSCONF_DIR="${HANDEYE_CONFIG_DIR}"
   HANDEYE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

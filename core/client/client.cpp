@@ -125,6 +125,34 @@ JointStates from_idl(const handeye_JointStates& j) {
   return out;
 }
 
+Behaviours from_idl(const handeye_BehaviourStatus& s) {
+  Behaviours out;
+  out.cycle = s.cycle;
+  for (std::uint32_t i = 0; i < s.count && i < 16; ++i) {
+    const handeye_BehaviourEntry& e = s.entries[i];
+    out.entries.push_back({std::string(e.name, strnlen(e.name, sizeof e.name)),
+                           std::string(e.phase, strnlen(e.phase, sizeof e.phase)), e.enabled, e.busy, e.reflex,
+                           e.suspended, e.progress});
+  }
+  return out;
+}
+
+Learner from_idl(const handeye_LearnerStatus& s) {
+  Learner out;
+  out.network = std::string(s.network, strnlen(s.network, sizeof s.network));
+  out.plugin = std::string(s.plugin, strnlen(s.plugin, sizeof s.plugin));
+  out.active = s.active;
+  out.samples = s.samples;
+  out.trained = s.trained;
+  out.dropped = s.dropped;
+  out.stored = s.stored;
+  for (std::uint32_t i = 0; i < s.outputs && i < 8; ++i) out.local_models.push_back(s.local_models[i]);
+  out.recent_error = s.recent_error;
+  out.training_progress = s.training_progress;
+  out.stamp_ns = s.stamp_ns;
+  return out;
+}
+
 Percepts from_idl(const handeye_Percepts& p) {
   Percepts out;
   out.frame = p.frame;
@@ -162,7 +190,8 @@ struct Client::Impl {
   std::string error, name;
   dds_entity_t domain = 0, participant = 0, command_writer = 0, reply_reader = 0,
                status_reader = 0, joints_reader = 0, events_reader = 0, percepts_reader = 0,
-               obstacles_reader = 0, waitset = 0, subscriber = 0;
+               obstacles_reader = 0, waitset = 0, subscriber = 0, behaviours_reader = 0,
+               learners_reader = 0;
   dds_entity_t camera_reader = 0;  // while camera_subs is not empty (under batch and mutex)
   std::string command_refused;  // why no command can be sent (DDS Security), "" if they can
 
@@ -184,6 +213,8 @@ struct Client::Impl {
   std::map<std::uint64_t, std::function<void(const Event&)>> event_subs;
   std::map<std::uint64_t, std::function<void(const Percepts&)>> percept_subs;
   std::map<std::uint64_t, std::function<void(const CameraImage&)>> camera_subs;
+  std::map<std::uint64_t, std::function<void(const Behaviours&)>> behaviour_subs;
+  std::map<std::uint64_t, std::function<void(const Learner&)>> learner_subs;
   std::atomic<bool> running{false};
   std::thread thread;
   // Held by the client's thread while it collects and runs one batch of
@@ -198,6 +229,8 @@ struct Client::Impl {
   void take_joints(std::vector<std::function<void()>>& calls);
   void take_percepts(std::vector<std::function<void()>>& calls);
   void take_camera(std::vector<std::function<void()>>& calls);
+  void take_behaviours(std::vector<std::function<void()>>& calls);
+  void take_learners(std::vector<std::function<void()>>& calls);
   void tick();
   bool daemon_matched() const;
   void unsubscribe(std::uint64_t id);
@@ -256,6 +289,9 @@ bool Client::Impl::open() {
   events_reader = m::reader(sub, m::create_topic(participant, m::Topic::events), m::Topic::events);
   percepts_reader =
       m::reader(sub, m::create_topic(participant, m::Topic::percepts), m::Topic::percepts);
+  behaviours_reader =
+      m::reader(sub, m::create_topic(participant, m::Topic::behaviours), m::Topic::behaviours);
+  learners_reader = m::reader(sub, m::create_topic(participant, m::Topic::learners), m::Topic::learners);
   // Not fatal: an identity made before data model 7 may not read it.
   obstacles_reader =
       m::reader(sub, m::create_topic(participant, m::Topic::obstacles), m::Topic::obstacles);
@@ -276,7 +312,8 @@ bool Client::Impl::open() {
     return false;
   }
   dds_waitset_attach(waitset, waitset, 0);
-  for (dds_entity_t r : {reply_reader, events_reader, joints_reader, percepts_reader}) {
+  for (dds_entity_t r : {reply_reader, events_reader, joints_reader, percepts_reader, behaviours_reader,
+                         learners_reader}) {
     if (r > 0) {
       const dds_entity_t cond = dds_create_readcondition(r, DDS_ANY_STATE);
       if (cond > 0) dds_waitset_attach(waitset, cond, r);
@@ -310,6 +347,8 @@ void Client::Impl::run() {
     take_joints(calls);
     take_percepts(calls);
     take_camera(calls);
+    take_behaviours(calls);
+    take_learners(calls);
     tick();
     for (auto& f : calls) f();  // outside the state's lock, on this thread
   }
@@ -386,6 +425,18 @@ void Client::Impl::take_percepts(std::vector<std::function<void()>>& calls) {
   });
 }
 
+void Client::Impl::take_behaviours(std::vector<std::function<void()>>& calls) {
+  take_each<handeye_BehaviourStatus>(behaviours_reader, mutex, [&](const Behaviours& b) {
+    for (const auto& [id, f] : behaviour_subs) calls.push_back([f = f, b] { f(b); });
+  });
+}
+
+void Client::Impl::take_learners(std::vector<std::function<void()>>& calls) {
+  take_each<handeye_LearnerStatus>(learners_reader, mutex, [&](const Learner& l) {
+    for (const auto& [id, f] : learner_subs) calls.push_back([f = f, l] { f(l); });
+  });
+}
+
 void Client::Impl::take_camera(std::vector<std::function<void()>>& calls) {
   // The run thread holds `batch`, as on_camera and unsubscribe do to
   // create and delete the reader.
@@ -454,6 +505,8 @@ void Client::Impl::unsubscribe(std::uint64_t id) {
     joint_subs.erase(id);
     event_subs.erase(id);
     percept_subs.erase(id);
+    behaviour_subs.erase(id);
+    learner_subs.erase(id);
     camera = camera_subs.count(id) != 0;
   }
   if (camera) {
@@ -593,6 +646,20 @@ std::unique_ptr<Client::Subscription> Client::on_percepts(std::function<void(con
   const std::lock_guard<std::mutex> lock(impl_->mutex);
   const std::uint64_t id = impl_->next_subscription++;
   impl_->percept_subs[id] = std::move(f);
+  return std::unique_ptr<Subscription>(new Subscription(impl_.get(), id));
+}
+
+std::unique_ptr<Client::Subscription> Client::on_behaviours(std::function<void(const Behaviours&)> f) {
+  const std::lock_guard<std::mutex> lock(impl_->mutex);
+  const std::uint64_t id = impl_->next_subscription++;
+  impl_->behaviour_subs[id] = std::move(f);
+  return std::unique_ptr<Subscription>(new Subscription(impl_.get(), id));
+}
+
+std::unique_ptr<Client::Subscription> Client::on_learners(std::function<void(const Learner&)> f) {
+  const std::lock_guard<std::mutex> lock(impl_->mutex);
+  const std::uint64_t id = impl_->next_subscription++;
+  impl_->learner_subs[id] = std::move(f);
   return std::unique_ptr<Subscription>(new Subscription(impl_.get(), id));
 }
 

@@ -82,9 +82,10 @@ void VisionRunner::draw_image() {
   // Where the camera was, so that a viewer can take a pixel to its ray.
   const StereoModel& model = camera_.stereo_model();
   const Eigen::Isometry3d pose = left_camera_in_root(model, frame_.head_pan, frame_.head_tilt);
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) scratch_.camera_in_root[static_cast<std::size_t>(r * 4 + c)] = pose.linear()(r, c);
-    scratch_.camera_in_root[static_cast<std::size_t>(r * 4 + 3)] = pose.translation()(r);
+  for (std::size_t r = 0; r < 3; ++r) {
+    const auto row = static_cast<Eigen::Index>(r);
+    for (std::size_t c = 0; c < 3; ++c) scratch_.camera_in_root[r * 4 + c] = pose.linear()(row, static_cast<Eigen::Index>(c));
+    scratch_.camera_in_root[r * 4 + 3] = pose.translation()(row);
   }
   scratch_.intrinsics = {model.intrinsics.fx, model.intrinsics.fy, model.intrinsics.cx, model.intrinsics.cy};
   images_->put(scratch_);

@@ -89,6 +89,9 @@ try {
     return theirs;
   };
   const before = await compareJoints("at rest");
+  // The behaviours' table has the daemon's (here the gaze alone).
+  await page.waitForSelector('#behaviours tr[data-behaviour="gaze"]', { timeout: 5000 });
+  measured.behaviours = await page.$$eval("#behaviours tbody tr", (rows) => rows.map((r) => r.dataset.behaviour));
 
   // A click on the ball (the largest percept, off the centre): the head
   // looks at it, and it comes into the central area.

@@ -67,7 +67,7 @@ try:
     assert r.returncode == 0, r
     # A port in use is refused by name; a bad option is usage.
     r = subprocess.run([f"{bin_dir}/handeye-view", "--port", "0"], capture_output=True, text=True, env=env)
-    assert r.returncode == 2 and "--port '0' is not a port" in r.stderr, r
+    assert r.returncode == 2 and "--port: Value 0 not in range 1 to 65535" in r.stderr, r
     viewer = subprocess.Popen([f"{bin_dir}/handeye-view", "--domain", domain, "--port", str(port)], env=env,
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     line = viewer.stdout.readline()

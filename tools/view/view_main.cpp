@@ -7,7 +7,9 @@
 //                      images (5 s after the last request it goes, and the
 //                      daemon stops drawing)
 //   GET  /state.json   the daemon's status, joints (measured, commanded,
-//                      limits), percepts, the image's camera, the event log
+//                      limits), percepts, the behaviours' phases and
+//                      progress, each network's samples, local models and
+//                      recent error (the last 2 min), the event log
 //   POST /command      {"kind": ...}: look, reach (a target, or a pixel of
 //                      the image with "u", "v"), babble, confirm, reject,
 //                      home, stop, estop, estop_release; the answer is the
@@ -15,6 +17,7 @@
 // Nothing is fetched at run time: the page is plain HTML and JavaScript.
 // Eigen first: httplib.h brings in <resolv.h>, whose _res macro is a
 // parameter's name in Eigen.
+#include <CLI/CLI.hpp>
 #include <Eigen/Dense>
 #include <httplib.h>
 #include <signal.h>
@@ -27,6 +30,7 @@
 #include <deque>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -43,15 +47,6 @@ namespace {
 namespace hc = handeye::client;
 using json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
-
-constexpr const char* kUsage =
-    "usage: handeye-view [--port N] [--bind ADDR] [--domain N] [--dds-config FILE]\n"
-    "                    [--identity DIR/NAME] [--web DIR]\n"
-    "Serves a live view of handeyed (the eye's image with the retina drawn on it, the joints,\n"
-    "the behaviours' events, e-stop and commands) at http://ADDR:N/ (127.0.0.1:8080 by default).\n"
-    "The domain is --domain, else HANDEYE_DDS_DOMAIN, else 0; --identity (else\n"
-    "HANDEYE_DDS_IDENTITY) joins with DDS Security as an operator. Exit status: 0 stopped by a\n"
-    "signal, 1 the port or DDS failed, 2 bad usage.\n";
 
 std::atomic<bool> g_stop{false};
 httplib::Server* g_server = nullptr;
@@ -118,6 +113,18 @@ class Model {
       const std::lock_guard<std::mutex> lock(m_);
       percepts_ = p;
     });
+    behaviours_sub_ = client_.on_behaviours([this](const hc::Behaviours& b) {
+      const std::lock_guard<std::mutex> lock(m_);
+      behaviours_ = b;
+    });
+    learners_sub_ = client_.on_learners([this](const hc::Learner& l) {
+      const std::lock_guard<std::mutex> lock(m_);
+      // Each network's recent error over the last 120 reports (2 min).
+      Network& n = learners_[l.network];
+      n.last = l;
+      n.errors.push_back(l.recent_error);
+      while (n.errors.size() > 120) n.errors.pop_front();
+    });
     status_thread_ = std::thread([this] {
       while (!g_stop) {
         auto st = client_.status(0.5);
@@ -138,6 +145,8 @@ class Model {
     joints_sub_.reset();
     events_sub_.reset();
     percepts_sub_.reset();
+    behaviours_sub_.reset();
+    learners_sub_.reset();
   }
 
   /// The newest image (and subscribes to the camera topic when it was not).
@@ -206,6 +215,22 @@ class Model {
         s["image"] = nullptr;
     }
     s["events"] = json(std::vector<json>(events_.begin(), events_.end()));
+    json behaviours = json::array();
+    if (behaviours_) {
+      for (const auto& e : behaviours_->entries)
+        behaviours.push_back({{"name", e.name}, {"phase", e.phase}, {"enabled", e.enabled}, {"busy", e.busy},
+                              {"reflex", e.reflex}, {"suspended", e.suspended}, {"progress", e.progress}});
+    }
+    s["behaviours"] = behaviours;
+    json networks = json::array();
+    for (const auto& [name, n] : learners_) {
+      networks.push_back({{"network", name}, {"plugin", n.last.plugin}, {"active", n.last.active},
+                          {"samples", n.last.samples}, {"stored", n.last.stored},
+                          {"local_models", n.last.local_models}, {"recent_error", n.last.recent_error},
+                          {"training_progress", n.last.training_progress},
+                          {"errors", std::vector<double>(n.errors.begin(), n.errors.end())}});
+    }
+    s["learners"] = networks;
     return s;
   }
 
@@ -263,9 +288,16 @@ class Model {
   std::optional<hc::JointStates> joints_;
   std::optional<hc::Percepts> percepts_;
   std::optional<hc::CameraImage> image_;  // under image_m_
+  std::optional<hc::Behaviours> behaviours_;
+  struct Network {
+    hc::Learner last;
+    std::deque<double> errors;
+  };
+  std::map<std::string, Network> learners_;
   std::deque<json> events_;
   std::uint64_t event_seq_ = 0;
-  std::unique_ptr<hc::Client::Subscription> joints_sub_, events_sub_, percepts_sub_, camera_sub_;
+  std::unique_ptr<hc::Client::Subscription> joints_sub_, events_sub_, percepts_sub_, behaviours_sub_,
+      learners_sub_, camera_sub_;
   Clock::time_point last_image_request_{};
   std::thread status_thread_;
 };
@@ -351,48 +383,23 @@ int main(int argc, char** argv) {
   std::string bind = "127.0.0.1", dds_config, identity, web;
   std::uint32_t domain = 0;
   if (const char* d = std::getenv("HANDEYE_DDS_DOMAIN")) domain = static_cast<std::uint32_t>(std::atoi(d));
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::optional<std::string> {
-      if (i + 1 >= argc) return std::nullopt;
-      return std::string(argv[++i]);
-    };
-    if (a == "-h" || a == "--help") {
-      std::fputs(kUsage, stdout);
-      return 0;
-    }
-    std::optional<std::string> v = value();
-    if (!v) {
-      std::fprintf(stderr, "handeye-view: %s needs a value\n%s", a.c_str(), kUsage);
-      return 2;
-    }
-    char* end = nullptr;
-    if (a == "--port") {
-      const long p = std::strtol(v->c_str(), &end, 10);
-      if (*end != '\0' || p < 1 || p > 65535) {
-        std::fprintf(stderr, "handeye-view: --port '%s' is not a port (1-65535)\n", v->c_str());
-        return 2;
-      }
-      port = static_cast<int>(p);
-    } else if (a == "--bind") {
-      bind = *v;
-    } else if (a == "--domain") {
-      const long d = std::strtol(v->c_str(), &end, 10);
-      if (*end != '\0' || d < 0 || d > 232) {
-        std::fprintf(stderr, "handeye-view: --domain '%s' is not in [0, 232]\n", v->c_str());
-        return 2;
-      }
-      domain = static_cast<std::uint32_t>(d);
-    } else if (a == "--dds-config") {
-      dds_config = *v;
-    } else if (a == "--identity") {
-      identity = *v;
-    } else if (a == "--web") {
-      web = *v;
-    } else {
-      std::fprintf(stderr, "handeye-view: unknown option '%s'\n%s", a.c_str(), kUsage);
-      return 2;
-    }
+  CLI::App app{"Serves a live view of handeyed in the browser: the eye's image with the retina drawn on it, "
+               "the joints, the behaviours, the networks, the events, e-stop and commands.",
+               "handeye-view"};
+  app.footer(
+      "The domain is --domain, else HANDEYE_DDS_DOMAIN, else 0; --identity (else HANDEYE_DDS_IDENTITY) joins\n"
+      "with DDS Security as an operator. Exit status: 0 stopped by a signal, 1 the port or DDS failed, 2 bad usage.");
+  app.add_option("--port", port, "the port to listen on")->check(CLI::Range(1, 65535))->capture_default_str();
+  app.add_option("--bind", bind, "the address to listen on (loopback by default)")->capture_default_str();
+  app.add_option("--domain", domain, "the DDS domain")->check(CLI::Range(0, 232));
+  app.add_option("--dds-config", dds_config, "Cyclone DDS's configuration (default: the clients' own)");
+  app.add_option("--identity", identity, "a DDS Security identity, DIR/NAME");
+  app.add_option("--web", web, "the page's directory (default: share/handeye/view)");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
   }
   const std::filesystem::path dir = web_dir(web);
   const std::string page = read_text(dir / "index.html");

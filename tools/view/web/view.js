@@ -35,6 +35,26 @@ function bar(j) {
          `<span class="c" style="left:${at(j.command)}%"></span></span> ${fmt(j.min, 2)}..${fmt(j.max, 2)}`;
 }
 
+// A network's recent error over the last reports, on its own scale.
+function plot(canvas, values) {
+  const g = canvas.getContext("2d");
+  g.fillStyle = "#262a2e";
+  g.fillRect(0, 0, canvas.width, canvas.height);
+  if (values.length < 2) return;
+  const top = Math.max(...values) || 1;
+  g.strokeStyle = "#6cf";
+  g.beginPath();
+  values.forEach((v, i) => {
+    const x = (i * (canvas.width - 1)) / (values.length - 1);
+    const y = canvas.height - 2 - (v / top) * (canvas.height - 6);
+    i === 0 ? g.moveTo(x, y) : g.lineTo(x, y);
+  });
+  g.stroke();
+  g.fillStyle = "#9ab";
+  g.font = "10px sans-serif";
+  g.fillText(`max ${top.toPrecision(3)}`, 4, 11);
+}
+
 function showState(s) {
   const d = $("daemon");
   const estopped = s.estopped === true;
@@ -48,6 +68,25 @@ function showState(s) {
   body.innerHTML = s.joints.map((j) =>
     `<tr data-joint="${j.name}"><td>${j.name}</td><td class="measured">${fmt(j.position)}</td>` +
     `<td class="commanded">${fmt(j.command)}</td><td>${bar(j)}</td></tr>`).join("");
+  $("behaviours").querySelector("tbody").innerHTML = s.behaviours.map((b) =>
+    `<tr data-behaviour="${b.name}" class="${b.busy ? "busy" : ""}"><td>${b.name}${b.reflex ? " (reflex)" : ""}</td>` +
+    `<td>${b.enabled ? (b.suspended ? "suspended: " : "") + b.phase : "inactive"}</td>` +
+    `<td>${b.busy ? (100 * b.progress).toFixed(0) + "%" : ""}</td></tr>`).join("");
+  const learners = $("learners");
+  for (const n of s.learners) {
+    let box = learners.querySelector(`[data-network="${n.network}"]`);
+    if (!box) {
+      box = document.createElement("div");
+      box.dataset.network = n.network;
+      box.innerHTML = `<div class="text"></div><canvas width="300" height="48"></canvas>`;
+      learners.appendChild(box);
+    }
+    box.querySelector(".text").textContent =
+      `${n.network} (${n.plugin}${n.active ? "" : ", inactive"}): ${n.samples} samples learned, ${n.stored} stored, ` +
+      `${n.local_models.join("/")} receptive fields, recent error ${fmt(n.recent_error, 4)}` +
+      (n.training_progress > 0 ? `, training ${(100 * n.training_progress).toFixed(0)}%` : "");
+    plot(box.querySelector("canvas"), n.errors);
+  }
   const p = s.percepts;
   $("percepts").innerHTML = !p ? "none yet" : p.items.length === 0 ? `frame ${p.frame}: nothing salient` :
     `frame ${p.frame}` + (p.hand_found ? ", the hand tracker sees the hand" : "") + "<br>" +

@@ -109,6 +109,28 @@ struct Percepts {
   std::array<double, 2> hand{};
 };
 
+/// The behaviours as the daemon runs them (10 Hz).
+struct Behaviours {
+  struct Entry {
+    std::string name, phase;
+    bool enabled = false, busy = false, reflex = false, suspended = false;
+    double progress = 0;
+  };
+  std::uint64_t cycle = 0;
+  std::vector<Entry> entries;
+};
+
+/// One network's learner (1 Hz per network).
+struct Learner {
+  std::string network, plugin;
+  bool active = false;
+  std::uint64_t samples = 0, trained = 0, dropped = 0, stored = 0;
+  std::vector<std::uint32_t> local_models;  ///< per output (LWPR: receptive fields)
+  double recent_error = 0;       ///< RMS of recent samples' prediction error, output units
+  double training_progress = 0;  ///< of an offline training run, [0, 1]
+  std::int64_t stamp_ns = 0;
+};
+
 /// One image of the camera topic: the eye's left image with the retina drawn
 /// on it, as the daemon encoded it.
 struct CameraImage {
@@ -191,6 +213,8 @@ class HANDEYE_CLIENT_API Client {
   std::unique_ptr<Subscription> on_joints(std::function<void(const JointStates&)> f);
   std::unique_ptr<Subscription> on_events(std::function<void(const Event&)> f);
   std::unique_ptr<Subscription> on_percepts(std::function<void(const Percepts&)> f);
+  std::unique_ptr<Subscription> on_behaviours(std::function<void(const Behaviours&)> f);
+  std::unique_ptr<Subscription> on_learners(std::function<void(const Learner&)> f);
   /// The camera topic's images. Its reader exists only while a camera
   /// subscription does: the daemon draws images only while one is matched.
   std::unique_ptr<Subscription> on_camera(std::function<void(const CameraImage&)> f);
