@@ -234,6 +234,14 @@ struct Client::Impl {
   void tick();
   bool daemon_matched() const;
   void unsubscribe(std::uint64_t id);
+  /// A callback into one of the maps above; its subscription's id.
+  template <typename Map, typename F>
+  std::uint64_t subscribe(Map& subs, F f) {
+    const std::lock_guard<std::mutex> lock(mutex);
+    const std::uint64_t id = next_subscription++;
+    subs[id] = std::move(f);
+    return id;
+  }
 };
 
 bool Client::Impl::open() {
@@ -629,38 +637,23 @@ std::optional<JointStates> Client::joints(double timeout_s) {
 Client::Subscription::~Subscription() { impl_->unsubscribe(id_); }
 
 std::unique_ptr<Client::Subscription> Client::on_joints(std::function<void(const JointStates&)> f) {
-  const std::lock_guard<std::mutex> lock(impl_->mutex);
-  const std::uint64_t id = impl_->next_subscription++;
-  impl_->joint_subs[id] = std::move(f);
-  return std::unique_ptr<Subscription>(new Subscription(impl_.get(), id));
+  return std::unique_ptr<Subscription>(new Subscription(impl_.get(), impl_->subscribe(impl_->joint_subs, std::move(f))));
 }
 
 std::unique_ptr<Client::Subscription> Client::on_events(std::function<void(const Event&)> f) {
-  const std::lock_guard<std::mutex> lock(impl_->mutex);
-  const std::uint64_t id = impl_->next_subscription++;
-  impl_->event_subs[id] = std::move(f);
-  return std::unique_ptr<Subscription>(new Subscription(impl_.get(), id));
+  return std::unique_ptr<Subscription>(new Subscription(impl_.get(), impl_->subscribe(impl_->event_subs, std::move(f))));
 }
 
 std::unique_ptr<Client::Subscription> Client::on_percepts(std::function<void(const Percepts&)> f) {
-  const std::lock_guard<std::mutex> lock(impl_->mutex);
-  const std::uint64_t id = impl_->next_subscription++;
-  impl_->percept_subs[id] = std::move(f);
-  return std::unique_ptr<Subscription>(new Subscription(impl_.get(), id));
+  return std::unique_ptr<Subscription>(new Subscription(impl_.get(), impl_->subscribe(impl_->percept_subs, std::move(f))));
 }
 
 std::unique_ptr<Client::Subscription> Client::on_behaviours(std::function<void(const Behaviours&)> f) {
-  const std::lock_guard<std::mutex> lock(impl_->mutex);
-  const std::uint64_t id = impl_->next_subscription++;
-  impl_->behaviour_subs[id] = std::move(f);
-  return std::unique_ptr<Subscription>(new Subscription(impl_.get(), id));
+  return std::unique_ptr<Subscription>(new Subscription(impl_.get(), impl_->subscribe(impl_->behaviour_subs, std::move(f))));
 }
 
 std::unique_ptr<Client::Subscription> Client::on_learners(std::function<void(const Learner&)> f) {
-  const std::lock_guard<std::mutex> lock(impl_->mutex);
-  const std::uint64_t id = impl_->next_subscription++;
-  impl_->learner_subs[id] = std::move(f);
-  return std::unique_ptr<Subscription>(new Subscription(impl_.get(), id));
+  return std::unique_ptr<Subscription>(new Subscription(impl_.get(), impl_->subscribe(impl_->learner_subs, std::move(f))));
 }
 
 std::unique_ptr<Client::Subscription> Client::on_camera(std::function<void(const CameraImage&)> f) {

@@ -663,10 +663,7 @@ class Reach final : public Behaviour {
       e.add_text(contacts_ == 1 ? " contact" : " contacts");
     }
     (void)host_->emit(e);
-    phase_ = Phase::idle;
-    progress_ = 0;
-    arm_motion_.stop();
-    head_motion_.stop();
+    idle();
   }
 
   /// The workspace survey's reply: the hand's extent over the joint
@@ -700,8 +697,15 @@ class Reach final : public Behaviour {
     e.add_text(" a joint over its limits)");
     e.value = static_cast<double>(covered) / n;
     (void)host_->emit(e);
+    idle();
+  }
+
+  /// The goal has had its answer: no motion, no phase.
+  void idle() noexcept {
     phase_ = Phase::idle;
     progress_ = 0;
+    arm_motion_.stop();
+    head_motion_.stop();
   }
 
   void finish(EventKind kind, const char* why, double error) noexcept {
@@ -731,10 +735,7 @@ class Reach final : public Behaviour {
       e.add_text(learned_ == 1 ? " sample learned" : " samples learned");
     }
     (void)host_->emit(e);
-    phase_ = Phase::idle;
-    progress_ = 0;
-    arm_motion_.stop();
-    head_motion_.stop();
+    idle();
   }
 
   std::string forward_name_, reverse_name_;
