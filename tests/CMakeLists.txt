@@ -156,7 +156,7 @@ set_tests_properties(bench_behaviours_json PROPERTIES TIMEOUT 300)
 #   behaviours 10-49, handeye_cli 50-89, bench_dds_json 90-129 (each d, d+1),
 #   rt_path_test 130-149, fault_injection 150-169, soak 170-189,
 #   handeye-bench dds by default 190-209, servo_daemon 210-229,
-#   client_out_of_tree 231, fastdds_client 230, client_test 5-6.
+#   client_out_of_tree 231, fastdds_client 230, client_test 5-6, view 8.
 add_executable(dds_flood support/dds_flood.cpp)
 target_link_libraries(dds_flood PRIVATE handeye::sdk handeye_idl CycloneDDS::ddsc)
 add_test(NAME handeye_cli
