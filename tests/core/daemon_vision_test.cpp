@@ -370,8 +370,11 @@ TEST(DaemonVision, ASaccadeMapLearnedOnAMiscalibratedRobotIsKeptUsedAndReadBack)
                 r(0) * 180 / M_PI, r(1) * 180 / M_PI, r(2) * 180 / M_PI, want(0) * 180 / M_PI,
                 want(1) * 180 / M_PI, want(2) * 180 / M_PI, learned.rms_px, learned.views);
     // The head's encoders read whole units of 0.35 deg with noise: each
-    // view's head is uncertain by about 0.15 deg.
-    EXPECT_LT((r - want).norm() * 180 / M_PI, 0.6) << "deg";
+    // view's head is uncertain by about 0.15 deg. Alone this comes out
+    // 0.1-0.3 deg; beside two CPU-bound suites on two cores, 0.94 deg was
+    // seen (rms 2.1 px: frames placed by head readings that lag). Against
+    // the 10 deg error undone, 1.5 deg is the bound.
+    EXPECT_LT((r - want).norm() * 180 / M_PI, 1.5) << "deg";
     EXPECT_LT(learned.rms_px, 3.0);
     // 27 planned; a slow build can miss a few (lost_s without a frame).
     EXPECT_GE(learned.views, 12);
