@@ -21,9 +21,8 @@
 // target is found; when that is more than unreachable_m from the target
 // with a joint at its limit, the goal fails at once, saying by how much and
 // where the nearest reachable point is. Nearer the edge than that (where
-// the networks' errors are as large as the gap), the reach is tried: to that
-// nearest pose when the forward network's joints are beyond a limit too,
-// else to the forward network's; when two corrections in a row are
+// the networks' errors are as large as the gap), the reach is tried as
+// always (the forward network's joints, clamped); when two corrections in a row are
 // cut short by a joint's limit and gain nothing, or the corrections run out
 // with the last one cut short, the reply says the same from what the eye
 // measured. A `workspace` goal surveys a grid over the
@@ -270,10 +269,7 @@ class Reach final : public Behaviour {
           double q[kArm] = {0, 0, 0};
           const Eigen::Vector3d gaze = to_gaze(model_, pan, tilt, target_root_);
           forward_covers_ = predict_arm(host_->map(forward_), gaze, pan, tilt, q);
-          double raw[kArm] = {q[0], q[1], q[2]};
           joints_.clamp_arm(q);
-          forward_beyond_ = false;
-          for (int j = 0; j < kArm; ++j) forward_beyond_ = forward_beyond_ || q[j] != raw[j];
           for (int j = 0; j < kArm; ++j) goal_q_[j] = q[j];
           // Where the forward network says nothing, from the middle of the
           // joints' ranges.
@@ -296,14 +292,6 @@ class Reach final : public Behaviour {
         if (!forward_covers_) {
           finish(EventKind::goal_failed, "the forward network does not cover the target", -1);
           break;
-        }
-        if (forward_beyond_ && nearest_.ok() && nearest_.limited(joints_) &&
-            nearest_.gap() > tolerance_goal_) {
-          // Beyond the limits by less than unreachable_m, as both networks
-          // have it (the forward one's joints beyond a limit, extrapolated
-          // there): the open loop goes to the nearest reachable pose, and
-          // the closed loop tries from it.
-          for (int j = 0; j < kArm; ++j) goal_q_[j] = nearest_.pose()[j];
         }
         enter(Phase::planning);
         plan_started_ = false;
@@ -771,7 +759,7 @@ class Reach final : public Behaviour {
   NearestReachable nearest_;
   WorkspaceSurvey survey_;
   double check_pan_ = 0, check_tilt_ = 0;
-  bool forward_covers_ = false, forward_beyond_ = false, limited_ = false;
+  bool forward_covers_ = false, limited_ = false;
   int limited_joint_ = -1, held_ = 0;
   ArmModel arm_;
   DetourPlanner::Options plan_;

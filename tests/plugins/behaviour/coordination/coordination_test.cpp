@@ -105,10 +105,12 @@ class BiasedReverse final : public LearnedMap {
 };
 
 // The forward network: inverse kinematics, plus an offset per joint (a
-// network that is off by that much).
+// network that is off by that much). `within_limits`: the solution kept
+// within the platform's joint limits (a network trained on poses within
+// them answers a target beyond them near the edge, not with a folded arm).
 class Forward final : public LearnedMap {
  public:
-  explicit Forward(double offset) : offset_(offset) {}
+  explicit Forward(double offset, bool within_limits = false) : offset_(offset), within_(within_limits) {}
   const MapShape& shape() const noexcept override { return shape_; }
   bool has_jacobian() const noexcept override { return false; }
   bool predict(const double* x, double* y, double*, double*) const noexcept override {
@@ -127,6 +129,10 @@ class Forward final : public LearnedMap {
                                      .ldlt()
                                      .solve(J.transpose() * e);
       for (int j = 0; j < 3; ++j) q[j] += dq(j);
+      if (within_)
+        for (int j = 0; j < 3; ++j)
+          q[j] = std::clamp(q[j], kSim.calibration[static_cast<std::size_t>(j)].min_rad(),
+                            kSim.calibration[static_cast<std::size_t>(j)].max_rad());
     }
     for (int j = 0; j < 3; ++j) y[j] = q[j] + offset_;
     return true;
@@ -135,6 +141,7 @@ class Forward final : public LearnedMap {
 
  private:
   double offset_;
+  bool within_;
   MapShape shape_{{"x", "y", "z", "pan", "tilt"}, {"j1", "j2", "j3"}};
 };
 
@@ -926,7 +933,7 @@ TEST(Reach, NearTheEdgeItTriesAndTheFinalReplySaysTheLimitHeldTheCorrections) {
   ASSERT_NEAR(truth.gap, 0.03, 0.001);
   Rig r("reach", {{"move_s", "0.3"}, {"saccade_s", "0.2"}, {"correct_s", "0.1"}, {"unreachable_m", "0.05"}});
   ExactReverse rev;
-  Forward fwd(0.0);
+  Forward fwd(0.0, true);
   r.host.forward = &fwd;
   r.host.reverse = &rev;
   ASSERT_TRUE(r.attach().ok());
