@@ -131,7 +131,10 @@ class Model {
         {
           const std::lock_guard<std::mutex> lock(m_);
           status_ = st;
+        }
+        {
           // No page has asked for an image for 5 s: no camera reader.
+          const std::lock_guard<std::mutex> lock(camera_m_);
           if (camera_sub_ && Clock::now() - last_image_request_ > std::chrono::seconds(5)) camera_sub_.reset();
         }
         for (int i = 0; i < 10 && !g_stop; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
@@ -140,8 +143,10 @@ class Model {
   }
   void stop() {
     if (status_thread_.joinable()) status_thread_.join();
-    const std::lock_guard<std::mutex> lock(m_);
-    camera_sub_.reset();
+    {
+      const std::lock_guard<std::mutex> lock(camera_m_);
+      camera_sub_.reset();
+    }
     joints_sub_.reset();
     events_sub_.reset();
     percepts_sub_.reset();
@@ -151,13 +156,15 @@ class Model {
 
   /// The newest image (and subscribes to the camera topic when it was not).
   std::optional<hc::CameraImage> image() {
-    const std::lock_guard<std::mutex> lock(m_);
-    last_image_request_ = Clock::now();
-    if (!camera_sub_) {
-      camera_sub_ = client_.on_camera([this](const hc::CameraImage& img) {
-        const std::lock_guard<std::mutex> l(image_m_);
-        image_ = img;
-      });
+    {
+      const std::lock_guard<std::mutex> lock(camera_m_);
+      last_image_request_ = Clock::now();
+      if (!camera_sub_) {
+        camera_sub_ = client_.on_camera([this](const hc::CameraImage& img) {
+          const std::lock_guard<std::mutex> l(image_m_);
+          image_ = img;
+        });
+      }
     }
     const std::lock_guard<std::mutex> l(image_m_);
     return image_;
@@ -283,7 +290,11 @@ class Model {
 
  private:
   hc::Client& client_;
-  std::mutex m_, image_m_;
+  // m_ and image_m_ guard what the callbacks write; camera_m_ the camera
+  // subscription. A subscription is made or dropped under camera_m_ alone:
+  // its destructor waits for the client's running callbacks, which take
+  // m_ or image_m_.
+  std::mutex m_, image_m_, camera_m_;
   std::optional<hc::Status> status_;
   std::optional<hc::JointStates> joints_;
   std::optional<hc::Percepts> percepts_;
@@ -297,8 +308,9 @@ class Model {
   std::deque<json> events_;
   std::uint64_t event_seq_ = 0;
   std::unique_ptr<hc::Client::Subscription> joints_sub_, events_sub_, percepts_sub_, behaviours_sub_,
-      learners_sub_, camera_sub_;
-  Clock::time_point last_image_request_{};
+      learners_sub_;
+  std::unique_ptr<hc::Client::Subscription> camera_sub_;  // under camera_m_
+  Clock::time_point last_image_request_{};                // under camera_m_
   std::thread status_thread_;
 };
 
