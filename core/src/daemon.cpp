@@ -457,11 +457,11 @@ void Daemon::start_eye(ManagedComponent& mc) {
   Vision* v = mc.component() != nullptr ? mc.component()->as_vision() : nullptr;
   if (e == nullptr || v == nullptr || e->camera == nullptr || e->runner) return;
   e->runner = std::make_unique<VisionRunner>(*v, *e->camera, loop_ ? loop_->head_history() : nullptr);
-  // The camera topic shows the first eye, as the behaviours see it.
-  if (!eyes_.empty() && &eyes_.front() == e) e->runner->set_images(&images_);
+  // The behaviours, and the camera topic, see the first eye that runs.
+  const bool first = &eyes_.front() == e;
+  if (first) e->runner->set_images(&images_);
   e->runner->start();
-  // The behaviours see the first eye that runs.
-  if (!eyes_.empty() && &eyes_.front() == e) {
+  if (first) {
     loop_->set_percepts(&e->runner->rt_percepts());
     loop_->set_blind(nullptr);
   }

@@ -148,34 +148,25 @@ Result DdsBridge::start() {
     *w = m::writer(e->publisher, topic, t);
     if (*w < 0) return fail("create writer", *w);
   }
-  // The obstacle map's topic came with data model 7: an identity made
-  // before it may not publish it. Then the map is kept and saved, not
-  // published, and the log says how to remake the identity.
-  {
-    const dds_entity_t topic = m::create_topic(e->participant, m::Topic::obstacles);
-    e->obstacles_writer = topic < 0 ? topic : m::writer(e->publisher, topic, m::Topic::obstacles);
-    if (e->obstacles_writer < 0) {
-      log::warning("dds: handeye/obstacles cannot be published (", dds_strretcode(e->obstacles_writer),
+  // Topics that came after the first identities were made (the obstacle
+  // map's with data model 7, the camera's with 8): an identity made before
+  // may not publish them. Then the daemon goes on without, and the log says
+  // how to remake the identity.
+  auto optional_writer = [&](m::Topic t, const char* without) {
+    const dds_entity_t topic = m::create_topic(e->participant, t);
+    const dds_entity_t w = topic < 0 ? topic : m::writer(e->publisher, topic, t);
+    if (w < 0) {
+      log::warning("dds: ", m::name(t), " cannot be published (", dds_strretcode(w),
                    options_.identity.empty()
                        ? std::string(")")
                        : "): identity " + options_.identity.name +
                              "'s permissions predate it; make it again with handeye-security identity",
-                   "; the obstacle map is kept and saved, not published");
+                   without);
     }
-  }
-  // The camera topic came with data model 8: as the obstacles', an identity
-  // made before it may not publish it; the rest goes on without.
-  {
-    const dds_entity_t topic = m::create_topic(e->participant, m::Topic::camera);
-    e->camera_writer = topic < 0 ? topic : m::writer(e->publisher, topic, m::Topic::camera);
-    if (e->camera_writer < 0) {
-      log::warning("dds: handeye/camera cannot be published (", dds_strretcode(e->camera_writer),
-                   options_.identity.empty()
-                       ? std::string(")")
-                       : "): identity " + options_.identity.name +
-                             "'s permissions predate it; make it again with handeye-security identity");
-    }
-  }
+    return w;
+  };
+  e->obstacles_writer = optional_writer(m::Topic::obstacles, "; the obstacle map is kept and saved, not published");
+  e->camera_writer = optional_writer(m::Topic::camera, "");
   // Commands are taken in a listener, on Cyclone's receive thread, where
   // they arrive: a thread of our own adds its wake-up to every round trip
   // (16 us p50 here). A reply written there must never wait for the

@@ -185,7 +185,7 @@ class Reach final : public Behaviour {
     look_tries_ = 0;
     contacts_ = 0;
     learned_ = 0;
-    limited_ = false;
+    limited_joint_ = -1;
     held_ = 0;
     detoured_ = false;
     start_ = true;
@@ -274,8 +274,6 @@ class Reach final : public Behaviour {
           // Where the forward network says nothing, from the middle of the
           // joints' ranges.
           nearest_.start(joints_, forward_covers_ ? goal_q_ : home_.data(), gaze, pan, tilt);
-          check_pan_ = pan;
-          check_tilt_ = tilt;
           enter(Phase::checking);
         }
         break;
@@ -285,8 +283,7 @@ class Reach final : public Behaviour {
         if (!nearest_.step(host_->map(reverse_), joints_, 3)) break;
         if (unreachable_m_ > 0 && nearest_.ok() && nearest_.limited(joints_) &&
             nearest_.gap() > std::max(unreachable_m_, tolerance_goal_)) {
-          unreachable(to_root(model_, check_pan_, check_tilt_, nearest_.hand_gaze()), nearest_.gap(),
-                      "", -1);
+          unreachable(nearest_.hand_root(model_), nearest_.gap(), "", -1);
           break;
         }
         if (!forward_covers_) {
@@ -538,9 +535,10 @@ class Reach final : public Behaviour {
     }
     // Corrections a joint's limit cuts short that gain nothing (less than
     // a tenth): twice in a row, and the limit is what holds the hand.
-    held_ = limited_ && best_error_ >= 0 && last_error_ > 0.9 * best_error_ ? held_ + 1 : 0;
+    const bool limited = limited_joint_ >= 0;
+    held_ = limited && best_error_ >= 0 && last_error_ > 0.9 * best_error_ ? held_ + 1 : 0;
     if (corrections_ >= max_corrections_ || held_ >= 2) {
-      if (limited_ && best_error_ >= 0) {
+      if (limited && best_error_ >= 0) {
         // The best pose seen, its hand as the eye measured it.
         unreachable(target_root_ - best_error_root_, std::min(best_error_, last_error_),
                     held_ >= 2 ? "the corrections are held at a joint's limit"
@@ -594,7 +592,6 @@ class Reach final : public Behaviour {
       const auto k = static_cast<std::size_t>(i);
       if (q[i] < joints_.arm_min[k] || q[i] > joints_.arm_max[k]) limited_joint_ = i;
     }
-    limited_ = limited_joint_ >= 0;
     joints_.clamp_arm(q);
     arm_motion_.start(arm, q, kArm, correct_s_);
     ++corrections_;
@@ -758,9 +755,9 @@ class Reach final : public Behaviour {
   double survey_confidence_m_ = 0.02;
   NearestReachable nearest_;
   WorkspaceSurvey survey_;
-  double check_pan_ = 0, check_tilt_ = 0;
-  bool forward_covers_ = false, limited_ = false;
-  int limited_joint_ = -1, held_ = 0;
+  bool forward_covers_ = false;
+  int limited_joint_ = -1;  // the arm joint the last correction's limit cut short, -1 none
+  int held_ = 0;
   ArmModel arm_;
   DetourPlanner::Options plan_;
   DetourPlanner planner_;

@@ -61,9 +61,8 @@ class NearestReachable {
   bool ok() const noexcept { return gap_ >= 0; }
   /// The distance from the target to the nearest predicted hand, m.
   double gap() const noexcept { return gap_; }
-  /// The nearest predicted hand (gaze space) and its pose.
-  const Eigen::Vector3d& hand_gaze() const noexcept { return hand_; }
-  const double* pose() const noexcept { return q_; }
+  /// The nearest predicted hand, in the root frame.
+  Eigen::Vector3d hand_root(const StereoModel& model) const noexcept { return to_root(model, pan_, tilt_, hand_); }
   /// -1: joint i is at its lower limit; 1: at its upper; 0: within.
   int at_limit(const ArmHead& joints, int i) const noexcept { return limit_of(joints, q_, i); }
   bool limited(const ArmHead& joints) const noexcept {
