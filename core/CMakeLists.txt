@@ -77,7 +77,7 @@ install(FILES client/include/handeye/client.hpp DESTINATION ${CMAKE_INSTALL_INCL
   COMPONENT client)
 
 add_executable(handeyed src/main.cpp)
-target_link_libraries(handeyed PRIVATE handeye_core)
+target_link_libraries(handeyed PRIVATE handeye_core handeye_cli)
 target_compile_options(handeyed PRIVATE ${HANDEYE_WARNINGS})
 install(TARGETS handeyed RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
 

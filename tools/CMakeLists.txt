@@ -1,11 +1,19 @@
 add_subdirectory(emulators)
 
+# Every program parses its arguments with CLI11 and writes its JSON with
+# nlohmann-json (tools/common/cli.hpp); handeyed too (core/src/main.cpp).
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 2 REQUIRED)
+add_library(handeye_cli INTERFACE)
+target_include_directories(handeye_cli INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(handeye_cli INTERFACE nlohmann_json::nlohmann_json CLI11::CLI11)
+
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs)
 add_executable(handeye-bench bench/bench_main.cpp bench/bench_executive.cpp bench/bench_sim.cpp
   bench/bench_learner.cpp bench/bench_vision.cpp bench/bench_dds.cpp bench/bench_behaviours.cpp
   bench/bench_servo.cpp bench/bench_camera.cpp bench/bench_reachability.cpp)
 target_link_libraries(handeye-bench PRIVATE handeye_core handeye_sim handeye_vision handeye_servo
-  handeye_emulators handeye_camera opencv_core opencv_imgcodecs)
+  handeye_emulators handeye_camera opencv_core opencv_imgcodecs handeye_cli)
 target_compile_definitions(handeye-bench PRIVATE HANDEYE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_compile_options(handeye-bench PRIVATE ${HANDEYE_WARNINGS})
 target_include_directories(handeye-bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
@@ -13,12 +21,12 @@ target_include_directories(handeye-bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
 install(TARGETS handeye-bench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
 
 add_executable(handeye-learn learn/learn_main.cpp)
-target_link_libraries(handeye-learn PRIVATE handeye_core)
+target_link_libraries(handeye-learn PRIVATE handeye_core handeye_cli)
 target_compile_options(handeye-learn PRIVATE ${HANDEYE_WARNINGS})
 install(TARGETS handeye-learn RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
 
 add_executable(handeye cli/handeye_main.cpp)
-target_link_libraries(handeye PRIVATE handeye::sdk handeye::client)
+target_link_libraries(handeye PRIVATE handeye::sdk handeye::client handeye_cli)
 # Installed beside libhandeye-client wherever the prefix is (no ldconfig needed).
 set_target_properties(handeye PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 target_compile_definitions(handeye PRIVATE HANDEYE_SYSCONF_DIR="${HANDEYE_CONFIG_DIR}")
@@ -27,8 +35,6 @@ target_include_directories(handeye PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 install(TARGETS handeye RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
 
 # The live view in the browser: a DDS client serving one page (tools/view).
-find_package(nlohmann_json 3 REQUIRED)
-find_package(CLI11 2 REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 add_executable(handeye-view view/view_main.cpp)
 target_link_libraries(handeye-view PRIVATE handeye::sdk handeye::client nlohmann_json::nlohmann_json
@@ -46,7 +52,7 @@ install(FILES view/web/index.html view/web/view.js view/web/view.css
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs imgproc)
 add_executable(handeye-experiment experiment/experiment_main.cpp experiment/client.cpp experiment/trial_daemon.cpp
   experiment/detour.cpp experiment/reaching.cpp)
-target_link_libraries(handeye-experiment PRIVATE handeye_core handeye_idl CycloneDDS::ddsc handeye_sim
+target_link_libraries(handeye-experiment PRIVATE handeye_core handeye_idl CycloneDDS::ddsc handeye_sim handeye_cli
   handeye_vision opencv_core opencv_imgcodecs opencv_imgproc)
 target_include_directories(handeye-experiment PRIVATE ${PROJECT_SOURCE_DIR}/idl ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(handeye-experiment PRIVATE HANDEYE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

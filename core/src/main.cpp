@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "common/cli.hpp"
 #include "config.hpp"
 #include "daemon.hpp"
 #include "dds_bridge.hpp"
@@ -25,19 +26,11 @@ constexpr int kExitOk = 0;
 constexpr int kExitFailure = 1;
 constexpr int kExitUsage = 2;
 
-const char* const kUsage =
-    "usage: handeyed [--config FILE] [--plugin-path DIR[:DIR...]] [--log-level LEVEL] [--domain "
-    "N]\n"
-    "                [--state-dir DIR]\n"
-    "       handeyed --check-config FILE\n"
-    "       handeyed --list-plugins [--plugin-path DIR[:DIR...]] [--config FILE]\n"
-    "       handeyed --version | --help\n"
-    "\n"
+const char* const kFooter =
     "Runs the handeye daemon in the foreground; logs to stderr. SIGINT or SIGTERM stop it\n"
     "gracefully; SIGHUP recovers components that are in the error state.\n"
-    "--state-dir replaces the configuration's daemon.state_dir (models, samples, curves).\n"
-    "LEVEL is error, warning, info or debug. The default configuration is " HANDEYE_SYSCONF_CONFIG
-    ".\n";
+    "The DDS domain is --domain, else HANDEYE_DDS_DOMAIN, else the configuration's dds.domain.\n"
+    "Exit status: 0 stopped by a signal, 1 failed to start, 2 a bad argument or configuration.";
 
 struct Options {
   std::string config = HANDEYE_SYSCONF_CONFIG;
@@ -46,49 +39,36 @@ struct Options {
   std::string check_config;
   bool list_plugins = false;
   std::string log_level = "info";
-  std::string domain;  ///< --domain, else HANDEYE_DDS_DOMAIN, else the configuration's
+  std::string domain;     ///< --domain, else HANDEYE_DDS_DOMAIN, else the configuration's
   std::string state_dir;  ///< --state-dir, else the configuration's
 };
 
 int parse(int argc, char** argv, Options& o) {
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&](std::string& out) {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "handeyed: %s needs a value\n%s", a.c_str(), kUsage);
-        return false;
-      }
-      out = argv[++i];
-      return true;
-    };
-    if (a == "--config") {
-      if (!value(o.config)) return kExitUsage;
-      o.config_given = true;
-    } else if (a == "--plugin-path") {
-      if (!value(o.plugin_path)) return kExitUsage;
-    } else if (a == "--check-config") {
-      if (!value(o.check_config)) return kExitUsage;
-    } else if (a == "--list-plugins") {
-      o.list_plugins = true;
-    } else if (a == "--log-level") {
-      if (!value(o.log_level)) return kExitUsage;
-    } else if (a == "--domain") {
-      if (!value(o.domain)) return kExitUsage;
-    } else if (a == "--state-dir") {
-      if (!value(o.state_dir)) return kExitUsage;
-    } else if (a == "--version") {
-      std::printf("handeyed %s (plugin ABI %u.%u, SDK %s, %s, %s)\n", HANDEYE_VERSION,
+  CLI::App app("handeyed: the handeye real-time daemon.", "handeyed");
+  handeye::tools::configure(app);
+  app.footer(kFooter);
+  CLI::Option* config = app.add_option("--config", o.config, "the configuration file");
+  app.add_option("--plugin-path", o.plugin_path, "where plugins are looked for, DIR[:DIR...]");
+  app.add_option("--check-config", o.check_config,
+                 "check a configuration file (each component's parameters by its plugin) and exit")
+      ->excludes(config);
+  app.add_flag("--list-plugins", o.list_plugins,
+               "list the plugins found on the search path and exit");
+  app.add_option("--log-level", o.log_level, "the least level logged")
+      ->check(CLI::IsMember({"error", "warning", "info", "debug"}));
+  app.add_option("--domain", o.domain, "the DDS domain (0..232)")
+      ->check(handeye::tools::whole_in(0, 232));
+  app.add_option("--state-dir", o.state_dir,
+                 "replaces the configuration's daemon.state_dir (models, samples, curves)");
+  app.set_version_flag("--version", [] {
+    char v[256];
+    std::snprintf(v, sizeof v, "handeyed %s (plugin ABI %u.%u, SDK %s, %s, %s)", HANDEYE_VERSION,
                   handeye::kAbiMajor, handeye::kAbiMinor, HANDEYE_SDK_HASH, HANDEYE_COMPILER_ID,
                   HANDEYE_STDLIB_ID);
-      std::exit(kExitOk);
-    } else if (a == "--help" || a == "-h") {
-      std::fputs(kUsage, stdout);
-      std::exit(kExitOk);
-    } else {
-      std::fprintf(stderr, "handeyed: unknown argument '%s'\n%s", a.c_str(), kUsage);
-      return kExitUsage;
-    }
-  }
+    return std::string(v);
+  });
+  if (const int rc = handeye::tools::parse(app, argc, argv); rc >= 0) return rc;
+  o.config_given = config->count() > 0;
   return -1;
 }
 
@@ -215,7 +195,8 @@ int run(const Options& o) {
     identity = {cfg.value().dds_security_dir, cfg.value().dds_security_identity};
     std::string why;
     if (!handeye::ddsmodel::check_identity(identity, why)) {
-      std::fprintf(stderr, "handeyed: %s: dds.security: %s\n", cfg.value().path.c_str(), why.c_str());
+      std::fprintf(stderr, "handeyed: %s: dds.security: %s\n", cfg.value().path.c_str(),
+                   why.c_str());
       return kExitUsage;
     }
   }
@@ -326,7 +307,8 @@ int main(int argc, char** argv) {
       }
     }
     if (bad > 0) return kExitUsage;
-    std::printf("%s: ok (%zu components%s)\n", o.check_config.c_str(), cfg.value().components.size(),
+    std::printf("%s: ok (%zu components%s)\n", o.check_config.c_str(),
+                cfg.value().components.size(),
                 unchecked > 0 ? ", some parameters not checked" : "");
     return kExitOk;
   }

@@ -25,7 +25,7 @@ printf 'a,b,y\n0,0,1\n1,0,2\n0,1,3\n' >"$work/train.csv"
 printf 'a,b\n0.1,0.1\n0.9,0.2\n' >"$work/query.csv"
 "$build/bin/handeye-learn" train --learner example_nearest --data "$work/train.csv" --inputs a,b --outputs y \
   --save "$work/nn.model" --plugin-path "$work/build/plugins" --json >"$work/train.json"
-grep -q '"local_models": \[3\]' "$work/train.json" || { cat "$work/train.json"; echo "FAIL: training"; exit 1; }
+python3 -c 'import json, sys; assert json.load(open(sys.argv[1]))["local_models"] == [3]' "$work/train.json" || { cat "$work/train.json"; echo "FAIL: training"; exit 1; }
 "$build/bin/handeye-learn" predict --model "$work/nn.model" --data "$work/query.csv" --out "$work/pred.csv" \
   --plugin-path "$build/lib/handeye/plugins:$work/build/plugins" >/dev/null
 [ "$(cut -d, -f3 "$work/pred.csv" | tr '\n' ' ')" = "y_pred 1 2 " ] || {

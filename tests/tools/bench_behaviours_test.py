@@ -22,5 +22,5 @@ for t in r["tasks"]:
     assert 0 <= t["p50_us"] <= t["p99_us"] <= t["max_us"] + 1, t
     assert abs(t["p99_share_of_period"] - t["p99_us"] / r["period_us"]) < 1e-3, t
 bad = subprocess.run([bench, "behaviours", "--babble", "0"], capture_output=True, text=True)
-assert bad.returncode == 2 and "bad argument" in bad.stderr, bad
+assert bad.returncode == 2 and "handeye-bench behaviours: --babble: " in bad.stderr and "usage:" in bad.stderr, bad
 print("bench behaviours JSON: ok")

@@ -17,5 +17,5 @@ for key in ("wake_latency_us", "exec_time_us"):
     assert set(s) == {"p50", "p99", "p999", "max"}, s
     assert 0 <= s["p50"] <= s["p99"] <= s["p999"] <= s["max"] + 1, s
 bad = subprocess.run([bench, "executive", "--seconds", "-1"], capture_output=True, text=True)
-assert bad.returncode == 2 and "bad argument" in bad.stderr, bad
+assert bad.returncode == 2 and "handeye-bench executive: --seconds: " in bad.stderr and "usage:" in bad.stderr, bad
 print("bench executive JSON: ok")

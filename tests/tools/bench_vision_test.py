@@ -18,5 +18,5 @@ for key in ("frame_ms", "frame_without_circle_fit_ms", "hand_track_ms", "camera_
     assert set(r[key]) == {"p50", "p99"}, r
     assert 0 < r[key]["p50"] <= r[key]["p99"], r
 bad = subprocess.run([bench, "vision", "--frames", "0"], capture_output=True, text=True)
-assert bad.returncode == 2 and "bad argument" in bad.stderr, bad
+assert bad.returncode == 2 and "handeye-bench vision: --frames: " in bad.stderr and "usage:" in bad.stderr, bad
 print("bench vision JSON: ok")

@@ -150,7 +150,7 @@ try:
     assert state("hold") != "active", "its dependents stop with it"
     assert cli("status").returncode == 0, "the daemon and DDS run on"
     out, _ = ev.communicate(timeout=30)
-    faults = [json.loads(x) for x in out.splitlines() if '"kind": "fault"' in x]
+    faults = [e for e in map(json.loads, out.splitlines()) if e["kind"] == "fault"]
     assert any(f["source"] == "robot" and "went away" in f["text"] for f in faults), out
 
     emu.send_signal(signal.SIGUSR1)

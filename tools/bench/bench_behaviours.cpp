@@ -20,32 +20,36 @@
 
 namespace handeye::bench {
 
-int behaviours(const std::vector<std::string>& args) {
+namespace {
+
+struct Options {
   bool json = false;
   unsigned movements = 10;
   double time_scale = 1;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    if (args[i] == "--json") {
-      json = true;
-    } else if (args[i] == "--babble" && i + 1 < args.size() && std::atoi(args[i + 1].c_str()) > 0) {
-      movements = static_cast<unsigned>(std::atoi(args[++i].c_str()));
-    } else if (args[i] == "--time-scale" && i + 1 < args.size() && std::atof(args[i + 1].c_str()) > 0) {
-      time_scale = std::atof(args[++i].c_str());
-    } else {
-      std::fprintf(stderr, "handeye-bench behaviours: bad argument '%s'\n", args[i].c_str());
-      return 2;
-    }
-  }
+};
+
+void define(CLI::App& sub, Options& o) {
+  sub.add_flag("--json", o.json, "one JSON line");
+  sub.add_option("--babble", o.movements, "babbling movements")->check(CLI::Range(1u, 100000u));
+  sub.add_option("--time-scale", o.time_scale, "the simulation's speed against the wall clock")
+      ->check(tools::positive());
+}
+
+int behaviours(const Options& o) {
+  const bool json = o.json;
+  const unsigned movements = o.movements;
+  const double time_scale = o.time_scale;
   const std::string src = HANDEYE_SOURCE_DIR;
   const std::string state =
       (std::filesystem::temp_directory_path() / "handeye-bench-behaviours").string();
   std::filesystem::remove_all(state);
-  const std::filesystem::path plugins = std::filesystem::read_symlink("/proc/self/exe").parent_path().parent_path() /
-                               "lib/handeye/plugins";
+  const std::filesystem::path plugins =
+      std::filesystem::read_symlink("/proc/self/exe").parent_path().parent_path() /
+      "lib/handeye/plugins";
   std::string error;
-  const std::string text = tools::in_process_config(
-      src, plugins.string(), state, error,
-      {{"time_scale: 5.0", "time_scale: " + std::to_string(time_scale)}});
+  const std::string text =
+      tools::in_process_config(src, plugins.string(), state, error,
+                               {{"time_scale: 5.0", "time_scale: " + std::to_string(time_scale)}});
   if (text.empty()) {
     std::fprintf(stderr, "handeye-bench behaviours: %s\n", error.c_str());
     return 1;
@@ -82,23 +86,29 @@ int behaviours(const std::vector<std::string>& args) {
   d.stop();
   std::filesystem::remove_all(state);
   if (json) {
-    std::printf("{\"period_us\": %.0f, \"babble_movements\": %u, \"time_scale\": %g, \"wall_s\": %.1f, "
-                "\"completed\": %s, \"overruns\": %llu, \"tasks\": [",
-                period_us, movements, time_scale, wall_s, stuck.empty() ? "true" : "false",
-                static_cast<unsigned long long>(overruns));
-    for (std::size_t i = 0; i < rows.size(); ++i) {
-      const Row& r = rows[i];
-      std::printf("%s{\"name\": \"%s\", \"runs\": %llu, \"p50_us\": %.1f, \"p99_us\": %.1f, "
-                  "\"max_us\": %.1f, \"mean_us\": %.2f, \"p99_share_of_period\": %.4f}",
-                  i == 0 ? "" : ", ", r.name.c_str(), static_cast<unsigned long long>(r.runs),
-                  r.s.p50_us, r.s.p99_us, r.s.max_us, r.s.mean_us, r.s.p99_us / period_us);
+    tools::Json tasks = tools::Json::array();
+    for (const Row& r : rows) {
+      tasks.push_back({{"name", r.name},
+                       {"runs", r.runs},
+                       {"p50_us", tools::rounded(r.s.p50_us, 1)},
+                       {"p99_us", tools::rounded(r.s.p99_us, 1)},
+                       {"max_us", tools::rounded(r.s.max_us, 1)},
+                       {"mean_us", tools::rounded(r.s.mean_us, 2)},
+                       {"p99_share_of_period", tools::rounded(r.s.p99_us / period_us, 4)}});
     }
-    std::printf("]}\n");
+    tools::print_json({{"period_us", period_us},
+                       {"babble_movements", movements},
+                       {"time_scale", time_scale},
+                       {"wall_s", tools::rounded(wall_s, 1)},
+                       {"completed", stuck.empty()},
+                       {"overruns", overruns},
+                       {"tasks", tasks}});
   } else {
-    std::printf("behaviours: %u babbling movements, then track, explore, confirm, grasp, release "
-                "(%.1f s, %s); period %.0f us, %llu overruns\n",
-                movements, wall_s, stuck.empty() ? "every goal ended" : ("stuck at " + stuck).c_str(),
-                period_us, static_cast<unsigned long long>(overruns));
+    std::printf(
+        "behaviours: %u babbling movements, then track, explore, confirm, grasp, release "
+        "(%.1f s, %s); period %.0f us, %llu overruns\n",
+        movements, wall_s, stuck.empty() ? "every goal ended" : ("stuck at " + stuck).c_str(),
+        period_us, static_cast<unsigned long long>(overruns));
     std::printf("%-16s %10s %8s %8s %8s %8s %8s\n", "task", "runs", "p50 us", "p99 us", "max us",
                 "mean us", "p99/T");
     for (const Row& r : rows)
@@ -107,11 +117,20 @@ int behaviours(const std::vector<std::string>& args) {
                   r.s.mean_us, r.s.p99_us / period_us);
   }
   if (!stuck.empty()) {
-    std::fprintf(stderr, "handeye-bench behaviours: the %s goal did not end in time:\n%s", stuck.c_str(),
-                 driver.transcript().c_str());
+    std::fprintf(stderr, "handeye-bench behaviours: the %s goal did not end in time:\n%s",
+                 stuck.c_str(), driver.transcript().c_str());
     return 1;
   }
   return 0;
+}
+
+}  // namespace
+
+void add_behaviours(CLI::App& app, Run& chosen) {
+  add<Options>(app, chosen, "behaviours",
+               "the RT tasks' execution times while the shipped behaviours run their goals on the "
+               "simulated robot",
+               define, behaviours);
 }
 
 }  // namespace handeye::bench

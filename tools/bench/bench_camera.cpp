@@ -42,21 +42,20 @@ double median_ms(std::vector<double> v) {
   return percentiles(std::move(v)).p50;
 }
 
-}  // namespace
-
-int camera(const std::vector<std::string>& args) {
+struct Options {
   bool json = false;
   int frames = 20;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    if (args[i] == "--json") {
-      json = true;
-    } else if (args[i] == "--frames" && i + 1 < args.size()) {
-      frames = std::max(2, std::atoi(args[++i].c_str()));
-    } else {
-      std::fprintf(stderr, "handeye-bench camera: unknown argument '%s'\n", args[i].c_str());
-      return 2;
-    }
-  }
+};
+
+void define(CLI::App& sub, Options& o) {
+  sub.add_flag("--json", o.json, "one JSON line");
+  sub.add_option("--frames", o.frames, "stereo pairs in the image sequence")
+      ->check(CLI::Range(2, 100000));
+}
+
+int camera(const Options& o) {
+  const bool json = o.json;
+  const int frames = o.frames;
   const std::string dir = (std::filesystem::temp_directory_path() /
                            ("handeye-bench-camera-" + std::to_string(::getpid())))
                               .string();
@@ -95,13 +94,15 @@ int camera(const std::vector<std::string>& args) {
   Image points;
   points.allocate(cal.image_size.width, cal.image_size.height, PixelFormat::xyz32f);
   (void)depth_bm.configure(camera::DepthMode::bm, rect.intrinsics(), rect.baseline(), {}, 128, 15);
-  (void)depth_sgbm.configure(camera::DepthMode::sgbm, rect.intrinsics(), rect.baseline(), {}, 128, 5);
+  (void)depth_sgbm.configure(camera::DepthMode::sgbm, rect.intrinsics(), rect.baseline(), {}, 128,
+                             5);
   for (int i = 0; i < frames; ++i) {
     char l[40], r[40];
     std::snprintf(l, sizeof l, "/left_%04d.png", i);
     std::snprintf(r, sizeof r, "/right_%04d.png", i);
     double t0 = now_ms();
-    const cv::Mat raw_l = cv::imread(dir + l, cv::IMREAD_COLOR), raw_r = cv::imread(dir + r, cv::IMREAD_COLOR);
+    const cv::Mat raw_l = cv::imread(dir + l, cv::IMREAD_COLOR),
+                  raw_r = cv::imread(dir + r, cv::IMREAD_COLOR);
     decode.push_back(now_ms() - t0);
     t0 = now_ms();
     rect.rectify(raw_l, raw_r, left, right);
@@ -122,12 +123,17 @@ int camera(const std::vector<std::string>& args) {
   std::vector<double> grab, eye_ms;
   {
     camera::UvcStereo cam;
-    const std::string text = "components:\n  - name: eyes\n    plugin: uvc_stereo\n    kind: hardware\n    params:\n"
-                             "      left: " + dir + "/left_%04d.png\n      right: " + dir + "/right_%04d.png\n"
-                             "      width: 1024\n      height: 768\n      rate: free\n      loop: true\n"
-                             "      calibration: " + dir + "/stereo.yaml\n"
-                             "      head_base_in_root: {xyz: [-0.12, 0, 0.62], rpy: [0, 0, 0]}\n"
-                             "      left_in_head: {xyz: [0.03, 0.05, 0.04], rpy: [-1.5707963, 0, -1.5707963]}\n";
+    const std::string text =
+        "components:\n  - name: eyes\n    plugin: uvc_stereo\n    kind: hardware\n    params:\n"
+        "      left: " +
+        dir + "/left_%04d.png\n      right: " + dir +
+        "/right_%04d.png\n"
+        "      width: 1024\n      height: 768\n      rate: free\n      loop: true\n"
+        "      calibration: " +
+        dir +
+        "/stereo.yaml\n"
+        "      head_base_in_root: {xyz: [-0.12, 0, 0.62], rpy: [0, 0, 0]}\n"
+        "      left_in_head: {xyz: [0.03, 0.05, 0.04], rpy: [-1.5707963, 0, -1.5707963]}\n";
     auto cfg = parse_config(text, "bench.yaml");
     if (!cfg.ok()) {
       std::fprintf(stderr, "handeye-bench camera: %s\n", cfg.error().c_str());
@@ -164,11 +170,16 @@ int camera(const std::vector<std::string>& args) {
 
   const double budget = 50.0;
   if (json) {
-    std::printf("{\"width\": 1024, \"height\": 768, \"frames\": %d, \"decode_pair_ms\": %.3f, \"rectify_pair_ms\": %.3f, "
-                "\"depth_bm_ms\": %.3f, \"depth_sgbm_ms\": %.3f, \"grab_ms\": %.3f, \"eye_frame_ms\": %.3f, "
-                "\"budget_ms\": %.1f}\n",
-                frames, median_ms(decode), median_ms(rectify), median_ms(bm), median_ms(sgbm), median_ms(grab),
-                median_ms(eye_ms), budget);
+    tools::print_json({{"width", 1024},
+                       {"height", 768},
+                       {"frames", frames},
+                       {"decode_pair_ms", tools::rounded(median_ms(decode), 3)},
+                       {"rectify_pair_ms", tools::rounded(median_ms(rectify), 3)},
+                       {"depth_bm_ms", tools::rounded(median_ms(bm), 3)},
+                       {"depth_sgbm_ms", tools::rounded(median_ms(sgbm), 3)},
+                       {"grab_ms", tools::rounded(median_ms(grab), 3)},
+                       {"eye_frame_ms", tools::rounded(median_ms(eye_ms), 3)},
+                       {"budget_ms", tools::rounded(budget, 1)}});
   } else {
     std::printf("uvc_stereo at 1024 x 768, %d pairs (medians, ms)\n", frames);
     std::printf("  decode a PNG pair (capture threads)   %8.2f\n", median_ms(decode));
@@ -180,6 +191,15 @@ int camera(const std::vector<std::string>& args) {
     std::printf("  frame budget at 20 FPS                %8.2f\n", budget);
   }
   return 0;
+}
+
+}  // namespace
+
+void add_camera(CLI::App& app, Run& chosen) {
+  add<Options>(app, chosen, "camera",
+               "the uvc_stereo camera at 1024 x 768 on an image sequence: decoding, rectification, "
+               "depth, a grab",
+               define, camera);
 }
 
 }  // namespace handeye::bench

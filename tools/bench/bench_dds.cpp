@@ -10,12 +10,12 @@
 
 #include <chrono>
 #include <condition_variable>
-#include <mutex>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -48,34 +48,26 @@ bool ddsperf_percentiles(const std::string& log, double& p50, double& p99) {
   return found;
 }
 
-}  // namespace
-
-int dds(const std::vector<std::string>& args) {
+struct Options {
   bool json = false, secure = false, goal = false, query = false;
   int count = 2000;
   long domain = 190 + (getpid() % 10) * 2;  // apart from the tests' domains (tests/CMakeLists.txt)
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    if (args[i] == "--json")
-      json = true;
-    else if (args[i] == "--secure")
-      secure = true;
-    else if (args[i] == "--goal")
-      goal = true;
-    else if (args[i] == "--status")
-      query = true;
-    else if (args[i] == "--count" && i + 1 < args.size() && std::atoi(args[i + 1].c_str()) > 0)
-      count = std::atoi(args[++i].c_str());
-    else if (args[i] == "--domain" && i + 1 < args.size())
-      domain = std::atol(args[++i].c_str());
-    else {
-      std::fprintf(stderr, "handeye-bench dds: bad argument '%s'\n", args[i].c_str());
-      return 2;
-    }
-  }
-  if (domain < 0 || domain > 231) {
-    std::fprintf(stderr, "handeye-bench dds: domain must be in [0, 231]\n");
-    return 2;
-  }
+};
+
+void define(CLI::App& sub, Options& o) {
+  sub.add_flag("--json", o.json, "one JSON line");
+  sub.add_option("--count", o.count, "commands timed")->check(CLI::Range(1, 10000000));
+  sub.add_option("--domain", o.domain, "the daemon's DDS domain (default: one of 190..209)")
+      ->check(CLI::Range(0, 231));
+  sub.add_flag("--secure", o.secure, "with DDS Security (identities made for the run)");
+  CLI::Option* goal = sub.add_flag("--goal", o.goal, "time a goal (stop) through the RT thread");
+  sub.add_flag("--status", o.query, "time a status query")->excludes(goal);
+}
+
+int dds(const Options& o) {
+  const bool json = o.json, secure = o.secure, goal = o.goal, query = o.query;
+  const int count = o.count;
+  const long domain = o.domain;
   const std::string src = HANDEYE_SOURCE_DIR, xml_path = src + "/etc/cyclonedds.xml";
   std::string xml;
   if (!read_file(xml_path, xml)) {
@@ -93,8 +85,8 @@ int dds(const std::vector<std::string>& args) {
     // ddsperf (the perf role), all with the shipped governance.
     const std::string sec = work + "/sec", tool = (bin / "handeye-security").string();
     for (const std::string& a : {" init " + sec, " identity " + sec + " handeyed --role daemon",
-                                " identity " + sec + " bench --role operator",
-                                " identity " + sec + " perf --role perf"}) {
+                                 " identity " + sec + " bench --role operator",
+                                 " identity " + sec + " perf --role perf"}) {
       if (std::system((tool + a + " >/dev/null").c_str()) != 0) {
         std::fprintf(stderr, "handeye-bench dds: %s%s failed\n", tool.c_str(), a.c_str());
         std::filesystem::remove_all(work);
@@ -118,8 +110,9 @@ int dds(const std::vector<std::string>& args) {
     const std::string security =
         "<Security><Authentication>" +
         lib_el("libdds_security_auth.so", "init_authentication", "finalize_authentication") +
-        "<IdentityCertificate>file:" + sec + "/perf/cert.pem</IdentityCertificate><IdentityCA>file:" +
-        sec + "/ca.pem</IdentityCA><PrivateKey>file:" + sec +
+        "<IdentityCertificate>file:" + sec +
+        "/perf/cert.pem</IdentityCertificate><IdentityCA>file:" + sec +
+        "/ca.pem</IdentityCA><PrivateKey>file:" + sec +
         "/perf/key.pem</PrivateKey></Authentication><AccessControl>" +
         lib_el("libdds_security_ac.so", "init_access_control", "finalize_access_control") +
         "<PermissionsCA>file:" + sec + "/ca.pem</PermissionsCA><Governance>file:" + sec +
@@ -165,9 +158,9 @@ int dds(const std::vector<std::string>& args) {
   // bench's writer is keep-last (same reliability, so it matches the same).
   dds_qos_t* wq = m::qos(m::Topic::command);
   dds_qset_history(wq, DDS_HISTORY_KEEP_LAST, 8);
-  const dds_entity_t w = dds_create_writer(
-      m::publisher(p, m::command_partition(m::kPartition, client_identity)),
-      m::create_topic(p, m::Topic::command), wq, nullptr);
+  const dds_entity_t w =
+      dds_create_writer(m::publisher(p, m::command_partition(m::kPartition, client_identity)),
+                        m::create_topic(p, m::Topic::command), wq, nullptr);
   dds_delete_qos(wq);
   // Like ddsperf's ping: the reply listener (on Cyclone's receive thread)
   // times the reply and writes the next command at once.
@@ -205,8 +198,8 @@ int dds(const std::vector<std::string>& args) {
     s.t0 = std::chrono::steady_clock::now();
     dds_write(s.writer, &s.c);
   });
-  const dds_entity_t r = m::reader(m::subscriber(p), m::create_topic(p, m::Topic::reply),
-                                   m::Topic::reply, listener);
+  const dds_entity_t r =
+      m::reader(m::subscriber(p), m::create_topic(p, m::Topic::reply), m::Topic::reply, listener);
   dds_delete_listener(listener);
   dds_publication_matched_status_t pm{};
   dds_subscription_matched_status_t sm{};
@@ -223,7 +216,9 @@ int dds(const std::vector<std::string>& args) {
     // final event back, and the bridge's thread that turns it into a reply.
     // --status sends the status query (answered at once with the
     // components, and no latched status written, which estop release does).
-    pinger.c.kind = goal ? handeye_CMD_STOP : query ? handeye_CMD_STATUS : handeye_CMD_ESTOP_RELEASE;
+    pinger.c.kind = goal    ? handeye_CMD_STOP
+                    : query ? handeye_CMD_STATUS
+                            : handeye_CMD_ESTOP_RELEASE;
     pinger.total = count + pinger.warmup;
     {
       std::unique_lock<std::mutex> lock(pinger.mutex);
@@ -246,7 +241,8 @@ int dds(const std::vector<std::string>& args) {
     while (std::getline(log, line)) {
       const auto at = line.find("arrival to the take p50 ");
       if (at == std::string::npos) continue;
-      std::sscanf(line.c_str() + at, "arrival to the take p50 %lf us p99 %lf us; handling p50 %lf us p99 %lf us",
+      std::sscanf(line.c_str() + at,
+                  "arrival to the take p50 %lf us p99 %lf us; handling p50 %lf us p99 %lf us",
                   &hop[0], &hop[1], &hop[2], &hop[3]);
     }
   }
@@ -284,30 +280,50 @@ int dds(const std::vector<std::string>& args) {
   const Percentiles ours = percentiles(rtt), pub_cost = percentiles(publish);
   const double ref50 = 2 * one_way_p50, ref99 = 2 * one_way_p99;  // ddsperf prints one-way times
   if (json) {
-    std::printf(
-        "{\"roundtrip_us\": {\"p50\": %.1f, \"p99\": %.1f}, \"ddsperf_roundtrip_us\": {\"p50\": "
-        "%.1f, "
-        "\"p99\": %.1f}, \"rt_publish_cost_us\": {\"p50\": %.3f, \"p99\": %.3f}, \"ratio_p50\": "
-        "%.2f, "
-        "\"commands\": %zu, \"secure\": %s, \"command\": \"%s\", \"daemon_hops_us\": {\"arrival_p50\": %.1f, "
-        "\"arrival_p99\": %.1f, \"handling_p50\": %.1f, \"handling_p99\": %.1f}}\n",
-        ours.p50, ours.p99, have_ddsperf ? ref50 : 0.0, have_ddsperf ? ref99 : 0.0, pub_cost.p50,
-        pub_cost.p99, have_ddsperf && ref50 > 0 ? ours.p50 / ref50 : 0.0, rtt.size(),
-        secure ? "true" : "false", goal ? "stop" : query ? "status" : "estop_release", hop[0], hop[1],
-        hop[2], hop[3]);
+    tools::print_json(
+        {{"roundtrip_us", percentiles_json(ours, 1)},
+         {"ddsperf_roundtrip_us",
+          {{"p50", have_ddsperf ? tools::rounded(ref50, 1) : 0.0},
+           {"p99", have_ddsperf ? tools::rounded(ref99, 1) : 0.0}}},
+         {"rt_publish_cost_us", percentiles_json(pub_cost, 3)},
+         {"ratio_p50", have_ddsperf && ref50 > 0 ? tools::rounded(ours.p50 / ref50, 2) : 0.0},
+         {"commands", rtt.size()},
+         {"secure", secure},
+         {"command", goal    ? "stop"
+                     : query ? "status"
+                             : "estop_release"},
+         {"daemon_hops_us",
+          {{"arrival_p50", tools::rounded(hop[0], 1)},
+           {"arrival_p99", tools::rounded(hop[1], 1)},
+           {"handling_p50", tools::rounded(hop[2], 1)},
+           {"handling_p99", tools::rounded(hop[3], 1)}}}});
   } else {
-    std::printf("command round trip through handeyed: p50 %.1f us  p99 %.1f us (%zu %s commands%s)\n",
-                ours.p50, ours.p99, rtt.size(), goal ? "stop" : query ? "status" : "estop release",
-                secure ? ", DDS Security" : "");
+    std::printf(
+        "command round trip through handeyed: p50 %.1f us  p99 %.1f us (%zu %s commands%s)\n",
+        ours.p50, ours.p99, rtt.size(),
+        goal    ? "stop"
+        : query ? "status"
+                : "estop release",
+        secure ? ", DDS Security" : "");
     std::printf("ddsperf ping-pong round trip:        p50 %.1f us  p99 %.1f us%s\n", ref50, ref99,
                 have_ddsperf ? "" : " (ddsperf gave nothing)");
     std::printf("RT thread's publishing share:        p50 %.3f us  p99 %.3f us\n", pub_cost.p50,
                 pub_cost.p99);
-    std::printf("in the daemon: arrival to the take p50 %.1f us p99 %.1f us; handling "
-                "(routing, the reply when at once) p50 %.1f us p99 %.1f us\n",
-                hop[0], hop[1], hop[2], hop[3]);
+    std::printf(
+        "in the daemon: arrival to the take p50 %.1f us p99 %.1f us; handling "
+        "(routing, the reply when at once) p50 %.1f us p99 %.1f us\n",
+        hop[0], hop[1], hop[2], hop[3]);
   }
   return have_ddsperf ? 0 : 1;
+}
+
+}  // namespace
+
+void add_dds(CLI::App& app, Run& chosen) {
+  add<Options>(app, chosen, "dds",
+               "a command's round trip through a handeyed it starts (sim, loopback), beside "
+               "ddsperf's ping-pong",
+               define, dds);
 }
 
 }  // namespace handeye::bench

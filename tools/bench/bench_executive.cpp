@@ -24,38 +24,34 @@ class Trivial final : public RtTask {
   double acc_ = 0;
 };
 
-bool number_arg(const std::vector<std::string>& a, std::size_t& i, double& out) {
-  if (i + 1 >= a.size()) return false;
-  char* end = nullptr;
-  out = std::strtod(a[++i].c_str(), &end);
-  return end != nullptr && *end == '\0' && std::isfinite(out);
+tools::Json summary_json(const LatencySummary& s) {
+  return {{"p50", tools::rounded(s.p50_us, 0)},
+          {"p99", tools::rounded(s.p99_us, 0)},
+          {"p999", tools::rounded(s.p999_us, 0)},
+          {"max", tools::rounded(s.max_us, 1)}};
 }
 
-void print_summary(const char* key, const LatencySummary& s, bool last) {
-  std::printf("\"%s\": {\"p50\": %.0f, \"p99\": %.0f, \"p999\": %.0f, \"max\": %.1f}%s", key,
-              s.p50_us, s.p99_us, s.p999_us, s.max_us, last ? "" : ", ");
-}
-
-}  // namespace
-
-int executive(const std::vector<std::string>& args) {
-  double seconds = 10, period_us = 1000, priority = 0, cpu = -1;
+struct Options {
+  double seconds = 10, period_us = 1000;
+  int priority = 0, cpu = -1;
   bool json = false, histogram = false;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    bool ok = true;
-    if (a == "--seconds") ok = number_arg(args, i, seconds) && seconds > 0;
-    else if (a == "--period-us") ok = number_arg(args, i, period_us) && period_us >= 10;
-    else if (a == "--priority") ok = number_arg(args, i, priority) && priority >= 0 && priority <= 99;
-    else if (a == "--cpu") ok = number_arg(args, i, cpu) && cpu >= -1;
-    else if (a == "--json") json = true;
-    else if (a == "--histogram") histogram = true;
-    else ok = false;
-    if (!ok) {
-      std::fprintf(stderr, "handeye-bench executive: bad argument '%s'\n", a.c_str());
-      return 2;
-    }
-  }
+};
+
+void define(CLI::App& sub, Options& o) {
+  sub.add_option("--seconds", o.seconds, "how long it runs")->check(tools::positive());
+  sub.add_option("--period-us", o.period_us, "the cycle's period (us)")
+      ->check(CLI::Range(10.0, 1e9));
+  sub.add_option("--priority", o.priority, "SCHED_FIFO priority (0: the default scheduler)")
+      ->check(CLI::Range(0, 99));
+  sub.add_option("--cpu", o.cpu, "the CPU it is pinned to (-1: none)")->check(CLI::Range(-1, 1023));
+  sub.add_flag("--json", o.json, "one JSON line");
+  sub.add_flag("--histogram", o.histogram, "with --json, the raw wake-up histogram too");
+}
+
+int executive(const Options& o) {
+  const double seconds = o.seconds, period_us = o.period_us;
+  const int priority = o.priority, cpu = o.cpu;
+  const bool json = o.json, histogram = o.histogram;
   std::vector<std::string> warnings;
   lock_memory(warnings);
   MonotonicClock clock;
@@ -64,7 +60,7 @@ int executive(const std::vector<std::string>& args) {
   Trivial task;
   exec.add_task("trivial", task, 1);
   const auto cycles = static_cast<std::uint64_t>(seconds * 1e6 / period_us);
-  for (const auto& w : exec.start({static_cast<int>(priority), static_cast<int>(cpu)})) {
+  for (const auto& w : exec.start({priority, cpu})) {
     warnings.push_back(w);
   }
   for (const auto& w : warnings) std::fprintf(stderr, "handeye-bench: warning: %s\n", w.c_str());
@@ -76,23 +72,20 @@ int executive(const std::vector<std::string>& args) {
   const LatencySummary wake = exec.wake_latency().summary();
   const LatencySummary run = exec.task_exec_time(0).summary();
   if (json) {
-    std::printf("{\"period_us\": %.0f, \"cycles\": %llu, \"overruns\": %llu, ", period_us,
-                static_cast<unsigned long long>(exec.cycles()),
-                static_cast<unsigned long long>(exec.overruns()));
-    print_summary("wake_latency_us", wake, false);
-    print_summary("exec_time_us", run, !histogram);
+    tools::Json out = {{"period_us", period_us},
+                       {"cycles", exec.cycles()},
+                       {"overruns", exec.overruns()},
+                       {"wake_latency_us", summary_json(wake)},
+                       {"exec_time_us", summary_json(run)}};
     if (histogram) {
       // The raw wake-up histogram, for pooling runs with a reference tool's.
       std::uint64_t overflow = 0;
-      const auto b = exec.wake_latency().buckets(&overflow);
-      std::printf("\"wake_latency_histogram_us\": [");
-      for (std::size_t i = 0; i < b.size(); ++i) {
-        std::printf("%s[%u, %llu]", i == 0 ? "" : ", ", b[i].first,
-                    static_cast<unsigned long long>(b[i].second));
-      }
-      std::printf("], \"wake_latency_overflow\": %llu", static_cast<unsigned long long>(overflow));
+      tools::Json buckets = tools::Json::array();
+      for (const auto& [us, n] : exec.wake_latency().buckets(&overflow)) buckets.push_back({us, n});
+      out["wake_latency_histogram_us"] = buckets;
+      out["wake_latency_overflow"] = overflow;
     }
-    std::printf("}\n");
+    tools::print_json(out);
   } else {
     std::printf("period %.0f us, %llu cycles, %llu overruns\n", period_us,
                 static_cast<unsigned long long>(exec.cycles()),
@@ -103,6 +96,15 @@ int executive(const std::vector<std::string>& args) {
                 run.p99_us, run.p999_us, run.max_us);
   }
   return 0;
+}
+
+}  // namespace
+
+void add_executive(CLI::App& app, Run& chosen) {
+  add<Options>(
+      app, chosen, "executive",
+      "the executive with a trivial task: its wake-up latency and execution time percentiles",
+      define, executive);
 }
 
 }  // namespace handeye::bench

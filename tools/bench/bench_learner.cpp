@@ -33,7 +33,6 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-
 struct DataSet {
   std::string name;
   MapShape shape;
@@ -190,7 +189,8 @@ bool run(const DataSet& d, const std::string& learner, const std::string& dir,
         update_us.push_back(seconds_since(c0) * 1e6);
       }
     } else {
-      for (std::size_t k = 0; k < d.train_x.size(); ++k) (void)le.update(d.train_x[k], d.train_y[k]);
+      for (std::size_t k = 0; k < d.train_x.size(); ++k)
+        (void)le.update(d.train_x[k], d.train_y[k]);
     }
     best_update_s = std::min(best_update_s, seconds_since(t0));
     const auto map = le.snapshot();
@@ -252,36 +252,35 @@ std::string join(const std::vector<double>& v, const char* fmt) {
   return s;
 }
 
-}  // namespace
-
-int learner(const std::vector<std::string>& args) {
+struct Options {
   bool json = false;
   int rounds = 3;
   std::string data = std::string(HANDEYE_SOURCE_DIR) + "/tests/data";
   std::string name = "lwpr", plugin_path, only;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    if (args[i] == "--json")
-      json = true;
-    else if (args[i] == "--rounds" && i + 1 < args.size())
-      rounds = std::max(1, std::atoi(args[++i].c_str()));
-    else if (args[i] == "--data" && i + 1 < args.size())
-      data = args[++i];
-    else if (args[i] == "--learner" && i + 1 < args.size())
-      name = args[++i];
-    else if (args[i] == "--plugin-path" && i + 1 < args.size())
-      plugin_path = args[++i];
-    else if (args[i] == "--dataset" && i + 1 < args.size())
-      only = args[++i];
-    else {
-      std::fprintf(stderr, "handeye-bench learner: bad argument '%s'\n", args[i].c_str());
-      return 2;
-    }
-  }
-  if (!only.empty() && only != "cross_A1" && only != "handeye_6x3") {
-    std::fprintf(stderr, "handeye-bench learner: unknown data set '%s' (cross_A1, handeye_6x3)\n",
-                 only.c_str());
-    return 2;
-  }
+};
+
+void define(CLI::App& sub, Options& o) {
+  sub.add_flag("--json", o.json, "one JSON line per data set");
+  sub.add_option("--rounds", o.rounds, "fresh models timed (the best counts)")
+      ->check(CLI::Range(1, 1000));
+  sub.add_option("--data", o.data, "the data directory (tests/data's layout)")
+      ->check(CLI::ExistingDirectory);
+  sub.add_option("--learner", o.name, "the learner plugin");
+  sub.add_option("--plugin-path", o.plugin_path, "where it is looked for, DIR[:DIR...]");
+  sub.add_option("--dataset", o.only, "only this data set")
+      ->check(CLI::Validator(
+          [](std::string& s) -> std::string {
+            return s == "cross_A1" || s == "handeye_6x3"
+                       ? ""
+                       : "unknown data set '" + s + "' (cross_A1, handeye_6x3)";
+          },
+          "cross_A1|handeye_6x3"));
+}
+
+int learner(const Options& o) {
+  const bool json = o.json;
+  const int rounds = o.rounds;
+  const std::string &data = o.data, &name = o.name, &plugin_path = o.plugin_path, &only = o.only;
   const std::vector<std::string> path = plugin_path.empty()
                                             ? std::vector<std::string>{default_plugin_dir()}
                                             : split_search_path(plugin_path);
@@ -291,16 +290,17 @@ int learner(const std::vector<std::string>& args) {
     if (!only.empty() && d.name != only) continue;
     Figures f;
     if (!run(d, name, data, path, rounds, f)) return 1;
-    std::vector<double> lm(f.local_models.begin(), f.local_models.end());
+    const std::vector<double> lm(f.local_models.begin(), f.local_models.end());
     if (json) {
-      std::printf(
-          "{\"dataset\": \"%s\", \"learner\": \"%s\", \"updates_per_s\": %.0f, "
-          "\"predictions_per_s\": %.0f, "
-          "\"update_p99_us\": %.3f, \"predict_p99_us\": %.3f, \"bytes_per_local_model\": %.0f, "
-          "\"local_models\": [%s], \"nmse\": [%s]}\n",
-          d.name.c_str(), name.c_str(), f.updates_per_s, f.predictions_per_s, f.update_p99_us,
-          f.predict_p99_us, f.bytes_per_local_model, join(lm, "%.0f").c_str(),
-          join(f.nmse, "%.17g").c_str());
+      tools::print_json({{"dataset", d.name},
+                         {"learner", name},
+                         {"updates_per_s", tools::rounded(f.updates_per_s, 0)},
+                         {"predictions_per_s", tools::rounded(f.predictions_per_s, 0)},
+                         {"update_p99_us", tools::rounded(f.update_p99_us, 3)},
+                         {"predict_p99_us", tools::rounded(f.predict_p99_us, 3)},
+                         {"bytes_per_local_model", tools::rounded(f.bytes_per_local_model, 0)},
+                         {"local_models", f.local_models},
+                         {"nmse", f.nmse}});
     } else {
       std::printf(
           "%-12s %s: %.0f updates/s, %.0f predictions/s, p99 %.2f / %.2f us, %.0f B per local "
@@ -313,6 +313,14 @@ int learner(const std::vector<std::string>& args) {
     std::fflush(stdout);
   }
   return 0;
+}
+
+}  // namespace
+
+void add_learner(CLI::App& app, Run& chosen) {
+  add<Options>(app, chosen, "learner",
+               "a learner plugin on the reference's cross A1 replay and the 6x3 hand-eye map",
+               define, learner);
 }
 
 }  // namespace handeye::bench

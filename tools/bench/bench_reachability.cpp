@@ -34,34 +34,30 @@ struct Timing {
   }
 };
 
-}  // namespace
-
-int reachability(const std::vector<std::string>& args) {
+struct Options {
   bool json = false;
   std::string models, plugin_path;
   int targets = 50;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    if (args[i] == "--json")
-      json = true;
-    else if (args[i] == "--models" && i + 1 < args.size())
-      models = args[++i];
-    else if (args[i] == "--plugin-path" && i + 1 < args.size())
-      plugin_path = args[++i];
-    else if (args[i] == "--targets" && i + 1 < args.size() && std::atoi(args[i + 1].c_str()) > 0)
-      targets = std::atoi(args[++i].c_str());
-    else {
-      std::fprintf(stderr, "handeye-bench reachability: bad argument '%s'\n", args[i].c_str());
-      return 2;
-    }
-  }
-  if (models.empty()) {
-    std::fprintf(stderr,
-                 "handeye-bench reachability: --models DIR: a state directory with a trained "
-                 "reverse.model (tools/run-experiment's)\n");
-    return 2;
-  }
-  const std::vector<std::string> path = plugin_path.empty() ? std::vector<std::string>{default_plugin_dir()}
-                                                            : split_search_path(plugin_path);
+};
+
+void define(CLI::App& sub, Options& o) {
+  sub.add_option("--models", o.models,
+                 "a state directory with a trained reverse.model (tools/run-experiment's)")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  sub.add_flag("--json", o.json, "one JSON line");
+  sub.add_option("--targets", o.targets, "reach targets searched")->check(CLI::Range(1, 100000));
+  sub.add_option("--plugin-path", o.plugin_path,
+                 "where the learner plugins are looked for, DIR[:DIR...]");
+}
+
+int reachability(const Options& o) {
+  const bool json = o.json;
+  const std::string &models = o.models, &plugin_path = o.plugin_path;
+  const int targets = o.targets;
+  const std::vector<std::string> path = plugin_path.empty()
+                                            ? std::vector<std::string>{default_plugin_dir()}
+                                            : split_search_path(plugin_path);
   auto loaded = load_model(models + "/reverse.model", "", path);
   if (!loaded) {
     std::fprintf(stderr, "handeye-bench reachability: %s\n", loaded.error().c_str());
@@ -89,7 +85,8 @@ int reachability(const std::vector<std::string>& args) {
   while (static_cast<int>(goals.size()) < targets + 2) {
     double q[3];
     for (int i = 0; i < 3; ++i)
-      q[i] = rng.uniform(joints.arm_min[static_cast<std::size_t>(i)], joints.arm_max[static_cast<std::size_t>(i)]);
+      q[i] = rng.uniform(joints.arm_min[static_cast<std::size_t>(i)],
+                         joints.arm_max[static_cast<std::size_t>(i)]);
     const Eigen::Vector3d h = sim::arm_forward_kinematics(sim.arm, q[0], q[1], q[2]).hand;
     if (h.z() > 0.02) goals.push_back(h);
   }
@@ -105,7 +102,8 @@ int reachability(const std::vector<std::string>& args) {
     const Eigen::Vector3d gaze = coordination::to_gaze(sim.stereo, pan, tilt, goals[g]);
     double home[3];
     for (int i = 0; i < 3; ++i)
-      home[i] = 0.5 * (joints.arm_min[static_cast<std::size_t>(i)] + joints.arm_max[static_cast<std::size_t>(i)]);
+      home[i] = 0.5 * (joints.arm_min[static_cast<std::size_t>(i)] +
+                       joints.arm_max[static_cast<std::size_t>(i)]);
     coordination::NearestReachable n;
     n.start(joints, home, gaze, pan, tilt);
     int cycles = 0;
@@ -144,26 +142,47 @@ int reachability(const std::vector<std::string>& args) {
   std::size_t rfs = 0;
   for (std::size_t m : reverse->stats().local_models) rfs += m;
   if (json) {
-    std::printf("{\"reverse_receptive_fields\": %zu, \"predict_with_jacobian_p50_us\": %.2f, "
-                "\"nearest_targets\": %zu, \"nearest_cycle_p50_us\": %.2f, \"nearest_cycle_p99_us\": %.2f, "
-                "\"nearest_cycle_max_us\": %.2f, \"nearest_cycles_p50\": %.0f, \"nearest_cycles_p99\": %.0f, "
-                "\"beyond_said\": %d, \"survey_cycles\": %zu, \"survey_cycle_p50_us\": %.2f, "
-                "\"survey_cycle_p99_us\": %.2f, \"survey_cycle_max_us\": %.2f, \"survey_known\": %d, "
-                "\"sink\": %g}\n",
-                rfs, op.p50, goals.size(), np.p50, np.p99, nearest.max_us, cp.p50, cp.p99, beyond_said,
-                survey.cycle_us.size(), sp.p50, sp.p99, survey.max_us, s.covered(), sink);
+    tools::print_json({{"reverse_receptive_fields", rfs},
+                       {"predict_with_jacobian_p50_us", tools::rounded(op.p50, 2)},
+                       {"nearest_targets", goals.size()},
+                       {"nearest_cycle_p50_us", tools::rounded(np.p50, 2)},
+                       {"nearest_cycle_p99_us", tools::rounded(np.p99, 2)},
+                       {"nearest_cycle_max_us", tools::rounded(nearest.max_us, 2)},
+                       {"nearest_cycles_p50", cp.p50},
+                       {"nearest_cycles_p99", cp.p99},
+                       {"beyond_said", beyond_said},
+                       {"survey_cycles", survey.cycle_us.size()},
+                       {"survey_cycle_p50_us", tools::rounded(sp.p50, 2)},
+                       {"survey_cycle_p99_us", tools::rounded(sp.p99, 2)},
+                       {"survey_cycle_max_us", tools::rounded(survey.max_us, 2)},
+                       {"survey_known", s.covered()},
+                       {"sink", sink}});
   } else {
-    std::printf("reachability on %s/reverse.model (%zu receptive fields; one prediction with its "
-                "Jacobian p50 %.2f us)\n",
-                models.c_str(), rfs, op.p50);
-    std::printf("nearest reachable point, %zu targets (2 beyond the limits, %d said so): per cycle p50 "
-                "%.1f us, p99 %.1f us, max %.1f us (p99 %.1f%% of 1 ms); %.0f cycles a target p50, %.0f p99\n",
-                goals.size(), beyond_said, np.p50, np.p99, nearest.max_us, np.p99 / 10, cp.p50, cp.p99);
-    std::printf("workspace survey, 4096 poses in %zu cycles (%d known): per cycle p50 %.1f us, p99 %.1f us, "
-                "max %.1f us (p99 %.1f%% of 1 ms)\n",
-                survey.cycle_us.size(), s.covered(), sp.p50, sp.p99, survey.max_us, sp.p99 / 10);
+    std::printf(
+        "reachability on %s/reverse.model (%zu receptive fields; one prediction with its "
+        "Jacobian p50 %.2f us)\n",
+        models.c_str(), rfs, op.p50);
+    std::printf(
+        "nearest reachable point, %zu targets (2 beyond the limits, %d said so): per cycle p50 "
+        "%.1f us, p99 %.1f us, max %.1f us (p99 %.1f%% of 1 ms); %.0f cycles a target p50, %.0f "
+        "p99\n",
+        goals.size(), beyond_said, np.p50, np.p99, nearest.max_us, np.p99 / 10, cp.p50, cp.p99);
+    std::printf(
+        "workspace survey, 4096 poses in %zu cycles (%d known): per cycle p50 %.1f us, p99 %.1f "
+        "us, "
+        "max %.1f us (p99 %.1f%% of 1 ms)\n",
+        survey.cycle_us.size(), s.covered(), sp.p50, sp.p99, survey.max_us, sp.p99 / 10);
   }
   return 0;
+}
+
+}  // namespace
+
+void add_reachability(CLI::App& app, Run& chosen) {
+  add<Options>(app, chosen, "reachability",
+               "reach's nearest reachable point and workspace survey on a trained reverse network, "
+               "per RT cycle",
+               define, reachability);
 }
 
 }  // namespace handeye::bench

@@ -105,7 +105,8 @@ bool measure(Family f, int baud, int rounds, Row& row, std::string& error) {
     w.push_back((now_ms() - t0) * 1000);
     t0 = now_ms();
     if (port.write_all(query, 500) != servo::IoStatus::ok ||
-        port.read_exact(proto->position_reply_size(channels.size()), reply, 500) != servo::IoStatus::ok) {
+        port.read_exact(proto->position_reply_size(channels.size()), reply, 500) !=
+            servo::IoStatus::ok) {
       error = port.last_error();
       return false;
     }
@@ -116,19 +117,20 @@ bool measure(Family f, int baud, int rounds, Row& row, std::string& error) {
   return true;
 }
 
-}  // namespace
-
-int servo(const std::vector<std::string>& args) {
+struct Options {
   bool json = false;
   int rounds = 300;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    if (args[i] == "--json") json = true;
-    else if (args[i] == "--rounds" && i + 1 < args.size()) rounds = std::max(10, std::atoi(args[++i].c_str()));
-    else {
-      std::fprintf(stderr, "handeye-bench servo: bad argument '%s'\n", args[i].c_str());
-      return 2;
-    }
-  }
+};
+
+void define(CLI::App& sub, Options& o) {
+  sub.add_flag("--json", o.json, "one JSON line");
+  sub.add_option("--rounds", o.rounds, "device cycles timed per controller and rate")
+      ->check(CLI::Range(10, 1000000));
+}
+
+int servo(const Options& args) {
+  const bool json = args.json;
+  const int rounds = args.rounds;
   std::vector<Row> rows;
   for (Family f : {Family::ssc32, Family::maestro}) {
     for (int baud : {9600, 115200}) {
@@ -166,8 +168,8 @@ int servo(const std::vector<std::string>& args) {
     for (int i = 0; i < 1000; ++i) {
       timespec t{};
       clock_gettime(CLOCK_MONOTONIC, &t);
-      const CycleContext ctx{static_cast<std::int64_t>(t.tv_sec) * 1'000'000'000 + t.tv_nsec, 1'000'000,
-                             static_cast<std::uint64_t>(batch * 1000 + i)};
+      const CycleContext ctx{static_cast<std::int64_t>(t.tv_sec) * 1'000'000'000 + t.tv_nsec,
+                             1'000'000, static_cast<std::uint64_t>(batch * 1000 + i)};
       target[0] = 0.001 * (i % 7);
       if (hw.read(ctx, state) != ReturnType::ok || hw.write(ctx, target) != ReturnType::ok) {
         std::fprintf(stderr, "handeye-bench servo: %s\n", hw.fault().c_str());
@@ -181,29 +183,50 @@ int servo(const std::vector<std::string>& args) {
   const Percentiles rt = percentiles(per_call);
 
   if (json) {
-    std::printf("{\"servo\": [");
-    for (std::size_t i = 0; i < rows.size(); ++i) {
-      const Row& r = rows[i];
-      std::printf("%s{\"protocol\": \"%s\", \"baud\": %d, \"joints\": 5, \"bytes_out\": %zu, \"bytes_in\": %zu, "
-                  "\"line_ms\": %.3f, \"max_rate_hz\": %.1f, \"default_rate_hz\": %.1f, "
-                  "\"pty_write_us_p50\": %.1f, \"pty_write_us_p99\": %.1f, "
-                  "\"pty_query_us_p50\": %.1f, \"pty_query_us_p99\": %.1f}",
-                  i ? ", " : "", r.protocol.c_str(), r.baud, r.out, r.in, r.line_ms, r.max_rate_hz,
-                  r.default_rate_hz, r.write_us.p50, r.write_us.p99, r.query_us.p50, r.query_us.p99);
+    tools::Json drivers = tools::Json::array();
+    for (const Row& r : rows) {
+      drivers.push_back({{"protocol", r.protocol},
+                         {"baud", r.baud},
+                         {"joints", 5},
+                         {"bytes_out", r.out},
+                         {"bytes_in", r.in},
+                         {"line_ms", tools::rounded(r.line_ms, 3)},
+                         {"max_rate_hz", tools::rounded(r.max_rate_hz, 1)},
+                         {"default_rate_hz", tools::rounded(r.default_rate_hz, 1)},
+                         {"pty_write_us_p50", tools::rounded(r.write_us.p50, 1)},
+                         {"pty_write_us_p99", tools::rounded(r.write_us.p99, 1)},
+                         {"pty_query_us_p50", tools::rounded(r.query_us.p50, 1)},
+                         {"pty_query_us_p99", tools::rounded(r.query_us.p99, 1)}});
     }
-    std::printf("], \"rt_read_write_ns_p50\": %.1f, \"rt_read_write_ns_p99\": %.1f}\n", rt.p50, rt.p99);
+    tools::print_json({{"servo", drivers},
+                       {"rt_read_write_ns_p50", tools::rounded(rt.p50, 1)},
+                       {"rt_read_write_ns_p99", tools::rounded(rt.p99, 1)}});
   } else {
-    std::printf("servo drivers against the emulator (5 joints of Table I and the touch input a cycle):\n");
+    std::printf(
+        "servo drivers against the emulator (5 joints of Table I and the touch input a cycle):\n");
     std::printf("  %-8s %6s  %5s %4s  %8s  %9s %9s  %12s %12s\n", "protocol", "baud", "out", "in",
                 "line ms", "max Hz", "default", "write us p50", "query us p50");
     for (const Row& r : rows) {
-      std::printf("  %-8s %6d  %5zu %4zu  %8.2f  %9.1f %9.1f  %12.1f %12.1f\n", r.protocol.c_str(), r.baud,
-                  r.out, r.in, r.line_ms, r.max_rate_hz, r.default_rate_hz, r.write_us.p50, r.query_us.p50);
+      std::printf("  %-8s %6d  %5zu %4zu  %8.2f  %9.1f %9.1f  %12.1f %12.1f\n", r.protocol.c_str(),
+                  r.baud, r.out, r.in, r.line_ms, r.max_rate_hz, r.default_rate_hz, r.write_us.p50,
+                  r.query_us.p50);
     }
-    std::printf("  (a pseudo-terminal has no baud rate: line ms is computed, write and query are the host's cost)\n");
-    std::printf("RT thread, read() + write() of the driver: p50 %.1f ns, p99 %.1f ns\n", rt.p50, rt.p99);
+    std::printf(
+        "  (a pseudo-terminal has no baud rate: line ms is computed, write and query are the "
+        "host's cost)\n");
+    std::printf("RT thread, read() + write() of the driver: p50 %.1f ns, p99 %.1f ns\n", rt.p50,
+                rt.p99);
   }
   return 0;
+}
+
+}  // namespace
+
+void add_servo(CLI::App& app, Run& chosen) {
+  add<Options>(
+      app, chosen, "servo",
+      "the servo drivers' device cycle against the emulated controllers at 9600 and 115200 baud",
+      define, servo);
 }
 
 }  // namespace handeye::bench

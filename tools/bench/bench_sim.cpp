@@ -1,12 +1,11 @@
 // handeye-bench sim: render time of one stereo pair of the default world and
 // the cost of one contact query against a ten-object world.
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <string>
 #include <vector>
 
@@ -19,7 +18,20 @@
 namespace handeye::bench {
 namespace {
 
-}  // namespace
+struct Options {
+  std::string world_file = std::string(HANDEYE_SOURCE_DIR) + "/etc/worlds/default.yaml";
+  std::string png_dir;
+  int frames = 200;
+  bool json = false;
+};
+
+void define(CLI::App& sub, Options& o) {
+  sub.add_flag("--json", o.json, "one JSON line");
+  sub.add_option("--frames", o.frames, "stereo pairs rendered")->check(CLI::Range(10, 1000000));
+  sub.add_option("--world", o.world_file, "the world (YAML)")->check(CLI::ExistingFile);
+  sub.add_option("--png", o.png_dir, "write a stereo pair and its depth there")
+      ->check(CLI::ExistingDirectory);
+}
 
 void write_frame_png(const StereoFrame& frame, const std::string& dir) {
   const cv::Mat left(frame.left.height, frame.left.width, CV_8UC3,
@@ -42,21 +54,11 @@ void write_frame_png(const StereoFrame& frame, const std::string& dir) {
   cv::imwrite(dir + "/sim_depth.png", depth);
 }
 
-int sim(const std::vector<std::string>& args) {
-  std::string world_file = std::string(HANDEYE_SOURCE_DIR) + "/etc/worlds/default.yaml";
-  std::string png_dir;
-  int frames = 200;
-  bool json = false;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    if (args[i] == "--json") json = true;
-    else if (args[i] == "--world" && i + 1 < args.size()) world_file = args[++i];
-    else if (args[i] == "--png" && i + 1 < args.size()) png_dir = args[++i];
-    else if (args[i] == "--frames" && i + 1 < args.size()) frames = std::max(10, std::atoi(args[++i].c_str()));
-    else {
-      std::fprintf(stderr, "handeye-bench sim: bad argument '%s'\n", args[i].c_str());
-      return 2;
-    }
-  }
+int run_sim(const Options& args) {
+  const std::string& world_file = args.world_file;
+  const std::string& png_dir = args.png_dir;
+  const int frames = args.frames;
+  const bool json = args.json;
   sim::World world;
   std::string error;
   if (!sim::load_world(world_file, world, error)) {
@@ -122,16 +124,19 @@ int sim(const std::vector<std::string>& args) {
                                0.01 + 0.0001 * (i % 997));
     const auto t0 = std::chrono::steady_clock::now();
     const bool hit = sim::sphere_against_world(hand, config.arm.touch_radius, ten).penetrating;
-    query.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+    query.push_back(
+        std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
     hits += hit ? 1 : 0;
   }
   const Percentiles r = percentiles(steady), m = percentiles(moving), q = percentiles(query);
   if (json) {
-    std::printf("{\"render_ms\": {\"p50\": %.3f, \"p99\": %.3f}, \"render_head_moving_ms\": "
-                "{\"p50\": %.3f, \"p99\": %.3f}, \"contact_query_us\": {\"p50\": %.3f, \"p99\": %.3f}, "
-                "\"width\": %d, \"height\": %d, \"objects_in_query\": %zu, \"query_hits\": %d}\n",
-                r.p50, r.p99, m.p50, m.p99, q.p50, q.p99, config.stereo.intrinsics.width,
-                config.stereo.intrinsics.height, ten.objects.size(), hits);
+    tools::print_json({{"render_ms", percentiles_json(r, 3)},
+                       {"render_head_moving_ms", percentiles_json(m, 3)},
+                       {"contact_query_us", percentiles_json(q, 3)},
+                       {"width", config.stereo.intrinsics.width},
+                       {"height", config.stereo.intrinsics.height},
+                       {"objects_in_query", ten.objects.size()},
+                       {"query_hits", hits}});
   } else {
     std::printf("stereo pair %dx%d, head still: p50 %.2f ms  p99 %.2f ms\n",
                 config.stereo.intrinsics.width, config.stereo.intrinsics.height, r.p50, r.p99);
@@ -140,6 +145,13 @@ int sim(const std::vector<std::string>& args) {
                 q.p50, q.p99);
   }
   return 0;
+}
+
+}  // namespace
+
+void add_sim(CLI::App& app, Run& chosen) {
+  add<Options>(app, chosen, "sim", "stereo render time and contact query cost of the simulator",
+               define, run_sim);
 }
 
 }  // namespace handeye::bench

@@ -18,22 +18,25 @@
 
 namespace handeye::bench {
 
-int vision(const std::vector<std::string>& args) {
+namespace {
+
+struct Options {
   bool json = false;
   int frames = 300;
   std::string png;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    if (args[i] == "--json") {
-      json = true;
-    } else if (args[i] == "--png" && i + 1 < args.size()) {
-      png = args[++i];
-    } else if (args[i] == "--frames" && i + 1 < args.size() && std::atoi(args[i + 1].c_str()) > 0) {
-      frames = std::atoi(args[++i].c_str());
-    } else {
-      std::fprintf(stderr, "handeye-bench vision: bad argument '%s'\n", args[i].c_str());
-      return 2;
-    }
-  }
+};
+
+void define(CLI::App& sub, Options& o) {
+  sub.add_flag("--json", o.json, "one JSON line");
+  sub.add_option("--frames", o.frames, "frames timed")->check(CLI::Range(1, 1000000));
+  sub.add_option("--png", o.png, "write the frame with the retina drawn on it there")
+      ->check(CLI::ExistingDirectory);
+}
+
+int vision(const Options& o) {
+  const bool json = o.json;
+  const int frames = o.frames;
+  const std::string& png = o.png;
   sim::World world;
   std::string error;
   if (!sim::load_world(std::string(HANDEYE_SOURCE_DIR) + "/etc/worlds/default.yaml", world,
@@ -129,22 +132,32 @@ int vision(const std::vector<std::string>& args) {
   const Percentiles f = percentiles(frame_ms), h = percentiles(track_ms), n = percentiles(plain_ms),
                     v = percentiles(view_ms);
   if (json) {
-    std::printf(
-        "{\"frame_ms\": {\"p50\": %.3f, \"p99\": %.3f}, \"frame_without_circle_fit_ms\": "
-        "{\"p50\": %.3f, \"p99\": %.3f}, \"hand_track_ms\": {\"p50\": %.3f, \"p99\": %.3f}, "
-        "\"width\": %d, \"height\": %d, \"percepts\": %d, \"camera_image_ms\": {\"p50\": %.3f, "
-        "\"p99\": %.3f}, \"camera_image_bytes\": %zu}\n",
-        f.p50, f.p99, n.p50, n.p99, h.p50, h.p99, c.stereo.intrinsics.width,
-        c.stereo.intrinsics.height, out.count, v.p50, v.p99, jpeg.size());
+    tools::print_json({{"frame_ms", percentiles_json(f, 3)},
+                       {"frame_without_circle_fit_ms", percentiles_json(n, 3)},
+                       {"hand_track_ms", percentiles_json(h, 3)},
+                       {"width", c.stereo.intrinsics.width},
+                       {"height", c.stereo.intrinsics.height},
+                       {"percepts", out.count},
+                       {"camera_image_ms", percentiles_json(v, 3)},
+                       {"camera_image_bytes", jpeg.size()}});
   } else {
     std::printf("eye, %dx%d, %d percept(s): p50 %.2f ms  p99 %.2f ms\n", c.stereo.intrinsics.width,
                 c.stereo.intrinsics.height, out.count, f.p50, f.p99);
     std::printf("  without the circle fit:      p50 %.2f ms  p99 %.2f ms\n", n.p50, n.p99);
     std::printf("hand tracking step:            p50 %.2f ms  p99 %.2f ms\n", h.p50, h.p99);
-    std::printf("camera image (draw + JPEG 80): p50 %.2f ms  p99 %.2f ms, %zu bytes (%.0f KB/s at 5 Hz)\n",
-                v.p50, v.p99, jpeg.size(), static_cast<double>(jpeg.size()) * 5 / 1000);
+    std::printf(
+        "camera image (draw + JPEG 80): p50 %.2f ms  p99 %.2f ms, %zu bytes (%.0f KB/s at 5 Hz)\n",
+        v.p50, v.p99, jpeg.size(), static_cast<double>(jpeg.size()) * 5 / 1000);
   }
   return 0;
+}
+
+}  // namespace
+
+void add_vision(CLI::App& app, Run& chosen) {
+  add<Options>(app, chosen, "vision",
+               "the eye's per-frame pipeline (salience, 3-D, retina) and a hand-tracking step",
+               define, vision);
 }
 
 }  // namespace handeye::bench

@@ -1,12 +1,12 @@
 // handeye: the command-line DDS client of handeyed, for people and scripts.
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
-#include <cerrno>
-#include <condition_variable>
 #include <cstring>
 #include <filesystem>
 #include <iterator>
@@ -16,105 +16,265 @@
 #include <thread>
 #include <vector>
 
+#include "common/cli.hpp"
 #include "common/tool_support.hpp"
-#include "handeye/files.hpp"
 #include "handeye/client.hpp"
+#include "handeye/files.hpp"
 
 namespace {
 
 constexpr int kDone = 0, kFailed = 1, kUsage = 2, kNoDaemon = 3;
 
-const char* const kUsageText =
-    "usage: handeye [--domain N] [--timeout S] [--json] [--dds-config FILE] [--identity DIR/NAME]\n"
-    "               COMMAND [ARGS]\n"
-    "commands:\n"
-    "  status                      the daemon's latched status\n"
-    "  watch [--seconds S]         stream joint states (measured and commanded)\n"
-    "  events [--seconds S]        stream events (goals, touches, faults, reconnections)\n"
-    "  percepts [--seconds S]      stream what the eye sees, frame by frame\n"
-    "  camera [--out FILE.jpg] [--frames N]   the eye's view (the left image with the retina\n"
-    "                              drawn on it) from the camera topic: N images, the last\n"
-    "                              kept in FILE (default camera.jpg)\n"
-    "  reach X Y Z [--tolerance M] [--goal-timeout S]   reach a point in the root frame (m)\n"
-    "  reach --object              reach the salient object\n"
-    "  look X Y Z                  fixate a point in the root frame (m)\n"
-    "  move NAME=RAD [NAME=RAD ...] [--goal-timeout S]   move joints (minimum jerk, safe speed),\n"
-    "                              then hold them there (the hold behaviour)\n"
-    "  track [--for S]             fixate the largest salience and hold it (until stop)\n"
-    "  calibrate-saccades [--goal-timeout S]   learn the saccade map on a still salient point\n"
-    "  workspace                   where the arm reaches: the extent of the hand's positions\n"
-    "                              over the joint limits, as the reverse network knows it\n"
-    "                              (the eye uses it from then on; kept in the state directory)\n"
-    "  babble N [--seed S] [--fixations-only]\n"
-    "                              N babbling movements (paper A Fig. 5); samples are stored\n"
-    "                              (--fixations-only: the sample at fixation alone, not the\n"
-    "                              views before it; --seed: restart the movements at S)\n"
-    "  train [NETWORK] [--iterations N] [--test N] [--samples N]\n"
-    "                              offline training on the (newest N) stored samples, the last\n"
-    "                              --test of them held out (at most 10,000,000 iterations)\n"
-    "  train [NETWORK] --cancel    end the training runs going on (stop ends them too)\n"
-    "  save [NETWORK [FILE]] | load [NETWORK [FILE]]   FILE: a file name in the state directory\n"
-    "  explore | confirm | reject\n"
-    "  grasp | release | home | stop | estop [--release] | plugins\n"
-    "  reload COMPONENT | learner set NETWORK PLUGIN\n"
-    "  obstacles [--clear]         the obstacle map (what the arm met and the eye did not\n"
-    "                              see, as capsules), or clear it\n"
-    "  experiment --out DIR [--trials N]   paper A's experiment (handeye-experiment --help)\n"
-    "The domain is --domain, else HANDEYE_DDS_DOMAIN, else 0. --identity (else HANDEYE_DDS_IDENTITY)\n"
-    "joins with DDS Security as DIR/NAME (handeye-security identity DIR NAME --role R).\n"
-    "Exit status: 0 done, 1 rejected or\n"
-    "failed, 2 bad usage, 3 no daemon answered. --timeout is how long to wait for the first\n"
-    "reply; once the daemon has accepted a command, the client waits for its end for as long as\n"
-    "the daemon is there (the goal's own timeout applies in the daemon).\n";
-
-int usage(const std::string& why) {
-  std::fprintf(stderr, "handeye: %s\n%s", why.c_str(), kUsageText);
-  return kUsage;
-}
-
 using handeye::tools::default_dds_config;
-using handeye::tools::json_string;
+using handeye::tools::Json;
+using handeye::tools::print_json;
+using handeye::tools::rounded;
 
+const char* const kFooter =
+    "The domain is --domain, else HANDEYE_DDS_DOMAIN, else 0. --identity (else "
+    "HANDEYE_DDS_IDENTITY)\n"
+    "joins with DDS Security as DIR/NAME (handeye-security identity DIR NAME --role R).\n"
+    "With --json, every line written is one JSON object (JSON Lines).\n"
+    "Exit status: 0 done, 1 rejected or failed, 2 bad usage, 3 no daemon answered. --timeout is\n"
+    "how long to wait for the first reply; once the daemon has accepted a command, the client\n"
+    "waits for its end for as long as the daemon is there (the goal's own timeout applies in the\n"
+    "daemon). 'handeye COMMAND --help' tells of each command.";
+
+// What the command line asks for.
+struct Request {
+  std::string domain_text, dds_config, identity_text;
+  double timeout_s = 3.0;
+  bool json = false;
+  enum class Show {
+    command,
+    status,
+    obstacles,
+    watch,
+    events,
+    percepts,
+    camera
+  } show = Show::command;
+  handeye::client::Command cmd;
+  double stream_s = 1e30;
+  std::string camera_out = "camera.jpg";
+  long camera_frames = 1;
+  std::vector<std::string> experiment_args;
+  bool experiment = false;
+  // The values of options that select the command's kind.
+  double xyz[3] = {0, 0, 0};
+  bool object = false, cancel = false, release = false, clear = false;
+  std::vector<std::string> moves;
+};
+
+// The commands and their options, into `r`.
+void define(CLI::App& app, Request& r) {
+  using K = handeye::client::Command::Kind;
+  using handeye::tools::no_default;
+  using handeye::tools::number;
+  using handeye::tools::positive;
+  using handeye::tools::whole_in;
+  using Show = Request::Show;
+  handeye::tools::configure(app);
+  app.add_option("--domain", r.domain_text, "DDS domain (0..232)")
+      ->envname("HANDEYE_DDS_DOMAIN")
+      ->check(whole_in(0, 232));
+  app.add_option("--timeout", r.timeout_s, "seconds to wait for the first reply")
+      ->check(positive());
+  app.add_flag("--json", r.json, "JSON Lines output");
+  app.add_option("--dds-config", r.dds_config,
+                 "Cyclone DDS configuration (else HANDEYE_DDS_CONFIG)");
+  app.add_option("--identity", r.identity_text, "DDS Security identity DIR/NAME");
+  app.require_subcommand(1);
+
+  auto show = [&r](CLI::App* sub, Show what) { sub->callback([&r, what] { r.show = what; }); };
+  auto goal_timeout = [&r](CLI::App* sub) {
+    sub->add_option("--goal-timeout", r.cmd.timeout_s, "seconds the daemon gives the goal")
+        ->check(positive());
+  };
+  auto kind = [&r](CLI::App* sub, K k) { sub->callback([&r, k] { r.cmd.kind = k; }); };
+
+  show(app.add_subcommand("status", "the daemon's latched status"), Show::status);
+
+  for (const auto& [name, what, help] :
+       {std::tuple{"watch", Show::watch, "stream joint states (measured and commanded)"},
+        std::tuple{"events", Show::events, "stream events (goals, touches, faults, reconnections)"},
+        std::tuple{"percepts", Show::percepts, "stream what the eye sees, frame by frame"}}) {
+    CLI::App* sub = app.add_subcommand(name, help);
+    sub->add_option("--seconds", r.stream_s, "for how long (default: until interrupted)")
+        ->check(positive());
+    show(sub, what);
+  }
+
+  CLI::App* camera = app.add_subcommand(
+      "camera", "the eye's view from the camera topic (the left image, the retina drawn on it)");
+  camera->add_option("--out", r.camera_out, "the JPEG file written")
+      ->check(CLI::NonexistentPath | CLI::ExistingFile);
+  camera->add_option("--frames", r.camera_frames, "how many images")->check(whole_in(1, 1e6));
+  show(camera, Show::camera);
+
+  CLI::App* reach =
+      app.add_subcommand("reach", "reach a point in the root frame (m), or the salient object");
+  for (int k = 0; k < 3; ++k)
+    no_default(reach->add_option(std::string(1, static_cast<char>('x' + k)), r.xyz[k], "m")
+                   ->check(number()));
+  reach->add_flag("--object", r.object, "reach the salient object instead")->excludes("x");
+  reach->add_option("--tolerance", r.cmd.tolerance, "m")->check(number());
+  goal_timeout(reach);
+  reach->callback([&r, reach] {
+    // Sent as given (NaN and infinity included): the daemon says why it refuses.
+    if (r.object) {
+      r.cmd.kind = K::reach_object;
+      return;
+    }
+    if (reach->count("z") == 0) throw CLI::ValidationError("X Y Z (m), or --object, are needed");
+    r.cmd.kind = K::reach;
+    for (int k = 0; k < 3; ++k) r.cmd.target[k] = r.xyz[k];
+  });
+
+  CLI::App* look = app.add_subcommand("look", "fixate a point in the root frame (m)");
+  for (int k = 0; k < 3; ++k)
+    no_default(look->add_option(std::string(1, static_cast<char>('x' + k)), r.xyz[k], "m")
+                   ->check(number()))
+        ->required();
+  look->callback([&r] {
+    r.cmd.kind = K::look;
+    for (int k = 0; k < 3; ++k) r.cmd.target[k] = r.xyz[k];
+  });
+
+  CLI::App* move =
+      app.add_subcommand("move", "move joints (minimum jerk, safe speed), then hold them there");
+  move->add_option("joints", r.moves, "NAME=RAD, at most 8")
+      ->required()
+      ->check(CLI::Validator(
+          [](std::string& s) -> std::string {
+            const auto eq = s.find('=');
+            char* end = nullptr;
+            const std::string v = eq == std::string::npos ? "" : s.substr(eq + 1);
+            std::strtod(v.c_str(), &end);
+            if (eq == std::string::npos || eq == 0 || v.empty() || *end != '\0')
+              return "'" + s + "' is not NAME=RAD";
+            if (eq > 32) return "'" + s.substr(0, eq) + "' is too long a name";
+            return {};
+          },
+          "NAME=RAD"));
+  goal_timeout(move);
+  move->callback([&r] {
+    if (r.moves.size() > 8) throw CLI::ValidationError("at most 8 joints at once");
+    r.cmd.kind = K::move;
+    for (const std::string& m : r.moves) {
+      const auto eq = m.find('=');
+      r.cmd.joints.emplace_back(m.substr(0, eq), std::strtod(m.c_str() + eq + 1, nullptr));
+    }
+  });
+
+  CLI::App* track =
+      app.add_subcommand("track", "fixate the largest salience and hold it (until stop)");
+  track->add_option("--for", r.cmd.timeout_s, "seconds")->check(positive());
+  kind(track, K::track);
+  CLI::App* saccades =
+      app.add_subcommand("calibrate-saccades", "learn the saccade map on a still salient point");
+  goal_timeout(saccades);
+  kind(saccades, K::calibrate_saccades);
+
+  CLI::App* babble =
+      app.add_subcommand("babble", "N babbling movements (paper A Fig. 5); samples are stored");
+  babble->add_option("N", r.cmd.count, "movements")->required()->check(whole_in(1, 1e6));
+  babble->add_option("--seed", r.cmd.seed, "restart the movements at S")
+      ->check(whole_in(1, 0x1p53));
+  babble->add_flag("--fixations-only", r.cmd.fixations_only,
+                   "the sample at fixation alone, not the views before it");
+  kind(babble, K::babble);
+
+  CLI::App* train = app.add_subcommand(
+      "train", "offline training on the stored samples (the last --test held out)");
+  train->add_option("NETWORK", r.cmd.name, "forward or reverse (default: both)");
+  CLI::Option* its =
+      train->add_option("--iterations", r.cmd.count, "at most 10,000,000")->check(whole_in(0, 4e9));
+  CLI::Option* test =
+      train->add_option("--test", r.cmd.test, "samples held out")->check(whole_in(0, 4e9));
+  CLI::Option* samples =
+      train->add_option("--samples", r.cmd.samples, "the newest N")->check(whole_in(0, 4e9));
+  train->add_flag("--cancel", r.cancel, "end the training runs going on (stop ends them too)")
+      ->excludes(its)
+      ->excludes(test)
+      ->excludes(samples);
+  train->callback([&r] { r.cmd.kind = r.cancel ? K::train_cancel : K::train; });
+
+  for (const auto& [name, k, help] :
+       {std::tuple{"save", K::save, "save the networks' models (in the state directory)"},
+        std::tuple{"load", K::load, "load the networks' models (from the state directory)"}}) {
+    CLI::App* sub = app.add_subcommand(name, help);
+    sub->add_option("NETWORK", r.cmd.name, "forward or reverse (default: both)");
+    sub->add_option("FILE", r.cmd.value, "in the state directory");
+    kind(sub, k);
+  }
+
+  CLI::App* estop =
+      app.add_subcommand("estop", "emergency stop (the drives hold; nothing moves until released)");
+  estop->add_flag("--release", r.release, "release the e-stop");
+  estop->callback([&r] { r.cmd.kind = r.release ? K::estop_release : K::estop; });
+
+  CLI::App* obstacles = app.add_subcommand(
+      "obstacles", "the obstacle map (what the arm met and the eye did not see), or clear it");
+  obstacles->add_flag("--clear", r.clear, "clear the map (and its file)");
+  obstacles->callback([&r] {
+    if (r.clear)
+      r.cmd.kind = K::clear_obstacles;
+    else
+      r.show = Show::obstacles;
+  });
+
+  CLI::App* reload = app.add_subcommand("reload", "reload a component's plugin from disk");
+  reload->add_option("COMPONENT", r.cmd.name)->required();
+  kind(reload, K::reload);
+  CLI::App* learner = app.add_subcommand("learner", "the networks' learners");
+  learner->require_subcommand(1);
+  CLI::App* set = learner->add_subcommand("set", "swap a network's learner plugin");
+  set->add_option("NETWORK", r.cmd.name)->required();
+  set->add_option("PLUGIN", r.cmd.value)->required();
+  kind(set, K::set_learner);
+
+  for (const auto& [name, k, help] :
+       {std::tuple{"explore", K::explore, "look for an object (thesis B: explore, confirm, grasp)"},
+        std::tuple{"confirm", K::confirm, "confirm what explore found"},
+        std::tuple{"reject", K::reject, "reject what explore found"},
+        std::tuple{"grasp", K::grasp, "close the hand"},
+        std::tuple{"release", K::release, "open the hand"},
+        std::tuple{"home", K::home, "go to the home pose"},
+        std::tuple{"stop", K::stop, "end the goals and training runs going on"},
+        std::tuple{"workspace", K::workspace,
+                   "where the arm reaches, as the reverse network knows it"},
+        std::tuple{"plugins", K::status, "the components and their plugins"}})
+    kind(app.add_subcommand(name, help), k);
+
+  CLI::App* experiment = app.add_subcommand(
+      "experiment", "paper A's experiment (handeye-experiment --help tells of its options)");
+  experiment->prefix_command();
+  experiment->set_help_flag();
+  experiment->allow_extras();
+  experiment->callback([&r, experiment] {
+    r.experiment = true;
+    r.experiment_args = experiment->remaining();
+  });
+  app.footer(kFooter);  // the program's alone, not its commands'
+}
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::vector<std::string> args(argv + 1, argv + argc);
-  std::string domain_text, dds_config, identity_text;
-  double timeout_s = 3.0;
-  bool json = false;
-  std::vector<std::string> rest;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    auto value = [&](std::string& out) {
-      if (i + 1 >= args.size()) return false;
-      out = args[++i];
-      return true;
-    };
-    if (a == "--domain") {
-      if (!value(domain_text)) return usage("--domain needs a value");
-    } else if (a == "--timeout") {
-      std::string v;
-      if (!value(v)) return usage("--timeout needs a value");
-      char* end = nullptr;
-      timeout_s = std::strtod(v.c_str(), &end);
-      if (*end != '\0' || !(timeout_s > 0) || !std::isfinite(timeout_s))
-        return usage("--timeout: '" + v + "' is not a duration");
-    } else if (a == "--json") {
-      json = true;
-    } else if (a == "--dds-config") {
-      if (!value(dds_config)) return usage("--dds-config needs a value");
-    } else if (a == "--identity") {
-      if (!value(identity_text)) return usage("--identity needs DIR/NAME");
-    } else if (a == "--help" || a == "-h") {
-      std::fputs(kUsageText, stdout);
-      return kDone;
-    } else {
-      rest.push_back(a);
-    }
-  }
-  if (rest.empty()) return usage("no command");
-  if (rest[0] == "experiment") {
+  Request r;
+  r.cmd.tolerance = 0.01;
+  r.cmd.timeout_s = 30;
+  CLI::App app("handeye: the command-line DDS client of handeyed, for people and scripts.",
+               "handeye");
+  define(app, r);
+  if (const int status = handeye::tools::parse(app, argc, argv); status >= 0) return status;
+  const std::string& domain_text = r.domain_text;
+  const std::string& dds_config = r.dds_config;
+  const std::string& identity_text = r.identity_text;
+  const double timeout_s = r.timeout_s;
+  const bool json = r.json;
+  if (r.experiment) {
     // Paper A's experiment is its own program, beside this one.
     std::error_code ec;
     const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
@@ -123,7 +283,7 @@ int main(int argc, char** argv) {
     if (!domain_text.empty()) a.insert(a.end(), {"--domain", domain_text});
     if (!dds_config.empty()) a.insert(a.end(), {"--dds-config", dds_config});
     if (!identity_text.empty()) a.insert(a.end(), {"--identity", identity_text});
-    a.insert(a.end(), rest.begin() + 1, rest.end());
+    a.insert(a.end(), r.experiment_args.begin(), r.experiment_args.end());
     std::vector<char*> argv2;
     for (auto& x : a) argv2.push_back(x.data());
     argv2.push_back(nullptr);
@@ -131,206 +291,15 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "handeye: %s: %s\n", prog.c_str(), std::strerror(errno));
     return kUsage;
   }
-  if (domain_text.empty() && std::getenv("HANDEYE_DDS_DOMAIN") != nullptr)
-    domain_text = std::getenv("HANDEYE_DDS_DOMAIN");
-  std::uint32_t domain = 0;
-  if (!domain_text.empty()) {
-    char* end = nullptr;
-    const long d = std::strtol(domain_text.c_str(), &end, 10);
-    if (*end != '\0' || d < 0 || d > 232)
-      return usage("domain '" + domain_text + "' is not in [0, 232]");
-    domain = static_cast<std::uint32_t>(d);
-  }
-
-  // The command, checked before anything goes out.
-  using K = handeye::client::Command::Kind;
-  handeye::client::Command cmd;
-  const std::string& verb = rest[0];
-  auto number = [&](const std::string& s, double& out) {
-    char* end = nullptr;
-    out = std::strtod(s.c_str(), &end);
-    return !s.empty() && *end == '\0';
-  };
-  bool watch = false, events = false, percepts = false, camera = false;
-  std::string camera_out = "camera.jpg";
-  long camera_frames = 1;
-  double watch_s = 1e30;
-  bool status = false, obstacles = false;
-  if (verb == "status" && rest.size() == 1) {
-    status = true;
-  } else if (verb == "obstacles") {
-    if (rest.size() == 2 && rest[1] == "--clear")
-      cmd.kind = K::clear_obstacles;
-    else if (rest.size() == 1)
-      obstacles = true;
-    else
-      return usage("obstacles [--clear]");
-  } else if (verb == "watch" || verb == "events" || verb == "percepts") {
-    (verb == "watch" ? watch : verb == "events" ? events : percepts) = true;
-    if (rest.size() == 3 && rest[1] == "--seconds" && number(rest[2], watch_s) && watch_s > 0) {
-    } else if (rest.size() != 1) {
-      return usage(verb + " [--seconds S]");
-    }
-  } else if (verb == "camera") {
-    camera = true;
-    for (std::size_t i = 1; i < rest.size(); i += 2) {
-      double v = 0;
-      if (i + 1 >= rest.size()) return usage("camera: " + rest[i] + " without its value");
-      if (rest[i] == "--out" && !rest[i + 1].empty())
-        camera_out = rest[i + 1];
-      else if (rest[i] == "--frames" && number(rest[i + 1], v) && v >= 1 && v <= 1e6 && v == std::floor(v))
-        camera_frames = static_cast<long>(v);
-      else
-        return usage("camera [--out FILE.jpg] [--frames N]");
-    }
-  } else if (verb == "reach") {
-    if (rest.size() == 2 && rest[1] == "--object") {
-      cmd.kind = K::reach_object;
-    } else {
-      if (rest.size() < 4)
-        return usage("reach X Y Z [--tolerance M] [--goal-timeout S] | reach --object");
-      cmd.kind = K::reach;
-      for (int k = 0; k < 3; ++k) {
-        // Sent as given (NaN and infinity included): the daemon says why it refuses.
-        if (!number(rest[static_cast<std::size_t>(k) + 1], cmd.target[k])) {
-          return usage("reach: '" + rest[static_cast<std::size_t>(k) + 1] + "' is not a number");
-        }
-      }
-      cmd.tolerance = 0.01;
-      cmd.timeout_s = 30;
-      for (std::size_t i = 4; i + 1 < rest.size(); i += 2) {
-        double v = 0;
-        if (!number(rest[i + 1], v))
-          return usage(rest[i] + ": '" + rest[i + 1] + "' is not a number");
-        if (rest[i] == "--tolerance")
-          cmd.tolerance = v;
-        else if (rest[i] == "--goal-timeout")
-          cmd.timeout_s = v;
-        else
-          return usage("reach: unknown option " + rest[i]);
-      }
-      if (rest.size() % 2 != 0) return usage("reach: an option without its value");
-    }
-  } else if (verb == "move") {
-    // move NAME=RAD [NAME=RAD ...] [--goal-timeout S]
-    cmd.kind = K::move;
-    for (std::size_t i = 1; i < rest.size(); ++i) {
-      if (rest[i] == "--goal-timeout" && i + 1 < rest.size()) {
-        if (!number(rest[++i], cmd.timeout_s)) return usage("move: --goal-timeout needs seconds");
-        continue;
-      }
-      const auto eq = rest[i].find('=');
-      double v = 0;
-      if (eq == std::string::npos || eq == 0 || !number(rest[i].substr(eq + 1), v))
-        return usage("move: '" + rest[i] + "' is not NAME=RAD");
-      if (cmd.joints.size() >= 8) return usage("move: at most 8 joints at once");
-      if (eq > 32) return usage("move: '" + rest[i].substr(0, eq) + "' is too long a name");
-      cmd.joints.emplace_back(rest[i].substr(0, eq), v);
-    }
-    if (cmd.joints.empty()) return usage("move NAME=RAD [NAME=RAD ...] [--goal-timeout S]");
-  } else if (verb == "look") {
-    if (rest.size() != 4) return usage("look X Y Z");
-    cmd.kind = K::look;
-    for (int k = 0; k < 3; ++k) {
-      if (!number(rest[static_cast<std::size_t>(k) + 1], cmd.target[k]))
-        return usage("look: '" + rest[static_cast<std::size_t>(k) + 1] + "' is not a number");
-    }
-  } else if (verb == "calibrate-saccades") {
-    cmd.kind = K::calibrate_saccades;
-    if (rest.size() == 3 && rest[1] == "--goal-timeout" && number(rest[2], cmd.timeout_s) &&
-        cmd.timeout_s > 0) {
-    } else if (rest.size() != 1) {
-      return usage("calibrate-saccades [--goal-timeout S]");
-    }
-  } else if (verb == "track") {
-    cmd.kind = K::track;
-    if (rest.size() == 3 && rest[1] == "--for" && number(rest[2], cmd.timeout_s) &&
-        cmd.timeout_s > 0) {
-    } else if (rest.size() != 1) {
-      return usage("track [--for S]");
-    }
-  } else if (verb == "babble" && rest.size() >= 2) {
-    double n = 0;
-    if (!number(rest[1], n) || n < 1 || n != std::floor(n) || n > 1e6)
-      return usage("babble N [--seed S] [--fixations-only]: N movements, 1..1000000");
-    cmd.kind = K::babble;
-    cmd.count = static_cast<std::uint32_t>(n);
-    for (std::size_t i = 2; i < rest.size(); ++i) {
-      double s = 0;
-      if (rest[i] == "--fixations-only") {
-        cmd.fixations_only = true;
-      } else if (rest[i] == "--seed" && i + 1 < rest.size() && number(rest[i + 1], s) && s >= 1 &&
-                 s == std::floor(s) && s < 0x1p53) {
-        cmd.seed = static_cast<std::uint64_t>(s);
-        ++i;
-      } else {
-        return usage("babble N [--seed S] [--fixations-only]: S a whole number >= 1");
-      }
-    }
-  } else if (verb == "estop") {
-    if (rest.size() == 2 && rest[1] == "--release")
-      cmd.kind = K::estop_release;
-    else if (rest.size() == 1)
-      cmd.kind = K::estop;
-    else
-      return usage("estop [--release]");
-  } else if (verb == "save" && rest.size() <= 3) {
-    cmd.kind = K::save;
-    if (rest.size() >= 2) cmd.name = rest[1];
-    if (rest.size() == 3) cmd.value = rest[2];
-  } else if (verb == "load" && rest.size() <= 3) {
-    cmd.kind = K::load;
-    if (rest.size() >= 2) cmd.name = rest[1];
-    if (rest.size() == 3) cmd.value = rest[2];
-  } else if (verb == "train") {
-    cmd.kind = K::train;
-    std::size_t i = 1;
-    if (i < rest.size() && rest[i].rfind("--", 0) != 0) cmd.name = rest[i++];
-    if (i + 1 == rest.size() && rest[i] == "--cancel") {
-      cmd.kind = K::train_cancel;
-      ++i;
-    }
-    for (; i < rest.size(); i += 2) {
-      double v = 0;
-      if (i + 1 >= rest.size() || !number(rest[i + 1], v) || v < 0 || v != std::floor(v) || v > 4e9)
-        return usage("train [NETWORK] [--iterations N] [--test N] [--samples N]");
-      if (rest[i] == "--iterations")
-        cmd.count = static_cast<std::uint32_t>(v);
-      else if (rest[i] == "--test")
-        cmd.test = static_cast<std::uint32_t>(v);
-      else if (rest[i] == "--samples")
-        cmd.samples = static_cast<std::uint32_t>(v);
-      else
-        return usage("train: unknown option " + rest[i]);
-    }
-  } else if (verb == "reload" && rest.size() == 2) {
-    cmd.kind = K::reload;
-    cmd.name = rest[1];
-  } else if (verb == "learner" && rest.size() == 4 && rest[1] == "set") {
-    cmd.kind = K::set_learner;
-    cmd.name = rest[2];
-    cmd.value = rest[3];
-  } else if (rest.size() == 1) {
-    struct {
-      const char* name;
-      K kind;
-    } const simple[] = {{"explore", K::explore},
-                        {"confirm", K::confirm}, {"reject", K::reject},
-                        {"grasp", K::grasp},     {"release", K::release},
-                        {"home", K::home},       {"stop", K::stop},
-                        {"workspace", K::workspace},
-                        {"plugins", K::status}};
-    bool found = false;
-    for (const auto& s : simple) {
-      if (verb == s.name) {
-        cmd.kind = s.kind;
-        found = true;
-      }
-    }
-    if (!found) return usage("unknown command '" + verb + "'");
-  } else {
-    return usage("bad arguments for '" + verb + "'");
-  }
+  const auto domain = static_cast<std::uint32_t>(domain_text.empty() ? 0 : std::stoul(domain_text));
+  const handeye::client::Command& cmd = r.cmd;
+  const bool status = r.show == Request::Show::status,
+             obstacles = r.show == Request::Show::obstacles, watch = r.show == Request::Show::watch,
+             events = r.show == Request::Show::events, percepts = r.show == Request::Show::percepts,
+             camera = r.show == Request::Show::camera;
+  const double watch_s = r.stream_s;
+  const std::string& camera_out = r.camera_out;
+  const long camera_frames = r.camera_frames;
 
   // Everything below goes through handeye::client (the installed client
   // library): no DDS code here.
@@ -365,22 +334,21 @@ int main(int argc, char** argv) {
     }
     if (json) {
       // The joints in the joint states' order, with their limits.
-      std::string joints;
-      for (std::size_t i = 0; i < st->joint_names.size(); ++i) {
-        char limits[96];
-        std::snprintf(limits, sizeof limits, ", \"min\": %.17g, \"max\": %.17g}", st->joint_min[i], st->joint_max[i]);
-        joints += (i == 0 ? "{\"name\": " : ", {\"name\": ") + json_string(st->joint_names[i]) + limits;
-      }
-      std::printf(
-          "{\"state\": %s, \"version\": %s, \"data_model_version\": %u, \"config\": %s, "
-          "\"components\": %s, \"estopped\": %s, \"joints\": [%s]}\n",
-          json_string(st->state).c_str(), json_string(st->version).c_str(), st->data_model_version,
-          json_string(st->config_digest).c_str(), json_string(st->components).c_str(),
-          st->estopped ? "true" : "false", joints.c_str());
+      Json joints = Json::array();
+      for (std::size_t i = 0; i < st->joint_names.size(); ++i)
+        joints.push_back(
+            {{"name", st->joint_names[i]}, {"min", st->joint_min[i]}, {"max", st->joint_max[i]}});
+      print_json({{"state", st->state},
+                  {"version", st->version},
+                  {"data_model_version", st->data_model_version},
+                  {"config", st->config_digest},
+                  {"components", st->components},
+                  {"estopped", st->estopped},
+                  {"joints", joints}});
     } else {
-      std::printf("handeyed %s: %s%s (data model %u, %s)\n%s", st->version.c_str(), st->state.c_str(),
-                  st->estopped ? ", e-stopped" : "", st->data_model_version, st->config_digest.c_str(),
-                  st->components.c_str());
+      std::printf("handeyed %s: %s%s (data model %u, %s)\n%s", st->version.c_str(),
+                  st->state.c_str(), st->estopped ? ", e-stopped" : "", st->data_model_version,
+                  st->config_digest.c_str(), st->components.c_str());
     }
     return kDone;
   }
@@ -400,27 +368,29 @@ int main(int argc, char** argv) {
       return kFailed;
     }
     if (json) {
-      std::printf("{\"revision\": %llu, \"estimates\": [", static_cast<unsigned long long>(map->revision));
-      for (std::size_t i = 0; i < map->estimates.size(); ++i) {
-        const hc::Obstacles::Estimate& e = map->estimates[i];
-        std::printf("%s{\"kind\": %s, \"contacts\": %u, \"a\": [%.4f, %.4f, %.4f], \"b\": [%.4f, %.4f, %.4f], "
-                    "\"radius\": %.4f}",
-                    i ? ", " : "", json_string(e.kind).c_str(), e.contacts, e.a[0], e.a[1], e.a[2], e.b[0], e.b[1],
-                    e.b[2], e.radius);
+      Json estimates = Json::array();
+      for (const hc::Obstacles::Estimate& e : map->estimates) {
+        estimates.push_back({{"kind", e.kind},
+                             {"contacts", e.contacts},
+                             {"a", {rounded(e.a[0], 4), rounded(e.a[1], 4), rounded(e.a[2], 4)}},
+                             {"b", {rounded(e.b[0], 4), rounded(e.b[1], 4), rounded(e.b[2], 4)}},
+                             {"radius", rounded(e.radius, 4)}});
       }
-      std::printf("]}\n");
+      print_json({{"revision", map->revision}, {"estimates", estimates}});
     } else if (map->estimates.empty()) {
       std::printf("no obstacles known\n");
     } else {
       for (std::size_t i = 0; i < map->estimates.size(); ++i) {
         const hc::Obstacles::Estimate& e = map->estimates[i];
         const bool sphere = e.a == e.b;
-        std::printf("%zu: %s, %u contact%s: ", i + 1, e.kind.c_str(), e.contacts, e.contacts == 1 ? "" : "s");
+        std::printf("%zu: %s, %u contact%s: ", i + 1, e.kind.c_str(), e.contacts,
+                    e.contacts == 1 ? "" : "s");
         if (sphere)
-          std::printf("sphere at (%.3f, %.3f, %.3f) m, radius %.3f m\n", e.a[0], e.a[1], e.a[2], e.radius);
+          std::printf("sphere at (%.3f, %.3f, %.3f) m, radius %.3f m\n", e.a[0], e.a[1], e.a[2],
+                      e.radius);
         else
-          std::printf("capsule (%.3f, %.3f, %.3f)-(%.3f, %.3f, %.3f) m, radius %.3f m\n", e.a[0], e.a[1],
-                      e.a[2], e.b[0], e.b[1], e.b[2], e.radius);
+          std::printf("capsule (%.3f, %.3f, %.3f)-(%.3f, %.3f, %.3f) m, radius %.3f m\n", e.a[0],
+                      e.a[1], e.a[2], e.b[0], e.b[1], e.b[2], e.radius);
       }
     }
     return kDone;
@@ -437,28 +407,34 @@ int main(int argc, char** argv) {
       const std::lock_guard<std::mutex> lock(out);
       ++seen;
       last = std::chrono::steady_clock::now();
-      std::string pos, command;
+      if (json) {
+        Json pos = Json::array(), command = Json::array();
+        for (std::size_t j = 0; j < js.position.size(); ++j) {
+          pos.push_back(rounded(js.position[j], 5));
+          command.push_back(rounded(js.command[j], 6));
+        }
+        print_json({{"cycle", js.cycle},
+                    {"position", pos},
+                    {"command", command},
+                    {"estopped", js.estopped}});
+        return;
+      }
+      std::string pos;
       for (std::size_t j = 0; j < js.position.size(); ++j) {
         char buf[32];
         std::snprintf(buf, sizeof buf, "%s%.5f", j ? ", " : "", js.position[j]);
         pos += buf;
-        std::snprintf(buf, sizeof buf, "%s%.6f", j ? ", " : "", js.command[j]);
-        command += buf;
       }
-      if (json)
-        std::printf("{\"cycle\": %llu, \"position\": [%s], \"command\": [%s], \"estopped\": %s}\n",
-                    static_cast<unsigned long long>(js.cycle), pos.c_str(), command.c_str(),
-                    js.estopped ? "true" : "false");
-      else
-        std::printf("cycle %llu: %s%s\n", static_cast<unsigned long long>(js.cycle), pos.c_str(),
-                    js.estopped ? " (e-stop)" : "");
+      std::printf("cycle %llu: %s%s\n", static_cast<unsigned long long>(js.cycle), pos.c_str(),
+                  js.estopped ? " (e-stop)" : "");
       std::fflush(stdout);
     });
     while (std::chrono::steady_clock::now() < stream_end) {
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
       const std::lock_guard<std::mutex> lock(out);
       if (std::chrono::steady_clock::now() - last > std::chrono::duration<double>(timeout_s)) {
-        std::fprintf(stderr, "handeye: no joint states on domain %u for %.1f s\n", domain, timeout_s);
+        std::fprintf(stderr, "handeye: no joint states on domain %u for %.1f s\n", domain,
+                     timeout_s);
         sub.reset();
         return kNoDaemon;
       }
@@ -469,19 +445,22 @@ int main(int argc, char** argv) {
 
   if (events) {
     // Every event from now on, for --seconds (or until interrupted).
-    static const char* const kinds[] = {"accepted", "rejected", "done", "failed", "progress",
-                                        "obstacle", "touch", "fault", "sample", "stall"};
+    static const char* const kinds[] = {"accepted", "rejected", "done",  "failed", "progress",
+                                        "obstacle", "touch",    "fault", "sample", "stall"};
     auto sub = c.on_events([&](const hc::Event& ev) {
       const int k = static_cast<int>(ev.kind);
       const char* kind = k >= 0 && k < static_cast<int>(std::size(kinds)) ? kinds[k] : "unknown";
-      if (json)
-        std::printf("{\"kind\": \"%s\", \"source\": %s, \"client\": %s, \"request_id\": %llu, "
-                    "\"text\": %s, \"value\": %g, \"position\": [%g, %g, %g]}\n",
-                    kind, json_string(ev.source).c_str(), json_string(ev.client).c_str(),
-                    static_cast<unsigned long long>(ev.request_id), json_string(ev.text).c_str(),
-                    ev.value, ev.position[0], ev.position[1], ev.position[2]);
-      else
-        std::printf("%s %s: %s\n", ev.source.c_str(), kind, ev.text.c_str());
+      if (json) {
+        print_json({{"kind", kind},
+                    {"source", ev.source},
+                    {"client", ev.client},
+                    {"request_id", ev.request_id},
+                    {"text", ev.text},
+                    {"value", ev.value},
+                    {"position", {ev.position[0], ev.position[1], ev.position[2]}}});
+        return;
+      }
+      std::printf("%s %s: %s\n", ev.source.c_str(), kind, ev.text.c_str());
       std::fflush(stdout);
     });
     while (std::chrono::steady_clock::now() < stream_end)
@@ -503,24 +482,30 @@ int main(int argc, char** argv) {
       ++n;
       last = img;
       if (json)
-        std::printf("{\"frame\": %llu, \"stamp_ns\": %lld, \"head\": [%g, %g], \"width\": %u, \"height\": %u, "
-                    "\"encoding\": %s, \"bytes\": %zu, \"draw_us\": %.1f}\n",
-                    static_cast<unsigned long long>(img.frame), static_cast<long long>(img.stamp_ns), img.head[0],
-                    img.head[1], img.width, img.height, json_string(img.encoding).c_str(), img.data.size(), img.draw_us);
+        print_json({{"frame", img.frame},
+                    {"stamp_ns", img.stamp_ns},
+                    {"head", {img.head[0], img.head[1]}},
+                    {"width", img.width},
+                    {"height", img.height},
+                    {"encoding", img.encoding},
+                    {"bytes", img.data.size()},
+                    {"draw_us", rounded(img.draw_us, 1)}});
       else
         std::printf("frame %llu: %u x %u %s, %zu bytes, drawn and encoded in %.1f ms\n",
-                    static_cast<unsigned long long>(img.frame), img.width, img.height, img.encoding.c_str(),
-                    img.data.size(), img.draw_us * 1e-3);
+                    static_cast<unsigned long long>(img.frame), img.width, img.height,
+                    img.encoding.c_str(), img.data.size(), img.draw_us * 1e-3);
       std::fflush(stdout);
       got.notify_all();
     });
     std::unique_lock<std::mutex> lock(m);
     // The first within --timeout (discovery, then the daemon's first
     // drawing); each next within 2 s.
-    if (!got.wait_for(lock, std::chrono::duration<double>(timeout_s + 1.0), [&] { return n > 0; })) {
+    if (!got.wait_for(lock, std::chrono::duration<double>(timeout_s + 1.0),
+                      [&] { return n > 0; })) {
       lock.unlock();
       sub.reset();
-      std::fprintf(stderr, "handeye: no image within %.1f s (no daemon, no eye, or dds.image_rate_hz 0)\n",
+      std::fprintf(stderr,
+                   "handeye: no image within %.1f s (no daemon, no eye, or dds.image_rate_hz 0)\n",
                    timeout_s + 1.0);
       return kNoDaemon;
     }
@@ -532,14 +517,16 @@ int main(int argc, char** argv) {
     const hc::CameraImage image = last;
     lock.unlock();
     sub.reset();
-    if (const auto r = handeye::write_file_atomically(
-            camera_out, std::string_view(reinterpret_cast<const char*>(image.data.data()), image.data.size()));
-        !r) {
-      std::fprintf(stderr, "handeye: %s\n", r.message().c_str());
+    if (const auto written = handeye::write_file_atomically(
+            camera_out,
+            std::string_view(reinterpret_cast<const char*>(image.data.data()), image.data.size()));
+        !written) {
+      std::fprintf(stderr, "handeye: %s\n", written.message().c_str());
       return kFailed;
     }
     if (received < camera_frames) {
-      std::fprintf(stderr, "handeye: %ld of %ld images (the stream stopped)\n", received, camera_frames);
+      std::fprintf(stderr, "handeye: %ld of %ld images (the stream stopped)\n", received,
+                   camera_frames);
       return kFailed;
     }
     return kDone;
@@ -552,35 +539,37 @@ int main(int argc, char** argv) {
     auto sub = c.on_percepts([&](const hc::Percepts& ps) {
       const std::size_t n = ps.items.size();
       if (json) {
-        char hand[64] = "null";
-        if (ps.hand_found) std::snprintf(hand, sizeof hand, "[%f, %f]", ps.hand[0], ps.hand[1]);
-        std::printf("{\"frame\": %llu, \"head\": [%g, %g], \"fixated\": %ld, \"hand\": %s, \"percepts\": [",
-                    static_cast<unsigned long long>(ps.frame), ps.head[0], ps.head[1], ps.fixated, hand);
-        for (std::size_t i = 0; i < n; ++i) {
-          const hc::Percepts::Item& p = ps.items[i];
-          std::printf("%s{\"u\": %.2f, \"v\": %.2f, \"colour\": %ld, \"area\": \"%s\", \"cell\": %ld, "
-                      "\"saccade\": [%g, %g], \"position_root\": ",
-                      i == 0 ? "" : ", ", p.u, p.v, p.colour, p.area.c_str(), p.cell, p.saccade[0],
-                      p.saccade[1]);
-          if (p.has_position) {
-            std::printf("[%.4f, %.4f, %.4f]}", p.position_root[0], p.position_root[1], p.position_root[2]);
-          } else {
-            std::printf("null}");
-          }
-        }
-        std::printf("]}\n");
-      } else {
-        std::printf("frame %llu  head pan %.3f tilt %.3f rad  %zu percept(s)%s\n",
-                    static_cast<unsigned long long>(ps.frame), ps.head[0], ps.head[1], n,
-                    ps.hand_found ? "  hand seen" : "");
+        Json items = Json::array();
         for (const hc::Percepts::Item& p : ps.items) {
-          std::printf("  colour %ld at (%.1f, %.1f) px, %s%s", p.colour, p.u, p.v, p.area.c_str(),
-                      p.cell >= 0 ? (" cell " + std::to_string(p.cell)).c_str() : "");
-          if (p.has_position) {
-            std::printf(", at (%.3f, %.3f, %.3f) m\n", p.position_root[0], p.position_root[1], p.position_root[2]);
-          } else {
-            std::printf(", saccade (%.3f, %.3f) rad\n", p.saccade[0], p.saccade[1]);
-          }
+          items.push_back({{"u", rounded(p.u, 2)},
+                           {"v", rounded(p.v, 2)},
+                           {"colour", p.colour},
+                           {"area", p.area},
+                           {"cell", p.cell},
+                           {"saccade", {p.saccade[0], p.saccade[1]}},
+                           {"position_root", p.has_position ? Json{rounded(p.position_root[0], 4),
+                                                                   rounded(p.position_root[1], 4),
+                                                                   rounded(p.position_root[2], 4)}
+                                                            : Json()}});
+        }
+        print_json({{"frame", ps.frame},
+                    {"head", {ps.head[0], ps.head[1]}},
+                    {"fixated", ps.fixated},
+                    {"hand", ps.hand_found ? Json{ps.hand[0], ps.hand[1]} : Json()},
+                    {"percepts", items}});
+        return;
+      }
+      std::printf("frame %llu  head pan %.3f tilt %.3f rad  %zu percept(s)%s\n",
+                  static_cast<unsigned long long>(ps.frame), ps.head[0], ps.head[1], n,
+                  ps.hand_found ? "  hand seen" : "");
+      for (const hc::Percepts::Item& p : ps.items) {
+        std::printf("  colour %ld at (%.1f, %.1f) px, %s%s", p.colour, p.u, p.v, p.area.c_str(),
+                    p.cell >= 0 ? (" cell " + std::to_string(p.cell)).c_str() : "");
+        if (p.has_position) {
+          std::printf(", at (%.3f, %.3f, %.3f) m\n", p.position_root[0], p.position_root[1],
+                      p.position_root[2]);
+        } else {
+          std::printf(", saccade (%.3f, %.3f) rad\n", p.saccade[0], p.saccade[1]);
         }
       }
       std::fflush(stdout);
@@ -597,7 +586,7 @@ int main(int argc, char** argv) {
   hc::Progress progress;
   progress.accepted = [&](const std::string& reason) {
     if (json)
-      std::printf("{\"reply\": \"accepted\", \"reason\": %s}\n", json_string(reason).c_str());
+      print_json({{"reply", "accepted"}, {"reason", reason}});
     else
       std::printf("accepted: %s\n", reason.c_str());
     std::fflush(stdout);
@@ -611,7 +600,7 @@ int main(int argc, char** argv) {
                          : o.kind == hc::Outcome::Kind::rejected ? "rejected"
                                                                  : "failed";
       if (json)
-        std::printf("{\"reply\": \"%s\", \"reason\": %s}\n", kind, json_string(o.reason).c_str());
+        print_json({{"reply", kind}, {"reason", o.reason}});
       else
         std::printf("%s: %s\n", kind, o.reason.c_str());
       return o.ok() ? kDone : kFailed;

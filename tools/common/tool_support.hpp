@@ -1,4 +1,4 @@
-// What the command-line tools share: JSON string quoting and starting and
+// What the command-line tools share: CSV text quoting and starting and
 // stopping child processes (daemons, ddsperf, the figure script) with their
 // output in a log file. Header-only, for tools only (not the RT path).
 #pragma once
@@ -35,21 +35,15 @@ inline std::string default_dds_config() {
 }
 #endif
 
-/// `s` as a JSON string literal: quotes and backslashes escaped, newlines
-/// as \n, other control characters as spaces.
-inline std::string json_string(const std::string& s) {
+/// `s` as one quoted CSV field (RFC 4180: quotes doubled), its line breaks
+/// and other control characters as spaces.
+inline std::string csv_text(const std::string& s) {
   std::string out = "\"";
   for (char c : s) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (c == '\n') {
-      out += "\\n";
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      out += ' ';
-    } else {
-      out += c;
-    }
+    if (c == '"')
+      out += "\"\"";
+    else
+      out += static_cast<unsigned char>(c) < 0x20 ? ' ' : c;
   }
   return out + "\"";
 }

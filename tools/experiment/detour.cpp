@@ -12,17 +12,16 @@
 #include <vector>
 
 #include "client.hpp"
-#include "platform.hpp"
-#include "reaching.hpp"
 #include "common/tool_support.hpp"
 #include "handeye/files.hpp"
+#include "platform.hpp"
+#include "reaching.hpp"
 #include "world.hpp"
 
 namespace handeye::experiment {
 namespace {
 
 namespace fs = std::filesystem;
-using tools::json_string;
 
 /// The sim's initial_pw for arm joints q (the head as by default).
 std::string start_pose(const Platform& g, const double* q) {
@@ -42,14 +41,14 @@ struct Outcome {
   std::string reason;
 };
 
-Outcome one_trial(const DetourSetup& s, const std::string& xml, const std::string& dir, const std::string& world_text,
-                  const double* start, const Eigen::Vector3d& target, bool detour, const Platform& g,
-                  std::string& error) {
+Outcome one_trial(const DetourSetup& s, const std::string& xml, const std::string& dir,
+                  const std::string& world_text, const double* start, const Eigen::Vector3d& target,
+                  bool detour, const Platform& g, std::string& error) {
   Outcome out;
   TrialDaemon daemon;
-  const std::string config =
-      trial_daemon_config(dir, s, detour ? "detour: true" : "detour: false",
-                          detour ? "after_contact: resume" : "after_contact: abort", start_pose(g, start));
+  const std::string config = trial_daemon_config(
+      dir, s, detour ? "detour: true" : "detour: false",
+      detour ? "after_contact: resume" : "after_contact: abort", start_pose(g, start));
   if (daemon.start(s, xml, dir, world_text, config, error)) {
     const ReachOutcome r = reach_once(daemon.client(), g, target, 60);
     out.time_s = r.time_s * s.time_scale;
@@ -72,14 +71,14 @@ struct Summary {
     contacts += o.contacts;
     if (std::isfinite(o.time_s)) times.push_back(o.time_s);
   }
-  std::string json() const {
+  tools::Json json() const {
     const Percentile t = percentile(times);
-    std::ostringstream o;
-    o << "{\"trials\": " << n << ", \"success_fraction\": " << (n ? static_cast<double>(successes) / n : 0.0)
-      << ", \"success_within_3_contacts_fraction\": " << (n ? static_cast<double>(within_max_contacts) / n : 0.0)
-      << ", \"contacts_mean\": " << (n ? static_cast<double>(contacts) / n : 0.0) << ", \"time_s\": {\"p50\": " << t.p50
-      << ", \"p95\": " << t.p95 << "}}";
-    return o.str();
+    return {{"trials", n},
+            {"success_fraction", n ? static_cast<double>(successes) / n : 0.0},
+            {"success_within_3_contacts_fraction",
+             n ? static_cast<double>(within_max_contacts) / n : 0.0},
+            {"contacts_mean", n ? static_cast<double>(contacts) / n : 0.0},
+            {"time_s", {{"p50", t.p50}, {"p95", t.p95}}}};
   }
 };
 
@@ -93,8 +92,8 @@ std::vector<int> hidden_solids(const sim::World& w) {
   return out;
 }
 
-bool world_with_obstacle(const std::string& world_file, const sim::Object& obstacle, std::string& text,
-                         std::string& error) {
+bool world_with_obstacle(const std::string& world_file, const sim::Object& obstacle,
+                         std::string& text, std::string& error) {
   sim::World parsed;
   if (!sim::load_world(world_file, parsed, error)) return false;
   YAML::Node w;
@@ -109,10 +108,12 @@ bool world_with_obstacle(const std::string& world_file, const sim::Object& obsta
     const std::string name = o["name"].as<std::string>();
     const sim::Object* p = parsed.find(name);
     if (name == obstacle.name) {
-      o["position"] = std::vector<double>{obstacle.position.x(), obstacle.position.y(), obstacle.position.z()};
+      o["position"] =
+          std::vector<double>{obstacle.position.x(), obstacle.position.y(), obstacle.position.z()};
       if (o["radius"]) o["radius"] = obstacle.radius;
       if (o["height"]) o["height"] = obstacle.height;
-      if (o["size"]) o["size"] = std::vector<double>{obstacle.size.x(), obstacle.size.y(), obstacle.size.z()};
+      if (o["size"])
+        o["size"] = std::vector<double>{obstacle.size.x(), obstacle.size.y(), obstacle.size.z()};
       kept.push_back(o);
     } else if (p == nullptr || p->visible || !p->solid) {
       kept.push_back(o);  // the other hidden solids are not in this world
@@ -125,13 +126,14 @@ bool world_with_obstacle(const std::string& world_file, const sim::Object& obsta
   return true;
 }
 
-bool detour_trials(const DetourSetup& s, std::string& json, std::string& error) {
+bool detour_trials(const DetourSetup& s, tools::Json& json, std::string& error) {
   sim::World parsed;
   if (!sim::load_world(s.world, parsed, error)) return false;
   // The obstacles to draw from: the world's invisible solids.
   const std::vector<int> templates = hidden_solids(parsed);
   if (templates.empty()) {
-    error = s.world + ": no invisible solid object (sphere, box or cylinder) to put on the hand's path";
+    error =
+        s.world + ": no invisible solid object (sphere, box or cylinder) to put on the hand's path";
     return false;
   }
   const Platform g;
@@ -142,10 +144,13 @@ bool detour_trials(const DetourSetup& s, std::string& json, std::string& error) 
   }
   double q0[3];
   std::mt19937_64 rng(s.seed);
-  auto uniform = [&](double a, double b) { return a + (b - a) * static_cast<double>(rng() >> 11) * 0x1.0p-53; };
+  auto uniform = [&](double a, double b) {
+    return a + (b - a) * static_cast<double>(rng() >> 11) * 0x1.0p-53;
+  };
   fs::create_directories(s.out + "/detour");
   std::ofstream csv(s.out + "/detour.csv");
-  csv << "trial,mode,target_x,target_y,target_z,obstacle,obstacle_x,obstacle_y,obstacle_z,scale,success,"
+  csv << "trial,mode,target_x,target_y,target_z,obstacle,obstacle_x,obstacle_y,obstacle_z,scale,"
+         "success,"
          "error_m,contacts,time_s,outcome\n";
   Summary with, without;
   for (int k = 0; k < s.trials; ++k) {
@@ -177,7 +182,8 @@ bool detour_trials(const DetourSetup& s, std::string& json, std::string& error) 
         ++unseen;
         continue;
       }
-      obstacle = parsed.objects[static_cast<std::size_t>(templates[static_cast<std::size_t>(rng() % templates.size())])];
+      obstacle = parsed.objects[static_cast<std::size_t>(
+          templates[static_cast<std::size_t>(rng() % templates.size())])];
       scale = uniform(0.7, 1.3);
       obstacle.radius *= scale;
       obstacle.height *= scale;
@@ -204,38 +210,43 @@ bool detour_trials(const DetourSetup& s, std::string& json, std::string& error) 
       missed += met ? 0 : 1;
     }
     if (!placed) {
-      error = "no obstacle placement met the straight path in 2000 tries (targets within 12 cm of the start " +
-              std::to_string(near) + ", not fixatable " + std::to_string(unseen) +
-              ", obstacle within 2 cm of the start pose or 5 cm of the target's " + std::to_string(in_the_way) +
-              ", not met " + std::to_string(missed) + ")";
+      error =
+          "no obstacle placement met the straight path in 2000 tries (targets within 12 cm of the "
+          "start " +
+          std::to_string(near) + ", not fixatable " + std::to_string(unseen) +
+          ", obstacle within 2 cm of the start pose or 5 cm of the target's " +
+          std::to_string(in_the_way) + ", not met " + std::to_string(missed) + ")";
       return false;
     }
     std::string world_text;
     if (!world_with_obstacle(s.world, obstacle, world_text, error)) return false;
     for (int mode = 0; mode < 2; ++mode) {
       const bool detour = mode == 0;
-      const std::string dir = s.out + "/detour/" + std::to_string(k) + (detour ? "-detour" : "-baseline");
+      const std::string dir =
+          s.out + "/detour/" + std::to_string(k) + (detour ? "-detour" : "-baseline");
       const Outcome o = one_trial(s, xml, dir, world_text, q0, target, detour, g, error);
       if (!error.empty()) return false;
       (detour ? with : without).add(o);
-      csv << k << "," << (detour ? "detour" : "baseline") << "," << target.x() << "," << target.y() << ","
-          << target.z() << "," << obstacle.name << "," << obstacle.position.x() << "," << obstacle.position.y()
-          << "," << obstacle.position.z() << "," << scale << "," << o.success << "," << o.error_m << ","
-          << o.contacts << "," << o.time_s << "," << json_string(o.reason) << "\n";
+      csv << k << "," << (detour ? "detour" : "baseline") << "," << target.x() << "," << target.y()
+          << "," << target.z() << "," << obstacle.name << "," << obstacle.position.x() << ","
+          << obstacle.position.y() << "," << obstacle.position.z() << "," << scale << ","
+          << o.success << "," << o.error_m << "," << o.contacts << "," << o.time_s << ","
+          << tools::csv_text(o.reason) << "\n";
       std::printf("detour %d/%d %s: %s, %d contact(s), error %.1f mm: %s\n", k + 1, s.trials,
-                  detour ? "with detours" : "baseline", o.success ? "reached" : "missed", o.contacts,
-                  o.error_m * 1000, o.reason.c_str());
+                  detour ? "with detours" : "baseline", o.success ? "reached" : "missed",
+                  o.contacts, o.error_m * 1000, o.reason.c_str());
       std::fflush(stdout);
     }
   }
   const double frac = with.n ? static_cast<double>(with.within_max_contacts) / with.n : 0.0;
-  std::ostringstream j;
-  j << "{\"world\": " << json_string(s.world) << ", \"with_detour\": " << with.json()
-    << ", \"baseline\": " << without.json() << ", \"target\": 0.9, \"met\": " << (frac >= 0.9 ? "true" : "false")
-    << ", \"success\": \"the hand within 10 mm of the target at the end (ground truth), with at most 3 "
-       "contacts; time in the daemon's time (the trials' daemons run at time_scale "
-    << s.time_scale << ")\"}";
-  json = j.str();
+  char success[200];
+  std::snprintf(success, sizeof success,
+                "the hand within 10 mm of the target at the end (ground truth), with at most 3 "
+                "contacts; time in "
+                "the daemon's time (the trials' daemons run at time_scale %g)",
+                s.time_scale);
+  json = {{"world", s.world}, {"with_detour", with.json()}, {"baseline", without.json()},
+          {"target", 0.9},    {"met", frac >= 0.9},         {"success", success}};
   return true;
 }
 

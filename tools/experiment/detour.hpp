@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "common/cli.hpp"
 #include "trial_daemon.hpp"
 #include "world.hpp"
 
@@ -34,6 +35,6 @@ bool world_with_obstacle(const std::string& world_file, const sim::Object& obsta
 
 /// Runs the trials; `json` gets the report's "detour" object. False with
 /// `error` when the trials could not be run (not when they fail).
-bool detour_trials(const DetourSetup& s, std::string& json, std::string& error);
+bool detour_trials(const DetourSetup& s, tools::Json& json, std::string& error);
 
 }  // namespace handeye::experiment

@@ -18,7 +18,6 @@ namespace handeye::experiment {
 namespace {
 
 namespace fs = std::filesystem;
-using tools::json_string;
 
 // Each view of the hand learned while reaching is followed by this many
 // updates on earlier ones (the learners' replay): the offline training
@@ -34,7 +33,9 @@ double median(std::vector<double> v) {
 }
 
 /// p95 as the report gives it, NaN (null in the report) for no values.
-double p95(const std::vector<double>& v) { return v.empty() ? NAN : percentile(v).p95; }
+double p95(const std::vector<double>& v) {
+  return v.empty() ? NAN : percentile(v).p95;
+}
 
 /// The finite values of `v` in [from, to).
 std::vector<double> finite(const std::vector<double>& v, std::size_t from, std::size_t to) {
@@ -44,28 +45,21 @@ std::vector<double> finite(const std::vector<double>& v, std::size_t from, std::
   return out;
 }
 
-std::string number(double v) {
-  if (!std::isfinite(v)) return "null";
-  std::ostringstream o;
-  o.precision(6);
-  o << v;
-  return o.str();
-}
-
 /// One run: a daemon of its own on `world_text`, reaching for each target
 /// in turn; one CSV row per reach.
-bool run_reaches(const TrialSetup& s, const std::string& xml, const std::string& dir, const std::string& world_text,
-                 const std::string& config, const std::vector<Eigen::Vector3d>& targets, const char* step,
-                 const char* mode, std::ofstream& csv, std::vector<ReachOutcome>& out, std::string& error) {
+bool run_reaches(const TrialSetup& s, const std::string& xml, const std::string& dir,
+                 const std::string& world_text, const std::string& config,
+                 const std::vector<Eigen::Vector3d>& targets, const char* step, const char* mode,
+                 std::ofstream& csv, std::vector<ReachOutcome>& out, std::string& error) {
   TrialDaemon daemon;
   if (!daemon.start(s, xml, dir, world_text, config, error)) return false;
   const Platform g;
   for (std::size_t k = 0; k < targets.size(); ++k) {
     const ReachOutcome r = reach_once(daemon.client(), g, targets[k]);
     out.push_back(r);
-    csv << k << "," << mode << "," << targets[k].x() << "," << targets[k].y() << "," << targets[k].z() << ","
-        << (r.done ? "reached" : "failed") << "," << r.error_m << "," << r.open_loop_m << "," << r.visual_m << ","
-        << json_string(r.reason) << "\n";
+    csv << k << "," << mode << "," << targets[k].x() << "," << targets[k].y() << ","
+        << targets[k].z() << "," << (r.done ? "reached" : "failed") << "," << r.error_m << ","
+        << r.open_loop_m << "," << r.visual_m << "," << tools::csv_text(r.reason) << "\n";
     std::printf("%s %zu/%zu %s: %s\n", step, k + 1, targets.size(), mode, r.reason.c_str());
     std::fflush(stdout);
   }
@@ -74,8 +68,9 @@ bool run_reaches(const TrialSetup& s, const std::string& xml, const std::string&
 
 /// What both steps start from: the DDS configuration's and the world's
 /// texts, and `n` targets from a generator seeded with `seed`.
-bool prepare(const TrialSetup& s, const std::string& world, int n, std::uint64_t seed, std::string& xml,
-             std::string& world_text, std::vector<Eigen::Vector3d>& targets, std::string& error) {
+bool prepare(const TrialSetup& s, const std::string& world, int n, std::uint64_t seed,
+             std::string& xml, std::string& world_text, std::vector<Eigen::Vector3d>& targets,
+             std::string& error) {
   if (Result r = read_file(s.xml_path, xml); !r) {
     error = r.message();
     return false;
@@ -108,7 +103,8 @@ Percentile percentile(std::vector<double> v) {
   return p;
 }
 
-ReachOutcome reach_once(Client& c, const Platform& g, const Eigen::Vector3d& target, double timeout_s) {
+ReachOutcome reach_once(Client& c, const Platform& g, const Eigen::Vector3d& target,
+                        double timeout_s) {
   ReachOutcome out;
   c.clear();
   const auto t0 = std::chrono::steady_clock::now();
@@ -133,7 +129,8 @@ ReachOutcome reach_once(Client& c, const Platform& g, const Eigen::Vector3d& tar
     for (const handeye_Event& e : c.events()) {
       if ((e.kind == handeye_EV_GOAL_DONE || e.kind == handeye_EV_GOAL_FAILED) &&
           (e.position[0] != 0 || e.position[1] != 0 || e.position[2] != 0))
-        out.eye_hand_m = (Eigen::Vector3d(e.position[0], e.position[1], e.position[2]) - hand).norm();
+        out.eye_hand_m =
+            (Eigen::Vector3d(e.position[0], e.position[1], e.position[2]) - hand).norm();
     }
   }
   out.open_loop_m = number_after(r.reason, "open loop ") / 1000.0;
@@ -142,7 +139,9 @@ ReachOutcome reach_once(Client& c, const Platform& g, const Eigen::Vector3d& tar
 }
 
 Eigen::Vector3d random_target(const Platform& g, std::mt19937_64& rng) {
-  auto uniform = [&](double a, double b) { return a + (b - a) * static_cast<double>(rng() >> 11) * 0x1.0p-53; };
+  auto uniform = [&](double a, double b) {
+    return a + (b - a) * static_cast<double>(rng() >> 11) * 0x1.0p-53;
+  };
   Eigen::Vector3d target = Eigen::Vector3d::Zero();
   for (int tries = 0; tries < 1000; ++tries) {
     double q[3];
@@ -157,25 +156,27 @@ Eigen::Vector3d random_target(const Platform& g, std::mt19937_64& rng) {
   return target;
 }
 
-bool reach_learning_trials(const TrialSetup& s, const std::string& world, int reaches, std::string& json,
-                           std::string& error) {
+bool reach_learning_trials(const TrialSetup& s, const std::string& world, int reaches,
+                           tools::Json& json, std::string& error) {
   std::string xml, world_text;
   std::vector<Eigen::Vector3d> targets;
-  if (!prepare(s, world, reaches, s.seed * 7919 + 11, xml, world_text, targets, error)) return false;
+  if (!prepare(s, world, reaches, s.seed * 7919 + 11, xml, world_text, targets, error))
+    return false;
   std::ofstream csv(s.out + "/reach_learning.csv");
   csv << "reach,mode,x,y,z,outcome,error_m,open_loop_m,visual_error_m,reason\n";
   std::vector<ReachOutcome> learning, control;
   for (const bool learn : {true, false}) {
     const std::string dir = s.out + "/reach_learning/" + (learn ? "learning" : "control");
-    const std::string config =
-        trial_daemon_config(dir, s, learn ? "learn_while_reaching: true" : "learn_while_reaching: false", "", "",
-                            "", learn ? "replay: " + std::to_string(kReplay) : "");
-    if (!run_reaches(s, xml, dir, world_text, config, targets, "reach_learning", learn ? "learning" : "control", csv,
-                     learn ? learning : control, error))
+    const std::string config = trial_daemon_config(
+        dir, s, learn ? "learn_while_reaching: true" : "learn_while_reaching: false", "", "", "",
+        learn ? "replay: " + std::to_string(kReplay) : "");
+    if (!run_reaches(s, xml, dir, world_text, config, targets, "reach_learning",
+                     learn ? "learning" : "control", csv, learn ? learning : control, error))
       return false;
   }
   // The first and last 50 reaches (half of them when fewer than 100).
-  const std::size_t n = targets.size(), w = std::max<std::size_t>(1, std::min<std::size_t>(50, n / 2));
+  const std::size_t n = targets.size(),
+                    w = std::max<std::size_t>(1, std::min<std::size_t>(50, n / 2));
   auto run_json = [&](const std::vector<ReachOutcome>& v) {
     std::vector<double> ol, err;
     int within = 0, learned = 0;
@@ -191,27 +192,31 @@ bool reach_learning_trials(const TrialSetup& s, const std::string& world, int re
         learned += 1;
       }
     }
-    std::ostringstream o;
-    o << "{\"open_loop_error_m\": {\"first_median\": " << number(median(finite(ol, 0, w)))
-      << ", \"last_median\": " << number(median(finite(ol, n - w, n))) << ", \"p50\": " << number(median(finite(ol, 0, n)))
-      << "}, \"error_m\": {\"p50\": " << number(median(finite(err, 0, n))) << ", \"p95\": "
-      << number(p95(finite(err, 0, n))) << "}, \"fraction_within_10mm\": "
-      << (n ? static_cast<double>(within) / static_cast<double>(n) : 0.0) << ", \"samples_learned\": " << learned
-      << "}";
-    return o.str();
+    // (NaN, where no reach gave a figure, is written as null.)
+    return tools::Json{
+        {"open_loop_error_m",
+         {{"first_median", median(finite(ol, 0, w))},
+          {"last_median", median(finite(ol, n - w, n))},
+          {"p50", median(finite(ol, 0, n))}}},
+        {"error_m", {{"p50", median(finite(err, 0, n))}, {"p95", p95(finite(err, 0, n))}}},
+        {"fraction_within_10mm", n ? static_cast<double>(within) / static_cast<double>(n) : 0.0},
+        {"samples_learned", learned}};
   };
-  std::ostringstream j;
-  j << "{\"reaches\": " << n << ", \"window\": " << w << ", \"learning\": " << run_json(learning)
-    << ", \"control\": " << run_json(control)
-    << ", \"measured\": \"the same targets in both runs, in order; open loop: the eye's error after the forward "
-       "network's move, before any correction; first and last median over the first and last `window` reaches; "
-       "learning: learn_while_reaching with online networks, each new sample followed by "
-    << kReplay << " updates on earlier ones (replay), control: without\"}";
-  json = j.str();
+  json = {{"reaches", n},
+          {"window", w},
+          {"learning", run_json(learning)},
+          {"control", run_json(control)},
+          {"measured",
+           "the same targets in both runs, in order; open loop: the eye's error after the forward "
+           "network's move, before any correction; first and last median over the first and last "
+           "`window` reaches; learning: learn_while_reaching with online networks, each new sample "
+           "followed by " +
+               std::to_string(kReplay) + " updates on earlier ones (replay), control: without"}};
   return true;
 }
 
-bool hand_trials(const TrialSetup& s, const std::string& world, int trials, std::string& json, std::string& error) {
+bool hand_trials(const TrialSetup& s, const std::string& world, int trials, tools::Json& json,
+                 std::string& error) {
   std::string xml, world_text;
   std::vector<Eigen::Vector3d> targets;
   if (!prepare(s, world, trials, s.seed * 6151 + 5, xml, world_text, targets, error)) return false;
@@ -223,17 +228,16 @@ bool hand_trials(const TrialSetup& s, const std::string& world, int trials, std:
   rt.time_scale = std::min(s.time_scale, 1.0);
   std::ofstream csv(s.out + "/hand.csv");
   csv << "trial,mode,x,y,z,outcome,error_m,open_loop_m,visual_error_m,reason\n";
-  std::ostringstream j;
-  j << "{\"trials\": " << trials;
+  json = {{"trials", trials}};
   for (const bool flow : {false, true}) {
     const char* mode = flow ? "flow" : "ball";
     const std::string dir = s.out + "/hand/" + mode;
-    const std::string config =
-        trial_daemon_config(dir, rt, flow ? "hand: flow" : "hand: ball", "",
-                            flow ? "ball_in_gripper: false" : "ball_in_gripper: true",
-                            flow ? "track_hand: true" : "");
+    const std::string config = trial_daemon_config(
+        dir, rt, flow ? "hand: flow" : "hand: ball", "",
+        flow ? "ball_in_gripper: false" : "ball_in_gripper: true", flow ? "track_hand: true" : "");
     std::vector<ReachOutcome> out;
-    if (!run_reaches(rt, xml, dir, world_text, config, targets, "hand", mode, csv, out, error)) return false;
+    if (!run_reaches(rt, xml, dir, world_text, config, targets, "hand", mode, csv, out, error))
+      return false;
     std::vector<double> err;
     int within = 0, done = 0;
     for (const ReachOutcome& r : out) {
@@ -241,15 +245,17 @@ bool hand_trials(const TrialSetup& s, const std::string& world, int trials, std:
       if (std::isfinite(r.error_m) && r.error_m <= 0.010) ++within;
       if (r.done) ++done;
     }
-    j << ", \"" << mode << "\": {\"fraction_within_10mm\": " << static_cast<double>(within) / std::max(1, trials)
-      << ", \"fraction_done\": " << static_cast<double>(done) / std::max(1, trials)
-      << ", \"error_m\": {\"p50\": " << number(median(err)) << ", \"p95\": " << number(p95(err)) << "}}";
+    json[mode] = {{"fraction_within_10mm", static_cast<double>(within) / std::max(1, trials)},
+                  {"fraction_done", static_cast<double>(done) / std::max(1, trials)},
+                  {"error_m", {{"p50", median(err)}, {"p95", p95(err)}}}};
   }
-  j << ", \"time_scale\": " << rt.time_scale
-    << ", \"measured\": \"the same targets for both; ball: the orange ball in the gripper, the loop closed on it "
-       "(hand: ball); flow: no ball, the loop closed on the hand tracker (hand: flow, the eye's track_hand); "
-       "error by ground truth at the final joints\"}";
-  json = j.str();
+  json["time_scale"] = rt.time_scale;
+  json["measured"] =
+      "the same targets for both; ball: the orange ball in the gripper, the loop closed on it "
+      "(hand: ball); flow: no "
+      "ball, the loop closed on the hand tracker (hand: flow, the eye's track_hand); error by "
+      "ground truth at the "
+      "final joints";
   return true;
 }
 

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "client.hpp"
+#include "common/cli.hpp"
 #include "platform.hpp"
 #include "trial_daemon.hpp"
 
@@ -52,9 +53,9 @@ ReachOutcome reach_once(Client& c, const Platform& g, const Eigen::Vector3d& tar
 Eigen::Vector3d random_target(const Platform& g, std::mt19937_64& rng);
 
 /// `world`: the world file both steps run on (the babbling world).
-bool reach_learning_trials(const TrialSetup& s, const std::string& world, int reaches, std::string& json,
+bool reach_learning_trials(const TrialSetup& s, const std::string& world, int reaches, tools::Json& json,
                            std::string& error);
-bool hand_trials(const TrialSetup& s, const std::string& world, int trials, std::string& json,
+bool hand_trials(const TrialSetup& s, const std::string& world, int trials, tools::Json& json,
                  std::string& error);
 
 }  // namespace handeye::experiment

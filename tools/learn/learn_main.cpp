@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "common/cli.hpp"
 #include "config.hpp"
 #include "csv.hpp"
 #include "handeye/files.hpp"
@@ -20,26 +21,13 @@ namespace {
 
 using handeye::CsvTable;
 
-const char* const kUsage =
-    "usage: handeye-learn train --learner NAME [--params FILE.yaml] [--set KEY=VALUE ...]\n"
-    "                           --data FILE.csv --inputs COL,... --outputs COL,...\n"
-    "                           [--order FILE.csv | --epochs N [--seed S]] --save MODEL [--json]\n"
-    "       handeye-learn predict --model MODEL --data FILE.csv --out FILE.csv [--inputs COL,...]\n"
-    "                             [--learner NAME]\n"
-    "       handeye-learn info MODEL [--learner NAME] [--json]\n"
-    "Every command also takes --plugin-path DIR[:DIR...].\n"
-    "\n"
+const char* const kFooter =
     "train: one update per row of --order (its column idx, 0-based rows of --data, in file\n"
     "order), or N epochs of the rows in an order shuffled with seed S (default 1 epoch, seed 1).\n"
     "It prints the local models per output and the training error (RMSE and nMSE per output).\n"
     "predict: reads the model's inputs from the columns of their names (or --inputs, in the\n"
     "model's input order) and writes them, then <output>_pred and <output>_conf for every row.\n"
-    "Exit status: 0 done, 1 failed (data, parameters, model), 2 bad usage.\n";
-
-int usage(const std::string& what) {
-  std::fprintf(stderr, "handeye-learn: %s\n%s", what.c_str(), kUsage);
-  return 2;
-}
+    "Exit status: 0 done, 1 failed (data, parameters, model), 2 bad usage.";
 
 int fail(const std::string& what) {
   std::fprintf(stderr, "handeye-learn: %s\n", what.c_str());
@@ -61,76 +49,55 @@ struct Args {
   std::vector<std::string> sets;
   long long epochs = 0, seed = 1;
   bool json = false;
-  std::vector<std::string> positional;
 };
 
-bool parse(int argc, char** argv, Args& a, std::string& error) {
-  if (argc < 2) {
-    error = "no command";
-    return false;
-  }
-  a.command = argv[1];
-  for (int i = 2; i < argc; ++i) {
-    const std::string k = argv[i];
-    auto value = [&](std::string& out) {
-      if (i + 1 >= argc) {
-        error = k + " needs a value";
-        return false;
-      }
-      out = argv[++i];
-      return true;
-    };
-    auto number = [&](long long& out, long long min) {
-      std::string v;
-      if (!value(v)) return false;
-      char* end = nullptr;
-      out = std::strtoll(v.c_str(), &end, 10);
-      if (v.empty() || *end != '\0' || out < min) {
-        error = k + ": expected a whole number >= " + std::to_string(min) + ", got '" + v + "'";
-        return false;
-      }
-      return true;
-    };
-    bool ok = true;
-    if (k == "--learner")
-      ok = value(a.learner);
-    else if (k == "--params")
-      ok = value(a.params);
-    else if (k == "--set") {
-      std::string s;
-      ok = value(s);
-      a.sets.push_back(s);
-    } else if (k == "--data")
-      ok = value(a.data);
-    else if (k == "--inputs")
-      ok = value(a.inputs);
-    else if (k == "--outputs")
-      ok = value(a.outputs);
-    else if (k == "--order")
-      ok = value(a.order);
-    else if (k == "--epochs")
-      ok = number(a.epochs, 1);
-    else if (k == "--seed")
-      ok = number(a.seed, 0);
-    else if (k == "--save")
-      ok = value(a.save);
-    else if (k == "--model")
-      ok = value(a.model);
-    else if (k == "--out")
-      ok = value(a.out);
-    else if (k == "--plugin-path")
-      ok = value(a.plugin_path);
-    else if (k == "--json")
-      a.json = true;
-    else if (!k.empty() && k[0] == '-') {
-      error = "unknown option " + k;
-      return false;
-    } else {
-      a.positional.push_back(k);
-    }
-    if (!ok) return false;
-  }
-  return true;
+int parse(int argc, char** argv, Args& a) {
+  CLI::App app(
+      "handeye-learn: trains any learner plugin from CSV files (paper A's offline training, or a "
+      "user's recorded samples), predicts with a saved model, and describes one.",
+      "handeye-learn");
+  handeye::tools::configure(app);
+  app.add_option("--plugin-path", a.plugin_path,
+                 "where learner plugins are looked for, DIR[:DIR...]");
+  app.require_subcommand(1);
+  const auto whole = handeye::tools::whole_in;
+
+  CLI::App* train = app.add_subcommand("train", "train a learner on a CSV file and save its model");
+  train->add_option("--learner", a.learner, "the learner plugin")->required();
+  train->add_option("--params", a.params, "its parameters (YAML)")->check(CLI::ExistingFile);
+  handeye::tools::no_default(
+      train->add_option("--set", a.sets, "a parameter KEY=VALUE (after --params)"));
+  train->add_option("--data", a.data, "the samples (CSV)")->required();
+  train->add_option("--inputs", a.inputs, "the input columns COL,...")->required();
+  train->add_option("--outputs", a.outputs, "the output columns COL,...")->required();
+  CLI::Option* order =
+      train->add_option("--order", a.order, "the update order: a CSV with column idx");
+  handeye::tools::no_default(
+      train->add_option("--epochs", a.epochs, "epochs in a shuffled order (default 1)")
+          ->check(whole(1, 1e12)))
+      ->excludes(order);
+  train->add_option("--seed", a.seed, "the shuffle's seed")->check(whole(0, 1e12));
+  train->add_option("--save", a.save, "the model file written")->required();
+  train->add_flag("--json", a.json, "one JSON line");
+
+  CLI::App* predict =
+      app.add_subcommand("predict", "predict every row of a CSV file with a saved model");
+  predict->add_option("--model", a.model, "the model file")->required();
+  predict->add_option("--data", a.data, "the inputs (CSV)")->required();
+  predict->add_option("--out", a.out, "the CSV file written")->required();
+  predict->add_option("--inputs", a.inputs,
+                      "the input columns COL,..., in the model's input order");
+  predict->add_option("--learner", a.learner, "the learner plugin (default: the model file's)");
+
+  CLI::App* info = app.add_subcommand("info", "describe a saved model");
+  info->add_option("MODEL", a.model, "the model file")->required();
+  info->add_option("--learner", a.learner, "the learner plugin (default: the model file's)");
+  info->add_flag("--json", a.json, "one JSON line");
+
+  app.footer(kFooter);
+  if (const int rc = handeye::tools::parse(app, argc, argv); rc >= 0) return rc;
+  a.command = handeye::tools::deepest(app)->get_name();
+  return -1;
 }
 
 std::vector<std::string> search_path(const Args& a) {
@@ -153,22 +120,7 @@ bool columns(const CsvTable& t, const std::string& file, const std::vector<std::
   return true;
 }
 
-std::string list(const std::vector<double>& v, int precision) {
-  std::string s;
-  char buf[64];
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    std::snprintf(buf, sizeof buf, "%s%.*g", i ? ", " : "", precision, v[i]);
-    s += buf;
-  }
-  return s;
-}
-
 int train(const Args& a) {
-  if (a.learner.empty() || a.data.empty() || a.inputs.empty() || a.outputs.empty() ||
-      a.save.empty()) {
-    return usage("train needs --learner, --data, --inputs, --outputs and --save");
-  }
-  if (!a.order.empty() && a.epochs != 0) return usage("train takes --order or --epochs, not both");
   auto params = handeye::load_params(a.params, a.sets, "params");
   if (!params) return fail(params.error());
   auto data = handeye::read_csv(a.data);
@@ -263,14 +215,13 @@ int train(const Args& a) {
   }
   if (const auto r = learner.save(a.save); !r) return fail(r.message());
   const handeye::LearnerStats s = learner.stats();
-  std::vector<double> lm(s.local_models.begin(), s.local_models.end());
   if (a.json) {
-    std::printf(
-        "{\"learner\": \"%s\", \"updates\": %zu, \"local_models\": [%s], \"rmse\": [%s], \"nmse\": "
-        "[%s], "
-        "\"model\": \"%s\"}\n",
-        a.learner.c_str(), order.size(), list(lm, 10).c_str(), list(rmse, 6).c_str(),
-        list(nmse, 6).c_str(), a.save.c_str());
+    handeye::tools::print_json({{"learner", a.learner},
+                                {"updates", order.size()},
+                                {"local_models", s.local_models},
+                                {"rmse", rmse},
+                                {"nmse", nmse},
+                                {"model", a.save}});
     return 0;
   }
   std::printf("%s: %zu updates from %zu rows, saved to %s\n", a.learner.c_str(), order.size(),
@@ -284,8 +235,6 @@ int train(const Args& a) {
 }
 
 int predict(const Args& a) {
-  if (a.model.empty() || a.data.empty() || a.out.empty())
-    return usage("predict needs --model, --data and --out");
   auto l = handeye::load_model(a.model, a.learner, search_path(a));
   if (!l) return fail(l.error());
   const auto map = l.value().learner->snapshot();
@@ -336,8 +285,7 @@ int predict(const Args& a) {
 }
 
 int info(const Args& a) {
-  if (a.positional.size() != 1) return usage("info needs one MODEL");
-  auto l = handeye::load_model(a.positional[0], a.learner, search_path(a));
+  auto l = handeye::load_model(a.model, a.learner, search_path(a));
   if (!l) return fail(l.error());
   const handeye::Learner& learner = *l.value().learner;
   const handeye::LearnerStats s = learner.stats();
@@ -346,23 +294,18 @@ int info(const Args& a) {
   for (std::size_t j = 0; j < s.local_models.size(); ++j)
     models += (j ? ", " : "") + std::to_string(s.local_models[j]);
   if (a.json) {
-    auto names = [](const std::vector<std::string>& v) {
-      std::string out;
-      for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", \"" : "\"") + v[i] + "\"";
-      return out;
-    };
-    std::printf(
-        "{\"learner\": \"%s\", \"version\": \"%s\", \"inputs\": [%s], \"outputs\": [%s], "
-        "\"samples\": %llu, \"local_models\": [%s]}\n",
-        l.value().plugin.name.c_str(), l.value().plugin.version.c_str(),
-        names(shape.inputs).c_str(), names(shape.outputs).c_str(),
-        static_cast<unsigned long long>(s.samples), models.c_str());
+    handeye::tools::print_json({{"learner", l.value().plugin.name},
+                                {"version", l.value().plugin.version},
+                                {"inputs", shape.inputs},
+                                {"outputs", shape.outputs},
+                                {"samples", s.samples},
+                                {"local_models", s.local_models}});
     return 0;
   }
   std::printf("model: %s\nlearner: %s %s\nsamples: %llu\nlocal models per output: [%s]\n%s",
-              a.positional[0].c_str(), l.value().plugin.name.c_str(),
-              l.value().plugin.version.c_str(), static_cast<unsigned long long>(s.samples),
-              models.c_str(), learner.describe().c_str());
+              a.model.c_str(), l.value().plugin.name.c_str(), l.value().plugin.version.c_str(),
+              static_cast<unsigned long long>(s.samples), models.c_str(),
+              learner.describe().c_str());
   return 0;
 }
 
@@ -370,14 +313,8 @@ int info(const Args& a) {
 
 int main(int argc, char** argv) {
   Args a;
-  std::string error;
-  if (argc >= 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
-    std::fputs(kUsage, stdout);
-    return 0;
-  }
-  if (!parse(argc, argv, a, error)) return usage(error);
+  if (const int rc = parse(argc, argv, a); rc >= 0) return rc;
   if (a.command == "train") return train(a);
   if (a.command == "predict") return predict(a);
-  if (a.command == "info") return info(a);
-  return usage("unknown command '" + a.command + "'");
+  return info(a);
 }
