@@ -130,6 +130,9 @@ add_test(NAME bench_learner_json
           ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/handeye-bench)
 add_test(NAME handeye_calibrate
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/calibrate_test.py $<TARGET_FILE:handeye-calibrate>)
+add_test(NAME completion
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/completion_test.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+          ${CMAKE_COMMAND})
 add_test(NAME handeye_learn
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/handeye_learn_test.py
           ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/handeye-learn ${HANDEYE_PLUGIN_OUTPUT_DIRECTORY}

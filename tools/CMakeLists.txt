@@ -37,8 +37,7 @@ install(TARGETS handeye RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT ru
 # The live view in the browser: a DDS client serving one page (tools/view).
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 add_executable(handeye-view view/view_main.cpp)
-target_link_libraries(handeye-view PRIVATE handeye::sdk handeye::client nlohmann_json::nlohmann_json
-  CLI11::CLI11 PkgConfig::HTTPLIB)
+target_link_libraries(handeye-view PRIVATE handeye::sdk handeye::client handeye_cli PkgConfig::HTTPLIB)
 set_target_properties(handeye-view PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 target_compile_definitions(handeye-view PRIVATE HANDEYE_SYSCONF_DIR="${HANDEYE_CONFIG_DIR}"
   HANDEYE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -82,3 +81,10 @@ install(TARGETS handeye-calibrate RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} CO
 # (openssl does the cryptography). Copied beside the other tools.
 configure_file(security/handeye-security ${CMAKE_BINARY_DIR}/bin/handeye-security COPYONLY)
 install(PROGRAMS security/handeye-security DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
+
+# bash completion: one script, under each program's name (bash-completion
+# loads it by the name being completed).
+foreach(program handeye handeyed handeye-learn handeye-bench handeye-experiment handeye-view)
+  install(FILES completion/handeye DESTINATION ${CMAKE_INSTALL_DATADIR}/bash-completion/completions
+    RENAME ${program} COMPONENT runtime)
+endforeach()

@@ -60,6 +60,25 @@ def joints(seconds=0.3):
     return [json.loads(line) for line in r.stdout.splitlines()]
 
 
+# Help on the program and on each of its commands, without a daemon; each
+# usage error names the command and the option, and ends with the usage line.
+r = subprocess.run([handeye, "--help"], capture_output=True, text=True, env=env)
+assert r.returncode == 0 and r.stdout.startswith("handeye: "), r
+commands = [l.split()[0] for l in r.stdout.split("\nCommands:\n")[1].split("\n\n")[0].splitlines()]
+assert {"status", "watch", "reach", "babble", "workspace", "experiment"} <= set(commands), commands
+for c in commands:
+    h = subprocess.run([handeye, c, "--help"], capture_output=True, text=True, env=env)
+    usage_line = "usage: handeye-experiment" if c == "experiment" else f"usage: handeye {c}"
+    assert h.returncode == 0 and usage_line in h.stdout, (c, h)
+for args, said in ((("babble", "3", "--seed", "0"), "handeye babble: --seed: '0' is not a whole number"),
+                   (("reach", "x", "0", "0"), "handeye reach: x: 'x' is not a number"),
+                   (("--timeout", "-2", "status"), "--timeout: '-2' is not a number greater than 0"),
+                   (("move", "J2"), "handeye move: joints: 'J2' is not NAME=RAD"),
+                   (("learner", "swap"), "handeye learner: unknown command 'swap'"),
+                   (("--domain", "300", "status"), "--domain: '300' is not a whole number in [0, 232]")):
+    r = subprocess.run([handeye, *args], capture_output=True, text=True, env=env, timeout=60)
+    assert r.returncode == 2 and said in r.stderr and "usage: handeye" in r.stderr, (args, r)
+
 # No daemon yet: exit 3, promptly.
 t0 = time.monotonic()
 r = cli("status", timeout=0.5)

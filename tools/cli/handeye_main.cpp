@@ -250,6 +250,7 @@ void define(CLI::App& app, Request& r) {
   CLI::App* experiment = app.add_subcommand(
       "experiment", "paper A's experiment (handeye-experiment --help tells of its options)");
   experiment->prefix_command();
+  experiment->fallthrough(false);  // its --help too is handeye-experiment's
   experiment->set_help_flag();
   experiment->allow_extras();
   experiment->callback([&r, experiment] {

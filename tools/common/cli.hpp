@@ -74,8 +74,9 @@ inline const CLI::App* deepest(const CLI::App& app) {
 
 /// The words that may come at the last of `words` (the arguments after
 /// the program's name, the last one the word being completed, perhaps
-/// empty): options when it starts with '-', else subcommands; the single
-/// word "__files" where a file name or other free value goes.
+/// empty): options when it starts with '-', else subcommands; after an
+/// option that takes one of a set, that set; the single word "__files"
+/// where a file name or other free value goes.
 inline std::vector<std::string> completions(const CLI::App& root,
                                             const std::vector<std::string>& words) {
   const CLI::App* app = &root;
@@ -89,6 +90,7 @@ inline std::vector<std::string> completions(const CLI::App& root,
     return nullptr;
   };
   bool value_next = false;
+  const CLI::Option* value_of = nullptr;
   for (std::size_t i = 0; i + 1 < words.size(); ++i) {
     const std::string& w = words[i];
     if (value_next) {
@@ -96,8 +98,8 @@ inline std::vector<std::string> completions(const CLI::App& root,
       continue;
     }
     if (w.size() > 1 && w[0] == '-' && w.find('=') == std::string::npos) {
-      const CLI::Option* o = find_option(w);
-      value_next = o != nullptr && o->get_items_expected_max() > 0;
+      value_of = find_option(w);
+      value_next = value_of != nullptr && value_of->get_items_expected_max() > 0;
       continue;
     }
     for (const CLI::App* s : app->get_subcommands([](const CLI::App*) { return true; })) {
@@ -107,7 +109,24 @@ inline std::vector<std::string> completions(const CLI::App& root,
       }
     }
   }
-  if (value_next) return {"__files"};
+  if (value_next) {
+    // The choices of an option that takes one of a set ("TEXT:{a,b,c}").
+    const std::string type = value_of->get_type_name();
+    const auto open = type.find(":{");
+    if (open == std::string::npos || type.back() != '}') return {"__files"};
+    std::vector<std::string> choices;
+    std::string word;
+    for (char c : type.substr(open + 2, type.size() - open - 3)) {
+      if (c == ',') {
+        choices.push_back(word);
+        word.clear();
+      } else {
+        word += c;
+      }
+    }
+    choices.push_back(word);
+    return choices;
+  }
   const std::string cur = words.empty() ? std::string() : words.back();
   std::vector<std::string> out;
   if (!cur.empty() && cur[0] == '-') {

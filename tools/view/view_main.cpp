@@ -39,6 +39,7 @@
 #include <thread>
 #include <vector>
 
+#include "common/cli.hpp"
 #include "common/tool_support.hpp"
 #include "handeye/client.hpp"
 
@@ -394,25 +395,20 @@ int main(int argc, char** argv) {
   int port = 8080;
   std::string bind = "127.0.0.1", dds_config, identity, web;
   std::uint32_t domain = 0;
-  if (const char* d = std::getenv("HANDEYE_DDS_DOMAIN")) domain = static_cast<std::uint32_t>(std::atoi(d));
   CLI::App app{"Serves a live view of handeyed in the browser: the eye's image with the retina drawn on it, "
                "the joints, the behaviours, the networks, the events, e-stop and commands.",
                "handeye-view"};
+  handeye::tools::configure(app);
   app.footer(
       "The domain is --domain, else HANDEYE_DDS_DOMAIN, else 0; --identity (else HANDEYE_DDS_IDENTITY) joins\n"
       "with DDS Security as an operator. Exit status: 0 stopped by a signal, 1 the port or DDS failed, 2 bad usage.");
   app.add_option("--port", port, "the port to listen on")->check(CLI::Range(1, 65535))->capture_default_str();
   app.add_option("--bind", bind, "the address to listen on (loopback by default)")->capture_default_str();
-  app.add_option("--domain", domain, "the DDS domain")->check(CLI::Range(0, 232));
+  app.add_option("--domain", domain, "the DDS domain")->envname("HANDEYE_DDS_DOMAIN")->check(CLI::Range(0, 232));
   app.add_option("--dds-config", dds_config, "Cyclone DDS's configuration (default: the clients' own)");
   app.add_option("--identity", identity, "a DDS Security identity, DIR/NAME");
   app.add_option("--web", web, "the page's directory (default: share/handeye/view)");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? 0 : 2;
-  }
+  if (const int rc = handeye::tools::parse(app, argc, argv); rc >= 0) return rc;
   const std::filesystem::path dir = web_dir(web);
   const std::string page = read_text(dir / "index.html");
   if (page.empty()) {
