@@ -60,20 +60,20 @@ install(TARGETS handeye-experiment RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} C
 
 # The soak: random valid and invalid commands at a daemon of its own (tools/soak).
 add_executable(handeye-soak stress/soak_main.cpp)
-target_link_libraries(handeye-soak PRIVATE handeye::sdk handeye_idl CycloneDDS::ddsc handeye_sim)
+target_link_libraries(handeye-soak PRIVATE handeye::sdk handeye_idl CycloneDDS::ddsc handeye_sim handeye_cli)
 target_include_directories(handeye-soak PRIVATE ${PROJECT_SOURCE_DIR}/idl ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(handeye-soak PRIVATE HANDEYE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_compile_options(handeye-soak PRIVATE ${HANDEYE_WARNINGS})
 
 # Commissioning a servo controller without the daemon (handeye-servo probe).
 add_executable(handeye-servo servo/servo_main.cpp)
-target_link_libraries(handeye-servo PRIVATE handeye_servo)
+target_link_libraries(handeye-servo PRIVATE handeye_servo handeye_cli)
 target_compile_options(handeye-servo PRIVATE ${HANDEYE_WARNINGS})
 install(TARGETS handeye-servo RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
 
 # The stereo pair's calibration file (uvc_stereo's `calibration:`).
 add_executable(handeye-calibrate calibrate/calibrate_main.cpp)
-target_link_libraries(handeye-calibrate PRIVATE handeye_camera)
+target_link_libraries(handeye-calibrate PRIVATE handeye_camera handeye_cli)
 target_compile_options(handeye-calibrate PRIVATE ${HANDEYE_WARNINGS})
 install(TARGETS handeye-calibrate RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
 
@@ -84,7 +84,8 @@ install(PROGRAMS security/handeye-security DESTINATION ${CMAKE_INSTALL_BINDIR} C
 
 # bash completion: one script, under each program's name (bash-completion
 # loads it by the name being completed).
-foreach(program handeye handeyed handeye-learn handeye-bench handeye-experiment handeye-view)
+foreach(program handeye handeyed handeye-learn handeye-bench handeye-experiment handeye-view handeye-servo
+    handeye-servo-emulator handeye-calibrate)
   install(FILES completion/handeye DESTINATION ${CMAKE_INSTALL_DATADIR}/bash-completion/completions
     RENAME ${program} COMPONENT runtime)
 endforeach()

@@ -78,7 +78,7 @@ with tempfile.TemporaryDirectory() as d:
     # Bad usage and too few pairs.
     r = run("stereo", "--left", d + "/left_*.png", "--right", d + "/right_*.png", "--board", "9by6",
             "--square", "0.03", "--out", out)
-    check(r.returncode == 2 and "--board '9by6'" in r.stderr, f"bad board: {r.returncode} {r.stderr!r}")
+    check(r.returncode == 2 and "handeye-calibrate stereo: --board: '9by6': expected COLSxROWS" in r.stderr, f"bad board: {r.returncode} {r.stderr!r}")
     r = run("stereo", "--left", d + "/left_000[0-3].png", "--right", d + "/right_000[0-3].png", "--board", "9x6",
             "--square", "0.03", "--out", os.path.join(d, "few.yaml"))
     check(r.returncode == 1 and "only 4 of 4 pairs" in r.stderr, f"too few: {r.returncode} {r.stderr!r}")

@@ -9,7 +9,8 @@ trap 'rm -rf "$work"' EXIT
 # Installed as bash-completion looks for it: under each program's name, the
 # programs beside it; completed with the installed programs.
 "$cmake" --install "$build" --prefix "$work/prefix" >/dev/null
-for p in handeye handeyed handeye-learn handeye-bench handeye-experiment handeye-view; do
+for p in handeye handeyed handeye-learn handeye-bench handeye-experiment handeye-view handeye-servo \
+  handeye-servo-emulator handeye-calibrate; do
   [ -f "$work/prefix/share/bash-completion/completions/$p" ] || { echo "FAIL: no completion installed for $p"; exit 1; }
   [ -x "$work/prefix/bin/$p" ] || { echo "FAIL: $p not installed"; exit 1; }
 done
@@ -69,6 +70,10 @@ expect "info" handeye-learn i
 expect "--learner" handeye-learn train --le
 expect "detour" handeye-experiment --only de
 expect "--bind" handeye-view --b
+expect "probe sweep" handeye-servo ""
+expect "maestro ssc32" handeye-servo probe /dev/ttyUSB0 --protocol ""
+expect "head stereo synthesize" handeye-calibrate ""
+expect "--link" handeye-servo-emulator --l
 # A value an option takes is not a command.
 expect "" handeye --domain st
 

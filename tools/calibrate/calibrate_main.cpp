@@ -42,6 +42,7 @@
 #include <vector>
 
 #include "calibration.hpp"
+#include "common/cli.hpp"
 #include "handeye/stereo_geometry.hpp"
 #include "head_calibrator.hpp"
 #include "rectifier.hpp"
@@ -51,16 +52,6 @@
 namespace {
 
 using handeye::camera::Board;
-
-int usage() {
-  std::fprintf(stderr,
-               "usage: handeye-calibrate stereo --left GLOB --right GLOB --board COLSxROWS --square METRES\n"
-               "                                [--k3] [--json] --out FILE\n"
-               "       handeye-calibrate head --views FILE --board COLSxROWS --square METRES --calibration FILE\n"
-               "                              --head-base X,Y,Z[,ROLL,PITCH,YAW] [--json]\n"
-               "       handeye-calibrate synthesize --out DIR [--pairs N] [--board COLSxROWS] [--square METRES]\n");
-  return 2;
-}
 
 std::vector<std::string> expand(const std::string& pattern) {
   std::vector<std::string> out;
@@ -85,84 +76,45 @@ bool parse_board(const std::string& s, Board& b) {
   return true;
 }
 
-bool parse_positive(const std::string& s, double& v) {
-  char* end = nullptr;
-  v = std::strtod(s.c_str(), &end);
-  return end != s.c_str() && *end == '\0' && v > 0 && std::isfinite(v);
-}
-
 std::string num(double v) {
   char b[48];
   std::snprintf(b, sizeof b, "%.6g", v);
   return b;
 }
 
-// --board and --square, shared by the commands: -1 not one of them, 0
-// taken, 2 bad (said on stderr).
-template <typename Value>
-int board_option(const std::string& a, Value&& value, Board& board, bool& have_board, bool& have_square) {
-  if (a == "--board") {
-    const std::string v = value();
-    if (!parse_board(v, board)) {
-      std::fprintf(stderr, "handeye-calibrate: --board '%s': expected COLSxROWS inner corners, each 3 to 100\n",
-                   v.c_str());
-      return 2;
-    }
-    have_board = true;
-    return 0;
-  }
-  if (a == "--square") {
-    const std::string v = value();
-    if (!parse_positive(v, board.square)) {
-      std::fprintf(stderr, "handeye-calibrate: --square '%s': expected the square's side in metres\n", v.c_str());
-      return 2;
-    }
-    have_square = true;
-    return 0;
-  }
-  return -1;
-}
-
-int stereo(int argc, char** argv) {
-  std::string left, right, out;
+// What the command line says, for all three commands.
+struct Args {
+  std::string left, right, out, views_file, calibration;
   Board board;
-  bool have_board = false, have_square = false, json = false;
+  bool json = false;
+  std::vector<double> base;
+  int pairs = 14;
   handeye::camera::CalibrationOptions options;
-  for (int i = 2; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string { return i + 1 < argc ? argv[++i] : std::string(); };
-    if (a == "--left") {
-      left = value();
-    } else if (a == "--right") {
-      right = value();
-    } else if (a == "--out") {
-      out = value();
-    } else if (const int rc = board_option(a, value, board, have_board, have_square); rc >= 0) {
-      if (rc > 0) return rc;
-    } else if (a == "--k3") {
-      options.k3 = true;
-    } else if (a == "--json") {
-      json = true;
-    } else {
-      std::fprintf(stderr, "handeye-calibrate: unknown argument '%s'\n", a.c_str());
-      return usage();
-    }
-  }
-  if (left.empty() || right.empty() || out.empty() || !have_board || !have_square) return usage();
+};
+
+int stereo(const Args& args) {
+  const std::string &left = args.left, &right = args.right, &out = args.out;
+  const Board& board = args.board;
+  const bool json = args.json;
+  const handeye::camera::CalibrationOptions& options = args.options;
   const std::vector<std::string> lefts = expand(left), rights = expand(right);
   if (lefts.empty() || lefts.size() != rights.size()) {
-    std::fprintf(stderr, "handeye-calibrate: --left matches %zu files, --right %zu: each left image needs its right one\n",
+    std::fprintf(stderr,
+                 "handeye-calibrate: --left matches %zu files, --right %zu: each left image needs "
+                 "its right one\n",
                  lefts.size(), rights.size());
     return 1;
   }
   std::vector<handeye::camera::PairImages> pairs;
   for (std::size_t i = 0; i < lefts.size(); ++i) {
-    pairs.push_back({lefts[i], rights[i], cv::imread(lefts[i], cv::IMREAD_COLOR), cv::imread(rights[i], cv::IMREAD_COLOR)});
+    pairs.push_back({lefts[i], rights[i], cv::imread(lefts[i], cv::IMREAD_COLOR),
+                     cv::imread(rights[i], cv::IMREAD_COLOR)});
   }
   handeye::camera::StereoCalibration c;
   handeye::camera::CalibrationReport report;
   const handeye::Result r = handeye::camera::calibrate_stereo(pairs, board, c, report, options);
-  for (const std::string& why : report.refused) std::fprintf(stderr, "handeye-calibrate: left out: %s\n", why.c_str());
+  for (const std::string& why : report.refused)
+    std::fprintf(stderr, "handeye-calibrate: left out: %s\n", why.c_str());
   if (!r) {
     std::fprintf(stderr, "handeye-calibrate: %s\n", r.message().c_str());
     return 1;
@@ -174,22 +126,25 @@ int stereo(int argc, char** argv) {
   const double b = cv::norm(c.translation);
   auto k = [](const cv::Mat& m, int r0, int c0) { return m.at<double>(r0, c0); };
   if (json) {
-    std::printf("{\"rms_px\": %s, \"pairs\": %d, \"left_out\": %zu, \"baseline_m\": %s,", num(c.rms_px).c_str(), c.pairs,
-                report.refused.size(), num(b).c_str());
-    for (int s = 0; s < 2; ++s) {
-      const cv::Mat& m = s == 0 ? c.left_k : c.right_k;
-      std::printf(" \"%s\": {\"fx\": %s, \"fy\": %s, \"cx\": %s, \"cy\": %s}%s", s == 0 ? "left" : "right",
-                  num(k(m, 0, 0)).c_str(), num(k(m, 1, 1)).c_str(), num(k(m, 0, 2)).c_str(), num(k(m, 1, 2)).c_str(),
-                  s == 0 ? "," : "");
+    handeye::tools::Json j = {{"rms_px", c.rms_px},
+                              {"pairs", c.pairs},
+                              {"left_out", report.refused.size()},
+                              {"baseline_m", b}};
+    for (int side = 0; side < 2; ++side) {
+      const cv::Mat& m = side == 0 ? c.left_k : c.right_k;
+      j[side == 0 ? "left" : "right"] = {
+          {"fx", k(m, 0, 0)}, {"fy", k(m, 1, 1)}, {"cx", k(m, 0, 2)}, {"cy", k(m, 1, 2)}};
     }
-    std::printf(", \"out\": \"%s\"}\n", out.c_str());
+    j["out"] = out;
+    handeye::tools::print_json(j);
   } else {
-    std::printf("%d pairs (%zu left out), RMS reprojection error %s px\n", c.pairs, report.refused.size(),
-                num(c.rms_px).c_str());
+    std::printf("%d pairs (%zu left out), RMS reprojection error %s px\n", c.pairs,
+                report.refused.size(), num(c.rms_px).c_str());
     for (int s = 0; s < 2; ++s) {
       const cv::Mat& m = s == 0 ? c.left_k : c.right_k;
-      std::printf("%-5s fx %s  fy %s  cx %s  cy %s\n", s == 0 ? "left" : "right", num(k(m, 0, 0)).c_str(),
-                  num(k(m, 1, 1)).c_str(), num(k(m, 0, 2)).c_str(), num(k(m, 1, 2)).c_str());
+      std::printf("%-5s fx %s  fy %s  cx %s  cy %s\n", s == 0 ? "left" : "right",
+                  num(k(m, 0, 0)).c_str(), num(k(m, 1, 1)).c_str(), num(k(m, 0, 2)).c_str(),
+                  num(k(m, 1, 2)).c_str());
     }
     std::printf("baseline %s m\nwrote %s\n", num(b).c_str(), out.c_str());
   }
@@ -210,34 +165,11 @@ bool parse_numbers(const std::string& s, std::vector<double>& out) {
   return !out.empty();
 }
 
-int head(int argc, char** argv) {
-  std::string views_file, calibration;
-  Board board;
-  bool have_board = false, have_square = false, json = false;
-  std::vector<double> base;
-  for (int i = 2; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string { return i + 1 < argc ? argv[++i] : std::string(); };
-    if (a == "--views") {
-      views_file = value();
-    } else if (a == "--calibration") {
-      calibration = value();
-    } else if (const int rc = board_option(a, value, board, have_board, have_square); rc >= 0) {
-      if (rc > 0) return rc;
-    } else if (a == "--head-base") {
-      const std::string v = value();
-      if (!parse_numbers(v, base) || (base.size() != 3 && base.size() != 6)) {
-        std::fprintf(stderr, "handeye-calibrate: --head-base '%s': expected X,Y,Z or X,Y,Z,ROLL,PITCH,YAW\n", v.c_str());
-        return 2;
-      }
-    } else if (a == "--json") {
-      json = true;
-    } else {
-      std::fprintf(stderr, "handeye-calibrate: unknown argument '%s'\n", a.c_str());
-      return usage();
-    }
-  }
-  if (views_file.empty() || calibration.empty() || !have_board || !have_square || base.empty()) return usage();
+int head(const Args& args) {
+  const std::string &views_file = args.views_file, &calibration = args.calibration;
+  const Board& board = args.board;
+  const bool json = args.json;
+  const std::vector<double>& base = args.base;
   handeye::camera::StereoCalibration cal;
   if (handeye::Result r = handeye::camera::read_calibration(calibration, cal); !r) {
     std::fprintf(stderr, "handeye-calibrate: %s\n", r.message().c_str());
@@ -254,7 +186,8 @@ int head(int argc, char** argv) {
     return 1;
   }
   const std::size_t slash = views_file.rfind('/');
-  const std::string dir = slash == std::string::npos ? std::string(".") : views_file.substr(0, slash);
+  const std::string dir =
+      slash == std::string::npos ? std::string(".") : views_file.substr(0, slash);
   std::vector<handeye::camera::HeadView> views;
   char line[4096];
   int number = 0;
@@ -267,7 +200,8 @@ int head(int argc, char** argv) {
     const int got = std::sscanf(text.c_str(), "%lf %lf %2999s", &pan, &tilt, image);
     if (got <= 0) continue;  // blank or a comment
     if (got != 3 || !std::isfinite(pan) || !std::isfinite(tilt)) {
-      std::fprintf(stderr, "handeye-calibrate: %s:%d: expected PAN TILT IMAGE\n", views_file.c_str(), number);
+      std::fprintf(stderr, "handeye-calibrate: %s:%d: expected PAN TILT IMAGE\n",
+                   views_file.c_str(), number);
       std::fclose(f);
       return 1;
     }
@@ -277,7 +211,8 @@ int head(int argc, char** argv) {
   std::fclose(f);
   handeye::camera::HeadCalibration hc;
   const handeye::Result r = handeye::camera::calibrate_head(views, board, rect, hc);
-  for (const std::string& why : hc.refused) std::fprintf(stderr, "handeye-calibrate: left out: %s\n", why.c_str());
+  for (const std::string& why : hc.refused)
+    std::fprintf(stderr, "handeye-calibrate: left out: %s\n", why.c_str());
   if (!r) {
     std::fprintf(stderr, "handeye-calibrate: %s\n", r.message().c_str());
     return 1;
@@ -300,49 +235,37 @@ int head(int argc, char** argv) {
   }
   const double* t = hc.left_in_head.translation;
   if (json) {
-    std::printf("{\"rms_px\": %s, \"views\": %d, \"left_out\": %zu, \"left_in_head\": {\"translation\": [%s, %s, %s], "
-                "\"rotation\": [",
-                num(hc.rms_px).c_str(), hc.used, hc.refused.size(), num(t[0]).c_str(), num(t[1]).c_str(),
-                num(t[2]).c_str());
-    for (int i = 0; i < 9; ++i) std::printf("%s%s", i == 0 ? "" : ", ", num(hc.left_in_head.rotation[i]).c_str());
-    std::printf("]}, \"out\": \"%s\"}\n", calibration.c_str());
+    handeye::tools::Json rotation = handeye::tools::Json::array();
+    for (const double v : hc.left_in_head.rotation) rotation.push_back(v);
+    handeye::tools::print_json(
+        {{"rms_px", hc.rms_px},
+         {"views", hc.used},
+         {"left_out", hc.refused.size()},
+         {"left_in_head", {{"translation", {t[0], t[1], t[2]}}, {"rotation", rotation}}},
+         {"out", calibration}});
   } else {
-    std::printf("%d views (%zu left out), RMS reprojection error %s px\n", hc.used, hc.refused.size(),
-                num(hc.rms_px).c_str());
-    std::printf("left camera in the head frame: translation (%s, %s, %s) m\n", num(t[0]).c_str(), num(t[1]).c_str(),
-                num(t[2]).c_str());
+    std::printf("%d views (%zu left out), RMS reprojection error %s px\n", hc.used,
+                hc.refused.size(), num(hc.rms_px).c_str());
+    std::printf("left camera in the head frame: translation (%s, %s, %s) m\n", num(t[0]).c_str(),
+                num(t[1]).c_str(), num(t[2]).c_str());
     std::printf("wrote the mount to %s\n", calibration.c_str());
   }
   return 0;
 }
 
-int synthesize(int argc, char** argv) {
-  std::string dir;
-  int n = 14;
-  Board board;
-  for (int i = 2; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> std::string { return i + 1 < argc ? argv[++i] : std::string(); };
-    if (a == "--out") {
-      dir = value();
-    } else if (a == "--pairs") {
-      n = std::atoi(value().c_str());
-      if (n < 1 || n > 1000) return usage();
-    } else if (a == "--board") {
-      if (!parse_board(value(), board)) return usage();
-    } else if (a == "--square") {
-      if (!parse_positive(value(), board.square)) return usage();
-    } else {
-      return usage();
-    }
-  }
-  if (dir.empty()) return usage();
+int synthesize(const Args& args) {
+  const std::string& dir = args.out;
+  const int n = args.pairs;
+  const Board& board = args.board;
   handeye::camera::StereoCalibration truth = handeye::camera::example_pair();
-  const handeye::camera::SyntheticCamera l(cv::Matx33d(truth.left_k), truth.left_d, truth.image_size);
-  const handeye::camera::SyntheticCamera r(cv::Matx33d(truth.right_k), truth.right_d, truth.image_size);
+  const handeye::camera::SyntheticCamera l(cv::Matx33d(truth.left_k), truth.left_d,
+                                           truth.image_size);
+  const handeye::camera::SyntheticCamera r(cv::Matx33d(truth.right_k), truth.right_d,
+                                           truth.image_size);
   const cv::Matx33d rot(truth.rotation);
   const cv::Vec3d t(truth.translation);
-  const std::vector<handeye::camera::BoardPose> views = handeye::camera::board_poses(board, n, cv::norm(t));
+  const std::vector<handeye::camera::BoardPose> views =
+      handeye::camera::board_poses(board, n, cv::norm(t));
   for (int i = 0; i < n; ++i) {
     const auto& v = views[static_cast<std::size_t>(i)];
     char name[32];
@@ -363,7 +286,8 @@ int synthesize(int argc, char** argv) {
   std::fprintf(list, "# pan tilt image (rad), the board 0.6 m ahead of the head, 0.3 m below\n");
   const Board head_board{9, 6, 0.03};
   int h = 0;
-  for (const auto& v : handeye::camera::head_views(l, head_board, handeye::camera::example_mount())) {
+  for (const auto& v :
+       handeye::camera::head_views(l, head_board, handeye::camera::example_mount())) {
     char name[32];
     std::snprintf(name, sizeof name, "head_%04d.png", h++);
     cv::imwrite(dir + "/" + name, v.image);
@@ -374,23 +298,82 @@ int synthesize(int argc, char** argv) {
     std::fprintf(stderr, "handeye-calibrate: %s\n", w.message().c_str());
     return 1;
   }
-  std::printf("wrote %d pairs, truth.yaml, and %d head views with views.txt (9x6 board, 0.03 m) to %s\n", n, h,
-              dir.c_str());
+  std::printf(
+      "wrote %d pairs, truth.yaml, and %d head views with views.txt (9x6 board, 0.03 m) to %s\n", n,
+      h, dir.c_str());
   return 0;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2) return usage();
-  const std::string cmd = argv[1];
-  if (cmd == "stereo") return stereo(argc, argv);
-  if (cmd == "head") return head(argc, argv);
-  if (cmd == "synthesize") return synthesize(argc, argv);
-  if (cmd == "-h" || cmd == "--help") {
-    usage();
-    return 0;
-  }
-  std::fprintf(stderr, "handeye-calibrate: unknown command '%s' (stereo, head, synthesize)\n", cmd.c_str());
-  return 2;
+  Args a;
+  CLI::App app(
+      "handeye-calibrate: the stereo pair's calibration file that uvc_stereo's `calibration:` "
+      "reads.",
+      "handeye-calibrate");
+  handeye::tools::configure(app);
+  app.require_subcommand(1);
+  const CLI::Validator board_text(
+      [](std::string& v) -> std::string {
+        Board b;
+        return parse_board(v, b) ? ""
+                                 : "'" + v + "': expected COLSxROWS inner corners, each 3 to 100";
+      },
+      "COLSxROWS");
+  auto board = [&](CLI::App* sub) {
+    return sub
+        ->add_option_function<std::string>(
+            "--board", [&](const std::string& v) { parse_board(v, a.board); },
+            "the board's inner corners")
+        ->check(board_text);
+  };
+  auto square = [&](CLI::App* sub) {
+    return sub->add_option("--square", a.board.square, "the board's square (m)")
+        ->check(handeye::tools::positive());
+  };
+  CLI::App* stereo_cmd = app.add_subcommand(
+      "stereo",
+      "each camera's intrinsics and distortion and the right camera's pose, from chessboard pairs");
+  stereo_cmd->add_option("--left", a.left, "the left images (a glob, sorted by name)")->required();
+  stereo_cmd->add_option("--right", a.right, "the right images (a glob, sorted by name)")
+      ->required();
+  board(stereo_cmd)->required();
+  square(stereo_cmd)->required();
+  stereo_cmd->add_flag("--k3", a.options.k3, "also the third radial coefficient (wide lenses)");
+  stereo_cmd->add_flag("--json", a.json, "one JSON line");
+  stereo_cmd->add_option("--out", a.out, "the calibration file written")->required();
+  CLI::App* head_cmd = app.add_subcommand(
+      "head", "the pair's mount on the pan/tilt head, from left images of a board that stays put");
+  head_cmd->add_option("--views", a.views_file, "one view a line: PAN TILT IMAGE")
+      ->required()
+      ->check(CLI::ExistingFile);
+  board(head_cmd)->required();
+  square(head_cmd)->required();
+  head_cmd->add_option("--calibration", a.calibration, "the calibration file the mount goes into")
+      ->required()
+      ->check(CLI::ExistingFile);
+  head_cmd
+      ->add_option_function<std::string>(
+          "--head-base",
+          [&](const std::string& v) {
+            if (!parse_numbers(v, a.base) || (a.base.size() != 3 && a.base.size() != 6))
+              throw CLI::ValidationError("--head-base",
+                                         "'" + v + "': expected X,Y,Z or X,Y,Z,ROLL,PITCH,YAW");
+          },
+          "the head's base in the root frame (m, rad), measured by hand")
+      ->required();
+  head_cmd->add_flag("--json", a.json, "one JSON line");
+  CLI::App* synth =
+      app.add_subcommand("synthesize", "views of a board through a known pair, to try the tool");
+  synth->add_option("--out", a.out, "the directory written")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  synth->add_option("--pairs", a.pairs, "stereo pairs")->check(CLI::Range(1, 1000));
+  board(synth);
+  square(synth);
+  if (const int rc = handeye::tools::parse(app, argc, argv); rc >= 0) return rc;
+  if (stereo_cmd->parsed()) return stereo(a);
+  if (head_cmd->parsed()) return head(a);
+  return synthesize(a);
 }

@@ -6,6 +6,6 @@ target_link_libraries(handeye_emulators PUBLIC Threads::Threads util)
 target_compile_options(handeye_emulators PRIVATE ${HANDEYE_WARNINGS})
 
 add_executable(handeye-servo-emulator emulator_main.cpp)
-target_link_libraries(handeye-servo-emulator PRIVATE handeye_emulators)
+target_link_libraries(handeye-servo-emulator PRIVATE handeye_emulators handeye_cli)
 target_compile_options(handeye-servo-emulator PRIVATE ${HANDEYE_WARNINGS})
 install(TARGETS handeye-servo-emulator RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)

@@ -8,56 +8,52 @@
 // SIGUSR1 unplugs it (the link goes away) and, sent again, plugs it back in;
 // SIGUSR2 toggles input N (SSC-32: 0-3 for A-D; Maestro: a channel read as
 // an input, 0 or 1023): the touch sensor pressed and released.
+#include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
-#include <chrono>
-#include <cstdlib>
 #include <thread>
 
+#include "common/cli.hpp"
 #include "servo_emulator.hpp"
 
 namespace {
 volatile std::sig_atomic_t g_stop = 0, g_plug = 0, g_touch = 0;
-void on_signal(int) { g_stop = 1; }
-void on_usr1(int) { g_plug = g_plug + 1; }
-void on_usr2(int) { g_touch = g_touch + 1; }
+void on_signal(int) {
+  g_stop = 1;
+}
+void on_usr1(int) {
+  g_plug = g_plug + 1;
+}
+void on_usr2(int) {
+  g_touch = g_touch + 1;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
   handeye::emulator::Options o;
   double seconds = 0;
   int input = 0;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--protocol" && i + 1 < argc) {
-      const std::string p = argv[++i];
-      if (p == "ssc32") {
-        o.kind = handeye::emulator::Kind::ssc32;
-      } else if (p == "maestro") {
-        o.kind = handeye::emulator::Kind::maestro;
-      } else {
-        std::fprintf(stderr, "handeye-servo-emulator: --protocol: '%s' is not ssc32 or maestro\n", p.c_str());
-        return 2;
-      }
-    } else if (a == "--link" && i + 1 < argc) {
-      o.link = argv[++i];
-    } else if (a == "--crc") {
-      o.crc = true;
-    } else if (a == "--input" && i + 1 < argc) {
-      input = std::atoi(argv[++i]);
-    } else if (a == "--seconds" && i + 1 < argc) {
-      seconds = std::atof(argv[++i]);
-    } else {
-      std::fprintf(stderr, "usage: handeye-servo-emulator --protocol ssc32|maestro --link PATH [--crc] [--seconds N]\n");
-      return 2;
-    }
-  }
-  if (o.link.empty()) {
-    std::fprintf(stderr, "handeye-servo-emulator: --link PATH is needed\n");
-    return 2;
-  }
+  std::string protocol;
+  CLI::App app(
+      "handeye-servo-emulator: an SSC-32 or a Maestro on a pseudo-terminal, for trying the servo "
+      "plugins "
+      "without one (SIGUSR1 unplugs and replugs it, SIGUSR2 toggles the touch input).",
+      "handeye-servo-emulator");
+  handeye::tools::configure(app);
+  app.add_option("--protocol", protocol, "the controller emulated")
+      ->required()
+      ->check(CLI::IsMember({"ssc32", "maestro"}));
+  app.add_option("--link", o.link, "the symbolic link made to the pseudo-terminal")->required();
+  app.add_flag("--crc", o.crc, "Maestro: with CRC-7");
+  app.add_option("--input", input, "Maestro: the touch input's channel")->check(CLI::Range(0, 23));
+  handeye::tools::no_default(
+      app.add_option("--seconds", seconds, "how long it runs (default: until SIGTERM)"))
+      ->check(handeye::tools::positive());
+  if (const int rc = handeye::tools::parse(app, argc, argv); rc >= 0) return rc;
+  o.kind = protocol == "ssc32" ? handeye::emulator::Kind::ssc32 : handeye::emulator::Kind::maestro;
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   std::signal(SIGUSR1, on_usr1);
@@ -69,7 +65,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "handeye-servo-emulator: %s\n", error.c_str());
     return 1;
   }
-  std::printf("%s on %s (link %s)\n", o.kind == handeye::emulator::Kind::ssc32 ? "SSC-32" : "Maestro",
+  std::printf("%s on %s (link %s)\n",
+              o.kind == handeye::emulator::Kind::ssc32 ? "SSC-32" : "Maestro",
               emu.slave_path().c_str(), o.link.c_str());
   std::fflush(stdout);
   const auto start = std::chrono::steady_clock::now();
@@ -99,7 +96,9 @@ int main(int argc, char** argv) {
       std::printf("input %d %s\n", input, touched ? "high" : "low");
       std::fflush(stdout);
     }
-    if (seconds > 0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() > seconds) break;
+    if (seconds > 0 &&
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() > seconds)
+      break;
   }
   emu.unplug();
   return 0;

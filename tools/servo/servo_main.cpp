@@ -25,18 +25,11 @@
 #include <string>
 #include <vector>
 
+#include "common/cli.hpp"
 #include "protocol.hpp"
 #include "serial_port.hpp"
 
 namespace {
-
-int usage() {
-  std::fprintf(stderr,
-               "usage: handeye-servo probe DEVICE [OPTIONS] [--channels N] [--json]\n"
-               "       handeye-servo sweep DEVICE --channel C --min US --max US [--step US] [OPTIONS]\n"
-               "       OPTIONS: --protocol ssc32|maestro, --baud B, --pololu, --crc\n");
-  return 2;
-}
 
 // The terminal in raw mode while sweep reads keys, restored after.
 class RawTerminal {
@@ -65,55 +58,63 @@ class RawTerminal {
 
 int main(int argc, char** argv) {
   using namespace handeye::servo;
-  if (argc < 3) return usage();
-  const std::string verb = argv[1];
-  if (verb != "probe" && verb != "sweep") return usage();
-  const std::string device = argv[2];
+  std::string device;
   int channel = -1;
   double lo = -1, hi = -1, step = 10;
   std::string protocol = "ssc32";
   int baud = -1, channels = -1;
   bool json = false;
   MaestroOptions mo;
-  for (int i = 3; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--protocol" && i + 1 < argc) {
-      protocol = argv[++i];
-    } else if (a == "--baud" && i + 1 < argc) {
-      baud = std::atoi(argv[++i]);
-    } else if (a == "--channels" && i + 1 < argc) {
-      channels = std::atoi(argv[++i]);
-    } else if (a == "--pololu") {
-      mo.pololu = true;
-    } else if (a == "--crc") {
-      mo.crc = true;
-    } else if (a == "--json") {
-      json = true;
-    } else if (a == "--channel" && i + 1 < argc) {
-      channel = std::atoi(argv[++i]);
-    } else if (a == "--min" && i + 1 < argc) {
-      lo = std::atof(argv[++i]);
-    } else if (a == "--max" && i + 1 < argc) {
-      hi = std::atof(argv[++i]);
-    } else if (a == "--step" && i + 1 < argc) {
-      step = std::atof(argv[++i]);
-    } else {
-      return usage();
-    }
+  CLI::App app("handeye-servo: commissioning a servo controller without the daemon.",
+               "handeye-servo");
+  handeye::tools::configure(app);
+  app.require_subcommand(1);
+  CLI::App* probe = app.add_subcommand(
+      "probe",
+      "what the controller says it is, and each channel's position in us (0: off); moves nothing");
+  CLI::App* sweep = app.add_subcommand(
+      "sweep",
+      "find a joint's limits by hand: +/k one step up, -/j down, p print, q quit; never outside "
+      "[--min, --max]");
+  for (CLI::App* sub : {probe, sweep}) {
+    sub->add_option("DEVICE", device, "the serial device")->required();
+    sub->add_option("--protocol", protocol, "the controller")
+        ->check(CLI::IsMember({"ssc32", "maestro"}));
+    handeye::tools::no_default(
+        sub->add_option("--baud", baud, "the line's rate (default 9600 SSC-32, 115200 Maestro)"))
+        ->check(CLI::Range(300, 4000000));
+    sub->add_flag("--pololu", mo.pololu, "Maestro: the Pololu protocol (device number 12)");
+    sub->add_flag("--crc", mo.crc, "Maestro: with CRC-7");
   }
+  handeye::tools::no_default(
+      probe->add_option("--channels", channels, "channels read (default: all)"))
+      ->check(CLI::Range(1, 64));
+  probe->add_flag("--json", json, "one JSON line");
+  sweep->add_option("--channel", channel, "the channel")->required()->check(CLI::Range(0, 63));
+  sweep->add_option("--min", lo, "the lowest pulse sent (us)")
+      ->required()
+      ->check(handeye::tools::positive());
+  sweep->add_option("--max", hi, "the highest pulse sent (us)")
+      ->required()
+      ->check(handeye::tools::positive());
+  sweep->add_option("--step", step, "one key's step (us)")->check(handeye::tools::positive());
+  sweep->callback([&] {
+    if (!(hi > lo) || step > hi - lo)
+      throw CLI::ValidationError("--min < --max, and --step <= max - min");
+  });
+  if (const int rc = handeye::tools::parse(app, argc, argv); rc >= 0) return rc;
+  const std::string verb = sweep->parsed() ? "sweep" : "probe";
   std::unique_ptr<Protocol> p;
   if (protocol == "ssc32") {
     p = make_ssc32();
   } else if (protocol == "maestro") {
     p = make_maestro(mo);
-  } else {
-    std::fprintf(stderr, "handeye-servo: --protocol: '%s' is not ssc32 or maestro\n", protocol.c_str());
-    return 2;
   }
   if (baud < 0) baud = protocol == "ssc32" ? 9600 : 115200;
   if (channels < 0) channels = p->channels();
   if (channels < 1 || channels > p->channels()) {
-    std::fprintf(stderr, "handeye-servo: --channels: 1..%d for %s\n", p->channels(), protocol.c_str());
+    std::fprintf(stderr, "handeye-servo: --channels: 1..%d for %s\n", p->channels(),
+                 protocol.c_str());
     return 2;
   }
   SerialPort port;
@@ -130,15 +131,16 @@ int main(int argc, char** argv) {
                                        : port.read_exact(p->identity_reply_size(), rx, timeout_ms);
   }
   if (st != IoStatus::ok) {
-    std::fprintf(stderr, "handeye-servo: %s: no answer to the identity query (is it %s at %d baud?)\n",
+    std::fprintf(stderr,
+                 "handeye-servo: %s: no answer to the identity query (is it %s at %d baud?)\n",
                  port.last_error().c_str(), protocol == "ssc32" ? "an SSC-32" : "a Maestro", baud);
     return 1;
   }
   const std::string identity = p->describe_identity(rx);
   if (verb == "sweep") {
-    if (channel < 0 || channel >= p->channels() || !(lo > 0) || !(hi > lo) || !(step > 0) || step > hi - lo) {
-      std::fprintf(stderr, "handeye-servo sweep: --channel 0..%d, 0 < --min < --max, 0 < --step <= max - min\n",
-                   p->channels() - 1);
+    if (channel >= p->channels()) {
+      std::fprintf(stderr, "handeye-servo sweep: --channel: 0..%d for %s\n", p->channels() - 1,
+                   protocol.c_str());
       return 2;
     }
     const int ch[] = {channel};
@@ -165,17 +167,20 @@ int main(int argc, char** argv) {
       std::fflush(stdout);
       return true;
     };
-    std::printf("%s: channel %d stands at %.2f us; sweeping in [%.2f, %.2f] by %.2f us "
-                "(+/k up, -/j down, p print, q quit)\n",
-                identity.c_str(), channel, at, lo, hi, step);
+    std::printf(
+        "%s: channel %d stands at %.2f us; sweeping in [%.2f, %.2f] by %.2f us "
+        "(+/k up, -/j down, p print, q quit)\n",
+        identity.c_str(), channel, at, lo, hi, step);
     if (!send(start)) return 1;
     at = start;
     RawTerminal raw;
     char key = 0;
     while (::read(STDIN_FILENO, &key, 1) == 1 && key != 'q') {
       double next = at;
-      if (key == '+' || key == 'k') next = at + step;
-      else if (key == '-' || key == 'j') next = at - step;
+      if (key == '+' || key == 'k')
+        next = at + step;
+      else if (key == '-' || key == 'j')
+        next = at - step;
       else if (key == 'p') {
         std::printf("channel %d: %.2f us\n", channel, at);
         std::fflush(stdout);
@@ -184,7 +189,8 @@ int main(int argc, char** argv) {
         continue;
       }
       if (next > hi + 1e-9 || next < lo - 1e-9) {
-        std::printf("channel %d: %.2f us is the end of [%.2f, %.2f]: not sent\n", channel, at, lo, hi);
+        std::printf("channel %d: %.2f us is the end of [%.2f, %.2f]: not sent\n", channel, at, lo,
+                    hi);
         std::fflush(stdout);
         continue;
       }
@@ -211,10 +217,12 @@ int main(int argc, char** argv) {
     }
   }
   if (json) {
-    std::printf("{\"device\": \"%s\", \"protocol\": \"%s\", \"identity\": \"%s\", \"positions_us\": [",
-                device.c_str(), protocol.c_str(), identity.c_str());
-    for (int c = 0; c < channels; ++c) std::printf("%s%.2f", c ? ", " : "", us[static_cast<std::size_t>(c)]);
-    std::printf("]}\n");
+    handeye::tools::Json positions = handeye::tools::Json::array();
+    for (const double v : us) positions.push_back(handeye::tools::rounded(v, 2));
+    handeye::tools::print_json({{"device", device},
+                                {"protocol", protocol},
+                                {"identity", identity},
+                                {"positions_us", positions}});
   } else {
     std::printf("%s on %s: %s\n", protocol.c_str(), device.c_str(), identity.c_str());
     for (int c = 0; c < channels; ++c) {

@@ -31,6 +31,7 @@
 #include <thread>
 #include <vector>
 
+#include "common/cli.hpp"
 #include "common/tool_support.hpp"
 #include "handeye.h"
 #include "handeye/files.hpp"
@@ -77,27 +78,28 @@ int main(int argc, char** argv) {
   unsigned seed = 1;
   bool json = false;
   std::string keep;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto next = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
-    if (a == "--minutes") minutes = std::atof(next().c_str());
-    else if (a == "--domain") domain = std::atol(next().c_str());
-    else if (a == "--seed") seed = static_cast<unsigned>(std::atol(next().c_str()));
-    else if (a == "--json") json = true;
-    else if (a == "--keep") keep = next();
-    else {
-      std::fprintf(stderr, "usage: handeye-soak --minutes M [--domain N] [--seed S] [--json] [--keep DIR]\n");
-      return 2;
-    }
-  }
-  if (!(minutes > 0) || domain < 0 || domain > 231) {
-    std::fprintf(stderr, "handeye-soak: --minutes must be > 0 and --domain in [0, 231]\n");
-    return 2;
-  }
+  CLI::App app(
+      "handeye-soak: random valid and invalid commands at a handeyed of its own (the sim, "
+      "loopback), "
+      "checking that every one gets its reply and nothing leaks or stalls.",
+      "handeye-soak");
+  handeye::tools::configure(app);
+  app.add_option("--minutes", minutes, "how long it runs")->check(handeye::tools::positive());
+  handeye::tools::no_default(
+      app.add_option("--domain", domain, "the daemon's DDS domain (default: one of 170..189)"))
+      ->check(CLI::Range(0L, 231L));
+  app.add_option("--seed", seed, "the commands' random sequence");
+  app.add_flag("--json", json, "one JSON line");
+  app.add_option("--keep", keep,
+                 "the directory for the daemon's files, kept (default: a temporary one)");
+  if (const int rc = handeye::tools::parse(app, argc, argv); rc >= 0) return rc;
   const fs::path exe = fs::read_symlink("/proc/self/exe");
   const fs::path bin = exe.parent_path();
   const std::string source = HANDEYE_SOURCE_DIR;
-  const std::string dir = keep.empty() ? (fs::temp_directory_path() / ("handeye-soak." + std::to_string(getpid()))).string() : keep;
+  const std::string dir =
+      keep.empty()
+          ? (fs::temp_directory_path() / ("handeye-soak." + std::to_string(getpid()))).string()
+          : keep;
   fs::create_directories(dir);
   const std::string xml_path = source + "/etc/cyclonedds.xml";
 
@@ -108,7 +110,8 @@ int main(int argc, char** argv) {
     const auto at = config.find(from);
     if (at != std::string::npos) config.replace(at, from.size(), to);
   };
-  replace("plugin_path: []", "plugin_path: [" + (bin.parent_path() / "lib/handeye/plugins").string() + "]");
+  replace("plugin_path: []",
+          "plugin_path: [" + (bin.parent_path() / "lib/handeye/plugins").string() + "]");
   replace("state_dir: /var/lib/handeye", "state_dir: " + dir + "/state");
   replace("world: worlds/babble.yaml", "world: " + source + "/etc/worlds/default.yaml");
   replace("config: cyclonedds.xml", "config: " + xml_path);
@@ -118,9 +121,10 @@ int main(int argc, char** argv) {
 
   const std::string log_path = dir + "/handeyed.log";
   setenv("CYCLONEDDS_URI", ("file://" + xml_path).c_str(), 1);
-  const pid_t daemon = handeye::tools::spawn(
-      {(bin / "handeyed").string(), "--config", dir + "/handeyed.yaml", "--domain", std::to_string(domain)},
-      log_path);
+  const pid_t daemon =
+      handeye::tools::spawn({(bin / "handeyed").string(), "--config", dir + "/handeyed.yaml",
+                             "--domain", std::to_string(domain)},
+                            log_path);
   if (daemon < 0) return 1;
 
   std::string xml;
@@ -156,7 +160,8 @@ int main(int argc, char** argv) {
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
     if (!ready || pm.current_count == 0) {
-      std::fprintf(stderr, "handeye-soak: no daemon on domain %ld (log: %s)\n", domain, log_path.c_str());
+      std::fprintf(stderr, "handeye-soak: no daemon on domain %ld (log: %s)\n", domain,
+                   log_path.c_str());
       handeye::tools::stop(daemon);
       return 1;
     }
@@ -170,13 +175,15 @@ int main(int argc, char** argv) {
   }
 
   std::mt19937 rng(seed);
-  auto uniform = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
+  auto uniform = [&](double a, double b) {
+    return std::uniform_real_distribution<double>(a, b)(rng);
+  };
   const std::string client = "soak-" + std::to_string(getpid());
   std::map<std::uint64_t, Sent> sent;  // by request id
   std::uint64_t next_id = 1;
   int empty_client_pending = 0;
-  auto send = [&](handeye_Command c, const std::string& what, double patience_s, bool invalid = false,
-                  const std::string& reject_part = "") {
+  auto send = [&](handeye_Command c, const std::string& what, double patience_s,
+                  bool invalid = false, const std::string& reject_part = "") {
     if (c.client[0] == '\0' && !invalid) m::copy(c.client, client);
     if (c.request_id == 0) c.request_id = next_id++;
     ++f.commands;
@@ -206,8 +213,10 @@ int main(int argc, char** argv) {
       if (!info[0].valid_data) continue;
       if (r.kind == handeye_REPLY_ACCEPTED) continue;
       if (r.client[0] == '\0') {
-        if (empty_client_pending-- <= 0) fail("a reply under the empty name nobody asked for");
-        else if (r.kind != handeye_REPLY_REJECTED) fail("an empty client name was not rejected");
+        if (empty_client_pending-- <= 0)
+          fail("a reply under the empty name nobody asked for");
+        else if (r.kind != handeye_REPLY_REJECTED)
+          fail("an empty client name was not rejected");
         ++f.replies;
         continue;
       }
@@ -228,10 +237,13 @@ int main(int argc, char** argv) {
         --x.reuses;  // it came after the first command had ended: answered as itself
         continue;
       }
-      if (++x.finals > 1) fail(x.what + " (request " + std::to_string(r.request_id) + ") answered twice");
+      if (++x.finals > 1)
+        fail(x.what + " (request " + std::to_string(r.request_id) + ") answered twice");
       if (x.expect_reject) {
-        if (r.kind != handeye_REPLY_REJECTED) fail(x.what + ": not rejected: " + r.reason);
-        else if (!x.reject_part.empty() && std::string(r.reason).find(x.reject_part) == std::string::npos)
+        if (r.kind != handeye_REPLY_REJECTED)
+          fail(x.what + ": not rejected: " + r.reason);
+        else if (!x.reject_part.empty() &&
+                 std::string(r.reason).find(x.reject_part) == std::string::npos)
           fail(x.what + ": rejected for another reason: " + r.reason);
       }
     }
@@ -257,12 +269,14 @@ int main(int argc, char** argv) {
       if (last_cycle != 0) {
         if (js.cycle <= last_cycle && joint_failures.size() < 10)
           joint_failures.push_back("the RT cycle counter went back or stood still");
-        f.max_cycle_gap_s = std::max(f.max_cycle_gap_s, std::chrono::duration<double>(now - last_at).count());
+        f.max_cycle_gap_s =
+            std::max(f.max_cycle_gap_s, std::chrono::duration<double>(now - last_at).count());
       }
       last_cycle = js.cycle;
       last_at = now;
       for (std::uint32_t k = 0; k < js.count && k < 5; ++k) {
-        if ((js.command[k] < lo[k] - 1e-9 || js.command[k] > hi[k] + 1e-9) && joint_failures.size() < 10) {
+        if ((js.command[k] < lo[k] - 1e-9 || js.command[k] > hi[k] + 1e-9) &&
+            joint_failures.size() < 10) {
           char buf[128];
           std::snprintf(buf, sizeof buf, "joint %u commanded %.4f outside [%.4f, %.4f]", k,
                         js.command[k], lo[k], hi[k]);
@@ -444,18 +458,20 @@ int main(int argc, char** argv) {
   drain();
   for (const auto& [id, s] : sent) {
     if (s.finals == 0) fail(s.what + " (request " + std::to_string(id) + ") never answered");
-    if (s.reuses > 0) fail("a command under the reused id " + std::to_string(id) + " never answered");
+    if (s.reuses > 0)
+      fail("a command under the reused id " + std::to_string(id) + " never answered");
   }
   if (empty_client_pending > 0) fail("a command from an empty client name never answered");
   f.rss_final_kb = rss_kb(daemon);
   if (f.rss_warm_kb > 0 && f.rss_final_kb > f.rss_warm_kb + f.rss_warm_kb / 10 + 16 * 1024) {
-    fail("resident memory grew from " + std::to_string(f.rss_warm_kb) + " kB after the warm-up to " +
-         std::to_string(f.rss_final_kb) + " kB");
+    fail("resident memory grew from " + std::to_string(f.rss_warm_kb) +
+         " kB after the warm-up to " + std::to_string(f.rss_final_kb) + " kB");
   }
   watching.store(false);
   joint_watch.join();
   for (const std::string& why : joint_failures) fail(why);
-  if (f.max_cycle_gap_s > 1.0) fail("the joint states stopped for " + std::to_string(f.max_cycle_gap_s) + " s");
+  if (f.max_cycle_gap_s > 1.0)
+    fail("the joint states stopped for " + std::to_string(f.max_cycle_gap_s) + " s");
   const int rc = handeye::tools::stop(daemon);
   if (!(WIFEXITED(rc) && WEXITSTATUS(rc) == 0)) fail("the daemon did not exit cleanly");
   dds_delete(d);
@@ -467,46 +483,63 @@ int main(int argc, char** argv) {
   // (the other plugin's) alone and does not write over it
   // (Daemon::set_learner). Each entry: all of its parts on one line.
   const std::vector<std::vector<std::string>> provoked = {
-      {"reverse: ", "reverse.model: not a handeye ", "starting from an empty model and leaving the file alone"},
+      {"reverse: ", "reverse.model: not a handeye ",
+       "starting from an empty model and leaving the file alone"},
       {"reverse: not saving over ", "reverse.model, which could not be loaded"},
   };
   auto is_provoked = [&](const std::string& line) {
-    return std::any_of(provoked.begin(), provoked.end(), [&](const std::vector<std::string>& parts) {
-      return std::all_of(parts.begin(), parts.end(),
-                         [&](const std::string& part) { return line.find(part) != std::string::npos; });
-    });
+    return std::any_of(
+        provoked.begin(), provoked.end(), [&](const std::vector<std::string>& parts) {
+          return std::all_of(parts.begin(), parts.end(), [&](const std::string& part) {
+            return line.find(part) != std::string::npos;
+          });
+        });
   };
   std::istringstream lines(log);
   std::string line;
   int unexpected = 0;
   while (std::getline(lines, line)) {
-    if (line.find("error:") == std::string::npos && line.find("warning:") == std::string::npos) continue;
-    if (line.find("SCHED_FIFO") != std::string::npos || line.find("mlockall") != std::string::npos ||
-        line.find("CPU") != std::string::npos)
+    if (line.find("error:") == std::string::npos && line.find("warning:") == std::string::npos)
+      continue;
+    if (line.find("SCHED_FIFO") != std::string::npos ||
+        line.find("mlockall") != std::string::npos || line.find("CPU") != std::string::npos)
       continue;  // RT privileges on this machine
     if (is_provoked(line)) continue;
     if (++unexpected <= 10) fail("log: " + line);
   }
 
   if (json) {
-    std::printf(
-        "{\"minutes\": %.2f, \"commands\": %ld, \"invalid\": %ld, \"goals\": %ld, \"estops\": %ld, "
-        "\"reloads\": %ld, \"learner_swaps\": %ld, \"saves\": %ld, \"trains\": %ld, \"replies\": %ld, "
-        "\"joint_samples\": %ld, \"max_joint_gap_s\": %.3f, \"rss_after_warmup_kb\": %ld, "
-        "\"rss_peak_kb\": %ld, \"rss_final_kb\": %ld, \"reused_ids_refused\": %ld, \"failures\": %zu}\n",
-        minutes, f.commands, f.invalid, f.goals, f.estops, f.reloads, f.swaps, f.saves, f.trains,
-        f.replies, f.joint_samples, f.max_cycle_gap_s, f.rss_warm_kb, f.rss_peak_kb, f.rss_final_kb,
-        f.reuses_refused, f.failures.size());
+    handeye::tools::print_json({{"minutes", handeye::tools::rounded(minutes, 2)},
+                                {"commands", f.commands},
+                                {"invalid", f.invalid},
+                                {"goals", f.goals},
+                                {"estops", f.estops},
+                                {"reloads", f.reloads},
+                                {"learner_swaps", f.swaps},
+                                {"saves", f.saves},
+                                {"trains", f.trains},
+                                {"replies", f.replies},
+                                {"joint_samples", f.joint_samples},
+                                {"max_joint_gap_s", handeye::tools::rounded(f.max_cycle_gap_s, 3)},
+                                {"rss_after_warmup_kb", f.rss_warm_kb},
+                                {"rss_peak_kb", f.rss_peak_kb},
+                                {"rss_final_kb", f.rss_final_kb},
+                                {"reused_ids_refused", f.reuses_refused},
+                                {"failures", f.failures.size()}});
   } else {
     std::printf(
-        "soak %.1f min: %ld commands (%ld invalid), %ld goals, %ld e-stops, %ld reloads, %ld learner "
-        "swaps, %ld saves, %ld training runs; %ld final replies; joint states %ld, longest gap %.3f s; "
+        "soak %.1f min: %ld commands (%ld invalid), %ld goals, %ld e-stops, %ld reloads, %ld "
+        "learner "
+        "swaps, %ld saves, %ld training runs; %ld final replies; joint states %ld, longest gap "
+        "%.3f s; "
         "RSS %ld kB after warm-up, peak %ld kB, final %ld kB\n",
         minutes, f.commands, f.invalid, f.goals, f.estops, f.reloads, f.swaps, f.saves, f.trains,
-        f.replies, f.joint_samples, f.max_cycle_gap_s, f.rss_warm_kb, f.rss_peak_kb, f.rss_final_kb);
+        f.replies, f.joint_samples, f.max_cycle_gap_s, f.rss_warm_kb, f.rss_peak_kb,
+        f.rss_final_kb);
   }
   for (const std::string& why : f.failures) std::fprintf(stderr, "handeye-soak: %s\n", why.c_str());
   if (f.failures.empty() && keep.empty()) fs::remove_all(dir);
-  if (!f.failures.empty()) std::fprintf(stderr, "handeye-soak: the daemon's files are in %s\n", dir.c_str());
+  if (!f.failures.empty())
+    std::fprintf(stderr, "handeye-soak: the daemon's files are in %s\n", dir.c_str());
   return f.failures.empty() ? 0 : 1;
 }

@@ -17,11 +17,11 @@
 // Nothing is fetched at run time: the page is plain HTML and JavaScript.
 // Eigen first: httplib.h brings in <resolv.h>, whose _res macro is a
 // parameter's name in Eigen.
-#include <CLI/CLI.hpp>
-#include <Eigen/Dense>
 #include <httplib.h>
 #include <signal.h>
 
+#include <CLI/CLI.hpp>
+#include <Eigen/Dense>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -106,8 +106,11 @@ class Model {
     events_sub_ = client_.on_events([this](const hc::Event& e) {
       if (e.kind == hc::Event::Kind::sample || e.kind == hc::Event::Kind::progress) return;
       const std::lock_guard<std::mutex> lock(m_);
-      events_.push_back({{"kind", event_kind(e.kind)}, {"source", e.source}, {"text", e.text},
-                         {"stamp_ns", e.stamp_ns}, {"seq", ++event_seq_}});
+      events_.push_back({{"kind", event_kind(e.kind)},
+                         {"source", e.source},
+                         {"text", e.text},
+                         {"stamp_ns", e.stamp_ns},
+                         {"seq", ++event_seq_}});
       while (events_.size() > 50) events_.pop_front();
     });
     percepts_sub_ = client_.on_percepts([this](const hc::Percepts& p) {
@@ -136,9 +139,11 @@ class Model {
         {
           // No page has asked for an image for 5 s: no camera reader.
           const std::lock_guard<std::mutex> lock(camera_m_);
-          if (camera_sub_ && Clock::now() - last_image_request_ > std::chrono::seconds(5)) camera_sub_.reset();
+          if (camera_sub_ && Clock::now() - last_image_request_ > std::chrono::seconds(5))
+            camera_sub_.reset();
         }
-        for (int i = 0; i < 10 && !g_stop; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        for (int i = 0; i < 10 && !g_stop; ++i)
+          std::this_thread::sleep_for(std::chrono::milliseconds(50));
       }
     });
   }
@@ -204,21 +209,27 @@ class Model {
     json items = json::array();
     if (percepts_) {
       for (const auto& p : percepts_->items) {
-        json it = {{"u", p.u}, {"v", p.v}, {"size_px", p.size_px}, {"area", p.area}, {"cell", p.cell},
-                   {"saccade", {p.saccade[0], p.saccade[1]}}};
+        json it = {{"u", p.u},       {"v", p.v},       {"size_px", p.size_px},
+                   {"area", p.area}, {"cell", p.cell}, {"saccade", {p.saccade[0], p.saccade[1]}}};
         it["position_root"] = p.has_position ? json(p.position_root) : json(nullptr);
         items.push_back(it);
       }
-      s["percepts"] = {{"frame", percepts_->frame}, {"head", percepts_->head}, {"fixated", percepts_->fixated},
-                       {"hand_found", percepts_->hand_found}, {"items", items}};
+      s["percepts"] = {{"frame", percepts_->frame},
+                       {"head", percepts_->head},
+                       {"fixated", percepts_->fixated},
+                       {"hand_found", percepts_->hand_found},
+                       {"items", items}};
     } else {
       s["percepts"] = nullptr;
     }
     {
       const std::lock_guard<std::mutex> l(image_m_);
       if (image_)
-        s["image"] = {{"frame", image_->frame}, {"bytes", image_->data.size()}, {"draw_us", image_->draw_us},
-                      {"width", image_->width}, {"height", image_->height}};
+        s["image"] = {{"frame", image_->frame},
+                      {"bytes", image_->data.size()},
+                      {"draw_us", image_->draw_us},
+                      {"width", image_->width},
+                      {"height", image_->height}};
       else
         s["image"] = nullptr;
     }
@@ -226,15 +237,24 @@ class Model {
     json behaviours = json::array();
     if (behaviours_) {
       for (const auto& e : behaviours_->entries)
-        behaviours.push_back({{"name", e.name}, {"phase", e.phase}, {"enabled", e.enabled}, {"busy", e.busy},
-                              {"reflex", e.reflex}, {"suspended", e.suspended}, {"progress", e.progress}});
+        behaviours.push_back({{"name", e.name},
+                              {"phase", e.phase},
+                              {"enabled", e.enabled},
+                              {"busy", e.busy},
+                              {"reflex", e.reflex},
+                              {"suspended", e.suspended},
+                              {"progress", e.progress}});
     }
     s["behaviours"] = behaviours;
     json networks = json::array();
     for (const auto& [name, n] : learners_) {
-      networks.push_back({{"network", name}, {"plugin", n.last.plugin}, {"active", n.last.active},
-                          {"samples", n.last.samples}, {"stored", n.last.stored},
-                          {"local_models", n.last.local_models}, {"recent_error", n.last.recent_error},
+      networks.push_back({{"network", name},
+                          {"plugin", n.last.plugin},
+                          {"active", n.last.active},
+                          {"samples", n.last.samples},
+                          {"stored", n.last.stored},
+                          {"local_models", n.last.local_models},
+                          {"recent_error", n.last.recent_error},
                           {"training_progress", n.last.training_progress},
                           {"errors", std::vector<double>(n.errors.begin(), n.errors.end())}});
     }
@@ -278,7 +298,8 @@ class Model {
     R << P[0], P[1], P[2], P[4], P[5], P[6], P[8], P[9], P[10];
     const Eigen::Vector3d t(P[3], P[7], P[11]);
     const auto& k = img->intrinsics;
-    const Eigen::Vector3d d = (R * Eigen::Vector3d((u - k[2]) / k[0], (v - k[3]) / k[1], 1.0)).normalized();
+    const Eigen::Vector3d d =
+        (R * Eigen::Vector3d((u - k[2]) / k[0], (v - k[3]) / k[1], 1.0)).normalized();
     // A percept outside the central area has no depth: 0.5 m along its ray,
     // the innate saccade map's own nominal depth (the eye's map_depth).
     if (on_percept) return t + 0.5 * d;
@@ -308,8 +329,8 @@ class Model {
   std::map<std::string, Network> learners_;
   std::deque<json> events_;
   std::uint64_t event_seq_ = 0;
-  std::unique_ptr<hc::Client::Subscription> joints_sub_, events_sub_, percepts_sub_, behaviours_sub_,
-      learners_sub_;
+  std::unique_ptr<hc::Client::Subscription> joints_sub_, events_sub_, percepts_sub_,
+      behaviours_sub_, learners_sub_;
   std::unique_ptr<hc::Client::Subscription> camera_sub_;  // under camera_m_
   Clock::time_point last_image_request_{};                // under camera_m_
   std::thread status_thread_;
@@ -322,7 +343,8 @@ bool number_of(const json& j, const char* key, double& out) {
 }
 
 // The page's command to the daemon's, or an error saying what was wrong.
-std::optional<hc::Command> command_of(const json& body, Model& model, std::string& error, json& said) {
+std::optional<hc::Command> command_of(const json& body, Model& model, std::string& error,
+                                      json& said) {
   using K = hc::Command::Kind;
   if (!body.is_object() || !body.contains("kind") || !body["kind"].is_string()) {
     error = "a command is {\"kind\": ...}";
@@ -334,7 +356,8 @@ std::optional<hc::Command> command_of(const json& body, Model& model, std::strin
     double u = 0, v = 0;
     if (body.contains("target")) {
       const json& t = body["target"];
-      if (!t.is_array() || t.size() != 3 || !t[0].is_number() || !t[1].is_number() || !t[2].is_number()) {
+      if (!t.is_array() || t.size() != 3 || !t[0].is_number() || !t[1].is_number() ||
+          !t[2].is_number()) {
         error = kind + ": target must be [x, y, z] in metres";
         return std::nullopt;
       }
@@ -344,7 +367,8 @@ std::optional<hc::Command> command_of(const json& body, Model& model, std::strin
       const auto at = model.point_at(u, v, exact, error);
       if (!at) return std::nullopt;
       if (kind == "reach" && !exact) {
-        error = "reach: no 3-D point there (a percept in the central area has one): look at it first";
+        error =
+            "reach: no 3-D point there (a percept in the central area has one): look at it first";
         return std::nullopt;
       }
       p = *at;
@@ -354,7 +378,8 @@ std::optional<hc::Command> command_of(const json& body, Model& model, std::strin
       return std::nullopt;
     }
     said["target"] = {p.x(), p.y(), p.z()};
-    hc::Command c = kind == "reach" ? hc::Command::reach(p.x(), p.y(), p.z()) : hc::Command::simple(K::look);
+    hc::Command c =
+        kind == "reach" ? hc::Command::reach(p.x(), p.y(), p.z()) : hc::Command::simple(K::look);
     if (kind == "look") c.target = {p.x(), p.y(), p.z()};
     return c;
   }
@@ -369,8 +394,9 @@ std::optional<hc::Command> command_of(const json& body, Model& model, std::strin
   const struct {
     const char* name;
     K kind;
-  } simple[] = {{"confirm", K::confirm}, {"reject", K::reject},        {"home", K::home},
-                {"stop", K::stop},       {"estop", K::estop},          {"estop_release", K::estop_release},
+  } simple[] = {{"confirm", K::confirm}, {"reject", K::reject},
+                {"home", K::home},       {"stop", K::stop},
+                {"estop", K::estop},     {"estop_release", K::estop_release},
                 {"explore", K::explore}, {"workspace", K::workspace}};
   for (const auto& s : simple)
     if (kind == s.name) return hc::Command::simple(s.kind);
@@ -395,17 +421,26 @@ int main(int argc, char** argv) {
   int port = 8080;
   std::string bind = "127.0.0.1", dds_config, identity, web;
   std::uint32_t domain = 0;
-  CLI::App app{"Serves a live view of handeyed in the browser: the eye's image with the retina drawn on it, "
-               "the joints, the behaviours, the networks, the events, e-stop and commands.",
-               "handeye-view"};
+  CLI::App app{
+      "Serves a live view of handeyed in the browser: the eye's image with the retina drawn on it, "
+      "the joints, the behaviours, the networks, the events, e-stop and commands.",
+      "handeye-view"};
   handeye::tools::configure(app);
   app.footer(
-      "The domain is --domain, else HANDEYE_DDS_DOMAIN, else 0; --identity (else HANDEYE_DDS_IDENTITY) joins\n"
-      "with DDS Security as an operator. Exit status: 0 stopped by a signal, 1 the port or DDS failed, 2 bad usage.");
-  app.add_option("--port", port, "the port to listen on")->check(CLI::Range(1, 65535))->capture_default_str();
-  app.add_option("--bind", bind, "the address to listen on (loopback by default)")->capture_default_str();
-  app.add_option("--domain", domain, "the DDS domain")->envname("HANDEYE_DDS_DOMAIN")->check(CLI::Range(0, 232));
-  app.add_option("--dds-config", dds_config, "Cyclone DDS's configuration (default: the clients' own)");
+      "The domain is --domain, else HANDEYE_DDS_DOMAIN, else 0; --identity (else "
+      "HANDEYE_DDS_IDENTITY) joins\n"
+      "with DDS Security as an operator. Exit status: 0 stopped by a signal, 1 the port or DDS "
+      "failed, 2 bad usage.");
+  app.add_option("--port", port, "the port to listen on")
+      ->check(CLI::Range(1, 65535))
+      ->capture_default_str();
+  app.add_option("--bind", bind, "the address to listen on (loopback by default)")
+      ->capture_default_str();
+  app.add_option("--domain", domain, "the DDS domain")
+      ->envname("HANDEYE_DDS_DOMAIN")
+      ->check(CLI::Range(0, 232));
+  app.add_option("--dds-config", dds_config,
+                 "Cyclone DDS's configuration (default: the clients' own)");
   app.add_option("--identity", identity, "a DDS Security identity, DIR/NAME");
   app.add_option("--web", web, "the page's directory (default: share/handeye/view)");
   if (const int rc = handeye::tools::parse(app, argc, argv); rc >= 0) return rc;
@@ -436,11 +471,13 @@ int main(int argc, char** argv) {
   server.Get("/", [&](const httplib::Request&, httplib::Response& res) {
     res.set_content(page, "text/html; charset=utf-8");
   });
-  for (const auto& [file, type] : {std::pair{"view.js", "text/javascript"}, std::pair{"view.css", "text/css"}}) {
+  for (const auto& [file, type] :
+       {std::pair{"view.js", "text/javascript"}, std::pair{"view.css", "text/css"}}) {
     const std::string text = read_text(dir / file);
-    server.Get(std::string("/") + file, [text, type = type](const httplib::Request&, httplib::Response& res) {
-      res.set_content(text, type);
-    });
+    server.Get(std::string("/") + file,
+               [text, type = type](const httplib::Request&, httplib::Response& res) {
+                 res.set_content(text, type);
+               });
   }
   server.Get("/camera.jpg", [&](const httplib::Request&, httplib::Response& res) {
     const auto img = model.image();
@@ -451,7 +488,8 @@ int main(int argc, char** argv) {
       return;
     }
     res.set_header("X-Frame", std::to_string(img->frame));
-    res.set_content(std::string(reinterpret_cast<const char*>(img->data.data()), img->data.size()), "image/jpeg");
+    res.set_content(std::string(reinterpret_cast<const char*>(img->data.data()), img->data.size()),
+                    "image/jpeg");
   });
   server.Get("/state.json", [&](const httplib::Request&, httplib::Response& res) {
     res.set_header("Cache-Control", "no-store");
