@@ -17,11 +17,11 @@
 // Nothing is fetched at run time: the page is plain HTML and JavaScript.
 // Eigen first: httplib.h brings in <resolv.h>, whose _res macro is a
 // parameter's name in Eigen.
+#include <Eigen/Dense>
+// (a group of its own, kept after Eigen)
 #include <httplib.h>
 #include <signal.h>
 
-#include <CLI/CLI.hpp>
-#include <Eigen/Dense>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -32,7 +32,6 @@
 #include <fstream>
 #include <map>
 #include <mutex>
-#include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
 #include <string>
