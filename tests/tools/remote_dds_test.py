@@ -147,6 +147,21 @@ class Capture:
         return data, err.decode(errors="replace")
 
 
+def http(port, path, body=None):
+    """A GET (or a POST of `body`) to the view on the client's host: (status, bytes)."""
+    code = ("import sys, urllib.request, urllib.error\n"
+            "req = urllib.request.Request(sys.argv[1], data=sys.argv[2].encode() or None)\n"
+            "try:\n"
+            "    with urllib.request.urlopen(req, timeout=10) as r: s, b = r.status, r.read()\n"
+            "except urllib.error.HTTPError as e: s, b = e.code, e.read()\n"
+            "sys.stdout.buffer.write(str(s).encode() + b' ' + b)\n")
+    r = subprocess.run(["ip", "netns", "exec", ns_c, sys.executable, "-c", code, f"http://127.0.0.1:{port}/{path}",
+                        (body or b"").decode()], capture_output=True, timeout=60)
+    assert r.returncode == 0, r
+    status, _, data = r.stdout.partition(b" ")
+    return int(status), data
+
+
 def replies(r):
     return [json.loads(line) for line in r.stdout.splitlines() if line.startswith("{")]
 
@@ -281,6 +296,52 @@ try:
         r = cli(lan, "status", identity=f"{sec}/nobody", timeout=6)
         assert r.returncode == 2 and "nobody" in r.stderr, r
         assert "CN=mallory" not in d.text() and "CN=old" not in d.text(), d.text()
+
+        # The live view on the client's host with the operator's identity:
+        # the latched status, the joints and the camera image reach it, and
+        # its e-stop button stops the daemon; with the observer's, it shows
+        # the same and its commands are refused.
+        for who, may_command in (("alice", True), ("bob", False)):
+            port = 18000 + int(tag) % 1000 + (0 if may_command else 1)
+            view = subprocess.Popen(["ip", "netns", "exec", ns_c, f"{bin_dir}/handeye-view", "--domain", domain,
+                                     "--port", str(port), "--identity", f"{sec}/{who}"],
+                                    stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                    env=env_for(lan, if_c, addr_d))
+            children.append(view)
+            try:
+                line = view.stdout.readline()
+                assert line.startswith(f"handeye-view: http://127.0.0.1:{port}/"), line
+                state = None
+                for _ in range(60):
+                    code, body = http(port, "state.json")
+                    state = json.loads(body) if code == 200 else None
+                    if state and state["daemon"] and state["joints"] and state["joints"][0].get("position") is not None:
+                        break
+                    time.sleep(0.5)
+                assert state and state["daemon"]["state"] == "running", state
+                assert [j["name"] for j in state["joints"]] == ["J1", "J2", "J3", "pan", "tilt"], state["joints"]
+                for _ in range(60):
+                    code, jpeg = http(port, "camera.jpg")
+                    if code == 200:
+                        break
+                    time.sleep(0.5)
+                assert code == 200 and jpeg.startswith(b"\xff\xd8"), (who, code, jpeg[:64])
+                code, body = http(port, "command", b'{"kind": "estop"}')
+                said = json.loads(body)
+                if may_command:
+                    assert code == 200 and said["outcome"] == "done", said
+                    r = cli(lan, "--json", "status", identity=f"{sec}/alice", timeout=15)
+                    assert json.loads(r.stdout)["estopped"], r
+                    code, body = http(port, "command", b'{"kind": "estop_release"}')
+                    assert code == 200 and json.loads(body)["outcome"] == "done", body
+                else:
+                    assert said["outcome"] == "not allowed" and "bob may not send commands" in said["reason"], said
+            finally:
+                view.send_signal(signal.SIGTERM)
+                view.wait(timeout=30)
+            assert view.returncode == 0, view.stdout.read()
+        assert "CN=bob" not in d.text(), "the observer's view sent nothing"
+        print("secure: handeye-view as operator (state, image, e-stop) and as observer (state, image, refused)")
 
     finally:
         d.stop()
