@@ -107,6 +107,44 @@ try:
     code, a = post('{"kind": "babble", "count": 0}')
     assert code == 400 and "count must be" in a["reason"], a
 
+    # A click to reach a percept outside the central area: the eye looks at
+    # it first, then the reach goes to the 3-D point the eye then has (this
+    # daemon runs no reach behaviour: the reach itself is refused, by name).
+    def state():
+        with urllib.request.urlopen(url + "state.json", timeout=5) as resp:
+            return json.loads(resp.read())
+    ball, looks = None, []
+    for away in ([0.32, 0.05, 0.30], [0.50, 0.20, 0.02], [0.45, 0.05, 0.02], [0.40, 0.20, 0.15]):
+        code, a = post(json.dumps({"kind": "look", "target": away}))
+        looks.append(a)
+        if a["outcome"] != "done":
+            continue
+        for _ in range(20):
+            items = (state()["percepts"] or {}).get("items", [])
+            ball = next((p for p in items if p["colour"] == 0), None)
+            if ball and ball["area"] != "central":
+                break
+            time.sleep(0.1)
+        if ball and ball["area"] != "central":
+            break
+    assert ball and ball["area"] != "central" and ball["position_root"] is None, (ball, looks)
+    for _ in range(30):  # the view's image from the head's new pose (its rays are the image's)
+        with urllib.request.urlopen(url + "camera.jpg", timeout=5):
+            pass
+        head = state()["image"]["head"]
+        if max(abs(a - b) for a, b in zip(head, state()["percepts"]["head"])) < 0.005:
+            break
+        time.sleep(0.1)
+    code, a = post(json.dumps({"kind": "reach", "u": ball["u"], "v": ball["v"]}))
+    assert a.get("from") == "looked at first, then the fixated percept's 3-D position", a
+    assert a["outcome"] == "rejected" and "reach: no active behaviour takes it" in a["reason"], a
+    assert abs(a["target"][0] - 0.32) < 0.02 and abs(a["target"][1] - 0.05) < 0.02, a  # the ball's centre
+    ball = next(p for p in state()["percepts"]["items"] if p["colour"] == 0)
+    assert ball["area"] == "central", ball
+    print("view: reach on a percept outside the central area looked first, then aimed at", a["target"])
+    code, a = post(json.dumps({"kind": "look", "target": away}))  # away again, for the browser's click
+    assert a["outcome"] == "done", a
+
     # The browser.
     shutil.copy(f"{source}/tests/browser/view_test.mjs", f"{browser_dir}/view_test.mjs")
     shot = f"{work}/view.png"
@@ -119,7 +157,7 @@ try:
     shutil.copy(shot, f"{build}/view.png")  # the last run's screenshot, to look at
     # The page is closed: within 5 s the viewer drops its camera reader, and
     # the daemon stops drawing (its stats line counts images each second).
-    time.sleep(8)
+    time.sleep(10)
 finally:
     if viewer is not None:
         viewer.send_signal(signal.SIGTERM)

@@ -175,6 +175,44 @@ class Model {
     return image_;
   }
 
+  /// The newest percepts' frame (0: none yet).
+  std::uint64_t percepts_frame() {
+    const std::lock_guard<std::mutex> lock(m_);
+    return percepts_ ? percepts_->frame : 0;
+  }
+
+  /// The 3-D position of the percept of `colour` nearest the image's
+  /// centre that has one (in the central area), from a frame after
+  /// `after`, waiting up to `timeout_s` for it.
+  std::optional<Eigen::Vector3d> centred_percept(long colour, std::uint64_t after, double timeout_s) {
+    const auto end = Clock::now() + std::chrono::duration<double>(timeout_s);
+    while (Clock::now() < end && !g_stop) {
+      {
+        const std::lock_guard<std::mutex> lock(m_);
+        double cx = 512, cy = 384;
+        {
+          const std::lock_guard<std::mutex> l(image_m_);
+          if (image_ && image_->intrinsics[0] > 0) {
+            cx = image_->intrinsics[2];
+            cy = image_->intrinsics[3];
+          }
+        }
+        if (percepts_ && percepts_->frame > after) {
+          const hc::Percepts::Item* best = nullptr;
+          for (const auto& p : percepts_->items) {
+            if (!p.has_position || p.colour != colour) continue;
+            if (best == nullptr || std::hypot(p.u - cx, p.v - cy) < std::hypot(best->u - cx, best->v - cy))
+              best = &p;
+          }
+          if (best != nullptr)
+            return Eigen::Vector3d(best->position_root[0], best->position_root[1], best->position_root[2]);
+        }
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return std::nullopt;
+  }
+
   json state() {
     const std::lock_guard<std::mutex> lock(m_);
     json s;
@@ -208,7 +246,7 @@ class Model {
     json items = json::array();
     if (percepts_) {
       for (const auto& p : percepts_->items) {
-        json it = {{"u", p.u},       {"v", p.v},       {"size_px", p.size_px},
+        json it = {{"u", p.u},       {"v", p.v},       {"size_px", p.size_px}, {"colour", p.colour},
                    {"area", p.area}, {"cell", p.cell}, {"saccade", {p.saccade[0], p.saccade[1]}}};
         it["position_root"] = p.has_position ? json(p.position_root) : json(nullptr);
         items.push_back(it);
@@ -225,6 +263,7 @@ class Model {
       const std::lock_guard<std::mutex> l(image_m_);
       if (image_)
         s["image"] = {{"frame", image_->frame},
+                      {"head", image_->head},
                       {"bytes", image_->data.size()},
                       {"draw_us", image_->draw_us},
                       {"width", image_->width},
@@ -266,8 +305,10 @@ class Model {
   /// 0.5 m along the pixel's viewing ray; elsewhere the ray's meeting with
   /// the table's plane (z = 0) within 2 m, else 0.5 m along it. `exact`:
   /// from a percept's 3-D position.
-  std::optional<Eigen::Vector3d> point_at(double u, double v, bool& exact, std::string& why) {
+  std::optional<Eigen::Vector3d> point_at(double u, double v, bool& exact, std::string& why,
+                                          long* colour = nullptr) {
     exact = false;
+    double clicked_size_px = 0;
     std::optional<hc::CameraImage> img;
     std::optional<hc::Percepts> ps;
     {
@@ -276,20 +317,25 @@ class Model {
       const std::lock_guard<std::mutex> l(image_m_);
       img = image_;
     }
-    bool on_percept = false;
     if (ps) {
       for (const auto& p : ps->items) {
         const double r = std::max(12.0, 0.5 * p.size_px + 6.0);
         if (std::hypot(p.u - u, p.v - v) > r) continue;
+        if (colour != nullptr) *colour = p.colour;
+        clicked_size_px = p.size_px;
         if (p.has_position) {
           exact = true;
           return Eigen::Vector3d(p.position_root[0], p.position_root[1], p.position_root[2]);
         }
-        on_percept = true;
       }
     }
     if (!img || img->intrinsics[0] <= 0) {
       why = "no image yet: the pixel has no ray";
+      return std::nullopt;
+    }
+    // The ray is the image's: from the head's pose when it was taken.
+    if (ps && std::max(std::fabs(img->head[0] - ps->head[0]), std::fabs(img->head[1] - ps->head[1])) > 0.01) {
+      why = "the image is from another head pose than the percepts: click again when the view has caught up";
       return std::nullopt;
     }
     const auto& P = img->camera_in_root;
@@ -299,11 +345,15 @@ class Model {
     const auto& k = img->intrinsics;
     const Eigen::Vector3d d =
         (R * Eigen::Vector3d((u - k[2]) / k[0], (v - k[3]) / k[1], 1.0)).normalized();
-    // A percept outside the central area has no depth: 0.5 m along its ray,
-    // the innate saccade map's own nominal depth (the eye's map_depth).
-    if (on_percept) return t + 0.5 * d;
-    if (d.z() < -1e-6) {
-      const double s = -t.z() / d.z();
+    // No depth there (a percept outside the central area, or no percept):
+    // on the table top (the root frame's z = 0, where things rest in paper
+    // A's set-up) along the ray within 2 m: a percept's centre as high
+    // above it as half the width it looks at that distance (s such that
+    // t.z + s d.z = size_px s / 2 fx), a bare pixel on the table itself.
+    // Else 0.5 m along the ray (the innate saccade map's nominal depth).
+    const double half = clicked_size_px > 0 ? 0.5 * clicked_size_px / k[0] : 0.0;
+    if (d.z() < -1e-6 && t.z() > 0) {
+      const double s = t.z() / (half - d.z());
       if (s > 0 && s < 2.0) return t + s * d;
     }
     return t + 0.5 * d;
@@ -342,8 +392,17 @@ bool number_of(const json& j, const char* key, double& out) {
 }
 
 // The page's command to the daemon's, or an error saying what was wrong.
-std::optional<hc::Command> command_of(const json& body, Model& model, std::string& error,
-                                      json& said) {
+// A reach to a percept that has no 3-D point yet (outside the central
+// area): the head looks at it first, then the arm reaches the percept of its
+// colour the look brought into the central area.
+struct LookFirst {
+  bool wanted = false;
+  long colour = -1;
+  Eigen::Vector3d ray_point = Eigen::Vector3d::Zero();
+};
+
+std::optional<hc::Command> command_of(const json& body, Model& model, std::string& error, json& said,
+                                      LookFirst& look_first) {
   using K = hc::Command::Kind;
   if (!body.is_object() || !body.contains("kind") || !body["kind"].is_string()) {
     error = "a command is {\"kind\": ...}";
@@ -363,12 +422,15 @@ std::optional<hc::Command> command_of(const json& body, Model& model, std::strin
       p = Eigen::Vector3d(t[0].get<double>(), t[1].get<double>(), t[2].get<double>());
     } else if (number_of(body, "u", u) && number_of(body, "v", v)) {
       bool exact = false;
-      const auto at = model.point_at(u, v, exact, error);
+      long colour = -1;
+      const auto at = model.point_at(u, v, exact, error, &colour);
       if (!at) return std::nullopt;
       if (kind == "reach" && !exact) {
-        error =
-            "reach: no 3-D point there (a percept in the central area has one): look at it first";
-        return std::nullopt;
+        if (colour < 0) {
+          error = "reach: no 3-D point there (a percept has one, once the eye looks at it)";
+          return std::nullopt;
+        }
+        look_first = {true, colour, *at};
       }
       p = *at;
       said["from"] = exact ? "the percept's 3-D position" : "the pixel's viewing ray";
@@ -500,10 +562,34 @@ int main(int argc, char** argv) {
     const json body = json::parse(req.body, nullptr, false);
     if (body.is_discarded()) {
       error = "the body is not JSON";
-    } else if (const auto cmd = command_of(body, model, error, said)) {
+    } else if (LookFirst look_first; const auto cmd = command_of(body, model, error, said, look_first)) {
       // The e-stop must not wait behind a long goal: every command's
       // outcome is waited for on this request's own thread.
-      const hc::Outcome o = client.call(*cmd, {}, 3.0);
+      hc::Command to_send = *cmd;
+      if (look_first.wanted) {
+        hc::Command look = hc::Command::simple(hc::Command::Kind::look);
+        look.target = {look_first.ray_point.x(), look_first.ray_point.y(), look_first.ray_point.z()};
+        const hc::Outcome looked = client.call(look, {}, 3.0);
+        // A look that ends at the head's limit may still have brought the
+        // percept into the central area (the point looked at is on the
+        // table behind it): then its 3-D point is there all the same.
+        const auto p = looked.ok() || looked.kind == hc::Outcome::Kind::failed
+                           ? model.centred_percept(look_first.colour, model.percepts_frame(), 2.0)
+                           : std::nullopt;
+        if (!p) {
+          said["outcome"] = looked.ok() ? "failed" : outcome_name(looked.kind);
+          said["reason"] = looked.ok() ? "reach: the eye looked at it, and no percept of its colour has a 3-D point "
+                                         "in the central area"
+                                       : "looking at it first: " + looked.reason;
+          res.set_content(said.dump(), "application/json");
+          return;
+        }
+        said["look"] = looked.reason;
+        said["from"] = "looked at first, then the fixated percept's 3-D position";
+        said["target"] = {p->x(), p->y(), p->z()};
+        to_send = hc::Command::reach(p->x(), p->y(), p->z());
+      }
+      const hc::Outcome o = client.call(to_send, {}, 3.0);
       said["outcome"] = outcome_name(o.kind);
       said["reason"] = o.reason;
       res.set_content(said.dump(), "application/json");
