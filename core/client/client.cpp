@@ -188,6 +188,7 @@ struct Client::Impl {
   Options options;
   m::Identity identity;
   std::string error, name;
+  Client::Failure failure = Client::Failure::none;
   dds_entity_t domain = 0, participant = 0, command_writer = 0, reply_reader = 0,
                status_reader = 0, joints_reader = 0, events_reader = 0, percepts_reader = 0,
                obstacles_reader = 0, waitset = 0, subscriber = 0, behaviours_reader = 0,
@@ -249,11 +250,13 @@ bool Client::Impl::open() {
   std::string xml;
   if (!read_text(config, xml)) {
     error = "DDS configuration " + config + ": cannot be read";
+    failure = Client::Failure::options;
     return false;
   }
   std::string id_text = options.identity;
   if (id_text.empty() && std::getenv("HANDEYE_DDS_IDENTITY") != nullptr)
     id_text = std::getenv("HANDEYE_DDS_IDENTITY");
+  failure = Client::Failure::options;  // until DDS is asked
   if (!id_text.empty() &&
       (!m::parse_identity(id_text, identity, error) || !m::check_identity(identity, error)))
     return false;
@@ -271,6 +274,7 @@ bool Client::Impl::open() {
     error = "client name '" + name + "' is longer than 48 characters";
     return false;
   }
+  failure = Client::Failure::dds;  // from here on, DDS refuses
   domain = dds_create_domain(options.domain, xml.c_str());
   if (domain < 0) {
     error = "DDS refused the configuration " + config + ": " + dds_strretcode(domain);
@@ -562,6 +566,9 @@ Client::~Client() {
 
 bool Client::connected() const noexcept { return impl_->running.load(); }
 const std::string& Client::error() const noexcept { return impl_->error; }
+Client::Failure Client::failure() const noexcept {
+  return impl_->running.load() ? Failure::none : impl_->failure;
+}
 const std::string& Client::name() const noexcept { return impl_->name; }
 
 std::optional<Status> Client::status(double timeout_s) {

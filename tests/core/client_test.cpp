@@ -10,6 +10,8 @@
 #include <atomic>
 #include <chrono>
 #include <csignal>
+#include <cstdio>
+#include <fstream>
 #include <future>
 #include <thread>
 #include <vector>
@@ -150,6 +152,7 @@ TEST(Client, NoDaemonAndBadInputSayWhat) {
   o.config_file = test::source_dir() + "/etc/cyclonedds.xml";
   Client c(o);
   ASSERT_TRUE(c.connected()) << c.error();
+  EXPECT_EQ(c.failure(), Client::Failure::none);
   EXPECT_FALSE(c.status(0.2).has_value());
   const Outcome out = c.call(Command::simple(Command::Kind::home), {}, 0.2);
   EXPECT_EQ(out.kind, Outcome::Kind::no_daemon);
@@ -160,6 +163,7 @@ TEST(Client, NoDaemonAndBadInputSayWhat) {
   Client b(bad);
   EXPECT_FALSE(b.connected());
   EXPECT_NE(b.error().find("/nonexistent/cyclonedds.xml"), std::string::npos) << b.error();
+  EXPECT_EQ(b.failure(), Client::Failure::options);
   EXPECT_EQ(b.call(Command::simple(Command::Kind::stop)).kind, Outcome::Kind::no_daemon);
 
   Options id = o;
@@ -167,12 +171,28 @@ TEST(Client, NoDaemonAndBadInputSayWhat) {
   Client i(id);
   EXPECT_FALSE(i.connected());
   EXPECT_NE(i.error().find("/nonexistent"), std::string::npos) << i.error();
+  EXPECT_EQ(i.failure(), Client::Failure::options);
 
   Options name = o;
   name.name = std::string(49, 'x');
   Client n(name);
   EXPECT_FALSE(n.connected());
   EXPECT_NE(n.error().find("longer than 48"), std::string::npos) << n.error();
+  EXPECT_EQ(n.failure(), Client::Failure::options);
+
+  // A configuration DDS does not take is DDS refusing it, not bad options.
+  const std::string xml = ::testing::TempDir() + "/handeye-client-bad.xml";
+  {
+    std::ofstream f(xml);
+    f << "<CycloneDDS><Domain><General><Interfaces><NetworkInterface name=\"no-such-if0\"/>"
+         "</Interfaces></General></Domain></CycloneDDS>\n";
+  }
+  Options refused = o;
+  refused.config_file = xml;
+  Client r(refused);
+  EXPECT_FALSE(r.connected());
+  EXPECT_EQ(r.failure(), Client::Failure::dds) << r.error();
+  std::remove(xml.c_str());
 }
 
 }  // namespace

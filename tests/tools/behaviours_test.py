@@ -308,7 +308,8 @@ try:
         saved = f.read()
     assert saved.startswith("# handeye saccade map") and "outer 12 " in saved, saved
     r = subprocess.run([handeye, "calibrate-saccades", "--bogus"], capture_output=True, text=True, env=env)
-    assert r.returncode == 2 and "calibrate-saccades [--goal-timeout S]" in r.stderr, r
+    assert r.returncode == 2 and "handeye calibrate-saccades: The following argument was not expected: --bogus" in r.stderr, r
+    assert "usage: handeye calibrate-saccades [OPTIONS]" in r.stderr, r
 finally:
     daemon.send_signal(signal.SIGTERM)
     daemon.wait(timeout=60)

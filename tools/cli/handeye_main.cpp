@@ -320,10 +320,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "handeye: %s\n", c.error().c_str());
     // A file that cannot be read, or an identity that is not one, is
     // usage; DDS (or DDS Security) refusing is a failure.
-    const bool usage_error = c.error().rfind("DDS configuration", 0) == 0 ||
-                             c.error().rfind("identity ", 0) == 0 ||
-                             c.error().find("is not in [0, 232]") != std::string::npos;
-    return usage_error ? kUsage : kFailed;
+    return c.failure() == hc::Client::Failure::options ? kUsage : kFailed;
   }
 
   if (status) {

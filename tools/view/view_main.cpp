@@ -519,7 +519,7 @@ int main(int argc, char** argv) {
   hc::Client client(options);
   if (!client.connected()) {
     std::fprintf(stderr, "handeye-view: %s\n", client.error().c_str());
-    return 1;
+    return client.failure() == hc::Client::Failure::options ? 2 : 1;
   }
   Model model(client);
   model.start();

@@ -9,24 +9,6 @@
 namespace handeye::sim {
 namespace {
 
-struct SphereShape {
-  Eigen::Vector3d centre;
-  double radius;
-};
-
-void sphere_support(const void* obj, const ccd_vec3_t* dir, ccd_vec3_t* out) {
-  const auto* s = static_cast<const SphereShape*>(obj);
-  Eigen::Vector3d d(dir->v[0], dir->v[1], dir->v[2]);
-  const double n = d.norm();
-  const Eigen::Vector3d p = n > 0 ? Eigen::Vector3d(s->centre + d * (s->radius / n)) : s->centre;
-  ccdVec3Set(out, p.x(), p.y(), p.z());
-}
-
-void sphere_centre(const void* obj, ccd_vec3_t* out) {
-  const auto* s = static_cast<const SphereShape*>(obj);
-  ccdVec3Set(out, s->centre.x(), s->centre.y(), s->centre.z());
-}
-
 struct CapsuleShape {
   Eigen::Vector3d a, b;
   double radius;
@@ -138,6 +120,79 @@ Penetration deepest_in(const World& w, int* which, const Of& of) noexcept {
   return deepest;
 }
 
+/// The point of solid `o`'s surface (a sphere, box or cylinder) nearest to
+/// p, the surface's outward normal there, and p's signed distance from it
+/// (negative inside). Closed form: exact at edges and faces, where MPR's
+/// separation direction is only near the least one (a hand on a bottle's
+/// top rim got a sideways normal, and a touch point 16 mm above the top).
+double nearest_on_surface(const Object& o, const Eigen::Vector3d& p, Eigen::Vector3d& q,
+                          Eigen::Vector3d& normal) noexcept {
+  const Eigen::Vector3d d = p - o.position;
+  switch (o.shape) {
+    case Shape::sphere: {
+      const double r = d.norm();
+      normal = r > 1e-12 ? Eigen::Vector3d(d / r) : Eigen::Vector3d::UnitZ();
+      q = o.position + o.radius * normal;
+      return r - o.radius;
+    }
+    case Shape::box: {
+      const Eigen::Vector3d l = o.rotation.transpose() * d;
+      const Eigen::Vector3d h = 0.5 * o.size;
+      const Eigen::Vector3d clamped = l.cwiseMax(-h).cwiseMin(h);
+      if (clamped != l) {  // outside: the nearest point of the box
+        const Eigen::Vector3d away = l - clamped;
+        const double dist = away.norm();
+        q = o.position + o.rotation * clamped;
+        normal = o.rotation * (away / dist);
+        return dist;
+      }
+      // Inside: out through the nearest face.
+      int axis = 0;
+      for (int i = 1; i < 3; ++i)
+        if (h[i] - std::fabs(l[i]) < h[axis] - std::fabs(l[axis])) axis = i;
+      Eigen::Vector3d face = l;
+      const double side = l[axis] >= 0 ? 1.0 : -1.0;
+      face[axis] = side * h[axis];
+      q = o.position + o.rotation * face;
+      normal = o.rotation.col(axis) * side;
+      return -(h[axis] - std::fabs(l[axis]));
+    }
+    case Shape::cylinder: {
+      const Eigen::Vector3d axis = o.rotation.col(2);
+      const double along = d.dot(axis), half = 0.5 * o.height;
+      const Eigen::Vector3d radial = d - along * axis;
+      const double rho = radial.norm();
+      const Eigen::Vector3d out =
+          rho > 1e-12 ? Eigen::Vector3d(radial / rho) : Eigen::Vector3d(o.rotation.col(0));
+      if (rho > o.radius || std::fabs(along) > half) {  // outside: clamp to the solid
+        const double a = std::clamp(along, -half, half);
+        q = o.position + a * axis + std::min(rho, o.radius) * out;
+        const Eigen::Vector3d away = p - q;
+        const double dist = away.norm();
+        normal = away / dist;
+        return dist;
+      }
+      // Inside: out through the side or the nearer cap, whichever is nearer.
+      const double to_side = o.radius - rho, to_cap = half - std::fabs(along);
+      if (to_side < to_cap) {
+        q = o.position + along * axis + o.radius * out;
+        normal = out;
+        return -to_side;
+      }
+      const double cap = along >= 0 ? 1.0 : -1.0;
+      q = o.position + cap * half * axis + radial;
+      normal = cap * axis;
+      return -to_cap;
+    }
+    case Shape::plane: break;
+  }
+  const Eigen::Vector3d n = o.normal();
+  const double height = d.dot(n);
+  q = p - height * n;
+  normal = n;
+  return height;
+}
+
 }  // namespace
 
 Penetration sphere_against(const Eigen::Vector3d& centre, double radius, const Object& o) noexcept {
@@ -153,18 +208,16 @@ Penetration sphere_against(const Eigen::Vector3d& centre, double radius, const O
     }
     return r;
   }
-  // Cheap rejection before MPR.
+  // Cheap rejection first.
   const double reach = o.bounding_radius() + radius;
   if ((centre - o.position).squaredNorm() > reach * reach) return r;
-
-  const SphereShape s{centre, radius};
-  r = mpr_against(s, sphere_support, sphere_centre, o);
-  if (r.penetrating) {
-    // The touched point from the separation normal and the depth, both of
-    // which MPR gives precisely: the sphere's deepest point, moved back out
-    // by the depth along the normal (object towards sphere).
-    if ((centre - r.point).dot(r.normal) < 0) r.normal = -r.normal;
-    r.point = centre - (radius - r.depth) * r.normal;
+  Eigen::Vector3d q, n;
+  const double distance = nearest_on_surface(o, centre, q, n);
+  if (distance < radius) {
+    r.penetrating = true;
+    r.depth = radius - distance;
+    r.point = q;
+    r.normal = n;
   }
   return r;
 }

@@ -1,7 +1,9 @@
 // Contact between the arm and the world's solid objects: the hand's touch
 // sensor (a sphere) and the links (capsules: a segment swept by a sphere).
-// libccd's MPR for spheres, boxes and cylinders; planes (half spaces) in
-// closed form.
+// The hand's sphere in closed form against every shape (the nearest point
+// of the solid's surface: exact on faces, edges and rims); the links'
+// capsules by libccd's MPR against spheres, boxes and cylinders, and in
+// closed form against planes (half spaces).
 //
 // Thread contract: pure functions of their arguments; RT-safe (no
 // allocation, no system call).

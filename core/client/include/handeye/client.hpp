@@ -195,8 +195,16 @@ class HANDEYE_CLIENT_API Client {
   Client(const Client&) = delete;
   Client& operator=(const Client&) = delete;
 
+  /// Why a client is not connected: what it was given (the configuration
+  /// file cannot be read, the identity's files are missing or not one, the
+  /// domain or the name out of range), or DDS (or DDS Security) refusing
+  /// what it was given (a configuration it does not take, a certificate not
+  /// valid now or not of its CA).
+  enum class Failure { none, options, dds };
+
   bool connected() const noexcept;
   const std::string& error() const noexcept;
+  Failure failure() const noexcept;
   const std::string& name() const noexcept;  ///< the client name in commands
 
   /// The latched status, waiting up to timeout_s; nullopt: no daemon.

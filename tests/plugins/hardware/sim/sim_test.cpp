@@ -122,6 +122,42 @@ TEST(SimContact, SpherePenetrationPointsOnTheObjectSurface) {
   const Penetration side = sphere_against(Eigen::Vector3d(0.035, 0, 0.1), 0.01, cyl);
   ASSERT_TRUE(side.penetrating);
   EXPECT_NEAR(side.point.x(), 0.03, 1e-5);
+  // On the top rim, from above and a little outside: the nearest point is on
+  // the rim's edge, the normal from it to the centre (MPR gave a sideways
+  // normal here and a point at the centre's height, 16 mm above the top).
+  const Eigen::Vector3d above_rim(0.032, 0, 0.208);
+  const Penetration rim = sphere_against(above_rim, 0.01, cyl);
+  ASSERT_TRUE(rim.penetrating);
+  EXPECT_NEAR(rim.point.x(), 0.03, 1e-12);
+  EXPECT_NEAR(rim.point.z(), 0.2, 1e-12);
+  EXPECT_NEAR(rim.depth, 0.01 - std::hypot(0.002, 0.008), 1e-12);
+  EXPECT_NEAR((rim.normal - (above_rim - rim.point).normalized()).norm(), 0, 1e-12);
+  // On the top face: straight down, the point on the face under the centre.
+  const Penetration top = sphere_against(Eigen::Vector3d(0.01, 0.012, 0.206), 0.01, cyl);
+  ASSERT_TRUE(top.penetrating);
+  EXPECT_NEAR(top.point.z(), 0.2, 1e-12);
+  EXPECT_NEAR(top.point.x(), 0.01, 1e-12);
+  EXPECT_NEAR(top.point.y(), 0.012, 1e-12);
+  EXPECT_NEAR(top.normal.z(), 1, 1e-12);
+  EXPECT_NEAR(top.depth, 0.004, 1e-12);
+  // A centre inside: out through the nearest of side and caps.
+  const Penetration inside = sphere_against(Eigen::Vector3d(0.025, 0, 0.1), 0.01, cyl);
+  ASSERT_TRUE(inside.penetrating);
+  EXPECT_NEAR(inside.point.x(), 0.03, 1e-12);
+  EXPECT_NEAR(inside.depth, 0.015, 1e-12);
+  // A box's edge, and a rotated box's face.
+  const Penetration edge = sphere_against(Eigen::Vector3d(0.605, 0, 0.105), 0.01, box);
+  ASSERT_TRUE(edge.penetrating);
+  EXPECT_NEAR(edge.point.x(), 0.6, 1e-12);
+  EXPECT_NEAR(edge.point.z(), 0.1, 1e-12);
+  EXPECT_NEAR(edge.depth, 0.01 - std::hypot(0.005, 0.005), 1e-12);
+  Object turned = box;
+  turned.rotation = Eigen::AngleAxisd(M_PI / 4, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Vector3d corner_dir = Eigen::Vector3d(1, 1, 0).normalized();
+  const Penetration face = sphere_against(turned.position + (0.1 + 0.005) * corner_dir, 0.01, turned);
+  ASSERT_TRUE(face.penetrating) << "the rotated box's face is 0.1 m out along (1, 1)/sqrt 2";
+  EXPECT_NEAR(face.depth, 0.005, 1e-12);
+  EXPECT_NEAR((face.normal - corner_dir).norm(), 0, 1e-12);
   Object plane;
   plane.shape = Shape::plane;
   const Penetration floor = sphere_against(Eigen::Vector3d(1, 2, 0.004), 0.01, plane);
