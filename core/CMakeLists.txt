@@ -73,6 +73,9 @@ set_target_properties(handeye_client PROPERTIES EXPORT_NAME client OUTPUT_NAME h
   C_VISIBILITY_PRESET hidden CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 install(TARGETS handeye_client EXPORT handeyeClientTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT client)
+# The programs that use it (handeye, handeye-view) are runtime: the shared
+# library goes with them too (its development link stays in client).
+install(TARGETS handeye_client LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT runtime NAMELINK_SKIP)
 install(FILES client/include/handeye/client.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/handeye
   COMPONENT client)
 

@@ -8,7 +8,8 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 # Installed as bash-completion looks for it: under each program's name, the
 # programs beside it; completed with the installed programs.
-"$cmake" --install "$build" --prefix "$work/prefix" >/dev/null
+# The runtime component alone: the programs, their plugins and libraries.
+"$cmake" --install "$build" --prefix "$work/prefix" --component runtime >/dev/null
 for p in handeye handeyed handeye-learn handeye-bench handeye-experiment handeye-view handeye-servo \
   handeye-servo-emulator handeye-calibrate; do
   [ -f "$work/prefix/share/bash-completion/completions/$p" ] || { echo "FAIL: no completion installed for $p"; exit 1; }

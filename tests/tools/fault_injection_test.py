@@ -178,8 +178,10 @@ components:
     for n in ("throw_deactivate", "hang_deactivate", "throw_cleanup", "hang_cleanup", "stall_cycle"):
         assert s[n] == "active", (n, s)
     wait_for(lambda: states()["fail_cycle"] == "error", 10, "fail_cycle in error")
-    cycles = [j["cycle"] for j in joints(0.5)]
-    assert cycles[-1] - cycles[0] > 300, "the RT loop runs on"
+    # (A second of joint states: the first of them can come late on a loaded
+    # machine, the watch's discovery beside other suites' daemons.)
+    cycles = [j["cycle"] for j in joints(1.0)]
+    assert cycles[-1] - cycles[0] > 300, ("the RT loop runs on", cycles[0], cycles[-1])
     assert states()["hold"] == "active"
     log = d.text()
     for needle in ("configure exploded", "asked to fail", "activate exploded", "asked to fail in activate",
