@@ -149,28 +149,6 @@ inline double last_clearance(const ArmModel& m, double clearance, double step_ra
   return std::min(clearance, goal_clear - sampling_margin(m, kArm * step_rad));
 }
 
-/// The estimates as a plan from joints q takes them: a single contact's
-/// sphere (a == b) that the hand at q touches (its centre within the
-/// hand's radius, the sphere's and `near_m` of the point) goes on beyond
-/// the point, away from the hand, by `behind` of its radius. What the hand
-/// met goes on behind the point it met (a post, a block): a sphere about
-/// the point covers its near half, and the next path meets the rest close
-/// by. Estimates of several contacts already span what they met.
-inline void extend_behind(const ArmModel& m, const double* q, double near_m, double behind,
-                          ObstacleSet& set) noexcept {
-  const Eigen::Vector3d hand = arm_points(m, q[0], q[1], q[2]).hand;
-  for (int i = 0; i < set.count && i < ObstacleSet::kMax; ++i) {
-    ObstacleSet::Capsule& c = set.items[i];
-    const Eigen::Vector3d a(c.a[0], c.a[1], c.a[2]), b(c.b[0], c.b[1], c.b[2]);
-    if ((a - b).squaredNorm() > 1e-18) continue;
-    const Eigen::Vector3d away = a - hand;
-    const double d = away.norm();
-    if (d < 1e-6 || d > m.hand_radius + c.radius + near_m) continue;
-    const Eigen::Vector3d e = a + (behind * c.radius / d) * away;
-    for (int k = 0; k < 3; ++k) c.b[k] = e[k];
-  }
-}
-
 /// One search for a via point, a few candidates at a time.
 class DetourPlanner {
  public:

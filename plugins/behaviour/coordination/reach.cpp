@@ -69,7 +69,6 @@
 //   workspace_confidence_m: 0.02   a pose counts in the survey where the
 //                        reverse network's confidence bound is within this
 //   detour: true         plan around the obstacle map's estimates
-//   detour_behind: 1     a touched estimate goes on beyond its point, by its radius times this
 //   clearance_m: 0.01, max_contacts: 3, plan_candidates: 1000
 //   arm.{shoulder_height: 0.25, upper_arm: 0.20, forearm: 0.18,
 //        link_radius: 0.012, hand_radius: 0.02}   m: paper A's arm
@@ -130,7 +129,6 @@ class Reach final : public Behaviour {
     survey_steps_ = static_cast<int>(p.integer("workspace_grid", 16, 2, 64));
     survey_confidence_m_ = p.number("workspace_confidence_m", 0.02, 1e-4, 10);
     detour_ = p.boolean("detour", true);
-    behind_ = p.number("detour_behind", 1.0, 0, 5);
     plan_.clearance_m = p.number("clearance_m", 0.01, 0, 1);
     plan_.candidates = static_cast<int>(p.integer("plan_candidates", 1000, 1, 100000));
     max_contacts_ = static_cast<int>(p.integer("max_contacts", 3, 0, 100));
@@ -358,8 +356,7 @@ class Reach final : public Behaviour {
   /// The open loop's path to goal_q_: straight, or through a via point
   /// around the obstacle map's estimates.
   void plan_path(std::span<const JointState> state) noexcept {
-    const ObstacleSet& known = host_->obstacles();
-    ObstacleSet& set = planned_;
+    const ObstacleSet& set = host_->obstacles();
     if (!plan_started_) {
       if (contacts_ > max_contacts_) {
         finish(EventKind::goal_failed, "gave up: more contacts on the way than max_contacts", -1);
@@ -367,24 +364,17 @@ class Reach final : public Behaviour {
       }
       // After a contact, its estimate first (it reaches the RT thread a
       // few cycles after the obstacle event; 1 s at most).
-      if (detour_ && contacts_ > 0 && known.revision == contact_revision_ &&
+      if (detour_ && contacts_ > 0 && set.revision == contact_revision_ &&
           static_cast<double>(now_ - contact_ns_) * 1e-9 < 1.0)
         return;
       joints_.arm_now(state, path_[0]);  // where the arm is: the path's start
       path_n_ = 0;
       path_i_ = 0;
       const double* from = path_[0];
-      if (!detour_ || known.count == 0) {
+      if (!detour_ || set.count == 0) {
         push(goal_q_);
         start_segment();
         return;
-      }
-      // What the hand touches now goes on behind the point it met (unless
-      // that would take in the target itself).
-      set = known;
-      if (behind_ > 0) {
-        extend_behind(arm_, from, 0.01, behind_, set);
-        if (arm_clearance(arm_, goal_q_, set) < 0) set = known;
       }
       const double goal_clear = arm_clearance(arm_, goal_q_, set);
       if (goal_clear < 0) {
@@ -755,8 +745,6 @@ class Reach final : public Behaviour {
   // Detours: the arm's description, the planner, the path (start, a via
   // point, the goal), the contacts so far.
   bool detour_ = true, detoured_ = false, plan_started_ = false;
-  double behind_ = 1.0;    // detour_behind: a touched estimate's reach beyond its point, in its radii
-  ObstacleSet planned_{};  // the estimates the current plan goes around
   bool learn_ = false, flow_ = false;
   double hand_tip_m_ = 0.012;
   int learned_ = 0;  // sample pairs this goal handed to the networks

@@ -682,46 +682,6 @@ TEST(Detour, FromWithinTheClearanceALineMustLeaveAtOnce) {
   EXPECT_TRUE(line_free_from(m, q, away, set, 0.02, 0.02)) << "away from it";
 }
 
-TEST(Detour, ATouchedEstimateGoesOnBehindItsPointAwayFromTheHand) {
-  ArmModel m;
-  const double q[3] = {0.0, 0.6, -1.4};
-  const Eigen::Vector3d hand = hand_of(q);
-  const Eigen::Vector3d into = Eigen::Vector3d(1, 0.5, -0.2).normalized();
-  ObstacleSet set;
-  set.count = 3;
-  auto sphere = [&](int i, const Eigen::Vector3d& c, double r) {
-    for (int k = 0; k < 3; ++k) set.items[i].a[k] = set.items[i].b[k] = c(k);
-    set.items[i].radius = r;
-  };
-  // The contact on the hand's surface; another far off; a capsule of two
-  // contacts touching the hand.
-  const Eigen::Vector3d contact = hand + m.hand_radius * into;
-  sphere(0, contact, 0.03);
-  sphere(1, hand + Eigen::Vector3d(0.3, 0, 0), 0.03);
-  sphere(2, contact, 0.04);
-  set.items[2].b[2] += 0.02;
-  const ObstacleSet before = set;
-  coordination::extend_behind(m, q, 0.01, 1.0, set);
-  const Eigen::Vector3d b(set.items[0].b[0], set.items[0].b[1], set.items[0].b[2]);
-  EXPECT_LT((b - (contact + 0.03 * into)).norm(), 1e-12) << "one radius on, away from the hand";
-  for (int k = 0; k < 3; ++k) {
-    EXPECT_EQ(set.items[0].a[k], before.items[0].a[k]) << "the contact end stays";
-    EXPECT_EQ(set.items[1].b[k], before.items[1].b[k]) << "an estimate the hand does not touch stays";
-    EXPECT_EQ(set.items[2].b[k], before.items[2].b[k]) << "a capsule of several contacts stays";
-  }
-  EXPECT_EQ(set.items[0].radius, 0.03);
-  // 5 cm on behind the point was outside the sphere; it is inside now.
-  const Eigen::Vector3d behind = contact + 0.05 * into;
-  EXPECT_GT(segment_distance(behind, behind, contact, contact), 0.03);
-  EXPECT_LT(segment_distance(behind, behind, contact, b), 0.03);
-  // Further off than the hand's radius, the sphere's and 1 cm: untouched.
-  ObstacleSet far = before;
-  sphere(0, hand + (m.hand_radius + 0.03 + 0.011) * into, 0.03);
-  far.items[0] = set.items[0];
-  coordination::extend_behind(m, q, 0.01, 1.0, far);
-  for (int k = 0; k < 3; ++k) EXPECT_EQ(far.items[0].b[k], far.items[0].a[k]);
-}
-
 // A long move (the hand 17 cm), and a point on its straight line (35% of
 // the way) where a small ball leaves both ends clear.
 constexpr double kFrom[3] = {-0.15, 0.9, -1.9}, kTo[3] = {0.15, 0.2, -0.6}, kMiddle[3] = {-0.045, 0.655, -1.445};
