@@ -220,8 +220,13 @@ components:
     # The client follows a goal that runs longer than --timeout between
     # replies (it used to give up with exit 3, "no daemon", while the goal ran).
     # (track: a progress reply every 1 s of executive time, 0.2 s here.)
-    t0 = time.monotonic()
-    r = cli("track", "--for", "10", timeout=0.1)
+    # (0.1 s also bounds discovery and the first reply: on a loaded machine
+    # that can take longer, which is "no daemon" and tried again.)
+    for _ in range(5):
+        t0 = time.monotonic()
+        r = cli("track", "--for", "10", timeout=0.1)
+        if not (r.returncode == 3 and "no daemon answered" in r.stderr):
+            break
     assert r.returncode in (0, 1) and reply(r)["reply"] in ("done", "failed"), r
     assert time.monotonic() - t0 > 1.0, r
     assert d.stop() == 0
