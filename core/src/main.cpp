@@ -270,19 +270,12 @@ int run(const Options& o) {
 int main(int argc, char** argv) {
   Options o;
   if (int rc = parse(argc, argv, o); rc >= 0) return rc;
-  if (o.log_level == "error")
-    handeye::log::set_threshold(handeye::log::Level::error);
-  else if (o.log_level == "warning")
-    handeye::log::set_threshold(handeye::log::Level::warning);
-  else if (o.log_level == "info")
-    handeye::log::set_threshold(handeye::log::Level::info);
-  else if (o.log_level == "debug")
-    handeye::log::set_threshold(handeye::log::Level::debug);
-  else {
-    std::fprintf(stderr, "handeyed: --log-level: '%s' is not error, warning, info or debug\n",
-                 o.log_level.c_str());
-    return kExitUsage;
-  }
+  // --log-level is one of these (its option checks it).
+  using handeye::log::Level;
+  handeye::log::set_threshold(o.log_level == "error"     ? Level::error
+                              : o.log_level == "warning" ? Level::warning
+                              : o.log_level == "debug"   ? Level::debug
+                                                         : Level::info);
   if (!o.check_config.empty()) {
     auto cfg = handeye::load_config(o.check_config);
     if (!cfg) {

@@ -66,6 +66,16 @@ struct Request {
   std::vector<std::string> moves;
 };
 
+// NAME=RAD: the joint's name and the value, or why not.
+std::string joint_value(const std::string& s, std::string& name, double& rad) {
+  const auto eq = s.find('=');
+  if (eq == std::string::npos || eq == 0 || !handeye::tools::all_number(s.substr(eq + 1), rad))
+    return "'" + s + "' is not NAME=RAD";
+  if (eq > 32) return "'" + s.substr(0, eq) + "' is too long a name";
+  name = s.substr(0, eq);
+  return {};
+}
+
 // The commands and their options, into `r`.
 void define(CLI::App& app, Request& r) {
   using K = handeye::client::Command::Kind;
@@ -147,14 +157,9 @@ void define(CLI::App& app, Request& r) {
       ->required()
       ->check(CLI::Validator(
           [](std::string& s) -> std::string {
-            const auto eq = s.find('=');
-            char* end = nullptr;
-            const std::string v = eq == std::string::npos ? "" : s.substr(eq + 1);
-            std::strtod(v.c_str(), &end);
-            if (eq == std::string::npos || eq == 0 || v.empty() || *end != '\0')
-              return "'" + s + "' is not NAME=RAD";
-            if (eq > 32) return "'" + s.substr(0, eq) + "' is too long a name";
-            return {};
+            std::string name;
+            double rad = 0;
+            return joint_value(s, name, rad);
           },
           "NAME=RAD"));
   goal_timeout(move);
@@ -162,8 +167,10 @@ void define(CLI::App& app, Request& r) {
     if (r.moves.size() > 8) throw CLI::ValidationError("at most 8 joints at once");
     r.cmd.kind = K::move;
     for (const std::string& m : r.moves) {
-      const auto eq = m.find('=');
-      r.cmd.joints.emplace_back(m.substr(0, eq), std::strtod(m.c_str() + eq + 1, nullptr));
+      std::string name;
+      double rad = 0;
+      joint_value(m, name, rad);  // checked by the option's validator
+      r.cmd.joints.emplace_back(name, rad);
     }
   });
 
@@ -294,13 +301,7 @@ int main(int argc, char** argv) {
   }
   const auto domain = static_cast<std::uint32_t>(domain_text.empty() ? 0 : std::stoul(domain_text));
   const handeye::client::Command& cmd = r.cmd;
-  const bool status = r.show == Request::Show::status,
-             obstacles = r.show == Request::Show::obstacles, watch = r.show == Request::Show::watch,
-             events = r.show == Request::Show::events, percepts = r.show == Request::Show::percepts,
-             camera = r.show == Request::Show::camera;
-  const double watch_s = r.stream_s;
-  const std::string& camera_out = r.camera_out;
-  const long camera_frames = r.camera_frames;
+  using Show = Request::Show;
 
   // Everything below goes through handeye::client (the installed client
   // library): no DDS code here.
@@ -323,7 +324,7 @@ int main(int argc, char** argv) {
     return c.failure() == hc::Client::Failure::options ? kUsage : kFailed;
   }
 
-  if (status) {
+  if (r.show == Show::status) {
     const std::optional<hc::Status> st = c.status(timeout_s);
     if (!st) {
       std::fprintf(stderr, "handeye: no daemon answered on domain %u within %.1f s\n", domain,
@@ -351,7 +352,7 @@ int main(int argc, char** argv) {
     return kDone;
   }
 
-  if (obstacles) {
+  if (r.show == Show::obstacles) {
     if (!c.status(timeout_s)) {
       std::fprintf(stderr, "handeye: no daemon answered on domain %u within %.1f s\n", domain,
                    timeout_s);
@@ -396,8 +397,8 @@ int main(int argc, char** argv) {
 
   // The streams: each sample is printed on the client's thread, in order.
   const auto stream_end =
-      std::chrono::steady_clock::now() + std::chrono::duration<double>(std::min(watch_s, 1e9));
-  if (watch) {
+      std::chrono::steady_clock::now() + std::chrono::duration<double>(std::min(r.stream_s, 1e9));
+  if (r.show == Show::watch) {
     std::mutex out;
     long seen = 0;
     auto last = std::chrono::steady_clock::now();
@@ -441,7 +442,7 @@ int main(int argc, char** argv) {
     return seen > 0 ? kDone : kNoDaemon;
   }
 
-  if (events) {
+  if (r.show == Show::events) {
     // Every event from now on, for --seconds (or until interrupted).
     static const char* const kinds[] = {"accepted", "rejected", "done",  "failed", "progress",
                                         "obstacle", "touch",    "fault", "sample", "stall"};
@@ -467,7 +468,7 @@ int main(int argc, char** argv) {
     return kDone;
   }
 
-  if (camera) {
+  if (r.show == Show::camera) {
     // N images from the camera topic (the daemon draws them while this
     // reader is matched), each said, the last written whole to the file.
     std::mutex m;
@@ -476,7 +477,7 @@ int main(int argc, char** argv) {
     hc::CameraImage last;
     auto sub = c.on_camera([&](const hc::CameraImage& img) {
       const std::lock_guard<std::mutex> lock(m);
-      if (n >= camera_frames) return;
+      if (n >= r.camera_frames) return;
       ++n;
       last = img;
       if (json)
@@ -507,7 +508,7 @@ int main(int argc, char** argv) {
                    timeout_s + 1.0);
       return kNoDaemon;
     }
-    while (n < camera_frames) {
+    while (n < r.camera_frames) {
       const long before = n;
       if (!got.wait_for(lock, std::chrono::seconds(2), [&] { return n > before; })) break;
     }
@@ -516,21 +517,21 @@ int main(int argc, char** argv) {
     lock.unlock();
     sub.reset();
     if (const auto written = handeye::write_file_atomically(
-            camera_out,
+            r.camera_out,
             std::string_view(reinterpret_cast<const char*>(image.data.data()), image.data.size()));
         !written) {
       std::fprintf(stderr, "handeye: %s\n", written.message().c_str());
       return kFailed;
     }
-    if (received < camera_frames) {
+    if (received < r.camera_frames) {
       std::fprintf(stderr, "handeye: %ld of %ld images (the stream stopped)\n", received,
-                   camera_frames);
+                   r.camera_frames);
       return kFailed;
     }
     return kDone;
   }
 
-  if (percepts) {
+  if (r.show == Show::percepts) {
     // Each frame's percepts from now on, for --seconds: the pixel, the
     // retina's area and cell, the 3-D position (central area only), and
     // whether the hand tracker sees the hand.

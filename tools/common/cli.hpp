@@ -72,6 +72,16 @@ inline const CLI::App* deepest(const CLI::App& app) {
   }
 }
 
+/// The options a word after `app`'s name may be: its own, and those of
+/// the parents its options fall through to.
+inline std::vector<const CLI::Option*> options_in_scope(const CLI::App* app) {
+  std::vector<const CLI::Option*> out;
+  for (const CLI::App* a = app; a != nullptr; a = a->get_fallthrough() ? a->get_parent() : nullptr)
+    for (const CLI::Option* o : a->get_options())
+      if (o->nonpositional()) out.push_back(o);
+  return out;
+}
+
 /// The words that may come at the last of `words` (the arguments after
 /// the program's name, the last one the word being completed, perhaps
 /// empty): options when it starts with '-', else subcommands; after an
@@ -81,12 +91,8 @@ inline std::vector<std::string> completions(const CLI::App& root,
                                             const std::vector<std::string>& words) {
   const CLI::App* app = &root;
   auto find_option = [&](const std::string& w) -> const CLI::Option* {
-    for (const CLI::App* a = app; a != nullptr;
-         a = a->get_fallthrough() ? a->get_parent() : nullptr) {
-      for (const CLI::Option* o : a->get_options()) {
-        if (o->nonpositional() && o->check_name(w)) return o;
-      }
-    }
+    for (const CLI::Option* o : options_in_scope(app))
+      if (o->check_name(w)) return o;
     return nullptr;
   };
   bool value_next = false;
@@ -130,13 +136,9 @@ inline std::vector<std::string> completions(const CLI::App& root,
   const std::string cur = words.empty() ? std::string() : words.back();
   std::vector<std::string> out;
   if (!cur.empty() && cur[0] == '-') {
-    for (const CLI::App* a = app; a != nullptr;
-         a = a->get_fallthrough() ? a->get_parent() : nullptr) {
-      for (const CLI::Option* o : a->get_options()) {
-        if (!o->nonpositional() || o->get_group().empty()) continue;
+    for (const CLI::Option* o : options_in_scope(app))
+      if (!o->get_group().empty())
         for (const std::string& n : o->get_lnames()) out.push_back("--" + n);
-      }
-    }
     return out;
   }
   for (const CLI::App* s :
@@ -207,14 +209,20 @@ inline std::string number_text(double v) {
   return buf;
 }
 
+/// True when all of `s` is one number (NaN and infinity included).
+inline bool all_number(const std::string& s, double& v) {
+  char* end = nullptr;
+  v = std::strtod(s.c_str(), &end);
+  return !s.empty() && *end == '\0';
+}
+
 /// A validator: whole numbers in [lo, hi] (counts, seeds), whatever the
 /// type the value is stored in.
 inline CLI::Validator whole_in(double lo, double hi) {
   return CLI::Validator(
       [lo, hi](std::string& s) -> std::string {
-        char* end = nullptr;
-        const double v = std::strtod(s.c_str(), &end);
-        if (s.empty() || *end != '\0' || !(v >= lo && v <= hi) || v != std::floor(v))
+        double v = 0;
+        if (!all_number(s, v) || !(v >= lo && v <= hi) || v != std::floor(v))
           return "'" + s + "' is not a whole number in [" + number_text(lo) + ", " +
                  number_text(hi) + "]";
         return {};
@@ -227,9 +235,8 @@ inline CLI::Validator whole_in(double lo, double hi) {
 inline CLI::Validator number() {
   return CLI::Validator(
       [](std::string& s) -> std::string {
-        char* end = nullptr;
-        std::strtod(s.c_str(), &end);
-        return s.empty() || *end != '\0' ? "'" + s + "' is not a number" : std::string();
+        double v = 0;
+        return all_number(s, v) ? std::string() : "'" + s + "' is not a number";
       },
       "NUMBER");
 }
@@ -238,9 +245,8 @@ inline CLI::Validator number() {
 inline CLI::Validator positive() {
   return CLI::Validator(
       [](std::string& s) -> std::string {
-        char* end = nullptr;
-        const double v = std::strtod(s.c_str(), &end);
-        if (s.empty() || *end != '\0' || !(v > 0) || !std::isfinite(v))
+        double v = 0;
+        if (!all_number(s, v) || !(v > 0) || !std::isfinite(v))
           return "'" + s + "' is not a number greater than 0";
         return {};
       },

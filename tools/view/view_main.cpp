@@ -184,7 +184,8 @@ class Model {
   /// The 3-D position of the percept of `colour` nearest the image's
   /// centre that has one (in the central area), from a frame after
   /// `after`, waiting up to `timeout_s` for it.
-  std::optional<Eigen::Vector3d> centred_percept(long colour, std::uint64_t after, double timeout_s) {
+  std::optional<Eigen::Vector3d> centred_percept(long colour, std::uint64_t after,
+                                                 double timeout_s) {
     const auto end = Clock::now() + std::chrono::duration<double>(timeout_s);
     while (Clock::now() < end && !g_stop) {
       {
@@ -201,11 +202,13 @@ class Model {
           const hc::Percepts::Item* best = nullptr;
           for (const auto& p : percepts_->items) {
             if (!p.has_position || p.colour != colour) continue;
-            if (best == nullptr || std::hypot(p.u - cx, p.v - cy) < std::hypot(best->u - cx, best->v - cy))
+            if (best == nullptr ||
+                std::hypot(p.u - cx, p.v - cy) < std::hypot(best->u - cx, best->v - cy))
               best = &p;
           }
           if (best != nullptr)
-            return Eigen::Vector3d(best->position_root[0], best->position_root[1], best->position_root[2]);
+            return Eigen::Vector3d(best->position_root[0], best->position_root[1],
+                                   best->position_root[2]);
         }
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
@@ -246,8 +249,13 @@ class Model {
     json items = json::array();
     if (percepts_) {
       for (const auto& p : percepts_->items) {
-        json it = {{"u", p.u},       {"v", p.v},       {"size_px", p.size_px}, {"colour", p.colour},
-                   {"area", p.area}, {"cell", p.cell}, {"saccade", {p.saccade[0], p.saccade[1]}}};
+        json it = {{"u", p.u},
+                   {"v", p.v},
+                   {"size_px", p.size_px},
+                   {"colour", p.colour},
+                   {"area", p.area},
+                   {"cell", p.cell},
+                   {"saccade", {p.saccade[0], p.saccade[1]}}};
         it["position_root"] = p.has_position ? json(p.position_root) : json(nullptr);
         items.push_back(it);
       }
@@ -262,12 +270,9 @@ class Model {
     {
       const std::lock_guard<std::mutex> l(image_m_);
       if (image_)
-        s["image"] = {{"frame", image_->frame},
-                      {"head", image_->head},
-                      {"bytes", image_->data.size()},
-                      {"draw_us", image_->draw_us},
-                      {"width", image_->width},
-                      {"height", image_->height}};
+        s["image"] = {{"frame", image_->frame},       {"head", image_->head},
+                      {"bytes", image_->data.size()}, {"draw_us", image_->draw_us},
+                      {"width", image_->width},       {"height", image_->height}};
       else
         s["image"] = nullptr;
     }
@@ -334,8 +339,11 @@ class Model {
       return std::nullopt;
     }
     // The ray is the image's: from the head's pose when it was taken.
-    if (ps && std::max(std::fabs(img->head[0] - ps->head[0]), std::fabs(img->head[1] - ps->head[1])) > 0.01) {
-      why = "the image is from another head pose than the percepts: click again when the view has caught up";
+    if (ps && std::max(std::fabs(img->head[0] - ps->head[0]),
+                       std::fabs(img->head[1] - ps->head[1])) > 0.01) {
+      why =
+          "the image is from another head pose than the percepts: click again when the view has "
+          "caught up";
       return std::nullopt;
     }
     const auto& P = img->camera_in_root;
@@ -396,13 +404,13 @@ bool number_of(const json& j, const char* key, double& out) {
 // area): the head looks at it first, then the arm reaches the percept of its
 // colour the look brought into the central area.
 struct LookFirst {
-  bool wanted = false;
-  long colour = -1;
+  long colour = -1;  ///< the percept's; -1: no look first
+  bool wanted() const { return colour >= 0; }
   Eigen::Vector3d ray_point = Eigen::Vector3d::Zero();
 };
 
-std::optional<hc::Command> command_of(const json& body, Model& model, std::string& error, json& said,
-                                      LookFirst& look_first) {
+std::optional<hc::Command> command_of(const json& body, Model& model, std::string& error,
+                                      json& said, LookFirst& look_first) {
   using K = hc::Command::Kind;
   if (!body.is_object() || !body.contains("kind") || !body["kind"].is_string()) {
     error = "a command is {\"kind\": ...}";
@@ -430,7 +438,7 @@ std::optional<hc::Command> command_of(const json& body, Model& model, std::strin
           error = "reach: no 3-D point there (a percept has one, once the eye looks at it)";
           return std::nullopt;
         }
-        look_first = {true, colour, *at};
+        look_first = {colour, *at};
       }
       p = *at;
       said["from"] = exact ? "the percept's 3-D position" : "the pixel's viewing ray";
@@ -562,13 +570,15 @@ int main(int argc, char** argv) {
     const json body = json::parse(req.body, nullptr, false);
     if (body.is_discarded()) {
       error = "the body is not JSON";
-    } else if (LookFirst look_first; const auto cmd = command_of(body, model, error, said, look_first)) {
+    } else if (LookFirst look_first;
+               const auto cmd = command_of(body, model, error, said, look_first)) {
       // The e-stop must not wait behind a long goal: every command's
       // outcome is waited for on this request's own thread.
       hc::Command to_send = *cmd;
-      if (look_first.wanted) {
+      if (look_first.wanted()) {
         hc::Command look = hc::Command::simple(hc::Command::Kind::look);
-        look.target = {look_first.ray_point.x(), look_first.ray_point.y(), look_first.ray_point.z()};
+        look.target = {look_first.ray_point.x(), look_first.ray_point.y(),
+                       look_first.ray_point.z()};
         const hc::Outcome looked = client.call(look, {}, 3.0);
         // A look that ends at the head's limit may still have brought the
         // percept into the central area (the point looked at is on the
@@ -578,9 +588,11 @@ int main(int argc, char** argv) {
                            : std::nullopt;
         if (!p) {
           said["outcome"] = looked.ok() ? "failed" : outcome_name(looked.kind);
-          said["reason"] = looked.ok() ? "reach: the eye looked at it, and no percept of its colour has a 3-D point "
-                                         "in the central area"
-                                       : "looking at it first: " + looked.reason;
+          said["reason"] =
+              looked.ok()
+                  ? "reach: the eye looked at it, and no percept of its colour has a 3-D point "
+                    "in the central area"
+                  : "looking at it first: " + looked.reason;
           res.set_content(said.dump(), "application/json");
           return;
         }
