@@ -75,6 +75,9 @@ expect "probe sweep" handeye-servo ""
 expect "maestro ssc32" handeye-servo probe /dev/ttyUSB0 --protocol ""
 expect "head stereo synthesize" handeye-calibrate ""
 expect "--link" handeye-servo-emulator --l
+# Each option once, a command's and its program's together.
+dups=$(complete_words handeye reach -- | tr ' ' '\n' | sort | uniq -d)
+[[ -z $dups ]] || { echo "FAIL: 'handeye reach --' offers twice: $dups"; fails=$((fails + 1)); }
 # A value an option takes is not a command.
 expect "" handeye --domain st
 

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -138,7 +139,9 @@ inline std::vector<std::string> completions(const CLI::App& root,
   if (!cur.empty() && cur[0] == '-') {
     for (const CLI::Option* o : options_in_scope(app))
       if (!o->get_group().empty())
-        for (const std::string& n : o->get_lnames()) out.push_back("--" + n);
+        for (const std::string& n : o->get_lnames())
+          if (std::find(out.begin(), out.end(), "--" + n) == out.end())
+            out.push_back("--" + n);  // --help once
     return out;
   }
   for (const CLI::App* s :
