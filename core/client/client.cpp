@@ -500,9 +500,13 @@ void Client::Impl::tick() {
     }
     const bool gone = p.accepted && !matched;
     if ((!p.accepted && now > p.deadline) || gone) {
+      // (Sent and not answered: the daemon may have taken the command and
+      // be slow to reply; the reason says so, the kind stays no_daemon.)
       p.promise.set_value({Outcome::Kind::no_daemon,
-                           gone ? "the daemon went away after accepting"
-                                : "no daemon answered on domain " + std::to_string(options.domain)});
+                           gone     ? "the daemon went away after accepting"
+                           : p.sent ? "no reply on domain " + std::to_string(options.domain) +
+                                          " after the command was sent; the daemon may have started it"
+                                    : "no daemon answered on domain " + std::to_string(options.domain)});
       it = pending.erase(it);
       continue;
     }

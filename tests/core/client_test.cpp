@@ -146,6 +146,23 @@ TEST_F(ClientTest, ADestroyedClientEndsWhatIsInFlight) {
   EXPECT_TRUE(again.call(Command::move({{"J2", 0.0}}), {}, 10.0).ok());
 }
 
+TEST_F(ClientTest, ACommandSentAndNotAnsweredSaysTheDaemonMayHaveStartedIt) {
+  Client c(options());
+  ASSERT_TRUE(c.connected()) << c.error();
+  // Answered once: the daemon's command reader and reply writer match.
+  ASSERT_TRUE(c.call(Command::simple(Command::Kind::stop), {}, 10.0).ok());
+  // A daemon that stops answering (stopped, its readers still matched: it
+  // may have taken the command) is told apart from one that is not there.
+  daemon_->signal(SIGSTOP);
+  const Outcome o = c.call(Command::simple(Command::Kind::stop), {}, 0.3);
+  daemon_->signal(SIGCONT);
+  EXPECT_EQ(o.kind, Outcome::Kind::no_daemon);
+  EXPECT_NE(o.reason.find("after the command was sent; the daemon may have started it"),
+            std::string::npos)
+      << o.reason;
+  EXPECT_TRUE(c.call(Command::simple(Command::Kind::stop), {}, 10.0).ok());
+}
+
 TEST(Client, NoDaemonAndBadInputSayWhat) {
   Options o;
   o.domain = kDomain + 1;  // nobody there

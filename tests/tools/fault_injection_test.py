@@ -217,20 +217,34 @@ components:
              "the robot and babble back after SIGHUP")
     r = cli("babble", "1", timeout=10)
     assert r.returncode == 0, r
-    # The client follows a goal that runs longer than --timeout between
-    # replies (it used to give up with exit 3, "no daemon", while the goal ran).
-    # (track: a progress reply every 1 s of executive time, 0.2 s here.)
-    # (0.1 s also bounds discovery and the first reply: on a loaded machine
-    # that can take longer, which is "no daemon" and tried again.)
-    for _ in range(5):
-        t0 = time.monotonic()
-        r = cli("track", "--for", "10", timeout=0.1)
-        if not (r.returncode == 3 and "no daemon answered" in r.stderr):
-            break
-    assert r.returncode in (0, 1) and reply(r)["reply"] in ("done", "failed"), r
-    assert time.monotonic() - t0 > 1.0, r
     assert d.stop() == 0
     results["mid-motion"] = "goal failed with the reason, arm held, recovered by SIGHUP"
+
+    # ---- A goal whose replies come further apart than the client's --timeout.
+    # The client follows it (it used to give up with exit 3, "no daemon", while
+    # the goal ran). (A daemon of its own: the one above has a read budget.)
+    d = Daemon(experiment_config(f"{work}/track/state"), "track").start()
+    # (track: a progress reply every 1 s of executive time, 0.2 s here.)
+    # (0.1 s also bounds discovery and the first reply: on a loaded machine
+    # that can take longer, which is exit 3 and tried again. A try that sent
+    # the command and had no reply says the goal may have started: it is
+    # stopped, and a "gaze is busy" while it ends is tried again too.)
+    for _ in range(20):
+        t0 = time.monotonic()
+        r = cli("track", "--for", "10", timeout=0.1)
+        if r.returncode == 3:
+            if "may have started it" in r.stderr:
+                assert cli("stop", timeout=10).returncode == 0
+            continue
+        if r.returncode == 1 and "the gaze is busy" in r.stdout:
+            time.sleep(0.2)
+            continue
+        break
+    followed = time.monotonic() - t0
+    assert r.returncode == 0 and reply(r)["reply"] == "done", r
+    assert followed > 1.0, (followed, r)
+    assert d.stop() == 0
+    results["long goal"] = f"followed for {followed:.1f} s with --timeout 0.1"
 
     # ---- kill -9 while models are saved and samples appended.
     state = f"{work}/kill/state"

@@ -613,6 +613,13 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "handeye: the daemon went away before the command finished\n");
         return kFailed;
       }
+      if (o.reason.find("may have started") != std::string::npos) {
+        std::fprintf(stderr,
+                     "handeye: no reply on domain %u within %.1f s of sending the command; the "
+                     "daemon may have started it ('handeye status', 'handeye stop')\n",
+                     domain, timeout_s);
+        return kNoDaemon;
+      }
       std::fprintf(stderr, "handeye: no daemon answered on domain %u within %.1f s\n", domain,
                    timeout_s);
       return kNoDaemon;

@@ -172,7 +172,8 @@ struct Outcome {
     done,       ///< the daemon carried it out
     failed,     ///< accepted, then failed (reason says why)
     rejected,   ///< refused before anything acted (reason says why)
-    no_daemon,  ///< no daemon answered within the first-reply timeout, or it went away
+    no_daemon,  ///< no daemon answered within the first-reply timeout (the reason says whether
+                ///< the command was sent: then the daemon may have started it), or it went away
     not_allowed ///< DDS Security: this identity may not send commands
   };
   Kind kind = Kind::no_daemon;
