@@ -3,12 +3,22 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
+
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 namespace handeye::lwpr {
 namespace {
 
 constexpr double kUpdateThreshold = 0.001;  // activation below which an RF does not learn
+
+// kLanes doubles, one RF's value each, element-wise arithmetic (GCC's vector
+// extension: SIMD where the target has it, scalar code where not).
+constexpr int kLanes = Model::kLanes;
+using Lanes = double __attribute__((vector_size(kLanes * sizeof(double))));
 
 // Upper-triangular M with MᵀM = D (column-major, n x n).
 std::vector<double> cholesky_upper(const std::vector<double>& D, int n) {
@@ -56,46 +66,107 @@ void rebuild_D(ReceptiveField& rf, int n_rt, bool diagonal) noexcept {
   }
 }
 
-// The largest |m| in a. Max is exact in any order, so two lanes are taken.
+// The largest |m| in a. Max is exact in any order (NaN is passed over in
+// any order too), so lanes are taken.
 double max_abs(const double* a, int count) noexcept {
-  double m0 = 0, m1 = 0;
   int k = 0;
-  for (; k + 1 < count; k += 2) {
-    m0 = std::max(m0, std::fabs(a[k]));
-    m1 = std::max(m1, std::fabs(a[k + 1]));
+  double m = 0;
+#ifdef __SSE2__
+  const __m128d sign = _mm_set1_pd(-0.0);
+  __m128d m0 = _mm_setzero_pd(), m1 = _mm_setzero_pd();
+  for (; k + 3 < count; k += 4) {
+    m0 = _mm_max_pd(_mm_andnot_pd(sign, _mm_loadu_pd(a + k)), m0);
+    m1 = _mm_max_pd(_mm_andnot_pd(sign, _mm_loadu_pd(a + k + 2)), m1);
   }
-  if (k < count) m0 = std::max(m0, std::fabs(a[k]));
-  return std::max(m0, m1);
+  double lanes[2];
+  _mm_storeu_pd(lanes, _mm_max_pd(m0, m1));
+  m = std::max(lanes[0], lanes[1]);
+#endif
+  for (; k < count; ++k) m = std::max(m, std::fabs(a[k]));
+  return m;
 }
 
+// Two doubles, element-wise (SSE2 or NEON where there is one).
+using Pair = double __attribute__((vector_size(2 * sizeof(double))));
+
+// V (double, or Pair: two neighbours) at p, and back.
+template <class V>
+inline V load(const double* p) noexcept {
+  V v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+template <class V>
+inline void store(double* p, V v) noexcept {
+  std::memcpy(p, &v, sizeof v);
+}
+// std::max(a, b) and std::min(a, b), lane-wise: the same comparison, so the
+// same operand where one is NaN or both are zeros.
+template <class V>
+inline V max_of(V a, V b) noexcept {
+#ifdef __SSE2__
+  // maxpd(x, y) is x > y ? x : y: one instruction where GCC's vector
+  // select takes four.
+  if constexpr (sizeof(V) == sizeof(__m128d)) return V(_mm_max_pd(__m128d(b), __m128d(a)));
+#endif
+  return a < b ? b : a;
+}
+template <class V>
+inline V min_of(V a, V b) noexcept {
+#ifdef __SSE2__
+  if constexpr (sizeof(V) == sizeof(__m128d)) return V(_mm_min_pd(__m128d(b), __m128d(a)));
+#endif
+  return b < a ? b : a;
+}
 // clamp(v, lo, hi) for v that is not NaN (and NaN stays NaN): two min/max
 // instructions where std::clamp branches.
-inline double clamp_to(double v, double lo, double hi) noexcept { return std::min(std::max(v, lo), hi); }
+template <class V>
+inline V clamp_to(V v, double lo, double hi) noexcept {
+  return min_of<V>(max_of<V>(v, V{} + lo), V{} + hi);
+}
 
 // The elements of M that learn: those on and above the diagonal, or the
-// diagonal alone (`diagonal`); each(k) for each.
+// diagonal alone (`diagonal`). each.template operator()<V>(k) for each: V
+// is Pair for elements k and k + 1 (neighbours in one column), double for
+// one element.
 template <int N, class Each>
 inline void for_learning(int n_rt, bool diagonal, Each each) noexcept {
   const int n = N > 0 ? N : n_rt;
   if (diagonal) {
 #pragma GCC unroll 8
-    for (int c = 0; c < n; ++c) each(c + c * n);
+    for (int c = 0; c < n; ++c) each.template operator()<double>(c + c * n);
     return;
   }
 #pragma GCC unroll 8
   for (int c = 0; c < n; ++c) {
+    int a = 0;
 #pragma GCC unroll 8
-    for (int a = 0; a <= c; ++a) each(a + c * n);
+    for (; a + 1 <= c; a += 2) each.template operator()<Pair>(a + c * n);
+    if (a == c) each.template operator()<double>(a + c * n);
   }
 }
 
-// The step on the elements `elements` visits (elements(f) calls f(k) for
-// each index k into M). g: dJ/dM, d2J: with meta the second derivative,
-// both laid out as M. With meta, incremental delta-bar-delta on b = log α
-// first, then the gradient step, or α halved where the step would exceed a
-// tenth of M's largest element (the test is signed, as the reference's).
-// An element depends on its own values alone, so each pass may run over all
-// of them (the exp calls then run back to back). mt: meta_rate · trans_mul.
+// f.template operator()<V>(i) over i in [0, n): V is Pair for i and i + 1,
+// double for a last odd one. For element-wise loops (no sums across i),
+// whose lanes round as the scalar would.
+template <int N, class F>
+inline void each_lane(int n_rt, F f) noexcept {
+  const int n = N > 0 ? N : n_rt;
+  int i = 0;
+#pragma GCC unroll 8
+  for (; i + 1 < n; i += 2) f.template operator()<Pair>(i);
+  if (i < n) f.template operator()<double>(i);
+}
+
+// The step on the elements `elements` visits (elements(f): f for each, as
+// for_learning). g: dJ/dM, d2J: with meta the second derivative, both laid
+// out as M. With meta, incremental delta-bar-delta on b = log α first, then
+// the gradient step, or α halved where the step would exceed a tenth of M's
+// largest element (the test is signed, as the reference's). An element
+// depends on its own values alone, so each pass may run over all of them
+// (the exp calls then run back to back) and two neighbours may take a pass
+// side by side: each lane rounds as the scalar would. mt: meta_rate ·
+// trans_mul.
 template <class Elements>
 inline void element_steps(ReceptiveField& rf, Elements elements, const double* g, const double* d2J, bool meta,
                           double mt, double trans_mul, double max_M) noexcept {
@@ -104,23 +175,33 @@ inline void element_steps(ReceptiveField& rf, Elements elements, const double* g
   if (meta) {
     double* b = rf.b.data();
     double* h = rf.h.data();
-    elements([&](int k) {
-      const double step = clamp_to(mt * g[k] * h[k], -0.1, 0.1);
-      b[k] = clamp_to(b[k] - step, -10.0, 10.0);
+    elements([&]<class V>(int k) {
+      const V step = clamp_to<V>(mt * load<V>(g + k) * load<V>(h + k), -0.1, 0.1);
+      store<V>(b + k, clamp_to<V>(load<V>(b + k) - step, -10.0, 10.0));
     });
-    elements([&](int k) { alpha[k] = std::exp(b[k]); });
-    elements([&](int k) {
-      const double decay = std::max(0.0, 1.0 - alpha[k] * d2J[k] * trans_mul);
-      h[k] = h[k] * decay - alpha[k] * g[k] * trans_mul;
+    elements([&]<class V>(int k) {
+      alpha[k] = std::exp(b[k]);
+      if constexpr (sizeof(V) > sizeof(double)) alpha[k + 1] = std::exp(b[k + 1]);
+    });
+    elements([&]<class V>(int k) {
+      const V a = load<V>(alpha + k);
+      const V decay = max_of<V>(V{}, V{} + 1.0 - a * load<V>(d2J + k) * trans_mul);  // std::max(0.0, ...)
+      store<V>(h + k, load<V>(h + k) * decay - a * load<V>(g + k) * trans_mul);
     });
   }
   const double limit = 0.1 * max_M;
-  elements([&](int k) {
-    const double delta = alpha[k] * trans_mul * g[k];
-    if (delta > limit) {
-      alpha[k] *= 0.5;
+  elements([&]<class V>(int k) {
+    const V a = load<V>(alpha + k);
+    const V m = load<V>(M + k);
+    const V delta = a * trans_mul * load<V>(g + k);
+    if constexpr (sizeof(V) > sizeof(double)) {
+      const auto over = delta > limit;
+      store<V>(alpha + k, over ? a * 0.5 : a);
+      store<V>(M + k, over ? m : m - delta);
+    } else if (delta > limit) {
+      alpha[k] = a * 0.5;
     } else {
-      M[k] -= delta;
+      M[k] = m - delta;
     }
   });
 }
@@ -196,7 +277,7 @@ Model::Model(Parameters p)
   xmz_.resize(static_cast<std::size_t>(n_));
   dx_.resize(static_cast<std::size_t>(n_));
   res_.resize(static_cast<std::size_t>(n_));
-  metric_scratch_.resize(static_cast<std::size_t>(n_) * (4 + 2 * static_cast<std::size_t>(n_)));
+  metric_scratch_.resize(static_cast<std::size_t>(n_) * (5 + 2 * static_cast<std::size_t>(n_)));
   reserve_scratch(2);
 }
 
@@ -211,7 +292,8 @@ Model::Model(Parameters p, std::vector<SubModel> sub_models, std::uint64_t sampl
   }
   for (SubModel& sm : sub_) {
     for (const ReceptiveField& rf : sm.rfs) reserve_scratch(rf.n_reg);
-    sm.packed.assign(sm.rfs.size() * stride_, 0.0);
+    sm.packed.clear();
+    resize_packed(sm);
     for (std::size_t i = 0; i < sm.rfs.size(); ++i) pack(sm, i);
   }
 }
@@ -226,82 +308,78 @@ void Model::reserve_scratch(int n_reg) {
 
 namespace {
 
-// q = (x - c)ᵀ D (x - c), summed in the same order for every n, so that the
-// unrolled forms give the same bits as the general one.
+// q = (x - c)ᵀ D (x - c) of the kLanes RFs of one block of the packed
+// array (value k of lane l at block[k * kLanes + l]), one RF a lane: each
+// lane adds the terms (dx_i D_ij) dx_j in the order i, j, as one RF's loop
+// would, and a lane's arithmetic rounds as a scalar's, so the bits are the
+// same as one RF at a time. With a diagonal D the terms left out are zero,
+// and q (which starts at +0 and adds non-negative terms) is unchanged by
+// adding them. N: n when fixed at compile time (the loops unroll), else 0
+// and `n_rt`.
 template <int N>
-double quadratic(const double* c, const double* D, const double* xn) noexcept {
-  static_assert(N > 0);
-  double dx[N];
-  for (int i = 0; i < N; ++i) dx[i] = xn[i] - c[i];
-  double q = 0;
-  for (int i = 0; i < N; ++i) {
-    for (int j = 0; j < N; ++j) q += dx[i] * D[i + j * N] * dx[j];
-  }
-  return q;
-}
-
-// The same sum for a diagonal D: the terms left out are zero, and q (which
-// starts at +0 and adds non-negative terms) is unchanged by adding them.
-// N: n when fixed at compile time (the loop unrolls), else 0 and `n_rt`.
-template <int N>
-double quadratic_diagonal(int n_rt, const double* c, const double* D, const double* xn) noexcept {
+inline void block_quadratic(int n_rt, bool diagonal, const double* block, const double* xn,
+                            double* q_out) noexcept {
   const int n = N > 0 ? N : n_rt;
-  double q = 0;
-  for (int i = 0; i < n; ++i) {
-    const double dx = xn[i] - c[i];
-    q += dx * D[i + i * n] * dx;
+  auto at = [block](int k) {
+    Lanes v;
+    std::memcpy(&v, block + static_cast<std::ptrdiff_t>(k) * kLanes, sizeof v);
+    return v;
+  };
+  Lanes q = {};
+  if (diagonal) {
+    for (int i = 0; i < n; ++i) {
+      const Lanes dx = xn[i] - at(i);
+      q += dx * at(n + i + i * n) * dx;
+    }
+  } else if constexpr (N > 0) {
+    Lanes dx[N];
+    for (int i = 0; i < N; ++i) dx[i] = xn[i] - at(i);
+    for (int i = 0; i < N; ++i) {
+      for (int j = 0; j < N; ++j) q += dx[i] * at(N + i + j * N) * dx[j];
+    }
+  } else {
+    for (int i = 0; i < n; ++i) {
+      const Lanes di = xn[i] - at(i);
+      for (int j = 0; j < n; ++j) q += di * at(n + i + j * n) * (xn[j] - at(j));
+    }
   }
-  return q;
-}
-
-double quadratic(int n, const double* c, const double* D, const double* xn) noexcept {
-  switch (n) {
-    case 1: return quadratic<1>(c, D, xn);
-    case 2: return quadratic<2>(c, D, xn);
-    case 3: return quadratic<3>(c, D, xn);
-    case 4: return quadratic<4>(c, D, xn);
-    case 5: return quadratic<5>(c, D, xn);
-    case 6: return quadratic<6>(c, D, xn);
-    default: break;
-  }
-  double q = 0;
-  for (int i = 0; i < n; ++i) {
-    const double di = xn[i] - c[i];
-    for (int j = 0; j < n; ++j) q += di * D[i + j * n] * (xn[j] - c[j]);
-  }
-  return q;
+  std::memcpy(q_out, &q, sizeof q);
 }
 
 }  // namespace
 
-template <int N>
-double Model::activation(const double* packed, const double* xn, double q_skip) const noexcept {
-  // The full D, whatever diag_only says.
-  double q = 0;
-  if constexpr (N > 0) {
-    q = diagonal_ ? quadratic_diagonal<N>(N, packed, packed + N, xn) : quadratic<N>(packed, packed + N, xn);
-  } else {
-    q = diagonal_ ? quadratic_diagonal<0>(n_, packed, packed + n_, xn) : quadratic(n_, packed, packed + n_, xn);
-  }
+double Model::weight(double q, double q_skip) const noexcept {
   if (p_.kernel == Kernel::gaussian) return q > q_skip ? 0.0 : std::exp(-0.5 * q);
   return q < 4.0 ? (1.0 - 0.25 * q) * (1.0 - 0.25 * q) : 0.0;
 }
 
-void Model::pack(SubModel& sm, std::size_t i) const noexcept {
-  const ReceptiveField& rf = sm.rfs[i];
-  double* out = sm.packed.data() + i * stride_;
-  std::copy(rf.c.begin(), rf.c.end(), out);
-  std::copy(rf.D.begin(), rf.D.end(), out + n_);
+double* Model::lane(SubModel& sm, std::size_t i) const noexcept {
+  return sm.packed.data() + (i / kLanes) * kLanes * stride_ + i % kLanes;
 }
 
+void Model::resize_packed(SubModel& sm) const {
+  const std::size_t blocks = (sm.rfs.size() + kLanes - 1) / kLanes;
+  sm.packed.resize(blocks * kLanes * stride_);
+}
+
+void Model::pack(SubModel& sm, std::size_t i) const noexcept {
+  const ReceptiveField& rf = sm.rfs[i];
+  double* out = lane(sm, i);
+  for (int k = 0; k < n_; ++k) out[k * kLanes] = rf.c[static_cast<std::size_t>(k)];
+  for (int k = 0; k < n_ * n_; ++k) out[(n_ + k) * kLanes] = rf.D[static_cast<std::size_t>(k)];
+}
+
+template <int N>
 void Model::repack_metric(SubModel& sm, std::size_t i) const noexcept {
   // The centre never changes; a diagonal D changes on its diagonal only.
-  const ReceptiveField& rf = sm.rfs[i];
-  double* out = sm.packed.data() + i * stride_ + n_;
+  const int n = N > 0 ? N : n_;
+  const double* __restrict D = sm.rfs[i].D.data();
+  double* __restrict out = lane(sm, i) + static_cast<std::ptrdiff_t>(n) * kLanes;
   if (diagonal_) {
-    for (int k = 0; k < n_; ++k) out[k + k * n_] = rf.D[static_cast<std::size_t>(k) * static_cast<std::size_t>(n_ + 1)];
+    for (int k = 0; k < n; ++k) out[(k + k * n) * kLanes] = D[k + k * n];
   } else {
-    std::copy(rf.D.begin(), rf.D.end(), out);
+#pragma GCC unroll 8
+    for (int k = 0; k < n * n; ++k) out[k * kLanes] = D[k];
   }
 }
 
@@ -388,9 +466,13 @@ double Model::update_one(SubModel& sm, const double* xn, double yn) {
   double w_max = 0, w_sec = 0;
   int i_max = -1, i_sec = -1;
   double sum_wy = 0, sum_w = 0;
-  const double* packed = sm.packed.data();
-  for (std::size_t i = 0; i < sm.rfs.size(); ++i) {
-    const double w = activation<N>(packed + i * stride_, xn, q_update_);
+  const std::size_t count = sm.rfs.size();
+  double q[kLanes];
+  for (std::size_t i = 0; i < count; ++i) {
+    // A block's activations before any of its RFs learns: an RF's update
+    // changes its own lane alone.
+    if (i % kLanes == 0) block_quadratic<N>(n_, diagonal_, sm.packed.data() + i * stride_, xn, q);
+    const double w = weight(q[i % kLanes], q_update_);
     ReceptiveField& rf = sm.rfs[i];
     rf.w = w > kUpdateThreshold
                ? w
@@ -406,7 +488,7 @@ double Model::update_one(SubModel& sm, const double* xn, double yn) {
     }
     if (w > kUpdateThreshold) {
       const double yp = update_rf<N>(rf, xn, yn, w);
-      if (p_.update_D) repack_metric(sm, i);
+      if (p_.update_D) repack_metric<N>(sm, i);
       if (rf.trustworthy) {
         sum_wy += w * yp;
         sum_w += w;
@@ -419,7 +501,7 @@ double Model::update_one(SubModel& sm, const double* xn, double yn) {
       parent = &sm.rfs[static_cast<std::size_t>(i_max)];
     }
     sm.rfs.push_back(new_rf(xn, yn, parent));
-    sm.packed.resize(sm.rfs.size() * stride_);
+    resize_packed(sm);
     pack(sm, sm.rfs.size() - 1);
   } else if (w_sec > p_.w_prune) {
     // The broader of the two (smaller trace of D) goes; the last RF takes its place.
@@ -431,7 +513,7 @@ double Model::update_one(SubModel& sm, const double* xn, double yn) {
     const int gone = trace(sm.rfs[i_max]) < trace(sm.rfs[i_sec]) ? i_max : i_sec;
     sm.rfs[static_cast<std::size_t>(gone)] = sm.rfs.back();
     sm.rfs.pop_back();
-    sm.packed.resize(sm.rfs.size() * stride_);
+    resize_packed(sm);
     if (static_cast<std::size_t>(gone) < sm.rfs.size()) pack(sm, static_cast<std::size_t>(gone));
     ++sm.n_pruned;
   }
@@ -461,12 +543,15 @@ double Model::update_rf(ReceptiveField& rf, const double* xn, double yn, double 
   // Means, weighted by the discounted old weight.
   const double W = rf.lambda[0] * rf.sum_w[0];
   const double Wp = W + w;
-  for (int i = 0; i < n; ++i) {
-    mean_x[i] = (W * mean_x[i] + w * xn[i]) / Wp;
-    xmz[i] = xn[i] - mean_x[i];
-    var_x[i] = (W * var_x[i] + w * xmz[i] * xmz[i]) / Wp;
-    dx[i] = xn[i] - c[i];
-  }
+  each_lane<N>(n, [&]<class V>(int i) {
+    const V x = load<V>(xn + i);
+    const V m = (W * load<V>(mean_x + i) + w * x) / Wp;
+    store<V>(mean_x + i, m);
+    const V d = x - m;
+    store<V>(xmz + i, d);
+    store<V>(var_x + i, (W * load<V>(var_x + i) + w * d * d) / Wp);
+    store<V>(dx + i, x - load<V>(c + i));
+  });
   rf.beta0 = (W * rf.beta0 + w * yn) / Wp;
   const double ymz = yn - rf.beta0;
 
@@ -481,7 +566,8 @@ double Model::update_rf(ReceptiveField& rf, const double* xn, double yn, double 
         s += U[i + r * n] * res[i];
       }
       s_r[r] = s;
-      for (int i = 0; i < n; ++i) res[i] -= P[i + r * n] * s;
+      const double* Pr = P + r * n;
+      each_lane<N>(n, [&]<class V>(int i) { store<V>(res + i, load<V>(res + i) - load<V>(Pr + i) * s); });
       yres -= rf.beta[r] * s;
       e_cv[r] = yres;
       rf.sum_w[r] = rf.lambda[r] * rf.sum_w[r] + w;
@@ -494,21 +580,29 @@ double Model::update_rf(ReceptiveField& rf, const double* xn, double yn, double 
     const double lam = rf.lambda[r];
     const double slow = 0.9 + 0.1 * lam;
     const double wt = w * t;
-    for (int i = 0; i < n; ++i) SX[i + r * n] = slow * SX[i + r * n] + wt * z[i + r * n];
+    double* SXr = SX + r * n;
+    const double* zr = z + r * n;
+    each_lane<N>(n, [&]<class V>(int i) { store<V>(SXr + i, slow * load<V>(SXr + i) + wt * load<V>(zr + i)); });
     double norm2 = 0;
     for (int i = 0; i < n; ++i) norm2 += SX[i + r * n] * SX[i + r * n];
     if (norm2 > 1e-24) {
       const double inv = 1.0 / std::sqrt(norm2);
-      for (int i = 0; i < n; ++i) U[i + r * n] = SX[i + r * n] * inv;
+      double* Ur = U + r * n;
+      each_lane<N>(n, [&]<class V>(int i) { store<V>(Ur + i, load<V>(SXr + i) * inv); });
     }
     const double s = s_r[r];
     rf.SSs2[r] = lam * rf.SSs2[r] + w * s * s;
     rf.SSYres[r] = lam * rf.SSYres[r] + w * s * t;
     const double ws = w * s;
-    for (int i = 0; i < n; ++i) SSX[i + r * n] = lam * SSX[i + r * n] + ws * z[i + r * n];
+    double* SSXr = SSX + r * n;
+    double* Pr = P + r * n;
     const double ss2 = rf.SSs2[r];
+    each_lane<N>(n, [&]<class V>(int i) {
+      const V v = lam * load<V>(SSXr + i) + ws * load<V>(zr + i);
+      store<V>(SSXr + i, v);
+      store<V>(Pr + i, v / ss2);
+    });
     rf.beta[r] = rf.SSYres[r] / ss2;
-    for (int i = 0; i < n; ++i) P[i + r * n] = SSX[i + r * n] / ss2;
     ssp_add += (w * s) * (w * s) / ss2;
   }
   rf.SSp = rf.lambda[R - 1] * rf.SSp + ssp_add;
@@ -520,7 +614,8 @@ double Model::update_rf(ReceptiveField& rf, const double* xn, double yn, double 
       double s = 0;
       for (int i = 0; i < n; ++i) s += U[i + r * n] * res[i];
       s_r[r] = s;
-      for (int i = 0; i < n; ++i) res[i] -= P[i + r * n] * s;
+      const double* Pr = P + r * n;
+      each_lane<N>(n, [&]<class V>(int i) { store<V>(res + i, load<V>(res + i) - load<V>(Pr + i) * s); });
     }
   }
   const int used = rf.n_data[R - 1] > 2.0 * n ? R : R - 1;
@@ -596,19 +691,23 @@ void Model::metric_step_full(ReceptiveField& rf, const double* dx, double w, dou
     }
     if (meta) {
       // sq_c = Σ_{i≥a} k_i M_ai², k_i = 4 where i = c, else 2: the terms
-      // before c are the same for every c (a running prefix).
+      // before c are the same for every c (a running prefix), and each
+      // 2 M_ai² is formed once (the same bits every time it is added).
+      double* two_m2 = d2J + static_cast<std::ptrdiff_t>(n) * n;
+#pragma GCC unroll 8
+      for (int i = a; i < n; ++i) {
+        const double mi = M[a + i * n];
+        two_m2[i] = 2.0 * mi * mi;
+      }
       double prefix = 0;
 #pragma GCC unroll 8
       for (int c = a; c < c_end; ++c) {
         const double mc = M[a + c * n];
         double s = prefix + 4.0 * mc * mc;
 #pragma GCC unroll 8
-        for (int i = c + 1; i < n; ++i) {
-          const double mi = M[a + i * n];
-          s += 2.0 * mi * mi;
-        }
+        for (int i = c + 1; i < n; ++i) s += two_m2[i];
         sq[c] = s;
-        prefix += 2.0 * mc * mc;
+        prefix += two_m2[c];
       }
     }
 #pragma GCC unroll 8
@@ -792,9 +891,11 @@ double Model::predict_n(const double* x, double* y, double* conf, double cutoff)
   for (int d = 0; d < p_.n_out; ++d) {
     double sw = 0, swy = 0, swy2 = 0, sws2 = 0;
     const double* packed = sub_[d].packed.data();
+    double q[kLanes];
     for (std::size_t f = 0; f < sub_[d].rfs.size(); ++f) {
       const ReceptiveField& rf = sub_[d].rfs[f];
-      const double w = activation<N>(packed + f * stride_, xn, q_skip);
+      if (f % kLanes == 0) block_quadratic<N>(n_, diagonal_, packed + f * stride_, xn, q);
+      const double w = weight(q[f % kLanes], q_skip);
       max_w = std::max(max_w, w);
       if (!(w > cutoff) || !rf.trustworthy) continue;
       const int R = rf.n_reg;

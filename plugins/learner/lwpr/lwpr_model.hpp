@@ -60,8 +60,10 @@ struct ReceptiveField {
 struct SubModel {
   std::vector<ReceptiveField> rfs;
   int n_pruned = 0;
-  /// Every RF's centre and D side by side (n + n x n values each), for the
-  /// activation scan; derived from rfs by the Model, not saved.
+  /// Every RF's centre and D (n + n x n values each), for the activation
+  /// scan: in blocks of Model::kLanes RFs, value k of an RF in its lane of
+  /// the block's k-th group of kLanes; derived from rfs by the Model, not
+  /// saved.
   std::vector<double> packed;
 };
 
@@ -91,6 +93,8 @@ class Model {
   /// n_in <= kStackInputs; writes nothing in the model.
   double predict(const double* x, double* y, double* conf, double cutoff = 0.001) const;
   static constexpr int kStackInputs = 32;
+  /// RFs whose activations are computed side by side (SubModel::packed).
+  static constexpr int kLanes = 2;
   /// Prediction and its Jacobian dy/dx (n_out x n_in, column-major, so
   /// J[i + j * n_out] = dy_i/dx_j), over the same receptive fields as
   /// predict(). Same thread and allocation contract as predict().
@@ -127,12 +131,18 @@ class Model {
                             double dJ1dw, double d2J1dw2, double dwdq, double d2wdq2, double penalty);
   void add_projection_if_due(ReceptiveField& rf);
   ReceptiveField new_rf(const double* xn, double yn, const ReceptiveField* parent) const;
-  /// The activation, or 0 when the Gaussian's q exceeds q_skip (the
-  /// activation would be below a threshold the caller tests).
-  template <int N>
-  double activation(const double* packed, const double* xn, double q_skip) const noexcept;
+  /// The activation of an RF whose quadratic form is q, or 0 when the
+  /// Gaussian's q exceeds q_skip (the activation would be below a threshold
+  /// the caller tests).
+  double weight(double q, double q_skip) const noexcept;
+  /// RF i's first value in the packed array (its others follow kLanes apart).
+  double* lane(SubModel& sm, std::size_t i) const noexcept;
+  /// The packed array sized for sm's RFs (whole blocks; lanes past the last
+  /// RF are not read).
+  void resize_packed(SubModel& sm) const;
   void pack(SubModel& sm, std::size_t i) const noexcept;
   /// pack() after the metric step changed D (c is as it was).
+  template <int N>
   void repack_metric(SubModel& sm, std::size_t i) const noexcept;
   static double skip_beyond(double w) noexcept;
   void reserve_scratch(int n_reg);
@@ -151,7 +161,7 @@ class Model {
   // Update scratch (update() is single-threaded), sized for the most
   // projections any RF has.
   std::vector<double> xn_, xmz_, dx_, res_, z_, e_cv_;
-  std::vector<double> metric_scratch_;  // the metric steps' sums and derivatives (4 n + 2 n²)
+  std::vector<double> metric_scratch_;  // the metric steps' sums and derivatives (5 n + 2 n²)
   std::vector<char> ok_;
 };
 
