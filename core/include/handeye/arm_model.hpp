@@ -39,4 +39,20 @@ inline ArmPoints arm_points(const ArmModel& m, double q1, double q2, double q3) 
   return p;
 }
 
+/// The joints (rad) that put the hand at p (root frame), with the elbow on
+/// the side `like` has it (the sign of its J3), into q; false where no pose
+/// does (p beyond the arm's reach or within its fold). The limits are the
+/// caller's to check.
+inline bool arm_inverse(const ArmModel& m, const Eigen::Vector3d& p, const double* like, double* q) noexcept {
+  const Eigen::Vector3d d = p - m.shoulder;
+  const double r = std::hypot(d.x(), d.y()), z = d.z();
+  const double c3 = (r * r + z * z - m.upper_arm * m.upper_arm - m.forearm * m.forearm) /
+                    (2.0 * m.upper_arm * m.forearm);
+  if (!(c3 >= -1.0 && c3 <= 1.0)) return false;
+  q[0] = std::atan2(d.y(), d.x());
+  q[2] = (like[2] < 0 ? -1.0 : 1.0) * std::acos(c3);
+  q[1] = std::atan2(z, r) - std::atan2(m.forearm * std::sin(q[2]), m.upper_arm + m.forearm * std::cos(q[2]));
+  return true;
+}
+
 }  // namespace handeye

@@ -5,12 +5,16 @@
 // between their core segments, less both radii, is exact (closed form), so
 // a check costs the same every time and the RT thread can afford it.
 //
-// The path is the straight line when that is free; else one via point, the
+// From within the clearance (where the arm met something) the path first
+// backs the hand straight away from what it met (backoff_pose), when that
+// pose is free and the line to it leaves at once. Then it is the straight
+// line when that is free; else one via point, the
 // cheapest (shortest in joint space) of seeded random samples within the
 // joint limits whose two segments are free, searched a few candidates per
 // cycle (step()), so that no cycle runs long. A path may start within the
-// clearance (where the arm met something) if it leaves it at once: its
-// first segment's clearance never shrinks until it is clear.
+// clearance (where the arm met something) if it leaves it at once: until
+// it is clear, its first segment's clearance grows by half the hand's
+// travel or more (kEscapeRate: the hand backs away, not along the surface).
 //
 // Thread contract: RT-safe (no allocation, no system call, nothing thrown).
 #pragma once
@@ -98,11 +102,19 @@ inline double joint_travel(const double* a, const double* b) noexcept {
 
 namespace detail {
 
+/// How much clearance a line that starts within it must gain for each
+/// metre the hand moves, until it is clear: the hand leaves within 60° of
+/// straight away from what it touched. (A hand that slides along the
+/// surface it met, which a clearance that merely never shrinks allows,
+/// touches it again at once.)
+inline constexpr double kEscapeRate = 0.5;
+
 /// The one sampling of a joint-space line, for line_free and
 /// line_free_from: samples every `step_rad` (or less) of the largest joint
 /// change, both ends included, each asked for `clear` plus the sampling
 /// margin. With `may_start_within` and a start inside `clear`, the samples
-/// until the first clear one need only never shrink the clearance.
+/// until the first clear one must each gain kEscapeRate of the hand's
+/// travel since the one before.
 inline bool sampled_line_free(const ArmModel& m, const double* qa, const double* qb, const ObstacleSet& set,
                               double clear, double step_rad, bool may_start_within) noexcept {
   if (set.count == 0) return true;
@@ -113,12 +125,19 @@ inline bool sampled_line_free(const ArmModel& m, const double* qa, const double*
   double last = arm_clearance(m, qa, set);
   bool escaped = !may_start_within || last >= clear;
   if (escaped && last < need) return false;
+  Eigen::Vector3d hand = arm_points(m, qa[0], qa[1], qa[2]).hand;
   for (int i = 1; i <= n; ++i) {
     const double f = static_cast<double>(i) / n;
     double q[kArm];
     for (int j = 0; j < kArm; ++j) q[j] = qa[j] + f * (qb[j] - qa[j]);
     const double c = arm_clearance(m, q, set);
-    if (escaped ? c < need : c < last - 1e-9) return false;
+    if (!escaped) {
+      const Eigen::Vector3d h = arm_points(m, q[0], q[1], q[2]).hand;
+      if (c < last + kEscapeRate * (h - hand).norm() - 1e-9) return false;
+      hand = h;
+    } else if (c < need) {
+      return false;
+    }
     escaped = escaped || c >= need;
     last = c;
   }
@@ -135,11 +154,69 @@ inline bool line_free(const ArmModel& m, const double* qa, const double* qb, con
 }
 
 /// line_free for a line that may start within the clearance (the arm
-/// where it met something): until it is clear, the clearance must never
-/// shrink; from then on it must hold.
+/// where it met something): until it is clear, the clearance must grow by
+/// kEscapeRate of the hand's travel; from then on it must hold.
 inline bool line_free_from(const ArmModel& m, const double* qa, const double* qb, const ObstacleSet& set,
                            double clear, double step_rad) noexcept {
   return detail::sampled_line_free(m, qa, qb, set, clear, step_rad, true);
+}
+
+/// Where the arm backs away to from within the clearance (where it met
+/// something): the hand moved away from the nearest estimate's core until
+/// it has `clear` from it, by the arm's inverse, into `out`. Straight away
+/// first (for the hand's sphere on a surface, the surface's normal); where
+/// that pose is beyond the joints' limits or the arm's reach, or a part of
+/// the arm there has less than `clear` from an estimate, directions 30° and
+/// then 55° off it (eight about it each: within kEscapeRate's 60°). False
+/// when none of them gives a pose.
+inline bool backoff_pose(const ArmModel& m, const double* q, const ObstacleSet& set, double clear,
+                         const double* lo, const double* hi, double* out) noexcept {
+  const Eigen::Vector3d hand = arm_points(m, q[0], q[1], q[2]).hand;
+  double gap = 0, radius = 0;
+  Eigen::Vector3d core = hand;
+  bool any = false;
+  for (int i = 0; i < set.count && i < ObstacleSet::kMax; ++i) {
+    const ObstacleSet::Capsule& c = set.items[i];
+    const Eigen::Vector3d a(c.a[0], c.a[1], c.a[2]), b(c.b[0], c.b[1], c.b[2]);
+    const Eigen::Vector3d ab = b - a;
+    const double len2 = ab.squaredNorm();
+    const double t = len2 > 0 ? std::clamp((hand - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+    const Eigen::Vector3d pt = a + t * ab;
+    const double g = (hand - pt).norm() - c.radius;
+    if (!any || g < gap) {
+      any = true;
+      gap = g;
+      core = pt;
+      radius = c.radius;
+    }
+  }
+  if (!any) return false;
+  const Eigen::Vector3d rel = hand - core;
+  const double dist = rel.norm();
+  const Eigen::Vector3d n = dist > 1e-9 ? Eigen::Vector3d(rel / dist) : Eigen::Vector3d(0, 0, 1);
+  // Two directions across n.
+  const Eigen::Vector3d e1 =
+      (std::abs(n.z()) < 0.9 ? Eigen::Vector3d(0, 0, 1) : Eigen::Vector3d(1, 0, 0)).cross(n).normalized();
+  const Eigen::Vector3d e2 = n.cross(e1);
+  const double reach = radius + m.hand_radius + clear;  // from the core
+  constexpr double kPi = 3.14159265358979323846;
+  constexpr double kOff[2] = {30.0 * kPi / 180.0, 55.0 * kPi / 180.0};
+  for (int k = 0; k < 17; ++k) {
+    Eigen::Vector3d u = n;
+    if (k > 0) {
+      const double off = kOff[(k - 1) / 8], around = 2.0 * kPi * ((k - 1) % 8) / 8.0;
+      u = std::cos(off) * n + std::sin(off) * (std::cos(around) * e1 + std::sin(around) * e2);
+    }
+    // The hand at hand + t u, reach from the core: |rel + t u| = reach.
+    const double b = u.dot(rel), c = rel.squaredNorm() - reach * reach;
+    const double t = c < 0 ? -b + std::sqrt(b * b - c) : 0.0;
+    if (!arm_inverse(m, hand + t * u, q, out)) continue;
+    bool within = true;
+    for (int j = 0; j < kArm; ++j) within = within && out[j] >= lo[j] && out[j] <= hi[j];
+    // (The hand has clear, to rounding.)
+    if (within && arm_clearance(m, out, set) >= clear - 1e-9) return true;
+  }
+  return false;
 }
 
 /// What a path's last segment must keep: the clearance, or less when the
@@ -171,7 +248,7 @@ class DetourPlanner {
     }
     goal_clear_ = goal_clear;
     rng_ = seed != 0 ? seed : 0x9e3779b97f4a7c15ull;
-    tried_ = 0;
+    tried_ = blocked_first_ = blocked_second_ = 0;
     best_cost_ = -1;
     done_ = false;
   }
@@ -183,8 +260,14 @@ class DetourPlanner {
       for (int j = 0; j < kArm; ++j) v[j] = lo_[j] + uniform() * (hi_[j] - lo_[j]);
       const double cost = joint_distance(q0_, v) + joint_distance(v, q1_);
       if (best_cost_ >= 0 && cost >= best_cost_) continue;
-      if (!line_free_from(m, q0_, v, set, o.clearance_m, o.step_rad)) continue;
-      if (!line_free(m, v, q1_, set, last_clearance(m, o.clearance_m, o.step_rad, goal_clear_), o.step_rad)) continue;
+      if (!line_free_from(m, q0_, v, set, o.clearance_m, o.step_rad)) {
+        ++blocked_first_;
+        continue;
+      }
+      if (!line_free(m, v, q1_, set, last_clearance(m, o.clearance_m, o.step_rad, goal_clear_), o.step_rad)) {
+        ++blocked_second_;
+        continue;
+      }
       best_cost_ = cost;
       for (int j = 0; j < kArm; ++j) via_[j] = v[j];
     }
@@ -194,6 +277,10 @@ class DetourPlanner {
   bool found() const noexcept { return best_cost_ >= 0; }
   const double* via() const noexcept { return via_; }
   int tried() const noexcept { return tried_; }
+  /// Of the candidates tried: those whose first segment (from the start)
+  /// or second (to the goal) was not free.
+  int blocked_first() const noexcept { return blocked_first_; }
+  int blocked_second() const noexcept { return blocked_second_; }
 
  private:
   double uniform() noexcept {  // xorshift64*, [0, 1)
@@ -205,7 +292,7 @@ class DetourPlanner {
   double q0_[kArm] = {}, q1_[kArm] = {}, lo_[kArm] = {}, hi_[kArm] = {}, via_[kArm] = {};
   double goal_clear_ = 0, best_cost_ = -1;
   std::uint64_t rng_ = 1;
-  int tried_ = 0;
+  int tried_ = 0, blocked_first_ = 0, blocked_second_ = 0;
   bool done_ = false;
 };
 

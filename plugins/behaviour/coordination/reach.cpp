@@ -381,24 +381,42 @@ class Reach final : public Behaviour {
         finish(EventKind::goal_failed, "the target is within an obstacle estimate (the arm met something there)", -1);
         return;
       }
-      // From where it met something, the path must leave at once
-      // (line_free_from): a straight line on into it is not free.
-      if (line_free_from(arm_, from, goal_q_, set, last_clearance(arm_, plan_.clearance_m, plan_.step_rad, goal_clear), plan_.step_rad)) {
-        push(goal_q_);
-        start_segment();
-        return;
-      }
       double lo[kArm], hi[kArm];
       for (int j = 0; j < kArm; ++j) {
         lo[j] = joints_.arm_min[static_cast<std::size_t>(j)];
         hi[j] = joints_.arm_max[static_cast<std::size_t>(j)];
       }
+      // Where it met something: first straight back off it (a path that
+      // starts along the surface touches it again at once), when it can.
+      backoff_ = Backoff::not_needed;
+      if (arm_clearance(arm_, from, set) < plan_.clearance_m) {
+        double back[kArm];
+        if (!backoff_pose(arm_, from, set, plan_.clearance_m + kBackoffMargin, lo, hi, back)) {
+          backoff_ = Backoff::no_pose;
+        } else if (!line_free_from(arm_, from, back, set, plan_.clearance_m, plan_.step_rad)) {
+          backoff_ = Backoff::no_line;
+        } else {
+          backoff_ = Backoff::used;
+          push(back);
+          from = path_[path_n_];
+          detoured_ = true;
+        }
+      }
+      // From where it met something (no back-off), the path must leave at
+      // once (line_free_from): a straight line on into it is not free.
+      if (line_free_from(arm_, from, goal_q_, set, last_clearance(arm_, plan_.clearance_m, plan_.step_rad, goal_clear), plan_.step_rad)) {
+        push(goal_q_);
+        start_segment();
+        return;
+      }
+      plan_goal_clear_ = goal_clear;
       planner_.start(from, goal_q_, lo, hi, goal_clear,
                      static_cast<std::uint64_t>(ticket_.request_id) * 7919u + static_cast<std::uint64_t>(contacts_) + 1);
       plan_started_ = true;
     }
     if (!planner_.step(arm_, set, plan_)) return;
     if (!planner_.found()) {
+      plan_failed_ = true;
       finish(EventKind::goal_failed, "no detour found around the known obstacles", -1);
       return;
     }
@@ -708,6 +726,22 @@ class Reach final : public Behaviour {
         e.add_text(" corrections");
       }
     }
+    if (plan_failed_) {
+      // Why: where the candidates' paths met an estimate.
+      e.add_text(" (of ");
+      append_number(e, planner_.tried(), 0);
+      e.add_text(" via points, ");
+      append_number(e, planner_.blocked_first(), 0);
+      e.add_text(" met one on the way from where the arm is, ");
+      append_number(e, planner_.blocked_second(), 0);
+      e.add_text(" on the way to the target; the target pose's clearance ");
+      append_number(e, plan_goal_clear_ * 1000, 1);
+      e.add_text(backoff_ == Backoff::used        ? " mm; from a back-off)"
+                 : backoff_ == Backoff::no_pose   ? " mm; no back-off: no free pose straight off it)"
+                 : backoff_ == Backoff::no_line   ? " mm; no back-off: the way there does not leave at once)"
+                                                  : " mm)");
+      plan_failed_ = false;
+    }
     if (contacts_ > 0 || detoured_) {
       e.add_text(", ");
       append_number(e, contacts_, 0);
@@ -764,7 +798,14 @@ class Reach final : public Behaviour {
   int max_contacts_ = 3, contacts_ = 0;
   std::uint64_t contact_revision_ = 0;
   std::int64_t contact_ns_ = 0;
+  enum class Backoff { not_needed, used, no_pose, no_line };
+  Backoff backoff_ = Backoff::not_needed;  // the last plan's
+  bool plan_failed_ = false;     // the reply says why the search found no path
+  double plan_goal_clear_ = 0;  // m
   static constexpr int kPathMax = 5;
+  /// How much more than clearance_m a back-off leaves (the next segment's
+  /// start needs the clearance and its sampling margin).
+  static constexpr double kBackoffMargin = 0.015;
   double path_[kPathMax][kArm] = {};
   int path_n_ = 0, path_i_ = 0;  // segments, and the one moving
   double goal_q_[kArm] = {};

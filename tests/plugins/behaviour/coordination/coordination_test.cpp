@@ -629,6 +629,7 @@ TEST(Reach, TellsTheHandFromAnObjectBehindItIn3D) {
 // ---- detours -------------------------------------------------------------------
 
 using coordination::arm_clearance;
+using coordination::backoff_pose;
 using coordination::DetourPlanner;
 using coordination::line_free;
 using coordination::line_free_from;
@@ -680,6 +681,85 @@ TEST(Detour, FromWithinTheClearanceALineMustLeaveAtOnce) {
   EXPECT_FALSE(line_free_from(m, q, into, set, 0.02, 0.02)) << "on into it";
   EXPECT_FALSE(line_free(m, q, away, set, 0.02, 0.02)) << "line_free refuses any start within it";
   EXPECT_TRUE(line_free_from(m, q, away, set, 0.02, 0.02)) << "away from it";
+}
+
+TEST(Detour, TheArmsInverseGivesBackItsPoses) {
+  ArmModel m;
+  for (const auto& q : {std::array<double, 3>{0.0, 0.6, -1.4}, std::array<double, 3>{-0.3, 0.2, -0.6},
+                        std::array<double, 3>{0.25, 1.1, -2.0}, std::array<double, 3>{0.1, -0.2, 0.7}}) {
+    double back[3];
+    ASSERT_TRUE(arm_inverse(m, arm_points(m, q[0], q[1], q[2]).hand, q.data(), back));
+    for (int j = 0; j < 3; ++j) EXPECT_NEAR(back[j], q[static_cast<std::size_t>(j)], 1e-9) << j;
+  }
+  double q[3];
+  const double like[3] = {0, 0.5, -1};
+  EXPECT_FALSE(arm_inverse(m, m.shoulder + Eigen::Vector3d(0.5, 0, 0), like, q)) << "beyond its reach";
+}
+
+TEST(Detour, ABackOffLeavesStraightAwayFromWhatTheHandMet) {
+  ArmModel m;
+  const double q[3] = {0.0, 0.6, -1.4};
+  const Eigen::Vector3d hand = hand_of(q);
+  const Eigen::Vector3d c = hand - Eigen::Vector3d(0, 0, 0.02);  // a touch under the hand
+  ObstacleSet set;
+  set.count = 1;
+  for (int i = 0; i < 3; ++i) set.items[0].a[i] = set.items[0].b[i] = c(i);
+  set.items[0].radius = 0.03;
+  const double lo[3] = {-1, -1, -2.5}, hi[3] = {1, 1.5, 0.5};
+  double back[3];
+  ASSERT_TRUE(backoff_pose(m, q, set, 0.025, lo, hi, back));
+  const Eigen::Vector3d moved = hand_of(back) - hand;
+  EXPECT_NEAR(moved.normalized().z(), 1.0, 1e-9) << "straight up, off the surface";
+  EXPECT_NEAR((hand_of(back) - c).norm(), 0.03 + m.hand_radius + 0.025, 1e-9);
+  EXPECT_NEAR(arm_clearance(m, back, set), 0.025, 1e-9);
+  EXPECT_TRUE(line_free_from(m, q, back, set, 0.01, 0.01)) << "the line to it leaves at once";
+  EXPECT_LT(back[2], 0.0) << "the elbow on the side it was";
+  // Straight up needs J2 at 0.78 rad: beyond a limit of 0.65, a direction
+  // off it, within 60° of it.
+  const double lo2[3] = {-1, 0.55, -2.5}, hi2[3] = {1, 0.65, 0.5};
+  ASSERT_TRUE(backoff_pose(m, q, set, 0.025, lo2, hi2, back)) << "J2 up to 0.65 rad";
+  EXPECT_GE(back[1], lo2[1]);
+  EXPECT_LE(back[1], hi2[1]);
+  const Eigen::Vector3d off = hand_of(back) - hand;
+  EXPECT_GE(off.normalized().z(), 0.5 - 1e-9) << "within 60° of straight up";
+  EXPECT_LT(off.normalized().z(), 0.95) << "not straight up";
+  EXPECT_NEAR(arm_clearance(m, back, set), 0.025, 1e-9);
+  // J2 and J3 held: J1 alone swings the hand level, along the surface.
+  const double lo3[3] = {-1, q[1] - 0.001, q[2] - 0.001}, hi3[3] = {1, q[1] + 0.001, q[2] + 0.001};
+  EXPECT_FALSE(backoff_pose(m, q, set, 0.025, lo3, hi3, back)) << "J2 and J3 held";
+  // Nothing known: nothing to back off from.
+  ObstacleSet none;
+  EXPECT_FALSE(backoff_pose(m, q, none, 0.025, lo, hi, back));
+}
+
+TEST(Detour, FromATouchALineMustBackAwayNotSlideAlong) {
+  ArmModel m;
+  // The hand on a surface below it: the estimate's centre 2 cm under it.
+  const double q[3] = {0.0, 0.6, -1.4};
+  const Eigen::Vector3d c = hand_of(q) - Eigen::Vector3d(0, 0, 0.02);
+  ObstacleSet set;
+  set.count = 1;
+  for (int i = 0; i < 3; ++i) set.items[0].a[i] = set.items[0].b[i] = c(i);
+  set.items[0].radius = 0.03;
+  ASSERT_LT(arm_clearance(m, q, set), 0);
+  // J1 swings the hand across the arm's plane, level: along the surface.
+  // Its clearance never shrinks (it grows to second order only), which
+  // would have let it go; it touches again at once in the world.
+  const double side[3] = {0.5, 0.6, -1.4};
+  double last = arm_clearance(m, q, set);
+  bool grows = true;
+  for (int i = 1; i <= 50; ++i) {
+    const double step[3] = {0.5 * i / 50.0, 0.6, -1.4};
+    const double cl = arm_clearance(m, step, set);
+    grows = grows && cl >= last - 1e-12;
+    last = cl;
+  }
+  ASSERT_TRUE(grows);
+  EXPECT_FALSE(line_free_from(m, q, side, set, 0.02, 0.02)) << "sliding along it";
+  // Lifting the hand (J2 up) backs it away from the surface.
+  const double up[3] = {0.0, 0.9, -1.4};
+  ASSERT_GT(hand_of(up).z(), hand_of(q).z() + 0.04);
+  EXPECT_TRUE(line_free_from(m, q, up, set, 0.02, 0.02)) << "lifted off it";
 }
 
 // A long move (the hand 17 cm), and a point on its straight line (35% of
