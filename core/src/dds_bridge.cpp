@@ -926,12 +926,19 @@ bool DdsBridge::drain_events(int max) {
     if (ev.kind == EventKind::stall) contact_kind_ = "stall";
     if (ev.kind == EventKind::obstacle) {
       const std::lock_guard<std::mutex> lock(obstacles_mutex_);
-      const int i = obstacles_.add({ev.position[0], ev.position[1], ev.position[2]}, ev.stamp_ns, contact_kind_);
+      const std::array<double, 3> a{ev.position[0], ev.position[1], ev.position[2]};
+      const std::array<double, 3> b = ev.has_end ? std::array<double, 3>{ev.end[0], ev.end[1], ev.end[2]} : a;
+      const int i = obstacles_.add_segment(a, b, ev.stamp_ns, contact_kind_);
       if (i >= 0) {
         const ObstacleEstimate& o = obstacles_.estimates()[static_cast<std::size_t>(i)];
-        log::info("obstacles: a ", contact_kind_, " at (", ev.position[0], ", ", ev.position[1], ", ",
-                  ev.position[2], ") m: estimate ", i + 1, " of ", obstacles_.estimates().size(), ", ",
-                  o.contacts, " contact(s), radius ", o.radius, " m");
+        if (ev.has_end) {
+          log::info("obstacles: a ", contact_kind_, " along (", a[0], ", ", a[1], ", ", a[2], ")-(", b[0], ", ",
+                    b[1], ", ", b[2], ") m: estimate ", i + 1, " of ", obstacles_.estimates().size(), ", ",
+                    o.contacts, " contact(s), radius ", o.radius, " m");
+        } else {
+          log::info("obstacles: a ", contact_kind_, " at (", a[0], ", ", a[1], ", ", a[2], ") m: estimate ", i + 1,
+                    " of ", obstacles_.estimates().size(), ", ", o.contacts, " contact(s), radius ", o.radius, " m");
+        }
       }
     }
     if (ev.ticket.client[0] == '\0') continue;

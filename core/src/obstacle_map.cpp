@@ -1,6 +1,7 @@
 #include "obstacle_map.hpp"
 
 #include <algorithm>
+#include <utility>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -37,14 +38,25 @@ double distance_to_segment(const std::array<double, 3>& p, const std::array<doub
 }
 
 int ObstacleMap::add(const std::array<double, 3>& point, std::int64_t stamp_ns, std::string_view kind) {
-  if (!std::isfinite(point[0]) || !std::isfinite(point[1]) || !std::isfinite(point[2])) return -1;
+  return add_segment(point, point, stamp_ns, kind);
+}
+
+int ObstacleMap::add_segment(const std::array<double, 3>& a, const std::array<double, 3>& b, std::int64_t stamp_ns,
+                             std::string_view kind) {
+  for (const auto* p : {&a, &b}) {
+    if (!std::isfinite((*p)[0]) || !std::isfinite((*p)[1]) || !std::isfinite((*p)[2])) return -1;
+  }
   ++revision_;
-  // The nearest estimate whose surface is within join_m.
+  std::array<double, 3> mid{};
+  for (int i = 0; i < 3; ++i) mid[static_cast<std::size_t>(i)] = 0.5 * (a[static_cast<std::size_t>(i)] + b[static_cast<std::size_t>(i)]);
+  // The nearest estimate whose surface is within join_m (of an end or the middle).
   int best = -1;
   double best_gap = 0;
   for (std::size_t i = 0; i < estimates_.size(); ++i) {
     const ObstacleEstimate& e = estimates_[i];
-    const double gap = distance_to_segment(point, e.a, e.b) - e.radius;
+    const double gap = std::min({distance_to_segment(a, e.a, e.b), distance_to_segment(b, e.a, e.b),
+                                 distance_to_segment(mid, e.a, e.b)}) -
+                       e.radius;
     if (gap <= options_.join_m && (best < 0 || gap < best_gap)) {
       best = static_cast<int>(i);
       best_gap = gap;
@@ -55,20 +67,33 @@ int ObstacleMap::add(const std::array<double, 3>& point, std::int64_t stamp_ns, 
     ObstacleEstimate e;
     e.kind = std::string(kind);
     e.contacts = 1;
-    e.a = e.b = point;
+    e.a = a;
+    e.b = b;
     e.radius = options_.margin_m;
     e.first_ns = e.last_ns = stamp_ns;
     estimates_.push_back(std::move(e));
     return static_cast<int>(estimates_.size()) - 1;
   }
   ObstacleEstimate& e = estimates_[static_cast<std::size_t>(best)];
-  // The longest of the three segments the ends and the new point make.
-  const double ab = distance(e.a, e.b), ap = distance(e.a, point), bp = distance(e.b, point);
-  if (ap >= ab && ap >= bp) {
-    e.b = point;
-  } else if (bp >= ab && bp >= ap) {
-    e.a = point;
+  // The farthest pair of the ends and the new ones (the estimate's pair
+  // first: it stays unless a new end makes a longer one).
+  const std::array<double, 3> ends[4] = {e.a, e.b, a, b};
+  int ia = 0, ib = 1;
+  double longest = distance(e.a, e.b);
+  for (int i = 0; i < 4; ++i) {
+    for (int j = i + 1; j < 4; ++j) {
+      const double d = distance(ends[i], ends[j]);
+      if (d > longest) {
+        longest = d;
+        ia = i;
+        ib = j;
+      }
+    }
   }
+  // (A new end that replaces a takes a's place: a-b keeps its direction.)
+  if (ia == 1 && ib >= 2) std::swap(ia, ib);
+  e.a = ends[ia];
+  e.b = ends[ib];
   e.contacts += 1;
   e.radius = std::min(options_.max_radius_m, options_.margin_m + options_.growth_m * (e.contacts - 1));
   e.last_ns = stamp_ns;

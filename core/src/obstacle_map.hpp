@@ -54,6 +54,12 @@ class ObstacleMap {
   /// Adds a contact at `point` (root frame, m). Returns the index of the
   /// estimate it joined or started. A non-finite point is refused (-1).
   int add(const std::array<double, 3>& point, std::int64_t stamp_ns, std::string_view kind);
+  /// Adds a contact along the segment a-b (a stalled link's): it joins the
+  /// estimate one of its ends or its middle falls within (whose segment
+  /// becomes the farthest pair of the four ends), or starts one. -1 for a
+  /// non-finite end.
+  int add_segment(const std::array<double, 3>& a, const std::array<double, 3>& b, std::int64_t stamp_ns,
+                  std::string_view kind);
   void clear();
   const std::vector<ObstacleEstimate>& estimates() const noexcept { return estimates_; }
   /// Changes with every add and clear (and load).

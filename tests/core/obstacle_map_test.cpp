@@ -4,6 +4,7 @@
 // line, leaving the map untouched.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <string>
 
@@ -46,6 +47,31 @@ TEST(ObstacleMap, ANearContactGrowsItsEstimateAndAFarOneStartsAnother) {
   EXPECT_EQ(m.estimates().size(), 2u);
   EXPECT_EQ(m.estimates()[1].kind, "stall");
   EXPECT_GT(m.revision(), r0);
+}
+
+TEST(ObstacleMap, AStalledLinksSegmentIsACapsuleAndJoinsByEitherEndOrItsMiddle) {
+  ObstacleMap m;
+  EXPECT_EQ(m.add_segment({0.2, 0.0, 0.3}, {0.3, 0.0, 0.3}, 1, "stall"), 0);
+  ASSERT_EQ(m.estimates().size(), 1u);
+  EXPECT_EQ(m.estimates()[0].a, (std::array<double, 3>{0.2, 0.0, 0.3}));
+  EXPECT_EQ(m.estimates()[0].b, (std::array<double, 3>{0.3, 0.0, 0.3}));
+  EXPECT_DOUBLE_EQ(m.estimates()[0].radius, 0.03);
+  // A touch 4 cm above its middle joins it (within radius + join) and
+  // leaves its ends: no new end makes a longer pair.
+  EXPECT_EQ(m.add({0.25, 0.0, 0.34}, 2, "touch"), 0);
+  EXPECT_EQ(m.estimates()[0].contacts, 2u);
+  EXPECT_EQ(m.estimates()[0].a, (std::array<double, 3>{0.2, 0.0, 0.3}));
+  EXPECT_EQ(m.estimates()[0].b, (std::array<double, 3>{0.3, 0.0, 0.3}));
+  // A segment crossing it only at its middle joins it too, and the longest
+  // pair of the four ends becomes the estimate.
+  EXPECT_EQ(m.add_segment({0.25, -0.2, 0.3}, {0.25, 0.2, 0.3}, 3, "stall"), 0);
+  ASSERT_EQ(m.estimates().size(), 1u);
+  EXPECT_EQ(m.estimates()[0].a, (std::array<double, 3>{0.25, -0.2, 0.3}));
+  EXPECT_EQ(m.estimates()[0].b, (std::array<double, 3>{0.25, 0.2, 0.3}));
+  EXPECT_EQ(m.estimates()[0].kind, "stall");
+  // Non-finite ends are refused.
+  EXPECT_EQ(m.add_segment({0.1, 0.1, 0.1}, {NAN, 0, 0}, 4, "stall"), -1);
+  EXPECT_EQ(m.estimates().size(), 1u);
 }
 
 TEST(ObstacleMap, TheRadiusStopsAtItsMaximumAndTheOldestGoesBeyondTheCount) {

@@ -106,7 +106,7 @@ enum class EventKind : int {
   goal_done = 2,
   goal_failed = 3,
   progress = 4,  ///< a long goal's progress (value in [0, 1])
-  obstacle = 5,  ///< position: where the hand touched what the eye did not see
+  obstacle = 5,  ///< position: where the hand touched what the eye did not see (with has_end, the segment to end: a stalled link's)
   touch = 6,     ///< position: the contact point, when the sensor knows it
   fault = 7,
   sample = 8,  ///< a babbling sample was stored (value: how many so far)
@@ -120,6 +120,10 @@ struct Event {
   GoalTicket ticket;  ///< empty client: not about a goal
   std::int64_t stamp_ns = 0;
   double position[3] = {0, 0, 0};  ///< m, root frame
+  /// obstacle with has_end: the estimate is the segment position-end (a
+  /// stalled link's), not a point.
+  double end[3] = {0, 0, 0};
+  bool has_end = false;
   double value = 0;
   char source[33] = {};  ///< the behaviour's name (set by the host)
   char text[256] = {};

@@ -14,6 +14,7 @@
 #include <span>
 #include <string>
 
+#include "handeye/arm_model.hpp"
 #include "handeye/behaviour.hpp"
 #include "handeye/component.hpp"
 #include "handeye/devices.hpp"
@@ -317,6 +318,19 @@ inline void append_number(Event& e, double v, int decimals) noexcept {
 inline void add_count(Event& e, const char* text, std::uint32_t n) noexcept {
   e.add_text(text);
   append_number(e, static_cast<double>(n), 0);
+}
+
+/// The robot's description of its arm from `arm.{shoulder_height,
+/// upper_arm, forearm, link_radius, hand_radius}` (m; paper A's arm where
+/// not given), as reach and stop_to_fixate take it.
+inline ArmModel arm_of(Params& p) {
+  ArmModel m;
+  m.shoulder.z() = p.number("arm.shoulder_height", m.shoulder.z(), -10, 10);
+  m.upper_arm = p.number("arm.upper_arm", m.upper_arm, 0.001, 10);
+  m.forearm = p.number("arm.forearm", m.forearm, 0.001, 10);
+  m.link_radius = p.number("arm.link_radius", m.link_radius, 0, 1);
+  m.hand_radius = p.number("arm.hand_radius", m.hand_radius, 0, 1);
+  return m;
 }
 
 }  // namespace handeye::coordination

@@ -132,11 +132,7 @@ class Reach final : public Behaviour {
     plan_.clearance_m = p.number("clearance_m", 0.01, 0, 1);
     plan_.candidates = static_cast<int>(p.integer("plan_candidates", 1000, 1, 100000));
     max_contacts_ = static_cast<int>(p.integer("max_contacts", 3, 0, 100));
-    arm_.shoulder.z() = p.number("arm.shoulder_height", arm_.shoulder.z(), -10, 10);
-    arm_.upper_arm = p.number("arm.upper_arm", arm_.upper_arm, 0.001, 10);
-    arm_.forearm = p.number("arm.forearm", arm_.forearm, 0.001, 10);
-    arm_.link_radius = p.number("arm.link_radius", arm_.link_radius, 0, 1);
-    arm_.hand_radius = p.number("arm.hand_radius", arm_.hand_radius, 0, 1);
+    arm_ = arm_of(p);
     home_given_ = p.has("home");
     const auto home = p.numbers("home", {0, 0, 0}, -10, 10);
     if (home.size() != 3) p.fail("home", "needs [j1, j2, j3]");

@@ -4,7 +4,8 @@
 // says where the hand is in visual space, and the gaze saccades to it, so
 // that what the eye could not see comes into the central area. Then an
 // obstacle event goes out (the contact point, root frame, when the sensor
-// gives it; else the hand as the reverse network puts it), and per
+// gives it; else the hand as the reverse network puts it; for a stall, the
+// stalled link's segment, from the arm's description), and per
 // after_contact: abort (what was running gives up its goal), resume (it
 // goes on, reseeded from where the arm is), or wait (everything holds until
 // a stop goal).
@@ -30,6 +31,8 @@
 //   hold_s: 0.3          fixation held after the saccade, before letting go
 //   stall_rad: 0.03      a joint this far short of its command is pushing
 //   stall_s: 0.15        pushing this long without moving stall_rad / 3: stalled
+//   arm.{shoulder_height: 0.25, upper_arm: 0.20, forearm: 0.18,
+//        link_radius: 0.012, hand_radius: 0.02}   m: where a stalled link is
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -62,6 +65,7 @@ class StopToFixate final : public Behaviour {
     hold_s_ = p.number("hold_s", 0.3, 0, 60);
     stall_rad_ = p.number("stall_rad", 0.03, 0.001, 1);
     stall_ns_ = static_cast<std::int64_t>(p.number("stall_s", 0.15, 0.01, 10) * 1e9);
+    arm_ = arm_of(p);
     const std::string after = p.string("after_contact", "abort");
     if (after == "abort")
       after_ = After::abort;
@@ -126,12 +130,16 @@ class StopToFixate final : public Behaviour {
           // to tell of.
           Event e;
           e.kind = obstacle_known_ ? EventKind::obstacle : EventKind::fault;
-          for (int i = 0; i < 3; ++i) e.position[i] = obstacle_[i];
+          for (int i = 0; i < 3; ++i) {
+            e.position[i] = obstacle_[i];
+            e.end[i] = obstacle_end_[i];
+          }
+          e.has_end = obstacle_segment_;
           e.value = static_cast<double>(contact_ns_);
           if (!obstacle_known_)
             e.set_text("stop_to_fixate: the arm met something where nothing is known (no reverse model): not in the obstacle map");
           else
-            e.set_text(stall_ ? "obstacle: the arm stalled on what the eye did not see; fixated at the hand"
+            e.set_text(stall_ ? "obstacle: the arm stalled on what the eye did not see (along the link); fixated at the hand"
                               : "obstacle: the hand touched what the eye did not see; fixated at the hand");
           (void)host_->emit(e);
           if (after_ == After::abort) {
@@ -161,6 +169,7 @@ class StopToFixate final : public Behaviour {
     armed_ = false;
     contact_ns_ = ctx.now_ns;
     obstacle_known_ = false;
+    obstacle_segment_ = false;
     joints_.arm_now(state, hold_);  // stop here, this cycle
     const double pan = state[joints_.pan].position, tilt = state[joints_.tilt].position;
     Event t;
@@ -253,6 +262,27 @@ class StopToFixate final : public Behaviour {
     TouchState none;
     engage(ctx, state, none, &s);
     stall_ = true;
+    // The obstacle: the stalled link's outer two thirds at the stall (its
+    // inner third turns about the shoulder or the elbow and meets little),
+    // moved by the link's radius the way it was pushing (a joint stalled
+    // `gap` short of its command).
+    double to[kArm];
+    for (int i = 0; i < kArm; ++i) to[i] = hold_[i] + push_[static_cast<std::size_t>(i)].gap * (((stalled >> i) & 1u) != 0 ? 1.0 : 0.0);
+    const ArmPoints at = arm_points(arm_, hold_[0], hold_[1], hold_[2]);
+    const ArmPoints go = arm_points(arm_, to[0], to[1], to[2]);
+    const Eigen::Vector3d& base = forearm ? at.elbow : at.shoulder;
+    const Eigen::Vector3d& tip = forearm ? at.hand : at.elbow;
+    const Eigen::Vector3d& tip_go = forearm ? go.hand : go.elbow;
+    const Eigen::Vector3d push = tip_go - tip;
+    const Eigen::Vector3d shift =
+        push.norm() > 1e-9 ? Eigen::Vector3d(push.normalized() * arm_.link_radius) : Eigen::Vector3d::Zero();
+    const Eigen::Vector3d from = base + (tip - base) / 3.0 + shift, end = tip + shift;
+    for (int i = 0; i < 3; ++i) {
+      obstacle_[i] = from(i);
+      obstacle_end_[i] = end(i);
+    }
+    obstacle_segment_ = true;
+    obstacle_known_ = true;
     for (Push& p : push_) p.on = false;
   }
 
@@ -279,6 +309,9 @@ class StopToFixate final : public Behaviour {
   bool armed_ = true;
   double hold_[kArm] = {0, 0, 0};
   double obstacle_[3] = {0, 0, 0};
+  double obstacle_end_[3] = {0, 0, 0};  // with obstacle_segment_: a stalled link's segment
+  bool obstacle_segment_ = false;
+  ArmModel arm_;
   std::int64_t contact_ns_ = 0, phase_start_ns_ = 0;
   MinJerk head_motion_;
 };

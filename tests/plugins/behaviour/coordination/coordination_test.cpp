@@ -1429,6 +1429,17 @@ TEST(StopToFixate, AJointHeldShortOfItsCommandIsAStallTakenLikeATouch) {
   const Event* obstacle = r.host.last(EventKind::obstacle);
   ASSERT_NE(obstacle, nullptr);
   EXPECT_NE(std::string(obstacle->text).find("stalled"), std::string::npos) << obstacle->text;
+  // Where: the upper arm's outer two thirds (J2 held, J3 not pushing),
+  // moved by the link's radius the way J2 pushed it.
+  ASSERT_TRUE(obstacle->has_end);
+  const ArmModel arm;
+  const ArmPoints at = arm_points(arm, held[0], held[1], held[2]);
+  const ArmPoints on = arm_points(arm, held[0], held[1] + 0.1, held[2]);
+  const Eigen::Vector3d shift = (on.elbow - at.elbow).normalized() * arm.link_radius;
+  const Eigen::Vector3d a(obstacle->position[0], obstacle->position[1], obstacle->position[2]);
+  const Eigen::Vector3d b(obstacle->end[0], obstacle->end[1], obstacle->end[2]);
+  EXPECT_LT((a - (at.shoulder + (at.elbow - at.shoulder) / 3.0 + shift)).norm(), 1e-3);
+  EXPECT_LT((b - (at.elbow + shift)).norm(), 1e-3);
   ASSERT_EQ(r.host.cancelled.size(), 1u);
 }
 
@@ -1456,7 +1467,7 @@ TEST(StopToFixate, AStalledDistalJointSaysTheForearmAndLimitsAreNoStall) {
 
 TEST(StopToFixate, ALateCycleIsNoStallAndAContactNobodyCanPlaceIsNoObstacle) {
   Rig r("stop_to_fixate", {{"saccade_s", "0.1"}, {"hold_s", "0"}});
-  ASSERT_TRUE(r.attach().ok());  // no reverse network: the hand cannot be placed
+  ASSERT_TRUE(r.attach().ok());  // no reverse network: the hand cannot be placed (the links can)
   r.stuck[1] = true;
   r.target[1] = r.state[1].position + 0.05;
   r.run(0.01, [] { return false; });
@@ -1468,7 +1479,22 @@ TEST(StopToFixate, ALateCycleIsNoStallAndAContactNobodyCanPlaceIsNoObstacle) {
   ASSERT_TRUE(r.b->status().busy) << "150 cycles are";
   r.stuck[1] = false;
   r.run(1.0, [&] { return !r.b->status().busy; });
-  EXPECT_EQ(r.host.count(EventKind::obstacle), 0) << "where it is, nobody knows";
+  // A stalled link is where the arm's description puts it.
+  ASSERT_EQ(r.host.count(EventKind::obstacle), 1);
+  EXPECT_TRUE(r.host.last(EventKind::obstacle)->has_end);
+  // A touch the sensor cannot place, and no reverse network for the hand:
+  // where it is, nobody knows.
+  for (int i = 0; i < 20; ++i) {
+    r.target[1] = r.state[1].position + 0.002;
+    ASSERT_EQ(r.step(), ReturnType::ok);
+  }
+  r.host.touch_.contact = true;
+  r.host.touch_.point_known = false;
+  r.target[1] = r.state[1].position + 0.01;
+  r.run(1.0, [&] { return r.b->status().busy; });
+  r.host.touch_.contact = false;
+  r.run(1.0, [&] { return !r.b->status().busy; });
+  EXPECT_EQ(r.host.count(EventKind::obstacle), 1) << "the touch is no obstacle";
   bool said = false;
   for (const Event& e : r.host.events)
     said = said || std::string(e.text).find("not in the obstacle map") != std::string::npos;
