@@ -365,21 +365,22 @@ void Model::resize_packed(SubModel& sm) const {
 void Model::pack(SubModel& sm, std::size_t i) const noexcept {
   const ReceptiveField& rf = sm.rfs[i];
   double* out = lane(sm, i);
-  for (int k = 0; k < n_; ++k) out[k * kLanes] = rf.c[static_cast<std::size_t>(k)];
-  for (int k = 0; k < n_ * n_; ++k) out[(n_ + k) * kLanes] = rf.D[static_cast<std::size_t>(k)];
+  const std::ptrdiff_t n = n_;
+  for (std::ptrdiff_t k = 0; k < n; ++k) out[k * kLanes] = rf.c[static_cast<std::size_t>(k)];
+  for (std::ptrdiff_t k = 0; k < n * n; ++k) out[(n + k) * kLanes] = rf.D[static_cast<std::size_t>(k)];
 }
 
 template <int N>
 void Model::repack_metric(SubModel& sm, std::size_t i) const noexcept {
   // The centre never changes; a diagonal D changes on its diagonal only.
-  const int n = N > 0 ? N : n_;
+  const std::ptrdiff_t n = N > 0 ? N : n_;
   const double* __restrict D = sm.rfs[i].D.data();
-  double* __restrict out = lane(sm, i) + static_cast<std::ptrdiff_t>(n) * kLanes;
+  double* __restrict out = lane(sm, i) + n * kLanes;
   if (diagonal_) {
-    for (int k = 0; k < n; ++k) out[(k + k * n) * kLanes] = D[k + k * n];
+    for (std::ptrdiff_t k = 0; k < n; ++k) out[(k + k * n) * kLanes] = D[k + k * n];
   } else {
 #pragma GCC unroll 8
-    for (int k = 0; k < n * n; ++k) out[k * kLanes] = D[k];
+    for (std::ptrdiff_t k = 0; k < n * n; ++k) out[k * kLanes] = D[k];
   }
 }
 
@@ -566,7 +567,7 @@ double Model::update_rf(ReceptiveField& rf, const double* xn, double yn, double 
         s += U[i + r * n] * res[i];
       }
       s_r[r] = s;
-      const double* Pr = P + r * n;
+      const double* Pr = P + static_cast<std::ptrdiff_t>(r) * n;
       each_lane<N>(n, [&]<class V>(int i) { store<V>(res + i, load<V>(res + i) - load<V>(Pr + i) * s); });
       yres -= rf.beta[r] * s;
       e_cv[r] = yres;
@@ -580,22 +581,22 @@ double Model::update_rf(ReceptiveField& rf, const double* xn, double yn, double 
     const double lam = rf.lambda[r];
     const double slow = 0.9 + 0.1 * lam;
     const double wt = w * t;
-    double* SXr = SX + r * n;
-    const double* zr = z + r * n;
+    double* SXr = SX + static_cast<std::ptrdiff_t>(r) * n;
+    const double* zr = z + static_cast<std::ptrdiff_t>(r) * n;
     each_lane<N>(n, [&]<class V>(int i) { store<V>(SXr + i, slow * load<V>(SXr + i) + wt * load<V>(zr + i)); });
     double norm2 = 0;
     for (int i = 0; i < n; ++i) norm2 += SX[i + r * n] * SX[i + r * n];
     if (norm2 > 1e-24) {
       const double inv = 1.0 / std::sqrt(norm2);
-      double* Ur = U + r * n;
+      double* Ur = U + static_cast<std::ptrdiff_t>(r) * n;
       each_lane<N>(n, [&]<class V>(int i) { store<V>(Ur + i, load<V>(SXr + i) * inv); });
     }
     const double s = s_r[r];
     rf.SSs2[r] = lam * rf.SSs2[r] + w * s * s;
     rf.SSYres[r] = lam * rf.SSYres[r] + w * s * t;
     const double ws = w * s;
-    double* SSXr = SSX + r * n;
-    double* Pr = P + r * n;
+    double* SSXr = SSX + static_cast<std::ptrdiff_t>(r) * n;
+    double* Pr = P + static_cast<std::ptrdiff_t>(r) * n;
     const double ss2 = rf.SSs2[r];
     each_lane<N>(n, [&]<class V>(int i) {
       const V v = lam * load<V>(SSXr + i) + ws * load<V>(zr + i);
@@ -614,7 +615,7 @@ double Model::update_rf(ReceptiveField& rf, const double* xn, double yn, double 
       double s = 0;
       for (int i = 0; i < n; ++i) s += U[i + r * n] * res[i];
       s_r[r] = s;
-      const double* Pr = P + r * n;
+      const double* Pr = P + static_cast<std::ptrdiff_t>(r) * n;
       each_lane<N>(n, [&]<class V>(int i) { store<V>(res + i, load<V>(res + i) - load<V>(Pr + i) * s); });
     }
   }
