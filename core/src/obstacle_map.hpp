@@ -1,7 +1,7 @@
 // The obstacle map: what the arm ran into that the eye did not see. Each
-// contact (Stop-to-Fixate's obstacle event: a touch's point, or for a stall
-// the hand where the reverse network puts it) joins the estimate it falls
-// within, or starts a new one. An estimate is convex, a capsule: the
+// contact (Stop-to-Fixate's obstacle event: a touch's point, the hand where
+// the reverse network puts it, or a stalled link's segment) joins the
+// estimate it falls within, or starts a new one. An estimate is convex, a capsule: the
 // segment a-b swept by `radius` (a sphere while a == b). Its segment spans
 // its contacts (a new one replaces an end when that makes it longer: the
 // farthest pair of the two ends and the new point); its radius is margin_m, plus
