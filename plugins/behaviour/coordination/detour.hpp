@@ -277,6 +277,8 @@ class DetourPlanner {
   bool found() const noexcept { return best_cost_ >= 0; }
   const double* via() const noexcept { return via_; }
   int tried() const noexcept { return tried_; }
+  /// The clearance start() was given for the goal pose.
+  double goal_clearance() const noexcept { return goal_clear_; }
   /// Of the candidates tried: those whose first segment (from the start)
   /// or second (to the goal) was not free.
   int blocked_first() const noexcept { return blocked_first_; }

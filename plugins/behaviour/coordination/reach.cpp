@@ -405,15 +405,13 @@ class Reach final : public Behaviour {
         start_segment();
         return;
       }
-      plan_goal_clear_ = goal_clear;
       planner_.start(from, goal_q_, lo, hi, goal_clear,
                      static_cast<std::uint64_t>(ticket_.request_id) * 7919u + static_cast<std::uint64_t>(contacts_) + 1);
       plan_started_ = true;
     }
     if (!planner_.step(arm_, set, plan_)) return;
     if (!planner_.found()) {
-      plan_failed_ = true;
-      finish(EventKind::goal_failed, "no detour found around the known obstacles", -1);
+      finish(EventKind::goal_failed, "no detour found around the known obstacles", -1, true);
       return;
     }
     detoured_ = true;
@@ -707,7 +705,8 @@ class Reach final : public Behaviour {
     head_motion_.stop();
   }
 
-  void finish(EventKind kind, const char* why, double error) noexcept {
+  /// The goal's end; with `why_no_path`, what the detour search met.
+  void finish(EventKind kind, const char* why, double error, bool why_no_path = false) noexcept {
     Event e = goal_event(kind, ticket_, kind_, why, hand_root_.data());
     e.value = error;
     if (error >= 0) {
@@ -722,7 +721,7 @@ class Reach final : public Behaviour {
         e.add_text(" corrections");
       }
     }
-    if (plan_failed_) {
+    if (why_no_path) {
       // Why: where the candidates' paths met an estimate.
       e.add_text(" (of ");
       append_number(e, planner_.tried(), 0);
@@ -731,12 +730,11 @@ class Reach final : public Behaviour {
       e.add_text(" met one on the way from where the arm is, ");
       append_number(e, planner_.blocked_second(), 0);
       e.add_text(" on the way to the target; the target pose's clearance ");
-      append_number(e, plan_goal_clear_ * 1000, 1);
+      append_number(e, planner_.goal_clearance() * 1000, 1);
       e.add_text(backoff_ == Backoff::used        ? " mm; from a back-off)"
                  : backoff_ == Backoff::no_pose   ? " mm; no back-off: no free pose straight off it)"
                  : backoff_ == Backoff::no_line   ? " mm; no back-off: the way there does not leave at once)"
                                                   : " mm)");
-      plan_failed_ = false;
     }
     if (contacts_ > 0 || detoured_) {
       e.add_text(", ");
@@ -796,8 +794,6 @@ class Reach final : public Behaviour {
   std::int64_t contact_ns_ = 0;
   enum class Backoff { not_needed, used, no_pose, no_line };
   Backoff backoff_ = Backoff::not_needed;  // the last plan's
-  bool plan_failed_ = false;     // the reply says why the search found no path
-  double plan_goal_clear_ = 0;  // m
   static constexpr int kPathMax = 5;
   /// How much more than clearance_m a back-off leaves (the next segment's
   /// start needs the clearance and its sampling margin).

@@ -134,7 +134,7 @@ class StopToFixate final : public Behaviour {
             e.position[i] = obstacle_[i];
             e.end[i] = obstacle_end_[i];
           }
-          e.has_end = obstacle_segment_;
+          e.has_end = stall_;  // a stalled link's segment
           e.value = static_cast<double>(contact_ns_);
           if (!obstacle_known_)
             e.set_text("stop_to_fixate: the arm met something where nothing is known (no reverse model): not in the obstacle map");
@@ -169,7 +169,6 @@ class StopToFixate final : public Behaviour {
     armed_ = false;
     contact_ns_ = ctx.now_ns;
     obstacle_known_ = false;
-    obstacle_segment_ = false;
     joints_.arm_now(state, hold_);  // stop here, this cycle
     const double pan = state[joints_.pan].position, tilt = state[joints_.tilt].position;
     Event t;
@@ -281,7 +280,6 @@ class StopToFixate final : public Behaviour {
       obstacle_[i] = from(i);
       obstacle_end_[i] = end(i);
     }
-    obstacle_segment_ = true;
     obstacle_known_ = true;
     for (Push& p : push_) p.on = false;
   }
@@ -309,8 +307,7 @@ class StopToFixate final : public Behaviour {
   bool armed_ = true;
   double hold_[kArm] = {0, 0, 0};
   double obstacle_[3] = {0, 0, 0};
-  double obstacle_end_[3] = {0, 0, 0};  // with obstacle_segment_: a stalled link's segment
-  bool obstacle_segment_ = false;
+  double obstacle_end_[3] = {0, 0, 0};  // with stall_: the stalled link's segment from obstacle_
   ArmModel arm_;
   std::int64_t contact_ns_ = 0, phase_start_ns_ = 0;
   MinJerk head_motion_;
