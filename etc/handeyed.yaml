@@ -78,7 +78,12 @@ components:
   - name: reverse
     plugin: lwpr
     kind: learner
-    inputs: [j1, j2, j3, pan, tilt]  # the arm and the head
+    # The arm alone: visual space is the eye's frame with the head at home,
+    # so the head changes nothing there (paper A also gives it the head;
+    # learned from fixations alone, a network given the head only knows it
+    # along the head's path at fixation, and mistakes the hand seen from
+    # anywhere else).
+    inputs: [j1, j2, j3]             # the arm
     outputs: [x, y, z]               # the hand in visual space
     params:
       diag_only: true
@@ -86,7 +91,7 @@ components:
       meta_rate: 250
       penalty: 1.0e-6
       init_alpha: 250
-      norm_in: [0.51, 1.18, 2.08, 0.46, 0.30]   # j1 j2 j3 pan tilt (rad)
+      norm_in: [0.51, 1.18, 2.08]               # j1 j2 j3 (rad)
       norm_out: [0.30, 0.40, 0.25]              # x y z (m)
       init_D: 50
       w_gen: 0.2

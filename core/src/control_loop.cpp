@@ -20,6 +20,9 @@ class ControlLoop::SlotHost final : public BehaviourHost {
  public:
   SlotHost(ControlLoop& loop, std::string name) : loop_(loop), name_(std::move(name)) {}
   int find_network(std::string_view name) const override { return loop_.find_network(name); }
+  bool network_shape(int network, int& inputs, int& outputs) const override {
+    return loop_.network_shape(network, inputs, outputs);
+  }
   const StereoModel* stereo_model() const override { return loop_.stereo_model_; }
   const PerceptSet& percepts() const noexcept override { return loop_.percepts_; }
   const TouchState& touch() const noexcept override { return loop_.touch_; }
@@ -86,7 +89,7 @@ class ControlLoop::WriteTask final : public RtTask {
 
 Expected<std::unique_ptr<ControlLoop>> ControlLoop::build(
     const std::vector<ManagedComponent*>& hardware,
-    const std::vector<ManagedComponent*>& behaviours, const std::vector<std::string>& networks) {
+    const std::vector<ManagedComponent*>& behaviours, const std::vector<NetworkSpec>& networks) {
   std::unique_ptr<ControlLoop> loop(new ControlLoop());
   std::vector<JointInfo> joints;
   for (ManagedComponent* mc : hardware) {
@@ -132,9 +135,11 @@ Expected<std::unique_ptr<ControlLoop>> ControlLoop::build(
   // Reflexes run after the others, in configuration order among themselves.
   std::stable_partition(loop->behaviour_slots_.begin(), loop->behaviour_slots_.end(),
                         [&](std::size_t s) { return !loop->slots_[s]->reflex; });
-  for (const std::string& n : networks) {
+  for (const NetworkSpec& n : networks) {
     auto port = std::make_unique<NetworkPort>();
-    port->name = n;
+    port->name = n.name;
+    port->inputs = n.inputs;
+    port->outputs = n.outputs;
     loop->networks_.push_back(std::move(port));
   }
   // Dependencies: each slot lists its direct dependents.
@@ -484,6 +489,15 @@ int ControlLoop::find_network(std::string_view name) const {
     if (networks_[i]->name == name) return static_cast<int>(i);
   }
   return -1;
+}
+
+bool ControlLoop::network_shape(int network, int& inputs, int& outputs) const {
+  if (network < 0 || static_cast<std::size_t>(network) >= networks_.size()) return false;
+  const NetworkPort& n = *networks_[static_cast<std::size_t>(network)];
+  if (n.inputs < 0 || n.outputs < 0) return false;
+  inputs = n.inputs;
+  outputs = n.outputs;
+  return true;
 }
 
 const LearnedMap* ControlLoop::map(int network) const noexcept {

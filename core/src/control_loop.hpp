@@ -96,12 +96,17 @@ class ControlLoop final {
   /// the slots for hardware and behaviours, in configuration order.
   /// Dependencies: a component's depends_on names; a behaviour with none
   /// given depends on every hardware component.
-  /// `networks`: the learner components' names, which behaviours find
-  /// with find_network() (their trainers come and go with set_network()).
+  /// `networks`: the learner components (name and configured shape), which
+  /// behaviours find with find_network() and network_shape() (their
+  /// trainers come and go with set_network()).
+  struct NetworkSpec {
+    std::string name;
+    int inputs = -1, outputs = -1;  ///< -1: not known
+  };
   static Expected<std::unique_ptr<ControlLoop>> build(
       const std::vector<ManagedComponent*>& hardware,
       const std::vector<ManagedComponent*>& behaviours,
-      const std::vector<std::string>& networks = {});
+      const std::vector<NetworkSpec>& networks = {});
 
   /// Joint table of the hardware given to build(); behaviours bind to it.
   const JointLayout& layout() const noexcept { return *layout_; }
@@ -210,6 +215,7 @@ class ControlLoop final {
   };
   struct NetworkPort {
     std::string name;
+    int inputs = -1, outputs = -1;
     std::atomic<Trainer*> trainer{nullptr};
     const LearnedMap* current = nullptr;  // RT-private, this cycle's
   };
@@ -239,6 +245,7 @@ class ControlLoop final {
   bool push_event(std::string_view source, Event& event) noexcept;
   // The host services, for SlotHost.
   int find_network(std::string_view name) const;
+  bool network_shape(int network, int& inputs, int& outputs) const;
   const LearnedMap* map(int network) const noexcept;
   bool submit(int network, std::span<const double> x, std::span<const double> y) noexcept;
   void gripper(bool close) noexcept;

@@ -588,9 +588,12 @@ Result Daemon::start() {
     if (c->spec().kind == PluginKind::hardware) hardware.push_back(c.get());
     if (c->spec().kind == PluginKind::behaviour) behaviours.push_back(c.get());
   }
-  std::vector<std::string> network_list;
+  std::vector<ControlLoop::NetworkSpec> network_list;
   for (const ComponentSpec& spec : config_.components) {
-    if (spec.kind == PluginKind::learner) network_list.push_back(spec.name);
+    if (spec.kind == PluginKind::learner) {
+      network_list.push_back({spec.name, static_cast<int>(spec.inputs.size()),
+                              static_cast<int>(spec.outputs.size())});
+    }
   }
   auto loop = ControlLoop::build(hardware, behaviours, network_list);
   if (!loop) {

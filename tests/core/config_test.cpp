@@ -32,7 +32,7 @@ TEST(Config, ShippedConfigurationIsValid) {
   EXPECT_EQ(fwd.inputs, (std::vector<std::string>{"x", "y", "z", "pan", "tilt"}));
   EXPECT_EQ(fwd.outputs, (std::vector<std::string>{"j1", "j2", "j3"}));
   EXPECT_EQ(fwd.model, "forward.model");
-  EXPECT_EQ(rev.inputs, (std::vector<std::string>{"j1", "j2", "j3", "pan", "tilt"}));
+  EXPECT_EQ(rev.inputs, (std::vector<std::string>{"j1", "j2", "j3"}));
   EXPECT_EQ(rev.outputs, (std::vector<std::string>{"x", "y", "z"}));
   EXPECT_TRUE(rev.params.has("init_D") && rev.params.has("w_gen") && rev.params.has("norm_in"));
   // The behaviours: babble, reach, gaze, explore, grasp and the

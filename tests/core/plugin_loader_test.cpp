@@ -133,7 +133,7 @@ TEST(PluginLoader, ScanListsAcceptedAndRefused) {
 
 TEST(PluginLoader, HostFingerprintMismatchIsRefused) {
   HostFingerprint host;
-  host.abi_minor = 0;
+  host.abi_minor = kAbiMinor;
   host.sdk_hash = "ffffffffffffffff";
   auto lib = PluginLibrary::open(variant("abi_good"), host);
   ASSERT_FALSE(lib.ok());

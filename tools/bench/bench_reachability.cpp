@@ -109,7 +109,7 @@ int reachability(const Options& o) {
     int cycles = 0;
     for (bool done = false; !done;) {
       const auto t0 = std::chrono::steady_clock::now();
-      done = n.step(reverse.get(), joints, 3);
+      done = n.step(reverse.get(), sim.stereo, joints, 3);
       nearest.add(us_since(t0));
       ++cycles;
     }
@@ -119,7 +119,7 @@ int reachability(const Options& o) {
   }
   Timing survey;
   coordination::WorkspaceSurvey s;
-  s.start(16, 0.0, 0.75, 0.02);
+  s.start(16, 0.02);
   for (bool done = false; !done;) {
     const auto t0 = std::chrono::steady_clock::now();
     done = s.step(reverse.get(), joints, sim.stereo, sim.arm.shoulder, 4);  // as reach does

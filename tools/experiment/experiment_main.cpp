@@ -25,7 +25,8 @@
 //   8. the hand without a ball (reaching.hpp): reaches closed on the hand
 //      tracker's optical flow against reaches closed on the ball.
 // `--only stop_to_fixate|detour|reach_learning|hand` runs step 5, 6, 7 or 8
-// alone on the daemon's models.
+// alone on the daemon's models; `--only paper` runs steps 1-5, paper A's
+// experiment, without the steps beyond it.
 // Writes DIR/report.json, the CSVs behind it, and the figures (made by
 // figures.py with matplotlib).
 //
@@ -88,7 +89,7 @@ struct Options {
   bool skip_training = false;
   std::uint64_t seed = 1;
   bool paper = true;  // --protocol paper (else extended)
-  std::string only;  // "": every step; stop_to_fixate, detour, reach_learning or hand: that one, on
+  std::string only;  // "": every step; paper: steps 1-5; stop_to_fixate, detour, reach_learning or hand: that one, on
                      // the daemon's models
   std::string world;  // --world: for Stop-to-Fixate and the detours (else the shipped ones)
   int detour_trials = 20;
@@ -216,6 +217,11 @@ int run(const Options& o) {
         "input is divided "
         "by its range over babbled data (init_D 50 is then a field about 0.14 of each range wide)";
   }
+  report["reverse_network"] =
+      "j1 j2 j3 -> x y z in visual space (the left camera's frame with the head at home), where "
+      "paper A also gives it pan and tilt: the hand's place there depends on the arm alone, and "
+      "from fixations alone a network given the head learns it only along the head's path at "
+      "fixation";
   report["normalisation"] =
       "per output, |predicted - true| divided by that output's range over the test set, capped at "
       "1; a sample's "
@@ -226,7 +232,8 @@ int run(const Options& o) {
   auto uniform = [&](double a, double b) {
     return a + (b - a) * static_cast<double>(rng() >> 11) * 0x1.0p-53;
   };
-  if (o.only.empty()) {
+  const bool every_step = o.only.empty(), paper_steps = every_step || o.only == "paper";
+  if (paper_steps) {
     // 1. Babbling. A movement whose salience is fixated stores one sample at
     // fixation and one for each head the hand was seen from before it. The
     // split is by movement: the samples of the first --samples minus --test
@@ -463,7 +470,7 @@ int run(const Options& o) {
   trials.domain = o.domain + 1;
   trials.seed = o.seed;
   trials.time_scale = o.time_scale;
-  if (o.only.empty() || o.only == "stop_to_fixate") {
+  if (paper_steps || o.only == "stop_to_fixate") {
     // 5. Stop-to-Fixate placements, each on a daemon of its own.
     const std::string stf_world = o.world.empty() ? src + "/etc/worlds/bottle.yaml" : o.world;
     const vision::Retina retina(plat.c.stereo.intrinsics);
@@ -650,7 +657,7 @@ int run(const Options& o) {
         {"success", success},           {"world", stf_world},   {"paper", "[Fig. 12]"}};
   }  // step 5
 
-  if (o.only.empty() || o.only == "detour") {
+  if (every_step || o.only == "detour") {
     // 6. Detours around what the eye cannot see (detour.hpp).
     DetourSetup d;
     static_cast<TrialSetup&>(d) = trials;
@@ -664,7 +671,7 @@ int run(const Options& o) {
     report["detour"] = json;
   }
   const std::string babble_world = src + "/etc/worlds/babble.yaml";
-  if (o.only.empty() || o.only == "reach_learning") {
+  if (every_step || o.only == "reach_learning") {
     // 7. Learning while reaching (reaching.hpp).
     Json json;
     if (!reach_learning_trials(trials, babble_world, o.learning_reaches, json, error)) {
@@ -673,7 +680,7 @@ int run(const Options& o) {
     }
     report["reach_learning"] = json;
   }
-  if (o.only.empty() || o.only == "hand") {
+  if (every_step || o.only == "hand") {
     // 8. The hand without a ball: its optical flow against the ball (reaching.hpp).
     Json json;
     if (!hand_trials(trials, babble_world, o.hand_trials, json, error)) {
@@ -682,7 +689,7 @@ int run(const Options& o) {
     }
     report["hand"] = json;
   }
-  report["steps"] = o.only.empty() ? "all" : o.only;
+  report["steps"] = every_step ? "all" : o.only == "paper" ? "1-5 (paper A's)" : o.only;
   if (Result r =
           write_file_atomically(o.out + "/report.json",
                                 report.dump(2, ' ', false, Json::error_handler_t::replace) + "\n");
@@ -691,7 +698,7 @@ int run(const Options& o) {
     return 1;
   }
   // The figures (of the steps that ran).
-  if (!o.only.empty() && o.only != "reach_learning") {
+  if (!paper_steps && o.only != "reach_learning") {
     std::printf("report: %s/report.json\n", o.out.c_str());
     return 0;
   }
@@ -749,8 +756,10 @@ int main(int argc, char** argv) {
   app.add_flag("--skip-babble", o.skip_babble, "train on the samples stored already");
   app.add_flag("--skip-training", o.skip_training,
                "keep the daemon's models and curves too (implies --skip-babble)");
-  app.add_option("--only", o.only, "that step alone, on the models the daemon has")
-      ->check(CLI::IsMember({"stop_to_fixate", "detour", "reach_learning", "hand"}));
+  app.add_option("--only", o.only,
+                 "that step alone, on the models the daemon has; paper: steps 1-5, paper A's "
+                 "experiment, without the steps beyond it")
+      ->check(CLI::IsMember({"paper", "stop_to_fixate", "detour", "reach_learning", "hand"}));
   app.add_option("--world", o.world, "the world for Stop-to-Fixate and the detours")
       ->check(CLI::ExistingFile);
   app.footer(handeye::experiment::kFooter);

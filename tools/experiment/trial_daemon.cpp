@@ -30,7 +30,7 @@ std::string trial_daemon_config(const std::string& dir, const TrialSetup& s, con
       << "  - {name: forward, plugin: " << s.forward_plugin
       << ", kind: learner, inputs: [x, y, z, pan, tilt], outputs: [j1, j2, j3]" << keys << "}\n"
       << "  - {name: reverse, plugin: " << s.reverse_plugin
-      << ", kind: learner, inputs: [j1, j2, j3, pan, tilt], outputs: [x, y, z]" << keys << "}\n"
+      << ", kind: learner, inputs: [j1, j2, j3], outputs: [x, y, z]" << keys << "}\n"
       << "  - {name: reach, plugin: reach, kind: behaviour"
       << (reach_params.empty() ? std::string() : ", params: {" + reach_params + "}") << "}\n"
       << "  - {name: stop_to_fixate, plugin: stop_to_fixate, kind: behaviour, params: {"

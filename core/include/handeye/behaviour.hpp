@@ -202,6 +202,15 @@ class BehaviourHost {
     (void)map;
     return false;
   }
+  /// Lifecycle: the configured inputs and outputs of a network found by
+  /// find_network(); false when the host does not know them. (ABI 7.1:
+  /// appended, so that the slots before it stay where 7.0 has them.)
+  virtual bool network_shape(int network, int& inputs, int& outputs) const {
+    (void)network;
+    (void)inputs;
+    (void)outputs;
+    return false;
+  }
 };
 
 }  // namespace handeye

@@ -9,9 +9,11 @@
 //   3. otherwise saccade to it (the eye's innate saccade map, up to
 //      max_saccades times) until it is in the central area;
 //   4. read its 3-D position from the central area;
-//   5. store the sample: forward (x y z pan tilt -> j1 j2 j3) and reverse
-//      (j1 j2 j3 pan tilt -> x y z), which their trainers keep on disk and
-//      learn from at once (online, beyond the paper's offline training).
+//   5. store the sample: forward (x y z pan tilt -> j1 j2 j3, gaze space)
+//      and reverse (j1 j2 j3 -> x y z, visual space: the eye's frame with
+//      the head at home, coordination.hpp), which their trainers keep on
+//      disk and learn from at once (online, beyond the paper's offline
+//      training).
 //      After saccades, more samples pair each head the hand was seen from
 //      on the way (before the first saccade and after each one that did not
 //      bring it in) with the same point carried back through the head's
@@ -84,7 +86,7 @@ class Babble final : public Behaviour {
   Result attach(BehaviourHost& host) override {
     host_ = &host;
     if (Result r = network_of(host, "forward", forward_name_, forward_); !r) return r;
-    if (Result r = network_of(host, "reverse", reverse_name_, reverse_); !r) return r;
+    if (Result r = reverse_network_of(host, reverse_name_, reverse_); !r) return r;
     if (Result r = stereo_model_of(host, model_); !r) return r;
     rng_ = Rng(seed_);
     return Result::success();
@@ -249,7 +251,7 @@ class Babble final : public Behaviour {
       judged_ = true;
       ++seen_;
       Eigen::Vector3d predicted;
-      if (predict_hand(host_->map(reverse_), arm, pan, tilt, predicted)) {
+      if (predict_hand(host_->map(reverse_), model_, arm, pan, tilt, predicted)) {
         double xi = 1e9;
         if (s.has_position) {
           xi = (Eigen::Vector3d(s.position[0], s.position[1], s.position[2]) - predicted).norm();
@@ -283,24 +285,29 @@ class Babble final : public Behaviour {
     }
     // Steps 4 and 5: the central area's 3-D position, and the sample.
     const double fx[5] = {s.position[0], s.position[1], s.position[2], pan, tilt};
-    const double rx[5] = {arm[0], arm[1], arm[2], pan, tilt};
+    const Eigen::Vector3d visual =
+        gaze_to_visual(model_, pan, tilt, Eigen::Vector3d(s.position[0], s.position[1], s.position[2]));
     const bool a = host_->submit(forward_, fx, std::span<const double>(arm, kArm));
-    const bool b = host_->submit(reverse_, rx, std::span<const double>(s.position, 3));
+    const bool b = host_->submit(reverse_, std::span<const double>(arm, kArm),
+                                 std::span<const double>(visual.data(), 3));
     if (a && b) {
       // The same hand as it was seen on the way: its position carried back
       // through the head's motion to each head it was seen from, so that
-      // the networks also learn the hand away from the image centre (the
-      // eye knows its own head, as its innate saccade map does).
+      // the forward network also learns the hand away from the image
+      // centre (the eye knows its own head, as its innate saccade map
+      // does). Visual space does not move with the head, so the reverse
+      // network's companion repeats its sample; it is stored all the same,
+      // so that both networks' stores keep one count and one split.
       const Eigen::Vector3d root(s.position_root[0], s.position_root[1], s.position_root[2]);
       for (int k = 0; k < (fixations_only_ ? 0 : views_); ++k) {
         const auto& [vp, vt] = view_head_[static_cast<std::size_t>(k)];
         if (same_head(view_head_[static_cast<std::size_t>(k)], pan, tilt)) continue;
         const Eigen::Vector3d before = to_gaze(model_, vp, vt, root);
         const double bf[5] = {before.x(), before.y(), before.z(), vp, vt};
-        const double br[5] = {arm[0], arm[1], arm[2], vp, vt};
-        const double bp[3] = {before.x(), before.y(), before.z()};
+        const Eigen::Vector3d bv = gaze_to_visual(model_, vp, vt, before);
         if (host_->submit(forward_, bf, std::span<const double>(arm, kArm)) &&
-            host_->submit(reverse_, br, std::span<const double>(bp, 3)))
+            host_->submit(reverse_, std::span<const double>(arm, kArm),
+                          std::span<const double>(bv.data(), 3)))
           ++stored_;
       }
       ++stored_;

@@ -180,8 +180,9 @@ class Rng {
   std::uint64_t s_;
 };
 
-/// The networks' visual space (paper A: the salience's 3-D position as the
-/// eye gives it): the left camera's optical frame at the current head.
+/// Gaze space, the forward network's (paper A: the salience's 3-D position
+/// as the eye gives it): the left camera's optical frame at the current
+/// head.
 inline Eigen::Vector3d to_gaze(const StereoModel& m, double pan, double tilt,
                                const Eigen::Vector3d& root) noexcept {
   return left_camera_in_root(m, pan, tilt).inverse() * root;
@@ -191,17 +192,62 @@ inline Eigen::Vector3d to_root(const StereoModel& m, double pan, double tilt,
   return left_camera_in_root(m, pan, tilt) * gaze;
 }
 
-/// The reverse network's prediction of where the hand is (gaze space) for
-/// these arm joints and this head (conf: its three confidence bounds, m);
-/// false without a model.
-inline bool predict_hand(const LearnedMap* reverse, const double* arm, double pan, double tilt,
-                         Eigen::Vector3d& gaze, double* jacobian = nullptr,
-                         double* conf = nullptr) noexcept {
-  if (reverse == nullptr || reverse->inputs() != kArm + 2 || reverse->outputs() != 3) return false;
-  const double x[kArm + 2] = {arm[0], arm[1], arm[2], pan, tilt};
+/// Visual space, the reverse network's: the left camera's optical frame
+/// with the head at home (pan = tilt = 0). The hand's place in it depends
+/// on the arm alone, so the network learns it from the arm's joints and
+/// knows it from any head: fixated samples, whose head is a function of the
+/// arm, would teach a network that also took the head only what the head
+/// does along that one path. `gaze_to_visual` carries a point the eye sees
+/// with the head at (pan, tilt) into it.
+inline Eigen::Isometry3d visual_in_gaze(const StereoModel& m, double pan, double tilt) noexcept {
+  return left_camera_in_root(m, pan, tilt).inverse() * left_camera_in_root(m, 0, 0);
+}
+inline Eigen::Vector3d gaze_to_visual(const StereoModel& m, double pan, double tilt,
+                                      const Eigen::Vector3d& gaze) noexcept {
+  return visual_in_gaze(m, pan, tilt).inverse() * gaze;
+}
+
+/// The reverse network's inputs and outputs: the arm's joints, the hand's
+/// 3-D position in visual space.
+inline constexpr int kReverseInputs = kArm;
+inline constexpr int kReverseOutputs = 3;
+
+/// Lifecycle: the index of the reverse network `name` (parameter "reverse"),
+/// or an error when there is none or the configuration gives it another
+/// shape.
+inline Result reverse_network_of(const BehaviourHost& host, const std::string& name,
+                                 int& index) {
+  if (Result r = network_of(host, "reverse", name, index); !r) return r;
+  int in = 0, out = 0;
+  if (host.network_shape(index, in, out) && (in != kReverseInputs || out != kReverseOutputs)) {
+    return Result::failure("reverse: network '" + name + "' has " + std::to_string(in) +
+                           " inputs and " + std::to_string(out) +
+                           " outputs; the reverse network takes the arm's joints [j1, j2, j3] "
+                           "and gives the hand in visual space [x, y, z] (the head is not an "
+                           "input: visual space is the eye's frame with the head at home)");
+  }
+  return Result::success();
+}
+
+/// The reverse network's prediction of where the hand is, in gaze space at
+/// the head (pan, tilt), for these arm joints. jacobian: d gaze / d arm,
+/// 3 x 3 column-major (9 values); conf: the network's three confidence
+/// bounds (m, along visual space's axes). False without a model.
+inline bool predict_hand(const LearnedMap* reverse, const StereoModel& m, const double* arm,
+                         double pan, double tilt, Eigen::Vector3d& gaze,
+                         double* jacobian = nullptr, double* conf = nullptr) noexcept {
+  if (reverse == nullptr || reverse->inputs() != kReverseInputs ||
+      reverse->outputs() != kReverseOutputs)
+    return false;
   double y[3] = {0, 0, 0};
-  const bool covered = reverse->predict(x, y, conf, jacobian);
-  gaze = Eigen::Vector3d(y[0], y[1], y[2]);
+  double dv[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+  const bool covered = reverse->predict(arm, y, conf, jacobian != nullptr ? dv : nullptr);
+  const Eigen::Isometry3d v = visual_in_gaze(m, pan, tilt);
+  gaze = v * Eigen::Vector3d(y[0], y[1], y[2]);
+  if (jacobian != nullptr) {
+    Eigen::Map<Eigen::Matrix3d> out(jacobian);
+    out = v.linear() * Eigen::Map<const Eigen::Matrix3d>(dv);
+  }
   return covered && gaze.allFinite();
 }
 

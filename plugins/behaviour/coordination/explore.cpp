@@ -101,7 +101,7 @@ class Explore final : public Behaviour {
     host_ = &host;
     reverse_ = -1;
     if (!reverse_name_.empty()) {
-      if (Result r = network_of(host, "reverse", reverse_name_, reverse_); !r) return r;
+      if (Result r = reverse_network_of(host, reverse_name_, reverse_); !r) return r;
     }
     return stereo_model_of(host, model_);
   }
@@ -238,7 +238,7 @@ class Explore final : public Behaviour {
     double arm[kArm] = {0, 0, 0};
     joints_.arm_now(state, arm);
     Eigen::Vector3d g;
-    if (!predict_hand(host_->map(reverse_), arm, seen.head_pan, seen.head_tilt, g)) return -1;
+    if (!predict_hand(host_->map(reverse_), model_, arm, seen.head_pan, seen.head_tilt, g)) return -1;
     return find_hand(seen, model_, g, hand_radius_px_, hand_radius_m_);
   }
   /// Whether percept `s` is an object rejected before (its projection).

@@ -152,7 +152,7 @@ class Reach final : public Behaviour {
   Result attach(BehaviourHost& host) override {
     host_ = &host;
     if (Result r = network_of(host, "forward", forward_name_, forward_); !r) return r;
-    if (Result r = network_of(host, "reverse", reverse_name_, reverse_); !r) return r;
+    if (Result r = reverse_network_of(host, reverse_name_, reverse_); !r) return r;
     if (Result r = stereo_model_of(host, model_); !r) return r;
     return Result::success();
   }
@@ -276,7 +276,7 @@ class Reach final : public Behaviour {
       }
       case Phase::checking:
         // A few predictions a cycle (reachability.hpp).
-        if (!nearest_.step(host_->map(reverse_), joints_, 3)) break;
+        if (!nearest_.step(host_->map(reverse_), model_, joints_, 3)) break;
         if (unreachable_m_ > 0 && nearest_.ok() && nearest_.limited(joints_) &&
             nearest_.gap() > std::max(unreachable_m_, tolerance_goal_)) {
           unreachable(nearest_.hand_root(model_), nearest_.gap(), "", -1);
@@ -291,12 +291,10 @@ class Reach final : public Behaviour {
         break;
       case Phase::surveying:
         if (start_) {
-          survey_.start(survey_steps_, state[joints_.pan].position, state[joints_.tilt].position,
-                        survey_confidence_m_);
+          survey_.start(survey_steps_, survey_confidence_m_);
           start_ = false;
         }
-        // 4 poses a cycle: at most 12 predictions (handeye-bench
-        // reachability: about 30 us on the trained networks).
+        // 4 poses a cycle: 4 predictions (handeye-bench reachability).
         progress_ = survey_.progress();
         if (survey_.step(host_->map(reverse_), joints_, model_, arm_.shoulder, 4)) report_workspace();
         break;
@@ -343,7 +341,7 @@ class Reach final : public Behaviour {
   /// puts it. -1 when none is near enough.
   int find_hand(const PerceptSet& seen, const double* arm, Eigen::Vector3d& predicted,
                 double* jacobian) const noexcept {
-    if (!predict_hand(host_->map(reverse_), arm, seen.head_pan, seen.head_tilt, predicted,
+    if (!predict_hand(host_->map(reverse_), model_, arm, seen.head_pan, seen.head_tilt, predicted,
                       jacobian))
       return -1;
     return coordination::find_hand(seen, model_, predicted, hand_radius_px_, hand_radius_m_);
@@ -473,11 +471,11 @@ class Reach final : public Behaviour {
     double arm[kArm] = {0, 0, 0};
     joints_.arm_now(state, arm);
     Eigen::Vector3d predicted;
-    double jac[15] = {};
+    double jac[9] = {};
     if (flow_) {
       // The hand tracker's outline of the moving arm: the hand's centre in
       // 3-D wherever it is in view (the frame's 3-D image), no saccade.
-      if (!predict_hand(host_->map(reverse_), arm, seen.head_pan, seen.head_tilt, predicted, jac)) {
+      if (!predict_hand(host_->map(reverse_), model_, arm, seen.head_pan, seen.head_tilt, predicted, jac)) {
         // No motion will help: there is nowhere to look for the hand.
         finish(EventKind::goal_failed, "the reverse network does not cover the arm's pose", last_error_);
         return;
@@ -573,7 +571,7 @@ class Reach final : public Behaviour {
           left_camera_in_root(model_, seen.head_pan, seen.head_tilt).linear().transpose();
       e_step = to_gaze_rotation * best_error_root_;
       Eigen::Vector3d at_best;
-      if (!predict_hand(host_->map(reverse_), base, seen.head_pan, seen.head_tilt, at_best, jac)) {
+      if (!predict_hand(host_->map(reverse_), model_, base, seen.head_pan, seen.head_tilt, at_best, jac)) {
         finish(EventKind::goal_failed, "the reverse network does not cover the best pose", best_error_);
         return;
       }
@@ -615,10 +613,10 @@ class Reach final : public Behaviour {
   /// for each network (both or neither: a full queue drops the pair).
   void learn(const double* arm, const Eigen::Vector3d& hand_gaze, double pan, double tilt) noexcept {
     const double fx[5] = {hand_gaze.x(), hand_gaze.y(), hand_gaze.z(), pan, tilt};
-    const double rx[kArm + 2] = {arm[0], arm[1], arm[2], pan, tilt};
-    const double ry[3] = {hand_gaze.x(), hand_gaze.y(), hand_gaze.z()};
+    const Eigen::Vector3d visual = gaze_to_visual(model_, pan, tilt, hand_gaze);
     if (host_->submit(forward_, fx, std::span<const double>(arm, kArm)) &&
-        host_->submit(reverse_, rx, std::span<const double>(ry, 3)))
+        host_->submit(reverse_, std::span<const double>(arm, kArm),
+                      std::span<const double>(visual.data(), 3)))
       ++learned_;
   }
 

@@ -9,9 +9,9 @@
 //     within the tolerance of, with joints at their limits, is outside the
 //     arm's reach.
 //   - WorkspaceSurvey: a grid over the joint limits, each pose through the
-//     reverse network with the head fixating the hand: the extent of the
-//     hand's positions (root frame), how far from the shoulder, and how many
-//     poses the network knows (within a confidence bound).
+//     reverse network: the extent of the hand's positions (root frame), how
+//     far from the shoulder, and how many poses the network knows (within a
+//     confidence bound).
 #pragma once
 
 #include <Eigen/Dense>
@@ -45,16 +45,17 @@ class NearestReachable {
 
   /// Takes up to `n` more predictions; true when it has finished (ok()
   /// says whether the network covered the start).
-  bool step(const LearnedMap* reverse, const ArmHead& joints, int n) noexcept {
+  bool step(const LearnedMap* reverse, const StereoModel& model, const ArmHead& joints,
+            int n) noexcept {
     for (int k = 0; k < n && !done_; ++k) {
       if (++predictions_ > kPredictions) {
         done_ = true;
         break;
       }
       if (gap_ < 0)
-        start_at(reverse, joints);
+        start_at(reverse, model, joints);
       else
-        try_step(reverse, joints);
+        try_step(reverse, model, joints);
     }
     return done_;
   }
@@ -82,8 +83,8 @@ class NearestReachable {
     return 0;
   }
   /// The start pose's prediction, and the first step from it.
-  void start_at(const LearnedMap* reverse, const ArmHead& joints) noexcept {
-    if (!predict_hand(reverse, q_, pan_, tilt_, hand_, jac_)) {
+  void start_at(const LearnedMap* reverse, const StereoModel& model, const ArmHead& joints) noexcept {
+    if (!predict_hand(reverse, model, q_, pan_, tilt_, hand_, jac_)) {
       done_ = true;  // ok() stays false: the network does not cover it
       return;
     }
@@ -131,17 +132,18 @@ class NearestReachable {
   }
   /// One prediction: the step at alpha_; taken when it comes nearer, else
   /// halved (converged after 8 halvings).
-  void try_step(const LearnedMap* reverse, const ArmHead& joints) noexcept {
+  void try_step(const LearnedMap* reverse, const StereoModel& model,
+                const ArmHead& joints) noexcept {
     double q[kArm];
     for (int i = 0; i < kArm; ++i) q[i] = q_[i] + alpha_ * dq_[i];
     joints.clamp_arm(q);
     Eigen::Vector3d y;
-    double jac[15] = {};
-    if (predict_hand(reverse, q, pan_, tilt_, y, jac) && (target_ - y).norm() < gap_) {
+    double jac[9] = {};
+    if (predict_hand(reverse, model, q, pan_, tilt_, y, jac) && (target_ - y).norm() < gap_) {
       for (int i = 0; i < kArm; ++i) q_[i] = q[i];
       hand_ = y;
       gap_ = (target_ - y).norm();
-      for (int i = 0; i < 15; ++i) jac_[i] = jac[i];
+      for (int i = 0; i < 9; ++i) jac_[i] = jac[i];
       direction(joints);
       return;
     }
@@ -151,7 +153,7 @@ class NearestReachable {
 
   double q_[kArm] = {};
   double dq_[kArm] = {};
-  double jac_[15] = {};
+  double jac_[9] = {};
   Eigen::Vector3d target_ = Eigen::Vector3d::Zero(), hand_ = Eigen::Vector3d::Zero();
   double pan_ = 0, tilt_ = 0, gap_ = -1, alpha_ = 0;
   int predictions_ = 0;
@@ -160,13 +162,11 @@ class NearestReachable {
 
 class WorkspaceSurvey {
  public:
-  /// A grid of `steps` per joint over the limits, starting from the head
-  /// (pan, tilt); a pose counts where the reverse network's confidence
-  /// bound is within `confidence_m` on every axis.
-  void start(int steps, double pan, double tilt, double confidence_m) noexcept {
+  /// A grid of `steps` per joint over the limits; a pose counts where the
+  /// reverse network's confidence bound is within `confidence_m` on every
+  /// axis.
+  void start(int steps, double confidence_m) noexcept {
     steps_ = std::max(2, steps);
-    pan_ = pan;
-    tilt_ = tilt;
     confidence_m_ = confidence_m;
     next_ = 0;
     covered_ = 0;
@@ -176,8 +176,8 @@ class WorkspaceSurvey {
     far_ = -1;
   }
   int poses() const noexcept { return steps_ * steps_ * steps_; }
-  /// Surveys up to `n` more poses (at most 3 predictions each); true when
-  /// every one is done.
+  /// Surveys up to `n` more poses (one prediction each); true when every
+  /// one is done.
   bool step(const LearnedMap* reverse, const ArmHead& joints, const StereoModel& model,
             const Eigen::Vector3d& shoulder, int n) noexcept {
     for (int k = 0; k < n && next_ < poses(); ++k, ++next_) {
@@ -188,7 +188,7 @@ class WorkspaceSurvey {
         q[i] = joints.arm_min[j] + (joints.arm_max[j] - joints.arm_min[j]) * idx[i] / (steps_ - 1);
       }
       Eigen::Vector3d root;
-      if (!hand_at(reverse, joints, model, q, root)) continue;
+      if (!hand_at(reverse, model, q, root)) continue;
       ++covered_;
       lo_ = lo_.cwiseMin(root);
       hi_ = hi_.cwiseMax(root);
@@ -207,28 +207,19 @@ class WorkspaceSurvey {
   int steps() const noexcept { return steps_; }
 
  private:
-  /// The hand at pose q as babbling saw it, with the head fixating it: the
-  /// network learned where the eye looked at the hand, and at another
-  /// head extrapolates. Predicted, fixated, predicted again from there.
-  bool hand_at(const LearnedMap* reverse, const ArmHead& joints, const StereoModel& model,
-               const double* q, Eigen::Vector3d& root) const noexcept {
-    double pan = pan_, tilt = tilt_;
-    for (int look = 0; look < 3; ++look) {
-      Eigen::Vector3d gaze;
-      double conf[3] = {0, 0, 0};
-      if (!predict_hand(reverse, q, pan, tilt, gaze, nullptr, conf)) return false;
-      root = to_root(model, pan, tilt, gaze);
-      double p = pan, t = tilt;
-      if (look == 2 || !fixation(model, root, pan, tilt, p, t))
-        return std::max({conf[0], conf[1], conf[2]}) <= confidence_m_;
-      pan = std::clamp(p, joints.pan_min, joints.pan_max);
-      tilt = std::clamp(t, joints.tilt_min, joints.tilt_max);
-    }
-    return false;
+  /// The hand at pose q (root frame), when the network knows the pose
+  /// within the confidence bound.
+  bool hand_at(const LearnedMap* reverse, const StereoModel& model, const double* q,
+               Eigen::Vector3d& root) const noexcept {
+    Eigen::Vector3d visual;  // gaze space with the head at home
+    double conf[3] = {0, 0, 0};
+    if (!predict_hand(reverse, model, q, 0, 0, visual, nullptr, conf)) return false;
+    root = to_root(model, 0, 0, visual);
+    return std::max({conf[0], conf[1], conf[2]}) <= confidence_m_;
   }
 
   int steps_ = 2, next_ = 0, covered_ = 0;
-  double pan_ = 0, tilt_ = 0, confidence_m_ = 0.02, near_ = 0, far_ = 0;
+  double confidence_m_ = 0.02, near_ = 0, far_ = 0;
   Eigen::Vector3d lo_ = Eigen::Vector3d::Zero(), hi_ = Eigen::Vector3d::Zero();
 };
 

@@ -80,7 +80,7 @@ class StopToFixate final : public Behaviour {
   Result bind(const JointLayout& layout) override { return joints_.bind(layout); }
   Result attach(BehaviourHost& host) override {
     host_ = &host;
-    if (Result r = network_of(host, "reverse", reverse_name_, reverse_); !r) return r;
+    if (Result r = reverse_network_of(host, reverse_name_, reverse_); !r) return r;
     if (Result r = stereo_model_of(host, model_); !r) return r;
     return Result::success();
   }
@@ -181,7 +181,7 @@ class StopToFixate final : public Behaviour {
     // Where the hand is, in visual space, by the reverse network.
     Eigen::Vector3d hand_gaze;
     double to_pan = pan, to_tilt = tilt;
-    const bool predicted = predict_hand(host_->map(reverse_), hold_, pan, tilt, hand_gaze);
+    const bool predicted = predict_hand(host_->map(reverse_), model_, hold_, pan, tilt, hand_gaze);
     const Eigen::Vector3d hand_root =
         predicted ? to_root(model_, pan, tilt, hand_gaze) : Eigen::Vector3d::Zero();
     if (first != nullptr) {

@@ -33,7 +33,8 @@ Eigen::Vector3d hand_of(const double* q) {
   return sim::arm_forward_kinematics(kSim.arm, q[0], q[1], q[2]).hand;
 }
 
-// The reverse network, exact: the hand in gaze space for (j1 j2 j3 pan tilt).
+// The reverse network, exact: the hand in visual space (the left camera's
+// frame with the head at home) for (j1 j2 j3).
 class ExactReverse final : public LearnedMap {
  public:
   const MapShape& shape() const noexcept override { return shape_; }
@@ -42,8 +43,8 @@ class ExactReverse final : public LearnedMap {
     eval(x, y);
     if (conf != nullptr) conf[0] = conf[1] = conf[2] = 0.001;
     if (jac != nullptr) {
-      for (int c = 0; c < 5; ++c) {
-        double xp[5], yp[3], ym[3];
+      for (int c = 0; c < 3; ++c) {
+        double xp[3], yp[3], ym[3];
         std::memcpy(xp, x, sizeof xp);
         xp[c] += 1e-6;
         eval(xp, yp);
@@ -58,12 +59,12 @@ class ExactReverse final : public LearnedMap {
 
  private:
   static void eval(const double* x, double* y) noexcept {
-    const Eigen::Vector3d g = left_camera_in_root(kSim.stereo, x[3], x[4]).inverse() * hand_of(x);
+    const Eigen::Vector3d g = left_camera_in_root(kSim.stereo, 0, 0).inverse() * hand_of(x);
     y[0] = g.x();
     y[1] = g.y();
     y[2] = g.z();
   }
-  MapShape shape_{{"j1", "j2", "j3", "pan", "tilt"}, {"x", "y", "z"}};
+  MapShape shape_{{"j1", "j2", "j3"}, {"x", "y", "z"}};
 };
 
 // The reverse network with its Jacobian scaled by `scale`: predictions
@@ -76,7 +77,7 @@ class ScaledJacobianReverse final : public LearnedMap {
   bool predict(const double* x, double* y, double* conf, double* jac) const noexcept override {
     const bool ok = exact_.predict(x, y, conf, jac);
     if (jac != nullptr)
-      for (int i = 0; i < 15; ++i) jac[i] *= scale_;
+      for (int i = 0; i < 9; ++i) jac[i] *= scale_;
     return ok;
   }
   LearnerStats stats() const override { return {}; }
@@ -86,7 +87,7 @@ class ScaledJacobianReverse final : public LearnedMap {
   double scale_;
 };
 
-// The reverse network with its predictions shifted by `bias` (gaze space).
+// The reverse network with its predictions shifted by `bias` (visual space).
 class BiasedReverse final : public LearnedMap {
  public:
   explicit BiasedReverse(const Eigen::Vector3d& bias) : bias_(bias) {}
@@ -156,6 +157,12 @@ class FakeHost final : public BehaviourHost {
     return name == "forward" ? 0 : name == "reverse" ? 1 : -1;
   }
   const StereoModel* stereo_model() const override { return model != nullptr ? model : &kSim.stereo; }
+  bool network_shape(int n, int& inputs, int& outputs) const override {
+    if (n != 1 || reverse_inputs < 0) return false;
+    inputs = reverse_inputs;
+    outputs = 3;
+    return true;
+  }
   const PerceptSet& percepts() const noexcept override { return percepts_; }
   const TouchState& touch() const noexcept override { return touch_; }
   const ObstacleSet& obstacles() const noexcept override { return obstacles_; }
@@ -185,6 +192,7 @@ class FakeHost final : public BehaviourHost {
   const LearnedMap* forward = nullptr;
   const LearnedMap* reverse = nullptr;
   const StereoModel* model = nullptr;  // what behaviours are told (null: the truth)
+  int reverse_inputs = -1;             // the reverse network's configured inputs (-1: not said)
   std::vector<SaccadeMap> maps;
   PerceptSet percepts_;
   TouchState touch_;
@@ -469,18 +477,18 @@ TEST(Reach, LearningWhileReachingHandsEachViewOfTheHandToBothNetworks) {
       ASSERT_EQ(f.network, 0);
       ASSERT_EQ(v.network, 1);
       ASSERT_EQ(f.x.size(), 5u);
-      ASSERT_EQ(v.x.size(), 5u);
-      // forward: (hand, pan, tilt) -> joints; reverse: (joints, pan, tilt) -> hand.
-      for (int k = 0; k < 3; ++k) {
-        EXPECT_EQ(f.y[static_cast<std::size_t>(k)], v.x[static_cast<std::size_t>(k)]);
-        EXPECT_EQ(f.x[static_cast<std::size_t>(k)], v.y[static_cast<std::size_t>(k)]);
-      }
-      EXPECT_EQ(f.x[3], v.x[3]);
-      EXPECT_EQ(f.x[4], v.x[4]);
-      // The hand was where the eye saw it, at those joints and that head.
+      ASSERT_EQ(v.x.size(), 3u);
+      // forward: (hand in gaze space, pan, tilt) -> joints; reverse:
+      // joints -> hand in visual space, the same point.
+      for (int k = 0; k < 3; ++k) EXPECT_EQ(f.y[static_cast<std::size_t>(k)], v.x[static_cast<std::size_t>(k)]);
+      const Eigen::Vector3d gaze(f.x[0], f.x[1], f.x[2]);
+      const Eigen::Vector3d visual_of_gaze =
+          left_camera_in_root(kSim.stereo, 0, 0).inverse() * left_camera_in_root(kSim.stereo, f.x[3], f.x[4]) * gaze;
+      // The hand was where the eye saw it, at those joints.
       const double q[3] = {v.x[0], v.x[1], v.x[2]};
       const Eigen::Vector3d seen(v.y[0], v.y[1], v.y[2]);
-      const Eigen::Vector3d truth = left_camera_in_root(kSim.stereo, v.x[3], v.x[4]).inverse() * hand_of(q);
+      const Eigen::Vector3d truth = left_camera_in_root(kSim.stereo, 0, 0).inverse() * hand_of(q);
+      EXPECT_LT((seen - visual_of_gaze).norm(), 1e-12) << "sample " << i / 2;
       EXPECT_LT((seen - truth).norm(), 1e-9) << "sample " << i / 2;
     }
   }
@@ -1155,19 +1163,22 @@ TEST(Babble, StoresASamplePerMovementWhileTheHandIsNotRecognised) {
   ASSERT_NE(done, nullptr);
   EXPECT_EQ(r.host.count(EventKind::progress), 6);
   ASSERT_GE(r.host.submitted.size(), 2u) << done->text;
-  // Forward (x y z pan tilt -> arm) and reverse (arm pan tilt -> x y z) in
-  // pairs, with the central area's 3-D position: the true hand.
+  // Forward (x y z pan tilt -> arm, gaze space) and reverse (arm -> x y z,
+  // visual space) in pairs, with the central area's 3-D position: the true
+  // hand.
   for (std::size_t i = 0; i + 1 < r.host.submitted.size(); i += 2) {
     const Submitted& f = r.host.submitted[i];
     const Submitted& v = r.host.submitted[i + 1];
     ASSERT_EQ(f.network, 0);
     ASSERT_EQ(v.network, 1);
     ASSERT_EQ(f.x.size(), 5u);
+    ASSERT_EQ(v.x.size(), 3u);
     ASSERT_EQ(v.y.size(), 3u);
-    const Eigen::Vector3d gaze = left_camera_in_root(kSim.stereo, v.x[3], v.x[4]).inverse() * hand_of(v.x.data());
+    const Eigen::Vector3d gaze = left_camera_in_root(kSim.stereo, f.x[3], f.x[4]).inverse() * hand_of(v.x.data());
+    const Eigen::Vector3d visual = left_camera_in_root(kSim.stereo, 0, 0).inverse() * hand_of(v.x.data());
     for (int k = 0; k < 3; ++k) {
-      EXPECT_NEAR(v.y[static_cast<std::size_t>(k)], gaze(k), 1e-9);
-      EXPECT_DOUBLE_EQ(f.x[static_cast<std::size_t>(k)], v.y[static_cast<std::size_t>(k)]);
+      EXPECT_NEAR(f.x[static_cast<std::size_t>(k)], gaze(k), 1e-9);
+      EXPECT_NEAR(v.y[static_cast<std::size_t>(k)], visual(k), 1e-9);
       EXPECT_DOUBLE_EQ(f.y[static_cast<std::size_t>(k)], v.x[static_cast<std::size_t>(k)]);
     }
   }
@@ -1183,12 +1194,12 @@ TEST(Babble, EachHeadTheHandWasSeenFromOnTheWayToFixationIsASample) {
   r.run(60, [&] { return !r.b->status().busy; });
   const Event* done = r.host.last(EventKind::goal_done);
   ASSERT_NE(done, nullptr);
-  // The reverse samples, grouped by movement (the same arm joints).
+  // The forward samples, grouped by movement (the same arm joints).
   std::vector<std::vector<const Submitted*>> moves;
-  for (const Submitted& v : r.host.submitted) {
-    if (v.network != 1) continue;
-    if (moves.empty() || moves.back().front()->x[0] != v.x[0]) moves.emplace_back();
-    moves.back().push_back(&v);
+  for (const Submitted& f : r.host.submitted) {
+    if (f.network != 0) continue;
+    if (moves.empty() || moves.back().front()->y[0] != f.y[0]) moves.emplace_back();
+    moves.back().push_back(&f);
   }
   ASSERT_FALSE(moves.empty());
   std::size_t samples = 0, most = 0;
@@ -1198,7 +1209,7 @@ TEST(Babble, EachHeadTheHandWasSeenFromOnTheWayToFixationIsASample) {
     most = std::max(most, m.size());
     for (std::size_t i = 0; i < m.size(); ++i) {
       double u = 0, v = 0;
-      ASSERT_TRUE(project(k, Eigen::Vector3d(m[i]->y[0], m[i]->y[1], m[i]->y[2]), u, v));
+      ASSERT_TRUE(project(k, Eigen::Vector3d(m[i]->x[0], m[i]->x[1], m[i]->x[2]), u, v));
       // First the fixated sample, then the hand off-centre from each head
       // it was seen from, no head twice.
       if (i == 0) EXPECT_LT(std::hypot(u - k.cx, v - k.cy), 60);
@@ -1207,12 +1218,37 @@ TEST(Babble, EachHeadTheHandWasSeenFromOnTheWayToFixationIsASample) {
         EXPECT_FALSE(m[i]->x[3] == m[j]->x[3] && m[i]->x[4] == m[j]->x[4]);
     }
   }
+  // Each reverse sample follows its forward one; visual space does not move
+  // with the head, so a movement's reverse samples are one point.
+  for (std::size_t i = 0; i + 1 < r.host.submitted.size(); i += 2) {
+    const Submitted& f = r.host.submitted[i];
+    const Submitted& v = r.host.submitted[i + 1];
+    ASSERT_EQ(v.network, 1);
+    ASSERT_EQ(v.x, f.y);
+    const Eigen::Vector3d visual = left_camera_in_root(kSim.stereo, 0, 0).inverse() * hand_of(v.x.data());
+    EXPECT_LT((Eigen::Vector3d(v.y[0], v.y[1], v.y[2]) - visual).norm(), 1e-9) << "sample " << i / 2;
+  }
   EXPECT_GE(most, 3u) << "a movement with two saccades or more";
   const std::string text = done->text;
   EXPECT_NE(text.find(std::to_string(samples) + " samples stored from " +
                       std::to_string(moves.size()) + " fixations"),
             std::string::npos)
       << text;
+}
+
+TEST(Coordination, EveryBehaviourRefusesAReverseNetworkConfiguredWithTheHead) {
+  for (const char* plugin : {"babble", "reach", "explore", "stop_to_fixate"}) {
+    Rig r(plugin);
+    r.host.reverse_inputs = 5;  // [j1, j2, j3, pan, tilt]
+    const Result refused = r.attach();
+    ASSERT_FALSE(refused.ok()) << plugin;
+    EXPECT_NE(refused.message().find("network 'reverse' has 5 inputs and 3 outputs"), std::string::npos)
+        << plugin << ": " << refused.message();
+    EXPECT_NE(refused.message().find("[j1, j2, j3]"), std::string::npos) << refused.message();
+    Rig ok(plugin);
+    ok.host.reverse_inputs = 3;
+    EXPECT_TRUE(ok.attach().ok()) << plugin << ": " << ok.attach().message();
+  }
 }
 
 TEST(Babble, AGoalWithFixationsOnlyStoresTheFixatedSampleAlone) {
@@ -1229,11 +1265,13 @@ TEST(Babble, AGoalWithFixationsOnlyStoresTheFixatedSampleAlone) {
   ASSERT_NE(done, nullptr);
   std::size_t reverse = 0;
   const CameraIntrinsics& k = kSim.stereo.intrinsics;
-  for (const Submitted& v : r.host.submitted) {
-    if (v.network != 1) continue;
-    ++reverse;
+  for (const Submitted& f : r.host.submitted) {
+    if (f.network != 0) {
+      ++reverse;
+      continue;
+    }
     double u = 0, w = 0;
-    ASSERT_TRUE(project(k, Eigen::Vector3d(v.y[0], v.y[1], v.y[2]), u, w));
+    ASSERT_TRUE(project(k, Eigen::Vector3d(f.x[0], f.x[1], f.x[2]), u, w));
     EXPECT_LT(std::hypot(u - k.cx, w - k.cy), 60) << "only fixated samples";
   }
   ASSERT_GE(reverse, 4u) << done->text;
