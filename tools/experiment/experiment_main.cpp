@@ -212,10 +212,10 @@ int run(const Options& o) {
   if (forward_plugin == "lwpr" && reverse_plugin == "lwpr") {
     report["learner_parameters"] =
         "Table II (etc/experiment.yaml), except norm_in and norm_out: Table II's 1 is for the "
-        "paper's units (mm, "
-        "pulse widths); in SI units init_D 50 would make one field span the workspace, so each "
-        "input is divided "
-        "by its range over babbled data (init_D 50 is then a field about 0.14 of each range wide)";
+        "paper's units (mm, pulse widths); in SI units init_D 50 would make one field span the "
+        "workspace, so each input is divided by its range over babbled data (init_D 50 is then a "
+        "field about 0.14 of each range wide), the reverse network's by 0.8 of it (31-34 fields "
+        "over the whole range, where the paper has 50)";
   }
   report["reverse_network"] =
       "j1 j2 j3 -> x y z in visual space (the left camera's frame with the head at home), where "

@@ -2,8 +2,9 @@
 // trained one sample at a time and read as immutable snapshots.
 //
 // Paper A trains two such maps: the forward network (target 3-D position and
-// head pan/tilt -> arm joints) and the reverse network (arm joints and head
-// pan/tilt -> the hand's position in visual space).
+// head pan/tilt -> arm joints) and the reverse network (arm joints -> the
+// hand's position in visual space; paper A also gives it the head, see
+// plugins/behaviour/coordination/coordination.hpp).
 //
 // Thread contract
 // - A Learner (component.hpp) is trained by one trainer thread at a time:

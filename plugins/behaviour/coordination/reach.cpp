@@ -580,7 +580,7 @@ class Reach final : public Behaviour {
       best_error_root_ = target_root_ - hand_root_;
       for (int i = 0; i < kArm; ++i) best_arm_[static_cast<std::size_t>(i)] = arm[i];
     }
-    // Damped least squares on the arm columns of d(hand)/d(j1 j2 j3 pan tilt).
+    // Damped least squares on d(hand in gaze space)/d(j1 j2 j3).
     Eigen::Matrix3d jacobian;
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) jacobian(r, c) = jac[r + c * 3];

@@ -91,7 +91,11 @@ components:
       meta_rate: 250
       penalty: 1.0e-6
       init_alpha: 250
-      norm_in: [0.51, 1.18, 2.08]               # j1 j2 j3 (rad)
+      # 0.8 of each joint's range (the forward network's are the whole
+      # range): init_D 50 over the whole range gave 31-34 fields and a
+      # test error of 11-14 mm p90, where paper A has 50 fields; these give
+      # 51-53 and 7 mm.
+      norm_in: [0.41, 0.94, 1.66]               # j1 j2 j3 (rad)
       norm_out: [0.30, 0.40, 0.25]              # x y z (m)
       init_D: 50
       w_gen: 0.2
