@@ -104,6 +104,12 @@ try:
     assert report["training"]["train_samples"] == 100 and report["training"]["test_samples"] == 20, report
     reach = report["reach"]
     assert reach["trials"] == 3 and reach["fraction_within_10mm"] >= 2 / 3, reach
+    # Self-recognition (eq. 8 at each movement's first view, from wherever
+    # the head was): the reverse network, from the arm to visual space,
+    # knows the hand seen from any head. 17 of 19 here once; in gaze space
+    # with the head as an input it was about a third.
+    sr = report["self_recognition"]
+    assert sr["hand_seen"] >= 15 and sr["fraction"] >= 0.7, sr
     stf = report["stop_to_fixate"]
     assert stf["touched"] >= 2 and stf["succeeded"] >= 2, stf
     # Each touch went into its daemon's obstacle map (the state directory's
