@@ -59,8 +59,9 @@
 //   learn_while_reaching: false   each time the eye sees the hand in 3-D
 //                        (after the open loop and after each correction),
 //                        (the hand, the head) -> the joints goes to the
-//                        forward network and (the joints, the head) -> the
-//                        hand to the reverse one, as babbling's samples do.
+//                        forward network and the joints -> the hand (in
+//                        visual space) to the reverse one, as babbling's
+//                        samples do.
 //                        An online learner learns them at once; an offline
 //                        one stores them for its next training.
 //   unreachable_m: 0.01  fail at once where the nearest reachable point is
