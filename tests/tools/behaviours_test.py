@@ -134,7 +134,7 @@ try:
     assert d["with_detour"]["trials"] == d["baseline"]["trials"] == 3, d
     assert d["baseline"]["success_fraction"] <= 1 / 3 and d["baseline"]["contacts_mean"] >= 2 / 3, d
     # (On 100 samples the networks are rough: two of three here, once; on
-    # the paper's 300, 20 trials reach 65%: docs/architecture.md.)
+    # the paper's 300, 20 trials reach 85-95%: docs/architecture.md.)
     assert d["with_detour"]["success_fraction"] >= 1 / 3 - 1e-6, d  # the report has 6 digits
     assert d["with_detour"]["contacts_mean"] <= 4, d
     with open(f"{work}/exp/detour.csv") as f:
