@@ -14,6 +14,28 @@
 
 namespace handeye {
 
+namespace {
+
+/// "[a, b] -> [c]": a map's inputs and outputs, for messages.
+std::string shape_text(const std::vector<std::string>& inputs,
+                       const std::vector<std::string>& outputs) {
+  auto list = [](const std::vector<std::string>& names) {
+    std::string out = "[";
+    for (std::size_t i = 0; i < names.size(); ++i) out += (i > 0 ? ", " : "") + names[i];
+    return out + "]";
+  };
+  return list(inputs) + " -> " + list(outputs);
+}
+
+/// Why a loaded model does not fit its network: both shapes.
+std::string shape_mismatch(const MapShape& model, const std::vector<std::string>& inputs,
+                           const std::vector<std::string>& outputs) {
+  return "the model's inputs and outputs, " + shape_text(model.inputs, model.outputs) +
+         ", are not the network's, " + shape_text(inputs, outputs);
+}
+
+}  // namespace
+
 Daemon::Daemon(DaemonConfig config, std::vector<std::string> plugin_path)
     : config_(std::move(config)), plugin_path_(std::move(plugin_path)) {
   if (config_.time_scale == 1.0) {
@@ -164,8 +186,8 @@ Result Daemon::prepare_network(ManagedComponent& mc) {
   if (loaded.inputs != shape.inputs || loaded.outputs != shape.outputs) {
     n.may_save = false;
     (void)l->reset(shape, nullptr);
-    log::error(mc.name(), ": ", n.path, ": the model's inputs and outputs are not the network's (",
-               spec.where, "); starting from an empty model and leaving the file alone");
+    log::error(mc.name(), ": ", n.path, ": ", shape_mismatch(loaded, shape.inputs, shape.outputs),
+               " (", spec.where, "); starting from an empty model and leaving the file alone");
     return Result::success();
   }
   n.may_save = true;
@@ -233,7 +255,8 @@ Result Daemon::load_model(const std::string& name, const std::string& file) {
   if (r) {
     const MapShape loaded = l->shape();
     if (loaded.inputs != mc->spec().inputs || loaded.outputs != mc->spec().outputs) {
-      r = Result::failure(path + ": the model's inputs and outputs are not the network's");
+      r = Result::failure(path + ": " +
+                          shape_mismatch(loaded, mc->spec().inputs, mc->spec().outputs));
       (void)l->reset(MapShape{mc->spec().inputs, mc->spec().outputs}, nullptr);
     } else {
       n->may_save = true;

@@ -167,6 +167,29 @@ TEST_F(DaemonNetwork, AnUnusableModelFileIsReportedAndLeftAlone) {
   }
 }
 
+TEST_F(DaemonNetwork, AModelOfAnotherShapeIsRefusedSayingBothShapes) {
+  train(learner("lwpr", kLwpr), 100);  // [x, y] -> [j1]
+  const fs::path model = dir_ / "forward.model";
+  const std::string before = bytes(model);
+  // The same network, now configured with a third input.
+  auto cfg = parse("\n  - name: forward\n    plugin: lwpr\n    kind: learner\n"
+                   "    inputs: [x, y, z]\n    outputs: [j1]\n    params: " +
+                   std::string(kLwpr) + "\n");
+  ASSERT_TRUE(cfg.ok()) << cfg.error();
+  Daemon d(cfg.value(), cfg.value().plugin_path);
+  ASSERT_TRUE(d.start().ok());
+  EXPECT_EQ(d.trainer("forward")->latest()->stats().samples, 0u) << "it starts empty";
+  const Result r = d.load_model("forward", "forward.model");
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.message().find(model.string() + ": the model's inputs and outputs, [x, y] -> [j1], "
+                             "are not the network's, [x, y, z] -> [j1]"),
+            std::string::npos)
+      << r.message();
+  EXPECT_FALSE(d.save_model("forward").ok()) << "the file it could not load is not written over";
+  d.stop();
+  EXPECT_EQ(bytes(model), before);
+}
+
 TEST_F(DaemonNetwork, NetworkEntriesAreValidatedByName) {
   auto c = parse("\n  - name: forward\n    plugin: lwpr\n    kind: learner\n    outputs: [j1]\n");
   ASSERT_FALSE(c.ok());
