@@ -931,14 +931,11 @@ bool DdsBridge::drain_events(int max) {
       const int i = obstacles_.add_segment(a, b, ev.stamp_ns, contact_kind_);
       if (i >= 0) {
         const ObstacleEstimate& o = obstacles_.estimates()[static_cast<std::size_t>(i)];
-        if (ev.has_end) {
-          log::info("obstacles: a ", contact_kind_, " along (", a[0], ", ", a[1], ", ", a[2], ")-(", b[0], ", ",
-                    b[1], ", ", b[2], ") m: estimate ", i + 1, " of ", obstacles_.estimates().size(), ", ",
-                    o.contacts, " contact(s), radius ", o.radius, " m");
-        } else {
-          log::info("obstacles: a ", contact_kind_, " at (", a[0], ", ", a[1], ", ", a[2], ") m: estimate ", i + 1,
-                    " of ", obstacles_.estimates().size(), ", ", o.contacts, " contact(s), radius ", o.radius, " m");
-        }
+        const std::string at = log::cat("(", a[0], ", ", a[1], ", ", a[2], ")");
+        const std::string where =
+            ev.has_end ? log::cat(" along ", at, "-(", b[0], ", ", b[1], ", ", b[2], ")") : " at " + at;
+        log::info("obstacles: a ", contact_kind_, where, " m: estimate ", i + 1, " of ",
+                  obstacles_.estimates().size(), ", ", o.contacts, " contact(s), radius ", o.radius, " m");
       }
     }
     if (ev.ticket.client[0] == '\0') continue;

@@ -304,10 +304,9 @@ class Babble final : public Behaviour {
         if (same_head(view_head_[static_cast<std::size_t>(k)], pan, tilt)) continue;
         const Eigen::Vector3d before = to_gaze(model_, vp, vt, root);
         const double bf[5] = {before.x(), before.y(), before.z(), vp, vt};
-        const Eigen::Vector3d bv = gaze_to_visual(model_, vp, vt, before);
         if (host_->submit(forward_, bf, std::span<const double>(arm, kArm)) &&
             host_->submit(reverse_, std::span<const double>(arm, kArm),
-                          std::span<const double>(bv.data(), 3)))
+                          std::span<const double>(visual.data(), 3)))
           ++stored_;
       }
       ++stored_;
