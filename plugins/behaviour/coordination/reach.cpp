@@ -279,7 +279,7 @@ class Reach final : public Behaviour {
         // A few predictions a cycle (reachability.hpp).
         if (!nearest_.step(host_->map(reverse_), model_, joints_, 3)) break;
         if (unreachable_m_ > 0 && nearest_.ok() && nearest_.limited(joints_) &&
-            nearest_.gap() > std::max(unreachable_m_, tolerance_goal_)) {
+            nearest_.gap() > std::max(unreachable_m_, tolerance_goal_) + nearest_.bound()) {
           unreachable(nearest_.hand_root(model_), nearest_.gap(), "", -1);
           break;
         }

@@ -39,6 +39,7 @@ class NearestReachable {
     tilt_ = tilt;
     predictions_ = 0;
     gap_ = -1;
+    bound_ = 0;
     alpha_ = 0;
     done_ = false;
   }
@@ -62,6 +63,9 @@ class NearestReachable {
   bool ok() const noexcept { return gap_ >= 0; }
   /// The distance from the target to the nearest predicted hand, m.
   double gap() const noexcept { return gap_; }
+  /// The reverse network's confidence bound at the nearest pose (the
+  /// largest of its three, m): a gap within it is no evidence.
+  double bound() const noexcept { return bound_; }
   /// The nearest predicted hand, in the root frame.
   Eigen::Vector3d hand_root(const StereoModel& model) const noexcept { return to_root(model, pan_, tilt_, hand_); }
   /// -1: joint i is at its lower limit; 1: at its upper; 0: within.
@@ -84,11 +88,13 @@ class NearestReachable {
   }
   /// The start pose's prediction, and the first step from it.
   void start_at(const LearnedMap* reverse, const StereoModel& model, const ArmHead& joints) noexcept {
-    if (!predict_hand(reverse, model, q_, pan_, tilt_, hand_, jac_)) {
+    double conf[3] = {0, 0, 0};
+    if (!predict_hand(reverse, model, q_, pan_, tilt_, hand_, jac_, conf)) {
       done_ = true;  // ok() stays false: the network does not cover it
       return;
     }
     gap_ = (target_ - hand_).norm();
+    bound_ = std::max({conf[0], conf[1], conf[2]});
     direction(joints);
   }
   /// The Gauss-Newton step from q_ on the joints that are free (a joint at
@@ -139,10 +145,12 @@ class NearestReachable {
     joints.clamp_arm(q);
     Eigen::Vector3d y;
     double jac[9] = {};
-    if (predict_hand(reverse, model, q, pan_, tilt_, y, jac) && (target_ - y).norm() < gap_) {
+    double conf[3] = {0, 0, 0};
+    if (predict_hand(reverse, model, q, pan_, tilt_, y, jac, conf) && (target_ - y).norm() < gap_) {
       for (int i = 0; i < kArm; ++i) q_[i] = q[i];
       hand_ = y;
       gap_ = (target_ - y).norm();
+      bound_ = std::max({conf[0], conf[1], conf[2]});
       for (int i = 0; i < 9; ++i) jac_[i] = jac[i];
       direction(joints);
       return;
@@ -155,7 +163,7 @@ class NearestReachable {
   double dq_[kArm] = {};
   double jac_[9] = {};
   Eigen::Vector3d target_ = Eigen::Vector3d::Zero(), hand_ = Eigen::Vector3d::Zero();
-  double pan_ = 0, tilt_ = 0, gap_ = -1, alpha_ = 0;
+  double pan_ = 0, tilt_ = 0, gap_ = -1, alpha_ = 0, bound_ = 0;
   int predictions_ = 0;
   bool done_ = false;
 };

@@ -1008,6 +1008,47 @@ TEST(Reach, ATargetBeyondTheJointLimitsFailsAtOnceSayingHowFarAndWhereTheNearest
   }
 }
 
+// The exact reverse network with a wide confidence bound: a network that
+// is unsure of the hand by `bound` (m) on every axis.
+class UnsureReverse final : public LearnedMap {
+ public:
+  explicit UnsureReverse(double bound) : bound_(bound) {}
+  const MapShape& shape() const noexcept override { return exact_.shape(); }
+  bool has_jacobian() const noexcept override { return true; }
+  bool predict(const double* x, double* y, double* conf, double* jac) const noexcept override {
+    const bool ok = exact_.predict(x, y, conf, jac);
+    if (conf != nullptr) conf[0] = conf[1] = conf[2] = bound_;
+    return ok;
+  }
+  LearnerStats stats() const override { return {}; }
+
+ private:
+  ExactReverse exact_;
+  double bound_;
+};
+
+TEST(Reach, AGapWithinTheReverseNetworksConfidenceIsNoReasonToRefuse) {
+  // 26 mm beyond the limits, but the network is unsure by 30 mm: the reach
+  // is tried (the arm moves), and only its end says the limit held it.
+  const Eigen::Vector3d t = kBeyond[0];
+  Rig r("reach", {{"move_s", "0.5"}, {"saccade_s", "0.2"}});
+  UnsureReverse rev(0.03);
+  Forward fwd(0.0, true);
+  r.host.forward = &fwd;
+  r.host.reverse = &rev;
+  ASSERT_TRUE(r.attach().ok());
+  const std::array<double, 3> arm0 = {r.state[0].position, r.state[1].position, r.state[2].position};
+  ASSERT_EQ(r.b->on_goal(reach_goal(t)), nullptr);
+  r.run(30, [&] { return !r.b->status().busy; });
+  const Event* failed = r.host.last(EventKind::goal_failed);
+  ASSERT_NE(failed, nullptr) << (r.host.events.empty() ? "" : r.host.events.back().text);
+  const std::string text = failed->text;
+  EXPECT_EQ(text.find("reach: the target is outside the arm's reach: "), std::string::npos) << text;
+  bool moved = false;
+  for (int j = 0; j < 3; ++j) moved = moved || r.state[static_cast<std::size_t>(j)].position != arm0[static_cast<std::size_t>(j)];
+  EXPECT_TRUE(moved) << text;
+}
+
 TEST(Reach, NearTheEdgeItTriesAndTheFinalReplySaysTheLimitHeldTheCorrections) {
   // unreachable_m above the gap: the reach is tried; the closed loop's
   // corrections press against a limit, and the reply says so from what the
