@@ -18,8 +18,9 @@
 //
 // What the arm cannot reach (reachability.hpp): before it moves, the pose
 // within the joint limits whose hand the reverse network puts nearest the
-// target is found; when that is more than unreachable_m from the target
-// with a joint at its limit, the goal fails at once, saying by how much and
+// target is found; when that is more than unreachable_m, plus the reverse
+// network's confidence bound there, from the target with a joint at its
+// limit, the goal fails at once, saying by how much and
 // where the nearest reachable point is. Nearer the edge than that (where
 // the networks' errors are as large as the gap), the reach is tried as
 // always (the forward network's joints, clamped); when two corrections in a row are
@@ -65,7 +66,8 @@
 //                        An online learner learns them at once; an offline
 //                        one stores them for its next training.
 //   unreachable_m: 0.01  fail at once where the nearest reachable point is
-//                        farther than this (0: never at once)
+//                        farther than this plus the reverse network's
+//                        confidence bound there (0: never at once)
 //   workspace_grid: 16   the workspace survey's steps a joint
 //   workspace_confidence_m: 0.02   a pose counts in the survey where the
 //                        reverse network's confidence bound is within this
