@@ -10,7 +10,7 @@ constexpr char kMagic[9] = "HEYELWPR";
 using Writer = ByteWriter;
 using Reader = ByteReader;
 
-void write_rf(Writer& w, const ReceptiveField& rf) {
+void write_rf(Writer& w, const ReceptiveField& rf, double activation) {
   w.u32(static_cast<std::uint32_t>(rf.n_reg));
   for (const auto* v :
        {&rf.c, &rf.mean_x, &rf.var_x,     &rf.D,      &rf.M,      &rf.alpha, &rf.b,      &rf.h,
@@ -21,7 +21,7 @@ void write_rf(Writer& w, const ReceptiveField& rf) {
   w.f64(rf.beta0);
   w.f64(rf.sum_e2);
   w.f64(rf.SSp);
-  w.f64(rf.w);
+  w.f64(activation);
   w.u8(rf.trustworthy ? 1 : 0);
 }
 
@@ -51,7 +51,7 @@ std::string serialize(const Model& m) {
   for (const SubModel& sm : m.sub_models()) {
     w.u32(static_cast<std::uint32_t>(sm.n_pruned));
     w.u32(static_cast<std::uint32_t>(sm.rfs.size()));
-    for (const ReceptiveField& rf : sm.rfs) write_rf(w, rf);
+    for (std::size_t i = 0; i < sm.rfs.size(); ++i) write_rf(w, sm.rfs[i], sm.w[i]);
   }
   return frame_file(kMagic, kFileVersion, w.bytes());
 }
@@ -123,7 +123,7 @@ std::unique_ptr<Model> deserialize(const std::string& bytes, const std::string& 
       rf.beta0 = r.f64();
       rf.sum_e2 = r.f64();
       rf.SSp = r.f64();
-      rf.w = r.f64();
+      sm.w.push_back(r.f64());
       rf.trustworthy = r.u8() != 0;
       if (!r.ok()) return fail("ends inside a receptive field of output " + std::to_string(d));
     }

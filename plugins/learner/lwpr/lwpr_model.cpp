@@ -100,6 +100,20 @@ template <class V>
 inline void store(double* p, V v) noexcept {
   std::memcpy(p, &v, sizeof v);
 }
+// V at p from values stored one at a time: a pair is loaded as two halves,
+// each forwarded from its own store, where one load of the pair would wait
+// for both stores to leave the store buffer.
+template <class V>
+inline V load_halves(const double* p) noexcept {
+#ifdef __SSE2__
+  if constexpr (sizeof(V) == sizeof(__m128d)) {
+    __m128d low = _mm_load_sd(p);
+    asm("" : "+x"(low));  // the compiler would otherwise merge the halves into one load
+    return V(_mm_loadh_pd(low, p + 1));
+  }
+#endif
+  return load<V>(p);
+}
 // std::max(a, b) and std::min(a, b), lane-wise: the same comparison, so the
 // same operand where one is NaN or both are zeros.
 template <class V>
@@ -180,8 +194,11 @@ inline void element_steps(ReceptiveField& rf, Elements elements, const double* g
       store<V>(b + k, clamp_to<V>(load<V>(b + k) - step, -10.0, 10.0));
     });
     elements([&]<class V>(int k) {
-      alpha[k] = std::exp(b[k]);
-      if constexpr (sizeof(V) > sizeof(double)) alpha[k + 1] = std::exp(b[k + 1]);
+      if constexpr (sizeof(V) > sizeof(double)) {
+        store<V>(alpha + k, V{std::exp(b[k]), std::exp(b[k + 1])});  // one store: the pass below loads the pair
+      } else {
+        alpha[k] = std::exp(b[k]);
+      }
     });
     elements([&]<class V>(int k) {
       const V a = load<V>(alpha + k);
@@ -204,6 +221,32 @@ inline void element_steps(ReceptiveField& rf, Elements elements, const double* g
       M[k] = m - delta;
     }
   });
+}
+
+bool symmetric(const std::vector<double>& a, int n) {
+  for (std::size_t c = 0; c < static_cast<std::size_t>(n); ++c) {
+    for (std::size_t r = 0; r < c; ++r) {
+      // Bitwise: the packed upper triangle stands for the lower one.
+      if (std::memcmp(&a[r + c * static_cast<std::size_t>(n)], &a[c + r * static_cast<std::size_t>(n)],
+                      sizeof(double)) != 0)
+        return false;
+    }
+  }
+  return true;
+}
+
+// D_ij's place in a packed upper triangle (column-major, i <= j).
+constexpr int upper_index(int i, int j) noexcept { return i + j * (j + 1) / 2; }
+
+// Values per RF in the packed array: its centre and D's packed part.
+std::size_t packed_values(Model::Packing packing, int n) noexcept {
+  const auto u = static_cast<std::size_t>(n);
+  switch (packing) {
+    case Model::Packing::diagonal: return 2 * u;
+    case Model::Packing::upper: return u + u * (u + 1) / 2;
+    case Model::Packing::full: break;
+  }
+  return u + u * u;
 }
 
 bool off_diagonal_zero(const std::vector<double>& a, int n) {
@@ -243,10 +286,7 @@ std::string Model::validate(const Parameters& p) {
   return {};
 }
 
-Model::Model(Parameters p)
-    : p_(std::move(p)),
-      n_(p_.n_in),
-      stride_(static_cast<std::size_t>(n_) * static_cast<std::size_t>(n_ + 1)) {
+Model::Model(Parameters p) : p_(std::move(p)), n_(p_.n_in) {
   const auto nn = static_cast<std::size_t>(n_) * static_cast<std::size_t>(n_);
   if (p_.init_D.empty()) {
     p_.init_D.assign(nn, 0.0);
@@ -267,7 +307,11 @@ Model::Model(Parameters p)
   default_names(p_.input_names, n_, 'x');
   default_names(p_.output_names, p_.n_out, 'y');
   init_M_ = cholesky_upper(p_.init_D, n_);
+  penalty_ = p_.penalty / n_;
   diagonal_ = p_.diag_only && off_diagonal_zero(p_.init_D, n_) && off_diagonal_zero(init_M_, n_);
+  symmetric_ = symmetric(p_.init_D, n_);
+  packing_ = packing();
+  stride_ = packed_values(packing_, n_);
   // In update, activations matter only above the update threshold, the
   // parent test (0.1 w_gen) and the pruning test (w_prune): below all three
   // the exponential is not taken.
@@ -288,13 +332,17 @@ Model::Model(Parameters p, std::vector<SubModel> sub_models, std::uint64_t sampl
   for (const SubModel& sm : sub_) {
     for (const ReceptiveField& rf : sm.rfs) {
       if (!off_diagonal_zero(rf.D, n_) || !off_diagonal_zero(rf.M, n_)) diagonal_ = false;
+      if (!symmetric(rf.D, n_)) symmetric_ = false;
     }
   }
+  packing_ = packing();
+  stride_ = packed_values(packing_, n_);
   for (SubModel& sm : sub_) {
     for (const ReceptiveField& rf : sm.rfs) reserve_scratch(rf.n_reg);
     sm.packed.clear();
     resize_packed(sm);
     for (std::size_t i = 0; i < sm.rfs.size(); ++i) pack(sm, i);
+    if (sm.w.size() != sm.rfs.size()) sm.w.assign(sm.rfs.size(), 0.0);
   }
 }
 
@@ -303,6 +351,7 @@ void Model::reserve_scratch(int n_reg) {
   if (e_cv_.size() >= R) return;
   z_.resize(R * static_cast<std::size_t>(n_));
   e_cv_.resize(R);
+  ps_.resize(2 * R);
   ok_.resize(R);
 }
 
@@ -314,10 +363,11 @@ namespace {
 // would, and a lane's arithmetic rounds as a scalar's, so the bits are the
 // same as one RF at a time. With a diagonal D the terms left out are zero,
 // and q (which starts at +0 and adds non-negative terms) is unchanged by
-// adding them. N: n when fixed at compile time (the loops unroll), else 0
-// and `n_rt`.
-template <int N>
-inline void block_quadratic(int n_rt, bool diagonal, const double* block, const double* xn,
+// adding them; with a symmetric D, D_ij below the diagonal is read from
+// D_ji, the same value. N: n when fixed at compile time (the loops
+// unroll), else 0 and `n_rt`.
+template <int N, class Packing>
+inline void block_quadratic(int n_rt, Packing packing, const double* block, const double* xn,
                             double* q_out) noexcept {
   const int n = N > 0 ? N : n_rt;
   auto at = [block](int k) {
@@ -326,10 +376,24 @@ inline void block_quadratic(int n_rt, bool diagonal, const double* block, const 
     return v;
   };
   Lanes q = {};
-  if (diagonal) {
+  if (packing == Packing::diagonal) {
     for (int i = 0; i < n; ++i) {
       const Lanes dx = xn[i] - at(i);
-      q += dx * at(n + i + i * n) * dx;
+      q += dx * at(n + i) * dx;
+    }
+  } else if (packing == Packing::upper) {
+    if constexpr (N > 0) {
+      Lanes dx[N];
+      for (int i = 0; i < N; ++i) dx[i] = xn[i] - at(i);
+      for (int i = 0; i < N; ++i) {
+        for (int j = 0; j < N; ++j) q += dx[i] * at(N + (i <= j ? upper_index(i, j) : upper_index(j, i))) * dx[j];
+      }
+    } else {
+      for (int i = 0; i < n; ++i) {
+        const Lanes di = xn[i] - at(i);
+        for (int j = 0; j < n; ++j)
+          q += di * at(n + (i <= j ? upper_index(i, j) : upper_index(j, i))) * (xn[j] - at(j));
+      }
     }
   } else if constexpr (N > 0) {
     Lanes dx[N];
@@ -362,12 +426,31 @@ void Model::resize_packed(SubModel& sm) const {
   sm.packed.resize(blocks * kLanes * stride_);
 }
 
+Model::Packing Model::packing() const noexcept {
+  if (diagonal_) return Packing::diagonal;
+  return symmetric_ ? Packing::upper : Packing::full;
+}
+
 void Model::pack(SubModel& sm, std::size_t i) const noexcept {
   const ReceptiveField& rf = sm.rfs[i];
   double* out = lane(sm, i);
   const std::ptrdiff_t n = n_;
   for (std::ptrdiff_t k = 0; k < n; ++k) out[k * kLanes] = rf.c[static_cast<std::size_t>(k)];
-  for (std::ptrdiff_t k = 0; k < n * n; ++k) out[(n + k) * kLanes] = rf.D[static_cast<std::size_t>(k)];
+  double* d = out + n * kLanes;
+  const double* D = rf.D.data();
+  switch (packing_) {
+    case Packing::diagonal:
+      for (std::ptrdiff_t k = 0; k < n; ++k) d[k * kLanes] = D[k + k * n];
+      break;
+    case Packing::upper:
+      for (std::ptrdiff_t c = 0; c < n; ++c) {
+        for (std::ptrdiff_t r = 0; r <= c; ++r) d[upper_index(static_cast<int>(r), static_cast<int>(c)) * kLanes] = D[r + c * n];
+      }
+      break;
+    case Packing::full:
+      for (std::ptrdiff_t k = 0; k < n * n; ++k) d[k * kLanes] = D[k];
+      break;
+  }
 }
 
 template <int N>
@@ -376,11 +459,23 @@ void Model::repack_metric(SubModel& sm, std::size_t i) const noexcept {
   const std::ptrdiff_t n = N > 0 ? N : n_;
   const double* __restrict D = sm.rfs[i].D.data();
   double* __restrict out = lane(sm, i) + n * kLanes;
-  if (diagonal_) {
-    for (std::ptrdiff_t k = 0; k < n; ++k) out[(k + k * n) * kLanes] = D[k + k * n];
-  } else {
+  switch (packing_) {
+    case Packing::diagonal:
+      for (std::ptrdiff_t k = 0; k < n; ++k) out[k * kLanes] = D[k + k * n];
+      break;
+    case Packing::upper: {
+      std::ptrdiff_t k = 0;
 #pragma GCC unroll 8
-    for (std::ptrdiff_t k = 0; k < n * n; ++k) out[k * kLanes] = D[k];
+      for (std::ptrdiff_t c = 0; c < n; ++c) {
+#pragma GCC unroll 8
+        for (std::ptrdiff_t r = 0; r <= c; ++r, ++k) out[k * kLanes] = D[r + c * n];
+      }
+      break;
+    }
+    case Packing::full:
+#pragma GCC unroll 8
+      for (std::ptrdiff_t k = 0; k < n * n; ++k) out[k * kLanes] = D[k];
+      break;
   }
 }
 
@@ -472,12 +567,9 @@ double Model::update_one(SubModel& sm, const double* xn, double yn) {
   for (std::size_t i = 0; i < count; ++i) {
     // A block's activations before any of its RFs learns: an RF's update
     // changes its own lane alone.
-    if (i % kLanes == 0) block_quadratic<N>(n_, diagonal_, sm.packed.data() + i * stride_, xn, q);
+    if (i % kLanes == 0) block_quadratic<N>(n_, packing_, sm.packed.data() + i * stride_, xn, q);
     const double w = weight(q[i % kLanes], q_update_);
-    ReceptiveField& rf = sm.rfs[i];
-    rf.w = w > kUpdateThreshold
-               ? w
-               : 0.0;  // as the reference keeps it: the activation of its last update
+    sm.w[i] = w > kUpdateThreshold ? w : 0.0;
     if (w > w_max) {
       w_sec = w_max;
       i_sec = i_max;
@@ -488,6 +580,7 @@ double Model::update_one(SubModel& sm, const double* xn, double yn) {
       i_sec = static_cast<int>(i);
     }
     if (w > kUpdateThreshold) {
+      ReceptiveField& rf = sm.rfs[i];
       const double yp = update_rf<N>(rf, xn, yn, w);
       if (p_.update_D) repack_metric<N>(sm, i);
       if (rf.trustworthy) {
@@ -502,6 +595,7 @@ double Model::update_one(SubModel& sm, const double* xn, double yn) {
       parent = &sm.rfs[static_cast<std::size_t>(i_max)];
     }
     sm.rfs.push_back(new_rf(xn, yn, parent));
+    sm.w.push_back(0.0);
     resize_packed(sm);
     pack(sm, sm.rfs.size() - 1);
   } else if (w_sec > p_.w_prune) {
@@ -514,6 +608,8 @@ double Model::update_one(SubModel& sm, const double* xn, double yn) {
     const int gone = trace(sm.rfs[i_max]) < trace(sm.rfs[i_sec]) ? i_max : i_sec;
     sm.rfs[static_cast<std::size_t>(gone)] = sm.rfs.back();
     sm.rfs.pop_back();
+    sm.w[static_cast<std::size_t>(gone)] = sm.w.back();
+    sm.w.pop_back();
     resize_packed(sm);
     if (static_cast<std::size_t>(gone) < sm.rfs.size()) pack(sm, static_cast<std::size_t>(gone));
     ++sm.n_pruned;
@@ -556,16 +652,20 @@ double Model::update_rf(ReceptiveField& rf, const double* xn, double yn, double 
   rf.beta0 = (W * rf.beta0 + w * yn) / Wp;
   const double ymz = yn - rf.beta0;
 
+  // The copies below go two lanes at a time: a pair loaded from two
+  // single stores just made waits for them to leave the store buffer (no
+  // forwarding), where a pair stored and loaded is forwarded.
+  auto copy = [&](double* __restrict to, const double* __restrict from) {
+    each_lane<N>(n, [&]<class V>(int i) { store<V>(to + i, load<V>(from + i)); });
+  };
   // PLS with the old directions: residual chain and CV errors.
   {
-    for (int i = 0; i < n; ++i) res[i] = xmz[i];
+    copy(res, xmz);
     double yres = ymz;
     for (int r = 0; r < R; ++r) {
+      copy(z + static_cast<std::ptrdiff_t>(r) * n, res);
       double s = 0;
-      for (int i = 0; i < n; ++i) {
-        z[i + r * n] = res[i];
-        s += U[i + r * n] * res[i];
-      }
+      for (int i = 0; i < n; ++i) s += U[i + r * n] * res[i];
       s_r[r] = s;
       const double* Pr = P + static_cast<std::ptrdiff_t>(r) * n;
       each_lane<N>(n, [&]<class V>(int i) { store<V>(res + i, load<V>(res + i) - load<V>(Pr + i) * s); });
@@ -608,20 +708,21 @@ double Model::update_rf(ReceptiveField& rf, const double* xn, double yn, double 
   }
   rf.SSp = rf.lambda[R - 1] * rf.SSp + ssp_add;
 
-  // The fit with the new directions.
+  // The fit with the new directions (its sum over the projections used
+  // taken as each s_r is, from the register rather than from s_r's stores).
+  const int used = rf.n_data[R - 1] > 2.0 * n ? R : R - 1;
+  double fit = 0;
   {
-    for (int i = 0; i < n; ++i) res[i] = xmz[i];
+    copy(res, xmz);
     for (int r = 0; r < R; ++r) {
       double s = 0;
       for (int i = 0; i < n; ++i) s += U[i + r * n] * res[i];
       s_r[r] = s;
+      if (r < used) fit += rf.beta[r] * s;
       const double* Pr = P + static_cast<std::ptrdiff_t>(r) * n;
       each_lane<N>(n, [&]<class V>(int i) { store<V>(res + i, load<V>(res + i) - load<V>(Pr + i) * s); });
     }
   }
-  const int used = rf.n_data[R - 1] > 2.0 * n ? R : R - 1;
-  double fit = 0;
-  for (int r = 0; r < used; ++r) fit += rf.beta[r] * s_r[r];
   const double e = ymz - fit;
   const double e_cv_used = used > 0 ? e_cv[used - 1] : ymz;
   if (rf.n_data[0] * (1.0 - rf.lambda[0]) > 0.1) {
@@ -649,7 +750,7 @@ double Model::update_rf(ReceptiveField& rf, const double* xn, double yn, double 
 // factors that depend on c alone, or on nothing, are formed once), so the
 // bits are those of one loop per element.
 template <int N>
-void Model::metric_step_full(ReceptiveField& rf, const double* dx, double w, double W, double trans_mul,
+void Model::metric_step_full(ReceptiveField& rf, const double* dx, double wW, double trans_mul,
                              double dJ1dw, double d2J1dw2, double dwdq, double d2wdq2, double penalty) {
   const int n = N > 0 ? N : n_;
   double* M = rf.M.data();
@@ -670,7 +771,6 @@ void Model::metric_step_full(ReceptiveField& rf, const double* dx, double w, dou
     wdx2[c] = 2.0 * dwdq * dx[c] * dx[c];
     D2[c] = 2.0 * D[c + c * n];
   }
-  const double wW = w / W;
   const double p4 = 4.0 * penalty;
   const double p2 = 2.0 * penalty;
   const double mt = p_.meta_rate * trans_mul;
@@ -734,7 +834,7 @@ void Model::metric_step_full(ReceptiveField& rf, const double* dx, double w, dou
 // and every sum starts at +0, so the bits are those of the full step), and
 // M_aa is read before it changes and by no other element's derivative.
 template <int N>
-void Model::metric_step_diagonal(ReceptiveField& rf, const double* dx, double w, double W, double trans_mul,
+void Model::metric_step_diagonal(ReceptiveField& rf, const double* dx, double wW, double trans_mul,
                                  double dJ1dw, double d2J1dw2, double dwdq, double d2wdq2, double penalty) {
   const int n = N > 0 ? N : n_;
   double* M = rf.M.data();
@@ -755,54 +855,74 @@ void Model::metric_step_diagonal(ReceptiveField& rf, const double* dx, double w,
     double MD = 0;
     MD += m * D[k];
     const double dJ2dM = 4.0 * penalty * MD;
-    g[k] = (w / W) * dJ2dM + dJ1dw * dwdM;
+    g[k] = wW * dJ2dM + dJ1dw * dwdM;
     if (meta) {
       double sq = 0;
       sq += 4.0 * m * m;
       const double d2J2dM2 = 2.0 * penalty * (2.0 * D[k] + sq);
       const double d2wdM2 = d2wdq2 * dqdM * dqdM + 2.0 * dwdq * dx[a] * dx[a];
-      d2J[k] = d2wdM2 * dJ1dw + dwdM * dwdM * d2J1dw2 + (w / W) * d2J2dM2;
+      d2J[k] = d2wdM2 * dJ1dw + dwdM * dwdM * d2J1dw2 + wW * d2J2dM2;
     }
   }
   element_steps(rf, [&](auto f) { for_learning<N>(n, true, f); }, g, d2J, meta, mt, trans_mul, max_M);
   rebuild_D<N>(rf, n, true);
 }
 
+// The divisions go two at a time (one divpd where there is SSE2): each lane
+// divides as the scalar would, and the divider, which takes one division
+// at a time whatever its width, is what an update waits for most.
 template <int N>
 void Model::update_distance_metric(ReceptiveField& rf, const double* dx, double w, double e_cv,
                                    double e, int used) {
-  const int n = N > 0 ? N : n_;
   const int R = rf.n_reg;
   if (!(rf.n_data[0] * (1.0 - rf.lambda[0]) > 0.1)) return;
   char* ok = ok_.data();
+  // Ps_r = s_r / SSs2_r and s_r² / SSs2_r, for every projection (a young
+  // one's are not used).
+  double* __restrict ps = ps_.data();
+  double* __restrict ps2 = ps + R;
+  {
+    const double* __restrict s = rf.s.data();
+    const double* __restrict SSs2 = rf.SSs2.data();
+    each_lane<0>(R, [&]<class V>(int r) {
+      const V sr = load_halves<V>(s + r);
+      const V S = load_halves<V>(SSs2 + r);
+      store<V>(ps + r, sr / S);
+      store<V>(ps2 + r, sr * sr / S);
+    });
+  }
   double h = 0;
   for (int r = 0; r < R; ++r) {
     ok[r] = static_cast<char>(rf.n_data[r] * (1.0 - rf.lambda[0]) > 0.1 ? 1 : 0);
-    if (ok[r]) h += rf.s[r] * rf.s[r] / rf.SSs2[r];
+    if (ok[r]) h += ps2[r];
   }
   h *= w;
   const double W = rf.sum_w[0];
   const double E = rf.sum_e_cv2[static_cast<std::size_t>(std::max(used, 1) - 1)];
-  const double ratio = rf.sum_e2 / (E + 1e-10);
+  const Pair ratio_EW = Pair{rf.sum_e2, -E} / Pair{E + 1e-10, W};  // sum_e2 / (E + 1e-10), -E / W
+  const double ratio = ratio_EW[0];
   const double trans_mul = std::min(1.0, ratio * ratio * ratio * ratio);
   // dJ1/dw, and for meta-learning its second derivative, from the LOO
-  // traces of the directions that have seen enough data (Ps_r = s_r/SSs2_r).
-  double loo = 0, Ps_H = 0, Ps_s = 0, Ps2_s_H = 0;
+  // traces of the directions that have seen enough data.
+  double loo = 0, Ps_H = 0, Ps_s = 0;
   for (int r = 0; r < R; ++r) {
     if (!ok[r]) continue;
-    const double sr = rf.s[r] / rf.SSs2[r];
+    const double sr = ps[r];
     loo += 2.0 * e * sr * rf.H[r] + 2.0 * sr * sr * rf.r[r];
     Ps_H += sr * rf.H[r];
     Ps_s += sr * rf.s[r];
   }
-  const double dJ1dw = (-E / W + e_cv * e_cv - loo) / W;
+  // (-E/W + e_cv² - loo) / W, and -e Ps_H / W for the second derivative.
+  const Pair dJ = Pair{ratio_EW[1] + e_cv * e_cv - loo, -e * Ps_H} / W;
+  const double dJ1dw = dJ[0];
   double d2J1dw2 = 0;
   if (p_.meta) {
     // Σ_r (−Ps_r e/W − 2 Ps_r e (sᵀPs)) H_r, with e factored out.
-    Ps2_s_H = -e * Ps_H / W - 2.0 * e * Ps_s * Ps_H;
+    const double Ps2_s_H = dJ[1] - 2.0 * e * Ps_s * Ps_H;
     const double W2 = W * W;
-    d2J1dw2 = -e_cv * e_cv / W2 - 2.0 / W * Ps2_s_H + 2.0 / W * e * e * (h / w) -
-              (e_cv * e_cv - 2.0 * e * Ps_H) / W2 + E / (W2 * W);
+    const Pair a = Pair{2.0, -e_cv * e_cv} / Pair{W, W2};                       // 2/W, -e_cv²/W2
+    const Pair b = Pair{h, e_cv * e_cv - 2.0 * e * Ps_H} / Pair{w, W2};          // h/w, (...)/W2
+    d2J1dw2 = a[1] - a[0] * Ps2_s_H + a[0] * e * e * b[0] - b[1] + E / (W2 * W);
   }
   // w(q): first and second derivative in q.
   double dwdq = 0, d2wdq2 = 0;
@@ -813,13 +933,13 @@ void Model::update_distance_metric(ReceptiveField& rf, const double* dx, double 
     dwdq = -0.5 * std::sqrt(w);
     d2wdq2 = 0.125;
   }
-  const double penalty = p_.penalty / n;
+  const Pair inv_wW = Pair{1.0, w} / Pair{1.0 - h, W};  // 1 / (1 - h), w / W
   if (diagonal_) {
-    metric_step_diagonal<N>(rf, dx, w, W, trans_mul, dJ1dw, d2J1dw2, dwdq, d2wdq2, penalty);
+    metric_step_diagonal<N>(rf, dx, inv_wW[1], trans_mul, dJ1dw, d2J1dw2, dwdq, d2wdq2, penalty_);
   } else {
-    metric_step_full<N>(rf, dx, w, W, trans_mul, dJ1dw, d2J1dw2, dwdq, d2wdq2, penalty);
+    metric_step_full<N>(rf, dx, inv_wW[1], trans_mul, dJ1dw, d2J1dw2, dwdq, d2wdq2, penalty_);
   }
-  const double inv = 1.0 / (1.0 - h);
+  const double inv = inv_wW[0];
   // The LOO traces of the directions that have seen enough data only, as
   // the gradient above uses them (a young direction's stay as they are).
   for (int r = 0; r < R; ++r) {
@@ -895,7 +1015,7 @@ double Model::predict_n(const double* x, double* y, double* conf, double cutoff)
     double q[kLanes];
     for (std::size_t f = 0; f < sub_[d].rfs.size(); ++f) {
       const ReceptiveField& rf = sub_[d].rfs[f];
-      if (f % kLanes == 0) block_quadratic<N>(n_, diagonal_, packed + f * stride_, xn, q);
+      if (f % kLanes == 0) block_quadratic<N>(n_, packing_, packed + f * stride_, xn, q);
       const double w = weight(q[f % kLanes], q_skip);
       max_w = std::max(max_w, w);
       if (!(w > cutoff) || !rf.trustworthy) continue;

@@ -54,17 +54,21 @@ struct ReceptiveField {
   std::vector<double> beta, SSs2, SSYres, H, r, sum_w, sum_e_cv2, n_data, lambda, s;
   double sum_e2 = 0, SSp = 0;
   bool trustworthy = false;
-  double w = 0;
 };
 
 struct SubModel {
   std::vector<ReceptiveField> rfs;
   int n_pruned = 0;
-  /// Every RF's centre and D (n + n x n values each), for the activation
-  /// scan: in blocks of Model::kLanes RFs, value k of an RF in its lane of
-  /// the block's k-th group of kLanes; derived from rfs by the Model, not
-  /// saved.
+  /// Every RF's centre and D, for the activation scan: in blocks of
+  /// Model::kLanes RFs, value k of an RF in its lane of the block's k-th
+  /// group of kLanes. Of D, the diagonal where every D is diagonal, the
+  /// upper triangle where every D is symmetric, else all of it. Derived
+  /// from rfs by the Model, not saved.
   std::vector<double> packed;
+  /// Per RF, its activation in the last update (0 where it did not learn
+  /// then), as the reference keeps it; saved. One array beside rfs, so that
+  /// the activation scan writes no RF that does not learn.
+  std::vector<double> w;
 };
 
 struct Prediction {
@@ -78,7 +82,8 @@ class Model {
   /// @throws nothing; invalid parameters are reported by validate().
   explicit Model(Parameters p);
   /// A model from its saved state (lwpr_file.hpp). @pre validate(p) is empty
-  /// and `sub_models` has n_out entries whose RFs have n_in-sized fields.
+  /// and `sub_models` has n_out entries whose RFs have n_in-sized fields
+  /// (a SubModel's w, where it is not one per RF, is taken as zeros).
   Model(Parameters p, std::vector<SubModel> sub_models, std::uint64_t samples);
   /// Empty when the parameters are usable, else what is wrong.
   static std::string validate(const Parameters& p);
@@ -99,6 +104,9 @@ class Model {
   /// J[i + j * n_out] = dy_i/dx_j), over the same receptive fields as
   /// predict(). Same thread and allocation contract as predict().
   double predict_jacobian(const double* x, double* y, double* J, double cutoff = 0.001) const;
+
+  /// Which of each RF's D the packed array holds (SubModel::packed).
+  enum class Packing { diagonal, upper, full };
 
   /// Conveniences for setup code and tests (they allocate).
   std::vector<double> update(const std::vector<double>& x, const std::vector<double>& y);
@@ -124,10 +132,10 @@ class Model {
   void update_distance_metric(ReceptiveField& rf, const double* dx, double w, double e_cv, double e,
                               int r_used);
   template <int N>
-  void metric_step_full(ReceptiveField& rf, const double* dx, double w, double W, double trans_mul,
+  void metric_step_full(ReceptiveField& rf, const double* dx, double wW, double trans_mul,
                         double dJ1dw, double d2J1dw2, double dwdq, double d2wdq2, double penalty);
   template <int N>
-  void metric_step_diagonal(ReceptiveField& rf, const double* dx, double w, double W, double trans_mul,
+  void metric_step_diagonal(ReceptiveField& rf, const double* dx, double wW, double trans_mul,
                             double dJ1dw, double d2J1dw2, double dwdq, double d2wdq2, double penalty);
   void add_projection_if_due(ReceptiveField& rf);
   ReceptiveField new_rf(const double* xn, double yn, const ReceptiveField* parent) const;
@@ -147,21 +155,31 @@ class Model {
   static double skip_beyond(double w) noexcept;
   void reserve_scratch(int n_reg);
 
+  Packing packing() const noexcept;
+
   Parameters p_;
   int n_;
-  std::size_t stride_;  // packed values per RF
+  Packing packing_ = Packing::full;
+  std::size_t stride_ = 0;  // packed values per RF
   std::vector<double> init_M_;
   /// diag_only with a diagonal init_D (and, for a loaded model, every
   /// field's D and M diagonal): every D stays diagonal, and the activation,
   /// the metric step and D = MᵀM skip the zeros.
   bool diagonal_ = false;
+  /// init_D symmetric (and, for a loaded model, every field's D): every D
+  /// stays symmetric (D = MᵀM is mirrored), and the packed array holds its
+  /// upper triangle.
+  bool symmetric_ = false;
   double q_update_ = 0;
+  double penalty_ = 0;  ///< penalty / n_in, the metric step's
+
   std::vector<SubModel> sub_;
   std::uint64_t n_data_ = 0;
   // Update scratch (update() is single-threaded), sized for the most
   // projections any RF has.
   std::vector<double> xn_, xmz_, dx_, res_, z_, e_cv_;
   std::vector<double> metric_scratch_;  // the metric steps' sums and derivatives (5 n + 2 n²)
+  std::vector<double> ps_;  // s_r / SSs2_r and s_r² / SSs2_r (2 n_reg)
   std::vector<char> ok_;
 };
 

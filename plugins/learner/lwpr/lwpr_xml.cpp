@@ -280,7 +280,7 @@ std::unique_ptr<Model> parse_reference_xml(const std::string& text, const std::s
       rf.lambda = b.values(f, rf_el, "lambda", R, 1);
       rf.mean_x = b.values(f, rf_el, "mean_x", n, 1);
       rf.var_x = b.values(f, rf_el, "var_x", n, 1);
-      rf.w = b.value(f, rf_el, "w");
+      sm.w.push_back(b.value(f, rf_el, "w"));
       rf.s = b.values(f, rf_el, "s", R, 1);
       sm.rfs.push_back(std::move(rf));
     }
@@ -423,7 +423,9 @@ std::string to_reference_xml(const Model& m, const std::string& name) {
     w.line(1, "<SubModel out_dim='" + std::to_string(d) + "' numRFS='" +
                   std::to_string(sm.rfs.size()) + "'>");
     w.integer(2, "n_pruned", sm.n_pruned);
-    for (const ReceptiveField& rf : sm.rfs) {
+    for (std::size_t i = 0; i < sm.rfs.size(); ++i) {
+      const ReceptiveField& rf = sm.rfs[i];
+      const double activation = sm.w[i];
       const auto R = static_cast<std::size_t>(rf.n_reg);
       w.line(2, "<ReceptiveField nReg='" + std::to_string(rf.n_reg) + "'>");
       w.matrix(3, "D", rf.D, n, n);
@@ -451,7 +453,7 @@ std::string to_reference_xml(const Model& m, const std::string& name) {
       w.matrix(3, "lambda", rf.lambda, R, 1);
       w.matrix(3, "mean_x", rf.mean_x, n, 1);
       w.matrix(3, "var_x", rf.var_x, n, 1);
-      w.scalar(3, "w", rf.w);
+      w.scalar(3, "w", activation);
       w.matrix(3, "s", rf.s, R, 1);
       w.line(2, "</ReceptiveField>");
     }

@@ -176,6 +176,52 @@ TEST(Lwpr, PredictWithoutReceptiveFieldsIsZeroWithAHugeBound) {
   EXPECT_EQ(conf, 1e20);
 }
 
+// The activation scan holds of each D its diagonal (every D diagonal), its
+// upper triangle (every D symmetric) or all of it: each gives the
+// quadratic form of that field's own D, to the bit, for the unrolled input
+// counts and for the general loop.
+TEST(Lwpr, EachFieldsActivationIsTheQuadraticFormOfItsOwnD) {
+  for (const int n : {3, 7}) {
+    const auto nn = static_cast<std::size_t>(n * n);
+    std::vector<double> diagonal(nn, 0.0), symmetric(nn, 0.0), asymmetric(nn, 0.0);
+    for (int c = 0; c < n; ++c) {
+      for (int r = 0; r < n; ++r) {
+        const auto k = static_cast<std::size_t>(r + c * n);
+        const double d = r == c ? 20.0 + r : 0.0;
+        diagonal[k] = d;
+        symmetric[k] = d + (r == c ? 0.0 : 1.0 / (1 + r + c));
+        asymmetric[k] = d + (r == c ? 0.0 : (r < c ? 1.5 : -0.5) / (1 + r + c));
+      }
+    }
+    for (const auto* D : {&diagonal, &symmetric, &asymmetric}) {
+      Parameters p;
+      p.n_in = n;
+      p.init_D = *D;
+      p.update_D = false;
+      p.diag_only = D == &diagonal;
+      Model m(p);
+      std::vector<double> c(static_cast<std::size_t>(n)), x(static_cast<std::size_t>(n));
+      for (int i = 0; i < n; ++i) {
+        c[static_cast<std::size_t>(i)] = 0.1 * i;
+        x[static_cast<std::size_t>(i)] = 0.1 * i + 0.03 * ((i % 3) - 1) + 0.01;
+      }
+      const double y = 0.5;
+      m.update(c.data(), &y, nullptr);  // the first field, centred on c with D
+      double q = 0;
+      for (int i = 0; i < n; ++i) {
+        for (int j = 0; j < n; ++j) {
+          const auto di = x[static_cast<std::size_t>(i)] - c[static_cast<std::size_t>(i)];
+          const auto dj = x[static_cast<std::size_t>(j)] - c[static_cast<std::size_t>(j)];
+          q += di * (*D)[static_cast<std::size_t>(i + j * n)] * dj;
+        }
+      }
+      double out = 0;
+      const char* kind = D == &diagonal ? "diagonal" : D == &symmetric ? "symmetric" : "asymmetric";
+      EXPECT_EQ(m.predict(x.data(), &out, nullptr), std::exp(-0.5 * q)) << n << " inputs, " << kind << " D";
+    }
+  }
+}
+
 TEST(Lwpr, ParametersAreValidatedByName) {
   Parameters p = a1();
   p.init_D = {1, 2, 3};
