@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -84,6 +85,17 @@ double max_abs(const double* a, int count) noexcept {
 #endif
   for (; k < count; ++k) m = std::max(m, std::fabs(a[k]));
   return m;
+}
+
+// √v of v > 0, correctly rounded as std::sqrt, without the call std::sqrt
+// keeps for a negative v (to set errno), which makes the compiler reload
+// the fields' array pointers after it.
+inline double root(double v) noexcept {
+#ifdef __SSE2__
+  return _mm_cvtsd_f64(_mm_sqrt_sd(_mm_setzero_pd(), _mm_set_sd(v)));
+#else
+  return std::sqrt(v);
+#endif
 }
 
 // Two doubles, element-wise (SSE2 or NEON where there is one).
@@ -227,9 +239,8 @@ bool symmetric(const std::vector<double>& a, int n) {
   for (std::size_t c = 0; c < static_cast<std::size_t>(n); ++c) {
     for (std::size_t r = 0; r < c; ++r) {
       // Bitwise: the packed upper triangle stands for the lower one.
-      if (std::memcmp(&a[r + c * static_cast<std::size_t>(n)], &a[c + r * static_cast<std::size_t>(n)],
-                      sizeof(double)) != 0)
-        return false;
+      const auto u = static_cast<std::size_t>(n);
+      if (std::bit_cast<std::uint64_t>(a[r + c * u]) != std::bit_cast<std::uint64_t>(a[c + r * u])) return false;
     }
   }
   return true;
@@ -384,8 +395,11 @@ inline void block_quadratic(int n_rt, Packing packing, const double* block, cons
   } else if (packing == Packing::upper) {
     if constexpr (N > 0) {
       Lanes dx[N];
+#pragma GCC unroll 8
       for (int i = 0; i < N; ++i) dx[i] = xn[i] - at(i);
+#pragma GCC unroll 8
       for (int i = 0; i < N; ++i) {
+#pragma GCC unroll 8
         for (int j = 0; j < N; ++j) q += dx[i] * at(N + (i <= j ? upper_index(i, j) : upper_index(j, i))) * dx[j];
       }
     } else {
@@ -442,11 +456,13 @@ void Model::pack(SubModel& sm, std::size_t i) const noexcept {
     case Packing::diagonal:
       for (std::ptrdiff_t k = 0; k < n; ++k) d[k * kLanes] = D[k + k * n];
       break;
-    case Packing::upper:
+    case Packing::upper: {
+      std::ptrdiff_t k = 0;  // upper_index(r, c): column by column
       for (std::ptrdiff_t c = 0; c < n; ++c) {
-        for (std::ptrdiff_t r = 0; r <= c; ++r) d[upper_index(static_cast<int>(r), static_cast<int>(c)) * kLanes] = D[r + c * n];
+        for (std::ptrdiff_t r = 0; r <= c; ++r, ++k) d[k * kLanes] = D[r + c * n];
       }
       break;
+    }
     case Packing::full:
       for (std::ptrdiff_t k = 0; k < n * n; ++k) d[k * kLanes] = D[k];
       break;
@@ -564,12 +580,18 @@ double Model::update_one(SubModel& sm, const double* xn, double yn) {
   double sum_wy = 0, sum_w = 0;
   const std::size_t count = sm.rfs.size();
   double q[kLanes];
+  // Read once: the stores below are of doubles, which the compiler would
+  // otherwise take as maybe changing these.
+  const double q_update = q_update_;
+  const Packing packing = packing_;
+  const std::size_t stride = stride_;
+  double* __restrict kept = sm.w.data();
   for (std::size_t i = 0; i < count; ++i) {
     // A block's activations before any of its RFs learns: an RF's update
     // changes its own lane alone.
-    if (i % kLanes == 0) block_quadratic<N>(n_, packing_, sm.packed.data() + i * stride_, xn, q);
-    const double w = weight(q[i % kLanes], q_update_);
-    sm.w[i] = w > kUpdateThreshold ? w : 0.0;
+    if (i % kLanes == 0) block_quadratic<N>(n_, packing, sm.packed.data() + i * stride, xn, q);
+    const double w = weight(q[i % kLanes], q_update);
+    kept[i] = w > kUpdateThreshold ? w : 0.0;
     if (w > w_max) {
       w_sec = w_max;
       i_sec = i_max;
@@ -687,7 +709,7 @@ double Model::update_rf(ReceptiveField& rf, const double* xn, double yn, double 
     double norm2 = 0;
     for (int i = 0; i < n; ++i) norm2 += SX[i + r * n] * SX[i + r * n];
     if (norm2 > 1e-24) {
-      const double inv = 1.0 / std::sqrt(norm2);
+      const double inv = 1.0 / root(norm2);
       double* Ur = U + static_cast<std::ptrdiff_t>(r) * n;
       each_lane<N>(n, [&]<class V>(int i) { store<V>(Ur + i, load<V>(SXr + i) * inv); });
     }
