@@ -94,7 +94,7 @@ components:
       # 0.8 of each joint's range (the forward network's are the whole
       # range): init_D 50 over the whole range gave 31-34 fields and a
       # test error of 11-14 mm p90, where paper A has 50 fields; these give
-      # 48-50 and 6-10 mm (the experiment, seeds 1-3).
+      # 47-52 and 6-10 mm (the experiment, seeds 1-3).
       norm_in: [0.41, 0.94, 1.66]               # j1 j2 j3 (rad)
       norm_out: [0.30, 0.40, 0.25]              # x y z (m)
       init_D: 50

@@ -214,8 +214,8 @@ int run(const Options& o) {
         "Table II (etc/experiment.yaml), except norm_in and norm_out: Table II's 1 is for the "
         "paper's units (mm, pulse widths); in SI units init_D 50 would make one field span the "
         "workspace, so each input is divided by its range over babbled data (init_D 50 is then a "
-        "field about 0.14 of each range wide), the reverse network's by 0.8 of it (31-34 fields "
-        "over the whole range, where the paper has 50)";
+        "field about 0.14 of each range wide), the reverse network's by 0.8 of it, which gives it "
+        "47-52 fields, where the paper has 50 (over the whole range it had 31-34)";
   }
   report["reverse_network"] =
       "j1 j2 j3 -> x y z in visual space (the left camera's frame with the head at home), where "
