@@ -135,6 +135,11 @@ try:
         if max(abs(a - b) for a, b in zip(head, state()["percepts"]["head"])) < 0.005:
             break
         time.sleep(0.1)
+    # The ball where the percepts now have it: the one read above may be of
+    # an earlier frame, from a head still on its way (a busy machine).
+    items = (state()["percepts"] or {}).get("items", [])
+    ball = next((p for p in items if p["colour"] == 0), ball)
+    assert ball["area"] != "central" and ball["position_root"] is None, ball
     code, a = post(json.dumps({"kind": "reach", "u": ball["u"], "v": ball["v"]}))
     assert a.get("from") == "looked at first, then the fixated percept's 3-D position", a
     assert a["outcome"] == "rejected" and "reach: no active behaviour takes it" in a["reason"], a

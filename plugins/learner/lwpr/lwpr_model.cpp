@@ -101,6 +101,15 @@ inline double root(double v) noexcept {
 // Two doubles, element-wise (SSE2 or NEON where there is one).
 using Pair = double __attribute__((vector_size(2 * sizeof(double))));
 
+// √ of each lane, each correctly rounded as std::sqrt.
+inline Pair root2(Pair v) noexcept {
+#ifdef __SSE2__
+  return Pair(_mm_sqrt_pd(__m128d(v)));
+#else
+  return Pair{std::sqrt(v[0]), std::sqrt(v[1])};
+#endif
+}
+
 // V (double, or Pair: two neighbours) at p, and back.
 template <class V>
 inline V load(const double* p) noexcept {
@@ -334,6 +343,7 @@ Model::Model(Parameters p) : p_(std::move(p)), n_(p_.n_in) {
   res_.resize(static_cast<std::size_t>(n_));
   metric_scratch_.resize(static_cast<std::size_t>(n_) * (5 + 2 * static_cast<std::size_t>(n_)));
   reserve_scratch(2);
+  reserve_active(1);
 }
 
 Model::Model(Parameters p, std::vector<SubModel> sub_models, std::uint64_t samples)
@@ -354,7 +364,15 @@ Model::Model(Parameters p, std::vector<SubModel> sub_models, std::uint64_t sampl
     resize_packed(sm);
     for (std::size_t i = 0; i < sm.rfs.size(); ++i) pack(sm, i);
     if (sm.w.size() != sm.rfs.size()) sm.w.assign(sm.rfs.size(), 0.0);
+    reserve_active(sm.rfs.size());
   }
+}
+
+void Model::reserve_active(std::size_t count) {
+  if (active_.size() >= count) return;
+  active_.resize(count);
+  active_w_.resize(count);
+  active_yp_.resize(count);
 }
 
 void Model::reserve_scratch(int n_reg) {
@@ -364,6 +382,8 @@ void Model::reserve_scratch(int n_reg) {
   e_cv_.resize(R);
   ps_.resize(2 * R);
   ok_.resize(R);
+  pair_scratch_.resize(2 * (9 * static_cast<std::size_t>(n_) + R * static_cast<std::size_t>(n_) + 3 * R +
+                           2 * static_cast<std::size_t>(n_) * static_cast<std::size_t>(n_)));
 }
 
 namespace {
@@ -586,6 +606,7 @@ double Model::update_one(SubModel& sm, const double* xn, double yn) {
   const Packing packing = packing_;
   const std::size_t stride = stride_;
   double* __restrict kept = sm.w.data();
+  std::size_t n_active = 0;
   for (std::size_t i = 0; i < count; ++i) {
     // A block's activations before any of its RFs learns: an RF's update
     // changes its own lane alone.
@@ -602,13 +623,33 @@ double Model::update_one(SubModel& sm, const double* xn, double yn) {
       i_sec = static_cast<int>(i);
     }
     if (w > kUpdateThreshold) {
-      ReceptiveField& rf = sm.rfs[i];
-      const double yp = update_rf<N>(rf, xn, yn, w);
-      if (p_.update_D) repack_metric<N>(sm, i);
-      if (rf.trustworthy) {
-        sum_wy += w * yp;
-        sum_w += w;
+      active_[n_active] = i;
+      active_w_[n_active] = w;
+      ++n_active;
+    }
+  }
+  // The fields learn after the scan (no field's update changes another's
+  // activation), two at a time where they can, in the scan's order.
+  for (std::size_t k = 0; k < n_active;) {
+    const std::size_t i = active_[k];
+    if (pairs_ && k + 1 < n_active && pairable(sm.rfs[i], sm.rfs[active_[k + 1]])) {
+      const std::size_t j = active_[k + 1];
+      update_pair<N>(sm.rfs[i], sm.rfs[j], xn, yn, active_w_[k], active_w_[k + 1], &active_yp_[k]);
+      if (p_.update_D) {
+        repack_metric<N>(sm, i);
+        repack_metric<N>(sm, j);
       }
+      k += 2;
+    } else {
+      active_yp_[k] = update_rf<N>(sm.rfs[i], xn, yn, active_w_[k]);
+      if (p_.update_D) repack_metric<N>(sm, i);
+      k += 1;
+    }
+  }
+  for (std::size_t k = 0; k < n_active; ++k) {
+    if (sm.rfs[active_[k]].trustworthy) {
+      sum_wy += active_w_[k] * active_yp_[k];
+      sum_w += active_w_[k];
     }
   }
   if (w_max <= p_.w_gen) {
@@ -618,6 +659,7 @@ double Model::update_one(SubModel& sm, const double* xn, double yn) {
     }
     sm.rfs.push_back(new_rf(xn, yn, parent));
     sm.w.push_back(0.0);
+    reserve_active(sm.rfs.size());
     resize_packed(sm);
     pack(sm, sm.rfs.size() - 1);
   } else if (w_sec > p_.w_prune) {
@@ -968,6 +1010,405 @@ void Model::update_distance_metric(ReceptiveField& rf, const double* dx, double 
     if (!ok[r]) continue;
     rf.H[r] = rf.lambda[r] * rf.H[r] + w * inv * rf.s[r] * e_cv * trans_mul;
     rf.r[r] = rf.lambda[r] * rf.r[r] + w * w * e_cv * e_cv * inv * rf.s[r] * rf.s[r] * trans_mul;
+  }
+}
+
+// Two fields can learn side by side, one a lane, where every branch of
+// the update goes the same way for both: the same projections, the same
+// gates on their data.
+bool Model::pairable(const ReceptiveField& a, const ReceptiveField& b) const noexcept {
+  if (a.n_reg != b.n_reg) return false;
+  const int R = a.n_reg;
+  const double n2 = 2.0 * n_;
+  if ((a.n_data[R - 1] > n2) != (b.n_data[R - 1] > n2)) return false;
+  for (int r = 0; r < R; ++r) {
+    if ((a.n_data[r] * (1.0 - a.lambda[0]) > 0.1) != (b.n_data[r] * (1.0 - b.lambda[0]) > 0.1)) return false;
+  }
+  return true;
+}
+
+namespace {
+// Lane l of a Pair is field l's value: the two fields' element at k.
+struct Two {
+  ReceptiveField& a;
+  ReceptiveField& b;
+  Pair get(std::vector<double> ReceptiveField::*v, std::ptrdiff_t k) const noexcept {
+    return Pair{(a.*v)[static_cast<std::size_t>(k)], (b.*v)[static_cast<std::size_t>(k)]};
+  }
+  void set(std::vector<double> ReceptiveField::*v, std::ptrdiff_t k, Pair x) const noexcept {
+    (a.*v)[static_cast<std::size_t>(k)] = x[0];
+    (b.*v)[static_cast<std::size_t>(k)] = x[1];
+  }
+  Pair get(double ReceptiveField::*v) const noexcept { return Pair{a.*v, b.*v}; }
+  void set(double ReceptiveField::*v, Pair x) const noexcept {
+    a.*v = x[0];
+    b.*v = x[1];
+  }
+};
+inline Pair lanes_of(double v) noexcept { return Pair{v, v}; }
+inline Pair at2(const double* p, std::ptrdiff_t k) noexcept { return load<Pair>(p + 2 * k); }
+inline void put2(double* p, std::ptrdiff_t k, Pair v) noexcept { store<Pair>(p + 2 * k, v); }
+}  // namespace
+
+// update_rf and update_distance_metric for two fields at once, lane 0 the
+// first and lane 1 the second: each lane's operations are the one-field
+// path's, in its order and grouping, so each field's bits are those it
+// would have alone. One field's chain of dependent divisions, square roots
+// and exp calls is what a field update waits on; two in one instruction
+// stream overlap. The values are gathered from each field's arrays and
+// scattered back (Two), the update's own values kept side by side in
+// pair_scratch_.
+template <int N>
+void Model::update_pair(ReceptiveField& fa, ReceptiveField& fb, const double* xn, double yn, double wa,
+                        double wb, double* yp) {
+  using RF = ReceptiveField;
+  const int n = N > 0 ? N : n_;
+  const int R = fa.n_reg;
+  const std::ptrdiff_t n2 = 2 * static_cast<std::ptrdiff_t>(n);  // a Pair per value: scratch offsets
+  const std::ptrdiff_t R2 = 2 * static_cast<std::ptrdiff_t>(R);
+  const Two t{fa, fb};
+  const Pair w{wa, wb};
+  double* xmz = pair_scratch_.data();
+  double* dx = xmz + n2;
+  double* res = dx + n2;
+  double* z = res + n2;
+  double* e_cv = z + R2 * n;
+  double* s_r = e_cv + R2;
+  const Pair W = t.get(&RF::lambda, 0) * t.get(&RF::sum_w, 0);
+  const Pair Wp = W + w;
+#pragma GCC unroll 8
+  for (int i = 0; i < n; ++i) {
+    const double x = xn[i];
+    const Pair m = (W * t.get(&RF::mean_x, i) + w * x) / Wp;
+    t.set(&RF::mean_x, i, m);
+    const Pair d = x - m;
+    put2(xmz, i, d);
+    t.set(&RF::var_x, i, (W * t.get(&RF::var_x, i) + w * d * d) / Wp);
+    put2(dx, i, x - t.get(&RF::c, i));
+  }
+  const Pair beta0 = (W * t.get(&RF::beta0) + w * yn) / Wp;
+  t.set(&RF::beta0, beta0);
+  const Pair ymz = yn - beta0;
+  {
+#pragma GCC unroll 8
+    for (int i = 0; i < n; ++i) put2(res, i, at2(xmz, i));
+    Pair yres = ymz;
+#pragma GCC unroll 8
+    for (int r = 0; r < R; ++r) {
+      Pair s = {};
+#pragma GCC unroll 8
+      for (int i = 0; i < n; ++i) {
+        const Pair ri = at2(res, i);
+        put2(z, i + r * n, ri);
+        s += t.get(&RF::U, i + r * n) * ri;
+      }
+      put2(s_r, r, s);
+#pragma GCC unroll 8
+      for (int i = 0; i < n; ++i) put2(res, i, at2(res, i) - t.get(&RF::P, i + r * n) * s);
+      yres -= t.get(&RF::beta, r) * s;
+      put2(e_cv, r, yres);
+      t.set(&RF::sum_w, r, t.get(&RF::lambda, r) * t.get(&RF::sum_w, r) + w);
+    }
+  }
+  Pair ssp_add = {};
+#pragma GCC unroll 8
+  for (int r = 0; r < R; ++r) {
+    const Pair tt = r == 0 ? ymz : at2(e_cv, r - 1);
+    const Pair lam = t.get(&RF::lambda, r);
+    const Pair slow = 0.9 + 0.1 * lam;
+    const Pair wt = w * tt;
+    Pair norm2 = {};
+#pragma GCC unroll 8
+    for (int i = 0; i < n; ++i) {
+      const Pair v = slow * t.get(&RF::SXresYres, i + r * n) + wt * at2(z, i + r * n);
+      t.set(&RF::SXresYres, i + r * n, v);
+      norm2 += v * v;
+    }
+    const auto big = norm2 > 1e-24;
+    if (big[0] || big[1]) {
+      const Pair inv = 1.0 / root2(norm2);
+#pragma GCC unroll 8
+      for (int i = 0; i < n; ++i) {
+        const Pair u = t.get(&RF::SXresYres, i + r * n) * inv;
+        t.set(&RF::U, i + r * n, big ? u : t.get(&RF::U, i + r * n));
+      }
+    }
+    const Pair s = at2(s_r, r);
+    const Pair ss2 = lam * t.get(&RF::SSs2, r) + w * s * s;
+    t.set(&RF::SSs2, r, ss2);
+    const Pair syr = lam * t.get(&RF::SSYres, r) + w * s * tt;
+    t.set(&RF::SSYres, r, syr);
+    const Pair ws = w * s;
+#pragma GCC unroll 8
+    for (int i = 0; i < n; ++i) {
+      const Pair v = lam * t.get(&RF::SSXres, i + r * n) + ws * at2(z, i + r * n);
+      t.set(&RF::SSXres, i + r * n, v);
+      t.set(&RF::P, i + r * n, v / ss2);
+    }
+    t.set(&RF::beta, r, syr / ss2);
+    ssp_add += (w * s) * (w * s) / ss2;
+  }
+  t.set(&RF::SSp, t.get(&RF::lambda, R - 1) * t.get(&RF::SSp) + ssp_add);
+  const int used = fa.n_data[R - 1] > 2.0 * n ? R : R - 1;
+  Pair fit = {};
+  {
+#pragma GCC unroll 8
+    for (int i = 0; i < n; ++i) put2(res, i, at2(xmz, i));
+#pragma GCC unroll 8
+    for (int r = 0; r < R; ++r) {
+      Pair s = {};
+#pragma GCC unroll 8
+      for (int i = 0; i < n; ++i) s += t.get(&RF::U, i + r * n) * at2(res, i);
+      t.set(&RF::s, r, s);
+      if (r < used) fit += t.get(&RF::beta, r) * s;
+#pragma GCC unroll 8
+      for (int i = 0; i < n; ++i) put2(res, i, at2(res, i) - t.get(&RF::P, i + r * n) * s);
+    }
+  }
+  const Pair e = ymz - fit;
+  const Pair e_cv_used = used > 0 ? at2(e_cv, used - 1) : ymz;
+  const bool loo = fa.n_data[0] * (1.0 - fa.lambda[0]) > 0.1;  // the same for b (pairable)
+  if (loo) {
+    t.set(&RF::sum_e2, t.get(&RF::lambda, R - 1) * t.get(&RF::sum_e2) + w * e * e);
+#pragma GCC unroll 8
+    for (int r = 0; r < R; ++r) {
+      const Pair ec = at2(e_cv, r);
+      t.set(&RF::sum_e_cv2, r, t.get(&RF::lambda, r) * t.get(&RF::sum_e_cv2, r) + w * ec * ec);
+    }
+  }
+  for (ReceptiveField* f : {&fa, &fb}) {
+    if (f->n_data[0] > 2.0 * n) f->trustworthy = true;
+  }
+  const Pair y = fit + beta0;
+  yp[0] = y[0];
+  yp[1] = y[1];
+
+  if (p_.update_D && loo) {
+    // update_distance_metric, both lanes.
+    char* ok = ok_.data();  // the same for both fields (pairable)
+#pragma GCC unroll 8
+    for (int r = 0; r < R; ++r) ok[r] = static_cast<char>(fa.n_data[r] * (1.0 - fa.lambda[0]) > 0.1 ? 1 : 0);
+    Pair h = {};
+#pragma GCC unroll 8
+    for (int r = 0; r < R; ++r) {
+      if (!ok[r]) continue;
+      const Pair sr = t.get(&RF::s, r);
+      h += sr * sr / t.get(&RF::SSs2, r);
+    }
+    h *= w;
+    const Pair Wm = t.get(&RF::sum_w, 0);
+    const int iE = std::max(used, 1) - 1;
+    const Pair E = t.get(&RF::sum_e_cv2, iE);
+    const Pair ratio = t.get(&RF::sum_e2) / (E + 1e-10);
+    const Pair mEW = -E / Wm;
+    const Pair trans_mul = min_of<Pair>(lanes_of(1.0), ratio * ratio * ratio * ratio);
+    Pair loo_sum = {}, Ps_H = {}, Ps_s = {};
+#pragma GCC unroll 8
+    for (int r = 0; r < R; ++r) {
+      if (!ok[r]) continue;
+      const Pair sr = t.get(&RF::s, r) / t.get(&RF::SSs2, r);
+      const Pair H = t.get(&RF::H, r);
+      loo_sum += 2.0 * e * sr * H + 2.0 * sr * sr * t.get(&RF::r, r);
+      Ps_H += sr * H;
+      Ps_s += sr * t.get(&RF::s, r);
+    }
+    const Pair ec = e_cv_used;
+    const Pair dJ1dw = (mEW + ec * ec - loo_sum) / Wm;
+    const Pair dJ2 = (-e * Ps_H) / Wm;
+    Pair d2J1dw2 = {};
+    if (p_.meta) {
+      const Pair Ps2_s_H = dJ2 - 2.0 * e * Ps_s * Ps_H;
+      const Pair W2 = Wm * Wm;
+      const Pair a0 = 2.0 / Wm;
+      const Pair a1 = -ec * ec / W2;
+      const Pair b0 = h / w;
+      const Pair b1 = (ec * ec - 2.0 * e * Ps_H) / W2;
+      d2J1dw2 = a1 - a0 * Ps2_s_H + a0 * e * e * b0 - b1 + E / (W2 * Wm);
+    }
+    Pair dwdq = {}, d2wdq2 = {};
+    if (p_.kernel == Kernel::gaussian) {
+      dwdq = -0.5 * w;
+      d2wdq2 = 0.25 * w;
+    } else {
+      dwdq = -0.5 * root2(w);
+      d2wdq2 = lanes_of(0.125);
+    }
+    const Pair inv = 1.0 / (1.0 - h);
+    const Pair wW = w / Wm;
+    // The metric step, both lanes (metric_step_diagonal or
+    // metric_step_full, and element_steps, one element at a time: an
+    // element's passes depend on its own values alone).
+    const Pair mt = p_.meta_rate * trans_mul;
+    const double penalty = penalty_;
+    // Each element's gradient and second derivative (laid out as M), then
+    // the element passes over all of them, so that the exp calls run back
+    // to back with little to keep across them.
+    double* g2 = s_r + R2 + 5 * n2;
+    double* d2J2 = g2 + 2 * static_cast<std::ptrdiff_t>(n) * n;
+    const bool diag_only = diagonal_ || p_.diag_only;
+    auto elements = [&](auto f) {
+#pragma GCC unroll 8
+      for (int a = 0; a < n; ++a) {
+        const int c_end = diag_only ? a + 1 : n;
+#pragma GCC unroll 8
+        for (int c = a; c < c_end; ++c) f(a + c * n);
+      }
+    };
+    auto steps = [&](Pair limit) {
+      if (p_.meta) {
+        elements([&](int k) {
+          const Pair st = clamp_to<Pair>(mt * at2(g2, k) * t.get(&RF::h, k), -0.1, 0.1);
+          t.set(&RF::b, k, clamp_to<Pair>(t.get(&RF::b, k) - st, -10.0, 10.0));
+        });
+        elements([&](int k) {
+          fa.alpha[static_cast<std::size_t>(k)] = std::exp(fa.b[static_cast<std::size_t>(k)]);
+          fb.alpha[static_cast<std::size_t>(k)] = std::exp(fb.b[static_cast<std::size_t>(k)]);
+        });
+        elements([&](int k) {
+          const Pair alpha = t.get(&RF::alpha, k);
+          const Pair decay = max_of<Pair>(Pair{}, Pair{} + 1.0 - alpha * at2(d2J2, k) * trans_mul);
+          t.set(&RF::h, k, t.get(&RF::h, k) * decay - alpha * at2(g2, k) * trans_mul);
+        });
+      }
+      elements([&](int k) {
+        const Pair alpha = t.get(&RF::alpha, k);
+        const Pair m = t.get(&RF::M, k);
+        const Pair delta = alpha * trans_mul * at2(g2, k);
+        const auto over = delta > limit;
+        t.set(&RF::alpha, k, over ? alpha * 0.5 : alpha);
+        t.set(&RF::M, k, over ? m : m - delta);
+      });
+    };
+    if (diagonal_) {
+      Pair max_M = {};
+#pragma GCC unroll 8
+      for (int a = 0; a < n; ++a) {
+        const Pair m = t.get(&RF::M, a + a * n);
+        max_M = max_of<Pair>(max_M, Pair{std::fabs(m[0]), std::fabs(m[1])});
+      }
+      const Pair limit = 0.1 * max_M;
+#pragma GCC unroll 8
+      for (int a = 0; a < n; ++a) {
+        const int k = a + a * n;
+        const Pair m = t.get(&RF::M, k);
+        const Pair dxa = at2(dx, a);
+        Pair Mdx = {};
+        Mdx += m * dxa;
+        const Pair dqdM = 2.0 * Mdx * dxa;
+        const Pair dwdM = dwdq * dqdM;
+        const Pair Dk = t.get(&RF::D, k);
+        Pair MD = {};
+        MD += m * Dk;
+        const Pair dJ2dM = 4.0 * penalty * MD;
+        const Pair g = wW * dJ2dM + dJ1dw * dwdM;
+        Pair d2J = {};
+        if (p_.meta) {
+          Pair sq = {};
+          sq += 4.0 * m * m;
+          const Pair d2J2dM2 = 2.0 * penalty * (2.0 * Dk + sq);
+          const Pair d2wdM2 = d2wdq2 * dqdM * dqdM + 2.0 * dwdq * dxa * dxa;
+          d2J = d2wdM2 * dJ1dw + dwdM * dwdM * d2J1dw2 + wW * d2J2dM2;
+        }
+        put2(g2, k, g);
+        put2(d2J2, k, d2J);
+      }
+      steps(limit);
+      for (ReceptiveField* f : {&fa, &fb}) rebuild_D<N>(*f, n, true);
+    } else if (n <= 3) {
+      double* MDp = s_r + R2;
+      double* sqp = MDp + n2;
+      double* wdx2 = sqp + n2;
+      double* D2 = wdx2 + n2;
+      double* two_m2 = D2 + n2;
+      const Pair max_M{max_abs(fa.M.data(), n * n), max_abs(fb.M.data(), n * n)};
+      const Pair limit = 0.1 * max_M;
+#pragma GCC unroll 8
+      for (int c = 0; c < n; ++c) {
+        const Pair dxc = at2(dx, c);
+        put2(wdx2, c, 2.0 * dwdq * dxc * dxc);
+        put2(D2, c, 2.0 * t.get(&RF::D, c + c * n));
+      }
+      const double p4 = 4.0 * penalty;
+      const double p2 = 2.0 * penalty;
+#pragma GCC unroll 8
+      for (int a = 0; a < n; ++a) {
+        Pair Mdx = {};
+#pragma GCC unroll 8
+        for (int i = a; i < n; ++i) Mdx += t.get(&RF::M, a + i * n) * at2(dx, i);
+        const Pair Mdx2 = 2.0 * Mdx;
+        const int c_end = diag_only ? a + 1 : n;
+#pragma GCC unroll 8
+        for (int c = a; c < c_end; ++c) {
+          Pair sum = {};
+#pragma GCC unroll 8
+          for (int i = a; i < n; ++i) sum += t.get(&RF::M, a + i * n) * t.get(&RF::D, i + c * n);
+          put2(MDp, c, sum);
+        }
+        if (p_.meta) {
+#pragma GCC unroll 8
+          for (int i = a; i < n; ++i) {
+            const Pair mi = t.get(&RF::M, a + i * n);
+            put2(two_m2, i, 2.0 * mi * mi);
+          }
+          Pair prefix = {};
+#pragma GCC unroll 8
+          for (int c = a; c < c_end; ++c) {
+            const Pair mc = t.get(&RF::M, a + c * n);
+            Pair sum = prefix + 4.0 * mc * mc;
+#pragma GCC unroll 8
+            for (int i = c + 1; i < n; ++i) sum += at2(two_m2, i);
+            put2(sqp, c, sum);
+            prefix += at2(two_m2, c);
+          }
+        }
+#pragma GCC unroll 8
+        for (int c = a; c < c_end; ++c) {
+          const Pair dqdM = Mdx2 * at2(dx, c);
+          const Pair dwdM = dwdq * dqdM;
+          const int k = a + c * n;
+          const Pair g = wW * (p4 * at2(MDp, c)) + dJ1dw * dwdM;
+          Pair d2J = {};
+          if (p_.meta) {
+            const Pair d2J2dM2 = p2 * (at2(D2, c) + at2(sqp, c));
+            const Pair d2wdM2 = d2wdq2 * dqdM * dqdM + at2(wdx2, c);
+            d2J = d2wdM2 * dJ1dw + dwdM * dwdM * d2J1dw2 + wW * d2J2dM2;
+          }
+          put2(g2, k, g);
+          put2(d2J2, k, d2J);
+        }
+      }
+      steps(limit);
+      for (ReceptiveField* f : {&fa, &fb}) rebuild_D<N>(*f, n, false);
+    } else {
+      // With more inputs the full metric's step is long enough to keep the
+      // machine busy field by field, and its lanes cost more in gathers
+      // than they overlap: each field takes it alone.
+      double* dxa = s_r + R2;
+      double* dxb = dxa + n;
+#pragma GCC unroll 8
+      for (int i = 0; i < n; ++i) {
+        const Pair d = at2(dx, i);
+        dxa[i] = d[0];
+        dxb[i] = d[1];
+      }
+      metric_step_full<N>(fa, dxa, wW[0], trans_mul[0], dJ1dw[0], d2J1dw2[0], dwdq[0], d2wdq2[0], penalty);
+      metric_step_full<N>(fb, dxb, wW[1], trans_mul[1], dJ1dw[1], d2J1dw2[1], dwdq[1], d2wdq2[1], penalty);
+    }
+#pragma GCC unroll 8
+    for (int r = 0; r < R; ++r) {
+      if (!ok[r]) continue;
+      const Pair sr = t.get(&RF::s, r);
+      t.set(&RF::H, r, t.get(&RF::lambda, r) * t.get(&RF::H, r) + w * inv * sr * ec * trans_mul);
+      t.set(&RF::r, r, t.get(&RF::lambda, r) * t.get(&RF::r, r) + w * w * ec * ec * inv * sr * sr * trans_mul);
+    }
+  }
+  for (ReceptiveField* f : {&fa, &fb}) {
+    add_projection_if_due(*f);
+#pragma GCC unroll 8
+    for (int r = 0; r < f->n_reg; ++r) {
+      f->n_data[r] = f->lambda[r] * f->n_data[r] + 1.0;
+      f->lambda[r] = p_.tau_lambda * f->lambda[r] + (1.0 - p_.tau_lambda) * p_.final_lambda;
+    }
   }
 }
 

@@ -108,6 +108,12 @@ class Model {
   /// Which of each RF's D the packed array holds (SubModel::packed).
   enum class Packing { diagonal, upper, full };
 
+  /// Fields learn two at a time, one a SIMD lane, where their updates take
+  /// the same branches (the default), else one at a time. The results are
+  /// the same to the bit either way (tests hold them to it); only the speed
+  /// differs.
+  void learn_in_pairs(bool on) noexcept { pairs_ = on; }
+
   /// Conveniences for setup code and tests (they allocate).
   std::vector<double> update(const std::vector<double>& x, const std::vector<double>& y);
   Prediction predict(const std::vector<double>& x, double cutoff = 0.001) const;
@@ -138,6 +144,11 @@ class Model {
   void metric_step_diagonal(ReceptiveField& rf, const double* dx, double wW, double trans_mul,
                             double dJ1dw, double d2J1dw2, double dwdq, double d2wdq2, double penalty);
   void add_projection_if_due(ReceptiveField& rf);
+  bool pairable(const ReceptiveField& a, const ReceptiveField& b) const noexcept;
+  template <int N>
+  void update_pair(ReceptiveField& a, ReceptiveField& b, const double* xn, double yn, double wa, double wb,
+                   double* yp);
+  void reserve_active(std::size_t count);
   ReceptiveField new_rf(const double* xn, double yn, const ReceptiveField* parent) const;
   /// The activation of an RF whose quadratic form is q, or 0 when the
   /// Gaussian's q exceeds q_skip (the activation would be below a threshold
@@ -170,6 +181,7 @@ class Model {
   /// stays symmetric (D = MᵀM is mirrored), and the packed array holds its
   /// upper triangle.
   bool symmetric_ = false;
+  bool pairs_ = true;
   double q_update_ = 0;
   double penalty_ = 0;  ///< penalty / n_in, the metric step's
 
@@ -181,6 +193,12 @@ class Model {
   std::vector<double> metric_scratch_;  // the metric steps' sums and derivatives (5 n + 2 n²)
   std::vector<double> ps_;  // s_r / SSs2_r and s_r² / SSs2_r (2 n_reg)
   std::vector<char> ok_;
+  // The fields that learn in one update (their indices, activations and
+  // predictions), and the two-lane update's scratch (each value of a and b
+  // side by side).
+  std::vector<std::size_t> active_;
+  std::vector<double> active_w_, active_yp_;
+  std::vector<double> pair_scratch_;
 };
 
 }  // namespace handeye::lwpr

@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -218,6 +220,65 @@ TEST(Lwpr, EachFieldsActivationIsTheQuadraticFormOfItsOwnD) {
       double out = 0;
       const char* kind = D == &diagonal ? "diagonal" : D == &symmetric ? "symmetric" : "asymmetric";
       EXPECT_EQ(m.predict(x.data(), &out, nullptr), std::exp(-0.5 * q)) << n << " inputs, " << kind << " D";
+    }
+  }
+}
+
+// Fields learning two at a time (the default) and one at a time give the
+// same model to the bit: every update's output, every field's count,
+// every prediction and bound, for the unrolled input counts and the
+// general loop, the diagonal metric and the full one with meta-learning.
+TEST(Lwpr, FieldsLearningInPairsGiveTheBitsOfOneAtATime) {
+  std::uint64_t state = 12345;
+  auto uniform = [&state] {  // a small LCG: the same inputs on every library
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(state >> 11) / 9007199254740992.0;
+  };
+  for (const int n : {2, 3, 5, 7}) {
+    for (const bool full : {false, true}) {
+      Parameters p;
+      p.n_in = n;
+      p.n_out = 2;
+      const auto u = static_cast<std::size_t>(n);
+      p.init_D.assign(u * u, 0.0);
+      for (std::size_t i = 0; i < u; ++i) p.init_D[i * (u + 1)] = 30.0;
+      p.init_alpha.assign(u * u, 100.0);
+      p.w_gen = 0.2;
+      p.diag_only = !full;
+      p.meta = full;
+      Model paired(p), single(p);
+      single.learn_in_pairs(false);
+      std::vector<double> x(u), probe(u);
+      const int samples = n > 5 ? 1500 : 3000;
+      for (int k = 0; k < samples; ++k) {
+        double s = 0;
+        for (std::size_t i = 0; i < u; ++i) {
+          x[i] = uniform() - 0.5;
+          s += (static_cast<double>(i) + 1) * x[i];
+        }
+        const double y[2] = {std::sin(3 * s), x[0] * x[u - 1] + 0.01 * (uniform() - 0.5)};
+        double a[2], b[2];
+        paired.update(x.data(), y, a);
+        single.update(x.data(), y, b);
+        for (int d = 0; d < 2; ++d) {
+          ASSERT_EQ(std::bit_cast<std::uint64_t>(a[d]), std::bit_cast<std::uint64_t>(b[d]))
+              << n << " inputs, " << (full ? "full" : "diagonal") << " metric, update " << k;
+        }
+      }
+      for (int d = 0; d < 2; ++d) {
+        ASSERT_EQ(paired.receptive_fields(d), single.receptive_fields(d));
+        ASSERT_GT(paired.receptive_fields(d), 4U) << "too few fields to learn side by side";
+      }
+      for (int k = 0; k < 200; ++k) {
+        for (std::size_t i = 0; i < u; ++i) probe[i] = uniform() - 0.5;
+        double ya[2], ca[2], yb[2], cb[2];
+        paired.predict(probe.data(), ya, ca);
+        single.predict(probe.data(), yb, cb);
+        for (int d = 0; d < 2; ++d) {
+          ASSERT_EQ(std::bit_cast<std::uint64_t>(ya[d]), std::bit_cast<std::uint64_t>(yb[d]));
+          ASSERT_EQ(std::bit_cast<std::uint64_t>(ca[d]), std::bit_cast<std::uint64_t>(cb[d]));
+        }
+      }
     }
   }
 }
