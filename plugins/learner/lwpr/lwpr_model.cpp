@@ -121,20 +121,6 @@ template <class V>
 inline void store(double* p, V v) noexcept {
   std::memcpy(p, &v, sizeof v);
 }
-// V at p from values stored one at a time: a pair is loaded as two halves,
-// each forwarded from its own store, where one load of the pair would wait
-// for both stores to leave the store buffer.
-template <class V>
-inline V load_halves(const double* p) noexcept {
-#ifdef __SSE2__
-  if constexpr (sizeof(V) == sizeof(__m128d)) {
-    __m128d low = _mm_load_sd(p);
-    asm("" : "+x"(low));  // the compiler would otherwise merge the halves into one load
-    return V(_mm_loadh_pd(low, p + 1));
-  }
-#endif
-  return load<V>(p);
-}
 // std::max(a, b) and std::min(a, b), lane-wise: the same comparison, so the
 // same operand where one is NaN or both are zeros.
 template <class V>
@@ -949,8 +935,8 @@ void Model::update_distance_metric(ReceptiveField& rf, const double* dx, double 
     const double* __restrict s = rf.s.data();
     const double* __restrict SSs2 = rf.SSs2.data();
     each_lane<0>(R, [&]<class V>(int r) {
-      const V sr = load_halves<V>(s + r);
-      const V S = load_halves<V>(SSs2 + r);
+      const V sr = load<V>(s + r);
+      const V S = load<V>(SSs2 + r);
       store<V>(ps + r, sr / S);
       store<V>(ps2 + r, sr * sr / S);
     });

@@ -67,42 +67,33 @@ class ExactReverse final : public LearnedMap {
   MapShape shape_{{"j1", "j2", "j3"}, {"x", "y", "z"}};
 };
 
-// The reverse network with its Jacobian scaled by `scale`: predictions
-// exact, corrections through it too long (scale < 1) by 1/scale.
-class ScaledJacobianReverse final : public LearnedMap {
- public:
-  explicit ScaledJacobianReverse(double scale) : scale_(scale) {}
-  const MapShape& shape() const noexcept override { return exact_.shape(); }
-  bool has_jacobian() const noexcept override { return true; }
-  bool predict(const double* x, double* y, double* conf, double* jac) const noexcept override {
-    const bool ok = exact_.predict(x, y, conf, jac);
-    if (jac != nullptr)
-      for (int i = 0; i < 9; ++i) jac[i] *= scale_;
-    return ok;
-  }
-  LearnerStats stats() const override { return {}; }
-
- private:
-  ExactReverse exact_;
-  double scale_;
+// The exact reverse network, altered: its predictions shifted by `bias`
+// (visual space), its Jacobian scaled by `jacobian_scale` (corrections
+// through it too long by 1/scale where scale < 1), and, with `bound` > 0,
+// unsure of the hand by `bound` (m) on every axis.
+struct Alterations {
+  Eigen::Vector3d bias = Eigen::Vector3d::Zero();
+  double jacobian_scale = 1.0;
+  double bound = 0.0;
 };
-
-// The reverse network with its predictions shifted by `bias` (visual space).
-class BiasedReverse final : public LearnedMap {
+class AlteredReverse final : public LearnedMap {
  public:
-  explicit BiasedReverse(const Eigen::Vector3d& bias) : bias_(bias) {}
+  explicit AlteredReverse(Alterations a) : a_(std::move(a)) {}
   const MapShape& shape() const noexcept override { return exact_.shape(); }
   bool has_jacobian() const noexcept override { return true; }
   bool predict(const double* x, double* y, double* conf, double* jac) const noexcept override {
     const bool ok = exact_.predict(x, y, conf, jac);
-    for (int i = 0; i < 3; ++i) y[i] += bias_(i);
+    for (int i = 0; i < 3; ++i) y[i] += a_.bias(i);
+    if (jac != nullptr)
+      for (int i = 0; i < 9; ++i) jac[i] *= a_.jacobian_scale;
+    if (conf != nullptr && a_.bound > 0) conf[0] = conf[1] = conf[2] = a_.bound;
     return ok;
   }
   LearnerStats stats() const override { return {}; }
 
  private:
   ExactReverse exact_;
-  Eigen::Vector3d bias_;
+  Alterations a_;
 };
 
 // The forward network: inverse kinematics, plus an offset per joint (a
@@ -593,7 +584,7 @@ TEST(Reach, ACorrectionThatMakesItWorseIsTakenBackAndHalved) {
   // The learned Jacobian a third of the true one: every correction is three
   // times too long, and without the step control the error grows.
   Rig r("reach", {{"move_s", "0.5"}, {"saccade_s", "0.2"}, {"correct_s", "0.2"}, {"gain", "1.0"}});
-  ScaledJacobianReverse rev(0.3);
+  AlteredReverse rev({.jacobian_scale = 0.3});
   Forward fwd(0.05);
   r.host.forward = &fwd;
   r.host.reverse = &rev;
@@ -613,7 +604,7 @@ TEST(Reach, TellsTheHandFromAnObjectBehindItIn3D) {
   // the hand is 12 mm from the prediction and the ball 8 cm.
   Rig r("reach", {{"move_s", "0.5"}, {"saccade_s", "0.2"}, {"correct_s", "0.2"}});
   const Eigen::Vector3d bias(0.012, 0, 0);
-  BiasedReverse rev(bias);
+  AlteredReverse rev({.bias = bias});
   Forward fwd(0.05);
   r.host.forward = &fwd;
   r.host.reverse = &rev;
@@ -1008,31 +999,12 @@ TEST(Reach, ATargetBeyondTheJointLimitsFailsAtOnceSayingHowFarAndWhereTheNearest
   }
 }
 
-// The exact reverse network with a wide confidence bound: a network that
-// is unsure of the hand by `bound` (m) on every axis.
-class UnsureReverse final : public LearnedMap {
- public:
-  explicit UnsureReverse(double bound) : bound_(bound) {}
-  const MapShape& shape() const noexcept override { return exact_.shape(); }
-  bool has_jacobian() const noexcept override { return true; }
-  bool predict(const double* x, double* y, double* conf, double* jac) const noexcept override {
-    const bool ok = exact_.predict(x, y, conf, jac);
-    if (conf != nullptr) conf[0] = conf[1] = conf[2] = bound_;
-    return ok;
-  }
-  LearnerStats stats() const override { return {}; }
-
- private:
-  ExactReverse exact_;
-  double bound_;
-};
-
 TEST(Reach, AGapWithinTheReverseNetworksConfidenceIsNoReasonToRefuse) {
   // 26 mm beyond the limits, but the network is unsure by 30 mm: the reach
   // is tried (the arm moves), and only its end says the limit held it.
   const Eigen::Vector3d t = kBeyond[0];
   Rig r("reach", {{"move_s", "0.5"}, {"saccade_s", "0.2"}});
-  UnsureReverse rev(0.03);
+  AlteredReverse rev({.bound = 0.03});
   Forward fwd(0.0, true);
   r.host.forward = &fwd;
   r.host.reverse = &rev;
