@@ -327,7 +327,7 @@ Model::Model(Parameters p) : p_(std::move(p)), n_(p_.n_in) {
   xmz_.resize(static_cast<std::size_t>(n_));
   dx_.resize(static_cast<std::size_t>(n_));
   res_.resize(static_cast<std::size_t>(n_));
-  metric_scratch_.resize(static_cast<std::size_t>(n_) * (5 + 2 * static_cast<std::size_t>(n_)));
+  metric_scratch_.resize(static_cast<std::size_t>(n_) * (8 + 2 * static_cast<std::size_t>(n_)));
   reserve_scratch(2);
   reserve_active(1);
 }
@@ -359,6 +359,8 @@ void Model::reserve_active(std::size_t count) {
   active_.resize(count);
   active_w_.resize(count);
   active_yp_.resize(count);
+  near_.resize(count);
+  q_.resize(count + 2 * kLanes);  // whole blocks of two
 }
 
 void Model::reserve_scratch(int n_reg) {
@@ -383,51 +385,69 @@ namespace {
 // adding them; with a symmetric D, D_ij below the diagonal is read from
 // D_ji, the same value. N: n when fixed at compile time (the loops
 // unroll), else 0 and `n_rt`.
-template <int N, class Packing>
-inline void block_quadratic(int n_rt, Packing packing, const double* block, const double* xn,
-                            double* q_out) noexcept {
+template <int N, int B, class Packing>
+inline void block_quadratic(int n_rt, Packing packing, const double* block, std::size_t block_stride,
+                            const double* xn, double* q_out) noexcept {
   const int n = N > 0 ? N : n_rt;
-  auto at = [block](int k) {
+  auto at = [block, block_stride](int b, int k) {
     Lanes v;
-    std::memcpy(&v, block + static_cast<std::ptrdiff_t>(k) * kLanes, sizeof v);
+    std::memcpy(&v, block + b * block_stride + static_cast<std::ptrdiff_t>(k) * kLanes, sizeof v);
     return v;
   };
-  Lanes q = {};
+  Lanes q[B] = {};
   if (packing == Packing::diagonal) {
     for (int i = 0; i < n; ++i) {
-      const Lanes dx = xn[i] - at(i);
-      q += dx * at(n + i) * dx;
+#pragma GCC unroll 2
+      for (int b = 0; b < B; ++b) {
+        const Lanes dx = xn[i] - at(b, i);
+        q[b] += dx * at(b, n + i) * dx;
+      }
     }
   } else if (packing == Packing::upper) {
     if constexpr (N > 0) {
-      Lanes dx[N];
+      Lanes dx[B][N];
 #pragma GCC unroll 8
-      for (int i = 0; i < N; ++i) dx[i] = xn[i] - at(i);
+      for (int i = 0; i < N; ++i) {
+#pragma GCC unroll 2
+        for (int b = 0; b < B; ++b) dx[b][i] = xn[i] - at(b, i);
+      }
 #pragma GCC unroll 8
       for (int i = 0; i < N; ++i) {
 #pragma GCC unroll 8
-        for (int j = 0; j < N; ++j) q += dx[i] * at(N + (i <= j ? upper_index(i, j) : upper_index(j, i))) * dx[j];
+        for (int j = 0; j < N; ++j) {
+#pragma GCC unroll 2
+          for (int b = 0; b < B; ++b)
+            q[b] += dx[b][i] * at(b, N + (i <= j ? upper_index(i, j) : upper_index(j, i))) * dx[b][j];
+        }
       }
     } else {
-      for (int i = 0; i < n; ++i) {
-        const Lanes di = xn[i] - at(i);
-        for (int j = 0; j < n; ++j)
-          q += di * at(n + (i <= j ? upper_index(i, j) : upper_index(j, i))) * (xn[j] - at(j));
+      for (int b = 0; b < B; ++b) {
+        for (int i = 0; i < n; ++i) {
+          const Lanes di = xn[i] - at(b, i);
+          for (int j = 0; j < n; ++j)
+            q[b] += di * at(b, n + (i <= j ? upper_index(i, j) : upper_index(j, i))) * (xn[j] - at(b, j));
+        }
       }
     }
   } else if constexpr (N > 0) {
-    Lanes dx[N];
-    for (int i = 0; i < N; ++i) dx[i] = xn[i] - at(i);
+    Lanes dx[B][N];
     for (int i = 0; i < N; ++i) {
-      for (int j = 0; j < N; ++j) q += dx[i] * at(N + i + j * N) * dx[j];
+      for (int b = 0; b < B; ++b) dx[b][i] = xn[i] - at(b, i);
+    }
+    for (int i = 0; i < N; ++i) {
+      for (int j = 0; j < N; ++j) {
+        for (int b = 0; b < B; ++b) q[b] += dx[b][i] * at(b, N + i + j * N) * dx[b][j];
+      }
     }
   } else {
-    for (int i = 0; i < n; ++i) {
-      const Lanes di = xn[i] - at(i);
-      for (int j = 0; j < n; ++j) q += di * at(n + i + j * n) * (xn[j] - at(j));
+    for (int b = 0; b < B; ++b) {
+      for (int i = 0; i < n; ++i) {
+        const Lanes di = xn[i] - at(b, i);
+        for (int j = 0; j < n; ++j) q[b] += di * at(b, n + i + j * n) * (xn[j] - at(b, j));
+      }
     }
   }
-  std::memcpy(q_out, &q, sizeof q);
+  std::memcpy(q_out, q, sizeof q);
 }
 
 }  // namespace
@@ -585,19 +605,36 @@ double Model::update_one(SubModel& sm, const double* xn, double yn) {
   int i_max = -1, i_sec = -1;
   double sum_wy = 0, sum_w = 0;
   const std::size_t count = sm.rfs.size();
-  double q[kLanes];
   // Read once: the stores below are of doubles, which the compiler would
   // otherwise take as maybe changing these.
   const double q_update = q_update_;
   const Packing packing = packing_;
   const std::size_t stride = stride_;
+  const double* packed = sm.packed.data();
   double* __restrict kept = sm.w.data();
-  std::size_t n_active = 0;
+  double* __restrict q = q_.data();
+  std::size_t* __restrict near = near_.data();
+  // Every field's activation before any field learns (a field's update
+  // changes its own lane alone), two blocks at a time: each block's sums
+  // are one chain of dependent additions, and two chains overlap.
+  std::size_t b = 0;
+  for (; b + kLanes < count; b += 2 * kLanes) block_quadratic<N, 2>(n_, packing, packed + b * stride, kLanes * stride, xn, q + b);
+  if (b < count) block_quadratic<N, 1>(n_, packing, packed + b * stride, kLanes * stride, xn, q + b);
+  // The fields whose activation may be above zero, without a branch: the
+  // rest have w = 0, which moves neither the largest two nor the learning
+  // set. Beyond q_update the Gaussian kernel is not taken; the bisquare is
+  // zero from q = 4 (the largest double below 4 is 0x1.fffffffffffffp+1).
+  const double q_near = p_.kernel == Kernel::gaussian ? q_update : 0x1.fffffffffffffp+1;
+  std::size_t n_near = 0;
   for (std::size_t i = 0; i < count; ++i) {
-    // A block's activations before any of its RFs learns: an RF's update
-    // changes its own lane alone.
-    if (i % kLanes == 0) block_quadratic<N>(n_, packing, sm.packed.data() + i * stride, xn, q);
-    const double w = weight(q[i % kLanes], q_update);
+    kept[i] = 0.0;
+    near[n_near] = i;
+    n_near += q[i] > q_near ? 0 : 1;
+  }
+  std::size_t n_active = 0;
+  for (std::size_t k = 0; k < n_near; ++k) {
+    const std::size_t i = near[k];
+    const double w = weight(q[i], q_update);
     kept[i] = w > kUpdateThreshold ? w : 0.0;
     if (w > w_max) {
       w_sec = w_max;
@@ -799,6 +836,12 @@ double Model::update_rf(ReceptiveField& rf, const double* xn, double yn, double 
 // in its order, and each product groups its factors as written there (the
 // factors that depend on c alone, or on nothing, are formed once), so the
 // bits are those of one loop per element.
+//
+// Rows a and a + 1 are taken side by side, one a lane (M_ai and M_a+1,i
+// are neighbours in column i): their sums run over i ≥ a and i ≥ a + 1,
+// so column a's term is row a's alone and goes into lane 0 first, and from
+// there each lane adds its row's terms in its order. Element (a, a) is row
+// a's alone, and is taken from lane 0.
 template <int N>
 void Model::metric_step_full(ReceptiveField& rf, const double* dx, double wW, double trans_mul,
                              double dJ1dw, double d2J1dw2, double dwdq, double d2wdq2, double penalty) {
@@ -806,13 +849,15 @@ void Model::metric_step_full(ReceptiveField& rf, const double* dx, double wW, do
   double* M = rf.M.data();
   const double* D = rf.D.data();
   const double max_M = max_abs(M, n * n);
-  // Per row: MD_c, sq_c; per column: the second derivative's c-only terms;
-  // per element: the gradient and second derivative, laid out as M.
-  double* MD = metric_scratch_.data();
-  double* sq = MD + n;
-  double* wdx2 = sq + n;  // 2 (dw/dq) dx_c², the curvature of q in M_ac
-  double* D2 = wdx2 + n;  // 2 D_cc
-  double* g = D2 + n;
+  // Per column: the second derivative's c-only terms; per row pair and
+  // column, MD_c, sq_c and 2 M_ai² (two lanes); per element: the gradient
+  // and second derivative, laid out as M.
+  double* wdx2 = metric_scratch_.data();  // 2 (dw/dq) dx_c², the curvature of q in M_ac
+  double* D2 = wdx2 + n;                   // 2 D_cc
+  double* MD = D2 + n;
+  double* sq = MD + 2 * n;
+  double* two_m2 = sq + 2 * n;
+  double* g = two_m2 + 2 * n;
   double* d2J = g + static_cast<std::ptrdiff_t>(n) * n;
   const bool meta = p_.meta;
   const bool diag_only = p_.diag_only;
@@ -824,57 +869,92 @@ void Model::metric_step_full(ReceptiveField& rf, const double* dx, double wW, do
   const double p4 = 4.0 * penalty;
   const double p2 = 2.0 * penalty;
   const double mt = p_.meta_rate * trans_mul;
-#pragma GCC unroll 8
-  for (int a = 0; a < n; ++a) {
+  // Row a (V = double), or rows a and a + 1 (V = Pair). diag_only learns
+  // the diagonal alone, row by row.
+  auto rows = [&]<class V>(int a) __attribute__((always_inline)) {
+    constexpr int L = sizeof(V) / sizeof(double);
+    const double Maa = M[a + a * n];
+    auto row_a = [](V v) {
+      if constexpr (L > 1) {
+        return v[0];
+      } else {
+        return v;
+      }
+    };
+    auto first = [](double v) {
+      if constexpr (L > 1) {
+        return V{v, 0.0};
+      } else {
+        return v;
+      }
+    };
     // q = Σ_a (Σ_{i≥a} M_ai dx_i)², so dq/dM_ac = 2 dx_c Σ_{i≥a} M_ai dx_i.
-    double Mdx = 0;
+    V Mdx = first(0.0 + Maa * dx[a]);
 #pragma GCC unroll 8
-    for (int i = a; i < n; ++i) Mdx += M[a + i * n] * dx[i];
-    const double Mdx2 = 2.0 * Mdx;
-    // diag_only learns the diagonal alone: (a, a).
+    for (int i = a + 1; i < n; ++i) Mdx += load<V>(M + a + i * n) * dx[i];
+    const V Mdx2 = 2.0 * Mdx;
     const int c_end = diag_only ? a + 1 : n;
+    double MD_aa = 0;
 #pragma GCC unroll 8
-    for (int c = a; c < c_end; ++c) {
-      double s = 0;
+    for (int i = a; i < n; ++i) MD_aa += M[a + i * n] * D[i + a * n];
 #pragma GCC unroll 8
-      for (int i = a; i < n; ++i) s += M[a + i * n] * D[i + c * n];
-      MD[c] = s;
+    for (int c = a + 1; c < c_end; ++c) {
+      V s = first(0.0 + Maa * D[a + c * n]);
+#pragma GCC unroll 8
+      for (int i = a + 1; i < n; ++i) s += load<V>(M + a + i * n) * D[i + c * n];
+      store<V>(MD + L * c, s);
     }
+    double sq_aa = 0;
     if (meta) {
       // sq_c = Σ_{i≥a} k_i M_ai², k_i = 4 where i = c, else 2: the terms
       // before c are the same for every c (a running prefix), and each
       // 2 M_ai² is formed once (the same bits every time it is added).
-      double* two_m2 = d2J + static_cast<std::ptrdiff_t>(n) * n;
+      const double two_m2_aa = 2.0 * Maa * Maa;
 #pragma GCC unroll 8
-      for (int i = a; i < n; ++i) {
-        const double mi = M[a + i * n];
-        two_m2[i] = 2.0 * mi * mi;
+      for (int i = a + 1; i < n; ++i) {
+        const V mi = load<V>(M + a + i * n);
+        store<V>(two_m2 + L * i, 2.0 * mi * mi);
       }
-      double prefix = 0;
+      sq_aa = 0.0 + 4.0 * Maa * Maa;
 #pragma GCC unroll 8
-      for (int c = a; c < c_end; ++c) {
-        const double mc = M[a + c * n];
-        double s = prefix + 4.0 * mc * mc;
+      for (int i = a + 1; i < n; ++i) sq_aa += two_m2[L * i];  // lane 0: row a's
+      V prefix = first(0.0 + two_m2_aa);
 #pragma GCC unroll 8
-        for (int i = c + 1; i < n; ++i) s += two_m2[i];
-        sq[c] = s;
-        prefix += two_m2[c];
+      for (int c = a + 1; c < c_end; ++c) {
+        const V mc = load<V>(M + a + c * n);
+        V s = prefix + 4.0 * mc * mc;
+#pragma GCC unroll 8
+        for (int i = c + 1; i < n; ++i) s += load<V>(two_m2 + L * i);
+        store<V>(sq + L * c, s);
+        prefix += load<V>(two_m2 + L * c);
       }
     }
-#pragma GCC unroll 8
-    for (int c = a; c < c_end; ++c) {
-      const double dqdM = Mdx2 * dx[c];
-      const double dwdM = dwdq * dqdM;
+    // The gradient and second derivative of element (a, c) from its row's
+    // sums: T is double for (a, a), V for (a, c) and (a + 1, c).
+    auto element = [&]<class T>(int c, T Mdx2_r, T MD_c, T sq_c) __attribute__((always_inline)) {
+      const T dqdM = Mdx2_r * dx[c];
+      const T dwdM = dwdq * dqdM;
       const int k = a + c * n;
-      g[k] = wW * (p4 * MD[c]) + dJ1dw * dwdM;
+      store<T>(g + k, wW * (p4 * MD_c) + dJ1dw * dwdM);
       if (meta) {
         // Diagonal second derivatives of w and of the penalty in M_ac.
-        const double d2J2dM2 = p2 * (D2[c] + sq[c]);
-        const double d2wdM2 = d2wdq2 * dqdM * dqdM + wdx2[c];
-        d2J[k] = d2wdM2 * dJ1dw + dwdM * dwdM * d2J1dw2 + wW * d2J2dM2;
+        const T d2J2dM2 = p2 * (D2[c] + sq_c);
+        const T d2wdM2 = d2wdq2 * dqdM * dqdM + wdx2[c];
+        store<T>(d2J + k, d2wdM2 * dJ1dw + dwdM * dwdM * d2J1dw2 + wW * d2J2dM2);
       }
-    }
+    };
+    element.template operator()<double>(a, row_a(Mdx2), MD_aa, sq_aa);
+#pragma GCC unroll 8
+    for (int c = a + 1; c < c_end; ++c)
+      element.template operator()<V>(c, Mdx2, load<V>(MD + L * c), meta ? load<V>(sq + L * c) : V{});
+  };
+  int a = 0;
+  if (!diag_only) {
+#pragma GCC unroll 8
+    for (; a + 1 < n; a += 2) rows.template operator()<Pair>(a);
   }
+#pragma GCC unroll 8
+  for (; a < n; ++a) rows.template operator()<double>(a);
   element_steps(rf, [&](auto f) { for_learning<N>(n, diag_only, f); }, g, d2J, meta, mt, trans_mul, max_M);
   rebuild_D<N>(rf, n, false);
 }
@@ -1461,10 +1541,10 @@ double Model::predict_n(const double* x, double* y, double* conf, double cutoff)
   for (int d = 0; d < p_.n_out; ++d) {
     double sw = 0, swy = 0, swy2 = 0, sws2 = 0;
     const double* packed = sub_[d].packed.data();
-    double q[kLanes];
+    double q[2 * kLanes];
     for (std::size_t f = 0; f < sub_[d].rfs.size(); ++f) {
       const ReceptiveField& rf = sub_[d].rfs[f];
-      if (f % kLanes == 0) block_quadratic<N>(n_, packing_, packed + f * stride_, xn, q);
+      if (f % kLanes == 0) block_quadratic<N, 1>(n_, packing_, packed + f * stride_, kLanes * stride_, xn, q);
       const double w = weight(q[f % kLanes], q_skip);
       max_w = std::max(max_w, w);
       if (!(w > cutoff) || !rf.trustworthy) continue;

@@ -190,7 +190,7 @@ class Model {
   // Update scratch (update() is single-threaded), sized for the most
   // projections any RF has.
   std::vector<double> xn_, xmz_, dx_, res_, z_, e_cv_;
-  std::vector<double> metric_scratch_;  // the metric steps' sums and derivatives (5 n + 2 n²)
+  std::vector<double> metric_scratch_;  // the metric steps' sums and derivatives (8 n + 2 n²)
   std::vector<double> ps_;  // s_r / SSs2_r and s_r² / SSs2_r (2 n_reg)
   std::vector<char> ok_;
   // The fields that learn in one update (their indices, activations and
@@ -198,6 +198,9 @@ class Model {
   // side by side).
   std::vector<std::size_t> active_;
   std::vector<double> active_w_, active_yp_;
+  // Every field's q in one update, and those near enough to be weighed.
+  std::vector<double> q_;
+  std::vector<std::size_t> near_;
   std::vector<double> pair_scratch_;
 };
 

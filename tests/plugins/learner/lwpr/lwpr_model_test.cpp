@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -279,6 +280,66 @@ TEST(Lwpr, FieldsLearningInPairsGiveTheBitsOfOneAtATime) {
           ASSERT_EQ(std::bit_cast<std::uint64_t>(ca[d]), std::bit_cast<std::uint64_t>(cb[d]));
         }
       }
+    }
+  }
+}
+
+// The activation scan weighs each field by its own q: in every update,
+// each field there before it keeps w = kernel(q) of its own centre and D
+// (as they were before the update), where that is above the threshold at
+// which a field learns, and 0 where not. Over both kernels, the unrolled
+// input counts and the general loop, and field counts odd and even (the
+// scan takes two blocks of fields at a time, and one at the end).
+TEST(Lwpr, EveryFieldIsWeighedByItsOwnKernelInEachUpdate) {
+  std::uint64_t state = 4242;
+  auto uniform = [&state] {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(state >> 11) / 9007199254740992.0;
+  };
+  for (const int n : {2, 6, 7}) {
+    for (const Kernel kernel : {Kernel::gaussian, Kernel::bisquare}) {
+      const char* kind = kernel == Kernel::gaussian ? "Gaussian" : "bisquare";
+      Parameters p;
+      p.n_in = n;
+      p.kernel = kernel;
+      const auto u = static_cast<std::size_t>(n);
+      p.init_D.assign(u * u, 0.0);
+      for (std::size_t i = 0; i < u; ++i) {
+        for (std::size_t j = 0; j < u; ++j) p.init_D[i + j * u] = i == j ? (n < 4 ? 80.0 : 12.0) : 1.0 / static_cast<double>(2 + i + j);
+      }
+      p.diag_only = false;
+      p.meta = true;
+      p.w_gen = 0.3;
+      Model m(p);
+      std::vector<double> x(u);
+      std::size_t most = 0, checked = 0;
+      bool odd = false, even = false;
+      for (int k = 0; k < 400; ++k) {
+        for (std::size_t i = 0; i < u; ++i) x[i] = uniform() - 0.5;
+        const double y = std::sin(2 * x[0]) + x[u - 1];
+        const std::vector<ReceptiveField> before = m.sub_models()[0].rfs;
+        m.update(x.data(), &y, nullptr);
+        const SubModel& sm = m.sub_models()[0];
+        ASSERT_GE(sm.rfs.size(), before.size()) << "no field is pruned with w_prune = 1";
+        for (std::size_t f = 0; f < before.size(); ++f) {
+          const ReceptiveField& rf = before[f];
+          double q = 0;
+          for (std::size_t i = 0; i < u; ++i) {
+            for (std::size_t j = 0; j < u; ++j) q += (x[i] - rf.c[i]) * rf.D[i + j * u] * (x[j] - rf.c[j]);
+          }
+          const double w = kernel == Kernel::gaussian ? std::exp(-0.5 * q)
+                                                      : (q < 4.0 ? (1.0 - 0.25 * q) * (1.0 - 0.25 * q) : 0.0);
+          const double expected = w > 0.001 ? w : 0.0;
+          ASSERT_EQ(std::bit_cast<std::uint64_t>(sm.w[f]), std::bit_cast<std::uint64_t>(expected))
+              << n << " inputs, " << kind << " kernel, update " << k << ", field " << f << " of " << before.size();
+          ++checked;
+        }
+        (before.size() % 2 == 1 ? odd : even) = true;
+        most = std::max(most, before.size());
+      }
+      EXPECT_GT(most, 8U) << n << " inputs, " << kind << ": too few fields for two blocks at a time";
+      EXPECT_TRUE(odd && even) << n << " inputs, " << kind;
+      EXPECT_GT(checked, 2000U);
     }
   }
 }
