@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <type_traits>
 
 #ifdef __SSE2__
 #include <emmintrin.h>
@@ -360,7 +361,7 @@ void Model::reserve_active(std::size_t count) {
   active_w_.resize(count);
   active_yp_.resize(count);
   near_.resize(count);
-  q_.resize(count + 2 * kLanes);  // whole blocks of two
+  q_.resize(count + static_cast<std::size_t>(2 * kLanes));  // whole blocks of two
 }
 
 void Model::reserve_scratch(int n_reg) {
@@ -618,8 +619,11 @@ double Model::update_one(SubModel& sm, const double* xn, double yn) {
   // changes its own lane alone), two blocks at a time: each block's sums
   // are one chain of dependent additions, and two chains overlap.
   std::size_t b = 0;
-  for (; b + kLanes < count; b += 2 * kLanes) block_quadratic<N, 2>(n_, packing, packed + b * stride, kLanes * stride, xn, q + b);
-  if (b < count) block_quadratic<N, 1>(n_, packing, packed + b * stride, kLanes * stride, xn, q + b);
+  constexpr std::size_t kBlock = kLanes;
+  for (; b + kBlock < count; b += 2 * kBlock) {
+    block_quadratic<N, 2>(n_, packing, packed + b * stride, kBlock * stride, xn, q + b);
+  }
+  if (b < count) block_quadratic<N, 1>(n_, packing, packed + b * stride, kBlock * stride, xn, q + b);
   // The fields whose activation may be above zero, without a branch: the
   // rest have w = 0, which moves neither the largest two nor the learning
   // set. Beyond q_update the Gaussian kernel is not taken; the bisquare is
@@ -854,10 +858,11 @@ void Model::metric_step_full(ReceptiveField& rf, const double* dx, double wW, do
   // and second derivative, laid out as M.
   double* wdx2 = metric_scratch_.data();  // 2 (dw/dq) dx_c², the curvature of q in M_ac
   double* D2 = wdx2 + n;                   // 2 D_cc
+  const std::ptrdiff_t n2 = 2 * static_cast<std::ptrdiff_t>(n);
   double* MD = D2 + n;
-  double* sq = MD + 2 * n;
-  double* two_m2 = sq + 2 * n;
-  double* g = two_m2 + 2 * n;
+  double* sq = MD + n2;
+  double* two_m2 = sq + n2;
+  double* g = two_m2 + n2;
   double* d2J = g + static_cast<std::ptrdiff_t>(n) * n;
   const bool meta = p_.meta;
   const bool diag_only = p_.diag_only;
@@ -871,8 +876,10 @@ void Model::metric_step_full(ReceptiveField& rf, const double* dx, double wW, do
   const double mt = p_.meta_rate * trans_mul;
   // Row a (V = double), or rows a and a + 1 (V = Pair). diag_only learns
   // the diagonal alone, row by row.
+  // Element (r, c) of M, and value i of a row pair's per-column scratch.
+  auto el = [&](int r, int c) { return r + static_cast<std::ptrdiff_t>(c) * n; };
   auto rows = [&]<class V>(int a) __attribute__((always_inline)) {
-    constexpr int L = sizeof(V) / sizeof(double);
+    constexpr std::ptrdiff_t L = std::is_same_v<V, Pair> ? 2 : 1;
     const double Maa = M[a + a * n];
     auto row_a = [](V v) {
       if constexpr (L > 1) {
@@ -891,7 +898,7 @@ void Model::metric_step_full(ReceptiveField& rf, const double* dx, double wW, do
     // q = Σ_a (Σ_{i≥a} M_ai dx_i)², so dq/dM_ac = 2 dx_c Σ_{i≥a} M_ai dx_i.
     V Mdx = first(0.0 + Maa * dx[a]);
 #pragma GCC unroll 8
-    for (int i = a + 1; i < n; ++i) Mdx += load<V>(M + a + i * n) * dx[i];
+    for (int i = a + 1; i < n; ++i) Mdx += load<V>(M + el(a, i)) * dx[i];
     const V Mdx2 = 2.0 * Mdx;
     const int c_end = diag_only ? a + 1 : n;
     double MD_aa = 0;
@@ -901,7 +908,7 @@ void Model::metric_step_full(ReceptiveField& rf, const double* dx, double wW, do
     for (int c = a + 1; c < c_end; ++c) {
       V s = first(0.0 + Maa * D[a + c * n]);
 #pragma GCC unroll 8
-      for (int i = a + 1; i < n; ++i) s += load<V>(M + a + i * n) * D[i + c * n];
+      for (int i = a + 1; i < n; ++i) s += load<V>(M + el(a, i)) * D[i + c * n];
       store<V>(MD + L * c, s);
     }
     double sq_aa = 0;
@@ -912,7 +919,7 @@ void Model::metric_step_full(ReceptiveField& rf, const double* dx, double wW, do
       const double two_m2_aa = 2.0 * Maa * Maa;
 #pragma GCC unroll 8
       for (int i = a + 1; i < n; ++i) {
-        const V mi = load<V>(M + a + i * n);
+        const V mi = load<V>(M + el(a, i));
         store<V>(two_m2 + L * i, 2.0 * mi * mi);
       }
       sq_aa = 0.0 + 4.0 * Maa * Maa;
@@ -921,7 +928,7 @@ void Model::metric_step_full(ReceptiveField& rf, const double* dx, double wW, do
       V prefix = first(0.0 + two_m2_aa);
 #pragma GCC unroll 8
       for (int c = a + 1; c < c_end; ++c) {
-        const V mc = load<V>(M + a + c * n);
+        const V mc = load<V>(M + el(a, c));
         V s = prefix + 4.0 * mc * mc;
 #pragma GCC unroll 8
         for (int i = c + 1; i < n; ++i) s += load<V>(two_m2 + L * i);
@@ -934,7 +941,7 @@ void Model::metric_step_full(ReceptiveField& rf, const double* dx, double wW, do
     auto element = [&]<class T>(int c, T Mdx2_r, T MD_c, T sq_c) __attribute__((always_inline)) {
       const T dqdM = Mdx2_r * dx[c];
       const T dwdM = dwdq * dqdM;
-      const int k = a + c * n;
+      const std::ptrdiff_t k = el(a, c);
       store<T>(g + k, wW * (p4 * MD_c) + dJ1dw * dwdM);
       if (meta) {
         // Diagonal second derivatives of w and of the penalty in M_ac.
