@@ -113,14 +113,20 @@ inline Pair root2(Pair v) noexcept {
 
 // V (double, or Pair: two neighbours) at p, and back.
 template <class V>
+struct Unaligned {
+  using type = V;
+};
+template <>
+struct Unaligned<Pair> {
+  using type = double __attribute__((vector_size(2 * sizeof(double)), aligned(alignof(double))));
+};
+template <class V>
 inline V load(const double* p) noexcept {
-  V v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
+  return *reinterpret_cast<const typename Unaligned<V>::type*>(p);
 }
 template <class V>
 inline void store(double* p, V v) noexcept {
-  std::memcpy(p, &v, sizeof v);
+  *reinterpret_cast<typename Unaligned<V>::type*>(p) = v;
 }
 // std::max(a, b) and std::min(a, b), lane-wise: the same comparison, so the
 // same operand where one is NaN or both are zeros.
