@@ -4,6 +4,12 @@ add_library(handeye_lwpr STATIC lwpr_model.cpp lwpr_file.cpp lwpr_xml.cpp)
 target_include_directories(handeye_lwpr PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(handeye_lwpr PUBLIC handeye::sdk)
 target_compile_options(handeye_lwpr PRIVATE ${HANDEYE_WARNINGS})
+# The model's `#pragma GCC unroll` hints are for its fixed-size instantiations;
+# Clang honours them where it can and warns where a loop's count is known only
+# at run time (the general instantiation), which is no fault.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  set_source_files_properties(lwpr_model.cpp PROPERTIES COMPILE_OPTIONS -Wno-pass-failed)
+endif()
 set_target_properties(handeye_lwpr PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
                                               POSITION_INDEPENDENT_CODE ON)
 

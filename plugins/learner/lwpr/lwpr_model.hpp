@@ -14,6 +14,13 @@
 #include <string>
 #include <vector>
 
+// 1 where the kernels are also compiled for AVX (x86-64, GCC or Clang).
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define HANDEYE_LWPR_AVX 1
+#else
+#define HANDEYE_LWPR_AVX 0
+#endif
+
 namespace handeye::lwpr {
 
 enum class Kernel { gaussian, bisquare };
@@ -114,6 +121,22 @@ class Model {
   /// differs.
   void learn_in_pairs(bool on) noexcept { pairs_ = on; }
 
+  /// The instruction set of the update and prediction kernels. AVX runs
+  /// the same operations in the same order as the baseline, VEX-encoded
+  /// (three operands, so fewer register copies; no fused multiply-add):
+  /// the results are the same to the bit (tests hold them to it), only
+  /// faster.
+  enum class Isa { baseline, avx };
+  /// AVX where the CPU has it, else the baseline. HANDEYE_LWPR_ISA=baseline
+  /// in the environment takes the baseline, as does running under valgrind
+  /// (3.19 does not decode every AVX encoding the compiler emits).
+  static Isa best_isa() noexcept;
+  /// Whether this build and this CPU can run `isa`.
+  static bool has_isa(Isa isa) noexcept;
+  Isa isa() const noexcept { return isa_; }
+  /// Takes `isa` where has_isa(isa); returns whether it did.
+  bool use_isa(Isa isa) noexcept;
+
   /// Conveniences for setup code and tests (they allocate).
   std::vector<double> update(const std::vector<double>& x, const std::vector<double>& y);
   Prediction predict(const std::vector<double>& x, double cutoff = 0.001) const;
@@ -128,21 +151,42 @@ class Model {
   std::size_t bytes() const noexcept;
 
  private:
+  // The update and prediction kernels (lwpr_kernels.inc), compiled twice:
+  // for the baseline instruction set (_base) and, on x86-64, for AVX (_avx).
+  // N: n_in when fixed at compile time, else 0. update_one and predict_n
+  // call one set or the other, after isa_.
   template <int N>
   double update_one(SubModel& sm, const double* xn, double yn);
   template <int N>
   double predict_n(const double* x, double* y, double* conf, double cutoff) const;
-  template <int N>  // N: n_in when fixed at compile time, else 0
-  double update_rf(ReceptiveField& rf, const double* xn, double yn, double w);
-  template <int N>
-  void update_distance_metric(ReceptiveField& rf, const double* dx, double w, double e_cv, double e,
-                              int r_used);
-  template <int N>
-  void metric_step_full(ReceptiveField& rf, const double* dx, double wW, double trans_mul,
-                        double dJ1dw, double d2J1dw2, double dwdq, double d2wdq2, double penalty);
-  template <int N>
-  void metric_step_diagonal(ReceptiveField& rf, const double* dx, double wW, double trans_mul,
-                            double dJ1dw, double d2J1dw2, double dwdq, double d2wdq2, double penalty);
+#define HANDEYE_LWPR_KERNELS(S, TARGET)                                                                         \
+  template <int N>                                                                                             \
+  TARGET double update_one##S(SubModel& sm, const double* xn, double yn);                                      \
+  template <int N>                                                                                             \
+  TARGET double predict_n##S(const double* x, double* y, double* conf, double cutoff) const;                   \
+  template <int N>                                                                                             \
+  TARGET double update_rf##S(ReceptiveField& rf, const double* xn, double yn, double w);                       \
+  template <int N>                                                                                             \
+  TARGET void update_distance_metric##S(ReceptiveField& rf, const double* dx, double w, double e_cv, double e, \
+                                        int r_used);                                                           \
+  template <int N>                                                                                             \
+  TARGET void metric_step_full##S(ReceptiveField& rf, const double* dx, double wW, double trans_mul,           \
+                                  double dJ1dw, double d2J1dw2, double dwdq, double d2wdq2, double penalty);   \
+  template <int N>                                                                                             \
+  TARGET void metric_step_diagonal##S(ReceptiveField& rf, const double* dx, double wW, double trans_mul,       \
+                                      double dJ1dw, double d2J1dw2, double dwdq, double d2wdq2,                \
+                                      double penalty);                                                         \
+  template <int N>                                                                                             \
+  TARGET void update_pair##S(ReceptiveField& a, ReceptiveField& b, const double* xn, double yn, double wa,     \
+                             double wb, double* yp);                                                           \
+  /** pack() after the metric step changed D (c is as it was). */                                              \
+  template <int N>                                                                                             \
+  TARGET void repack_metric##S(SubModel& sm, std::size_t i) const noexcept;
+  HANDEYE_LWPR_KERNELS(_base, )
+#if HANDEYE_LWPR_AVX
+  HANDEYE_LWPR_KERNELS(_avx, __attribute__((target("avx"))))
+#endif
+#undef HANDEYE_LWPR_KERNELS
   void add_projection_if_due(ReceptiveField& rf);
   bool pairable(const ReceptiveField& a, const ReceptiveField& b) const noexcept;
   template <int N>
@@ -160,9 +204,6 @@ class Model {
   /// RF are not read).
   void resize_packed(SubModel& sm) const;
   void pack(SubModel& sm, std::size_t i) const noexcept;
-  /// pack() after the metric step changed D (c is as it was).
-  template <int N>
-  void repack_metric(SubModel& sm, std::size_t i) const noexcept;
   static double skip_beyond(double w) noexcept;
   void reserve_scratch(int n_reg);
 
@@ -182,6 +223,7 @@ class Model {
   /// upper triangle.
   bool symmetric_ = false;
   bool pairs_ = true;
+  Isa isa_ = Isa::baseline;
   double q_update_ = 0;
   double penalty_ = 0;  ///< penalty / n_in, the metric step's
 

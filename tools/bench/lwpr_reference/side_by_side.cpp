@@ -197,6 +197,10 @@ int main(int argc, char** argv) {
           std::printf("%s %a %a %a %a\n", w.name.c_str(), y[d], c[d], yj[d], J[d]);
       }
     } else if (mode == "side") {
+      if (w.name == workloads(data).front().name || !only.empty()) {
+        std::printf("ours: %s kernels\n",
+                    handeye::lwpr::Model::best_isa() == handeye::lwpr::Model::Isa::avx ? "AVX" : "baseline");
+      }
       std::vector<double> ref_u, our_u, ref_p, our_p;
       double worst = 0;
       int field_difference = 0;

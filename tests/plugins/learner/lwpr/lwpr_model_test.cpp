@@ -344,6 +344,77 @@ TEST(Lwpr, EveryFieldIsWeighedByItsOwnKernelInEachUpdate) {
   }
 }
 
+// The AVX kernels run the baseline's operations in its order, so a model
+// learns and predicts the same to the bit on either: every update's
+// output, every field count, and predictions with bounds and Jacobians,
+// over input counts unrolled and general, both metrics and both kernels.
+TEST(Lwpr, AvxAndBaselineKernelsGiveTheSameBits) {
+  ASSERT_TRUE(Model::has_isa(Model::Isa::baseline));
+  if (!Model::has_isa(Model::Isa::avx)) GTEST_SKIP() << "this build or CPU has no AVX";
+  std::uint64_t state = 99;
+  auto uniform = [&state] {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(state >> 11) / 9007199254740992.0;
+  };
+  for (const int n : {2, 3, 6, 7}) {
+    for (const int kind : {0, 1, 2}) {  // diagonal metric; full with meta-learning; the same, bisquare kernel
+      const auto u = static_cast<std::size_t>(n);
+      Parameters p;
+      p.n_in = n;
+      p.n_out = 2;
+      p.init_D.assign(u * u, 0.0);
+      for (std::size_t i = 0; i < u; ++i) {
+        for (std::size_t j = 0; j < u; ++j) p.init_D[i + j * u] = i == j ? 30.0 : (kind == 0 ? 0.0 : 0.5);
+      }
+      p.w_gen = 0.2;
+      p.w_prune = 0.9;
+      p.diag_only = kind == 0;
+      p.meta = kind != 0;
+      if (kind == 2) p.kernel = Kernel::bisquare;
+      Model base(p), avx(p);
+      ASSERT_TRUE(base.use_isa(Model::Isa::baseline));
+      ASSERT_TRUE(avx.use_isa(Model::Isa::avx));
+      EXPECT_EQ(base.isa(), Model::Isa::baseline);
+      EXPECT_EQ(avx.isa(), Model::Isa::avx);
+      const std::string what = std::to_string(n) + " inputs, kind " + std::to_string(kind);
+      std::vector<double> x(u);
+      for (int k = 0; k < (n > 5 ? 1200 : 2500); ++k) {
+        double s = 0;
+        for (std::size_t i = 0; i < u; ++i) {
+          x[i] = uniform() - 0.5;
+          s += (static_cast<double>(i) + 1) * x[i];
+        }
+        const double y[2] = {std::sin(3 * s), x[0] * x[u - 1]};
+        double a[2], b[2];
+        base.update(x.data(), y, a);
+        avx.update(x.data(), y, b);
+        for (int d = 0; d < 2; ++d) {
+          ASSERT_EQ(std::bit_cast<std::uint64_t>(a[d]), std::bit_cast<std::uint64_t>(b[d])) << what << ", update " << k;
+        }
+      }
+      for (int d = 0; d < 2; ++d) {
+        ASSERT_EQ(base.receptive_fields(d), avx.receptive_fields(d)) << what;
+        ASSERT_GT(base.receptive_fields(d), 4U) << what << ": too few fields";
+      }
+      std::vector<double> Ja(2 * u), Jb(2 * u);
+      for (int k = 0; k < 200; ++k) {
+        for (std::size_t i = 0; i < u; ++i) x[i] = uniform() - 0.5;
+        double ya[2], ca[2], yb[2], cb[2];
+        ASSERT_EQ(base.predict(x.data(), ya, ca), avx.predict(x.data(), yb, cb)) << what;
+        for (int d = 0; d < 2; ++d) {
+          ASSERT_EQ(std::bit_cast<std::uint64_t>(ya[d]), std::bit_cast<std::uint64_t>(yb[d])) << what;
+          ASSERT_EQ(std::bit_cast<std::uint64_t>(ca[d]), std::bit_cast<std::uint64_t>(cb[d])) << what;
+        }
+        base.predict_jacobian(x.data(), ya, Ja.data());
+        avx.predict_jacobian(x.data(), yb, Jb.data());
+        for (std::size_t i = 0; i < Ja.size(); ++i) {
+          ASSERT_EQ(std::bit_cast<std::uint64_t>(Ja[i]), std::bit_cast<std::uint64_t>(Jb[i])) << what;
+        }
+      }
+    }
+  }
+}
+
 TEST(Lwpr, ParametersAreValidatedByName) {
   Parameters p = a1();
   p.init_D = {1, 2, 3};
