@@ -1,3 +1,11 @@
+// LWPR's update and prediction kernels: the activation scan, a field's
+// update (one at a time and two at a time), the metric steps and the
+// prediction. lwpr_model.cpp includes this file twice, with HANDEYE_ISA
+// naming each kernel for its instruction set: once for the baseline, once
+// under `#pragma GCC target("avx")` (x86-64). No include guard, on purpose.
+// A kernel calls only kernels of its own set, and its helpers (in
+// lwpr_model.cpp) are always inlined into it.
+
 template <int N>
 void Model::HANDEYE_ISA(repack_metric)(SubModel& sm, std::size_t i) const noexcept {
   // The centre never changes; a diagonal D changes on its diagonal only.
