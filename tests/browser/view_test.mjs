@@ -78,15 +78,22 @@ try {
     return j;
   });
   await page.waitForFunction(() => document.querySelectorAll("#joints tbody tr").length > 0, { timeout: 5000 });
+  // The page's reading lies between the daemon's just before and just
+  // after it, give or take the encoder's noise: at rest a reading is off
+  // by one unit (0.35 deg, 0.0061 rad) either way about one time in ten,
+  // so two readings can be two units (0.0122 rad) apart.
   const compareJoints = async (when) => {
-    const theirs = daemonJoints();
+    const earlier = daemonJoints();
     await sleep(600);  // the page's next state
     const ours = await pageJoints();
-    for (const [name, v] of Object.entries(theirs)) {
+    const later = daemonJoints();
+    for (const [name, v] of Object.entries(earlier)) {
       if (!(name in ours)) fail(`${when}: the page has no joint ${name}`);
-      if (Math.abs(ours[name] - v) > 0.01) fail(`${when}: ${name} is ${ours[name]} on the page, ${v} in the daemon`);
+      const lo = Math.min(v, later[name]) - 0.015, hi = Math.max(v, later[name]) + 0.015;
+      if (!(ours[name] >= lo && ours[name] <= hi))
+        fail(`${when}: ${name} is ${ours[name]} on the page, ${v} then ${later[name]} in the daemon`);
     }
-    return theirs;
+    return later;
   };
   const before = await compareJoints("at rest");
   // The behaviours' table has the daemon's (here the gaze alone).
