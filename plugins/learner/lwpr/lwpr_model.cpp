@@ -15,7 +15,9 @@
 #endif
 
 // The kernels' helpers (lwpr_kernels.inc) are always inlined, so that
-// they take the instruction set of the kernel they are in.
+// they take the instruction set of the kernel they are in; rebuild_D and
+// max_abs are left to the compiler (forced inline, they made the baseline
+// full-metric step 15 % slower, and the AVX one no faster).
 #define HANDEYE_LWPR_HELPER __attribute__((always_inline)) inline
 
 namespace handeye::lwpr {
@@ -53,7 +55,7 @@ std::vector<double> cholesky_upper(const std::vector<double>& D, int n) {
 // diagonal) only the diagonal changes; its entries are the sums the full
 // product makes, less terms that are zero.
 template <int N>
-HANDEYE_LWPR_HELPER void rebuild_D(ReceptiveField& rf, int n_rt, bool diagonal) noexcept {
+inline void rebuild_D(ReceptiveField& rf, int n_rt, bool diagonal) noexcept {
   const int n = N > 0 ? N : n_rt;
   const double* M = rf.M.data();
   double* D = rf.D.data();
@@ -76,7 +78,7 @@ HANDEYE_LWPR_HELPER void rebuild_D(ReceptiveField& rf, int n_rt, bool diagonal) 
 
 // The largest |m| in a. Max is exact in any order (NaN is passed over in
 // any order too), so lanes are taken.
-HANDEYE_LWPR_HELPER double max_abs(const double* a, int count) noexcept {
+inline double max_abs(const double* a, int count) noexcept {
   int k = 0;
   double m = 0;
 #ifdef __SSE2__
