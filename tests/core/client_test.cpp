@@ -153,9 +153,9 @@ TEST_F(ClientTest, ACommandSentAndNotAnsweredSaysTheDaemonMayHaveStartedIt) {
   ASSERT_TRUE(c.call(Command::simple(Command::Kind::stop), {}, 10.0).ok());
   // A daemon that stops answering (stopped, its readers still matched: it
   // may have taken the command) is told apart from one that is not there.
-  daemon_->signal(SIGSTOP);
+  ASSERT_TRUE(daemon_->stop(std::chrono::seconds(10))) << "the daemon did not stop";
   const Outcome o = c.call(Command::simple(Command::Kind::stop), {}, 0.3);
-  daemon_->signal(SIGCONT);
+  daemon_->resume();
   EXPECT_EQ(o.kind, Outcome::Kind::no_daemon);
   EXPECT_NE(o.reason.find("after the command was sent; the daemon may have started it"),
             std::string::npos)

@@ -55,6 +55,24 @@ void ChildProcess::signal(int sig) const {
   if (pid_ > 0 && !reaped_) kill(pid_, sig);
 }
 
+bool ChildProcess::stop(std::chrono::milliseconds timeout) {
+  if (pid_ <= 0 || reaped_ || kill(pid_, SIGSTOP) != 0) return false;
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  for (;;) {
+    int status = 0;
+    const pid_t r = waitpid(pid_, &status, WNOHANG | WUNTRACED);
+    if (r == pid_ && WIFSTOPPED(status)) return true;
+    if (r == pid_) {  // it ended instead
+      reaped_ = true;
+      return false;
+    }
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+}
+
+void ChildProcess::resume() const { signal(SIGCONT); }
+
 std::optional<int> ChildProcess::wait(std::chrono::milliseconds timeout) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   for (;;) {

@@ -23,6 +23,13 @@ class ChildProcess {
 
   pid_t pid() const noexcept { return pid_; }
   void signal(int sig) const;
+  /// Stops the child with SIGSTOP and returns once every thread of it has
+  /// stopped (kill() returns before the group stop is done: a thread that is
+  /// running, or is scheduled first, can still act on what arrives).
+  /// False if it has not stopped within `timeout`.
+  bool stop(std::chrono::milliseconds timeout);
+  /// Continues a child stopped by stop().
+  void resume() const;
   /// Exit code, or 128 + signal if killed; nullopt if still running after
   /// `timeout`.
   std::optional<int> wait(std::chrono::milliseconds timeout);
