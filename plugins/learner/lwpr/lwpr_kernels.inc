@@ -745,8 +745,8 @@ void Model::HANDEYE_ISA(update_pair)(ReceptiveField& fa, ReceptiveField& fb, con
           t.set(&RF::b, k, clamp_to<Pair>(t.get(&RF::b, k) - st, -10.0, 10.0));
         });
         elements([&](int k) {
-          fa.alpha[static_cast<std::size_t>(k)] = std::exp(fa.b[static_cast<std::size_t>(k)]);
-          fb.alpha[static_cast<std::size_t>(k)] = std::exp(fb.b[static_cast<std::size_t>(k)]);
+          fa.alpha[static_cast<std::size_t>(k)] = expo(fa.b[static_cast<std::size_t>(k)]);
+          fb.alpha[static_cast<std::size_t>(k)] = expo(fb.b[static_cast<std::size_t>(k)]);
         });
         elements([&](int k) {
           const Pair alpha = t.get(&RF::alpha, k);

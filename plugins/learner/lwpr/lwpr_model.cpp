@@ -20,8 +20,35 @@
 // full-metric step 15 % slower, and the AVX one no faster).
 #define HANDEYE_LWPR_HELPER __attribute__((always_inline)) inline
 
+// glibc's exp is a wrapper: it calls the core, then sets errno where the
+// result overflows or underflows, and returns the core's value unchanged.
+// The core alone is exported as __exp_finite (which -ffinite-math-only
+// called until glibc 2.31, kept for the binaries built then: a compat
+// symbol, which a static libm lacks). Nothing here reads errno, so the
+// kernels call the core: the same bits (Lwpr.ExpCoreGivesStdExpBits), in
+// 55-60 % of the time per call here. An update with meta-learning makes
+// one call per element of M that learns, per field that learns: about 950
+// per update on the 6-in/3-out map with the full metric. Taken on x86-64,
+// where it was measured; elsewhere std::exp.
+#if defined(__GLIBC__) && defined(__x86_64__) && !defined(HANDEYE_LWPR_NO_EXP_CORE)
+#define HANDEYE_LWPR_EXP_CORE 1
+extern "C" double handeye_lwpr_exp_core(double x) noexcept;
+__asm__(".symver handeye_lwpr_exp_core,__exp_finite@GLIBC_2.15");
+#else
+#define HANDEYE_LWPR_EXP_CORE 0
+#endif
+
 namespace handeye::lwpr {
 namespace {
+
+// e^x, std::exp's bits (see above).
+HANDEYE_LWPR_HELPER double expo(double x) noexcept {
+#if HANDEYE_LWPR_EXP_CORE
+  return handeye_lwpr_exp_core(x);
+#else
+  return std::exp(x);
+#endif
+}
 
 constexpr double kUpdateThreshold = 0.001;  // activation below which an RF does not learn
 
@@ -222,9 +249,9 @@ HANDEYE_LWPR_HELPER void element_steps(ReceptiveField& rf, Elements elements, co
     });
     elements([&]<class V>(int k) {
       if constexpr (sizeof(V) > sizeof(double)) {
-        store<V>(alpha + k, V{std::exp(b[k]), std::exp(b[k + 1])});  // one store: the pass below loads the pair
+        store<V>(alpha + k, V{expo(b[k]), expo(b[k + 1])});  // one store: the pass below loads the pair
       } else {
-        alpha[k] = std::exp(b[k]);
+        alpha[k] = expo(b[k]);
       }
     });
     elements([&]<class V>(int k) {
@@ -474,7 +501,7 @@ HANDEYE_LWPR_HELPER void block_quadratic(int n_rt, Packing packing, const double
 }  // namespace
 
 double Model::weight(double q, double q_skip) const noexcept {
-  if (p_.kernel == Kernel::gaussian) return q > q_skip ? 0.0 : std::exp(-0.5 * q);
+  if (p_.kernel == Kernel::gaussian) return q > q_skip ? 0.0 : expo(-0.5 * q);
   return q < 4.0 ? (1.0 - 0.25 * q) * (1.0 - 0.25 * q) : 0.0;
 }
 
@@ -708,7 +735,7 @@ double Model::predict_jacobian(const double* x, double* y, double* J, double cut
       }
       double w = 0, dwdq2 = 0;  // d w / d xn = -dwdq2 * D (xn - c)
       if (p_.kernel == Kernel::gaussian) {
-        w = std::exp(-0.5 * q);
+        w = expo(-0.5 * q);
         dwdq2 = w;
       } else if (q < 4.0) {
         w = (1.0 - 0.25 * q) * (1.0 - 0.25 * q);
@@ -772,6 +799,10 @@ Prediction Model::predict(const std::vector<double>& x, double cutoff) const {
   out.max_w = predict(x.data(), out.y.data(), out.conf.data(), cutoff);
   return out;
 }
+
+double exp_same_as_std(double x) noexcept { return expo(x); }
+
+bool exp_core_in_use() noexcept { return HANDEYE_LWPR_EXP_CORE != 0; }
 
 Model::Isa Model::best_isa() noexcept {
   static const Isa best = [] {

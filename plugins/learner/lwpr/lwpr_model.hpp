@@ -23,6 +23,13 @@
 
 namespace handeye::lwpr {
 
+/// e^x with std::exp's bits. Under glibc on x86-64 it calls the core of
+/// libm's exp without the errno wrapper around it (see lwpr_model.cpp);
+/// elsewhere, or built with HANDEYE_LWPR_NO_EXP_CORE, it is std::exp.
+double exp_same_as_std(double x) noexcept;
+/// Whether exp_same_as_std calls libm's exp core rather than std::exp.
+bool exp_core_in_use() noexcept;
+
 enum class Kernel { gaussian, bisquare };
 
 /// Table II's parameters under the paper's names.

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -342,6 +343,41 @@ TEST(Lwpr, EveryFieldIsWeighedByItsOwnKernelInEachUpdate) {
       EXPECT_GT(checked, 2000U);
     }
   }
+}
+
+// The kernels' e^x is std::exp to the bit wherever they take it: the meta
+// step's exp(b) for b in [-10, 10], the Gaussian kernel's exp(-q/2) for
+// q >= 0 down to the subnormals and to zero; and beyond, overflow, infinities,
+// NaN and the zeros, though the kernels never pass them.
+TEST(Lwpr, ExpCoreGivesStdExpBits) {
+#if defined(__GLIBC__) && defined(__x86_64__)
+  EXPECT_TRUE(exp_core_in_use()) << "glibc on x86-64 has the exp core";
+#endif
+  std::uint64_t state = 7;
+  auto uniform = [&state] {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(state >> 11) / 9007199254740992.0;
+  };
+  auto same = [](double x) {
+    return std::bit_cast<std::uint64_t>(exp_same_as_std(x)) == std::bit_cast<std::uint64_t>(std::exp(x));
+  };
+  std::size_t checked = 0;
+  for (int k = 0; k < 1000000; ++k) {
+    const double b = -10.0 + 20.0 * uniform();
+    const double q_half = -750.0 * uniform();
+    ASSERT_TRUE(same(b)) << std::hexfloat << b;
+    ASSERT_TRUE(same(q_half)) << std::hexfloat << q_half;
+    checked += 2;
+  }
+  for (const double x : {-10.0, 10.0, 0.0, -0.0, -708.3964185322641, -745.1332191019411, -745.2, 709.782712893384,
+                         710.0, 1e300, -1e300, std::numeric_limits<double>::infinity(),
+                         -std::numeric_limits<double>::infinity(), std::numeric_limits<double>::denorm_min()}) {
+    EXPECT_TRUE(same(x)) << std::hexfloat << x;
+    EXPECT_TRUE(same(std::nextafter(x, 0.0))) << std::hexfloat << x;
+    ++checked;
+  }
+  EXPECT_TRUE(std::isnan(exp_same_as_std(std::numeric_limits<double>::quiet_NaN())));
+  EXPECT_EQ(checked, 2000014U);
 }
 
 // The AVX kernels run the baseline's operations in its order, so a model
