@@ -437,10 +437,9 @@ template <int N, int B, class Packing>
 HANDEYE_LWPR_HELPER void block_quadratic(int n_rt, Packing packing, const double* block, std::size_t block_stride,
                             const double* xn, double* q_out) noexcept {
   const int n = N > 0 ? N : n_rt;
+  static_assert(std::is_same_v<Lanes, Pair>, "a block's lanes are loaded as a Pair");
   auto at = [block, block_stride](int b, int k) {
-    Lanes v;
-    std::memcpy(&v, block + b * block_stride + static_cast<std::ptrdiff_t>(k) * kLanes, sizeof v);
-    return v;
+    return load<Lanes>(block + b * block_stride + static_cast<std::ptrdiff_t>(k) * kLanes);
   };
   Lanes q[B] = {};
   if (packing == Packing::diagonal) {

@@ -198,8 +198,9 @@ int main(int argc, char** argv) {
       }
     } else if (mode == "side") {
       if (w.name == workloads(data).front().name || !only.empty()) {
-        std::printf("ours: %s kernels\n",
-                    handeye::lwpr::Model::best_isa() == handeye::lwpr::Model::Isa::avx ? "AVX" : "baseline");
+        std::printf("ours: %s kernels, e^x from %s\n",
+                    handeye::lwpr::Model::best_isa() == handeye::lwpr::Model::Isa::avx ? "AVX" : "baseline",
+                    handeye::lwpr::exp_core_in_use() ? "libm's exp core" : "std::exp");
       }
       std::vector<double> ref_u, our_u, ref_p, our_p;
       double worst = 0;
