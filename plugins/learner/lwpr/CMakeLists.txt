@@ -10,6 +10,13 @@ target_compile_options(handeye_lwpr PRIVATE ${HANDEYE_WARNINGS})
 if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   set_source_files_properties(lwpr_model.cpp PROPERTIES COMPILE_OPTIONS -Wno-pass-failed)
 endif()
+# The sanitizer and fuzzing builds compile the kernels once, for the
+# baseline: the AVX set is the same source, and under Clang's ASan, UBSan
+# and coverage each set (seven instantiations of every kernel) takes the
+# compiler minutes. Public, so that every user of the header agrees.
+if(HANDEYE_SANITIZE OR HANDEYE_FUZZ)
+  target_compile_definitions(handeye_lwpr PUBLIC HANDEYE_LWPR_NO_AVX)
+endif()
 set_target_properties(handeye_lwpr PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
                                               POSITION_INDEPENDENT_CODE ON)
 

@@ -14,8 +14,9 @@
 #include <string>
 #include <vector>
 
-// 1 where the kernels are also compiled for AVX (x86-64, GCC or Clang).
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+// 1 where the kernels are also compiled for AVX (x86-64, GCC or Clang;
+// not with HANDEYE_LWPR_NO_AVX, which the sanitizer and fuzzing builds set).
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)) && !defined(HANDEYE_LWPR_NO_AVX)
 #define HANDEYE_LWPR_AVX 1
 #else
 #define HANDEYE_LWPR_AVX 0
