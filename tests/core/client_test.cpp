@@ -153,7 +153,10 @@ TEST_F(ClientTest, ACommandSentAndNotAnsweredSaysTheDaemonMayHaveStartedIt) {
   ASSERT_TRUE(c.call(Command::simple(Command::Kind::stop), {}, 10.0).ok());
   // A daemon that stops answering (stopped, its readers still matched: it
   // may have taken the command) is told apart from one that is not there.
-  ASSERT_TRUE(daemon_->stop(std::chrono::seconds(10))) << "the daemon did not stop";
+  if (!daemon_->stop(std::chrono::seconds(10))) {
+    daemon_->resume();  // the suite's other tests share it
+    FAIL() << "the daemon did not stop";
+  }
   const Outcome o = c.call(Command::simple(Command::Kind::stop), {}, 0.3);
   daemon_->resume();
   EXPECT_EQ(o.kind, Outcome::Kind::no_daemon);
