@@ -91,10 +91,18 @@ TEST(DaemonVision, TheEyeDrawsItsViewOnlyWhileImagesAreWantedAndAtTheirRate) {
   EXPECT_EQ(images.images(), 0u) << "nobody watches: nothing is drawn";
   ViewImage got;
   EXPECT_FALSE(images.take(got, 0));
-  // 5 images a second, for 1.2 s of frames at the camera's 20 Hz.
+  // 5 images a second, from frames at the camera's 20 Hz: for at least
+  // 1.2 s and until three are drawn (under a sanitizer on a loaded machine
+  // they can take longer), then at most the rate asked over the time taken.
   images.want(0.2, 80);
   const auto t0 = std::chrono::steady_clock::now();
-  std::this_thread::sleep_for(std::chrono::milliseconds(1200));
+  ASSERT_TRUE(wait_for(
+      d,
+      [&] {
+        return images.images() >= 3 && std::chrono::steady_clock::now() - t0 >= std::chrono::milliseconds(1200);
+      },
+      std::chrono::seconds(30)))
+      << "images are drawn while wanted";
   const std::uint64_t drawn = images.images();
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_GE(drawn, 3u);
