@@ -25,6 +25,19 @@ using Table = std::vector<std::vector<double>>;
 using cross::a1;
 using cross::rows;
 
+// A small LCG's draws in [0, 1): the same inputs on every standard library.
+class Uniform {
+ public:
+  explicit Uniform(std::uint64_t seed) : state_(seed) {}
+  double operator()() {
+    state_ = state_ * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(state_ >> 11) / 9007199254740992.0;
+  }
+
+ private:
+  std::uint64_t state_;
+};
+
 // A2: the full metric with meta-learning of its learning rates.
 Parameters a2() {
   Parameters p = a1();
@@ -231,11 +244,7 @@ TEST(Lwpr, EachFieldsActivationIsTheQuadraticFormOfItsOwnD) {
 // every prediction and bound, for the unrolled input counts and the
 // general loop, the diagonal metric and the full one with meta-learning.
 TEST(Lwpr, FieldsLearningInPairsGiveTheBitsOfOneAtATime) {
-  std::uint64_t state = 12345;
-  auto uniform = [&state] {  // a small LCG: the same inputs on every library
-    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
-    return static_cast<double>(state >> 11) / 9007199254740992.0;
-  };
+  Uniform uniform(12345);
   for (const int n : {2, 3, 5, 7}) {
     for (const bool full : {false, true}) {
       Parameters p;
@@ -292,11 +301,7 @@ TEST(Lwpr, FieldsLearningInPairsGiveTheBitsOfOneAtATime) {
 // input counts and the general loop, and field counts odd and even (the
 // scan takes two blocks of fields at a time, and one at the end).
 TEST(Lwpr, EveryFieldIsWeighedByItsOwnKernelInEachUpdate) {
-  std::uint64_t state = 4242;
-  auto uniform = [&state] {
-    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
-    return static_cast<double>(state >> 11) / 9007199254740992.0;
-  };
+  Uniform uniform(4242);
   for (const int n : {2, 6, 7}) {
     for (const Kernel kernel : {Kernel::gaussian, Kernel::bisquare}) {
       const char* kind = kernel == Kernel::gaussian ? "Gaussian" : "bisquare";
@@ -353,31 +358,23 @@ TEST(Lwpr, ExpCoreGivesStdExpBits) {
 #if defined(__GLIBC__) && defined(__x86_64__)
   EXPECT_TRUE(exp_core_in_use()) << "glibc on x86-64 has the exp core";
 #endif
-  std::uint64_t state = 7;
-  auto uniform = [&state] {
-    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
-    return static_cast<double>(state >> 11) / 9007199254740992.0;
-  };
+  Uniform uniform(7);
   auto same = [](double x) {
     return std::bit_cast<std::uint64_t>(exp_same_as_std(x)) == std::bit_cast<std::uint64_t>(std::exp(x));
   };
-  std::size_t checked = 0;
   for (int k = 0; k < 1000000; ++k) {
     const double b = -10.0 + 20.0 * uniform();
     const double q_half = -750.0 * uniform();
     ASSERT_TRUE(same(b)) << std::hexfloat << b;
     ASSERT_TRUE(same(q_half)) << std::hexfloat << q_half;
-    checked += 2;
   }
   for (const double x : {-10.0, 10.0, 0.0, -0.0, -708.3964185322641, -745.1332191019411, -745.2, 709.782712893384,
                          710.0, 1e300, -1e300, std::numeric_limits<double>::infinity(),
                          -std::numeric_limits<double>::infinity(), std::numeric_limits<double>::denorm_min()}) {
     EXPECT_TRUE(same(x)) << std::hexfloat << x;
     EXPECT_TRUE(same(std::nextafter(x, 0.0))) << std::hexfloat << x;
-    ++checked;
   }
   EXPECT_TRUE(std::isnan(exp_same_as_std(std::numeric_limits<double>::quiet_NaN())));
-  EXPECT_EQ(checked, 2000014U);
 }
 
 // The AVX kernels run the baseline's operations in its order, so a model
@@ -387,11 +384,7 @@ TEST(Lwpr, ExpCoreGivesStdExpBits) {
 TEST(Lwpr, AvxAndBaselineKernelsGiveTheSameBits) {
   ASSERT_TRUE(Model::has_isa(Model::Isa::baseline));
   if (!Model::has_isa(Model::Isa::avx)) GTEST_SKIP() << "this build or CPU has no AVX";
-  std::uint64_t state = 99;
-  auto uniform = [&state] {
-    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
-    return static_cast<double>(state >> 11) / 9007199254740992.0;
-  };
+  Uniform uniform(99);
   for (const int n : {2, 3, 6, 7}) {
     for (const int kind : {0, 1, 2}) {  // diagonal metric; full with meta-learning; the same, bisquare kernel
       const auto u = static_cast<std::size_t>(n);
