@@ -57,36 +57,31 @@ void ChildProcess::signal(int sig) const {
 
 bool ChildProcess::stop(std::chrono::milliseconds timeout) {
   if (pid_ <= 0 || reaped_ || kill(pid_, SIGSTOP) != 0) return false;
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  for (;;) {
-    int status = 0;
-    const pid_t r = waitpid(pid_, &status, WNOHANG | WUNTRACED);
-    if (r == pid_ && WIFSTOPPED(status)) return true;
-    if (r == pid_) {  // it ended instead
-      reaped_ = true;
-      return false;
-    }
-    if (std::chrono::steady_clock::now() > deadline) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  }
+  const auto status = wait_status(WUNTRACED, timeout);
+  return status && WIFSTOPPED(*status);  // else not within timeout, or it ended instead
 }
 
 void ChildProcess::resume() const { signal(SIGCONT); }
 
-std::optional<int> ChildProcess::wait(std::chrono::milliseconds timeout) {
+std::optional<int> ChildProcess::wait_status(int options, std::chrono::milliseconds timeout) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   for (;;) {
     int status = 0;
-    const pid_t r = waitpid(pid_, &status, WNOHANG);
-    if (r == pid_) {
-      reaped_ = true;
-      if (WIFEXITED(status)) return WEXITSTATUS(status);
-      if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
-      return -1;
+    if (waitpid(pid_, &status, WNOHANG | options) == pid_) {
+      if (WIFEXITED(status) || WIFSIGNALED(status)) reaped_ = true;
+      return status;
     }
     if (std::chrono::steady_clock::now() > deadline) return std::nullopt;
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
+}
+
+std::optional<int> ChildProcess::wait(std::chrono::milliseconds timeout) {
+  const auto status = wait_status(0, timeout);
+  if (!status) return std::nullopt;
+  if (WIFEXITED(*status)) return WEXITSTATUS(*status);
+  if (WIFSIGNALED(*status)) return 128 + WTERMSIG(*status);
+  return -1;
 }
 
 int run_command(const std::vector<std::string>& argv, std::string& output,

@@ -35,6 +35,10 @@ class ChildProcess {
   std::optional<int> wait(std::chrono::milliseconds timeout);
 
  private:
+  /// waitpid's status for the child (WNOHANG | options), polled until it
+  /// reports one or `timeout` passes; an end marks the child reaped.
+  std::optional<int> wait_status(int options, std::chrono::milliseconds timeout);
+
   pid_t pid_ = -1;
   bool reaped_ = false;
 };
