@@ -34,6 +34,10 @@ add_library(handeye_core STATIC
   src/control_loop.cpp
   src/csv.cpp
   src/dds_bridge.cpp
+  src/dds_commands.cpp
+  src/dds_manager.cpp
+  src/dds_replies.cpp
+  src/dds_state.cpp
   src/daemon.cpp
   src/executive.cpp
   src/histogram.cpp

@@ -372,10 +372,12 @@ void Client::Impl::take_replies(std::vector<std::function<void()>>& calls) {
   void* samples[1] = {&r};
   dds_sample_info_t info[1];
   while (dds_take(reply_reader, samples, info, 1, 1) > 0) {
-    if (!info[0].valid_data || name != r.client) continue;
+    // reused_id: a refusal of another command under an id of ours in
+    // flight (this library never reuses one): not about our request.
+    if (!info[0].valid_data || name != r.client || r.reused_id) continue;
     const std::lock_guard<std::mutex> lock(mutex);
     auto it = pending.find(r.request_id);
-    if (it == pending.end()) continue;
+    if (it == pending.end() || r.command_kind != it->second.cmd.kind) continue;
     Pending& p = it->second;
     const std::string reason = r.reason;
     if (r.kind == handeye_REPLY_ACCEPTED) {

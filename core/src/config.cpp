@@ -308,7 +308,7 @@ Expected<DaemonConfig> check(const YAML::Node& root, const std::string& name) {
   if (c.map(root, "", {"daemon", "executive", "components", "dds"})) {
     if (const YAML::Node d = root["dds"]) {
       if (c.map(d, "dds", {"enabled", "domain", "partition", "config", "joint_rate_hz", "image_rate_hz",
-                                "image_quality", "security"})) {
+                                "image_quality", "security", "orphan_grace_s", "workspace_radius_m"})) {
         c.boolean(d, "dds", "enabled", cfg.dds_enabled);
         long long domain = 0;
         if (c.integer(d, "dds", "domain", 0, 232, domain)) cfg.dds_domain = static_cast<std::uint32_t>(domain);
@@ -324,6 +324,8 @@ Expected<DaemonConfig> check(const YAML::Node& root, const std::string& name) {
         cfg.dds_config_given = c.string(d, "dds", "config", cfg.dds_config);
         c.number(d, "dds", "joint_rate_hz", 0.0, 1000.0, cfg.dds_joint_rate_hz);
         c.number(d, "dds", "image_rate_hz", 0.0, 60.0, cfg.dds_image_rate_hz);
+        c.number(d, "dds", "orphan_grace_s", 0.0, 86400.0, cfg.dds_orphan_grace_s);
+        c.number(d, "dds", "workspace_radius_m", 0.01, 100.0, cfg.dds_workspace_radius_m);
         long long quality = cfg.dds_image_quality;
         if (c.integer(d, "dds", "image_quality", 1, 100, quality)) cfg.dds_image_quality = static_cast<int>(quality);
         if (const YAML::Node sec = d["security"]) {

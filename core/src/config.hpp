@@ -40,6 +40,10 @@ struct DaemonConfig {
   double dds_joint_rate_hz = 100;
   double dds_image_rate_hz = 5;  ///< the camera topic's images (0: none)
   int dds_image_quality = 80;    ///< their JPEG quality
+  /// How long a goal runs on after its client's DDS participant has left
+  /// the domain (deleted, or its lease ran out) before it is ended.
+  double dds_orphan_grace_s = 2;
+  double dds_workspace_radius_m = 1.0;  ///< reach targets farther from the root are refused
   /// DDS Security (`dds.security`): the directory of the CA and governance,
   /// and the daemon's identity in it (DIR/NAME); empty: no security.
   std::string dds_security_dir, dds_security_identity;

@@ -238,6 +238,7 @@ void ControlLoop::enable(std::size_t slot) noexcept {
   // The status may point into a plugin since reloaded: cleared before the
   // RT thread sees the slot again.
   slots_[slot]->status = {};  // (`live` is the RT thread's alone: it clears it itself)
+  slots_[slot]->open.clear();
   slots_[slot]->fault.store(0, std::memory_order_relaxed);
   slots_[slot]->enabled.store(true, std::memory_order_release);
 }
@@ -367,6 +368,7 @@ void ControlLoop::arbitrate(const CycleContext& ctx) noexcept {
       if (!s.enabled.load(std::memory_order_acquire) || !s.status.busy || !needs_vision(s.goal)) continue;
       s.beh->cancel(blind_why());
       s.status = s.beh->status();
+      settle(si, blind_why());
     }
   }
   blind_seen_ = blind;
@@ -379,6 +381,8 @@ void ControlLoop::arbitrate(const CycleContext& ctx) noexcept {
   for (int i = 0; i < handed_on; ++i) serve(waiting[static_cast<std::size_t>(i)], estop);
   Goal g;
   while (goals_.try_pop(g)) serve(g, estop);
+  Cancel c;
+  while (cancels_.try_pop(c)) cancel_ticket(c);
   // Derived every cycle from what is enabled: a reflex that was disabled
   // while engaged (by the manager, or by a fault) no longer holds the
   // others.
@@ -402,6 +406,26 @@ void ControlLoop::end_goal(std::size_t si, const char* why) noexcept {
   if (s.beh != nullptr && s.live && s.status.busy) s.beh->cancel(why);
   s.live = false;
   s.status = {};
+  settle(si, why, true);
+}
+
+void ControlLoop::settle(std::size_t si, const char* why, bool leaving) noexcept {
+  Slot& s = *slots_[si];
+  if (s.open.empty() || (s.status.busy && !leaving)) return;
+  // Copied out first: answering closes them.
+  const OpenGoals left = s.open;
+  s.open.clear();
+  for (std::size_t i = 0; i < left.size(); ++i) {
+    Goal g;
+    g.kind = left[i].kind;
+    g.ticket = left[i].ticket;
+    if (why != nullptr) {
+      answer(s.mc->name(), g, EventKind::goal_failed, why);
+    } else {
+      answer(s.mc->name(), g, EventKind::goal_failed, s.mc->name(),
+             " ended it without a final answer");
+    }
+  }
 }
 
 void ControlLoop::update(std::size_t si, const CycleContext& ctx) noexcept {
@@ -431,6 +455,7 @@ void ControlLoop::update(std::size_t si, const CycleContext& ctx) noexcept {
                rc == ReturnType::error ? FaultReason::failed : FaultReason::requested_deactivate);
   } else {
     s.status = s.beh->status();
+    settle(si);
   }
 }
 
@@ -517,6 +542,13 @@ bool ControlLoop::submit(int network, std::span<const double> x,
 }
 
 bool ControlLoop::push_event(std::string_view source, Event& event) noexcept {
+  if (event.kind == EventKind::goal_done || event.kind == EventKind::goal_failed ||
+      event.kind == EventKind::goal_rejected) {
+    if (OpenGoals::has_client(event.ticket)) {
+      for (std::size_t si : behaviour_slots_) (void)slots_[si]->open.close(event.ticket);
+      last_final_ = event.ticket;
+    }
+  }
   const std::size_t n = std::min(source.size(), sizeof event.source - 1);
   if (n != 0) std::memcpy(event.source, source.data(), n);
   event.source[n] = '\0';
@@ -548,7 +580,16 @@ bool ControlLoop::gripper_closed() const noexcept {
 bool ControlLoop::request(const Goal& goal) noexcept {
   if (request_count_ >= kRequests) return false;
   requests_[static_cast<std::size_t>(request_count_++)] = goal;
+  // The goal's answers are now the taker's to give: its ticket goes with it.
+  for (std::size_t si : behaviour_slots_) (void)slots_[si]->open.close(goal.ticket);
   return true;
+}
+
+bool ControlLoop::handed_on(const GoalTicket& ticket) const noexcept {
+  for (int i = 0; i < request_count_; ++i) {
+    if (OpenGoals::same(requests_[static_cast<std::size_t>(i)].ticket, ticket)) return true;
+  }
+  return false;
 }
 
 bool ControlLoop::push_goal(const Goal& goal) noexcept {
@@ -589,6 +630,7 @@ void ControlLoop::cancel_others(const char* why) noexcept {
     if (s.reflex || !s.enabled.load(std::memory_order_acquire) || !s.status.busy) continue;
     s.beh->cancel(why);
     s.status = s.beh->status();
+    settle(si, why);
   }
 }
 
@@ -624,6 +666,7 @@ void ControlLoop::cancel_all(const char* why) noexcept {
     if (!s.enabled.load(std::memory_order_acquire) || !s.status.busy) continue;
     s.beh->cancel(why);
     s.status = s.beh->status();
+    settle(si, why);
   }
   reflex_engaged_ = false;
 }
@@ -680,14 +723,49 @@ void ControlLoop::serve(const Goal& g, bool estop) noexcept {
            o.status.phase != nullptr ? o.status.phase : "", ")");
   } else {
     Slot& t = *slots_[taker];
+    last_final_ = GoalTicket{};
     if (const char* why = t.beh->on_goal(g)) {
       answer(t.mc->name(), g, EventKind::goal_rejected, why);
     } else {
       t.status = t.beh->status();
       t.goal = g.kind;
+      t.ticket = g.ticket;
       answer(t.mc->name(), g, EventKind::goal_accepted, "accepted by ", t.mc->name());
+      // Open until its final answer, unless it was handed on at once (a
+      // confirm, as a reach: the taker answers it).
+      OpenGoals::Entry evicted;
+      const bool answered = OpenGoals::same(last_final_, g.ticket);  // within on_goal
+      if (!answered && !handed_on(g.ticket) && t.open.add(g, evicted)) {
+        Goal old;
+        old.kind = evicted.kind;
+        old.ticket = evicted.ticket;
+        answer(t.mc->name(), old, EventKind::goal_failed, t.mc->name(),
+               " holds too many goals open; the oldest is ended");
+      }
+      settle(taker);
     }
   }
+}
+
+void ControlLoop::cancel_ticket(const Cancel& c) noexcept {
+  for (std::size_t si : behaviour_slots_) {
+    Slot& s = *slots_[si];
+    if (!s.enabled.load(std::memory_order_acquire) || !s.status.busy || !s.open.contains(c.ticket)) continue;
+    s.beh->cancel(c.why);
+    s.status = s.beh->status();
+    settle(si, c.why);
+  }
+  // A goal handed on and not served yet goes too.
+  int kept = 0;
+  for (int i = 0; i < request_count_; ++i) {
+    const Goal& r = requests_[static_cast<std::size_t>(i)];
+    if (OpenGoals::same(r.ticket, c.ticket)) {
+      answer(kLoopSource, r, EventKind::goal_failed, c.why);
+    } else {
+      requests_[static_cast<std::size_t>(kept++)] = r;
+    }
+  }
+  request_count_ = kept;
 }
 
 void ControlLoop::report(const CycleContext& ctx) noexcept {

@@ -19,8 +19,15 @@
 // component that depends on it; the manager picks the fault up with
 // take_faults() and runs the lifecycle side off the RT thread.
 //
+// Goals: each accepted goal gets exactly one final answer, whatever the
+// behaviour does (open_goals.hpp): the loop answers for a behaviour that
+// goes idle, or leaves the RT path, with goals it has not answered. A goal
+// for the arm while another behaviour owns it is refused, naming the owner.
+//
 // Thread contract: build(), enable(), disable(), take_faults() and quiesce()
-// on the manager thread; the tasks on the RT thread; estop() from any thread.
+// on the manager thread; the tasks on the RT thread; estop() from any thread;
+// push_goal() from any thread (serialised); push_cancel() from one thread
+// (the DDS bridge's).
 #pragma once
 
 #include <array>
@@ -41,6 +48,7 @@
 #include "handeye/saccades.hpp"
 #include "head_history.hpp"
 #include "lifecycle.hpp"
+#include "open_goals.hpp"
 
 #include <mutex>
 
@@ -172,6 +180,20 @@ class ControlLoop final {
   /// queues a goal for the RT thread, which hands it to the behaviour that
   /// takes it and answers with an event. False when the queue is full.
   bool push_goal(const Goal& goal) noexcept;
+  /// The goal producer: whether push_goal has room now.
+  bool goal_room() noexcept {
+    const std::lock_guard<std::mutex> lock(goal_push_mutex_);
+    return goals_.room_approx() > 0;
+  }
+  /// One producer (the DDS bridge's thread): ends the goal with this ticket,
+  /// wherever it runs or waits, as failed with `why` (the goal of a client
+  /// that has left the domain). A ticket no goal has is ignored. False when
+  /// the queue is full.
+  struct Cancel {
+    GoalTicket ticket;
+    char why[96] = {};
+  };
+  bool push_cancel(const Cancel& cancel) noexcept { return cancels_.try_push(cancel); }
   /// One consumer thread: the next event from the RT thread.
   bool pop_event(Event& event) noexcept { return events_.try_pop(event); }
   /// One producer (the manager thread): the obstacle map's estimates, for
@@ -210,6 +232,8 @@ class ControlLoop final {
     bool live = false;    // RT-private: a behaviour updated since it was enabled
     bool reflex = false;  // runs last; suspends the others while busy
     GoalKind goal = GoalKind::stop;  // RT-private: the kind of the goal it last took
+    GoalTicket ticket;               // RT-private: and that goal's ticket
+    OpenGoals open;                  // RT-private: accepted, not finally answered (enable() resets)
     std::atomic<std::uint32_t> accepts{0};  // GoalKind bits, set at enable()
     BehaviourStatus status;                 // RT-private, this cycle's
   };
@@ -235,6 +259,12 @@ class ControlLoop final {
   /// clears its status (RT thread).
   void end_goal(std::size_t slot, const char* why) noexcept;
   void serve(const Goal& g, bool estop) noexcept;
+  /// Ends the goal with `c.ticket` (RT thread, from the cancel queue).
+  void cancel_ticket(const Cancel& c) noexcept;
+  /// Answers, failed, the goals the slot's behaviour left open when it is
+  /// idle, or `leaving` the RT path: with `why` (the reason it was
+  /// cancelled with), else saying it gave no answer. RT thread.
+  void settle(std::size_t slot, const char* why = nullptr, bool leaving = false) noexcept;
   void cancel_all(const char* why) noexcept;
   /// The loop's own answer to a goal, from `source` (a behaviour's name, or
   /// the loop's when no behaviour decided).
@@ -251,6 +281,8 @@ class ControlLoop final {
   void gripper(bool close) noexcept;
   bool gripper_closed() const noexcept;
   bool request(const Goal& goal) noexcept;
+  /// Whether a goal with this ticket waits to be served (handed on).
+  bool handed_on(const GoalTicket& ticket) const noexcept;
   void cancel_others(const char* why) noexcept;
   void report(const CycleContext& ctx) noexcept;
   /// Whether an enabled reflex is busy (RT thread).
@@ -294,9 +326,11 @@ class ControlLoop final {
   bool reflex_engaged_ = false, estop_seen_ = false;
   std::mutex goal_push_mutex_;
   SpscQueue<Goal, 64> goals_;
+  SpscQueue<Cancel, 16> cancels_;
   static constexpr int kRequests = 4;  // goals behaviours hand on (RT-private)
   std::array<Goal, kRequests> requests_{};
   int request_count_ = 0;
+  GoalTicket last_final_;  // RT: the newest final event's ticket
   SpscQueue<Event, 512> events_;
   std::atomic<std::uint64_t> events_lost_{0};
   BehaviourReport report_scratch_;

@@ -366,11 +366,17 @@ Expected<std::vector<std::string>> Daemon::train_networks(const std::string& nam
   return started;
 }
 
-std::vector<std::string> Daemon::cancel_training(const std::string& name) {
+Expected<std::vector<std::string>> Daemon::cancel_training(const std::string& name) {
   std::vector<std::string> cancelled;
   for (const std::string& n : networks_named(name)) {
     Network* net = network(n);
-    if (net != nullptr && net->trainer && net->trainer->cancel_training()) cancelled.push_back(n);
+    if (net == nullptr) {
+      std::string known;
+      for (const std::string& k : network_names()) known += (known.empty() ? "" : ", ") + k;
+      return Error{"no network named '" + n + "' (" +
+                   (known.empty() ? std::string("this daemon has none") : "the networks: " + known) + ")"};
+    }
+    if (net->trainer && net->trainer->cancel_training()) cancelled.push_back(n);
   }
   return cancelled;
 }

@@ -93,9 +93,10 @@ class Daemon {
   /// others did not. An error when none started.
   Expected<std::vector<std::string>> train_networks(const std::string& name,
                                                     const TrainingJob& job, std::string& refused);
-  /// Ends the training runs going on (they finish as failed, "cancelled"):
-  /// the networks whose run was cancelled.
-  std::vector<std::string> cancel_training(const std::string& name);
+  /// Ends the training runs going on of network `name` (empty: every
+  /// network; they finish as failed, "cancelled"): the networks whose run
+  /// was cancelled, or an error when no network has that name.
+  Expected<std::vector<std::string>> cancel_training(const std::string& name);
   /// The names of the networks (learner components), in configuration order.
   std::vector<std::string> network_names() const;
   /// The vision thread of vision component `name` while it is active, else

@@ -1,21 +1,44 @@
-// The daemon's DDS side (Eclipse Cyclone DDS, in-process): publishes the
-// latched daemon status and the joint states (on the bridge's own thread, at
-// the configured rate), takes commands and answers each with exactly one
-// final reply (in a listener, on Cyclone's receive thread). The RT thread never calls DDS
-// and never waits for the bridge: joint states come from the control loop's
-// Latest, commands that act (e-stop) set atomics the RT thread reads.
+// The daemon's DDS side (Eclipse Cyclone DDS, in-process): takes commands and
+// answers each with exactly one final reply, publishes the daemon's state,
+// and turns the RT thread's events into the events topic and goal replies.
+// The RT thread never calls DDS and never waits for the bridge: joint states
+// come from the control loop's Latest, goals go to it through its queue,
+// commands that act at once (e-stop) set atomics it reads.
 //
-// Commands are checked by the command router (command_router.hpp) before
-// anything reaches the RT side; a request id still in flight is refused.
+// Four threads run the bridge. Each owns its state: nothing here is written
+// by two threads, and what crosses between them goes through the SPSC queues
+// below (or the atomics each names its one writer of).
 //
-// Thread contract: start()/stop() and serve_manager() from the manager
-// thread; the state topics and the goals' replies on the bridge's thread;
-// commands by the command handler (on_command_data: Cyclone's receive
-// thread, one call at a time), except those that change components or
-// models, which it queues for the manager. Replies are keep-all and never
-// wait: a reply the writer's full history refuses waits in the pending
-// list, and the commands behind it in the reader (whose senders are then
-// throttled), until the readers have acknowledged.
+//   command handler  dds_commands.cpp. Cyclone's receive thread (the command
+//                    reader's listener), or the bridge thread when commands
+//                    were held back: one call at a time (command_calls_).
+//                    Checks each command (command_router.hpp) and answers it
+//                    at once, or hands it on: goals to the RT thread (and a
+//                    note of its sender to the bridge thread), component and
+//                    model jobs to the manager. Owns the requests in flight
+//                    (in_flight_: a request id in flight is refused), the
+//                    sender cache, the journal's rate limit.
+//   bridge thread    dds_bridge.cpp and dds_replies.cpp. Owns the reply outbox
+//                    (every reply that cannot go at once, the backlog of the
+//                    reply writer, which clients' reply readers are matched),
+//                    the goals in flight with their senders, the participants
+//                    on the domain. Drains the RT thread's events.
+//   state publisher  dds_state.cpp. A thread of its own: the joint states at
+//                    their rate, whatever commands do; percepts, behaviours,
+//                    the camera's images, and the latched status when asked.
+//   manager          dds_manager.cpp. The daemon's main loop (serve_manager):
+//                    jobs that change components or models, training runs,
+//                    the obstacle map (file, topic, the loop's copy), learner
+//                    and executive status.
+//
+// The handler answers at once only while the outbox is idle, so that a reply
+// never overtakes an earlier one to the same client; replies are keep-all and
+// never wait: a reply the writer's full history refuses waits in the outbox,
+// and commands wait in the reader (their senders throttled) until the readers
+// have acknowledged.
+//
+// Goals of a client whose participant has left the domain (deleted, or its
+// lease ran out) end after DdsOptions::orphan_grace_s, failed, saying so.
 #pragma once
 
 #include <dds/dds.h>
@@ -55,6 +78,7 @@ struct DdsOptions {
   double image_rate_hz = 5;         ///< the camera topic, while a reader is matched (0: none)
   int image_quality = 80;           ///< its JPEG quality
   double workspace_radius_m = 1.0;  ///< reach targets farther from the root are refused
+  double orphan_grace_s = 2.0;      ///< a gone client's goals end this long after
   std::string state_dir;            ///< told in the status, for clients on this host
 };
 
@@ -69,93 +93,103 @@ class DdsBridge {
   DdsBridge(const DdsBridge&) = delete;
   DdsBridge& operator=(const DdsBridge&) = delete;
 
-  /// Creates the domain, participant, topics, readers and writers, and
-  /// starts the thread. An error names what DDS refused.
+  /// Manager thread: creates the domain, participant, topics, readers and
+  /// writers, and starts the bridge and state threads. An error names what
+  /// DDS refused.
   Result start();
+  /// Manager thread: stops the threads and deletes every entity.
   void stop();
 
   /// Manager thread: carries out the commands that change components or
   /// models (reload, learner set, save, load, train), which only that
-  /// thread may do, and replies. Call it regularly (the main loop does).
+  /// thread may do, and queues their replies. Call it regularly (the main
+  /// loop does).
   void serve_manager();
 
+  /// Any thread: counts.
   std::uint64_t commands() const noexcept { return commands_.load(std::memory_order_relaxed); }
-  std::uint64_t replies() const noexcept { return replies_.load(std::memory_order_relaxed); }
+  std::uint64_t replies() const noexcept {
+    return replies_by_handler_.load(std::memory_order_relaxed) +
+           replies_by_bridge_.load(std::memory_order_relaxed);
+  }
 
  private:
   class View;
-  void run();
-  // The command handler: takes every command, routes it (command_router.hpp)
-  // and answers or hands it on.
-  void on_commands() noexcept;
-  void on_command_data() noexcept;
-  std::atomic<int> command_calls_{0};  // on_command_data's callers, the one running included
-  // The reply writer's history is full (write_reply); commands were left in
-  // the reader because of it.
-  std::atomic<bool> backlogged_{false}, commands_held_{false};
-  bool pending_for(const dds_guid_t& participant);
-  void handle(const handeye_Command& c, const dds_guid_t& sender);
-  dds_guid_t sender_of_current_{};  // command handler: the command being handled's
-  void answer_now(const handeye_Command& c, handeye_ReplyKind kind,
-                  const std::string& reason) noexcept;
-  // Bridge thread: the RT thread's events to the events topic and replies
-  // (at most `max` per call, so that the state topics keep their rates);
-  // the behaviours and percepts at their rates. True when events are left.
-  bool drain_events(int max);
-  void write_joints();
-  void write_behaviours();
-  void write_percepts();
-  // Bridge thread: images are drawn while the camera topic has a reader,
-  // and each new one is written.
-  void write_camera();
-  ViewImage image_;
-  bool image_wanted_ = false;
-  std::chrono::steady_clock::time_point next_camera_check_{};
-  // Manager thread, 1 Hz: learner status and executive statistics.
-  void write_learners();
-  void write_executive();
-  std::chrono::steady_clock::time_point next_slow_{}, next_components_{};
-  // Training runs being waited for (manager thread).
-  struct TrainingWait {
+  struct Entities;
+
+  // --- Between the threads ------------------------------------------------
+  /// What the command handler or the manager hands the bridge thread.
+  struct Note {
+    enum class Kind : std::uint8_t {
+      reply,          ///< send `reply` to `sender` (in order with the rest)
+      goal,           ///< a goal goes to the RT thread: its replies go to `sender`
+      forget_goal,    ///< that goal did not go after all
+      stop_training,  ///< the manager's part of a stop: `reply.reason`, what training it ended
+    };
+    Kind kind = Kind::reply;
+    handeye_Reply reply{};  ///< reply; goal and stop_training: client and request id
+    dds_guid_t sender{};
+    bool stop = false;            ///< goal: a stop, whose reply waits for the manager's part
+    bool release_request = true;  ///< reply: a final one, whose request id is free again
+  };
+  /// A request that has had its final reply: its id is free again (to the
+  /// command handler, which owns the requests in flight).
+  struct Finished {
+    char client[sizeof(handeye_Command::client)] = {};
+    std::uint64_t request_id = 0;
+  };
+  /// A contact from an obstacle event (bridge thread to the manager, which
+  /// owns the obstacle map).
+  struct Contact {
+    std::array<double, 3> a{}, b{};
+    std::int64_t stamp_ns = 0;
+    const char* kind = "touch";  ///< a static string: touch, stall
+  };
+  /// A job for the manager thread (from the command handler). `reply`
+  /// false: a stop's cancellation of training, whose outcome goes to the
+  /// bridge thread as a stop_training note.
+  struct ManagerCommand {
     handeye_Command cmd;
     dds_guid_t sender;
-    std::vector<std::string> waiting;
-    std::string done, failed;
+    bool reply = true;
   };
-  std::vector<TrainingWait> training_;
-  void serve_training();
-  bool reply_reader_of(const dds_guid_t& participant) noexcept;
-  // Caches, so that a command from a known client costs no built-in topic
-  // lookups (each allocates and copies QoS): which participant wrote
-  // through a publication handle (command handler only), and which participants'
-  // The journal's line for a command: what, and who (the identity).
+  SpscQueue<Note, 512> notes_from_handler_;    // handler -> bridge
+  SpscQueue<Note, 128> notes_from_manager_;    // manager -> bridge
+  SpscQueue<Finished, 512> finished_by_bridge_;   // bridge -> handler
+  SpscQueue<ManagerCommand, 64> to_manager_;      // handler -> manager
+  SpscQueue<Contact, 128> contacts_;              // bridge -> manager
+  // Written by the bridge thread only: the outbox has nothing waiting (and
+  // had every handler note up to notes_consumed_), and the reply writer's
+  // history is full.
+  std::atomic<bool> outbox_idle_{true}, backlogged_{false};
+  std::atomic<std::uint64_t> notes_consumed_{0};
+  // Written by the command handler only: how often it held commands back
+  // (the bridge thread takes them again when that moves).
+  std::atomic<std::uint64_t> held_{0};
+  // Status writes asked for (each counter has one writer: the handler's,
+  // the manager's); the state publisher writes when either moved.
+  std::atomic<std::uint64_t> status_by_handler_{0}, status_by_manager_{0};
+
+  // --- Command handler (dds_commands.cpp) --------------------------------
+  void on_command_data() noexcept;  // the listener; one caller at a time
+  void on_commands() noexcept;
+  void handle(const handeye_Command& c, const dds_guid_t& sender);
+  /// Answers the command being handled: at once when the outbox is idle and
+  /// the client's reply reader matched, else through the outbox.
+  void answer_now(const handeye_Command& c, handeye_ReplyKind kind,
+                  const std::string& reason, bool reused_id = false) noexcept;
+  bool post_from_handler(const Note& n) noexcept;
+  void release_finished() noexcept;
+  bool push_to_manager(const ManagerCommand& m) noexcept { return to_manager_.try_push(m); }
+  dds_guid_t sender_of(dds_instance_handle_t publication, const char*& identity) noexcept;
+  bool handler_knows_reader(const dds_guid_t& participant) noexcept;
   void log_command(const handeye_Command& cmd, const char* identity);
   void flush_command_log();
-  // Command handler: each command's hops, logged at stop. Arrival: from the
-  // writer's source timestamp to the take (the writer's clock: meaningful on
-  // one host); handling: routing, and the reply when it is answered at once.
-  Histogram arrival_hop_{100000}, handling_hop_{100000};
-  // Bridge thread: other participants, and the one that matches nothing.
-  void check_strangers();
-  struct Stranger {
-    dds_instance_handle_t instance = 0;
-    dds_guid_t key{};
-    std::chrono::steady_clock::time_point seen{};
-    std::string name;
-    bool checked = false;
-  };
-  std::vector<Stranger> strangers_;
-  static constexpr std::chrono::seconds kStrangerGrace{5};
-  static constexpr int kLoggedPerSecond = 20;
-  std::chrono::steady_clock::time_point log_window_{};  // command handler only
-  int log_lines_ = 0;
-  long log_skipped_ = 0;
-  // reply readers our writer has matched (a participant's GUID is never
-  // reused, so a match once seen stays true for as long as it matters).
-  /// The participant that wrote `publication`, and in `identity` the
-  /// identity its partition names (see ddsmodel::command_partition).
-  dds_guid_t sender_of(dds_instance_handle_t publication, const char*& identity) noexcept;
-  bool known_reply_reader(const dds_guid_t& participant) noexcept;
+  std::atomic<int> command_calls_{0};  // on_command_data's callers, the one running included
+  dds_guid_t sender_of_current_{};
+  std::uint64_t notes_posted_ = 0;  // to the bridge thread
+  RequestTracker in_flight_;        // accepted and not finally answered
+  static constexpr std::size_t kMaxGoalsInFlight = 128;
   static constexpr std::size_t kCache = 64;
   struct SenderEntry {
     dds_instance_handle_t publication = 0;
@@ -165,72 +199,142 @@ class DdsBridge {
   };
   SenderEntry senders_[kCache]{};
   std::size_t senders_next_ = 0;
-  std::mutex matched_mutex_;
-  dds_guid_t matched_[kCache]{};
-  std::size_t matched_count_ = 0, matched_next_ = 0;
+  dds_guid_t handler_readers_[kCache]{};  // reply readers seen matched
+  std::size_t handler_readers_count_ = 0, handler_readers_next_ = 0;
+  // Each command's hops, logged at stop. Arrival: from the writer's source
+  // timestamp to the take (the writer's clock: meaningful on one host);
+  // handling: routing, and the reply when it is answered at once.
+  Histogram arrival_hop_{100000}, handling_hop_{100000};
+  static constexpr int kLoggedPerSecond = 20;
+  std::chrono::steady_clock::time_point log_window_{};
+  int log_lines_ = 0;
+  long log_skipped_ = 0;
+  std::atomic<std::uint64_t> commands_{0}, replies_by_handler_{0};
+
+  // --- Bridge thread (dds_bridge.cpp, dds_replies.cpp) -------------------
+  void run();
+  /// The handler's and the manager's notes, in that order.
+  void take_notes();
+  void take_note(const Note& n);
+  /// The RT thread's events to the events topic and replies (at most `max`
+  /// per call); true when events are left.
+  bool drain_events(int max);
+  void reply_to_goal(const GoalTicket& ticket, handeye_ReplyKind kind, const char* text,
+                     bool final);
+  /// Participants on the domain: strangers (one matching nothing of ours)
+  /// are told of; those gone end their goals after the grace.
+  void check_participants();
+  void end_orphans();
+  // The outbox.
+  void post_reply(const handeye_Reply& reply, const dds_guid_t& sender, bool release_request);
   void send_pending();
-  /// Publishes the latched status in this state (any thread).
-  dds_return_t write_status(const char* state);
-  void reply_to(const handeye_Command& c, const dds_guid_t& sender, handeye_ReplyKind kind,
-                const std::string& reason);
-  /// Writes a reply: false when the write timed out (the readers' backlog),
-  /// and the reply is to be sent again.
   bool write_reply(const handeye_Reply& reply);
-  struct Entities;
-  Daemon& daemon_;
-  DdsOptions options_;
-  RouterLimits limits_;
-  std::string components_, digest_;
-  std::mutex components_mutex_;  // components_: the manager writes, the command handler reads
-  std::mutex status_mutex_;      // one status write at a time (command handler, manager)
-  Entities* e_ = nullptr;
-  std::int64_t started_ns_ = 0;  // CLOCK_REALTIME at start()
-  std::atomic<bool> running_{false};
-  std::atomic<std::uint64_t> commands_{0}, replies_{0};
-  // Requests accepted and not finally answered: goals until their final
-  // event, manager jobs until served.
-  RequestTracker in_flight_;
-  static constexpr std::size_t kMaxGoalsInFlight = 128;
-  // Replies whose client's reader our writer has not matched yet (at most
-  // kPendingMax; the oldest goes first).
-  static constexpr std::size_t kPendingMax = 1024;
+  bool reply_reader_of(const dds_guid_t& participant) noexcept;  // any thread: DDS queries only
+  bool known_reply_reader(const dds_guid_t& participant);
+  void release(const handeye_Reply& reply);  // the request's id is free again
+  void publish_outbox_state();
   struct Pending {
     handeye_Reply reply;
     dds_guid_t participant;
     std::chrono::steady_clock::time_point deadline;
+    bool release_request;
   };
-  std::mutex pending_mutex_;
+  static constexpr std::size_t kPendingMax = 1024;
   std::vector<Pending> pending_;
-  std::atomic<bool> have_pending_{false};
-  /// When the command handler last pushed a goal (steady clock, ns): the
-  /// bridge's thread polls for its events every kGoalPoll for kGoalWatch.
+  dds_guid_t matched_[kCache]{};
+  std::size_t matched_count_ = 0, matched_next_ = 0;
+  bool backlog_ = false;  // the writer refused a reply; mirrored in backlogged_
+  std::atomic<std::uint64_t> replies_by_bridge_{0};
+  // Goals in flight, from the handler's notes until their final reply.
+  struct GoalInFlight {
+    GoalTicket ticket;
+    dds_guid_t sender{};
+    handeye_CommandKind command = handeye_CMD_STATUS;
+    bool stop = false;
+    bool manager_part = false;  // a stop: the manager's part has come
+    std::string manager_text;   // what it says (training ended), or empty
+    bool final_waits = false;   // a stop's final reply, waiting for that part
+    handeye_ReplyKind final_kind = handeye_REPLY_DONE;
+    std::string final_text;
+    std::chrono::steady_clock::time_point final_deadline{};
+    bool orphan_cancelled = false;
+  };
+  std::vector<GoalInFlight> goals_;
+  GoalInFlight* goal_of(const GoalTicket& ticket) noexcept;
+  void finish_goal(std::vector<GoalInFlight>::iterator it, handeye_ReplyKind kind,
+                   const std::string& text);
+  void send_waiting_stops(bool force);
+  struct Participant {
+    dds_instance_handle_t instance = 0;
+    dds_guid_t key{};
+    std::chrono::steady_clock::time_point seen{};
+    std::string name;
+    bool checked = false;  // told of, or found matched
+    bool gone = false;
+    std::chrono::steady_clock::time_point gone_at{};
+  };
+  std::vector<Participant> participants_;
+  static constexpr std::chrono::seconds kStrangerGrace{5};
+  static constexpr std::size_t kParticipants = 256;
+  const char* contact_kind_ = "touch";  // the last touch or stall event's
+  /// When the command handler last pushed a goal (steady clock, ns; its one
+  /// writer): the bridge thread polls for its events every kGoalPoll for
+  /// kGoalWatch.
   std::atomic<std::int64_t> goal_pushed_ns_{std::numeric_limits<std::int64_t>::min() / 2};
   static constexpr std::chrono::nanoseconds kGoalPoll{100'000}, kGoalWatch{50'000'000};
-  // Commands for the manager thread (from the command handler: one producer).
-  // `reply` false: a stop's cancellation of training, answered by the stop.
-  struct ManagerCommand {
-    handeye_Command cmd;
-    dds_guid_t sender;
-    bool reply = true;
-  };
-  SpscQueue<ManagerCommand, 64> to_manager_;
-  std::mutex manager_push_mutex_;
-  bool push_to_manager(const ManagerCommand& m) noexcept;
   std::thread thread_;
 
-  // The obstacle map (obstacle_map.hpp): the bridge's thread adds the
-  // obstacle events' contacts; the manager thread saves it to the state
-  // directory and publishes it when it changed, and clears it on command.
+  // --- State publisher (dds_state.cpp) -----------------------------------
+  void run_state();
+  void write_joints();
+  void write_behaviours();
+  void write_percepts();
+  void write_camera();
+  /// Publishes the latched status in this state (the state thread; the
+  /// manager before it starts and after it stops).
+  dds_return_t write_status(const char* state);
+  ViewImage image_;
+  bool image_wanted_ = false;
+  std::chrono::steady_clock::time_point next_camera_check_{};
+  std::thread state_thread_;
+
+  // --- Manager thread (dds_manager.cpp) ----------------------------------
+  void serve_jobs();
+  void serve_training();
+  void manager_reply(const ManagerCommand& m, handeye_ReplyKind kind, const std::string& reason,
+                     bool final);
+  void write_learners();
+  void write_executive();
   void load_obstacles();
   void serve_obstacles(bool force);
-  std::mutex obstacles_mutex_;
+  void take_contacts();
+  std::chrono::steady_clock::time_point next_slow_{}, next_components_{};
+  struct TrainingWait {
+    handeye_Command cmd;
+    dds_guid_t sender;
+    std::vector<std::string> waiting;
+    std::string done, failed;
+  };
+  std::vector<TrainingWait> training_;
   ObstacleMap obstacles_;
-  std::uint64_t obstacles_saved_ = 0, obstacles_published_ = 0;  // manager thread
-  ControlLoop* obstacles_loop_ = nullptr;  // manager: the loop given the map, at this revision
+  std::uint64_t obstacles_saved_ = 0, obstacles_published_ = 0;
+  ControlLoop* obstacles_loop_ = nullptr;  // the loop given the map, at this revision
   std::uint64_t obstacles_in_loop_ = 0;
-  bool obstacles_dirty_file_ = false;  // manager: a save failed, try again
+  bool obstacles_dirty_file_ = false;  // a save failed, try again
   std::chrono::steady_clock::time_point next_obstacles_try_{};
-  const char* contact_kind_ = "touch";  // bridge thread: the last touch or stall event's
+
+  // --- Fixed at start, read by every thread ------------------------------
+  Daemon& daemon_;
+  DdsOptions options_;
+  RouterLimits limits_;
+  std::string digest_;
+  Entities* e_ = nullptr;
+  std::int64_t started_ns_ = 0;  // CLOCK_REALTIME at start()
+  std::atomic<bool> running_{false};
+  // The components' summary: the manager writes it; the handler (status
+  // replies) and the state publisher (the latched status) read it.
+  mutable std::mutex components_mutex_;
+  std::string components_;
 };
 
 }  // namespace handeye

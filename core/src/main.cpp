@@ -217,6 +217,8 @@ int run(const Options& o) {
     opts.joint_rate_hz = cfg.value().dds_joint_rate_hz;
     opts.image_rate_hz = cfg.value().dds_image_rate_hz;
     opts.image_quality = cfg.value().dds_image_quality;
+    opts.orphan_grace_s = cfg.value().dds_orphan_grace_s;
+    opts.workspace_radius_m = cfg.value().dds_workspace_radius_m;
     opts.state_dir = cfg.value().state_dir;
     bridge = std::make_unique<handeye::DdsBridge>(daemon, opts, daemon.components_summary(),
                                                   cfg.value().path);

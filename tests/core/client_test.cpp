@@ -62,7 +62,7 @@ TEST_F(ClientTest, StatusAndJointStates) {
   const auto st = c.status(10.0);
   ASSERT_TRUE(st.has_value());
   EXPECT_EQ(st->state, "running");
-  EXPECT_EQ(st->data_model_version, 8u);
+  EXPECT_EQ(st->data_model_version, 9u);
   EXPECT_NE(st->components.find("robot hardware sim"), std::string::npos) << st->components;
   // read, not take: a second call sees the latched status again.
   EXPECT_TRUE(c.status(1.0).has_value());

@@ -48,7 +48,7 @@ threading.Thread(target=lambda: log.extend(daemon.stdout), daemon=True).start()
 try:
     time.sleep(1.0)
     r = fast("status")
-    assert r.returncode == 0 and "status: handeyed 0.1.0 running, data model 8" in r.stdout, r
+    assert r.returncode == 0 and "status: handeyed 0.1.0 running, data model 9" in r.stdout, r
     r = fast("move", "J2", "0.3")
     assert r.returncode == 0, r
     lines = r.stdout.splitlines()

@@ -100,7 +100,7 @@ try:
     r = cli("--json", "status")
     assert r.returncode == 0, r
     s = json.loads(r.stdout)
-    assert s["state"] == "running" and s["data_model_version"] == 8, s
+    assert s["state"] == "running" and s["data_model_version"] == 9, s
     assert "robot hardware sim" in s["components"] and "hold behaviour hold" in s["components"], s
     # --domain wins over HANDEYE_DDS_DOMAIN, and another domain sees nothing.
     r = subprocess.run([handeye, "--domain", other_domain, "--timeout", "0.5", "status"], capture_output=True,

@@ -179,7 +179,7 @@ try:
         r = cli(lan, "--json", "status")
         assert r.returncode == 0, (r, d.text())
         s = json.loads(r.stdout)
-        assert s["state"] == "running" and s["data_model_version"] == 8, s
+        assert s["state"] == "running" and s["data_model_version"] == 9, s
         r = cli(lan, "--json", "home", timeout=10)
         assert r.returncode == 0, (r, d.text())
         plain_reasons = [x["reason"] for x in replies(r)]

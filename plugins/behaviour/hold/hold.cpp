@@ -1,9 +1,8 @@
-// hold: keeps the joints it owns where they were when it was activated.
-// The safe resting behaviour: after start, after a recovery, or while no
-// other behaviour commands the arm. It also takes `move` goals (handeye move
-// J2=0.3 ...): a minimum-jerk move of the named joints at a safe speed, done
-// when they arrive, after which it holds them there: the way a person
-// commissioning a robot moves one joint.
+// hold: takes `move` goals (handeye move J2=0.3 ...): a minimum-jerk move of
+// the named joints from their targets at a safe speed, done when they arrive,
+// after which they stay there (the loop keeps every joint at its last target;
+// idle, hold writes none): the way a person commissioning a robot moves one
+// joint. A move replaces the one under way, which ends "preempted by ...".
 //
 // params:
 //   joints: [names]      the joints to hold (default: every joint)
@@ -15,6 +14,8 @@
 //                        timeout_s replaces the whole move's time)
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <string_view>
 #include <string>
 #include <vector>
 
@@ -44,7 +45,6 @@ class Hold final : public handeye::Behaviour {
       if (!i) return handeye::Result::failure("joints: no joint named '" + n + "'");
       index_.push_back(*i);
     }
-    hold_.assign(layout.size(), 0.0);
     owned_.assign(layout.size(), false);
     for (std::size_t i : index_) owned_[i] = true;
     max_velocity_.clear();
@@ -70,19 +70,13 @@ class Hold final : public handeye::Behaviour {
     for (std::uint32_t k = 0; k < g.joint_count; ++k) {
       if (g.joint[k] >= owned_.size() || !owned_[g.joint[k]]) return "a joint it does not hold";
     }
+    // A move replaces the one under way (a person jogging joints expects
+    // the newest to win), which ends first, saying by whom.
+    if (moving_) preempted_by(g);
     goal_ = g;
-    // Minimum jerk peaks at 1.875 x the mean speed: the slowest joint sets
-    // the time so that none exceeds its safe speed.
-    double duration = 0.2;
-    for (std::uint32_t k = 0; k < g.joint_count; ++k) {
-      const std::size_t j = g.joint[k];
-      from_[k] = hold_[j];
-      const double speed = std::min(move_speed_, max_velocity_[j]);
-      duration = std::max(duration, 1.875 * std::abs(g.position[k] - from_[k]) / speed);
-    }
-    duration_s_ = duration;
-    deadline_s_ = g.timeout_s > 0 ? g.timeout_s : duration + settle_s_;
     elapsed_s_ = 0;
+    duration_s_ = 1;
+    start_ = true;  // from where the joints' targets are, at the next update
     moving_ = true;
     return nullptr;
   }
@@ -98,14 +92,27 @@ class Hold final : public handeye::Behaviour {
     return {true, "moving", std::min(1.0, elapsed_s_ / duration_s_)};
   }
 
-  void reseed(std::span<const handeye::JointState> measured) noexcept override {
-    for (std::size_t i : index_) hold_[i] = measured[i].position;
+  void reseed(std::span<const handeye::JointState>) noexcept override {
     if (moving_) finish(EventKind::goal_failed, "interrupted (suspended or reactivated)");
   }
 
   handeye::ReturnType update(const handeye::CycleContext& ctx,
                              std::span<const handeye::JointState> measured,
                              std::span<double> target) noexcept override {
+    if (moving_ && start_) {
+      // Minimum jerk peaks at 1.875 x the mean speed: the slowest joint
+      // sets the time so that none exceeds its safe speed.
+      start_ = false;
+      double duration = 0.2;
+      for (std::uint32_t k = 0; k < goal_.joint_count; ++k) {
+        const std::size_t j = goal_.joint[k];
+        from_[k] = target[j];
+        const double speed = std::min(move_speed_, max_velocity_[j]);
+        duration = std::max(duration, 1.875 * std::abs(goal_.position[k] - from_[k]) / speed);
+      }
+      duration_s_ = duration;
+      deadline_s_ = goal_.timeout_s > 0 ? goal_.timeout_s : duration + settle_s_;
+    }
     if (moving_) {
       elapsed_s_ += static_cast<double>(ctx.period_ns) * 1e-9;
       const double tau = std::min(1.0, elapsed_s_ / duration_s_);
@@ -115,7 +122,7 @@ class Hold final : public handeye::Behaviour {
       std::uint32_t worst_k = 0;
       for (std::uint32_t k = 0; k < goal_.joint_count; ++k) {
         const std::size_t j = goal_.joint[k];
-        hold_[j] = from_[k] + s * (goal_.position[k] - from_[k]);
+        target[j] = from_[k] + s * (goal_.position[k] - from_[k]);
         const double off = std::abs(measured[j].position - goal_.position[k]);
         if (off > worst) {
           worst = off;
@@ -138,7 +145,9 @@ class Hold final : public handeye::Behaviour {
         if (host_ != nullptr) (void)host_->emit(e);
       }
     }
-    for (std::size_t i : index_) target[i] = hold_[i];
+    // Idle, it writes nothing: the loop keeps every joint at its last target
+    // (the measured one after an activation), so hold sits beside behaviours
+    // that move the arm without pulling it back where it was.
     return handeye::ReturnType::ok;
   }
 
@@ -152,6 +161,34 @@ class Hold final : public handeye::Behaviour {
     e.set_text("move: ");
     e.add_text(why);
     e.value = 1.0;
+    (void)host_->emit(e);
+  }
+  void preempted_by(const handeye::Goal& g) noexcept {
+    moving_ = false;
+    if (host_ == nullptr) return;
+    handeye::Event e;
+    e.kind = EventKind::goal_failed;
+    e.ticket = goal_.ticket;
+    e.set_text("move: preempted by ");
+    const std::string_view client(g.ticket.client, strnlen(g.ticket.client, sizeof g.ticket.client));
+    if (client.empty()) {
+      e.add_text("a move of the daemon's own");
+    } else {
+      e.add_text(client);
+      e.add_text("'s move (request ");
+      char digits[24];
+      int d = 0;
+      std::uint64_t v = g.ticket.request_id;
+      do {
+        digits[d++] = static_cast<char>('0' + v % 10);
+        v /= 10;
+      } while (v > 0);
+      char text[24];
+      int n = 0;
+      while (d > 0) text[n++] = digits[--d];
+      e.add_text(std::string_view(text, static_cast<std::size_t>(n)));
+      e.add_text(")");
+    }
     (void)host_->emit(e);
   }
   static void append_number(handeye::Event& e, double v) noexcept {
@@ -173,14 +210,13 @@ class Hold final : public handeye::Behaviour {
 
   std::vector<std::string> names_;
   std::vector<std::size_t> index_;
-  std::vector<double> hold_;
   std::vector<bool> owned_;
   std::vector<double> max_velocity_;
   std::vector<std::string> names_of_;
   handeye::BehaviourHost* host_ = nullptr;
   double move_speed_ = 0.5, arrive_tolerance_ = 0.02, settle_s_ = 2.0;
   // The move in progress.
-  bool moving_ = false;
+  bool moving_ = false, start_ = false;
   handeye::Goal goal_;
   double from_[handeye::Goal::kMaxJoints] = {};
   double duration_s_ = 1, deadline_s_ = 1, elapsed_s_ = 0;

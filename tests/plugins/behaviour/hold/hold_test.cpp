@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <vector>
 
 #include "handeye/devices.hpp"
@@ -14,7 +15,10 @@ JointLayout layout() {
   return JointLayout({{"J1", -1, 1, 1}, {"J2", -1, 1, 1}, {"pan", -1, 1, 1}});
 }
 
-TEST(Hold, HoldsTheJointsItOwnsWhereTheyWereAtActivation) {
+TEST(Hold, IdleItWritesNoTargetAndTheLoopKeepsTheLast) {
+  // Idle, hold leaves every target as it is: the loop keeps the joints at
+  // their last targets, so hold beside behaviours that move the arm never
+  // pulls it back to where it was at activation.
   ComponentPtr c = make();
   Params p("p");
   p.add_sequence("joints", {"J2"}, "f:1");
@@ -28,9 +32,11 @@ TEST(Hold, HoldsTheJointsItOwnsWhereTheyWereAtActivation) {
   double target[3] = {9, 9, 9};
   const CycleContext ctx{0, 1'000'000, 0};
   ASSERT_EQ(b->update(ctx, measured, target), ReturnType::ok);
-  EXPECT_DOUBLE_EQ(target[0], 9) << "joints it does not own are left alone";
-  EXPECT_DOUBLE_EQ(target[1], 0.2);
+  EXPECT_DOUBLE_EQ(target[0], 9);
+  EXPECT_DOUBLE_EQ(target[1], 9);
   EXPECT_DOUBLE_EQ(target[2], 9);
+  EXPECT_FALSE(b->status().busy);
+  EXPECT_STREQ(b->status().phase, "holding");
 }
 
 TEST(Hold, AllJointsByDefaultAndUnknownJointRefused) {
@@ -39,11 +45,12 @@ TEST(Hold, AllJointsByDefaultAndUnknownJointRefused) {
   ASSERT_TRUE(c->on_configure(p).ok());
   const JointLayout l = layout();
   ASSERT_TRUE(c->as_behaviour()->bind(l).ok());
-  const JointState measured[3] = {{0.1, 0}, {0.2, 0}, {0.3, 0}};
-  c->as_behaviour()->reseed(measured);
-  double target[3] = {};
-  ASSERT_EQ(c->as_behaviour()->update({0, 1, 0}, measured, target), ReturnType::ok);
-  EXPECT_DOUBLE_EQ(target[2], 0.3);
+  Goal g;
+  g.kind = GoalKind::move;
+  g.joint_count = 1;
+  g.joint[0] = 2;
+  g.position[0] = 0.1;
+  EXPECT_EQ(c->as_behaviour()->on_goal(g), nullptr) << "pan is held by default";
 
   ComponentPtr d = make();
   Params q("p");
@@ -84,7 +91,7 @@ struct Mover {
   Host host;
   JointLayout l = layout();
   JointState measured[3] = {{0.1, 0}, {0.2, 0}, {0.3, 0}};
-  double target[3] = {0, 0, 0};
+  double target[3] = {0.1, 0.2, 0.3};  // the loop seeds them from the measured joints
   std::uint64_t cycle = 0;
   Mover() {
     Params p("p");
@@ -162,6 +169,32 @@ TEST(Hold, AStoppedMoveHoldsWhereItGotTo) {
   EXPECT_STREQ(m.host.events[0].text, "move: stopped");
   for (int i = 0; i < 10; ++i) m.step();
   EXPECT_DOUBLE_EQ(m.target[0], at);
+}
+
+TEST(Hold, ANewMoveReplacesTheOneUnderWayWhichEndsSayingByWhom) {
+  Mover m;
+  Goal first = move_goal({{0, 0.9}});
+  std::strcpy(first.ticket.client, "A");
+  first.ticket.request_id = 1;
+  ASSERT_EQ(m.b->on_goal(first), nullptr);
+  for (int i = 0; i < 150; ++i) m.step();
+  const double j1 = m.target[0];
+  EXPECT_GT(j1, 0.1);
+  Goal second = move_goal({{1, -0.3}});
+  std::strcpy(second.ticket.client, "B");
+  second.ticket.request_id = 18446744073709551615ull;
+  ASSERT_EQ(m.b->on_goal(second), nullptr);
+  ASSERT_EQ(m.host.events.size(), 1u) << "the first move's end, at once";
+  EXPECT_EQ(m.host.events[0].kind, EventKind::goal_failed);
+  EXPECT_STREQ(m.host.events[0].ticket.client, "A");
+  EXPECT_EQ(m.host.events[0].ticket.request_id, 1u);
+  EXPECT_STREQ(m.host.events[0].text, "move: preempted by B's move (request 18446744073709551615)");
+  for (int i = 0; i < 5000 && m.b->status().busy; ++i) m.step();
+  ASSERT_EQ(m.host.events.size(), 2u);
+  EXPECT_EQ(m.host.events[1].kind, EventKind::goal_done);
+  EXPECT_STREQ(m.host.events[1].ticket.client, "B");
+  EXPECT_DOUBLE_EQ(m.target[0], j1) << "J1 stays where the first move had got it";
+  EXPECT_NEAR(m.target[1], -0.3, 1e-12);
 }
 
 TEST(Hold, AMoveOfAJointItDoesNotHoldIsRefused) {
