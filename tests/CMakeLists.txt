@@ -42,6 +42,8 @@ handeye_add_test(command_router_test core/command_router_test.cpp)
 handeye_add_test(dds_identity_test core/dds_identity_test.cpp)
 # Each test runs a daemon on domain 5: one at a time.
 handeye_add_test(client_test core/client_test.cpp LIBS handeye_client PROPERTIES RESOURCE_LOCK dds_domain_5)
+# One daemon on domain 7 for the suite.
+handeye_add_test(dds_contract_test core/dds_contract_test.cpp PROPERTIES RESOURCE_LOCK dds_domain_7)
 handeye_add_test(daemon_test core/daemon_test.cpp)
 handeye_add_test(trainer_test core/trainer_test.cpp)
 handeye_add_test(daemon_network_test core/daemon_network_test.cpp)
@@ -159,7 +161,8 @@ set_tests_properties(bench_behaviours_json PROPERTIES TIMEOUT 300)
 #   behaviours 10-49, handeye_cli 50-89, bench_dds_json 90-129 (each d, d+1),
 #   rt_path_test 130-149, fault_injection 150-169, soak 170-189,
 #   handeye-bench dds by default 190-209, servo_daemon 210-229,
-#   client_out_of_tree 231, fastdds_client 230, client_test 5-6, view 8.
+#   client_out_of_tree 231, fastdds_client 230, client_test 5-6, dds_contract_test 7,
+#   view 8, readme_commands 9.
 add_executable(dds_flood support/dds_flood.cpp)
 target_link_libraries(dds_flood PRIVATE handeye::sdk handeye_idl CycloneDDS::ddsc)
 add_test(NAME handeye_cli

@@ -5,6 +5,7 @@
 #include "dds_bridge.hpp"
 
 #include <dds/dds.h>
+#include <pthread.h>
 
 #include <algorithm>
 #include <chrono>
@@ -396,11 +397,28 @@ void DdsBridge::check_participants() {
     for (dds_return_t i = 0; i < n; ++i) {
       const auto* p = static_cast<const dds_builtintopic_participant_t*>(samples[i]);
       if (info[i].instance_state != DDS_IST_ALIVE) {
+        bool known = false;
         for (Participant& q : participants_) {
-          if (q.instance == info[i].instance_handle && !q.gone) {
+          if (q.instance != info[i].instance_handle) continue;
+          known = true;
+          if (!q.gone) {
             q.gone = true;
             q.gone_at = now;
           }
+        }
+        // One that came and went within a second: the reader keeps the
+        // newest sample only, so its first was never seen; the sample's key
+        // (an invalid sample has its key fields) still says who it was.
+        if (!known && !dds_detail::same_guid(p->key, dds_guid_t{})) {
+          Participant q;
+          q.instance = info[i].instance_handle;
+          q.key = p->key;
+          q.seen = now;
+          q.checked = true;
+          q.gone = true;
+          q.gone_at = now;
+          if (participants_.size() >= kParticipants) participants_.erase(participants_.begin());
+          participants_.push_back(std::move(q));
         }
         continue;
       }
@@ -516,6 +534,7 @@ void DdsBridge::end_orphans() {
 }
 
 void DdsBridge::run() {
+  pthread_setname_np(pthread_self(), "handeye-dds");
   using clock = std::chrono::steady_clock;
   auto next_participants = clock::now();
   auto next_commands = clock::now();

@@ -5,6 +5,7 @@
 // matched, and the latched status when the handler (an e-stop) or the
 // manager (the components changed) asks for it.
 #include <dds/dds.h>
+#include <pthread.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -37,6 +38,7 @@ static_assert(PerceptSet::kMax == static_cast<int>(kCount<decltype(handeye_Perce
 }  // namespace
 
 void DdsBridge::run_state() {
+  pthread_setname_np(pthread_self(), "handeye-state");
   // Absolute deadlines (CLOCK_MONOTONIC): the joint states' period does not
   // drift with the work between them; after a stall it starts again from
   // now rather than in a burst.

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -93,6 +94,7 @@ class Aim final : public Behaviour {
   const char* on_goal(const handeye::Goal& g) noexcept override {
     if (refuse != nullptr) return refuse;
     got.push_back(g);
+    ticket = g.ticket;
     busy = true;
     return nullptr;
   }
@@ -102,6 +104,7 @@ class Aim final : public Behaviour {
     if (emit_on_cancel && host != nullptr) {
       Event e;
       e.kind = EventKind::goal_failed;
+      e.ticket = ticket;
       e.set_text(why);
       (void)host->emit(e);
     }
@@ -117,6 +120,7 @@ class Aim final : public Behaviour {
   std::string cancelled;
   std::vector<handeye::Goal> got;
   handeye::Goal hand_on;
+  GoalTicket ticket;  // the last goal's
   std::size_t n = 0;
   double goal = std::numeric_limits<double>::quiet_NaN();
   int reseeds = 0, updates = 0, fail_at = -1;
@@ -424,17 +428,23 @@ TEST(ControlLoop, GoalsGoToTheBehaviourThatTakesThemAndConflictsAreRefused) {
   EXPECT_STREQ(ev[1].source, "control_loop") << "no behaviour decided: the loop answers";
   EXPECT_TRUE(r.head_goal->got.empty());
 
-  // stop cancels it; then the other behaviour takes its goal.
+  // stop cancels it; then the other behaviour takes its goal. This
+  // behaviour says nothing when cancelled: the loop ends its goal for it,
+  // with the reason it was cancelled with.
   ASSERT_TRUE(r.loop->push_goal(make_goal(GoalKind::stop, 4)));
   ASSERT_TRUE(r.loop->push_goal(make_goal(GoalKind::look, 5)));
   r.exec.run_cycles(1);
   ev = drain(*r.loop);
-  ASSERT_EQ(ev.size(), 2u);
-  EXPECT_EQ(ev[0].kind, EventKind::goal_done);
-  EXPECT_STREQ(ev[0].text, "stop: stopped goal") << "the reply names what it stopped";
+  ASSERT_EQ(ev.size(), 3u);
+  EXPECT_EQ(ev[0].kind, EventKind::goal_failed);
+  EXPECT_EQ(ev[0].ticket.request_id, 1u);
+  EXPECT_STREQ(ev[0].text, "reach: stopped");
+  EXPECT_STREQ(ev[0].source, "goal");
+  EXPECT_EQ(ev[1].kind, EventKind::goal_done);
+  EXPECT_STREQ(ev[1].text, "stop: stopped goal") << "the reply names what it stopped";
   EXPECT_EQ(r.goal->cancelled, "stopped");
-  EXPECT_EQ(ev[1].kind, EventKind::goal_accepted);
-  EXPECT_STREQ(ev[1].text, "look: accepted by head_goal");
+  EXPECT_EQ(ev[2].kind, EventKind::goal_accepted);
+  EXPECT_STREQ(ev[2].text, "look: accepted by head_goal");
 }
 
 TEST(ControlLoop, ABlindEyeEndsAndRefusesTheGoalsThatNeedVisionOnly) {
@@ -454,9 +464,12 @@ TEST(ControlLoop, ABlindEyeEndsAndRefusesTheGoalsThatNeedVisionOnly) {
   ASSERT_TRUE(r.loop->push_goal(make_goal(GoalKind::track, 2)));
   r.exec.run_cycles(1);
   auto ev = drain(*r.loop);
-  ASSERT_EQ(ev.size(), 1u);
-  EXPECT_EQ(ev[0].kind, EventKind::goal_rejected);
+  ASSERT_EQ(ev.size(), 2u);
+  EXPECT_EQ(ev[0].kind, EventKind::goal_failed) << "the loop ends the silent behaviour's goal";
+  EXPECT_EQ(ev[0].ticket.request_id, 1u);
   EXPECT_STREQ(ev[0].text, "track: the eye is blind: eyes: right camera /dev/video1: no frame for 2.0 s (stall_s)");
+  EXPECT_EQ(ev[1].kind, EventKind::goal_rejected);
+  EXPECT_STREQ(ev[1].text, "track: the eye is blind: eyes: right camera /dev/video1: no frame for 2.0 s (stall_s)");
   ASSERT_TRUE(r.loop->push_goal(make_goal(GoalKind::reach, 3)));
   r.exec.run_cycles(1);
   ev = drain(*r.loop);
@@ -598,6 +611,100 @@ TEST(ControlLoop, ABehaviourLeavingTheRtPathEndsItsGoal) {
   EXPECT_FALSE(f.loop->enabled(*f.loop->slot_of("goal")));
   // An idle behaviour is not cancelled.
   EXPECT_TRUE(f.head_goal->cancelled.empty());
+}
+
+TEST(ControlLoop, EveryAcceptedGoalGetsExactlyOneFinalAnswerWhateverTheBehaviourDoes) {
+  Rig r;
+  r.goal->takes = bit(GoalKind::reach) | bit(GoalKind::confirm);
+  r.head_goal->takes = bit(GoalKind::look);
+  r.activate_all();
+  const auto finals = [](const std::vector<Event>& ev, std::uint64_t id) {
+    int n = 0;
+    for (const Event& e : ev) {
+      const bool final = e.kind == EventKind::goal_done || e.kind == EventKind::goal_failed ||
+                         e.kind == EventKind::goal_rejected;
+      if (final && e.ticket.request_id == id) ++n;
+    }
+    return n;
+  };
+  // A behaviour that goes idle without a word: the loop answers for it.
+  ASSERT_TRUE(r.loop->push_goal(make_goal(GoalKind::reach, 1)));
+  r.exec.run_cycles(1);
+  r.goal->busy = false;
+  r.exec.run_cycles(2);
+  auto ev = drain(*r.loop);
+  ASSERT_EQ(finals(ev, 1), 1);
+  EXPECT_EQ(ev.back().kind, EventKind::goal_failed);
+  EXPECT_STREQ(ev.back().text, "reach: goal ended it without a final answer");
+  EXPECT_STREQ(ev.back().source, "goal");
+
+  // One that answers itself is not answered again.
+  ASSERT_TRUE(r.loop->push_goal(make_goal(GoalKind::reach, 2)));
+  r.exec.run_cycles(1);
+  Event done;
+  done.kind = EventKind::goal_done;
+  done.ticket = r.goal->ticket;
+  ASSERT_TRUE(r.loop->host(*r.loop->slot_of("goal")).emit(done));
+  r.goal->busy = false;
+  r.exec.run_cycles(3);
+  EXPECT_EQ(finals(drain(*r.loop), 2), 1);
+
+  // A behaviour that takes a second goal while busy and drops the first
+  // (it keeps busy with the second): the first is still owed its answer,
+  // given when it goes idle with both open.
+  ASSERT_TRUE(r.loop->push_goal(make_goal(GoalKind::reach, 3)));
+  ASSERT_TRUE(r.loop->push_goal(make_goal(GoalKind::reach, 4)));
+  r.exec.run_cycles(1);
+  r.goal->busy = false;
+  r.exec.run_cycles(1);
+  ev = drain(*r.loop);
+  EXPECT_EQ(finals(ev, 3), 1);
+  EXPECT_EQ(finals(ev, 4), 1);
+
+  // A goal handed on is the taker's to answer, not the requester's.
+  ASSERT_TRUE(r.loop->push_goal(make_goal(GoalKind::confirm, 5)));
+  r.exec.run_cycles(1);
+  r.goal->hand_on = make_goal(GoalKind::look, 5);
+  r.goal->hand_on_next = true;
+  r.exec.run_cycles(3);  // the goal goes idle as it hands on; head_goal takes the look
+  ev = drain(*r.loop);
+  EXPECT_EQ(finals(ev, 5), 0) << "the look runs on under ticket 5";
+  ASSERT_EQ(r.head_goal->got.size(), 1u);
+
+  // A slot that leaves the RT path ends what it holds.
+  r.loop->disable(*r.loop->slot_of("head_goal"));
+  r.exec.run_cycles(2);
+  ev = drain(*r.loop);
+  ASSERT_EQ(finals(ev, 5), 1);
+  EXPECT_STREQ(ev.back().text, "look: deactivated");
+}
+
+TEST(ControlLoop, AGoalIsCancelledByItsTicketWhereverItRunsOrWaits) {
+  Rig r;
+  r.goal->takes = bit(GoalKind::reach);
+  r.head_goal->takes = bit(GoalKind::look);
+  r.activate_all();
+  ASSERT_TRUE(r.loop->push_goal(make_goal(GoalKind::reach, 1)));
+  r.exec.run_cycles(1);
+  drain(*r.loop);
+  ControlLoop::Cancel other;
+  other.ticket = make_goal(GoalKind::reach, 2).ticket;
+  std::strcpy(other.why, "not this one");
+  ASSERT_TRUE(r.loop->push_cancel(other));
+  r.exec.run_cycles(1);
+  EXPECT_TRUE(r.goal->busy) << "another ticket's cancel leaves it";
+  EXPECT_TRUE(drain(*r.loop).empty());
+  ControlLoop::Cancel c;
+  c.ticket = make_goal(GoalKind::reach, 1).ticket;
+  std::strcpy(c.why, "its client left the domain");
+  ASSERT_TRUE(r.loop->push_cancel(c));
+  r.exec.run_cycles(1);
+  EXPECT_FALSE(r.goal->busy);
+  EXPECT_EQ(r.goal->cancelled, "its client left the domain");
+  const auto ev = drain(*r.loop);
+  ASSERT_EQ(ev.size(), 1u);
+  EXPECT_EQ(ev[0].kind, EventKind::goal_failed);
+  EXPECT_STREQ(ev[0].text, "reach: its client left the domain");
 }
 
 }  // namespace
