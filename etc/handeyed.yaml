@@ -108,12 +108,16 @@ components:
       kernel: gaussian
       update_D: true
 
-  # The behaviours (plugins/behaviour/coordination): paper A's motor
-  # babbling, thesis B's reaching with closed-loop correction, the gaze on
-  # its own (look, track), thesis B's explore (scan, confirm -> reach) and
-  # grasp, and the Stop-to-Fixate reflex. One of them owns the arm at a
-  # time. Targets persist between cycles, so no resting behaviour is
-  # needed: an idle arm holds its last target.
+  # The behaviours: `hold` takes `handeye move` goals (a joint or a few,
+  # minimum jerk at a safe speed); then (plugins/behaviour/coordination)
+  # paper A's motor babbling, thesis B's reaching with closed-loop
+  # correction, the gaze on its own (look, track), thesis B's explore (scan,
+  # confirm -> reach) and grasp, and the Stop-to-Fixate reflex. One of them
+  # owns the arm at a time. Targets persist between cycles, so no resting
+  # behaviour is needed: an idle arm holds its last target.
+  - name: hold
+    plugin: hold
+    kind: behaviour
   - name: babble
     plugin: babble
     kind: behaviour

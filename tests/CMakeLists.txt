@@ -169,6 +169,11 @@ add_test(NAME handeye_cli
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/handeye_cli_test.py
           ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${CMAKE_SOURCE_DIR})
 set_tests_properties(handeye_cli PROPERTIES TIMEOUT 180)
+# Every handeye command the README shows, on the shipped etc/handeyed.yaml.
+add_test(NAME readme_commands
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/readme_commands_test.py
+          ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${CMAKE_SOURCE_DIR})
+set_tests_properties(readme_commands PROPERTIES TIMEOUT 400)
 # handeye-view in Debian's chromium, headless (puppeteer-core under BUILD/browser, from tools/setup).
 add_test(NAME view
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/view_test.py
