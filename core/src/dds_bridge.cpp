@@ -160,7 +160,7 @@ Result DdsBridge::start() {
                 e->command_reader < 0 ? e->command_reader : e->status_writer);
   }
   // Other participants, to tell of one that matches nothing of ours (its
-  // types refused: see check_strangers). Without it, nothing is told.
+  // types refused: see check_participants). Without it, nothing is told.
   e->participants_reader =
       dds_create_reader(e->participant, DDS_BUILTIN_TOPIC_DCPSPARTICIPANT, nullptr, nullptr);
   // The bridge thread's timer; stop() triggers it. A waitset with nothing

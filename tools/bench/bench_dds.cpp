@@ -8,6 +8,8 @@
 #include <dds/dds.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
@@ -48,9 +50,23 @@ bool ddsperf_percentiles(const std::string& log, double& p50, double& p99) {
   return found;
 }
 
+// The daemon's configuration for a run: the sim and hold, on loopback.
+void write_daemon_config(const std::string& work, const std::filesystem::path& bin,
+                         const std::string& src, const std::string& xml_path, bool secure) {
+  std::ofstream cfg(work + "/handeyed.yaml");
+  cfg << "daemon:\n  plugin_path: [" << (bin.parent_path() / "lib/handeye/plugins").string()
+      << "]\n  state_dir: " << work
+      << "/state\n  stats_period_s: 0\nexecutive:\n  period_s: 0.001\ndds:\n  config: "
+      << xml_path;
+  if (secure) cfg << "\n  security: {dir: " << work << "/sec, identity: handeyed}";
+  cfg << "\ncomponents:\n  - {name: robot, plugin: sim, kind: hardware, params: {world: " << src
+      << "/etc/worlds/default.yaml}}\n  - {name: hold, plugin: hold, kind: behaviour}\n";
+}
+
 struct Options {
   bool json = false, secure = false, goal = false, query = false;
   int count = 2000;
+  int flood = 0;  ///< --flood N: the joint states under N commands instead
   long domain = 190 + (getpid() % 10) * 2;  // apart from the tests' domains (tests/CMakeLists.txt)
 };
 
@@ -61,7 +77,120 @@ void define(CLI::App& sub, Options& o) {
       ->check(CLI::Range(0, 231));
   sub.add_flag("--secure", o.secure, "with DDS Security (identities made for the run)");
   CLI::Option* goal = sub.add_flag("--goal", o.goal, "time a goal (stop) through the RT thread");
+  sub.add_option("--flood", o.flood,
+                 "instead: the joint states' gaps while N commands arrive at once, beside the "
+                 "same run's gaps with none")
+      ->check(CLI::Range(1, 10000000))
+      ->excludes(goal);
   sub.add_flag("--status", o.query, "time a status query")->excludes(goal);
+}
+
+// The joint states' arrival gaps (ms) over `seconds`, or while `busy`.
+std::vector<double> joint_gaps(dds_entity_t reader, double seconds, const std::atomic<bool>* busy) {
+  handeye_JointStates js{};
+  void* samples[1] = {&js};
+  dds_sample_info_t info[1];
+  std::vector<double> gaps;
+  std::chrono::steady_clock::time_point last{};
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (busy != nullptr ? busy->load() : std::chrono::steady_clock::now() < end) {
+    while (dds_take(reader, samples, info, 1, 1) > 0) {
+      if (!info[0].valid_data) continue;
+      const auto now = std::chrono::steady_clock::now();
+      if (last.time_since_epoch().count() != 0)
+        gaps.push_back(std::chrono::duration<double, std::milli>(now - last).count());
+      last = now;
+    }
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  return gaps;
+}
+
+// --flood N: the state publisher against a command flood. The joint states
+// (100 Hz) are read for 2 s with no commands, then while N commands (status
+// and malformed reaches, each answered at once) are written as fast as a
+// keep-all writer takes them; both phases' gaps, side by side.
+int flood(const Options& o, const std::string& work, const std::filesystem::path& bin,
+          const std::string& src, const std::string& xml_path, const std::string& xml) {
+  write_daemon_config(work, bin, src, xml_path, false);
+  setenv("CYCLONEDDS_URI", ("file://" + xml_path).c_str(), 1);
+  const pid_t daemon = spawn({(bin / "handeyed").string(), "--config", work + "/handeyed.yaml",
+                              "--domain", std::to_string(o.domain)},
+                             work + "/handeyed.log");
+  const auto dom = static_cast<dds_domainid_t>(o.domain);
+  const dds_entity_t d = dds_create_domain(dom, xml.c_str());
+  namespace m = ddsmodel;
+  const dds_entity_t p = dds_create_participant(dom, nullptr, nullptr);
+  const dds_entity_t w = m::writer(m::publisher(p), m::create_topic(p, m::Topic::command), m::Topic::command);
+  const dds_entity_t joints = m::reader(m::subscriber(p), m::create_topic(p, m::Topic::joints), m::Topic::joints);
+  // Replies kept whatever their number, and counted.
+  dds_qos_t* q = dds_create_qos();
+  dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(10));
+  dds_qset_history(q, DDS_HISTORY_KEEP_ALL, 0);
+  const dds_entity_t replies = dds_create_reader(m::subscriber(p), m::create_topic(p, m::Topic::reply), q, nullptr);
+  dds_delete_qos(q);
+  dds_publication_matched_status_t pm{};
+  for (int i = 0; i < 5000 && pm.current_count == 0; ++i) {
+    dds_get_publication_matched_status(w, &pm);
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  int rc = 0;
+  std::vector<double> quiet, busy;
+  long answered = 0;
+  double flood_s = 0;
+  if (pm.current_count == 0 || joint_gaps(joints, 3.0, nullptr).empty()) {
+    std::fprintf(stderr, "handeye-bench dds --flood: no daemon on domain %ld\n", o.domain);
+    rc = 1;
+  } else {
+    quiet = joint_gaps(joints, 2.0, nullptr);
+    std::atomic<bool> sending{true};
+    const auto t0 = std::chrono::steady_clock::now();
+    std::thread sender([&] {
+      handeye_Command c{};
+      m::copy(c.client, "bench-flood");
+      for (int i = 0; i < o.flood; ++i) {
+        c.request_id = static_cast<std::uint64_t>(i);
+        c.kind = i % 2 == 0 ? handeye_CMD_STATUS : handeye_CMD_REACH;
+        c.target[0] = 5;  // outside the workspace
+        dds_write(w, &c);
+      }
+      sending = false;
+    });
+    busy = joint_gaps(joints, 0, &sending);
+    sender.join();
+    flood_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    handeye_Reply r{};
+    void* samples[1] = {&r};
+    dds_sample_info_t info[1];
+    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    while (answered < o.flood && std::chrono::steady_clock::now() < end) {
+      while (dds_take(replies, samples, info, 1, 1) > 0) answered += info[0].valid_data ? 1 : 0;
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+  }
+  dds_delete(d);
+  stop(daemon);
+  std::filesystem::remove_all(work);
+  if (rc != 0 || quiet.empty() || busy.empty()) return 1;
+  const Percentiles a = percentiles(quiet), b = percentiles(busy);
+  const double a_max = *std::max_element(quiet.begin(), quiet.end()),
+               b_max = *std::max_element(busy.begin(), busy.end());
+  if (o.json) {
+    tools::print_json({{"joint_gap_ms_quiet", {{"p50", tools::rounded(a.p50, 2)}, {"p99", tools::rounded(a.p99, 2)},
+                                               {"max", tools::rounded(a_max, 2)}}},
+                       {"joint_gap_ms_flood", {{"p50", tools::rounded(b.p50, 2)}, {"p99", tools::rounded(b.p99, 2)},
+                                               {"max", tools::rounded(b_max, 2)}}},
+                       {"ratio_p99", a.p99 > 0 ? tools::rounded(b.p99 / a.p99, 2) : 0.0},
+                       {"commands", o.flood},
+                       {"answered", answered},
+                       {"flood_s", tools::rounded(flood_s, 3)}});
+  } else {
+    std::printf("joint states, no commands:        gap p50 %.2f ms  p99 %.2f ms  max %.2f ms (%zu)\n", a.p50,
+                a.p99, a_max, quiet.size());
+    std::printf("joint states, %d commands in %.2f s: gap p50 %.2f ms  p99 %.2f ms  max %.2f ms (%zu); %ld answered\n",
+                o.flood, flood_s, b.p50, b.p99, b_max, busy.size(), answered);
+  }
+  return answered == o.flood ? 0 : 1;
 }
 
 int dds(const Options& o) {
@@ -78,6 +207,7 @@ int dds(const Options& o) {
   const std::string work =
       std::filesystem::temp_directory_path() / ("handeye-bench-dds-" + std::to_string(getpid()));
   std::filesystem::create_directories(work);
+  if (o.flood > 0) return flood(o, work, bin, src, xml_path, xml);
   std::string perf_xml_path = xml_path;  // ddsperf: loopback too
   ddsmodel::Identity client_identity;
   if (secure) {
@@ -132,16 +262,7 @@ int dds(const Options& o) {
 #endif
   }
   setenv("CYCLONEDDS_URI", ("file://" + perf_xml_path).c_str(), 1);
-  {
-    std::ofstream cfg(work + "/handeyed.yaml");
-    cfg << "daemon:\n  plugin_path: [" << (bin.parent_path() / "lib/handeye/plugins").string()
-        << "]\n  state_dir: " << work
-        << "/state\n  stats_period_s: 0\nexecutive:\n  period_s: 0.001\ndds:\n  config: "
-        << xml_path;
-    if (secure) cfg << "\n  security: {dir: " << work << "/sec, identity: handeyed}";
-    cfg << "\ncomponents:\n  - {name: robot, plugin: sim, kind: hardware, params: {world: " << src
-        << "/etc/worlds/default.yaml}}\n  - {name: hold, plugin: hold, kind: behaviour}\n";
-  }
+  write_daemon_config(work, bin, src, xml_path, secure);
   const pid_t daemon = spawn({(bin / "handeyed").string(), "--config", work + "/handeyed.yaml",
                               "--domain", std::to_string(domain)},
                              work + "/handeyed.log");
