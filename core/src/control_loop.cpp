@@ -1,3 +1,4 @@
+#include "demand.hpp"
 #include "control_loop.hpp"
 
 #include <algorithm>
@@ -23,7 +24,9 @@ class ControlLoop::SlotHost final : public BehaviourHost {
   bool network_shape(int network, int& inputs, int& outputs) const override {
     return loop_.network_shape(network, inputs, outputs);
   }
-  const StereoModel* stereo_model() const override { return loop_.stereo_model_; }
+  const StereoModel* stereo_model() const override {
+    return loop_.stereo_model_.load(std::memory_order_acquire);
+  }
   const PerceptSet& percepts() const noexcept override { return loop_.percepts_; }
   const TouchState& touch() const noexcept override { return loop_.touch_; }
   const ObstacleSet& obstacles() const noexcept override { return loop_.obstacles_; }
@@ -48,7 +51,10 @@ class ControlLoop::SlotHost final : public BehaviourHost {
 
 ControlLoop::~ControlLoop() = default;
 
-BehaviourHost& ControlLoop::host(std::size_t slot) noexcept { return *slots_[slot]->host; }
+BehaviourHost& ControlLoop::host(std::size_t slot) noexcept {
+  HANDEYE_DEMAND(slot < slots_.size() && slots_[slot]->host != nullptr, "the slot is a behaviour's");
+  return *slots_[slot]->host;
+}
 
 class ControlLoop::ReadTask final : public RtTask {
  public:

@@ -125,7 +125,7 @@ class ControlLoop final {
 
   /// The host handle of a behaviour slot, which its component is given
   /// (ManagedComponent::set_host): the behaviour's calls, and the events it
-  /// emits carry its name. @pre `slot` is a behaviour's.
+  /// emits carry its name. Demands that `slot` is a behaviour's.
   BehaviourHost& host(std::size_t slot) noexcept;
 
   std::size_t slot_count() const noexcept { return slots_.size(); }
@@ -169,7 +169,11 @@ class ControlLoop final {
   void set_percepts(Latest<PerceptSet>* source) noexcept {
     percepts_source_.store(source, std::memory_order_release);
   }
-  void set_stereo_model(const StereoModel* model) noexcept { stereo_model_ = model; }
+  /// Manager thread: the stereo model behaviours read at attach (on a
+  /// lifecycle worker), or null.
+  void set_stereo_model(const StereoModel* model) noexcept {
+    stereo_model_.store(model, std::memory_order_release);
+  }
   /// The eye the behaviours see is blind (its camera failed; `why` says
   /// how), or sees again (null). While it is blind, goals that need vision
   /// (needs_vision) are refused, and the busy behaviour whose goal needs it
@@ -317,7 +321,7 @@ class ControlLoop final {
   // Host services.
   std::vector<std::unique_ptr<NetworkPort>> networks_;
   std::atomic<Latest<PerceptSet>*> percepts_source_{nullptr};
-  const StereoModel* stereo_model_ = nullptr;
+  std::atomic<const StereoModel*> stereo_model_{nullptr};
   PerceptSet percepts_;
   TouchState touch_;
   Latest<ObstacleSet> obstacles_in_;

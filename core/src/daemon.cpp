@@ -744,14 +744,13 @@ void Daemon::notice(EventKind kind, const std::string& source, const std::string
   e.stamp_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
                    std::chrono::steady_clock::now().time_since_epoch())
                    .count();
-  const std::lock_guard<std::mutex> lock(notices_mutex_);
-  if (notices_.size() < 256) notices_.push_back(e);
+  if (!notices_.try_push(e)) log::warning("events: a notice of ", source, " was dropped (256 wait): ", text);
 }
 
 std::vector<Event> Daemon::take_notices() {
-  const std::lock_guard<std::mutex> lock(notices_mutex_);
   std::vector<Event> out;
-  out.swap(notices_);
+  Event e;
+  while (notices_.try_pop(e)) out.push_back(e);
   return out;
 }
 

@@ -2,7 +2,11 @@
 // control loop on the executive and recovers components at run time.
 //
 // Thread contract: one manager thread (the daemon's main thread) calls every
-// method; the executive's RT thread runs the control loop.
+// method but three, which the DDS bridge's threads call too: loop() (the
+// pointer is set in start() and reset in stop(), both while the bridge is
+// stopped), images() (an ImageExchange: its own lock) and take_notices()
+// (the bridge thread, the one consumer of the manager's notices queue). The
+// executive's RT thread runs the control loop.
 #pragma once
 
 #include <chrono>
@@ -13,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "demand.hpp"
 #include "config.hpp"
 #include "control_loop.hpp"
 #include "executive.hpp"
@@ -54,8 +59,9 @@ class Daemon {
   /// Deactivates, stops the RT thread, cleans up, finalizes. Idempotent.
   void stop();
   /// Called on the RT thread before its first cycle and after its last
-  /// (instrumentation and tests). @pre before start().
+  /// (instrumentation and tests). Demands that it is called before start().
   void set_rt_thread_hooks(std::function<void()> on_start, std::function<void()> on_stop) {
+    HANDEYE_DEMAND(!executive_->running(), "the RT thread's hooks are set before start()");
     executive_->set_thread_hooks(std::move(on_start), std::move(on_stop));
   }
 
@@ -119,7 +125,9 @@ class Daemon {
   /// (reconnect_after_s), with back-off; call after poll().
   void retry_reconnects();
   /// What the daemon itself has to say (a driver's fault, a reconnection)
-  /// since the last call, for the events topic; any thread.
+  /// since the last call, for the events topic; one consumer thread (the
+  /// DDS bridge's). Past 256 untaken, new notices are dropped (counted in
+  /// the log).
   std::vector<Event> take_notices();
 
  private:
@@ -199,8 +207,7 @@ class Daemon {
   std::unique_ptr<ControlLoop> loop_;
   std::vector<std::string> deactivated_by_dependency_;
   void notice(EventKind kind, const std::string& source, const std::string& text);
-  std::mutex notices_mutex_;
-  std::vector<Event> notices_;
+  SpscQueue<Event, 256> notices_;  // manager -> the bridge thread
   struct Reconnect {
     std::chrono::steady_clock::time_point next;
     double delay_s = 0;

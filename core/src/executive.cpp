@@ -1,3 +1,4 @@
+#include "demand.hpp"
 #include "executive.hpp"
 
 #include <cerrno>
@@ -49,8 +50,8 @@ Executive::~Executive() { stop(); }
 
 void Executive::add_task(std::string name, RtTask& task, std::uint32_t every,
                          std::uint32_t offset) {
-  if (every == 0) every = 1;
-  if (offset >= every) offset = 0;
+  HANDEYE_DEMAND(every >= 1 && offset < every, "a task runs every >= 1 cycles at an offset below that");
+  HANDEYE_DEMAND(!running(), "tasks are added before the executive runs");
   auto t = std::make_unique<Task>();
   t->name = std::move(name);
   t->task = &task;

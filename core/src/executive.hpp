@@ -80,7 +80,7 @@ class Executive {
   Executive& operator=(const Executive&) = delete;
 
   /// Adds a task that runs on cycles where cycle % every == offset, in the
-  /// order added. @pre every >= 1, offset < every, not running.
+  /// order added. Demands (demand.hpp) every >= 1, offset < every, not running.
   void add_task(std::string name, RtTask& task, std::uint32_t every, std::uint32_t offset = 0);
 
   /// Called on the RT thread before its first cycle and after its last (not

@@ -99,7 +99,8 @@ class ManagedComponent {
   /// on_deactivate is run first, as for any deactivation).
   void fail(const std::string& why);
   /// Makes the next replace()/configure use another plugin with these
-  /// parameters (switching a network's learner). @pre state is unconfigured.
+  /// parameters (switching a network's learner). Taken by the next
+  /// replace(), which refuses a component that is not unconfigured.
   void set_plugin_spec(std::string plugin, Params params) {
     spec_.plugin = std::move(plugin);
     spec_.params = std::move(params);

@@ -17,7 +17,7 @@ TEST(Config, ShippedConfigurationIsValid) {
   auto c = load_config(test::source_dir() + "/etc/handeyed.yaml");
   ASSERT_TRUE(c.ok()) << c.error();
   EXPECT_EQ(c.value().period_ns, 1'000'000);
-  ASSERT_EQ(c.value().components.size(), 10u);
+  ASSERT_EQ(c.value().components.size(), 11u);
   EXPECT_EQ(c.value().components[0].name, "robot");
   EXPECT_EQ(c.value().components[0].plugin, "sim");
   EXPECT_EQ(c.value().components[0].kind, PluginKind::hardware);
@@ -35,10 +35,10 @@ TEST(Config, ShippedConfigurationIsValid) {
   EXPECT_EQ(rev.inputs, (std::vector<std::string>{"j1", "j2", "j3"}));
   EXPECT_EQ(rev.outputs, (std::vector<std::string>{"x", "y", "z"}));
   EXPECT_TRUE(rev.params.has("init_D") && rev.params.has("w_gen") && rev.params.has("norm_in"));
-  // The behaviours: babble, reach, gaze, explore, grasp and the
-  // stop_to_fixate reflex.
-  const char* behaviours[] = {"babble", "reach", "gaze", "explore", "grasp", "stop_to_fixate"};
-  for (std::size_t i = 4; i < 10; ++i) {
+  // The behaviours: hold (move), babble, reach, gaze, explore, grasp and
+  // the stop_to_fixate reflex.
+  const char* behaviours[] = {"hold", "babble", "reach", "gaze", "explore", "grasp", "stop_to_fixate"};
+  for (std::size_t i = 4; i < 11; ++i) {
     EXPECT_EQ(c.value().components[i].kind, PluginKind::behaviour);
     EXPECT_EQ(c.value().components[i].plugin, behaviours[i - 4]);
   }
@@ -142,6 +142,20 @@ TEST(Config, OutOfRangeWithLine) {
             "h.yaml:4: executive.period_s: must be in [1e-05, 1], got 5");
   EXPECT_EQ(errors_of("executive:\n  priority: 120\n"),
             "h.yaml:2: executive.priority: must be in [0, 99], got 120");
+}
+
+TEST(Config, DdsOrphanGraceAndWorkspaceRadius) {
+  auto c = parse_config("dds:\n  orphan_grace_s: 7.5\n  workspace_radius_m: 0.6\n", "h.yaml");
+  ASSERT_TRUE(c.ok()) << c.error();
+  EXPECT_DOUBLE_EQ(c.value().dds_orphan_grace_s, 7.5);
+  EXPECT_DOUBLE_EQ(c.value().dds_workspace_radius_m, 0.6);
+  auto d = parse_config("dds:\n  domain: 1\n", "h.yaml");
+  ASSERT_TRUE(d.ok());
+  EXPECT_DOUBLE_EQ(d.value().dds_orphan_grace_s, 2.0);
+  EXPECT_DOUBLE_EQ(d.value().dds_workspace_radius_m, 1.0);
+  auto bad = parse_config("dds:\n  orphan_grace_s: -1\n", "h.yaml");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().find("h.yaml:2: dds.orphan_grace_s"), std::string::npos) << bad.error();
 }
 
 TEST(Config, DdsSecurityNamesTheIdentityRelativeToTheFile) {

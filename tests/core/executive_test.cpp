@@ -45,6 +45,17 @@ class Recorder final : public RtTask {
 
 constexpr std::int64_t kP = 1'000'000;  // 1 ms
 
+TEST(ExecutiveDeathTest, ABrokenPreconditionStopsNamingIt) {
+  FakeClock clock;
+  Executive e(1'000'000, clock);
+  std::vector<std::string> log;
+  Recorder a("a", log, clock);
+  EXPECT_DEATH(e.add_task("never", a, 0),
+               "precondition violated in add_task .*executive.cpp:[0-9]+.: a task runs every >= 1 "
+               "cycles at an offset below that \\(every >= 1 && offset < every\\)");
+  EXPECT_DEATH(e.add_task("late", a, 2, 2), "a task runs every >= 1 cycles");
+}
+
 TEST(Executive, RunsTasksInOrderAtTheirRates) {
   FakeClock clock;
   Executive e(kP, clock);
