@@ -45,6 +45,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstring>
 #include <cstdint>
 #include <limits>
 #include <mutex>
@@ -199,8 +200,25 @@ class DdsBridge {
   };
   SenderEntry senders_[kCache]{};
   std::size_t senders_next_ = 0;
-  dds_guid_t handler_readers_[kCache]{};  // reply readers seen matched
-  std::size_t handler_readers_count_ = 0, handler_readers_next_ = 0;
+  /// Participants whose reply reader was seen matched (a GUID is never
+  /// reused, so a match once seen stays true for as long as it matters):
+  /// the newest kCache. Each thread keeps its own.
+  struct ReaderCache {
+    dds_guid_t guid[kCache]{};
+    std::size_t count = 0, next = 0;
+    bool contains(const dds_guid_t& g) const noexcept {
+      for (std::size_t i = 0; i < count; ++i) {
+        if (std::memcmp(&guid[i], &g, sizeof g) == 0) return true;
+      }
+      return false;
+    }
+    void add(const dds_guid_t& g) noexcept {
+      guid[next] = g;
+      next = (next + 1) % kCache;
+      count = count < kCache ? count + 1 : kCache;
+    }
+  };
+  ReaderCache handler_readers_;
   // Each command's hops, logged at stop. Arrival: from the writer's source
   // timestamp to the take (the writer's clock: meaningful on one host);
   // handling: routing, and the reply when it is answered at once.
@@ -241,8 +259,7 @@ class DdsBridge {
   };
   static constexpr std::size_t kPendingMax = 1024;
   std::vector<Pending> pending_;
-  dds_guid_t matched_[kCache]{};
-  std::size_t matched_count_ = 0, matched_next_ = 0;
+  ReaderCache matched_;
   bool backlog_ = false;  // the writer refused a reply; mirrored in backlogged_
   std::atomic<std::uint64_t> replies_by_bridge_{0};
   // Goals in flight, from the handler's notes until their final reply.

@@ -105,13 +105,9 @@ bool DdsBridge::post_from_handler(const Note& n) noexcept {
 }
 
 bool DdsBridge::handler_knows_reader(const dds_guid_t& participant) noexcept {
-  for (std::size_t i = 0; i < handler_readers_count_; ++i) {
-    if (dds_detail::same_guid(handler_readers_[i], participant)) return true;
-  }
+  if (handler_readers_.contains(participant)) return true;
   if (!reply_reader_of(participant)) return false;
-  handler_readers_[handler_readers_next_] = participant;
-  handler_readers_next_ = (handler_readers_next_ + 1) % kCache;
-  handler_readers_count_ = std::min(handler_readers_count_ + 1, kCache);
+  handler_readers_.add(participant);
   return true;
 }
 
@@ -266,6 +262,16 @@ void DdsBridge::handle(const handeye_Command& cmd, const dds_guid_t& sender) {
   ControlLoop* loop = daemon_.loop();
   SenderId id;
   std::memcpy(id.bytes.data(), &sender, id.bytes.size());
+  // Every goal in flight will put events on the RT thread's queue (512),
+  // and every request in flight a release on the bridge thread's queue to
+  // here: past kMaxGoalsInFlight a burst is refused, so that no final event
+  // (and so no reply) can be lost to a full queue.
+  const auto full = [&] {
+    if (in_flight_.size() < kMaxGoalsInFlight) return false;
+    answer_now(cmd, handeye_REPLY_REJECTED,
+               what + ": busy (" + std::to_string(kMaxGoalsInFlight) + " requests in flight), try again");
+    return true;
+  };
   switch (r.route) {
     case Route::reply: answer_now(cmd, r.reply, r.reason); return;
     case Route::estop:
@@ -275,14 +281,7 @@ void DdsBridge::handle(const handeye_Command& cmd, const dds_guid_t& sender) {
       answer_now(cmd, r.reply, r.reason);
       return;
     case Route::manager:
-      // Room for its final reply among the bridge's releases: counted with
-      // the goals.
-      if (in_flight_.size() >= kMaxGoalsInFlight) {
-        answer_now(cmd, handeye_REPLY_REJECTED,
-                   what + ": busy (" + std::to_string(kMaxGoalsInFlight) +
-                       " requests in flight), try again");
-        return;
-      }
+      if (full()) return;
       (void)in_flight_.begin(cmd.client, cmd.request_id, id, what);
       if (!push_to_manager({cmd, sender, true})) {
         (void)in_flight_.sender(cmd.client, cmd.request_id, true);
@@ -290,15 +289,7 @@ void DdsBridge::handle(const handeye_Command& cmd, const dds_guid_t& sender) {
       }
       return;
     case Route::goal:
-      // Every goal in flight will put events on the RT thread's queue (512):
-      // past kMaxGoalsInFlight a burst is refused, so that no final event
-      // (and so no reply) can be lost to a full queue.
-      if (in_flight_.size() >= kMaxGoalsInFlight) {
-        answer_now(cmd, handeye_REPLY_REJECTED,
-                   what + ": busy (" + std::to_string(kMaxGoalsInFlight) +
-                       " requests in flight), try again");
-        return;
-      }
+      if (full()) return;
       if (loop == nullptr || notes_from_handler_.room_approx() < 2) {
         answer_now(cmd, handeye_REPLY_REJECTED, what + ": busy, try again");
         return;

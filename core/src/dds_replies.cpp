@@ -63,13 +63,9 @@ bool DdsBridge::reply_reader_of(const dds_guid_t& participant) noexcept {
 bool DdsBridge::known_reply_reader(const dds_guid_t& participant) {
   // A participant's GUID is never reused, so a match once seen stays true
   // for as long as it matters.
-  for (std::size_t i = 0; i < matched_count_; ++i) {
-    if (dds_detail::same_guid(matched_[i], participant)) return true;
-  }
+  if (matched_.contains(participant)) return true;
   if (!reply_reader_of(participant)) return false;
-  matched_[matched_next_] = participant;
-  matched_next_ = (matched_next_ + 1) % kCache;
-  matched_count_ = std::min(matched_count_ + 1, kCache);
+  matched_.add(participant);
   return true;
 }
 
