@@ -53,17 +53,10 @@ namespace {
 
 enum class Phase { idle, moving, settling, looking, saccading, homing };
 
-const char* phase_name(Phase p) {
-  switch (p) {
-    case Phase::idle: return "idle";
-    case Phase::moving: return "moving";
-    case Phase::settling: return "settling";
-    case Phase::looking: return "looking";
-    case Phase::saccading: return "saccading";
-    case Phase::homing: return "finding the hand";
-  }
-  return "?";
-}
+// Each phase's name, in the enum's order (its status says it).
+constexpr std::array<const char*, 6> kPhaseNames{
+    "idle", "moving", "settling", "looking", "saccading", "finding the hand"};
+const char* phase_name(Phase p) { return coordination::phase_name(p, kPhaseNames); }
 
 class Babble final : public Behaviour {
  public:

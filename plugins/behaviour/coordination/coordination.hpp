@@ -24,6 +24,14 @@
 
 namespace handeye::coordination {
 
+/// A behaviour's phase by name, from its table of names in the enum's
+/// order (the status's phase: a static string).
+template <typename Phase, std::size_t N>
+constexpr const char* phase_name(Phase p, const std::array<const char*, N>& names) noexcept {
+  const auto i = static_cast<std::size_t>(p);
+  return i < N ? names[i] : "?";
+}
+
 inline constexpr int kArm = 3;  ///< paper A's arm: J1-J3
 
 /// Minimum-jerk motion (Flash & Hogan 1985) of up to 8 joints from one

@@ -33,6 +33,7 @@
 //   reject_radius_px: 40   a salience this near a rejected object is that object
 //   confirm_timeout_s: 60
 //   reach_tolerance_m: 0   the handed-on reach's tolerance (0: reach's own)
+#include <array>
 #include <cmath>
 
 #include "coordination.hpp"
@@ -43,17 +44,11 @@ namespace {
 
 enum class Phase { idle, starting, scanning, saccading, settling, asking };
 
-const char* phase_name(Phase p) {
-  switch (p) {
-    case Phase::idle: return "idle";
-    case Phase::starting: return "to the scan's start";
-    case Phase::scanning: return "scanning";
-    case Phase::saccading: return "saccade to a candidate";
-    case Phase::settling: return "looking";
-    case Phase::asking: return "waiting for confirm or reject";
-  }
-  return "?";
-}
+// Each phase's name, in the enum's order (its status says it).
+constexpr std::array<const char*, 6> kPhaseNames{
+    "idle", "to the scan's start", "scanning", "saccade to a candidate", "looking",
+    "waiting for confirm or reject"};
+const char* phase_name(Phase p) { return coordination::phase_name(p, kPhaseNames); }
 
 class Explore final : public Behaviour {
  public:

@@ -35,6 +35,7 @@
 //   calibrate_settle_s: 0.1   wait after each step before a frame counts
 //   calibrate_max_rms_px: 4   the views' largest RMS residual (px)
 //   calibrate_timeout_s: 90   a calibration's limit
+#include <array>
 #include <cmath>
 #include <cstring>
 
@@ -48,19 +49,11 @@ namespace {
 
 enum class Phase { idle, looking, tracking, saccading, stepping, viewing, fitting, mapping };
 
-const char* phase_name(Phase p) {
-  switch (p) {
-    case Phase::idle: return "idle";
-    case Phase::looking: return "fixating";
-    case Phase::tracking: return "tracking";
-    case Phase::saccading: return "saccade";
-    case Phase::stepping: return "calibration step";
-    case Phase::viewing: return "calibration view";
-    case Phase::fitting: return "calibration fit";
-    case Phase::mapping: return "calibration map";
-  }
-  return "?";
-}
+// Each phase's name, in the enum's order (its status says it).
+constexpr std::array<const char*, 8> kPhaseNames{
+    "idle", "fixating", "tracking", "saccade", "calibration step", "calibration view",
+    "calibration fit", "calibration map"};
+const char* phase_name(Phase p) { return coordination::phase_name(p, kPhaseNames); }
 
 constexpr int kMaxGrid = 6;
 

@@ -13,6 +13,7 @@
 //   approach: [dj1, dj2, dj3]   rad (default [0, 0, 0]: the reach ends at the object)
 //   lift: [dj1, dj2, dj3]       rad (default [0, 0.2, 0]: J2 raises the upper arm)
 //   move_s: 1.0, open_s: 0.5, close_timeout_s: 2.0
+#include <array>
 #include <cmath>
 
 #include "coordination.hpp"
@@ -23,17 +24,10 @@ namespace {
 
 enum class Phase { idle, opening, approaching, closing, lifting, releasing };
 
-const char* phase_name(Phase p) {
-  switch (p) {
-    case Phase::idle: return "idle";
-    case Phase::opening: return "opening";
-    case Phase::approaching: return "approaching";
-    case Phase::closing: return "closing";
-    case Phase::lifting: return "lifting";
-    case Phase::releasing: return "releasing";
-  }
-  return "?";
-}
+// Each phase's name, in the enum's order (its status says it).
+constexpr std::array<const char*, 6> kPhaseNames{
+    "idle", "opening", "approaching", "closing", "lifting", "releasing"};
+const char* phase_name(Phase p) { return coordination::phase_name(p, kPhaseNames); }
 
 class Grasp final : public Behaviour {
  public:

@@ -75,6 +75,7 @@
 //   clearance_m: 0.01, max_contacts: 3, plan_candidates: 1000
 //   arm.{shoulder_height: 0.25, upper_arm: 0.20, forearm: 0.18,
 //        link_radius: 0.012, hand_radius: 0.02}   m: paper A's arm
+#include <array>
 #include <cmath>
 
 #include "coordination.hpp"
@@ -88,23 +89,11 @@ namespace {
 
 enum class Phase { idle, locating, fixating, checking, planning, moving, settling, observing, correcting, homing, looking, surveying };
 
-const char* phase_name(Phase p) {
-  switch (p) {
-    case Phase::idle: return "idle";
-    case Phase::locating: return "locating";
-    case Phase::fixating: return "fixating";
-    case Phase::checking: return "checking reach";
-    case Phase::planning: return "planning a detour";
-    case Phase::moving: return "open loop";
-    case Phase::settling: return "settling";
-    case Phase::observing: return "observing";
-    case Phase::correcting: return "closed loop";
-    case Phase::homing: return "homing";
-    case Phase::looking: return "finding the hand";
-    case Phase::surveying: return "surveying";
-  }
-  return "?";
-}
+// Each phase's name, in the enum's order (its status says it).
+constexpr std::array<const char*, 12> kPhaseNames{
+    "idle", "locating", "fixating", "checking reach", "planning a detour", "open loop", "settling",
+    "observing", "closed loop", "homing", "finding the hand", "surveying"};
+const char* phase_name(Phase p) { return coordination::phase_name(p, kPhaseNames); }
 
 class Reach final : public Behaviour {
  public:

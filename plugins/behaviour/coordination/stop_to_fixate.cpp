@@ -46,15 +46,9 @@ namespace {
 enum class Phase { watching, fixating, holding, waiting };
 enum class After { abort, resume, wait };
 
-const char* phase_name(Phase p) {
-  switch (p) {
-    case Phase::watching: return "watching";
-    case Phase::fixating: return "fixating";
-    case Phase::holding: return "holding";
-    case Phase::waiting: return "waiting";
-  }
-  return "?";
-}
+// Each phase's name, in the enum's order (its status says it).
+constexpr std::array<const char*, 4> kPhaseNames{"watching", "fixating", "holding", "waiting"};
+const char* phase_name(Phase p) { return coordination::phase_name(p, kPhaseNames); }
 
 class StopToFixate final : public Behaviour {
  public:
