@@ -1,7 +1,8 @@
-// What the hand-eye behaviours (babble, reach, stop_to_fixate) share: the
-// arm and head joints found by their roles, minimum-jerk motion in joint
-// space, the gaze's fixation of a point, the networks' gaze-space
-// coordinates, and a small random generator. Header-only and RT-safe
+// What the hand-eye behaviours (babble, reach, gaze, explore, grasp,
+// stop_to_fixate) share: their phases' names, the arm and head joints found
+// by their roles, minimum-jerk motion in joint space, the gaze's fixation of
+// a point, the networks' gaze-space coordinates, and a small random
+// generator. Header-only and RT-safe
 // (fixed-size, no allocation) except where marked.
 #pragma once
 
