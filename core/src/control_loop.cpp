@@ -243,8 +243,7 @@ void ControlLoop::enable(std::size_t slot) noexcept {
   }
   // The status may point into a plugin since reloaded: cleared before the
   // RT thread sees the slot again.
-  slots_[slot]->status = {};  // (`live` is the RT thread's alone: it clears it itself)
-  slots_[slot]->open.clear();
+  slots_[slot]->status = {};  // (`live` and `open` are the RT thread's: it clears them itself)
   slots_[slot]->fault.store(0, std::memory_order_relaxed);
   slots_[slot]->enabled.store(true, std::memory_order_release);
 }
@@ -439,7 +438,7 @@ void ControlLoop::update(std::size_t si, const CycleContext& ctx) noexcept {
   if (!s.enabled.load(std::memory_order_acquire)) {
     // The first cycle after the manager disabled it (deactivation, a
     // reload): quiesce() waits for this cycle before on_deactivate.
-    if (s.live) end_goal(si, "deactivated");
+    if (s.live || !s.open.empty()) end_goal(si, "deactivated");
     s.seeded = false;
     return;
   }
@@ -548,13 +547,6 @@ bool ControlLoop::submit(int network, std::span<const double> x,
 }
 
 bool ControlLoop::push_event(std::string_view source, Event& event) noexcept {
-  if (event.kind == EventKind::goal_done || event.kind == EventKind::goal_failed ||
-      event.kind == EventKind::goal_rejected) {
-    if (OpenGoals::has_client(event.ticket)) {
-      for (std::size_t si : behaviour_slots_) (void)slots_[si]->open.close(event.ticket);
-      last_final_ = event.ticket;
-    }
-  }
   const std::size_t n = std::min(source.size(), sizeof event.source - 1);
   if (n != 0) std::memcpy(event.source, source.data(), n);
   event.source[n] = '\0';
@@ -562,6 +554,14 @@ bool ControlLoop::push_event(std::string_view source, Event& event) noexcept {
   if (!events_.try_push(event)) {
     events_lost_.fetch_add(1, std::memory_order_relaxed);
     return false;
+  }
+  // A final answer that went closes its goal; one lost to a full queue
+  // leaves it open, to be answered again when its behaviour is idle.
+  if ((event.kind == EventKind::goal_done || event.kind == EventKind::goal_failed ||
+       event.kind == EventKind::goal_rejected) &&
+      OpenGoals::has_client(event.ticket)) {
+    for (std::size_t si : behaviour_slots_) (void)slots_[si]->open.close(event.ticket);
+    last_final_ = event.ticket;
   }
   return true;
 }

@@ -189,6 +189,10 @@ Result DdsBridge::start() {
 void DdsBridge::stop() {
   if (running_.exchange(false)) {
     if (e_ != nullptr) {
+      // No command is taken from here on: the listener goes, once a call
+      // in progress has returned (dds_set_listener waits for it; the
+      // handler also checks running_ before each take).
+      (void)dds_set_listener(e_->command_reader, nullptr);
       dds_waitset_set_trigger(e_->waitset, true);
     }
     if (thread_.joinable()) thread_.join();
@@ -221,7 +225,10 @@ void DdsBridge::take_notes() {
     take_note(n);
     notes_consumed_.fetch_add(1, std::memory_order_release);
   }
-  while (notes_from_manager_.try_pop(n)) take_note(n);
+  while (notes_from_manager_.try_pop(n)) {
+    take_note(n);
+    manager_notes_consumed_.fetch_add(1, std::memory_order_release);
+  }
 }
 
 void DdsBridge::take_note(const Note& n) {
@@ -251,7 +258,18 @@ void DdsBridge::take_note(const Note& n) {
       GoalTicket t;
       std::memcpy(t.client, n.reply.client, sizeof t.client);
       t.request_id = n.reply.request_id;
-      if (GoalInFlight* g = goal_of(t)) {
+      GoalInFlight* g = goal_of(t);
+      if (g == nullptr) {
+        // The handler noted the stop before it handed the manager its
+        // part, but after this thread last took the handler's notes.
+        Note h;
+        while (notes_from_handler_.try_pop(h)) {
+          take_note(h);
+          notes_consumed_.fetch_add(1, std::memory_order_release);
+        }
+        g = goal_of(t);
+      }
+      if (g != nullptr) {
         g->manager_part = true;
         g->manager_text = n.reply.reason;
       }
@@ -575,7 +593,12 @@ void DdsBridge::run() {
       }
     }
   }
+  // What is left: the handler's last notes, the stops' replies, one more
+  // try of what waits (a client's reader still matched gets it).
+  take_notes();
+  (void)drain_events(512);
   send_waiting_stops(true);
+  send_pending();
 }
 
 }  // namespace handeye

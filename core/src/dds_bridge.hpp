@@ -159,11 +159,13 @@ class DdsBridge {
   SpscQueue<Finished, 512> finished_by_bridge_;   // bridge -> handler
   SpscQueue<ManagerCommand, 64> to_manager_;      // handler -> manager
   SpscQueue<Contact, 128> contacts_;              // bridge -> manager
-  // Written by the bridge thread only: the outbox has nothing waiting (and
-  // had every handler note up to notes_consumed_), and the reply writer's
-  // history is full.
+  // Written by the bridge thread only: the outbox has nothing waiting, and
+  // the reply writer's history is full (both stored as soon as they become
+  // so, before the note that made them so is counted in *_consumed_).
   std::atomic<bool> outbox_idle_{true}, backlogged_{false};
-  std::atomic<std::uint64_t> notes_consumed_{0};
+  std::atomic<std::uint64_t> notes_consumed_{0}, manager_notes_consumed_{0};
+  // Written by the manager only: the notes it posted.
+  std::atomic<std::uint64_t> manager_notes_posted_{0};
   // Written by the command handler only: how often it held commands back
   // (the bridge thread takes them again when that moves).
   std::atomic<std::uint64_t> held_{0};
@@ -320,6 +322,7 @@ class DdsBridge {
   void serve_training();
   void manager_reply(const ManagerCommand& m, handeye_ReplyKind kind, const std::string& reason,
                      bool final);
+  void post_from_manager(const Note& n);
   void write_learners();
   void write_executive();
   void load_obstacles();

@@ -117,8 +117,12 @@ void DdsBridge::answer_now(const handeye_Command& c, handeye_ReplyKind kind,
     const handeye_Reply reply = dds_detail::reply_for(c, kind, reason, reused_id);
     // At once only while nothing waits in the outbox (nor on its way
     // there): a reply never overtakes an earlier one to the same client.
-    if (outbox_idle_.load(std::memory_order_acquire) &&
-        notes_consumed_.load(std::memory_order_acquire) == notes_posted_ &&
+    // consumed first: the bridge thread marks the outbox busy before it
+    // counts the note that made it so.
+    const bool handler_notes_taken = notes_consumed_.load(std::memory_order_acquire) == notes_posted_;
+    const std::uint64_t manager_posted = manager_notes_posted_.load(std::memory_order_acquire);
+    const bool manager_notes_taken = manager_notes_consumed_.load(std::memory_order_acquire) == manager_posted;
+    if (handler_notes_taken && manager_notes_taken && outbox_idle_.load(std::memory_order_acquire) &&
         handler_knows_reader(sender_of_current_)) {
       const dds_return_t rc = dds_write(e_->reply_writer, &reply);
       if (rc >= 0) {
@@ -172,6 +176,7 @@ void DdsBridge::on_commands() noexcept {
     // length, so a byte after its first NUL came from the client (an
     // embedded NUL, which the router refuses).
     std::memset(&cmd, 0, sizeof cmd);
+    if (!running_.load(std::memory_order_acquire)) break;
     release_finished();
     // While replies wait for acknowledgements, or the outbox's queue is
     // nearly full, commands wait in the reader (keep-all, bounded: their

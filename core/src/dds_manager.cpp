@@ -64,9 +64,12 @@ void DdsBridge::manager_reply(const ManagerCommand& m, handeye_ReplyKind kind,
   n.reply = dds_detail::reply_for(m.cmd, kind, reason);
   n.sender = m.sender;
   n.release_request = final;
-  // Room for every job's replies: the handler admits no more jobs than the
-  // queue to here holds, and the bridge thread drains this one within
-  // milliseconds. Should it still be full, the reply waits for room.
+  post_from_manager(n);
+}
+
+void DdsBridge::post_from_manager(const Note& n) {
+  // The bridge thread drains this queue within milliseconds: should it
+  // still be full, the note waits for room (up to a second).
   for (int tries = 0; !notes_from_manager_.try_push(n); ++tries) {
     if (tries == 1000 || !running_.load(std::memory_order_acquire)) {
       log::error("dds: the reply to ", n.reply.client, " request ", n.reply.request_id,
@@ -75,6 +78,7 @@ void DdsBridge::manager_reply(const ManagerCommand& m, handeye_ReplyKind kind,
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
+  manager_notes_posted_.fetch_add(1, std::memory_order_release);
   if (e_ != nullptr) (void)dds_waitset_set_trigger(e_->waitset, true);
 }
 
@@ -117,8 +121,7 @@ void DdsBridge::serve_jobs() {
           part.reply = dds_detail::reply_for(c, handeye_REPLY_DONE,
                                              names.empty() ? "" : "cancelled training on " + names);
           part.sender = m.sender;
-          for (int tries = 0; !notes_from_manager_.try_push(part) && tries < 1000; ++tries)
-            std::this_thread::sleep_for(std::chrono::milliseconds(1));
+          post_from_manager(part);
           break;
         }
         if (!cancelled) {

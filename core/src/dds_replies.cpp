@@ -83,6 +83,7 @@ bool DdsBridge::write_reply(const handeye_Reply& reply) {
   // backlog is gone.
   if (rc == DDS_RETCODE_TIMEOUT) {
     backlog_ = true;
+    publish_outbox_state();  // at once: the handler must not write past it
     return false;
   }
   log::warning("dds: the reply to ", reply.client, " request ", reply.request_id,
@@ -112,6 +113,7 @@ void DdsBridge::post_reply(const handeye_Reply& reply, const dds_guid_t& sender,
   }
   pending_.push_back({reply, sender, std::chrono::steady_clock::now() + std::chrono::seconds(10),
                       release_request});
+  publish_outbox_state();  // at once, before the note that brought it is counted
 }
 
 void DdsBridge::send_pending() {

@@ -679,6 +679,27 @@ TEST(ControlLoop, EveryAcceptedGoalGetsExactlyOneFinalAnswerWhateverTheBehaviour
   EXPECT_STREQ(ev.back().text, "look: deactivated");
 }
 
+TEST(ControlLoop, AGoalTakenBeforeItsBehavioursFirstUpdateIsStillEndedWhenItLeaves) {
+  // The goal behaviour updates every 4th cycle: enabled after cycle 0, it
+  // takes a goal in cycle 1 and is disabled before its first update.
+  Rig r(4);
+  r.goal->takes = bit(GoalKind::reach);
+  for (const char* n : {"arm", "head", "head_goal"}) r.activate(n);
+  r.exec.run_cycles(1);
+  r.activate("goal");
+  ASSERT_TRUE(r.loop->push_goal(make_goal(GoalKind::reach, 8)));
+  r.exec.run_cycles(1);
+  ASSERT_EQ(r.goal->got.size(), 1u);
+  EXPECT_EQ(r.goal->updates, 0);
+  r.loop->disable(*r.loop->slot_of("goal"));
+  r.exec.run_cycles(4);
+  const auto ev = drain(*r.loop);
+  ASSERT_FALSE(ev.empty());
+  EXPECT_EQ(ev.back().kind, EventKind::goal_failed);
+  EXPECT_EQ(ev.back().ticket.request_id, 8u);
+  EXPECT_STREQ(ev.back().text, "reach: deactivated");
+}
+
 TEST(ControlLoop, AGoalIsCancelledByItsTicketWhereverItRunsOrWaits) {
   Rig r;
   r.goal->takes = bit(GoalKind::reach);
