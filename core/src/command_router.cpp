@@ -287,6 +287,14 @@ std::string RequestTracker::in_flight_as(std::string_view client, std::uint64_t 
   return it == entries_.end() ? std::string() : it->what;
 }
 
+bool RequestTracker::any_as(std::string_view what) const {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  for (const Entry& e : entries_) {
+    if (e.what == what) return true;
+  }
+  return false;
+}
+
 std::optional<SenderId> RequestTracker::sender(std::string_view client, std::uint64_t id,
                                                bool final) {
   const std::lock_guard<std::mutex> lock(mutex_);

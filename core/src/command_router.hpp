@@ -117,6 +117,9 @@ class RequestTracker {
               std::string_view what);
   /// What the request in flight under this key is, or empty.
   std::string in_flight_as(std::string_view client, std::uint64_t id) const;
+  /// Whether any request in flight is `what` (a "train": a run going on or
+  /// about to start).
+  bool any_as(std::string_view what) const;
   /// The sender of a request in flight; `final`: forget it.
   std::optional<SenderId> sender(std::string_view client, std::uint64_t id, bool final);
   std::size_t size() const;

@@ -299,6 +299,7 @@ void DdsBridge::handle(const handeye_Command& cmd, const dds_guid_t& sender) {
         answer_now(cmd, handeye_REPLY_REJECTED, what + ": busy, try again");
         return;
       }
+      bool stop_waits = false;
       {
         // The bridge thread learns who sent the goal before the RT thread
         // can answer it: the note goes first (a second look there, after
@@ -307,7 +308,10 @@ void DdsBridge::handle(const handeye_Command& cmd, const dds_guid_t& sender) {
         n.kind = Note::Kind::goal;
         n.reply = dds_detail::reply_for(cmd, handeye_REPLY_ACCEPTED, "");
         n.sender = sender;
-        n.stop = r.goal.kind == GoalKind::stop;
+        // A stop ends training runs too, and its reply says so: it waits
+        // for the manager's part, when there is a run to end (a train
+        // request in flight: its run goes on, or is about to start).
+        n.stop = r.goal.kind == GoalKind::stop && in_flight_.any_as("train");
         if (!loop->goal_room() || !post_from_handler(n)) {
           answer_now(cmd, handeye_REPLY_REJECTED, what + ": busy, try again");
           return;
@@ -319,14 +323,15 @@ void DdsBridge::handle(const handeye_Command& cmd, const dds_guid_t& sender) {
           return;
         }
         (void)in_flight_.begin(cmd.client, cmd.request_id, id, what);
+        stop_waits = n.stop;
       }
       // The goal's first event comes within a cycle or two: the bridge's
       // thread looks for it at once and then often, not at its own rate.
       goal_pushed_ns_.store(std::chrono::steady_clock::now().time_since_epoch().count(),
                             std::memory_order_release);
       (void)dds_waitset_set_trigger(e_->waitset, true);
-      if (r.goal.kind == GoalKind::stop) {
-        // stop ends training runs too: the manager's part of its reply.
+      if (r.goal.kind == GoalKind::stop && stop_waits) {
+        // The manager's part of the stop's reply: the runs it ended.
         handeye_Command cancel = cmd;
         cancel.kind = handeye_CMD_TRAIN_CANCEL;
         cancel.name[0] = '\0';
