@@ -735,7 +735,6 @@ void ControlLoop::serve(const Goal& g, bool estop) noexcept {
     } else {
       t.status = t.beh->status();
       t.goal = g.kind;
-      t.ticket = g.ticket;
       answer(t.mc->name(), g, EventKind::goal_accepted, "accepted by ", t.mc->name());
       // Open until its final answer, unless it was handed on at once (a
       // confirm, as a reach: the taker answers it).

@@ -236,7 +236,6 @@ class ControlLoop final {
     bool live = false;    // RT-private: a behaviour updated since it was enabled
     bool reflex = false;  // runs last; suspends the others while busy
     GoalKind goal = GoalKind::stop;  // RT-private: the kind of the goal it last took
-    GoalTicket ticket;               // RT-private: and that goal's ticket
     OpenGoals open;                  // RT-private: accepted, not finally answered
     std::atomic<std::uint32_t> accepts{0};  // GoalKind bits, set at enable()
     BehaviourStatus status;                 // RT-private, this cycle's

@@ -22,6 +22,7 @@
 #include "handeye/files.hpp"
 #include "handeye_dds.hpp"
 #include "log.hpp"
+#include "open_goals.hpp"
 
 namespace handeye {
 
@@ -220,53 +221,57 @@ void DdsBridge::stop() {
 void DdsBridge::take_notes() {
   // The handler's first: a manager note may be about a goal the handler
   // noted before it handed the manager its part.
+  take_handler_notes();
   Note n;
-  while (notes_from_handler_.try_pop(n)) {
-    take_note(n);
-    notes_consumed_.fetch_add(1, std::memory_order_release);
-  }
   while (notes_from_manager_.try_pop(n)) {
     take_note(n);
     manager_notes_consumed_.fetch_add(1, std::memory_order_release);
   }
 }
 
+void DdsBridge::take_handler_notes() {
+  Note n;
+  while (notes_from_handler_.try_pop(n)) {
+    take_note(n);
+    notes_consumed_.fetch_add(1, std::memory_order_release);
+  }
+}
+
+namespace {
+
+// The ticket a note's reply names (its client and request id).
+GoalTicket ticket_of(const handeye_Reply& r) noexcept {
+  GoalTicket t;
+  std::memcpy(t.client, r.client, sizeof t.client);
+  t.request_id = r.request_id;
+  return t;
+}
+
+}  // namespace
+
 void DdsBridge::take_note(const Note& n) {
   switch (n.kind) {
     case Note::Kind::reply: post_reply(n.reply, n.sender, n.release_request); return;
     case Note::Kind::goal: {
       GoalInFlight g;
-      std::memcpy(g.ticket.client, n.reply.client, sizeof g.ticket.client);
-      g.ticket.request_id = n.reply.request_id;
+      g.ticket = ticket_of(n.reply);
       g.sender = n.sender;
       g.command = n.reply.command_kind;
       g.stop = n.stop;
       goals_.push_back(std::move(g));
       return;
     }
-    case Note::Kind::forget_goal: {
-      for (auto it = goals_.begin(); it != goals_.end(); ++it) {
-        if (it->ticket.request_id == n.reply.request_id &&
-            std::strncmp(it->ticket.client, n.reply.client, sizeof it->ticket.client) == 0) {
-          goals_.erase(it);
-          break;
-        }
-      }
+    case Note::Kind::forget_goal:
+      if (GoalInFlight* g = goal_of(ticket_of(n.reply)))
+        goals_.erase(goals_.begin() + (g - goals_.data()));
       return;
-    }
     case Note::Kind::stop_training: {
-      GoalTicket t;
-      std::memcpy(t.client, n.reply.client, sizeof t.client);
-      t.request_id = n.reply.request_id;
+      const GoalTicket t = ticket_of(n.reply);
       GoalInFlight* g = goal_of(t);
       if (g == nullptr) {
         // The handler noted the stop before it handed the manager its
         // part, but after this thread last took the handler's notes.
-        Note h;
-        while (notes_from_handler_.try_pop(h)) {
-          take_note(h);
-          notes_consumed_.fetch_add(1, std::memory_order_release);
-        }
+        take_handler_notes();
         g = goal_of(t);
       }
       if (g != nullptr) {
@@ -281,9 +286,7 @@ void DdsBridge::take_note(const Note& n) {
 
 DdsBridge::GoalInFlight* DdsBridge::goal_of(const GoalTicket& ticket) noexcept {
   for (GoalInFlight& g : goals_) {
-    if (g.ticket.request_id == ticket.request_id &&
-        std::strncmp(g.ticket.client, ticket.client, sizeof g.ticket.client) == 0)
-      return &g;
+    if (OpenGoals::same(g.ticket, ticket)) return &g;
   }
   return nullptr;
 }
@@ -459,7 +462,7 @@ void DdsBridge::check_participants() {
         dds_free(name);
       }
       if (participants_.size() >= kParticipants) {
-        // The oldest that is gone and has no goal, else the oldest.
+        // The oldest that is gone, else the oldest.
         auto victim = participants_.begin();
         for (auto it = participants_.begin(); it != participants_.end(); ++it) {
           if (it->gone) {

@@ -235,6 +235,7 @@ class DdsBridge {
   void run();
   /// The handler's and the manager's notes, in that order.
   void take_notes();
+  void take_handler_notes();
   void take_note(const Note& n);
   /// The RT thread's events to the events topic and replies (at most `max`
   /// per call); true when events are left.
